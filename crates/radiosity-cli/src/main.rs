@@ -1,0 +1,248 @@
+//! `radiosity`: the command-line face of the radiosity engine.
+
+mod report;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use radiosity::scene::{FormFactorMethod, RenderMode, Scene, SolverMethod, ToneMapping};
+use radiosity::Error;
+use report::{print_error, Bars};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+#[derive(Parser)]
+#[command(name = "radiosity", version, about = "A validated radiosity engine: scene in, light out.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Solve a scene by radiosity and render it to an image (PNG, EXR or PFM).
+    Render(RenderArgs),
+    /// Print the JSON Schema of the scene format (or write it to a file).
+    Schema {
+        /// Write here instead of standard output.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    Direct,
+    Jacobi,
+    GaussSeidel,
+    Shooting,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormFactorArg {
+    Analytic,
+    Differential,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    Interpolate,
+    Gather,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ToneArg {
+    Clamp,
+    Reinhard,
+    Aces,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scene file (TOML). Without one, the built-in Cornell box.
+    scene: Option<PathBuf>,
+    /// Output image: .png (tone-mapped sRGB), .exr or .pfm (linear radiance).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the linear radiance image here (.exr or .pfm).
+    #[arg(long)]
+    linear: Option<PathBuf>,
+    /// Solver (overrides the scene's solver.method).
+    #[arg(long, value_enum)]
+    solver: Option<SolverArg>,
+    /// Form-factor method (overrides form_factors.method).
+    #[arg(long, value_enum)]
+    form_factors: Option<FormFactorArg>,
+    /// Largest element edge (overrides meshing.element_size for every object).
+    #[arg(long)]
+    element_size: Option<f64>,
+    /// Image mode (overrides render.mode).
+    #[arg(long, value_enum)]
+    mode: Option<ModeArg>,
+    /// Camera samples per pixel (overrides render.samples_per_pixel).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Image size WIDTHxHEIGHT (overrides camera.resolution).
+    #[arg(long, value_parser = parse_resolution)]
+    resolution: Option<(u32, u32)>,
+    /// Exposure in stops (overrides render.exposure).
+    #[arg(long, allow_negative_numbers = true)]
+    exposure: Option<f64>,
+    /// Tone mapping (overrides render.tone_mapping).
+    #[arg(long, value_enum)]
+    tone_mapping: Option<ToneArg>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or("expected WIDTHxHEIGHT, e.g. 512x512")?;
+    let w: u32 = w.trim().parse().map_err(|_| "width is not a whole number")?;
+    let h: u32 = h.trim().parse().map_err(|_| "height is not a whole number")?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err("width and height must be between 1 and 16384".into());
+    }
+    Ok((w, h))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Render(args) => render(args),
+        Command::Schema { output } => {
+            let schema = radiosity::scene::json_schema();
+            match output {
+                None => {
+                    println!("{schema}");
+                    ExitCode::SUCCESS
+                }
+                Some(p) => match radiosity::io::write_atomic(&p, |w| w.write_all(schema.as_bytes())) {
+                    Ok(()) => ExitCode::SUCCESS,
+                    Err(e) => {
+                        print_error(&e);
+                        ExitCode::FAILURE
+                    }
+                },
+            }
+        }
+    }
+}
+
+fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
+    if let Some(s) = a.solver {
+        scene.solver.method = match s {
+            SolverArg::Direct => SolverMethod::Direct,
+            SolverArg::Jacobi => SolverMethod::Jacobi,
+            SolverArg::GaussSeidel => SolverMethod::GaussSeidel,
+            SolverArg::Shooting => SolverMethod::Shooting,
+        };
+    }
+    if let Some(f) = a.form_factors {
+        scene.form_factors.method = match f {
+            FormFactorArg::Analytic => FormFactorMethod::Analytic,
+            FormFactorArg::Differential => FormFactorMethod::Differential,
+        };
+    }
+    if let Some(s) = a.element_size {
+        scene.element_size = Some(s);
+        for o in &mut scene.objects {
+            o.element_size = None;
+        }
+    }
+    if let Some(m) = a.mode {
+        scene.render.mode = match m {
+            ModeArg::Interpolate => RenderMode::Interpolate,
+            ModeArg::Gather => RenderMode::Gather,
+        };
+    }
+    if let Some(s) = a.spp {
+        scene.render.samples_per_pixel = s;
+    }
+    if let Some((w, h)) = a.resolution {
+        scene.camera.width = w;
+        scene.camera.height = h;
+    }
+    if let Some(e) = a.exposure {
+        scene.render.exposure = e;
+    }
+    if let Some(t) = a.tone_mapping {
+        scene.render.tone_mapping = match t {
+            ToneArg::Clamp => ToneMapping::Clamp,
+            ToneArg::Reinhard => ToneMapping::Reinhard,
+            ToneArg::Aces => ToneMapping::Aces,
+        };
+    }
+}
+
+fn check_args(a: &RenderArgs) -> Result<(), Error> {
+    let bad = |message: String, hint: &str| Err(Error::Invalid { message, hint: hint.into() });
+    if let Some(s) = a.element_size {
+        if !(s > 0.0 && s.is_finite()) {
+            return bad(format!("--element-size {s} is not a positive length"), "give a length in scene units, e.g. --element-size 30");
+        }
+    }
+    if a.spp == Some(0) {
+        return bad("--spp 0: an image needs at least one sample per pixel".into(), "use --spp 1 or more");
+    }
+    if a.threads == Some(0) {
+        return bad("--threads 0".into(), "use --threads 1 or more, or leave it out to use every core");
+    }
+    if let Some(e) = a.exposure {
+        if !e.is_finite() {
+            return bad("--exposure is not a finite number".into(), "give stops, e.g. --exposure 1");
+        }
+    }
+    radiosity::io::ImageFormat::from_path(&a.output)?;
+    if let Some(l) = &a.linear {
+        if radiosity::io::ImageFormat::from_path(l)? == radiosity::io::ImageFormat::Png {
+            return bad("--linear must name a .exr or .pfm file".into(), "PNG is tone-mapped; use --linear out.exr");
+        }
+    }
+    Ok(())
+}
+
+fn render(args: RenderArgs) -> ExitCode {
+    match run_render(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Error::Cancelled) => {
+            eprintln!("radiosity: cancelled; nothing was written");
+            ExitCode::from(130)
+        }
+        Err(e) => {
+            print_error(&e);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_render(args: &RenderArgs) -> Result<(), Error> {
+    check_args(args)?;
+    if let Some(t) = args.threads {
+        // a second initialisation cannot happen here: this is the only place that sets it
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
+    }
+    let started = std::time::Instant::now();
+    let mut scene = match &args.scene {
+        Some(p) => radiosity::scene::load(p)?,
+        None => radiosity::scene::cornell_box(),
+    };
+    apply_overrides(&mut scene, args);
+    let bars = Arc::new(Bars::new(args.quiet));
+    {
+        let b = bars.clone();
+        let _ = ctrlc::set_handler(move || b.cancel());
+    }
+    let mut solved = radiosity::pipeline::solve_scene(&scene, bars.as_ref())?;
+    let image = radiosity::pipeline::render_solved(&scene, &mut solved, bars.as_ref())?;
+    radiosity::io::write_image(&args.output, &image, scene.render.exposure, scene.render.tone_mapping)?;
+    if let Some(l) = &args.linear {
+        radiosity::io::write_image(l, &image, 0.0, ToneMapping::Clamp)?;
+    }
+    if !args.quiet {
+        report::summary(&scene, &solved, args, started.elapsed().as_secs_f64());
+    }
+    Ok(())
+}

@@ -1,0 +1,138 @@
+//! Terminal output: progress bars, the end-of-run summary, and errors with their source snippet.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use radiosity::pipeline::Solved;
+use radiosity::progress::Progress;
+use radiosity::scene::Scene;
+use radiosity::{Error, SceneError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+/// One progress bar per stage, drawn on standard error (hidden when it is not a terminal).
+pub struct Bars {
+    quiet: bool,
+    bar: Mutex<Option<ProgressBar>>,
+    cancelled: AtomicBool,
+}
+
+impl Bars {
+    pub fn new(quiet: bool) -> Bars {
+        Bars {
+            quiet,
+            bar: Mutex::new(None),
+            cancelled: AtomicBool::new(false),
+        }
+    }
+
+    pub fn cancel(&self) {
+        self.cancelled.store(true, Ordering::Relaxed);
+    }
+
+    fn current(&self) -> Option<ProgressBar> {
+        self.bar.lock().ok().and_then(|b| b.clone())
+    }
+}
+
+impl Progress for Bars {
+    fn start(&self, stage: &str, total: u64) {
+        if self.quiet {
+            return;
+        }
+        let bar = ProgressBar::new(total);
+        bar.set_style(
+            ProgressStyle::with_template("{prefix:>22} [{bar:32}] {percent:>3}% {elapsed_precise} eta {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(stage.to_string());
+        if let Ok(mut b) = self.bar.lock() {
+            *b = Some(bar);
+        }
+    }
+    fn advance(&self, n: u64) {
+        if let Some(b) = self.current() {
+            b.inc(n);
+        }
+    }
+    fn finish(&self) {
+        if let Ok(mut b) = self.bar.lock() {
+            if let Some(bar) = b.take() {
+                bar.finish_and_clear();
+            }
+        }
+    }
+    fn message(&self, text: &str) {
+        if !self.quiet {
+            eprintln!("{text}");
+        }
+    }
+    fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+}
+
+/// The end-of-run summary on standard error.
+pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) {
+    let ff = &s.form_factors.stats;
+    let t = &s.timings;
+    let sol = &s.solution;
+    let name = |m: radiosity::scene::SolverMethod| format!("{m:?}").to_lowercase();
+    eprintln!("  elements       {:>10}   ({} surfaces)", s.elements.len(), s.surfaces.surfaces.len());
+    eprintln!(
+        "  form factors   {:>9.3}s   {:?}, {} pairs, {} rays ({:.1} M rays/s)",
+        t.form_factors,
+        scene.form_factors.method,
+        ff.pairs,
+        ff.rays,
+        ff.rays as f64 / ff.seconds.max(1e-9) / 1e6
+    );
+    eprintln!(
+        "  solve          {:>9.3}s   {}, {} iterations, residual {:.2e}{}",
+        t.solve,
+        name(sol.method),
+        sol.iterations,
+        sol.history.last().map_or(0.0, |h| h.residual),
+        if sol.converged { "" } else { " (NOT converged: raise solver.max_iterations)" }
+    );
+    eprintln!(
+        "  render         {:>9.3}s   {}x{}, {} spp, {:?}",
+        t.render, scene.camera.width, scene.camera.height, scene.render.samples_per_pixel, scene.render.mode
+    );
+    eprintln!("  total          {:>9.3}s   wrote {}", total, args.output.display());
+}
+
+/// Prints an error: scene errors with their snippet (miette), others as text with the hint.
+pub fn print_error(e: &Error) {
+    match e {
+        Error::Scene(se) => print_scene_error(se),
+        other => eprintln!("error: {other}"),
+    }
+}
+
+fn print_scene_error(se: &SceneError) {
+    use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteDiagnostic, NamedSource};
+    let location = if se.line > 0 {
+        format!("{}:{}:{}", se.file, se.line, se.column)
+    } else {
+        se.file.clone()
+    };
+    eprintln!("error: {location}: {}", se.message);
+    if let (Some(text), Some(span)) = (&se.source_text, &se.span) {
+        let mut diag = MietteDiagnostic::new(se.message.clone());
+        if let Some(h) = &se.hint {
+            diag = diag.with_help(h.clone());
+        }
+        let len = span.end.saturating_sub(span.start).max(1);
+        diag = diag.with_label(LabeledSpan::at(span.start..span.start + len.min(text.len().saturating_sub(span.start)).max(0), "here"));
+        let report = miette::Report::new(diag).with_source_code(NamedSource::new(se.file.clone(), text.clone()));
+        let mut out = String::new();
+        let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor());
+        if handler.render_report(&mut out, report.as_ref()).is_ok() {
+            eprint!("{out}");
+            return;
+        }
+    }
+    if let Some(h) = &se.hint {
+        eprintln!("  hint: {h}");
+    }
+}

@@ -1,0 +1,515 @@
+//! Form factors between all pairs of elements, computed once for all colour bands.
+//!
+//! The default method (`analytic`) follows Baum, Rushmeier & Winget 1989: the unoccluded factor
+//! from the smaller element of a pair to the larger is the average of the exact point-to-polygon
+//! factor ([`analytic::point_to_polygon`]) over a midpoint grid on the smaller element (finer when
+//! the pair is close), times the visible fraction of rays between stratified points of the two
+//! elements, weighted by the kernel cos θi cos θj / r². Departures from the paper:
+//! - the result is stored as the symmetric coupling G_ij = A_i F_ij, so reciprocity holds exactly;
+//! - rays are cast only when some polygon can block the pair: each surface pair keeps a list of
+//!   candidate occluders (triangles not separated from the pair by an axis-aligned slab or a
+//!   polygon plane), filtered again per element pair; with no candidate the pair is unoccluded;
+//! - parts of elements buried inside closed objects (the floor under a block, the ceiling behind
+//!   the light) are found once by rays along the normal and left out: they neither receive nor
+//!   send light, so the visible part of a cut element is not darkened by the hidden part (no
+//!   light or shadow leaks at the feet of objects standing on a floor).
+//!
+//! The `differential` method is the seed's cos θi cos θj /(π r²) A_j between element centres,
+//! with one visibility ray, for comparison.
+
+pub mod analytic;
+
+use crate::error::{Error, Result};
+use crate::geometry::sampling::{grid_side, Rng};
+use crate::geometry::Bvh;
+use crate::mesh::{bilinear, Elements};
+use crate::modeling::Surfaces;
+use crate::progress::Progress;
+use crate::scene::{FormFactorMethod, FormFactorSettings};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Resolution of the burial mask of an element, per parameter direction.
+const MASK: usize = 6;
+
+/// Form factors of all element pairs.
+#[derive(Debug, Clone)]
+pub struct FormFactors {
+    /// Number of elements.
+    pub n: usize,
+    /// G_ij = A_i F_ij (symmetric), row-major n × n.
+    pub coupling: Vec<f32>,
+    /// Exposed area of each element (area × exposed fraction): the A of A_i F_ij.
+    pub area: Vec<f64>,
+    /// Exposed fraction of each element (0: buried inside an object).
+    pub exposed: Vec<f64>,
+    /// Work done.
+    pub stats: FormFactorStats,
+}
+
+/// What computing the form factors cost.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FormFactorStats {
+    /// Element pairs (i < j) that could exchange light and were evaluated.
+    pub pairs: u64,
+    /// Visibility rays cast (pair rays and burial rays).
+    pub rays: u64,
+    /// Wall time in seconds.
+    pub seconds: f64,
+}
+
+impl FormFactors {
+    /// F_ij: the fraction of light leaving element i that reaches element j.
+    #[inline]
+    pub fn f(&self, i: usize, j: usize) -> f64 {
+        if self.area[i] > 0.0 {
+            self.coupling[i * self.n + j] as f64 / self.area[i]
+        } else {
+            0.0
+        }
+    }
+
+    /// Σ_j F_ij.
+    pub fn row_sum(&self, i: usize) -> f64 {
+        if self.area[i] <= 0.0 {
+            return 0.0;
+        }
+        self.coupling[i * self.n..(i + 1) * self.n].iter().map(|&g| g as f64).sum::<f64>() / self.area[i]
+    }
+}
+
+/// Triangles of every geometric polygon (front sides), tagged with the polygon's geometry id.
+pub fn scene_triangles(surfaces: &Surfaces) -> (Vec<[DVec3; 3]>, Vec<u32>) {
+    let mut tris = Vec::new();
+    let mut tags = Vec::new();
+    for s in surfaces.surfaces.iter().filter(|s| !s.back) {
+        if let Some(t) = crate::geometry::polygon::triangulate(&s.polygon) {
+            for t in t {
+                tris.push([s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]);
+                tags.push(s.geometry);
+            }
+        }
+    }
+    (tris, tags)
+}
+
+/// Shared, read-only state of one form-factor computation.
+struct Context<'a> {
+    el: &'a Elements,
+    bvh: &'a Bvh,
+    tris: &'a [[DVec3; 3]],
+    tri_tag: &'a [u32],
+    quads: Vec<[DVec3; 4]>,
+    polys: Vec<Vec<DVec3>>,
+    diam: Vec<f64>,
+    exposed: Vec<f64>,
+    masks: Vec<Option<Box<[bool; MASK * MASK]>>>,
+    /// Candidate occluder triangles per geometry pair (a < b), when the scene is small enough.
+    candidates: Option<Vec<Vec<u32>>>,
+    geometry_count: usize,
+    eps: f64,
+    rays: u32,
+    seed: u64,
+}
+
+/// Computes the form factors of all pairs of elements.
+pub fn compute(
+    el: &Elements,
+    surfaces: &Surfaces,
+    settings: &FormFactorSettings,
+    memory_budget_mib: u64,
+    progress: &dyn Progress,
+) -> Result<FormFactors> {
+    let started = Instant::now();
+    let n = el.len();
+    let bytes = (n as u128) * (n as u128) * 4;
+    if bytes > memory_budget_mib as u128 * 1024 * 1024 {
+        return Err(Error::Invalid {
+            message: format!(
+                "{n} elements need a {:.0} MiB form-factor matrix, over the memory budget of {memory_budget_mib} MiB",
+                bytes as f64 / 1048576.0
+            ),
+            hint: "use a larger meshing.element_size, or raise solver.memory_budget_mib".into(),
+        });
+    }
+
+    // Step: visibility structure over all polygons
+    let (tris, tri_tag) = scene_triangles(surfaces);
+    let bvh = Bvh::build(&tris, &tri_tag);
+    let eps = 1e-7 * surfaces.diagonal.max(1e-300);
+    let rays_cast = AtomicU64::new(0);
+
+    // Step: element geometry and burial masks
+    let quads: Vec<[DVec3; 4]> = (0..n).map(|i| el.quad(i)).collect();
+    let polys: Vec<Vec<DVec3>> = (0..n).map(|i| el.polygon(i)).collect();
+    let diam: Vec<f64> = quads
+        .iter()
+        .map(|q| {
+            let mut d: f64 = 0.0;
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    d = d.max((q[a] - q[b]).length());
+                }
+            }
+            d
+        })
+        .collect();
+    progress.start("burial test", n as u64);
+    let burial: Vec<(f64, Option<Box<[bool; MASK * MASK]>>)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let r = burial_mask(&bvh, &surfaces.two_sided, &quads[i], el.normal[i], el.geometry[i], eps);
+            rays_cast.fetch_add((MASK * MASK * 3) as u64, Ordering::Relaxed);
+            progress.advance(1);
+            r
+        })
+        .collect();
+    progress.finish();
+    let (exposed, masks): (Vec<f64>, Vec<_>) = burial.into_iter().unzip();
+
+    // Step: candidate occluders per pair of polygons (small scenes)
+    let gcount = surfaces.geometry_count as usize;
+    let candidates = if gcount <= 256 && settings.method == FormFactorMethod::Analytic {
+        Some(geometry_pair_candidates(surfaces, &tris, &tri_tag, eps))
+    } else {
+        None
+    };
+
+    let ctx = Context {
+        el,
+        bvh: &bvh,
+        tris: &tris,
+        tri_tag: &tri_tag,
+        quads,
+        polys,
+        diam,
+        exposed,
+        masks,
+        candidates,
+        geometry_count: gcount,
+        eps,
+        rays: grid_side(settings.visibility_rays).pow(2),
+        seed: settings.seed,
+    };
+
+    // Step: upper triangle of the coupling matrix, one row per task
+    let mut coupling = vec![0f32; n * n];
+    let pairs = AtomicU64::new(0);
+    progress.start("form factors", (n as u64) * (n as u64).saturating_sub(1) / 2);
+    coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each(|(i, row)| {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        let mut local_pairs = 0u64;
+        let mut local_rays = 0u64;
+        for j in i + 1..n {
+            let (g, evaluated, rays) = match settings.method {
+                FormFactorMethod::Analytic => ctx.analytic_pair(i, j),
+                FormFactorMethod::Differential => ctx.differential_pair(i, j),
+            };
+            row[j] = g as f32;
+            local_pairs += evaluated as u64;
+            local_rays += rays as u64;
+        }
+        pairs.fetch_add(local_pairs, Ordering::Relaxed);
+        rays_cast.fetch_add(local_rays, Ordering::Relaxed);
+        progress.advance((n - 1 - i) as u64);
+        Ok(())
+    })?;
+    progress.finish();
+
+    // Step: mirror into the lower triangle
+    for i in 0..n {
+        for j in i + 1..n {
+            coupling[j * n + i] = coupling[i * n + j];
+        }
+    }
+    let area: Vec<f64> = (0..n).map(|i| el.area[i] * ctx.exposed[i]).collect();
+    Ok(FormFactors {
+        n,
+        coupling,
+        area,
+        exposed: ctx.exposed,
+        stats: FormFactorStats {
+            pairs: pairs.into_inner(),
+            rays: rays_cast.into_inner(),
+            seconds: started.elapsed().as_secs_f64(),
+        },
+    })
+}
+
+/// Which of a MASK × MASK grid of points of an element are buried inside a closed object: the
+/// majority of three rays (the normal and two tilted by 60°) first meet the back of a one-sided
+/// polygon. Returns the exposed fraction and the mask (None when nothing is buried).
+fn burial_mask(
+    bvh: &Bvh,
+    two_sided: &[bool],
+    quad: &[DVec3; 4],
+    n: DVec3,
+    own: u32,
+    eps: f64,
+) -> (f64, Option<Box<[bool; MASK * MASK]>>) {
+    let (u, _) = crate::geometry::polygon::plane_basis(n);
+    let dirs = [n, n * 0.5 + u * 0.866_025_403_784_438_6, n * 0.5 - u * 0.866_025_403_784_438_6];
+    let mut mask = [false; MASK * MASK];
+    let mut any = false;
+    let mut total = 0.0;
+    let mut open = 0.0;
+    for a in 0..MASK {
+        for b in 0..MASK {
+            let (x, jac) = bilinear(quad, (a as f64 + 0.5) / MASK as f64, (b as f64 + 0.5) / MASK as f64);
+            let mut votes = 0;
+            for d in dirs {
+                if let Some(h) = bvh.closest_hit(x, d, eps, f64::INFINITY, &[own]) {
+                    let tag = bvh.tag(h.prim) as usize;
+                    if !h.front && !two_sided.get(tag).copied().unwrap_or(false) {
+                        votes += 1;
+                    }
+                }
+            }
+            total += jac;
+            if votes >= 2 {
+                mask[a * MASK + b] = true;
+                any = true;
+            } else {
+                open += jac;
+            }
+        }
+    }
+    let frac = if total > 0.0 { open / total } else { 1.0 };
+    (frac, if any { Some(Box::new(mask)) } else { None })
+}
+
+#[inline]
+fn buried(mask: &Option<Box<[bool; MASK * MASK]>>, s: f64, t: f64) -> bool {
+    match mask {
+        None => false,
+        Some(m) => {
+            let a = ((s * MASK as f64) as usize).min(MASK - 1);
+            let b = ((t * MASK as f64) as usize).min(MASK - 1);
+            m[a * MASK + b]
+        }
+    }
+}
+
+/// For every pair of polygons, the triangles that may block a ray between them.
+fn geometry_pair_candidates(surfaces: &Surfaces, tris: &[[DVec3; 3]], tri_tag: &[u32], eps: f64) -> Vec<Vec<u32>> {
+    let g = surfaces.geometry_count as usize;
+    let mut poly_of: Vec<Option<(&[DVec3], DVec3)>> = vec![None; g];
+    for s in surfaces.surfaces.iter().filter(|s| !s.back) {
+        poly_of[s.geometry as usize] = Some((&s.polygon, s.normal));
+    }
+    (0..g * g)
+        .into_par_iter()
+        .map(|k| {
+            let (a, b) = (k / g, k % g);
+            if a >= b {
+                return Vec::new();
+            }
+            let (Some((pa, na)), Some((pb, nb))) = (poly_of[a], poly_of[b]) else {
+                return Vec::new();
+            };
+            (0..tris.len() as u32)
+                .filter(|&t| {
+                    let tag = tri_tag[t as usize] as usize;
+                    tag != a && tag != b && may_block(&tris[t as usize], pa, na, pb, nb, eps)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Conservative test: may triangle `t` meet the convex hull of polygons `a` and `b`?
+fn may_block(t: &[DVec3; 3], a: &[DVec3], na: DVec3, b: &[DVec3], nb: DVec3, eps: f64) -> bool {
+    // Step: axis-aligned slabs
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for p in a.iter().chain(b.iter()) {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let tlo = t[0].min(t[1]).min(t[2]);
+    let thi = t[0].max(t[1]).max(t[2]);
+    if tlo.x >= hi.x - eps || tlo.y >= hi.y - eps || tlo.z >= hi.z - eps || thi.x <= lo.x + eps || thi.y <= lo.y + eps || thi.z <= lo.z + eps {
+        return false;
+    }
+    // Step: the planes of the two polygons (when the other lies in front)
+    let side = |pts: &[DVec3], o: DVec3, n: DVec3| -> (bool, bool) {
+        let mut front = true;
+        let mut back = true;
+        for p in pts {
+            let d = (*p - o).dot(n);
+            front &= d >= -eps;
+            back &= d <= eps;
+        }
+        (front, back)
+    };
+    if side(b, a[0], na).0 && side(t, a[0], na).1 {
+        return false;
+    }
+    if side(a, b[0], nb).0 && side(t, b[0], nb).1 {
+        return false;
+    }
+    // Step: the triangle's own plane
+    let tn = (t[1] - t[0]).cross(t[2] - t[0]);
+    let len = tn.length();
+    if len > 0.0 {
+        let tn = tn / len;
+        let (f1, b1) = side(a, t[0], tn);
+        let (f2, b2) = side(b, t[0], tn);
+        if (f1 && f2) || (b1 && b2) {
+            return false;
+        }
+    }
+    true
+}
+
+/// Möller–Trumbore segment test for the candidate lists (t in (t0, t1), any side).
+#[inline]
+fn segment_hits(tri: &[DVec3; 3], o: DVec3, d: DVec3, t0: f64, t1: f64) -> bool {
+    let e1 = tri[1] - tri[0];
+    let e2 = tri[2] - tri[0];
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = o - tri[0];
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = e2.dot(q) * inv;
+    t > t0 && t < t1
+}
+
+impl Context<'_> {
+    /// Whether some vertex of `poly` lies strictly in front of the plane through `o` with normal `n`.
+    fn any_in_front(&self, poly: &[DVec3], o: DVec3, n: DVec3) -> bool {
+        poly.iter().any(|p| (*p - o).dot(n) > self.eps)
+    }
+
+    /// Candidate occluders of the element pair (i, j): `None` means "use the BVH".
+    fn pair_candidates(&self, i: usize, j: usize, out: &mut Vec<u32>) -> bool {
+        let Some(lists) = &self.candidates else {
+            return false;
+        };
+        let (ga, gb) = {
+            let a = self.el.geometry[i] as usize;
+            let b = self.el.geometry[j] as usize;
+            (a.min(b), a.max(b))
+        };
+        out.clear();
+        for &t in &lists[ga * self.geometry_count + gb] {
+            if may_block(&self.tris[t as usize], &self.polys[i], self.el.normal[i], &self.polys[j], self.el.normal[j], self.eps) {
+                out.push(t);
+            }
+        }
+        true
+    }
+
+    fn analytic_pair(&self, i: usize, j: usize) -> (f64, bool, u32) {
+        let el = self.el;
+        // Step: cull pairs that cannot exchange light
+        if el.geometry[i] == el.geometry[j] || self.exposed[i] <= 0.0 || self.exposed[j] <= 0.0 {
+            return (0.0, false, 0);
+        }
+        let (ci, ni, cj, nj) = (el.centroid[i], el.normal[i], el.centroid[j], el.normal[j]);
+        if !self.any_in_front(&self.polys[j], ci, ni) || !self.any_in_front(&self.polys[i], cj, nj) {
+            return (0.0, false, 0);
+        }
+        // Step: unoccluded factor from the smaller element, midpoint rule refined for close pairs
+        let (r, s) = if el.area[i] <= el.area[j] { (i, j) } else { (j, i) };
+        let dist = (el.centroid[r] - el.centroid[s]).length().max(1e-300);
+        let m = ((3.0 * self.diam[r] / dist).ceil() as usize).clamp(1, 12);
+        let (qr, nr, ns) = (&self.quads[r], el.normal[r], el.normal[s]);
+        let mut fsum = 0.0;
+        let mut wsum = 0.0;
+        for a in 0..m {
+            for b in 0..m {
+                let (st, tt) = ((a as f64 + 0.5) / m as f64, (b as f64 + 0.5) / m as f64);
+                let (x, jac) = bilinear(qr, st, tt);
+                wsum += jac;
+                if !buried(&self.masks[r], st, tt) {
+                    fsum += jac * analytic::point_to_polygon(x, nr, &self.polys[s], ns);
+                }
+            }
+        }
+        if wsum <= 0.0 || fsum <= 0.0 {
+            return (0.0, true, 0);
+        }
+        let unoccluded = el.area[r] * fsum / wsum;
+
+        // Step: visible fraction, kernel-weighted, over stratified point pairs
+        let mut cands = Vec::new();
+        let use_list = self.pair_candidates(i, j, &mut cands);
+        if use_list && cands.is_empty() {
+            return (unoccluded, true, 0);
+        }
+        let g = (self.rays as f64).sqrt() as usize;
+        let mut rng = Rng::keyed(&[self.seed, i as u64, j as u64]);
+        let mut perm: Vec<usize> = (0..g * g).collect();
+        rng.shuffle(&mut perm);
+        let qs = &self.quads[s];
+        let (mut wv, mut wt) = (0.0, 0.0);
+        let mut cast = 0u32;
+        let ignore = [el.geometry[r], el.geometry[s]];
+        for (k, &pk) in perm.iter().enumerate() {
+            let (sr, tr) = (((k % g) as f64 + rng.next_f64()) / g as f64, ((k / g) as f64 + rng.next_f64()) / g as f64);
+            if buried(&self.masks[r], sr, tr) {
+                continue;
+            }
+            let (ss, ts) = (((pk % g) as f64 + rng.next_f64()) / g as f64, ((pk / g) as f64 + rng.next_f64()) / g as f64);
+            let (xr, jr) = bilinear(qr, sr, tr);
+            let (xs, js) = bilinear(qs, ss, ts);
+            let d = xs - xr;
+            let r2 = d.length_squared();
+            let kernel = (nr.dot(d)).max(0.0) * (-ns.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
+            let w = jr * js * kernel;
+            if w <= 0.0 {
+                continue;
+            }
+            cast += 1;
+            let blocked = if use_list {
+                cands.iter().any(|&t| segment_hits(&self.tris[t as usize], xr, d, 1e-9, 1.0 - 1e-9))
+            } else {
+                self.bvh.occluded(xr, d, 1e-9, 1.0 - 1e-9, &ignore)
+            };
+            wt += w;
+            if !blocked {
+                wv += w;
+            }
+        }
+        let _ = self.tri_tag;
+        let vis = if wt > 0.0 { wv / wt } else { 1.0 };
+        (unoccluded * vis, true, cast)
+    }
+
+    fn differential_pair(&self, i: usize, j: usize) -> (f64, bool, u32) {
+        let el = self.el;
+        if el.geometry[i] == el.geometry[j] || self.exposed[i] <= 0.0 || self.exposed[j] <= 0.0 {
+            return (0.0, false, 0);
+        }
+        let (ci, cj) = (el.centroid[i], el.centroid[j]);
+        let k = analytic::differential(ci, el.normal[i], cj, el.normal[j]);
+        if k <= 0.0 {
+            return (0.0, false, 0);
+        }
+        let ai = el.area[i] * self.exposed[i];
+        let aj = el.area[j] * self.exposed[j];
+        let blocked = self.bvh.occluded(ci, cj - ci, 1e-9, 1.0 - 1e-9, &[el.geometry[i], el.geometry[j]]);
+        if blocked {
+            return (0.0, true, 1);
+        }
+        // capped so that no single factor exceeds 1 (the formula diverges for close pairs)
+        ((k * ai * aj).min(ai.min(aj)), true, 1)
+    }
+}

@@ -1,0 +1,7 @@
+//! Geometry: polygons, rays and the bounding-volume hierarchy used for every visibility query.
+
+pub mod bvh;
+pub mod polygon;
+pub mod sampling;
+
+pub use bvh::{Bvh, Hit};

@@ -1,0 +1,26 @@
+//! # radiosity
+//!
+//! A validated radiosity engine. Data flows one way:
+//!
+//! ```text
+//! scene::load → Scene → modeling::build → Surfaces → mesh::discretize → Elements
+//!   → formfactor::compute (visibility by geometry::Bvh) → FormFactors
+//!   → solve::solve → Solution → render::render → Image → io::write_image
+//! ```
+//!
+//! The library has no terminal, CLI, Python or HTTP code; it reports progress through the
+//! [`progress::Progress`] trait and can be cancelled through it.
+
+pub mod error;
+pub mod formfactor;
+pub mod geometry;
+pub mod io;
+pub mod mesh;
+pub mod modeling;
+pub mod pipeline;
+pub mod progress;
+pub mod render;
+pub mod scene;
+pub mod solve;
+
+pub use error::{Error, Result, SceneError};

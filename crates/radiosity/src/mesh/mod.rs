@@ -1,0 +1,299 @@
+//! Meshing: cuts every surface into elements no larger than its target size.
+//!
+//! Convex quadrilaterals become a bilinear grid of convex quads; every other polygon is
+//! triangulated (ear clipping) and each triangle is cut into a regular lattice of k² triangles,
+//! with one k for the whole polygon so that neighbouring triangles share their edge vertices.
+//! Elements of one surface share vertices, so the display has no cracks. Each element is stored
+//! as four corners (a triangle repeats its last corner), which gives every element the same
+//! bilinear parameterisation P(s, t) over the unit square (for a triangle: Duffy's collapsed
+//! square).
+
+use crate::error::{Error, Result};
+use crate::geometry::polygon::{is_convex, polygon_area, triangulate};
+use crate::modeling::Surfaces;
+use crate::scene::Scene;
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// Elements in structure-of-arrays form.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Elements {
+    /// Number of colour bands.
+    pub bands: usize,
+    /// Shared vertex positions (shared within a surface only).
+    pub vertices: Vec<DVec3>,
+    /// Four corner indices per element, counter-clockwise seen from the front; a triangle
+    /// repeats its third corner.
+    pub corners: Vec<[u32; 4]>,
+    /// Area of each element.
+    pub area: Vec<f64>,
+    /// Unit normal of each element (the normal of its surface).
+    pub normal: Vec<DVec3>,
+    /// Area centroid of each element.
+    pub centroid: Vec<DVec3>,
+    /// Surface (index into [`Surfaces::surfaces`]) of each element.
+    pub surface: Vec<u32>,
+    /// Geometric polygon id of each element (for visibility self-hit exclusion).
+    pub geometry: Vec<u32>,
+    /// ρ per element and band, element-major (`i * bands + b`).
+    pub reflectance: Vec<f64>,
+    /// E per element and band, element-major.
+    pub emission: Vec<f64>,
+    /// First element of each surface, and one past the last (length surfaces + 1).
+    pub surface_start: Vec<u32>,
+}
+
+impl Elements {
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.area.len()
+    }
+
+    /// Whether there are no elements.
+    pub fn is_empty(&self) -> bool {
+        self.area.is_empty()
+    }
+
+    /// Whether element `i` is a triangle (its last two corners coincide).
+    pub fn is_triangle(&self, i: usize) -> bool {
+        self.corners[i][2] == self.corners[i][3]
+    }
+
+    /// Corner positions of element `i` (a triangle repeats its third corner).
+    pub fn quad(&self, i: usize) -> [DVec3; 4] {
+        let c = self.corners[i];
+        [
+            self.vertices[c[0] as usize],
+            self.vertices[c[1] as usize],
+            self.vertices[c[2] as usize],
+            self.vertices[c[3] as usize],
+        ]
+    }
+
+    /// The element's polygon (3 or 4 distinct corners).
+    pub fn polygon(&self, i: usize) -> Vec<DVec3> {
+        let q = self.quad(i);
+        if self.is_triangle(i) {
+            q[..3].to_vec()
+        } else {
+            q.to_vec()
+        }
+    }
+
+    /// Largest edge length of element `i`.
+    pub fn size(&self, i: usize) -> f64 {
+        let p = self.polygon(i);
+        (0..p.len()).map(|k| (p[(k + 1) % p.len()] - p[k]).length()).fold(0.0, f64::max)
+    }
+}
+
+/// Point and Jacobian of the bilinear map of a quad at (s, t) ∈ [0, 1]².
+#[inline]
+pub fn bilinear(q: &[DVec3; 4], s: f64, t: f64) -> (DVec3, f64) {
+    let p = q[0] * ((1.0 - s) * (1.0 - t)) + q[1] * (s * (1.0 - t)) + q[2] * (s * t) + q[3] * ((1.0 - s) * t);
+    let ds = (q[1] - q[0]) * (1.0 - t) + (q[2] - q[3]) * t;
+    let dt = (q[3] - q[0]) * (1.0 - s) + (q[2] - q[1]) * s;
+    (p, ds.cross(dt).length())
+}
+
+/// Cuts every surface into elements no larger than its element size.
+pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
+    let bands = scene.bands;
+    let mut el = Elements {
+        bands,
+        ..Default::default()
+    };
+    el.surface_start.push(0);
+    for (si, surf) in surfaces.surfaces.iter().enumerate() {
+        // Step: choose the pattern and lay vertices and cells on the surface
+        let size = surf.element_size;
+        if !(size > 0.0 && size.is_finite()) {
+            return Err(Error::Object {
+                object: scene.objects[surf.object].name.clone(),
+                message: format!("element size {size} is not a positive number"),
+                hint: "set meshing.element_size or the object's element_size to a positive length".into(),
+            });
+        }
+        let base = el.vertices.len() as u32;
+        let (verts, cells) = if surf.polygon.len() == 4 && is_convex(&surf.polygon) {
+            grid_quad(&surf.polygon, size)
+        } else {
+            let Some(tris) = triangulate(&surf.polygon) else {
+                return Err(Error::Object {
+                    object: scene.objects[surf.object].name.clone(),
+                    message: "a polygon could not be triangulated (it may intersect itself)".into(),
+                    hint: "make sure the polygon's edges do not cross".into(),
+                });
+            };
+            lattice_triangles(&surf.polygon, &tris, size)
+        };
+        let count = cells.len() as u64 * (verts.len() as u64 + 1);
+        if count > u32::MAX as u64 {
+            return Err(Error::Object {
+                object: scene.objects[surf.object].name.clone(),
+                message: "too many elements".into(),
+                hint: "use a larger element_size".into(),
+            });
+        }
+        el.vertices.extend(verts);
+        // Step: per-element attributes
+        let mat = &scene.materials[surf.material];
+        for c in cells {
+            let c = [c[0] + base, c[1] + base, c[2] + base, c[3] + base];
+            el.corners.push(c);
+            let i = el.corners.len() - 1;
+            let poly = el.polygon(i);
+            let area = polygon_area(&poly);
+            el.area.push(area);
+            el.normal.push(crate::geometry::polygon::unit_normal(&poly).unwrap_or(surf.normal));
+            el.centroid.push(crate::geometry::polygon::area_centroid(&poly));
+            el.surface.push(si as u32);
+            el.geometry.push(surf.geometry);
+            el.reflectance.extend_from_slice(&mat.reflectance);
+            el.emission.extend_from_slice(&mat.emission);
+        }
+        el.surface_start.push(el.corners.len() as u32);
+    }
+    Ok(el)
+}
+
+/// Bilinear grid over a convex quad: cells no longer than `size` along either direction.
+fn grid_quad(q: &[DVec3], size: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
+    let nu = (((q[1] - q[0]).length().max((q[2] - q[3]).length())) / size).ceil().max(1.0) as usize;
+    let nv = (((q[3] - q[0]).length().max((q[2] - q[1]).length())) / size).ceil().max(1.0) as usize;
+    let quad = [q[0], q[1], q[2], q[3]];
+    let mut verts = Vec::with_capacity((nu + 1) * (nv + 1));
+    for j in 0..=nv {
+        for i in 0..=nu {
+            verts.push(bilinear(&quad, i as f64 / nu as f64, j as f64 / nv as f64).0);
+        }
+    }
+    let id = |i: usize, j: usize| (j * (nu + 1) + i) as u32;
+    let mut cells = Vec::with_capacity(nu * nv);
+    for j in 0..nv {
+        for i in 0..nu {
+            cells.push([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    (verts, cells)
+}
+
+/// Regular k-lattice in every triangle of a triangulation, vertices shared along shared edges.
+fn lattice_triangles(poly: &[DVec3], tris: &[[usize; 3]], size: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
+    let longest = tris
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (poly[t[(k + 1) % 3]] - poly[t[k]]).length()))
+        .fold(0.0, f64::max);
+    let k = (longest / size).ceil().max(1.0) as u32;
+    let mut verts = Vec::new();
+    let mut ids: HashMap<Vec<(u32, u32)>, u32> = HashMap::new();
+    let mut cells = Vec::new();
+    for t in tris {
+        // Step: one id per lattice point, keyed by its integer barycentric weights on polygon vertices
+        let mut point = |i: u32, j: u32| -> u32 {
+            let w = [(t[0] as u32, k - i - j), (t[1] as u32, i), (t[2] as u32, j)];
+            let mut key: Vec<(u32, u32)> = w.iter().copied().filter(|x| x.1 > 0).collect();
+            key.sort_unstable();
+            *ids.entry(key).or_insert_with(|| {
+                let p = poly[t[0]] * ((k - i - j) as f64 / k as f64) + poly[t[1]] * (i as f64 / k as f64) + poly[t[2]] * (j as f64 / k as f64);
+                verts.push(p);
+                verts.len() as u32 - 1
+            })
+        };
+        for j in 0..k {
+            for i in 0..k - j {
+                let a = point(i, j);
+                let b = point(i + 1, j);
+                let c = point(i, j + 1);
+                cells.push([a, b, c, c]);
+                if i + j + 1 < k {
+                    let d = point(i + 1, j + 1);
+                    cells.push([b, d, c, c]);
+                }
+            }
+        }
+    }
+    (verts, cells)
+}
+
+/// Area-weighted average of element values at each vertex, per band: the display values.
+/// `weight` gives each element's weight factor (its exposed fraction); elements of weight 0
+/// count only where no other element touches the vertex.
+pub fn vertex_values(el: &Elements, values: &[f64], weight: &[f64]) -> Vec<f64> {
+    let bands = el.bands;
+    let nv = el.vertices.len();
+    let mut sum = vec![0.0; nv * bands];
+    let mut wsum = vec![0.0; nv];
+    let mut fallback = vec![0.0; nv * bands];
+    let mut fcount = vec![0.0; nv];
+    for i in 0..el.len() {
+        let c = el.corners[i];
+        let n = if el.is_triangle(i) { 3 } else { 4 };
+        let w = el.area[i] * weight[i];
+        for &v in &c[..n] {
+            let v = v as usize;
+            wsum[v] += w;
+            fcount[v] += 1.0;
+            for b in 0..bands {
+                sum[v * bands + b] += w * values[i * bands + b];
+                fallback[v * bands + b] += values[i * bands + b];
+            }
+        }
+    }
+    for v in 0..nv {
+        for b in 0..bands {
+            sum[v * bands + b] = if wsum[v] > 0.0 {
+                sum[v * bands + b] / wsum[v]
+            } else if fcount[v] > 0.0 {
+                fallback[v * bands + b] / fcount[v]
+            } else {
+                0.0
+            };
+        }
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_sizes_and_sharing() {
+        let q = [DVec3::ZERO, DVec3::new(10.0, 0.0, 0.0), DVec3::new(10.0, 5.0, 0.0), DVec3::new(0.0, 5.0, 0.0)];
+        let (v, c) = grid_quad(&q, 2.0);
+        assert_eq!(c.len(), 5 * 3);
+        assert_eq!(v.len(), 6 * 4);
+    }
+
+    #[test]
+    fn lattice_shares_edges() {
+        let poly = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(2.0, 1.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(1.0, 2.0, 0.0),
+            DVec3::new(0.0, 2.0, 0.0),
+        ];
+        let tris = triangulate(&poly).unwrap();
+        let (v, c) = lattice_triangles(&poly, &tris, 0.5);
+        let total: f64 = c.iter().map(|c| polygon_area(&[v[c[0] as usize], v[c[1] as usize], v[c[2] as usize]])).sum();
+        assert!((total - 3.0).abs() < 1e-9);
+        // every interior edge is used by exactly two cells: count edge uses
+        let mut uses: HashMap<(u32, u32), i32> = HashMap::new();
+        for t in &c {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        assert!(uses.values().all(|&u| u == 1 || u == 2));
+        // no duplicate positions
+        for i in 0..v.len() {
+            for j in i + 1..v.len() {
+                assert!((v[i] - v[j]).length() > 1e-9);
+            }
+        }
+    }
+}

@@ -1,0 +1,81 @@
+//! The whole pipeline in one call, for front ends: scene → surfaces → elements → form factors →
+//! solution → image, with the time of each stage.
+
+use crate::error::Result;
+use crate::formfactor::{self, FormFactors};
+use crate::mesh::{self, Elements};
+use crate::modeling::{self, Surfaces};
+use crate::progress::Progress;
+use crate::render::{self, Image, RenderInput};
+use crate::scene::Scene;
+use crate::solve::{self, Solution};
+use std::time::Instant;
+
+/// Seconds spent in each stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    pub modeling: f64,
+    pub meshing: f64,
+    pub form_factors: f64,
+    pub solve: f64,
+    pub render: f64,
+}
+
+/// Everything a solved scene has.
+#[derive(Debug, Clone)]
+pub struct Solved {
+    pub surfaces: Surfaces,
+    pub elements: Elements,
+    pub form_factors: FormFactors,
+    pub solution: Solution,
+    pub timings: Timings,
+}
+
+/// Builds, meshes, computes form factors and solves.
+pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
+    let mut timings = Timings::default();
+    let t = Instant::now();
+    let surfaces = modeling::build(scene)?;
+    timings.modeling = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let elements = mesh::discretize(scene, &surfaces)?;
+    timings.meshing = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let form_factors = formfactor::compute(&elements, &surfaces, &scene.form_factors, scene.solver.memory_budget_mib, progress)?;
+    timings.form_factors = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let solution = solve::solve(&elements, &form_factors, &scene.solver, progress)?;
+    timings.solve = t.elapsed().as_secs_f64();
+    Ok(Solved {
+        surfaces,
+        elements,
+        form_factors,
+        solution,
+        timings,
+    })
+}
+
+/// Renders a solved scene with the scene's camera and render settings.
+pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress) -> Result<Image> {
+    let t = Instant::now();
+    let display = solved.solution.display_radiosity(&solved.elements);
+    let surface_emission = solved
+        .surfaces
+        .surfaces
+        .iter()
+        .map(|s| scene.materials[s.material].emission.clone())
+        .collect();
+    let input = RenderInput {
+        camera: &scene.camera,
+        settings: &scene.render,
+        elements: &solved.elements,
+        surfaces: &solved.surfaces,
+        radiosity: &display,
+        exposed: &solved.form_factors.exposed,
+        surface_emission,
+        seed: scene.form_factors.seed,
+    };
+    let image = render::render(&input, progress)?;
+    solved.timings.render = t.elapsed().as_secs_f64();
+    Ok(image)
+}

@@ -1,0 +1,452 @@
+//! Rendering a solution: camera rays, radiosity lookup, tone mapping.
+//!
+//! Two modes:
+//! - `interpolate`: the hit's radiosity, interpolated bilinearly (quads) or barycentrically
+//!   (triangles) from the element's vertex values; displayed radiance is B/π.
+//! - `gather`: a final gather per camera sample (e.g. Lischinski, Tampieri & Greenberg 1993's
+//!   "one-pass" reconstruction): direct light from every emitting surface by the analytic
+//!   point-to-polygon factor times the visible fraction of shadow rays (exact shadows that do not
+//!   depend on the mesh), plus one cosine-weighted bounce that looks up the solved reflected
+//!   radiosity B − E where the rays land.
+
+use crate::error::{Error, Result};
+use crate::formfactor::analytic::point_to_polygon;
+use crate::geometry::polygon::{plane_basis, polygon_area, triangulate};
+use crate::geometry::sampling::{sample_cosine_hemisphere, Rng};
+use crate::geometry::Bvh;
+use crate::mesh::{vertex_values, Elements};
+use crate::modeling::Surfaces;
+use crate::progress::Progress;
+use crate::scene::{Camera, RenderMode, RenderSettings, ToneMapping};
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+
+/// A linear RGB image of radiance (row-major, top row first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// Three floats per pixel.
+    pub rgb: Vec<f32>,
+}
+
+impl Image {
+    /// Linear value of pixel (x, y), channel c.
+    pub fn get(&self, x: u32, y: u32, c: usize) -> f32 {
+        self.rgb[(y as usize * self.width as usize + x as usize) * 3 + c]
+    }
+
+    /// 8-bit sRGB after exposure (stops) and tone mapping.
+    pub fn to_srgb8(&self, exposure: f64, tone: ToneMapping) -> Vec<u8> {
+        let scale = 2f64.powf(exposure) as f32;
+        self.rgb
+            .iter()
+            .map(|&v| {
+                let x = (v * scale).max(0.0);
+                let y = match tone {
+                    ToneMapping::Clamp => x.min(1.0),
+                    ToneMapping::Reinhard => x / (1.0 + x),
+                    ToneMapping::Aces => ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0),
+                };
+                (srgb_encode(y) * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
+            })
+            .collect()
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1).
+#[inline]
+pub fn srgb_encode(x: f32) -> f32 {
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Camera frame: ray through normalised image coordinates.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraRays {
+    eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    tan_half: f64,
+    aspect: f64,
+    width: u32,
+    height: u32,
+}
+
+impl CameraRays {
+    /// Sets up the frame; fails when the camera looks along its up vector.
+    pub fn new(c: &Camera) -> Result<CameraRays> {
+        let forward = (c.look_at - c.eye).normalize_or_zero();
+        let right = forward.cross(c.up).normalize_or_zero();
+        if forward == DVec3::ZERO || right == DVec3::ZERO || c.width == 0 || c.height == 0 {
+            return Err(Error::Invalid {
+                message: "the camera has no valid frame (zero view direction, up along it, or zero resolution)".into(),
+                hint: "choose camera.up not parallel to look_at − eye and a non-zero resolution".into(),
+            });
+        }
+        Ok(CameraRays {
+            eye: c.eye,
+            forward,
+            right,
+            up: right.cross(forward),
+            tan_half: (c.fov_y_deg.to_radians() / 2.0).tan(),
+            aspect: c.width as f64 / c.height as f64,
+            width: c.width,
+            height: c.height,
+        })
+    }
+
+    /// Origin and unit direction through pixel coordinates (px, py), (0,0) the top-left corner.
+    pub fn ray(&self, px: f64, py: f64) -> (DVec3, DVec3) {
+        let x = (2.0 * px / self.width as f64 - 1.0) * self.tan_half * self.aspect;
+        let y = (1.0 - 2.0 * py / self.height as f64) * self.tan_half;
+        (self.eye, (self.forward + self.right * x + self.up * y).normalize())
+    }
+}
+
+/// Everything a camera sample needs to look up radiosity.
+pub struct Lookup<'a> {
+    el: &'a Elements,
+    bvh: Bvh,
+    prim_element: Vec<u32>,
+    /// Display values per vertex and band.
+    vertex: Vec<f64>,
+    /// Reflected part (B − E) per vertex and band, for the gather bounce.
+    vertex_reflected: Vec<f64>,
+    two_sided_surface: Vec<bool>,
+    diag: f64,
+}
+
+impl<'a> Lookup<'a> {
+    /// Builds the element-level BVH and the vertex values of `display` (per element and band).
+    pub fn new(el: &'a Elements, surfaces: &Surfaces, display: &[f64], exposed: &[f64]) -> Lookup<'a> {
+        let mut tris = Vec::with_capacity(el.len() * 2);
+        let mut tags = Vec::with_capacity(el.len() * 2);
+        let mut prim_element = Vec::with_capacity(el.len() * 2);
+        for i in 0..el.len() {
+            let q = el.quad(i);
+            tris.push([q[0], q[1], q[2]]);
+            tags.push(el.surface[i]);
+            prim_element.push(i as u32);
+            if !el.is_triangle(i) {
+                tris.push([q[0], q[2], q[3]]);
+                tags.push(el.surface[i]);
+                prim_element.push(i as u32);
+            }
+        }
+        let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| (b - e).max(0.0)).collect();
+        Lookup {
+            el,
+            bvh: Bvh::build(&tris, &tags),
+            prim_element,
+            vertex: vertex_values(el, display, exposed),
+            vertex_reflected: vertex_values(el, &reflected, exposed),
+            two_sided_surface: surfaces.surfaces.iter().map(|s| surfaces.two_sided[s.geometry as usize]).collect(),
+            diag: surfaces.diagonal,
+        }
+    }
+
+    /// Closest front-facing element hit: (element, point, interpolation weights per corner).
+    fn hit(&self, o: DVec3, d: DVec3, ignore: &[u32]) -> Option<(usize, DVec3, [f64; 4])> {
+        let eps = 1e-7 * self.diag.max(1e-300);
+        let mut h = self.bvh.closest_hit(o, d, eps, f64::INFINITY, ignore)?;
+        if !h.front {
+            // a two-sided polygon: its back surface lies exactly under the front one
+            let s = self.bvh.tag(h.prim);
+            if !self.two_sided_surface[s as usize] {
+                return None;
+            }
+            let mut ig = ignore.to_vec();
+            ig.push(s);
+            let t = h.t;
+            h = self.bvh.closest_hit(o, d, t - 1e-6 * t.max(eps), t + 1e-6 * t.max(eps), &ig)?;
+            if !h.front {
+                return None;
+            }
+        }
+        let e = self.prim_element[h.prim as usize] as usize;
+        let p = o + d * h.t;
+        Some((e, p, corner_weights(self.el, e, p)))
+    }
+
+    fn interpolate(values: &[f64], el: &Elements, e: usize, w: &[f64; 4], out: &mut [f64; 3]) {
+        let bands = el.bands;
+        let c = el.corners[e];
+        *out = [0.0; 3];
+        for k in 0..4 {
+            if w[k] == 0.0 {
+                continue;
+            }
+            let v = c[k] as usize;
+            for (b, o) in out.iter_mut().enumerate().take(bands.min(3)) {
+                *o += w[k] * values[v * bands + b];
+            }
+        }
+        if bands == 1 {
+            out[1] = out[0];
+            out[2] = out[0];
+        }
+    }
+}
+
+/// Interpolation weights of the corners of element `e` at point `p` (on its plane).
+fn corner_weights(el: &Elements, e: usize, p: DVec3) -> [f64; 4] {
+    let q = el.quad(e);
+    let n = el.normal[e];
+    let (u, v) = plane_basis(n);
+    let to2 = |x: DVec3| DVec2::new((x - q[0]).dot(u), (x - q[0]).dot(v));
+    if el.is_triangle(e) {
+        let (a, b, c, x) = (DVec2::ZERO, to2(q[1]), to2(q[2]), to2(p));
+        let det = (b - a).perp_dot(c - a);
+        if det == 0.0 {
+            return [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0];
+        }
+        let l1 = ((x - a).perp_dot(c - a) / det).clamp(0.0, 1.0);
+        let l2 = ((b - a).perp_dot(x - a) / det).clamp(0.0, 1.0);
+        let l0 = (1.0 - l1 - l2).max(0.0);
+        let s = l0 + l1 + l2;
+        return [l0 / s, l1 / s, l2 / s, 0.0];
+    }
+    let (s, t) = inverse_bilinear(to2(q[1]), to2(q[2]), to2(q[3]), to2(p));
+    [(1.0 - s) * (1.0 - t), s * (1.0 - t), s * t, (1.0 - s) * t]
+}
+
+/// (s, t) with p = a + s(b − a) + t(d − a) + st(a − b + c − d), a at the origin; clamped to [0,1]².
+fn inverse_bilinear(b: DVec2, c: DVec2, d: DVec2, p: DVec2) -> (f64, f64) {
+    let e = b;
+    let f = d;
+    let g = c - b - d;
+    let h = p;
+    let k2 = g.perp_dot(f);
+    let k1 = e.perp_dot(f) + h.perp_dot(g);
+    let k0 = h.perp_dot(e);
+    let scale = e.length_squared().max(f.length_squared()).max(1e-300);
+    let solve_s = |t: f64| {
+        let den = e + g * t;
+        let l = den.length_squared();
+        if l > 0.0 {
+            (h - f * t).dot(den) / l
+        } else {
+            0.5
+        }
+    };
+    let t = if k2.abs() < 1e-12 * scale {
+        if k1.abs() > 0.0 {
+            -k0 / k1
+        } else {
+            0.5
+        }
+    } else {
+        let w = (k1 * k1 - 4.0 * k0 * k2).max(0.0).sqrt();
+        let t1 = (-k1 - w) / (2.0 * k2);
+        let t2 = (-k1 + w) / (2.0 * k2);
+        let inside = |t: f64| {
+            let s = solve_s(t);
+            (-1e-6..=1.0 + 1e-6).contains(&t) && (-1e-6..=1.0 + 1e-6).contains(&s)
+        };
+        if inside(t1) {
+            t1
+        } else if inside(t2) {
+            t2
+        } else if (t1 - 0.5).abs() < (t2 - 0.5).abs() {
+            t1
+        } else {
+            t2
+        }
+    };
+    (solve_s(t).clamp(0.0, 1.0), t.clamp(0.0, 1.0))
+}
+
+/// An emitting surface for the gather mode's direct light.
+struct Emitter {
+    polygon: Vec<DVec3>,
+    normal: DVec3,
+    geometry: u32,
+    surface: u32,
+    emission: [f64; 3],
+    tris: Vec<[DVec3; 3]>,
+    cdf: Vec<f64>,
+}
+
+impl Emitter {
+    fn sample(&self, u0: f64, u1: f64, u2: f64) -> DVec3 {
+        let k = self.cdf.partition_point(|&c| c < u0).min(self.tris.len() - 1);
+        let t = &self.tris[k];
+        let su = u1.sqrt();
+        t[0] * (1.0 - su) + t[1] * (su * (1.0 - u2)) + t[2] * (su * u2)
+    }
+}
+
+/// What a render needs besides the solution.
+pub struct RenderInput<'a> {
+    pub camera: &'a Camera,
+    pub settings: &'a RenderSettings,
+    pub elements: &'a Elements,
+    pub surfaces: &'a Surfaces,
+    /// Values to display per element and band (e.g. [`crate::solve::Solution::display_radiosity`]).
+    pub radiosity: &'a [f64],
+    /// Exposed fraction per element (from the form factors), for the vertex averages.
+    pub exposed: &'a [f64],
+    /// Emission per surface and band (for the gather mode's direct light).
+    pub surface_emission: Vec<Vec<f64>>,
+    pub seed: u64,
+}
+
+/// Renders the image (linear radiance).
+pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
+    let el = input.elements;
+    if el.bands != 1 && el.bands != 3 {
+        return Err(Error::Invalid {
+            message: format!("cannot make an image of {} colour bands", el.bands),
+            hint: "give reflectance and emission as one value or three (RGB)".into(),
+        });
+    }
+    let cam = CameraRays::new(input.camera)?;
+    let lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
+    let (w, h) = (input.camera.width, input.camera.height);
+    let spp = input.settings.samples_per_pixel.max(1);
+    let grid = (spp as f64).sqrt() as u32;
+    let square = grid * grid == spp;
+    let gather = input.settings.mode == RenderMode::Gather;
+
+    // Step: emitters and the visibility structure for gather mode
+    let (tris, tags) = crate::formfactor::scene_triangles(input.surfaces);
+    let vis = if gather { Some(Bvh::build(&tris, &tags)) } else { None };
+    let emitters: Vec<Emitter> = if gather {
+        input
+            .surfaces
+            .surfaces
+            .iter()
+            .enumerate()
+            .filter(|(si, _)| input.surface_emission[*si].iter().any(|&e| e > 0.0))
+            .filter_map(|(si, s)| {
+                let t = triangulate(&s.polygon)?;
+                let tris: Vec<[DVec3; 3]> = t.iter().map(|t| [s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]).collect();
+                let mut acc = 0.0;
+                let areas: Vec<f64> = tris.iter().map(|t| polygon_area(t)).collect();
+                let total: f64 = areas.iter().sum();
+                let cdf = areas.iter().map(|a| { acc += a / total; acc }).collect();
+                let e = &input.surface_emission[si];
+                let em = if e.len() == 1 { [e[0]; 3] } else { [e[0], e[1], e[2]] };
+                Some(Emitter { polygon: s.polygon.clone(), normal: s.normal, geometry: s.geometry, surface: si as u32, emission: em, tris, cdf })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+
+    // Step: pixels, one row per task, stratified samples per pixel
+    progress.start("render", h as u64);
+    let mut rgb = vec![0f32; (w * h * 3) as usize];
+    rgb.par_chunks_mut((w * 3) as usize).enumerate().try_for_each(|(y, row)| {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        for x in 0..w as usize {
+            let mut rng = Rng::keyed(&[input.seed, 0x5049_5845_4c, x as u64, y as u64]);
+            let mut acc = [0.0f64; 3];
+            for k in 0..spp {
+                let (jx, jy) = if square {
+                    (((k % grid) as f64 + rng.next_f64()) / grid as f64, ((k / grid) as f64 + rng.next_f64()) / grid as f64)
+                } else {
+                    (rng.next_f64(), rng.next_f64())
+                };
+                let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
+                let l = if let Some(vis) = &vis {
+                    gather_sample(&lookup, vis, &emitters, input, o, d, &mut rng)
+                } else {
+                    match lookup.hit(o, d, &[]) {
+                        Some((e, _, wts)) => {
+                            let mut v = [0.0; 3];
+                            Lookup::interpolate(&lookup.vertex, el, e, &wts, &mut v);
+                            v
+                        }
+                        None => [0.0; 3],
+                    }
+                };
+                for c in 0..3 {
+                    acc[c] += l[c];
+                }
+            }
+            for c in 0..3 {
+                row[x * 3 + c] = (acc[c] / spp as f64 / std::f64::consts::PI) as f32;
+            }
+        }
+        progress.advance(1);
+        Ok(())
+    })?;
+    progress.finish();
+    Ok(Image { width: w, height: h, rgb })
+}
+
+/// Radiosity (not yet divided by π) seen along one camera ray, by final gather.
+fn gather_sample(lookup: &Lookup, vis: &Bvh, emitters: &[Emitter], input: &RenderInput, o: DVec3, d: DVec3, rng: &mut Rng) -> [f64; 3] {
+    let el = input.elements;
+    let Some((e, p, _)) = lookup.hit(o, d, &[]) else {
+        return [0.0; 3];
+    };
+    let bands = el.bands;
+    let rho = |b: usize| el.reflectance[e * bands + b.min(bands - 1)];
+    let emit = |b: usize| el.emission[e * bands + b.min(bands - 1)];
+    let n = el.normal[e];
+    let surf = el.surface[e];
+    let geom = el.geometry[e];
+    let eps = 1e-7 * lookup.diag.max(1e-300);
+    let x = p + n * eps;
+    let mut irradiance = [0.0f64; 3];
+    // Step: direct light, analytic factor times the visible fraction of shadow rays
+    const SHADOW: usize = 4;
+    for em in emitters {
+        if em.surface == surf {
+            continue;
+        }
+        let f = point_to_polygon(x, n, &em.polygon, em.normal);
+        if f <= 0.0 {
+            continue;
+        }
+        let (mut wv, mut wt) = (0.0, 0.0);
+        for k in 0..SHADOW {
+            let u0 = (k as f64 + rng.next_f64()) / SHADOW as f64;
+            let y = em.sample(u0, rng.next_f64(), rng.next_f64());
+            let dy = y - x;
+            let r2 = dy.length_squared();
+            let w = (n.dot(dy)).max(0.0) * (-em.normal.dot(dy)).max(0.0) / (r2 * r2).max(1e-300);
+            if w <= 0.0 {
+                continue;
+            }
+            wt += w;
+            if !vis.occluded(x, dy, 1e-9, 1.0 - 1e-9, &[geom, em.geometry]) {
+                wv += w;
+            }
+        }
+        let v = if wt > 0.0 { wv / wt } else { 0.0 };
+        for c in 0..3 {
+            irradiance[c] += em.emission[c] * f * v;
+        }
+    }
+    // Step: one gathered bounce of the solved reflected radiosity
+    let rays = input.settings.gather_rays.max(1);
+    let (tu, tv) = plane_basis(n);
+    let mut indirect = [0.0f64; 3];
+    for k in 0..rays {
+        let u1 = (k as f64 + rng.next_f64()) / rays as f64;
+        let l = sample_cosine_hemisphere(u1, rng.next_f64());
+        let dir = tu * l.x + tv * l.y + n * l.z;
+        if let Some((e2, _, w2)) = lookup.hit(x, dir, &[surf]) {
+            let mut v = [0.0; 3];
+            Lookup::interpolate(&lookup.vertex_reflected, el, e2, &w2, &mut v);
+            for c in 0..3 {
+                indirect[c] += v[c];
+            }
+        }
+    }
+    let mut out = [0.0; 3];
+    for c in 0..3 {
+        out[c] = emit(c) + rho(c) * (irradiance[c] + indirect[c] / rays as f64);
+    }
+    out
+}

@@ -1,0 +1,146 @@
+//! Scenes: the file format (TOML, version 1), its validation, and the validated [`Scene`] that the
+//! rest of the pipeline consumes. Every error names the file, line and column, with a hint.
+
+mod load;
+pub mod types;
+
+pub use load::{json_schema, load, parse_str};
+pub use types::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
+
+use glam::{DAffine3, DVec3};
+use std::path::PathBuf;
+
+/// A validated pinhole camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub look_at: DVec3,
+    pub up: DVec3,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// A validated Lambertian material with one value per band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// ρ per band, each in [0, 1).
+    pub reflectance: Vec<f64>,
+    /// Radiant exitance E per band, each ≥ 0.
+    pub emission: Vec<f64>,
+    pub two_sided: bool,
+}
+
+/// A validated shape, in object space (before the object's transform).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// Planar polygon, counter-clockwise seen from its front; at least 3 vertices, non-zero area.
+    Polygon { vertices: Vec<DVec3> },
+    /// Axis-aligned box with min < max on every axis.
+    Box { min: DVec3, max: DVec3, inward: bool },
+    /// Triangle mesh (already read from its file); triangles counter-clockwise seen from the front.
+    Mesh {
+        source: PathBuf,
+        positions: Vec<DVec3>,
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+/// A validated object.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    pub name: String,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+    pub shape: Shape,
+    /// Object-to-world transform (scale, then rotate, then translate).
+    pub transform: DAffine3,
+    /// Largest element edge for this object, if it overrides the scene's.
+    pub element_size: Option<f64>,
+}
+
+/// Form-factor settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormFactorSettings {
+    pub method: FormFactorMethod,
+    pub visibility_rays: u32,
+    pub seed: u64,
+}
+
+impl Default for FormFactorSettings {
+    fn default() -> Self {
+        Self {
+            method: FormFactorMethod::Analytic,
+            visibility_rays: 16,
+            seed: 0,
+        }
+    }
+}
+
+/// Solver settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverSettings {
+    pub method: SolverMethod,
+    pub tolerance: f64,
+    /// `None`: the method's own default cap.
+    pub max_iterations: Option<u64>,
+    pub memory_budget_mib: u64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            method: SolverMethod::GaussSeidel,
+            tolerance: 1e-6,
+            max_iterations: None,
+            memory_budget_mib: 2048,
+        }
+    }
+}
+
+/// Render settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    pub mode: RenderMode,
+    pub samples_per_pixel: u32,
+    pub exposure: f64,
+    pub tone_mapping: ToneMapping,
+    pub gather_rays: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            mode: RenderMode::Interpolate,
+            samples_per_pixel: 4,
+            exposure: 0.0,
+            tone_mapping: ToneMapping::Clamp,
+            gather_rays: 16,
+        }
+    }
+}
+
+/// A validated scene, ready for [`crate::modeling::build`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    pub camera: Camera,
+    /// Number of colour bands (every material has this many values).
+    pub bands: usize,
+    pub materials: Vec<Material>,
+    pub objects: Vec<Object>,
+    /// Scene-wide largest element edge; `None`: 1/20 of the bounding diagonal.
+    pub element_size: Option<f64>,
+    pub form_factors: FormFactorSettings,
+    pub solver: SolverSettings,
+    pub render: RenderSettings,
+}
+
+/// The Cornell box as measured (examples/cornell-box.toml), built into the library.
+pub const CORNELL_BOX_TOML: &str = include_str!("../../../../examples/cornell-box.toml");
+
+/// The built-in Cornell box scene.
+pub fn cornell_box() -> Scene {
+    parse_str(CORNELL_BOX_TOML, "cornell-box.toml", None).expect("built-in Cornell box is valid")
+}

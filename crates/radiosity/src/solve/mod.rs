@@ -1,0 +1,353 @@
+//! Solvers for the radiosity equation B = E + ρ F B, all bands at once over one geometry.
+//!
+//! - `direct`: dense LU of (I − ρF) per band (faer), refused beyond a memory budget;
+//! - `jacobi` and `gauss-seidel`: gathering sweeps (Cohen & Greenberg 1985);
+//! - `shooting`: progressive refinement (Cohen, Chen, Wallace & Greenberg 1988): the element
+//!   with the most unshot power shoots first; the ambient term of that paper is kept in
+//!   [`Solution::ambient`] for display of intermediate solutions.
+//!
+//! All of them work on the symmetric coupling G_ij = A_i F_ij of [`FormFactors`], so row access
+//! serves both gathering (F_ij = G_ij / A_i) and shooting (F_ji = G_ij / A_j). Elements with no
+//! exposed area (buried inside objects) keep B = E.
+
+use crate::error::{Error, Result};
+use crate::formfactor::FormFactors;
+use crate::mesh::Elements;
+use crate::progress::Progress;
+use crate::scene::{SolverMethod, SolverSettings};
+use std::time::Instant;
+
+/// One record of the convergence history.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    /// Sweep (gathering), shot (shooting) or 1 (direct).
+    pub iteration: u64,
+    /// Seconds since the solve started.
+    pub elapsed: f64,
+    /// Largest |E + ρFB − B| over the largest B (gathering: of the iterate before the sweep).
+    pub residual: f64,
+    /// Unshot power over emitted power (shooting), or the residual power for the others.
+    pub unshot: f64,
+}
+
+/// A solution: radiosity per element and band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    pub bands: usize,
+    /// B per element and band, element-major (`i * bands + b`).
+    pub radiosity: Vec<f64>,
+    /// Ambient radiosity per band (shooting only; zero otherwise): light not yet shot, spread
+    /// evenly. Display B + ρ·ambient for intermediate results.
+    pub ambient: Vec<f64>,
+    pub method: SolverMethod,
+    pub iterations: u64,
+    pub converged: bool,
+    pub history: Vec<IterationRecord>,
+    pub seconds: f64,
+}
+
+impl Solution {
+    /// B + ρ·ambient per element and band: the values to display.
+    pub fn display_radiosity(&self, el: &Elements) -> Vec<f64> {
+        self.radiosity
+            .iter()
+            .enumerate()
+            .map(|(k, b)| b + el.reflectance[k] * self.ambient[k % self.bands])
+            .collect()
+    }
+}
+
+/// Solves with the method in `settings`.
+pub fn solve(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: &dyn Progress) -> Result<Solution> {
+    let started = Instant::now();
+    let mut sol = match settings.method {
+        SolverMethod::Direct => direct(el, ff, settings, progress, started)?,
+        SolverMethod::Jacobi => gather(el, ff, settings, false, progress, started)?,
+        SolverMethod::GaussSeidel => gather(el, ff, settings, true, progress, started)?,
+        SolverMethod::Shooting => shooting(el, ff, settings, progress, started)?,
+    };
+    sol.seconds = started.elapsed().as_secs_f64();
+    if sol.radiosity.iter().any(|b| !b.is_finite()) {
+        return Err(Error::Solver {
+            message: "the solution is not finite".into(),
+            hint: "form factors may be wrong (rows summing over 1); try form_factors.method = \"analytic\"".into(),
+        });
+    }
+    Ok(sol)
+}
+
+/// E + ρ Σ_j F_ij B_j − B_i for every element and band, and its largest magnitude.
+pub fn residual(el: &Elements, ff: &FormFactors, b: &[f64]) -> f64 {
+    let bands = el.bands;
+    let n = el.len();
+    let mut max_r: f64 = 0.0;
+    let mut gathered = vec![0.0; bands];
+    for i in 0..n {
+        gather_row(ff, i, b, bands, &mut gathered);
+        for k in 0..bands {
+            let r = el.emission[i * bands + k] + el.reflectance[i * bands + k] * gathered[k] - b[i * bands + k];
+            max_r = max_r.max(r.abs());
+        }
+    }
+    max_r / b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300)
+}
+
+/// Σ_j F_ij B_j per band into `out`.
+#[inline]
+fn gather_row(ff: &FormFactors, i: usize, b: &[f64], bands: usize, out: &mut [f64]) {
+    out.iter_mut().for_each(|x| *x = 0.0);
+    let a = ff.area[i];
+    if a <= 0.0 {
+        return;
+    }
+    let row = &ff.coupling[i * ff.n..(i + 1) * ff.n];
+    if bands == 3 {
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for (j, &g) in row.iter().enumerate() {
+            let g = g as f64;
+            s0 += g * b[3 * j];
+            s1 += g * b[3 * j + 1];
+            s2 += g * b[3 * j + 2];
+        }
+        out[0] = s0 / a;
+        out[1] = s1 / a;
+        out[2] = s2 / a;
+    } else {
+        for (j, &g) in row.iter().enumerate() {
+            for k in 0..bands {
+                out[k] += g as f64 * b[j * bands + k];
+            }
+        }
+        out.iter_mut().for_each(|x| *x /= a);
+    }
+}
+
+fn emitted_power(el: &Elements, ff: &FormFactors) -> f64 {
+    let bands = el.bands;
+    (0..el.len()).map(|i| ff.area[i] * (0..bands).map(|k| el.emission[i * bands + k]).sum::<f64>()).sum()
+}
+
+fn gather(
+    el: &Elements,
+    ff: &FormFactors,
+    settings: &SolverSettings,
+    in_place: bool,
+    progress: &dyn Progress,
+    started: Instant,
+) -> Result<Solution> {
+    let bands = el.bands;
+    let n = el.len();
+    let cap = settings.max_iterations.unwrap_or(10_000);
+    let mut b = el.emission.clone();
+    let mut next = b.clone();
+    let mut history = Vec::new();
+    let mut converged = false;
+    let mut iterations = 0;
+    let emitted = emitted_power(el, ff).max(1e-300);
+    progress.start(if in_place { "solve (gauss-seidel)" } else { "solve (jacobi)" }, cap);
+    let mut g = vec![0.0; bands];
+    while iterations < cap {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        // Step: one sweep; the largest change is the residual of the previous iterate
+        let mut max_change: f64 = 0.0;
+        let mut power_change = 0.0;
+        for i in 0..n {
+            let src = if in_place { &b } else { &b };
+            gather_row(ff, i, src, bands, &mut g);
+            for k in 0..bands {
+                let v = el.emission[i * bands + k] + el.reflectance[i * bands + k] * g[k];
+                let d = v - b[i * bands + k];
+                max_change = max_change.max(d.abs());
+                power_change += d.abs() * ff.area[i];
+                if in_place {
+                    b[i * bands + k] = v;
+                } else {
+                    next[i * bands + k] = v;
+                }
+            }
+        }
+        if !in_place {
+            std::mem::swap(&mut b, &mut next);
+        }
+        iterations += 1;
+        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+        let residual = max_change / scale;
+        history.push(IterationRecord {
+            iteration: iterations,
+            elapsed: started.elapsed().as_secs_f64(),
+            residual,
+            unshot: power_change / emitted,
+        });
+        progress.advance(1);
+        if residual < settings.tolerance {
+            converged = true;
+            break;
+        }
+    }
+    progress.finish();
+    Ok(Solution {
+        bands,
+        radiosity: b,
+        ambient: vec![0.0; bands],
+        method: if in_place { SolverMethod::GaussSeidel } else { SolverMethod::Jacobi },
+        iterations,
+        converged,
+        history,
+        seconds: 0.0,
+    })
+}
+
+fn shooting(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: &dyn Progress, started: Instant) -> Result<Solution> {
+    let bands = el.bands;
+    let n = el.len();
+    let cap = settings.max_iterations.unwrap_or(1000 * n as u64 + 1000);
+    let mut b = el.emission.clone();
+    let mut unshot = el.emission.clone();
+    for i in 0..n {
+        if ff.area[i] <= 0.0 {
+            unshot[i * bands..(i + 1) * bands].iter_mut().for_each(|x| *x = 0.0);
+        }
+    }
+    let emitted = emitted_power(el, ff).max(1e-300);
+    let total_area: f64 = ff.area.iter().sum::<f64>().max(1e-300);
+    // area-weighted mean reflectance per band, for the ambient term
+    let mean_rho: Vec<f64> = (0..bands)
+        .map(|k| (0..n).map(|i| ff.area[i] * el.reflectance[i * bands + k]).sum::<f64>() / total_area)
+        .collect();
+    let mut power: Vec<f64> = (0..n).map(|i| ff.area[i] * (0..bands).map(|k| unshot[i * bands + k]).sum::<f64>()).collect();
+    let mut history = Vec::new();
+    let mut iterations = 0;
+    let mut converged = false;
+    let report_every = (n as u64 / 4).max(1);
+    progress.start("solve (shooting)", cap);
+    let mut shot = vec![0.0; bands];
+    loop {
+        // Step: the element with the most unshot power
+        let (imax, pmax) = power.iter().enumerate().fold((0, -1.0), |acc, (i, &p)| if p > acc.1 { (i, p) } else { acc });
+        let total_unshot: f64 = power.iter().sum();
+        let ratio = total_unshot / emitted;
+        if iterations % report_every == 0 || ratio < settings.tolerance || iterations >= cap {
+            history.push(IterationRecord {
+                iteration: iterations,
+                elapsed: started.elapsed().as_secs_f64(),
+                residual: ratio,
+                unshot: ratio,
+            });
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+        }
+        if ratio < settings.tolerance || pmax <= 0.0 {
+            converged = true;
+            break;
+        }
+        if iterations >= cap {
+            break;
+        }
+        // Step: shoot its unshot radiosity to every element: ΔB_j += ρ_j F_ji ΔB_i
+        for k in 0..bands {
+            shot[k] = unshot[imax * bands + k];
+            unshot[imax * bands + k] = 0.0;
+        }
+        power[imax] = 0.0;
+        let row = &ff.coupling[imax * n..(imax + 1) * n];
+        for (j, &g) in row.iter().enumerate() {
+            if g == 0.0 {
+                continue;
+            }
+            let fji = g as f64 / ff.area[j];
+            let mut p = 0.0;
+            for k in 0..bands {
+                let d = el.reflectance[j * bands + k] * fji * shot[k];
+                b[j * bands + k] += d;
+                unshot[j * bands + k] += d;
+                p += unshot[j * bands + k];
+            }
+            power[j] = p * ff.area[j];
+        }
+        iterations += 1;
+        if iterations % report_every == 0 {
+            progress.advance(report_every);
+        }
+    }
+    progress.finish();
+    // Step: the ambient term of the light still unshot
+    let ambient: Vec<f64> = (0..bands)
+        .map(|k| {
+            let u: f64 = (0..n).map(|i| ff.area[i] * unshot[i * bands + k]).sum::<f64>() / total_area;
+            u / (1.0 - mean_rho[k]).max(1e-6)
+        })
+        .collect();
+    Ok(Solution {
+        bands,
+        radiosity: b,
+        ambient,
+        method: SolverMethod::Shooting,
+        iterations,
+        converged,
+        history,
+        seconds: 0.0,
+    })
+}
+
+fn direct(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: &dyn Progress, started: Instant) -> Result<Solution> {
+    use faer::linalg::solvers::Solve;
+    let bands = el.bands;
+    let n = el.len();
+    let need = (n as u128) * (n as u128) * (8 + 4) + (n as u128) * 64;
+    let budget = settings.memory_budget_mib as u128 * 1024 * 1024;
+    if need > budget {
+        return Err(Error::Solver {
+            message: format!(
+                "the direct solver needs about {:.0} MiB for {n} elements, over the budget of {} MiB",
+                need as f64 / 1048576.0,
+                settings.memory_budget_mib
+            ),
+            hint: "use solver.method = \"gauss-seidel\" or \"shooting\", a larger meshing.element_size, or raise solver.memory_budget_mib".into(),
+        });
+    }
+    progress.start("solve (direct LU)", bands as u64);
+    let mut b = vec![0.0; n * bands];
+    for k in 0..bands {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        // Step: M = I − diag(ρ) F for this band
+        let m = faer::Mat::<f64>::from_fn(n, n, |i, j| {
+            let f = ff.f(i, j);
+            let v = -el.reflectance[i * bands + k] * f;
+            if i == j {
+                1.0 + v
+            } else {
+                v
+            }
+        });
+        let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| el.emission[i * bands + k]);
+        // Step: LU with partial pivoting, then solve
+        let lu = m.partial_piv_lu();
+        let x = lu.solve(&rhs);
+        for i in 0..n {
+            b[i * bands + k] = x[(i, 0)];
+        }
+        progress.advance(1);
+    }
+    progress.finish();
+    let res = residual(el, ff, &b);
+    Ok(Solution {
+        bands,
+        radiosity: b,
+        ambient: vec![0.0; bands],
+        method: SolverMethod::Direct,
+        iterations: 1,
+        converged: res < settings.tolerance.max(1e-9),
+        history: vec![IterationRecord {
+            iteration: 1,
+            elapsed: started.elapsed().as_secs_f64(),
+            residual: res,
+            unshot: 0.0,
+        }],
+        seconds: 0.0,
+    })
+}
