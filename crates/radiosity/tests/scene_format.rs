@@ -1,6 +1,8 @@
 //! The scene file format (docs/scene-format.md): loading, defaults, and one test per kind of bad
 //! input, each checking the line and column the error points at, its message and its hint.
 
+#![allow(clippy::result_large_err)]
+
 use glam::DVec3;
 use radiosity::scene::{load, parse_str, Scene, Shape};
 use radiosity::SceneError;
@@ -73,7 +75,10 @@ fn assert_at(e: &SceneError, text: &str, needle: &str, message: &str) {
 #[track_caller]
 fn assert_hint(e: &SceneError, part: &str) {
     let hint = e.hint.as_deref().unwrap_or_default();
-    assert!(hint.contains(part), "hint {hint:?} does not contain {part:?}");
+    assert!(
+        hint.contains(part),
+        "hint {hint:?} does not contain {part:?}"
+    );
 }
 
 fn repo_root() -> PathBuf {
@@ -144,7 +149,10 @@ fn load_reads_a_file_and_resolves_meshes_beside_it() {
     assert_eq!(triangles.len(), 2);
     assert_eq!(positions[2], v(1.0, 0.0, -1.0));
     // scale 2, then translate +y
-    assert_eq!(tile.transform.transform_point3(positions[2]), v(2.0, 1.0, -2.0));
+    assert_eq!(
+        tile.transform.transform_point3(positions[2]),
+        v(2.0, 1.0, -2.0)
+    );
 }
 
 #[test]
@@ -185,6 +193,26 @@ max = [1, 2, 3]
 }
 
 #[test]
+fn documented_example_loads() {
+    let doc = std::fs::read_to_string(repo_root().join("docs/scene-format.md")).unwrap();
+    let example = doc
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|rest| rest.split("```").next())
+        .expect("docs/scene-format.md starts with a TOML example");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("plant.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let s = parse_str(example, "example.toml", Some(dir.path())).unwrap();
+    let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["room", "lamp", "box2", "plant"]);
+    assert_eq!(s.bands, 3);
+}
+
+#[test]
 fn settings_are_read() {
     let text = format!(
         "{HEAD}{QUAD}
@@ -211,7 +239,10 @@ gather_rays = 32
     use radiosity::scene::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
     assert_eq!(s.element_size, Some(0.25));
     assert_eq!(s.form_factors.method, FormFactorMethod::Differential);
-    assert_eq!((s.form_factors.visibility_rays, s.form_factors.seed), (4, 7));
+    assert_eq!(
+        (s.form_factors.visibility_rays, s.form_factors.seed),
+        (4, 7)
+    );
     assert_eq!(s.solver.method, SolverMethod::Shooting);
     assert_eq!(s.solver.tolerance, 1e-4);
     assert_eq!(s.solver.max_iterations, Some(50));
@@ -265,7 +296,11 @@ c = { reflectance = 0.4 }
 
 #[test]
 fn one_band_when_every_value_is_a_number() {
-    let text = format!("{}{QUAD}", HEAD.replace("[0.5, 0.5, 0.5]", "0.5").replace("[10, 10, 10]", "10"));
+    let text = format!(
+        "{}{QUAD}",
+        HEAD.replace("[0.5, 0.5, 0.5]", "0.5")
+            .replace("[10, 10, 10]", "10")
+    );
     let s = parse(&text).unwrap();
     assert_eq!(s.bands, 1);
     assert_eq!(s.materials[0].emission, vec![10.0]);
@@ -343,7 +378,12 @@ fn wrong_type_inside_a_band_list() {
 fn wrong_array_length() {
     let text = HEAD.replace("eye = [0, 1, 5]", "eye = [0, 1]");
     let e = fail(&text);
-    assert_at(&e, &text, "[0, 1]", "wrong number of values in `camera.eye`");
+    assert_at(
+        &e,
+        &text,
+        "[0, 1]",
+        "wrong number of values in `camera.eye`",
+    );
     assert!(e.message.contains("found 2"), "{e}");
 }
 
@@ -351,7 +391,12 @@ fn wrong_array_length() {
 fn negative_count_is_invalid() {
     let text = format!("{HEAD}{QUAD}[render]\nsamples_per_pixel = -4\n");
     let e = fail(&text);
-    assert_at(&e, &text, "-4", "invalid value for `render.samples_per_pixel`");
+    assert_at(
+        &e,
+        &text,
+        "-4",
+        "invalid value for `render.samples_per_pixel`",
+    );
 }
 
 #[test]
@@ -359,7 +404,12 @@ fn missing_required_key() {
     let text = HEAD.replace("fov = 45\n", "");
     let e = fail(&text);
     assert_eq!((e.line, e.column), (1, 1), "{e}");
-    assert_at(&e, &text, "[camera]", "missing required key `fov` in `camera`");
+    assert_at(
+        &e,
+        &text,
+        "[camera]",
+        "missing required key `fov` in `camera`",
+    );
     assert_hint(&e, "fov = 45");
 }
 
@@ -367,7 +417,10 @@ fn missing_required_key() {
 fn missing_camera_table() {
     let text = "[materials]\nwhite = { reflectance = 0.5 }\n";
     let e = fail(text);
-    assert!(e.message.contains("missing required key `camera`"), "{e}");
+    assert!(
+        e.message.contains("missing required table `[camera]`"),
+        "{e}"
+    );
     assert_hint(&e, "[camera]");
     assert_eq!(e.line, 1);
 }
@@ -376,7 +429,12 @@ fn missing_camera_table() {
 fn missing_key_in_an_object() {
     let text = format!("{HEAD}{}", QUAD.replace("material = \"white\"\n", ""));
     let e = fail(&text);
-    assert_at(&e, &text, "[[objects]]", "missing required key `material` in `objects[0]`");
+    assert_at(
+        &e,
+        &text,
+        "[[objects]]",
+        "missing required key `material` in `objects[0]`",
+    );
 }
 
 #[test]
@@ -392,7 +450,12 @@ fn unknown_key_suggests_the_right_one() {
 fn unknown_material_key_suggests_the_right_one() {
     let text = HEAD.replace("white = { reflectance", "white = { reflectence");
     let e = fail(&text);
-    assert_at(&e, &text, "reflectence", "unknown key `reflectence` in `materials.white`");
+    assert_at(
+        &e,
+        &text,
+        "reflectence",
+        "unknown key `reflectence` in `materials.white`",
+    );
     assert_hint(&e, "did you mean `reflectance`?");
 }
 
@@ -400,7 +463,12 @@ fn unknown_material_key_suggests_the_right_one() {
 fn unknown_object_key_suggests_the_right_one() {
     let text = format!("{HEAD}{QUAD}elemnt_size = 0.1\n");
     let e = fail(&text);
-    assert_at(&e, &text, "elemnt_size", "unknown key `elemnt_size` in `objects[0]`");
+    assert_at(
+        &e,
+        &text,
+        "elemnt_size",
+        "unknown key `elemnt_size` in `objects[0]`",
+    );
     assert_hint(&e, "did you mean `element_size`?");
 }
 
@@ -416,7 +484,12 @@ fn unknown_top_level_table_suggests_the_right_one() {
 fn unknown_object_type_suggests_the_right_one() {
     let text = format!("{HEAD}{}", QUAD.replace("\"polygon\"", "\"polgon\""));
     let e = fail(&text);
-    assert_at(&e, &text, "\"polgon\"", "unknown value \"polgon\" for `objects[0].type`");
+    assert_at(
+        &e,
+        &text,
+        "\"polgon\"",
+        "unknown value \"polgon\" for `objects[0].type`",
+    );
     assert_hint(&e, "did you mean `polygon`?");
 }
 
@@ -424,7 +497,12 @@ fn unknown_object_type_suggests_the_right_one() {
 fn unknown_solver_method_suggests_the_right_one() {
     let text = format!("{HEAD}{QUAD}[solver]\nmethod = \"gauss_seidel\"\n");
     let e = fail(&text);
-    assert_at(&e, &text, "\"gauss_seidel\"", "unknown value \"gauss_seidel\" for `solver.method`");
+    assert_at(
+        &e,
+        &text,
+        "\"gauss_seidel\"",
+        "unknown value \"gauss_seidel\" for `solver.method`",
+    );
     assert_hint(&e, "did you mean `gauss-seidel`?");
 }
 
@@ -440,13 +518,23 @@ fn version_other_than_1() {
 fn non_finite_numbers_are_rejected() {
     let text = HEAD.replace("[0.5, 0.5, 0.5]", "[0.5, nan, 0.5]");
     let e = fail(&text);
-    assert_at(&e, &text, "nan", "`materials.white.reflectance[1]` is not a finite number");
+    assert_at(
+        &e,
+        &text,
+        "nan",
+        "`materials.white.reflectance[1]` is not a finite number",
+    );
     let text = HEAD.replace("eye = [0, 1, 5]", "eye = [0, 1, -inf]");
     let e = fail(&text);
     assert_at(&e, &text, "-inf", "`camera.eye[2]` is not a finite number");
     let text = format!("{HEAD}{QUAD}[render]\nexposure = +inf\n");
     let e = fail(&text);
-    assert_at(&e, &text, "+inf", "`render.exposure` is not a finite number");
+    assert_at(
+        &e,
+        &text,
+        "+inf",
+        "`render.exposure` is not a finite number",
+    );
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -456,35 +544,60 @@ fn non_finite_numbers_are_rejected() {
 fn reflectance_outside_zero_one() {
     let text = HEAD.replace("[0.5, 0.5, 0.5]", "[0.5, 1.2, 0.5]");
     let e = fail(&text);
-    assert_at(&e, &text, "1.2", "reflectance 1.2 of material `white` (band 1) is outside [0, 1)");
+    assert_at(
+        &e,
+        &text,
+        "1.2",
+        "reflectance 1.2 of material `white` (band 1) is outside [0, 1)",
+    );
     let text = HEAD.replace("[0.5, 0.5, 0.5]", "[0.5, 0.5, -0.1]");
     let e = fail(&text);
     assert_at(&e, &text, "-0.1", "outside [0, 1)");
     // 1 itself is out: it would make I − ρF singular for a closed room
     let text = HEAD.replace("reflectance = 0.5,", "reflectance = 1,");
     let e = fail(&text);
-    assert_at(&e, &text, "1, emission", "reflectance 1 of material `lamp` is outside [0, 1)");
+    assert_at(
+        &e,
+        &text,
+        "1, emission",
+        "reflectance 1 of material `lamp` is outside [0, 1)",
+    );
 }
 
 #[test]
 fn negative_emission() {
     let text = HEAD.replace("emission = [10, 10, 10]", "emission = [10, -1, 10]");
     let e = fail(&text);
-    assert_at(&e, &text, "-1", "emission -1 of material `lamp` (band 1) is negative");
+    assert_at(
+        &e,
+        &text,
+        "-1",
+        "emission -1 of material `lamp` (band 1) is negative",
+    );
 }
 
 #[test]
 fn negative_radiance() {
     let text = HEAD.replace("emission = [10, 10, 10]", "radiance = -3");
     let e = fail(&text);
-    assert_at(&e, &text, "-3", "radiance -3 of material `lamp` is negative");
+    assert_at(
+        &e,
+        &text,
+        "-3",
+        "radiance -3 of material `lamp` is negative",
+    );
 }
 
 #[test]
 fn emission_and_radiance_together() {
     let text = HEAD.replace("emission = [10, 10, 10]", "emission = 1, radiance = 2");
     let e = fail(&text);
-    assert_at(&e, &text, "radiance", "gives both `emission` and `radiance`");
+    assert_at(
+        &e,
+        &text,
+        "radiance",
+        "gives both `emission` and `radiance`",
+    );
     assert_hint(&e, "E = π·L");
 }
 
@@ -492,8 +605,16 @@ fn emission_and_radiance_together() {
 fn band_count_mismatch() {
     let text = HEAD.replace("emission = [10, 10, 10]", "emission = [10, 10]");
     let e = fail(&text);
-    assert_at(&e, &text, "[10, 10]", "has 2 values, but the scene has 3 bands");
-    assert!(e.message.contains("`materials.white.reflectance` has 3"), "{e}");
+    assert_at(
+        &e,
+        &text,
+        "[10, 10]",
+        "has 2 values, but the scene has 3 bands",
+    );
+    assert!(
+        e.message.contains("`materials.white.reflectance` has 3"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -510,7 +631,12 @@ fn empty_band_list() {
 fn polygon_with_too_few_vertices() {
     let text = format!("{HEAD}{}", QUAD.replace(", [1, 0, -1], [0, 0, -1]", ""));
     let e = fail(&text);
-    assert_at(&e, &text, "[[0, 0, 0], [1, 0, 0]]", "has 2 vertices; a polygon needs at least 3");
+    assert_at(
+        &e,
+        &text,
+        "[[0, 0, 0], [1, 0, 0]]",
+        "has 2 vertices; a polygon needs at least 3",
+    );
 }
 
 #[test]
@@ -537,7 +663,12 @@ fn non_planar_polygon_reports_its_deviation() {
 fn unknown_material_suggests_the_right_one() {
     let text = format!("{HEAD}{}", QUAD.replace("\"white\"", "\"whit\""));
     let e = fail(&text);
-    assert_at(&e, &text, "\"whit\"", "object `polygon0` uses the unknown material `whit`");
+    assert_at(
+        &e,
+        &text,
+        "\"whit\"",
+        "object `polygon0` uses the unknown material `whit`",
+    );
     assert_hint(&e, "did you mean `white`?");
 }
 
@@ -551,9 +682,8 @@ fn shape_key_of_another_type() {
 
 #[test]
 fn missing_shape_key() {
-    let text = format!(
-        "{HEAD}\n[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\n"
-    );
+    let text =
+        format!("{HEAD}\n[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\n");
     let e = fail(&text);
     assert_at(&e, &text, "[[objects]]", "(type = \"box\") has no `max`");
     assert_hint(&e, "max = [1, 1, 1]");
@@ -572,10 +702,20 @@ fn box_with_min_not_below_max() {
 fn element_size_must_be_positive() {
     let text = format!("{HEAD}{QUAD}element_size = -1\n");
     let e = fail(&text);
-    assert_at(&e, &text, "-1\n", "`objects[0].element_size` must be a positive length");
+    assert_at(
+        &e,
+        &text,
+        "-1\n",
+        "`objects[0].element_size` must be a positive length",
+    );
     let text = format!("{HEAD}{QUAD}[meshing]\nelement_size = 0\n");
     let e = fail(&text);
-    assert_at(&e, &text, "0\n", "`meshing.element_size` must be a positive length");
+    assert_at(
+        &e,
+        &text,
+        "0\n",
+        "`meshing.element_size` must be a positive length",
+    );
 }
 
 #[test]
@@ -590,9 +730,7 @@ fn zero_scale() {
 
 #[test]
 fn zero_rotation_axis() {
-    let text = format!(
-        "{HEAD}{QUAD}[objects.transform.rotate]\naxis = [0, 0, 0]\ndegrees = 30\n"
-    );
+    let text = format!("{HEAD}{QUAD}[objects.transform.rotate]\naxis = [0, 0, 0]\ndegrees = 30\n");
     let e = fail(&text);
     assert_at(&e, &text, "[0, 0, 0]\n", "has a zero rotation axis");
 }
@@ -609,7 +747,12 @@ fn camera_looking_along_up() {
     assert_hint(&e, "defaults to [0, 1, 0]");
     let text = HEAD.replace("fov = 45", "up = [0, 0, -2]\nfov = 45");
     let e = fail(&text);
-    assert_at(&e, &text, "[0, 0, -2]", "camera `up` [0, 0, -2] is parallel");
+    assert_at(
+        &e,
+        &text,
+        "[0, 0, -2]",
+        "camera `up` [0, 0, -2] is parallel",
+    );
 }
 
 #[test]
@@ -639,14 +782,24 @@ fn zero_resolution() {
 fn zero_visibility_rays() {
     let text = format!("{HEAD}{QUAD}[form_factors]\nvisibility_rays = 0\n");
     let e = fail(&text);
-    assert_at(&e, &text, "0\n", "`form_factors.visibility_rays` must be at least 1");
+    assert_at(
+        &e,
+        &text,
+        "0\n",
+        "`form_factors.visibility_rays` must be at least 1",
+    );
 }
 
 #[test]
 fn zero_samples_per_pixel() {
     let text = format!("{HEAD}{QUAD}[render]\nsamples_per_pixel = 0\n");
     let e = fail(&text);
-    assert_at(&e, &text, "0\n", "`render.samples_per_pixel` must be at least 1");
+    assert_at(
+        &e,
+        &text,
+        "0\n",
+        "`render.samples_per_pixel` must be at least 1",
+    );
 }
 
 #[test]
@@ -654,7 +807,12 @@ fn solver_tolerance_must_be_positive() {
     for bad in ["0.0", "-1e-6"] {
         let text = format!("{HEAD}{QUAD}[solver]\ntolerance = {bad}\n");
         let e = fail(&text);
-        assert_at(&e, &text, &format!("{bad}\n"), "solver `tolerance` must be positive");
+        assert_at(
+            &e,
+            &text,
+            &format!("{bad}\n"),
+            "solver `tolerance` must be positive",
+        );
     }
 }
 
@@ -696,11 +854,42 @@ fn mesh_loads_from_an_obj_file() {
     // the second object's triangle refers to its own vertices
     let t = triangles[2];
     let corners: Vec<DVec3> = t.iter().map(|&i| positions[i as usize]).collect();
-    assert_eq!(corners, [v(5.0, 5.0, 5.0), v(6.0, 5.0, 5.0), v(5.0, 6.0, 5.0)]);
+    assert_eq!(
+        corners,
+        [v(5.0, 5.0, 5.0), v(6.0, 5.0, 5.0), v(5.0, 6.0, 5.0)]
+    );
     // an absolute path works without a base folder
     let abs = dir.path().join("tri.obj");
     let text = mesh_scene(&abs.display().to_string().replace('\\', "/"));
     parse(&text).unwrap();
+}
+
+#[test]
+fn mesh_vertices_are_shared_whatever_their_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("quad.obj"),
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nvn 0 0.1 1\n\
+         f 1/1/1 2/2/1 3/3/1\nf -4/4/2 -2/3/2 -1/4/2\n",
+    )
+    .unwrap();
+    let text = mesh_scene("quad.obj");
+    let s = parse_str(&text, "test.toml", Some(dir.path())).unwrap();
+    let Shape::Mesh {
+        positions,
+        triangles,
+        ..
+    } = &s.objects[0].shape
+    else {
+        panic!("not a mesh")
+    };
+    assert_eq!(positions.len(), 4);
+    assert_eq!(triangles.len(), 2);
+    let corners: Vec<DVec3> = triangles[1]
+        .iter()
+        .map(|&i| positions[i as usize])
+        .collect();
+    assert_eq!(corners, [DVec3::ZERO, v(1.0, 1.0, 0.0), v(0.0, 1.0, 0.0)]);
 }
 
 #[test]
@@ -718,7 +907,12 @@ fn malformed_obj_names_its_line() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let text = mesh_scene("bad-position.obj");
     let e = parse_str(&text, "test.toml", Some(&data)).unwrap_err();
-    assert_at(&e, &text, "\"bad-position.obj\"", "bad-position.obj`, line 4");
+    assert_at(
+        &e,
+        &text,
+        "\"bad-position.obj\"",
+        "bad-position.obj`, line 4",
+    );
     assert!(e.message.contains("position parse error"), "{e}");
 }
 
@@ -738,7 +932,11 @@ fn obj_face_index_out_of_range_names_its_line() {
 #[test]
 fn obj_without_triangles() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("empty.obj"), "# nothing\nv 0 0 0\nv 1 0 0\nl 1 2\n").unwrap();
+    std::fs::write(
+        dir.path().join("empty.obj"),
+        "# nothing\nv 0 0 0\nv 1 0 0\nl 1 2\n",
+    )
+    .unwrap();
     let text = mesh_scene("empty.obj");
     let e = parse_str(&text, "test.toml", Some(dir.path())).unwrap_err();
     assert_at(&e, &text, "\"empty.obj\"", "contains no triangles");

@@ -20,7 +20,7 @@
 pub mod analytic;
 
 use crate::error::{Error, Result};
-use crate::geometry::sampling::{grid_side, Rng};
+use crate::geometry::sampling::{gauss_legendre_unit, grid_side, Rng};
 use crate::geometry::Bvh;
 use crate::mesh::{bilinear, Elements};
 use crate::modeling::Surfaces;
@@ -30,6 +30,13 @@ use glam::DVec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+
+/// Gauss–Legendre points per direction on the receiver: ceil(QUADRATURE_SCALE × diameter /
+/// centre distance), 2 to 16; one point (the centre) only beyond SINGLE_POINT_DISTANCE
+/// diameters, where its error, about 0.17 (diameter / distance)², is under 0.1%. (A single
+/// point at 4 diameters overestimates a directly opposed pair by about 1%.)
+const QUADRATURE_SCALE: f64 = 2.5;
+const SINGLE_POINT_DISTANCE: f64 = 12.0;
 
 /// Resolution of the burial mask of an element, per parameter direction.
 const MASK: usize = 6;
@@ -104,6 +111,9 @@ struct Context<'a> {
     quads: Vec<[DVec3; 4]>,
     polys: Vec<Vec<DVec3>>,
     diam: Vec<f64>,
+    lo: Vec<DVec3>,
+    hi: Vec<DVec3>,
+    tri_bounds: Vec<(DVec3, DVec3)>,
     exposed: Vec<f64>,
     masks: Vec<Option<Box<[bool; MASK * MASK]>>>,
     /// Candidate occluder triangles per geometry pair (a < b), when the scene is small enough.
@@ -177,6 +187,8 @@ pub fn compute(
         None
     };
 
+    let lo: Vec<DVec3> = quads.iter().map(|q| q[0].min(q[1]).min(q[2]).min(q[3])).collect();
+    let hi: Vec<DVec3> = quads.iter().map(|q| q[0].max(q[1]).max(q[2]).max(q[3])).collect();
     let ctx = Context {
         el,
         bvh: &bvh,
@@ -185,6 +197,9 @@ pub fn compute(
         quads,
         polys,
         diam,
+        lo,
+        hi,
+        tri_bounds: tris.iter().map(|t| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]))).collect(),
         exposed,
         masks,
         candidates,
@@ -397,19 +412,23 @@ impl Context<'_> {
         poly.iter().any(|p| (*p - o).dot(n) > self.eps)
     }
 
-    /// Candidate occluders of the element pair (i, j): `None` means "use the BVH".
+    /// Candidate occluders of the element pair (i, j): the triangles of the polygon pair's list
+    /// whose bounding boxes overlap the pair's. `false` means "no lists: use the BVH".
     fn pair_candidates(&self, i: usize, j: usize, out: &mut Vec<u32>) -> bool {
         let Some(lists) = &self.candidates else {
             return false;
         };
-        let (ga, gb) = {
-            let a = self.el.geometry[i] as usize;
-            let b = self.el.geometry[j] as usize;
-            (a.min(b), a.max(b))
-        };
+        let (a, b) = (self.el.geometry[i] as usize, self.el.geometry[j] as usize);
+        let list = &lists[a.min(b) * self.geometry_count + a.max(b)];
         out.clear();
-        for &t in &lists[ga * self.geometry_count + gb] {
-            if may_block(&self.tris[t as usize], &self.polys[i], self.el.normal[i], &self.polys[j], self.el.normal[j], self.eps) {
+        if list.is_empty() {
+            return true;
+        }
+        let (lo, hi) = (self.lo[i].min(self.lo[j]), self.hi[i].max(self.hi[j]));
+        let e = self.eps;
+        for &t in list {
+            let (tlo, thi) = self.tri_bounds[t as usize];
+            if tlo.x < hi.x - e && tlo.y < hi.y - e && tlo.z < hi.z - e && thi.x > lo.x + e && thi.y > lo.y + e && thi.z > lo.z + e {
                 out.push(t);
             }
         }
@@ -426,20 +445,25 @@ impl Context<'_> {
         if !self.any_in_front(&self.polys[j], ci, ni) || !self.any_in_front(&self.polys[i], cj, nj) {
             return (0.0, false, 0);
         }
-        // Step: unoccluded factor from the smaller element, midpoint rule refined for close pairs
+        // Step: unoccluded factor from the smaller element, Gauss–Legendre refined for close pairs
         let (r, s) = if el.area[i] <= el.area[j] { (i, j) } else { (j, i) };
         let dist = (el.centroid[r] - el.centroid[s]).length().max(1e-300);
-        let m = ((3.0 * self.diam[r] / dist).ceil() as usize).clamp(1, 12);
+        let m = if dist > SINGLE_POINT_DISTANCE * self.diam[r] {
+            1
+        } else {
+            ((QUADRATURE_SCALE * self.diam[r] / dist).ceil() as usize).clamp(2, 16)
+        };
         let (qr, nr, ns) = (&self.quads[r], el.normal[r], el.normal[s]);
+        let nodes = gauss_legendre_unit(m);
         let mut fsum = 0.0;
         let mut wsum = 0.0;
-        for a in 0..m {
-            for b in 0..m {
-                let (st, tt) = ((a as f64 + 0.5) / m as f64, (b as f64 + 0.5) / m as f64);
+        for &(st, ws) in nodes {
+            for &(tt, wt) in nodes {
                 let (x, jac) = bilinear(qr, st, tt);
-                wsum += jac;
+                let w = ws * wt * jac;
+                wsum += w;
                 if !buried(&self.masks[r], st, tt) {
-                    fsum += jac * analytic::point_to_polygon(x, nr, &self.polys[s], ns);
+                    fsum += w * analytic::point_to_polygon(x, nr, &self.polys[s], ns);
                 }
             }
         }
@@ -450,10 +474,11 @@ impl Context<'_> {
 
         // Step: visible fraction, kernel-weighted, over stratified point pairs
         let mut cands = Vec::new();
-        let use_list = self.pair_candidates(i, j, &mut cands);
+        let mut use_list = self.pair_candidates(i, j, &mut cands);
         if use_list && cands.is_empty() {
             return (unoccluded, true, 0);
         }
+        use_list &= cands.len() <= 12;
         let g = (self.rays as f64).sqrt() as usize;
         let mut rng = Rng::keyed(&[self.seed, i as u64, j as u64]);
         let mut perm: Vec<usize> = (0..g * g).collect();

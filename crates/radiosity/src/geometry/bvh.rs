@@ -156,39 +156,66 @@ impl std::fmt::Debug for Bvh {
 const MAX_LEAF: usize = 4;
 /// Most bins per axis.
 const MAX_BINS: usize = 32;
-/// Depth from which splits are object medians (bounds depth, hence the traversal stack).
-const MEDIAN_DEPTH: u32 = 48;
-/// Traversal stack size: at most one entry per level, and the depth is below 48 + 32 + 1.
+/// Binary depth from which splits are object medians (bounds the depth for any input: at most
+/// 40 + 31 binary levels, hence 36 wide levels and 3·36 + 1 stack entries).
+const MEDIAN_DEPTH: u32 = 40;
+/// Traversal stack size (see `MEDIAN_DEPTH`).
 const STACK_SIZE: usize = 128;
 /// Subtrees at least this large are built with `rayon::join`.
 const PAR_SPLIT: usize = 4096;
 /// Nodes at least this large are binned in parallel, in chunks of `BIN_CHUNK`.
-const PAR_BIN: usize = 1 << 17;
+const PAR_BIN: usize = 1 << 16;
 const BIN_CHUNK: usize = 1 << 14;
-/// SAH constants (MacDonald & Booth): one node visit (two box tests) vs one triangle test.
+/// SAH constants (MacDonald & Booth): one node visit vs one triangle test.
 const C_TRAV: f64 = 1.0;
 const C_ISECT: f64 = 1.0;
-/// Child index of a missing child (only the single-leaf root has one).
+/// Child index of an unused slot.
 const EMPTY: u32 = u32::MAX;
-/// Ize 2013: 2γ₃ for f64, γₙ = nu/(1−nu), u = 2⁻⁵³.
-const ROBUST: f64 = 2.0 * (3.0 * (f64::EPSILON * 0.5)) / (1.0 - 3.0 * (f64::EPSILON * 0.5));
+/// Ize 2013: far distances are scaled by 1 + 2γ₃ (γₙ = nu/(1−nu), u = 2⁻²⁴ in f32); the
+/// scale is folded into the reciprocal direction, which adds roundings, so 16 ulps are used
+/// (≥ 2γ₆).
+const ROBUST_SCALE: f32 = 1.0 + 16.0 * f32::EPSILON;
 /// Box padding relative to the largest coordinate magnitude in the scene.
 const PAD_REL: f64 = 1.0 / (1u64 << 36) as f64;
 
-/// Inner node: the boxes of both children (one cache line).
+/// Wide node: the boxes of up to four children, in two adjacent cache lines.
+///
+/// The four slots are the grandchildren of one node of the binary SAH tree,
+/// `[left.left, left.right, right.left, right.right]`; a binary child that is a leaf takes the
+/// first slot of its pair and leaves the second unused.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
+#[repr(C, align(128))]
 struct Node {
-    /// `b[side][axis][child]`, side 0 = min, 1 = max.
-    b: [[[f32; 2]; 3]; 2],
-    /// Inner child: node index; leaf child: first slot in `tris`.
-    child: [u32; 2],
-    /// 0 for an inner (or missing) child, else the number of triangles of the leaf.
-    count: [u16; 2],
-    /// Split axis (0, 1, 2): child 0 holds the smaller centroids.
-    axis: u16,
-    _pad: u16,
+    /// `b[side][axis][slot]`, side 0 = min, 1 = max; an unused slot has an empty box.
+    b: [[[f32; 4]; 3]; 2],
+    /// Inner slot: node index; leaf slot: first position in `tris`; unused: `EMPTY`.
+    child: [u32; 4],
+    /// Triangles in a leaf slot; 0 for inner and unused slots.
+    count: [u8; 4],
+    /// Split axes of the binary levels: `[node, left child, right child]`.
+    axes: [u8; 3],
+    /// Bit `s` set when slot `s` is a leaf.
+    leaves: u8,
 }
+
+/// Visiting order of the slots given, per bit, whether the direction is negative along
+/// `axes[0]` (bit 0), `axes[1]` (bit 1) and `axes[2]` (bit 2): near half first, and within each
+/// half the near slot first.
+const ORDER: [[usize; 4]; 8] = {
+    let mut t = [[0; 4]; 8];
+    let mut code = 0;
+    while code < 8 {
+        let pair0 = if code & 2 != 0 { [1, 0] } else { [0, 1] };
+        let pair1 = if code & 4 != 0 { [3, 2] } else { [2, 3] };
+        t[code] = if code & 1 != 0 {
+            [pair1[0], pair1[1], pair0[0], pair0[1]]
+        } else {
+            [pair0[0], pair0[1], pair1[0], pair1[1]]
+        };
+        code += 1;
+    }
+    t
+};
 
 /// A valid triangle in leaf order with its tag and input index.
 #[derive(Clone, Copy, Debug)]
@@ -196,6 +223,25 @@ struct Tri {
     v: [[f64; 3]; 3],
     tag: u32,
     prim: u32,
+}
+
+/// `a < b ? a : b` (one instruction; the inputs of the build are never NaN).
+#[inline(always)]
+fn fmin(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn fmax(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
 }
 
 /// Axis-aligned box in f32; empty when `lo > hi`.
@@ -211,16 +257,16 @@ impl Aabb {
     #[inline(always)]
     fn grow(&mut self, o: &Aabb) {
         for a in 0..3 {
-            self.lo[a] = self.lo[a].min(o.lo[a]);
-            self.hi[a] = self.hi[a].max(o.hi[a]);
+            self.lo[a] = fmin(self.lo[a], o.lo[a]);
+            self.hi[a] = fmax(self.hi[a], o.hi[a]);
         }
     }
 
     #[inline(always)]
     fn grow_point(&mut self, p: &[f32; 3]) {
         for a in 0..3 {
-            self.lo[a] = self.lo[a].min(p[a]);
-            self.hi[a] = self.hi[a].max(p[a]);
+            self.lo[a] = fmin(self.lo[a], p[a]);
+            self.hi[a] = fmax(self.hi[a], p[a]);
         }
     }
 
@@ -244,6 +290,9 @@ struct PrimRef {
 }
 
 impl PrimRef {
+    /// Box centre (never NaN: an infinite box side only arises beyond f32 range, and then both
+    /// sides are not infinite in opposite directions unless the triangle spans ±3.4·10³⁸, in
+    /// which case NaN is still mapped consistently to bin 0).
     #[inline(always)]
     fn centroid(&self) -> [f32; 3] {
         std::array::from_fn(|a| self.b.lo[a] * 0.5 + self.b.hi[a] * 0.5)
@@ -270,7 +319,7 @@ fn f32_up(x: f64) -> f32 {
     }
 }
 
-/// The next f32 toward −∞ (for finite `f`; ±∞ are returned as they are).
+/// The next f32 toward −∞ (±∞ are returned as they are).
 fn next_toward_neg_inf(f: f32) -> f32 {
     if f.is_infinite() {
         f
@@ -295,14 +344,26 @@ fn is_valid(t: &[DVec3; 3]) -> bool {
     n.is_finite() && n > 8.0 * f64::EPSILON * e1.length() * e2.length()
 }
 
+/// Hints the cache to load the line holding `p` (no effect on results; never faults).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching is a hint and never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch(p as *const i8, std::arch::x86_64::_MM_HINT_T0);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Build
 // ---------------------------------------------------------------------------------------------
 
-/// Temporary tree produced by the recursive build and flattened afterwards.
+/// Temporary binary tree produced by the recursive build and flattened afterwards.
 enum BuildNode {
     Leaf { first: u32, count: u32 },
-    Inner { axis: u16, boxes: [Aabb; 2], kids: Box<[BuildNode; 2]> },
+    Inner { axis: u8, boxes: [Aabb; 2], kids: Box<[BuildNode; 2]> },
 }
 
 /// Maps centroid coordinates to bins.
@@ -332,25 +393,23 @@ impl Binner {
     }
 }
 
+/// Per axis and bin: the box and the number of the primitives whose centroid falls in it.
 #[derive(Clone, Copy)]
-struct Bin {
-    b: Aabb,
-    n: u32,
+struct Bins {
+    b: [[Aabb; MAX_BINS]; 3],
+    n: [[u32; MAX_BINS]; 3],
 }
-
-#[derive(Clone, Copy)]
-struct Bins([[Bin; MAX_BINS]; 3]);
 
 impl Bins {
     fn empty() -> Bins {
-        Bins([[Bin { b: Aabb::EMPTY, n: 0 }; MAX_BINS]; 3])
+        Bins { b: [[Aabb::EMPTY; MAX_BINS]; 3], n: [[0; MAX_BINS]; 3] }
     }
 
     fn merge(mut self, o: &Bins) -> Bins {
         for a in 0..3 {
             for k in 0..MAX_BINS {
-                self.0[a][k].b.grow(&o.0[a][k].b);
-                self.0[a][k].n += o.0[a][k].n;
+                self.b[a][k].grow(&o.b[a][k]);
+                self.n[a][k] += o.n[a][k];
             }
         }
         self
@@ -361,10 +420,10 @@ fn bin_seq(prims: &[PrimRef], binner: &Binner) -> Bins {
     let mut bins = Bins::empty();
     for p in prims {
         let c = p.centroid();
-        for (a, axis_bins) in bins.0.iter_mut().enumerate() {
-            let bin = &mut axis_bins[binner.bin(c[a], a)];
-            bin.b.grow(&p.b);
-            bin.n += 1;
+        for a in 0..3 {
+            let k = binner.bin(c[a], a);
+            bins.b[a][k].grow(&p.b);
+            bins.n[a][k] += 1;
         }
     }
     bins
@@ -385,10 +444,7 @@ struct Split {
 fn sah_split(prims: &[PrimRef], binner: &Binner) -> Option<Split> {
     // Step 1: bin (in parallel for very large nodes; the merge is exact, hence deterministic).
     let bins = if prims.len() >= PAR_BIN {
-        prims
-            .par_chunks(BIN_CHUNK)
-            .map(|c| bin_seq(c, binner))
-            .reduce(Bins::empty, |a, b| a.merge(&b))
+        prims.par_chunks(BIN_CHUNK).map(|c| bin_seq(c, binner)).reduce(Bins::empty, |a, b| a.merge(&b))
     } else {
         bin_seq(prims, binner)
     };
@@ -400,22 +456,22 @@ fn sah_split(prims: &[PrimRef], binner: &Binner) -> Option<Split> {
         if binner.scale[a] == 0.0 {
             continue;
         }
-        let ab = &bins.0[a];
+        let (ab, an) = (&bins.b[a], &bins.n[a]);
         let mut right_area = [0.0f64; MAX_BINS];
         let mut right_n = [0u32; MAX_BINS];
         let mut acc = Aabb::EMPTY;
         let mut n = 0;
         for k in (1..nb).rev() {
-            acc.grow(&ab[k].b);
-            n += ab[k].n;
+            acc.grow(&ab[k]);
+            n += an[k];
             right_area[k] = acc.half_area();
             right_n[k] = n;
         }
         let mut acc = Aabb::EMPTY;
         let mut n = 0;
         for k in 0..nb - 1 {
-            acc.grow(&ab[k].b);
-            n += ab[k].n;
+            acc.grow(&ab[k]);
+            n += an[k];
             if n == 0 || right_n[k + 1] == 0 {
                 continue;
             }
@@ -429,9 +485,9 @@ fn sah_split(prims: &[PrimRef], binner: &Binner) -> Option<Split> {
 
     // Step 3: the children's boxes are the unions of their bins.
     let mut s = best?;
-    let ab = &bins.0[s.axis];
-    s.boxes[0] = ab[..=s.bin].iter().fold(Aabb::EMPTY, |acc, b| acc.union(&b.b));
-    s.boxes[1] = ab[s.bin + 1..nb].iter().fold(Aabb::EMPTY, |acc, b| acc.union(&b.b));
+    let ab = &bins.b[s.axis];
+    s.boxes[0] = ab[..=s.bin].iter().fold(Aabb::EMPTY, |acc, b| acc.union(b));
+    s.boxes[1] = ab[s.bin + 1..nb].iter().fold(Aabb::EMPTY, |acc, b| acc.union(b));
     Some(s)
 }
 
@@ -452,7 +508,7 @@ fn bounds_of(prims: &[PrimRef]) -> (Aabb, Aabb) {
     }
 }
 
-/// Builds the subtree over `prims`, which occupy slots `offset..` of the final order.
+/// Builds the binary subtree over `prims`, which occupy slots `offset..` of the final order.
 fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth: u32) -> BuildNode {
     let n = prims.len();
     let leaf = BuildNode::Leaf { first: offset, count: n as u32 };
@@ -468,9 +524,8 @@ fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth
         let leaf_cost = C_ISECT * n as f64;
         let area = bounds.half_area();
         let keep_leaf = match &split {
-            None => true,
             Some(s) if area > 0.0 => leaf_cost <= C_TRAV + C_ISECT * s.cost / area,
-            Some(_) => true,
+            _ => true,
         };
         if keep_leaf {
             return leaf;
@@ -496,9 +551,8 @@ fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth
             (i, s.axis, s.boxes, cbs)
         }
         None => {
-            let axis = (0..3)
-                .max_by(|&a, &b| (cb.hi[a] - cb.lo[a]).total_cmp(&(cb.hi[b] - cb.lo[b])).then(b.cmp(&a)))
-                .unwrap_or(0);
+            let ext = |a: usize| cb.hi[a] - cb.lo[a];
+            let axis = (0..3).fold(0, |best, a| if ext(a) > ext(best) { a } else { best });
             let mid = n / 2;
             prims.select_nth_unstable_by(mid, |p, q| {
                 p.centroid()[axis].total_cmp(&q.centroid()[axis]).then(p.idx.cmp(&q.idx))
@@ -523,55 +577,100 @@ fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth
             build_rec(rp, roff, &boxes[1], &cboxes[1], depth + 1),
         )
     };
-    BuildNode::Inner { axis: axis as u16, boxes, kids: Box::new([l, r]) }
+    BuildNode::Inner { axis: axis as u8, boxes, kids: Box::new([l, r]) }
 }
 
-/// Appends the inner node `node` and its inner descendants depth first; returns its index.
+/// One slot of a wide node while flattening.
+#[derive(Clone, Copy)]
+enum Slot<'a> {
+    Unused,
+    Leaf { first: u32, count: u32, b: Aabb },
+    Inner { node: &'a BuildNode, b: Aabb },
+}
+
+impl<'a> Slot<'a> {
+    fn of(node: &'a BuildNode, b: Aabb) -> Slot<'a> {
+        match node {
+            BuildNode::Leaf { count: 0, .. } => Slot::Unused,
+            BuildNode::Leaf { first, count } => Slot::Leaf { first: *first, count: *count, b },
+            inner => Slot::Inner { node: inner, b },
+        }
+    }
+}
+
+/// Appends the wide node made of the binary inner node `node`'s grandchildren, then its inner
+/// descendants, depth first (so its first inner slot is the next node); returns its index.
 fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) -> u32 {
     let BuildNode::Inner { axis, boxes, kids } = node else {
         unreachable!("flatten is called on inner nodes only")
     };
-    let idx = nodes.len();
-    nodes.push(Node::new(boxes, [EMPTY; 2], [0; 2], *axis));
-    let mut child = [EMPTY; 2];
-    let mut count = [0u16; 2];
+    // Step 1: collect the four slots and the three split axes.
+    let mut slots = [Slot::Unused; 4];
+    let mut axes = [*axis, 0, 0];
     for c in 0..2 {
         match &kids[c] {
-            BuildNode::Leaf { first, count: k } => {
-                child[c] = *first;
-                count[c] = *k as u16;
+            BuildNode::Inner { axis, boxes: kb, kids: kk } => {
+                slots[2 * c] = Slot::of(&kk[0], kb[0]);
+                slots[2 * c + 1] = Slot::of(&kk[1], kb[1]);
+                axes[1 + c] = *axis;
             }
-            inner => child[c] = flatten(inner, nodes),
+            leaf => slots[2 * c] = Slot::of(leaf, boxes[c]),
         }
     }
-    nodes[idx] = Node::new(boxes, child, count, *axis);
+    // Step 2: reserve this node, then flatten the inner slots in order.
+    let idx = nodes.len();
+    let mut out = Node {
+        b: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+        child: [EMPTY; 4],
+        count: [0; 4],
+        axes,
+        leaves: 0,
+    };
+    nodes.push(out);
+    for (s, slot) in slots.iter().enumerate() {
+        let b = match *slot {
+            Slot::Unused => continue,
+            Slot::Leaf { first, count, b } => {
+                out.child[s] = first;
+                out.count[s] = count as u8;
+                out.leaves |= 1 << s;
+                b
+            }
+            Slot::Inner { node, b } => {
+                out.child[s] = flatten(node, nodes);
+                b
+            }
+        };
+        for a in 0..3 {
+            out.b[0][a][s] = b.lo[a];
+            out.b[1][a][s] = b.hi[a];
+        }
+    }
+    nodes[idx] = out;
     idx as u32
-}
-
-impl Node {
-    fn new(boxes: &[Aabb; 2], child: [u32; 2], count: [u16; 2], axis: u16) -> Node {
-        let mut b = [[[0.0f32; 2]; 3]; 2];
-        for c in 0..2 {
-            for a in 0..3 {
-                b[0][a][c] = boxes[c].lo[a];
-                b[1][a][c] = boxes[c].hi[a];
-            }
-        }
-        Node { b, child, count, axis, _pad: 0 }
-    }
 }
 
 // ---------------------------------------------------------------------------------------------
 // Traversal
 // ---------------------------------------------------------------------------------------------
 
-/// Per-ray constants for the slab test and the watertight triangle test.
+/// Per-ray constants for the slab test (f32) and the watertight triangle test (f64).
+#[derive(Clone, Copy)]
 struct Prepared {
     o: [f64; 3],
     d: [f64; 3],
-    inv: [f64; 3],
+    /// Per axis: the origin rounded to f32 toward the side that makes the near distance
+    /// smaller and the far distance larger, so that the rounding is conservative.
+    o_near: [f32; 3],
+    o_far: [f32; 3],
+    /// 1/d in f32 (±∞ for a zero component).
+    inv: [f32; 3],
+    /// 1/d · (1 + 2γ), for far distances (Ize 2013).
+    inv_far: [f32; 3],
     /// Per axis: 1 when the direction is negative (the near plane is the box maximum).
     neg: [usize; 3],
+    /// Bit `a` set when the direction is negative along axis `a`.
+    neg_bits: u8,
     /// Woop et al.: kz is the dominant axis; (kx, ky) keep the winding.
     k: [usize; 3],
     sx: f64,
@@ -579,6 +678,9 @@ struct Prepared {
     t_min: f64,
     /// `t_max`, clamped to `f64::MAX` so that boxes at infinite distance are missed.
     t_max: f64,
+    /// `t_min` rounded down and `t_max` rounded up to f32, for the slab test.
+    t_min32: f32,
+    t_max32: f32,
 }
 
 impl Prepared {
@@ -607,46 +709,62 @@ impl Prepared {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        let inv: [f32; 3] = std::array::from_fn(|a| (1.0 / d[a]) as f32);
+        let neg: [usize; 3] = std::array::from_fn(|a| d[a].is_sign_negative() as usize);
+        // Positive direction: near = (lo − o)/d wants o rounded up, far = (hi − o)/d down;
+        // negative direction: the other way round.
+        let (up, down) = (o.map(f32_up), o.map(f32_down));
         Some(Prepared {
             o,
             d,
-            // 1/±0 = ±∞: the slab test below handles it.
-            inv: std::array::from_fn(|a| 1.0 / d[a]),
-            neg: std::array::from_fn(|a| d[a].is_sign_negative() as usize),
+            o_near: std::array::from_fn(|a| if neg[a] == 0 { up[a] } else { down[a] }),
+            o_far: std::array::from_fn(|a| if neg[a] == 0 { down[a] } else { up[a] }),
+            inv,
+            inv_far: inv.map(|i| i * ROBUST_SCALE),
+            neg,
+            neg_bits: (neg[0] | neg[1] << 1 | neg[2] << 2) as u8,
             k: [kx, ky, kz],
             sx: d[kx] / d[kz],
             sy: d[ky] / d[kz],
             t_min,
             t_max,
+            t_min32: f32_down(t_min),
+            t_max32: f32_up(t_max),
         })
     }
 
-    /// Slab test of both children of `n` against (t_min, t_max): hit flags and entry distances.
+    /// Slab test of the four slots of `n` against [t_min, t_max] (f32): hit bits and entry
+    /// distances.
     ///
-    /// `(plane − o)·inv` is NaN only when the origin lies on a plane parallel to the ray; the
-    /// comparisons are written so that NaN leaves the interval unchanged (conservative).
+    /// `(plane − o)·(1/d)` is NaN only when the origin lies exactly on a box plane parallel to
+    /// the ray; since every box is padded, no triangle of the box touches such a plane, so
+    /// whatever NaN makes of the test is harmless.
     #[inline(always)]
-    fn slab2(&self, n: &Node, t_max: f64) -> ([bool; 2], [f64; 2]) {
-        let mut tn = [self.t_min; 2];
-        let mut tf = [f64::INFINITY; 2];
+    fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
+        let mut tn = [self.t_min32; 4];
+        let mut tf = [t_max; 4];
         for a in 0..3 {
             let near = &n.b[self.neg[a]][a];
             let far = &n.b[1 - self.neg[a]][a];
-            for c in 0..2 {
-                let t0 = (near[c] as f64 - self.o[a]) * self.inv[a];
-                let t1 = (far[c] as f64 - self.o[a]) * self.inv[a];
-                tn[c] = if t0 > tn[c] { t0 } else { tn[c] };
-                tf[c] = if t1 < tf[c] { t1 } else { tf[c] };
+            for s in 0..4 {
+                let t0 = (near[s] - self.o_near[a]) * self.inv[a];
+                let t1 = (far[s] - self.o_far[a]) * self.inv_far[a];
+                tn[s] = if t0 > tn[s] { t0 } else { tn[s] };
+                tf[s] = if t1 < tf[s] { t1 } else { tf[s] };
             }
         }
-        let mut hit = [false; 2];
-        for c in 0..2 {
-            // Ize 2013: enlarge the far distance by 2γ₃ relative.
-            let f = tf[c] + tf[c].abs() * ROBUST;
-            let f = if f < t_max { f } else { t_max };
-            hit[c] = tn[c] <= f;
+        let mut mask = 0;
+        for s in 0..4 {
+            mask |= ((tn[s] <= tf[s]) as u32) << s;
         }
-        (hit, tn)
+        (mask, tn)
+    }
+
+    /// The near-to-far visiting order of the slots of `n` for this ray's direction signs.
+    #[inline(always)]
+    fn order(&self, n: &Node) -> &'static [usize; 4] {
+        let bit = |i: usize| ((self.neg_bits >> n.axes[i]) & 1) as usize;
+        &ORDER[bit(0) | bit(1) << 1 | bit(2) << 2]
     }
 
     /// Watertight ray/triangle test (Woop, Benthin & Wald 2013) on (t_min, t_max):
@@ -692,7 +810,7 @@ impl Bvh {
     /// not depend on the pool size.
     pub fn build(triangles: &[[DVec3; 3]], tags: &[u32]) -> Bvh {
         assert_eq!(triangles.len(), tags.len(), "Bvh::build needs one tag per triangle");
-        assert!(triangles.len() < EMPTY as usize, "Bvh::build supports fewer than 2^32 - 1 triangles");
+        assert!(triangles.len() <= LEAF_FIRST as usize, "Bvh::build supports fewer than 2^29 triangles");
         let n = triangles.len();
 
         // Step 1: validity and the scene's largest coordinate (for the box padding).
@@ -704,7 +822,7 @@ impl Bvh {
             .filter(|(_, ok)| **ok)
             .map(|(t, _)| t.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max))
             .reduce(|| 0.0, f64::max);
-        let pad = max_abs * PAD_REL;
+        let pad = DVec3::splat(max_abs * PAD_REL);
 
         // Step 2: primitive references with outward-rounded, padded f32 boxes.
         let mut prims: Vec<PrimRef> = (0..n)
@@ -713,8 +831,8 @@ impl Bvh {
             .filter(|&i| valid[i])
             .map(|i| {
                 let t = &triangles[i];
-                let lo = t[0].min(t[1]).min(t[2]) - DVec3::splat(pad);
-                let hi = t[0].max(t[1]).max(t[2]) + DVec3::splat(pad);
+                let lo = t[0].min(t[1]).min(t[2]) - pad;
+                let hi = t[0].max(t[1]).max(t[2]) + pad;
                 PrimRef {
                     b: Aabb {
                         lo: [f32_down(lo.x), f32_down(lo.y), f32_down(lo.z)],
@@ -725,21 +843,21 @@ impl Bvh {
             })
             .collect();
 
-        // Step 3: build the temporary tree and flatten it depth first.
+        // Step 3: build the binary tree and flatten it into wide nodes, depth first.
         let mut nodes = Vec::new();
         if !prims.is_empty() {
             let (bounds, cb) = bounds_of(&prims);
-            match build_rec(&mut prims, 0, &bounds, &cb, 0) {
-                BuildNode::Leaf { first, count } => {
-                    // A single leaf hangs under a root with a missing second child.
-                    let node = Node::new(&[bounds, Aabb::EMPTY], [first, EMPTY], [count as u16, 0], 0);
-                    nodes.push(node);
+            let root = build_rec(&mut prims, 0, &bounds, &cb, 0);
+            // A root leaf hangs under a node whose other child is empty (an unused slot).
+            let root = match root {
+                leaf @ BuildNode::Leaf { .. } => {
+                    let empty = BuildNode::Leaf { first: 0, count: 0 };
+                    BuildNode::Inner { axis: 0, boxes: [bounds, Aabb::EMPTY], kids: Box::new([leaf, empty]) }
                 }
-                root => {
-                    nodes.reserve(prims.len() / 2);
-                    flatten(&root, &mut nodes);
-                }
-            }
+                inner => inner,
+            };
+            nodes.reserve(prims.len() / 3 + 1);
+            flatten(&root, &mut nodes);
         }
 
         // Step 4: triangles in leaf order, and the input → slot map.
@@ -773,7 +891,7 @@ impl Bvh {
         self.tris.len()
     }
 
-    /// Number of inner nodes (each holds the boxes of its two children).
+    /// Number of (4-wide) nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
@@ -792,8 +910,8 @@ impl Bvh {
     /// Conservative box around all valid triangles (`None` when there are none).
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let n = self.nodes.first()?;
-        let lo = DVec3::from_array(std::array::from_fn(|a| n.b[0][a][0].min(n.b[0][a][1]) as f64));
-        let hi = DVec3::from_array(std::array::from_fn(|a| n.b[1][a][0].max(n.b[1][a][1]) as f64));
+        let lo = DVec3::from_array(std::array::from_fn(|a| n.b[0][a].iter().fold(f32::INFINITY, |m, &x| m.min(x)) as f64));
+        let hi = DVec3::from_array(std::array::from_fn(|a| n.b[1][a].iter().fold(f32::NEG_INFINITY, |m, &x| m.max(x)) as f64));
         Some((lo, hi))
     }
 
@@ -817,9 +935,9 @@ impl Bvh {
     /// (`out.len() == rays.len()`, else panics).
     pub fn occluded_batch(&self, rays: &[Ray], out: &mut [bool]) {
         assert_eq!(rays.len(), out.len(), "occluded_batch needs one output per ray");
-        rays.par_iter().zip(out.par_iter_mut()).with_min_len(256).for_each(|(r, o)| {
-            *o = self.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
-        });
+        rays.par_chunks(STREAM_CHUNK)
+            .zip(out.par_chunks_mut(STREAM_CHUNK))
+            .for_each(|(r, o)| self.occluded_stream(r, o));
     }
 
     /// [`Bvh::closest_hit`] for each ray, in parallel on the current rayon pool
@@ -831,60 +949,87 @@ impl Bvh {
         });
     }
 
+    /// Prefetches node `i` (both cache lines).
+    #[inline(always)]
+    fn prefetch_node(&self, i: u32) {
+        let p = self.nodes.as_ptr().wrapping_add(i as usize) as *const u8;
+        prefetch(p);
+        prefetch(p.wrapping_add(64));
+    }
+
+    /// Prefetches the triangles of a leaf (its first and last line, and the one after the
+    /// first: all of a leaf of up to two triangles).
+    #[inline(always)]
+    fn prefetch_leaf(&self, first: u32, count: u8) {
+        let p = self.tris.as_ptr().wrapping_add(first as usize) as *const u8;
+        let bytes = count as usize * std::mem::size_of::<Tri>();
+        prefetch(p);
+        prefetch(p.wrapping_add(64));
+        prefetch(p.wrapping_add(bytes - 1));
+    }
+
     fn closest_prepared(&self, ray: &Prepared, ignore: &[u32]) -> Option<Hit> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut stack = [0u32; STACK_SIZE];
-        let mut stack_t = [0.0f64; STACK_SIZE];
         let mut sp = 0usize;
+        let mut stack_t = [0.0f32; STACK_SIZE];
         let mut best_t = ray.t_max;
+        let mut best_t32 = ray.t_max32;
         let mut best: Option<(u32, f64, f64)> = None;
         let mut ni = 0u32;
         loop {
-            // Step 1: test both children; intersect hit leaves at once, near first.
             let node = &self.nodes[ni as usize];
-            let (hit, tn) = ray.slab2(node, best_t);
-            let first = ray.neg[node.axis as usize];
-            let order = [first, 1 - first];
-            for &c in &order {
-                let cnt = node.count[c] as usize;
-                if hit[c] && cnt > 0 {
-                    let start = node.child[c] as usize;
-                    for (s, tri) in self.tris[start..start + cnt].iter().enumerate() {
-                        if ignore.contains(&tri.tag) {
+            let (mask, tn) = ray.slab4(node, best_t32);
+            if mask != 0 {
+                let order = ray.order(node);
+                // Step 1: intersect the hit leaves at once, near first (prefetching them all).
+                let leaf_hits = mask & node.leaves as u32;
+                if leaf_hits != 0 {
+                    for &s in order {
+                        if leaf_hits & (1 << s) != 0 {
+                            self.prefetch_leaf(node.child[s], node.count[s]);
+                        }
+                    }
+                    for &s in order {
+                        if leaf_hits & (1 << s) == 0 {
                             continue;
                         }
-                        if let Some((t, u, v)) = ray.triangle(&tri.v, best_t) {
-                            best_t = t;
-                            best = Some(((start + s) as u32, u, v));
+                        let start = node.child[s] as usize;
+                        let end = start + node.count[s] as usize;
+                        for (i, tri) in self.tris[start..end].iter().enumerate() {
+                            if ignore.contains(&tri.tag) {
+                                continue;
+                            }
+                            if let Some((t, u, v)) = ray.triangle(&tri.v, best_t) {
+                                best_t = t;
+                                best_t32 = f32_up(t);
+                                best = Some(((start + i) as u32, u, v));
+                            }
+                        }
+                    }
+                }
+                // Step 2: push the hit inner slots that may still hold a closer hit, far first.
+                let inner_hits = mask & !(node.leaves as u32);
+                if inner_hits != 0 {
+                    for &s in order.iter().rev() {
+                        if inner_hits & (1 << s) != 0 && tn[s] <= best_t32 {
+                            self.prefetch_node(node.child[s]);
+                            stack[sp] = node.child[s];
+                            stack_t[sp] = tn[s];
+                            sp += 1;
                         }
                     }
                 }
             }
-            // Step 2: descend into the near inner child, push the far one.
-            let go = |c: usize| hit[c] && node.count[c] == 0 && node.child[c] != EMPTY && tn[c] <= best_t;
-            let (g0, g1) = (go(order[0]), go(order[1]));
-            if g0 {
-                if g1 {
-                    stack[sp] = node.child[order[1]];
-                    stack_t[sp] = tn[order[1]];
-                    sp += 1;
-                }
-                ni = node.child[order[0]];
-                continue;
-            }
-            if g1 {
-                ni = node.child[order[1]];
-                continue;
-            }
-            // Step 3: pop the next node that can still hold a closer hit.
+            // Step 3: pop the nearest pending node that can still hold a closer hit.
             loop {
                 if sp == 0 {
                     return best.map(|(slot, u, v)| self.make_hit(slot, best_t, u, v, ray));
                 }
                 sp -= 1;
-                if stack_t[sp] <= best_t {
+                if stack_t[sp] <= best_t32 {
                     ni = stack[sp];
                     break;
                 }
@@ -907,39 +1052,177 @@ impl Bvh {
         let mut sp = 0usize;
         let mut ni = 0u32;
         loop {
-            // Step 1: test both children; any accepted triangle in a hit leaf ends the query.
             let node = &self.nodes[ni as usize];
-            let (hit, _) = ray.slab2(node, ray.t_max);
-            let first = ray.neg[node.axis as usize];
-            let order = [first, 1 - first];
-            for &c in &order {
-                let cnt = node.count[c] as usize;
-                if hit[c] && cnt > 0 {
-                    let start = node.child[c] as usize;
-                    for tri in &self.tris[start..start + cnt] {
-                        if !ignore.contains(&tri.tag) && ray.triangle(&tri.v, ray.t_max).is_some() {
-                            return true;
+            let (mask, _) = ray.slab4(node, ray.t_max32);
+            if mask != 0 {
+                let order = ray.order(node);
+                // Step 1: any accepted triangle in a hit leaf ends the query.
+                let leaf_hits = mask & node.leaves as u32;
+                if leaf_hits != 0 {
+                    for &s in order {
+                        if leaf_hits & (1 << s) != 0 {
+                            self.prefetch_leaf(node.child[s], node.count[s]);
+                        }
+                    }
+                    for &s in order {
+                        if leaf_hits & (1 << s) == 0 {
+                            continue;
+                        }
+                        let start = node.child[s] as usize;
+                        for tri in &self.tris[start..start + node.count[s] as usize] {
+                            if !ignore.contains(&tri.tag) && ray.triangle(&tri.v, ray.t_max).is_some() {
+                                return true;
+                            }
+                        }
+                    }
+                }
+                // Step 2: push the hit inner slots, far first.
+                let inner_hits = mask & !(node.leaves as u32);
+                if inner_hits != 0 {
+                    for &s in order.iter().rev() {
+                        if inner_hits & (1 << s) != 0 {
+                            self.prefetch_node(node.child[s]);
+                            stack[sp] = node.child[s];
+                            sp += 1;
                         }
                     }
                 }
             }
-            // Step 2: descend into the near inner child, push the far one, or pop.
-            let go = |c: usize| hit[c] && node.count[c] == 0 && node.child[c] != EMPTY;
-            let (g0, g1) = (go(order[0]), go(order[1]));
-            if g0 {
-                if g1 {
-                    stack[sp] = node.child[order[1]];
-                    sp += 1;
-                }
-                ni = node.child[order[0]];
-            } else if g1 {
-                ni = node.child[order[1]];
-            } else if sp == 0 {
+            // Step 3: pop.
+            if sp == 0 {
                 return false;
-            } else {
-                sp -= 1;
-                ni = stack[sp];
+            }
+            sp -= 1;
+            ni = stack[sp];
+        }
+    }
+    /// Any-hit queries for `rays`, traced [`LANES`] at a time in round-robin on this thread.
+    ///
+    /// A single ray's traversal is a chain of dependent cache misses on a large scene. Here each
+    /// lane does one step (one node or one leaf) per turn and prefetches what it pushes, so the
+    /// misses of different rays overlap; leaves are pushed as stack items too, so that their
+    /// triangles are prefetched a turn before they are tested. Results are those of
+    /// [`Bvh::occluded`], ray by ray.
+    fn occluded_stream(&self, rays: &[Ray], out: &mut [bool]) {
+        if self.nodes.is_empty() {
+            out.fill(false);
+            return;
+        }
+        let Some(dummy) = Prepared::new(DVec3::ZERO, DVec3::X, 0.0, 1.0) else { unreachable!() };
+        let mut lanes: [Lane; LANES] = std::array::from_fn(|_| Lane {
+            ray: dummy,
+            ignore: [NO_TAG; 2],
+            n_ignore: 0,
+            index: 0,
+            item: 0,
+            sp: 0,
+            active: false,
+            stack: [0; STACK_SIZE],
+        });
+        let mut next = 0;
+        let mut active = 0;
+        for lane in lanes.iter_mut() {
+            active += Self::start_lane(lane, rays, out, &mut next) as usize;
+        }
+        while active > 0 {
+            for lane in lanes.iter_mut() {
+                if !lane.active {
+                    continue;
+                }
+                // Step 1: one step of this lane: a leaf (test) or a node (push what it hits).
+                let ignore_buf = lane.ignore;
+                let ignore = &ignore_buf[..lane.n_ignore];
+                let item = lane.item;
+                let hit = if item & LEAF_ITEM != 0 {
+                    let first = (item & LEAF_FIRST) as usize;
+                    let count = ((item >> LEAF_COUNT_SHIFT) & 3) as usize + 1;
+                    self.tris[first..first + count]
+                        .iter()
+                        .any(|t| !ignore.contains(&t.tag) && lane.ray.triangle(&t.v, lane.ray.t_max).is_some())
+                } else {
+                    let node = &self.nodes[item as usize];
+                    let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32);
+                    if mask != 0 {
+                        let order = lane.ray.order(node);
+                        let leaves = node.leaves as u32;
+                        // Far first, so that the nearest pops first; leaves above nodes.
+                        for &s in order.iter().rev() {
+                            if mask & !leaves & (1 << s) != 0 {
+                                self.prefetch_node(node.child[s]);
+                                lane.stack[lane.sp] = node.child[s];
+                                lane.sp += 1;
+                            }
+                        }
+                        for &s in order.iter().rev() {
+                            if mask & leaves & (1 << s) != 0 {
+                                self.prefetch_leaf(node.child[s], node.count[s]);
+                                lane.stack[lane.sp] =
+                                    LEAF_ITEM | (node.count[s] as u32 - 1) << LEAF_COUNT_SHIFT | node.child[s];
+                                lane.sp += 1;
+                            }
+                        }
+                    }
+                    false
+                };
+                // Step 2: finish the ray (and start the next one in this lane) or pop.
+                if hit || lane.sp == 0 {
+                    out[lane.index] = hit;
+                    if !Self::start_lane(lane, rays, out, &mut next) {
+                        lane.active = false;
+                        active -= 1;
+                    }
+                } else {
+                    lane.sp -= 1;
+                    lane.item = lane.stack[lane.sp];
+                }
             }
         }
     }
+
+    /// Loads the next valid ray of `rays` from `*next` on into `lane` (writing `false` for the
+    /// invalid ones skipped); `false` when there is none left.
+    fn start_lane(lane: &mut Lane, rays: &[Ray], out: &mut [bool], next: &mut usize) -> bool {
+        while *next < rays.len() {
+            let i = *next;
+            *next += 1;
+            let r = &rays[i];
+            if let Some(p) = Prepared::new(r.origin, r.dir, r.t_min, r.t_max) {
+                let ig = r.ignored();
+                lane.ray = p;
+                lane.ignore = r.ignore;
+                lane.n_ignore = ig.len();
+                lane.index = i;
+                lane.item = 0;
+                lane.sp = 0;
+                lane.active = true;
+                return true;
+            }
+            out[i] = false;
+        }
+        false
+    }
+}
+
+/// Rays traced together by one thread in [`Bvh::occluded_batch`].
+const LANES: usize = 8;
+/// Rays per rayon task in the batch queries.
+const STREAM_CHUNK: usize = 1024;
+/// Stack items of the interleaved traversal: a node index, or
+/// `LEAF_ITEM | (count − 1) << LEAF_COUNT_SHIFT | first triangle` for a leaf.
+const LEAF_ITEM: u32 = 1 << 31;
+const LEAF_COUNT_SHIFT: u32 = 29;
+const LEAF_FIRST: u32 = (1 << LEAF_COUNT_SHIFT) - 1;
+
+/// Traversal state of one ray in [`Bvh::occluded_stream`].
+struct Lane {
+    ray: Prepared,
+    ignore: [u32; 2],
+    n_ignore: usize,
+    /// Index of the ray in the batch.
+    index: usize,
+    /// The node or leaf to process next.
+    item: u32,
+    sp: usize,
+    active: bool,
+    stack: [u32; STACK_SIZE],
 }

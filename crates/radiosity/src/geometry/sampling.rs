@@ -96,3 +96,61 @@ mod tests {
         assert!((m - 0.5).abs() < 0.01);
     }
 }
+
+/// Gauss–Legendre nodes and weights on [0, 1] for `m` points (1 ≤ m ≤ 32), computed once by
+/// Newton's iteration on the Legendre polynomial (Golub–Welsch would do as well).
+pub fn gauss_legendre_unit(m: usize) -> &'static [(f64, f64)] {
+    use std::sync::OnceLock;
+    static TABLES: OnceLock<Vec<Vec<(f64, f64)>>> = OnceLock::new();
+    let tables = TABLES.get_or_init(|| (0..=32).map(gauss_legendre_table).collect());
+    &tables[m.clamp(1, 32)]
+}
+
+fn gauss_legendre_table(m: usize) -> Vec<(f64, f64)> {
+    if m == 0 {
+        return Vec::new();
+    }
+    let mut out = Vec::with_capacity(m);
+    for i in 0..m {
+        // initial guess (Tricomi), then Newton on P_m
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (m as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=m {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let p = if m == 1 { x } else { p1 };
+            let pm1 = if m == 1 { 1.0 } else { p0 };
+            dp = m as f64 * (x * p - pm1) / (x * x - 1.0);
+            let dx = p / dp;
+            x -= dx;
+            if dx.abs() < 1e-15 {
+                break;
+            }
+        }
+        let w = 2.0 / ((1.0 - x * x) * dp * dp);
+        out.push(((1.0 - x) / 2.0, w / 2.0));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+#[cfg(test)]
+mod gl_tests {
+    use super::*;
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        for m in 1..=16usize {
+            let t = gauss_legendre_unit(m);
+            assert_eq!(t.len(), m);
+            let wsum: f64 = t.iter().map(|p| p.1).sum();
+            assert!((wsum - 1.0).abs() < 1e-13, "m={m}");
+            let deg = 2 * m - 1;
+            let integral: f64 = t.iter().map(|p| p.1 * p.0.powi(deg as i32)).sum();
+            assert!((integral - 1.0 / (deg as f64 + 1.0)).abs() < 1e-12, "m={m}");
+        }
+    }
+}

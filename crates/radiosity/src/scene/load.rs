@@ -12,6 +12,8 @@
 //!    document by its key path (`objects[3].vertices[2]`); for a value that was left out (a
 //!    default), the span of the nearest enclosing table is used.
 
+#![allow(clippy::result_large_err)] // SceneError carries the source text and span by design
+
 use super::types::{
     Bands, CameraFile, MaterialFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile,
 };
@@ -138,7 +140,7 @@ impl From<usize> for Seg {
 }
 
 macro_rules! path {
-    ($($seg:expr),* $(,)?) => { vec![$(Seg::from($seg)),*] };
+    ($($seg:expr),* $(,)?) => { [$(Seg::from($seg)),*] };
 }
 
 /// `base` followed by `more`.
@@ -201,7 +203,10 @@ struct Loc {
     found: bool,
 }
 
-fn table_get<'d, 'a>(t: &'d DeTable<'a>, key: &str) -> Option<(Range<usize>, &'d Spanned<DeValue<'a>>)> {
+fn table_get<'d, 'a>(
+    t: &'d DeTable<'a>,
+    key: &str,
+) -> Option<(Range<usize>, &'d Spanned<DeValue<'a>>)> {
     t.iter()
         .find(|(k, _)| k.get_ref().as_ref() == key)
         .map(|(k, v)| (k.span(), v))
@@ -222,15 +227,19 @@ impl<'a> Cx<'a> {
         let mut cur: Option<&Spanned<DeValue<'a>>> = None;
         for (i, seg) in path.iter().enumerate() {
             let next = match (cur, seg) {
-                (None, Seg::Key(k)) => table_get(self.doc.get_ref(), k).map(|(ks, v)| (Some(ks), v)),
+                (None, Seg::Key(k)) => {
+                    table_get(self.doc.get_ref(), k).map(|(ks, v)| (Some(ks), v))
+                }
                 (Some(v), Seg::Key(k)) => v
                     .get_ref()
                     .as_table()
                     .and_then(|t| table_get(t, k))
                     .map(|(ks, v)| (Some(ks), v)),
-                (Some(v), Seg::Index(n)) => {
-                    v.get_ref().as_array().and_then(|a| a.get(*n)).map(|v| (None, v))
-                }
+                (Some(v), Seg::Index(n)) => v
+                    .get_ref()
+                    .as_array()
+                    .and_then(|a| a.get(*n))
+                    .map(|v| (None, v)),
                 (None, Seg::Index(_)) => None,
             };
             match next {
@@ -250,7 +259,12 @@ impl<'a> Cx<'a> {
         self.locate(path).found
     }
 
-    fn error(&self, span: Range<usize>, message: impl Into<String>, hint: impl Into<String>) -> SceneError {
+    fn error(
+        &self,
+        span: Range<usize>,
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> SceneError {
         SceneError::at_span(self.file, self.text, span, message, Some(hint.into()))
     }
 
@@ -260,7 +274,12 @@ impl<'a> Cx<'a> {
     }
 
     /// An error at the key of `path` (or the value, for array elements).
-    fn at_key(&self, path: &[Seg], message: impl Into<String>, hint: impl Into<String>) -> SceneError {
+    fn at_key(
+        &self,
+        path: &[Seg],
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> SceneError {
         let loc = self.locate(path);
         let span = match (loc.found, loc.key) {
             (true, Some(k)) => k,
@@ -279,7 +298,7 @@ impl<'a> Cx<'a> {
         if let DeValue::Integer(i) = v.get_ref() {
             let value = i64::from_str_radix(i.as_str(), i.radix()).ok();
             if value != Some(1) {
-                let shown = &self.text[v.span()];
+                let shown = self.text.get(v.span()).unwrap_or("?");
                 return Err(self.error(
                     v.span(),
                     format!("unsupported scene format version {shown}"),
@@ -297,7 +316,11 @@ impl<'a> Cx<'a> {
     /// The key path of the key or value whose span is exactly `target`, deepest first, and
     /// whether it is the key.
     fn find_span(&self, target: &Range<usize>) -> Option<(Vec<Seg>, bool)> {
-        fn in_table(t: &DeTable<'_>, target: &Range<usize>, path: &mut Vec<Seg>) -> Option<(Vec<Seg>, bool)> {
+        fn in_table(
+            t: &DeTable<'_>,
+            target: &Range<usize>,
+            path: &mut Vec<Seg>,
+        ) -> Option<(Vec<Seg>, bool)> {
             for (k, v) in t.iter() {
                 path.push(Seg::Key(k.get_ref().to_string()));
                 if k.span() == *target {
@@ -310,7 +333,11 @@ impl<'a> Cx<'a> {
             }
             None
         }
-        fn in_value(v: &Spanned<DeValue<'_>>, target: &Range<usize>, path: &mut Vec<Seg>) -> Option<(Vec<Seg>, bool)> {
+        fn in_value(
+            v: &Spanned<DeValue<'_>>,
+            target: &Range<usize>,
+            path: &mut Vec<Seg>,
+        ) -> Option<(Vec<Seg>, bool)> {
             match v.get_ref() {
                 DeValue::Table(t) => {
                     if let Some(found) = in_table(t, target, path) {
@@ -350,27 +377,80 @@ impl<'a> Cx<'a> {
             Seg::Index(_) => None,
         });
         let example_hint = |key: Option<&str>| match key.and_then(example) {
-            Some(ex) => format!("for example `{} = {ex}`; see {DOCS}", key.unwrap_or_default()),
+            Some(ex) => format!(
+                "for example `{} = {ex}`; see {DOCS}",
+                key.unwrap_or_default()
+            ),
             None => format!("see {DOCS} for the type of every key"),
+        };
+        let table_hint = || {
+            if path.first() == Some(&Seg::from("materials")) && path.len() == 2 {
+                "each entry of `[materials]` is a material, e.g. `white = { reflectance = 0.7 }`; \
+                 keys written after a `[table]` header belong to that table"
+                    .to_string()
+            } else {
+                format!(
+                    "this must be a table; keys written after a `[table]` header belong to that \
+                     table, so put top-level keys before the first header; see {DOCS}"
+                )
+            }
         };
 
         if msg.starts_with("unknown field `") && !names.is_empty() {
             let unknown = names[0];
-            let table = if path.is_empty() { &path[..] } else { &path[..path.len() - 1] };
+            let table = if path.is_empty() {
+                &path[..]
+            } else {
+                &path[..path.len() - 1]
+            };
             let allowed = &names[1..];
-            let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
-            let what = if table.is_empty() { "top-level key" } else { "key" };
+            let list = allowed
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let what = if table.is_empty() {
+                "top-level key"
+            } else {
+                "key"
+            };
+            const TOP_LEVEL: [&str; 8] = [
+                "version",
+                "camera",
+                "materials",
+                "objects",
+                "meshing",
+                "form_factors",
+                "solver",
+                "render",
+            ];
             let hint = match closest(unknown, allowed.iter().copied()) {
-                Some(c) => format!("did you mean `{c}`? The keys allowed in {} are {list}", place(table)),
+                None if !table.is_empty() && TOP_LEVEL.contains(&unknown) => format!(
+                    "`{unknown}` is a top-level key, but keys written after a `[table]` header \
+                     belong to that table: move it before the first header (or write \
+                     `[{unknown}]` / `[[{unknown}]]` as a header of its own)"
+                ),
+                Some(c) => format!(
+                    "did you mean `{c}`? The keys allowed in {} are {list}",
+                    place(table)
+                ),
                 None if allowed.is_empty() => format!("{} takes no keys", place(table)),
                 None => format!("the keys allowed in {} are {list}", place(table)),
             };
-            return self.error(span, format!("unknown {what} `{unknown}` in {}", place(table)), hint);
+            return self.error(
+                span,
+                format!("unknown {what} `{unknown}` in {}", place(table)),
+                hint,
+            );
         }
         if msg.starts_with("unknown variant `") && !names.is_empty() {
             let unknown = names[0];
             let allowed = &names[1..];
-            let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+            let list = allowed
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ");
             let hint = match closest(unknown, allowed.iter().copied()) {
                 Some(c) => format!("did you mean `{c}`? The possible values are {list}"),
                 None => format!("the possible values are {list}"),
@@ -391,22 +471,40 @@ impl<'a> Cx<'a> {
                     None => format!("add `{key}` to {}; see {DOCS}", place(&path)),
                 }
             };
-            return self.error(
-                span,
-                format!("missing required key `{key}` in {}", place(&path)),
-                hint,
-            );
+            let message = if path.is_empty() && key == "camera" {
+                "missing required table `[camera]`".to_string()
+            } else {
+                format!("missing required key `{key}` in {}", place(&path))
+            };
+            return self.error(span, message, hint);
         }
         if let Some(rest) = msg.strip_prefix("invalid type: ") {
             let (found, expected) = split_expected(rest);
+            let expected = friendly_expected(expected);
+            let hint = if expected == "a table" {
+                table_hint()
+            } else if path == [Seg::from("objects")] {
+                "write each object under its own `[[objects]]` header (double brackets), or as \
+                 `objects = [{ type = \"polygon\", … }, …]`"
+                    .to_string()
+            } else {
+                example_hint(last_key)
+            };
             return self.error(
                 span,
                 format!(
-                    "wrong type for {}: found {}, expected {}",
+                    "wrong type for {}: found {}, expected {expected}",
                     place(&path),
                     friendly_found(found),
-                    friendly_expected(expected)
                 ),
+                hint,
+            );
+        }
+        if msg == "wanted string or table" {
+            // toml's message for an enum given something other than a name
+            return self.error(
+                span,
+                format!("wrong type for {}: expected a name in quotes", place(&path)),
                 example_hint(last_key),
             );
         }
@@ -447,8 +545,8 @@ impl<'a> Cx<'a> {
     // Non-finite numbers anywhere
 
     fn check_finite(&self) -> Result<(), SceneError> {
-        fn walk<'d>(
-            v: &'d Spanned<DeValue<'_>>,
+        fn walk(
+            v: &Spanned<DeValue<'_>>,
             path: &mut Vec<Seg>,
             bad: &mut Option<(Vec<Seg>, Range<usize>)>,
         ) {
@@ -457,7 +555,11 @@ impl<'a> Cx<'a> {
             }
             match v.get_ref() {
                 DeValue::Float(f) => {
-                    let ok = f.as_str().parse::<f64>().map(f64::is_finite).unwrap_or(false);
+                    let ok = f
+                        .as_str()
+                        .parse::<f64>()
+                        .map(f64::is_finite)
+                        .unwrap_or(false);
                     if !ok {
                         *bad = Some((path.clone(), v.span()));
                     }
@@ -473,7 +575,11 @@ impl<'a> Cx<'a> {
                 _ => {}
             }
         }
-        fn walk_table(t: &DeTable<'_>, path: &mut Vec<Seg>, bad: &mut Option<(Vec<Seg>, Range<usize>)>) {
+        fn walk_table(
+            t: &DeTable<'_>,
+            path: &mut Vec<Seg>,
+            bad: &mut Option<(Vec<Seg>, Range<usize>)>,
+        ) {
             for (k, v) in t.iter() {
                 path.push(Seg::Key(k.get_ref().to_string()));
                 walk(v, path, bad);
@@ -485,7 +591,7 @@ impl<'a> Cx<'a> {
         match bad {
             None => Ok(()),
             Some((path, span)) => {
-                let raw = self.text[span.clone()].to_string();
+                let raw = self.text.get(span.clone()).unwrap_or("?").to_string();
                 Err(self.error(
                     span,
                     format!("{} is not a finite number: `{raw}`", place(&path)),
@@ -518,19 +624,20 @@ impl<'a> Cx<'a> {
         let ff = &f.form_factors;
         let form_factors = FormFactorSettings {
             method: ff.method.unwrap_or(defaults.method),
-            visibility_rays: self.at_least_one(
-                &path!["form_factors", "visibility_rays"],
-                ff.visibility_rays.map(u64::from),
-                "the number of shadow rays per element pair; 16 if omitted",
-            )?
-            .map_or(defaults.visibility_rays, |v| v as u32),
+            visibility_rays: self
+                .at_least_one(
+                    &path!["form_factors", "visibility_rays"],
+                    ff.visibility_rays.map(u64::from),
+                    "the number of shadow rays per element pair; 16 if omitted",
+                )?
+                .map_or(defaults.visibility_rays, |v| v as u32),
             seed: ff.seed.unwrap_or(defaults.seed),
         };
 
         let defaults = SolverSettings::default();
         let s = &f.solver;
         if let Some(t) = s.tolerance {
-            if !(t > 0.0) {
+            if t.is_nan() || t <= 0.0 {
                 return Err(self.at(
                     &path!["solver", "tolerance"],
                     format!("solver `tolerance` must be positive, not {t}"),
@@ -591,12 +698,17 @@ impl<'a> Cx<'a> {
     }
 
     /// A count that must be at least 1 when given.
-    fn at_least_one(&self, path: &[Seg], value: Option<u64>, meaning: &str) -> Result<Option<u64>, SceneError> {
+    fn at_least_one(
+        &self,
+        path: &[Seg],
+        value: Option<u64>,
+        meaning: &str,
+    ) -> Result<Option<u64>, SceneError> {
         match value {
             Some(0) => Err(self.at(
                 path,
                 format!("{} must be at least 1", place(path)),
-                format!("{meaning}"),
+                meaning.to_string(),
             )),
             v => Ok(v),
         }
@@ -642,14 +754,17 @@ impl<'a> Cx<'a> {
         if dir.length_squared() == 0.0 {
             return Err(self.at(
                 &join(&base, path!["look_at"]),
-                format!("camera `look_at` {} is the same point as `eye`", show_vec(look_at)),
+                format!(
+                    "camera `look_at` {} is the same point as `eye`",
+                    show_vec(look_at)
+                ),
                 "`look_at` is a point the camera looks at, so it must differ from `eye`",
             ));
         }
         let up_path = join(&base, path!["up"]);
         let given = self.exists(&up_path);
-        let parallel = up.length_squared() == 0.0
-            || dir.normalize().cross(up.normalize()).length() < 1e-9;
+        let parallel =
+            up.length_squared() == 0.0 || dir.normalize().cross(up.normalize()).length() < 1e-9;
         if parallel {
             let message = if up.length_squared() == 0.0 {
                 "camera `up` is the zero vector".to_string()
@@ -679,7 +794,10 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn materials(&self, m: &BTreeMap<String, MaterialFile>) -> Result<(usize, Vec<Material>), SceneError> {
+    fn materials(
+        &self,
+        m: &BTreeMap<String, MaterialFile>,
+    ) -> Result<(usize, Vec<Material>), SceneError> {
         fn lists(mat: &MaterialFile) -> [(&'static str, Option<&Bands>); 3] {
             [
                 ("reflectance", Some(&mat.reflectance)),
@@ -704,7 +822,7 @@ impl<'a> Cx<'a> {
                     }
                     if v.len() > bands {
                         bands = v.len();
-                        longest = Some(p);
+                        longest = Some(p.to_vec());
                     }
                 }
             }
@@ -753,16 +871,17 @@ impl<'a> Cx<'a> {
                 ));
             }
             let non_negative = |key: &str, b: &Bands| {
-                self.bands(&base, key, b, bands, |v| v >= 0.0).map_err(|(p, v, band)| {
-                    self.at(
-                        &p,
-                        format!("{key} {v} of material `{name}`{band} is negative"),
-                        format!(
-                            "`{key}` must be 0 or more in every band; leave it out for a \
+                self.bands(&base, key, b, bands, |v| v >= 0.0)
+                    .map_err(|(p, v, band)| {
+                        self.at(
+                            &p,
+                            format!("{key} {v} of material `{name}`{band} is negative"),
+                            format!(
+                                "`{key}` must be 0 or more in every band; leave it out for a \
                              surface that does not emit"
-                        ),
-                    )
-                })
+                            ),
+                        )
+                    })
             };
             let emission = match (&mat.emission, &mat.radiance) {
                 (Some(e), _) => non_negative("emission", e)?,
@@ -813,7 +932,12 @@ impl<'a> Cx<'a> {
         }
     }
 
-    fn object(&self, index: usize, o: &ObjectFile, materials: &[&str]) -> Result<Object, SceneError> {
+    fn object(
+        &self,
+        index: usize,
+        o: &ObjectFile,
+        materials: &[&str],
+    ) -> Result<Object, SceneError> {
         let base = path!["objects", index];
         let kind = o.kind.as_str();
         let name = o.name.clone().unwrap_or_else(|| format!("{kind}{index}"));
@@ -821,7 +945,11 @@ impl<'a> Cx<'a> {
         let material = match materials.iter().position(|m| *m == o.material) {
             Some(k) => k,
             None => {
-                let list = materials.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ");
+                let list = materials
+                    .iter()
+                    .map(|m| format!("`{m}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
                 let hint = match closest(&o.material, materials.iter().copied()) {
                     Some(c) => format!("did you mean `{c}`? The materials defined are {list}"),
                     None if materials.is_empty() => "no materials are defined: add a \
@@ -890,7 +1018,7 @@ impl<'a> Cx<'a> {
                 let min = DVec3::from_array(o.min.unwrap_or_default());
                 let max = DVec3::from_array(o.max.unwrap_or_default());
                 for (axis, label) in ["x", "y", "z"].iter().enumerate() {
-                    if !(min[axis] < max[axis]) {
+                    if min[axis] >= max[axis] || min[axis].is_nan() || max[axis].is_nan() {
                         return Err(self.at(
                             &join(&base, path!["max", axis]),
                             format!(
@@ -909,9 +1037,7 @@ impl<'a> Cx<'a> {
                     inward: o.inward.unwrap_or(false),
                 }
             }
-            ObjectType::Mesh => {
-                self.mesh(&base, &name, o.file.as_deref().unwrap_or_default())?
-            }
+            ObjectType::Mesh => self.mesh(&base, &name, o.file.as_deref().unwrap_or_default())?,
         };
 
         let transform = self.transform(&base, &name, o.transform.as_ref())?;
@@ -928,7 +1054,12 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn polygon(&self, base: &[Seg], name: &str, vertices: &[[f64; 3]]) -> Result<Shape, SceneError> {
+    fn polygon(
+        &self,
+        base: &[Seg],
+        name: &str,
+        vertices: &[[f64; 3]],
+    ) -> Result<Shape, SceneError> {
         let vp = join(base, path!["vertices"]);
         let verts: Vec<DVec3> = vertices.iter().map(|v| DVec3::from_array(*v)).collect();
         if verts.len() < 3 {
@@ -963,7 +1094,13 @@ impl<'a> Cx<'a> {
                 .iter()
                 .map(|v| (*v - mean).dot(normal).abs())
                 .enumerate()
-                .fold((0, f64::NEG_INFINITY), |best, (i, d)| if d > best.1 { (i, d) } else { best })
+                .fold((0, f64::NEG_INFINITY), |best, (i, d)| {
+                    if d > best.1 {
+                        (i, d)
+                    } else {
+                        best
+                    }
+                })
                 .0;
             return Err(self.at(
                 &join(&vp, path![worst]),
@@ -978,14 +1115,22 @@ impl<'a> Cx<'a> {
             ));
         }
         let verts = if deviation > planar {
-            verts.iter().map(|v| *v - (*v - mean).dot(normal) * normal).collect()
+            verts
+                .iter()
+                .map(|v| *v - (*v - mean).dot(normal) * normal)
+                .collect()
         } else {
             verts
         };
         Ok(Shape::Polygon { vertices: verts })
     }
 
-    fn transform(&self, base: &[Seg], name: &str, t: Option<&TransformFile>) -> Result<DAffine3, SceneError> {
+    fn transform(
+        &self,
+        base: &[Seg],
+        name: &str,
+        t: Option<&TransformFile>,
+    ) -> Result<DAffine3, SceneError> {
         let Some(t) = t else {
             return Ok(DAffine3::IDENTITY);
         };
@@ -1030,7 +1175,11 @@ impl<'a> Cx<'a> {
             }
         };
         let translation = t.translate.map_or(DVec3::ZERO, DVec3::from_array);
-        Ok(DAffine3::from_scale_rotation_translation(scale, rotation, translation))
+        Ok(DAffine3::from_scale_rotation_translation(
+            scale,
+            rotation,
+            translation,
+        ))
     }
 
     fn mesh(&self, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
@@ -1085,9 +1234,12 @@ impl<'a> Cx<'a> {
             )
         })?;
 
+        #[allow(clippy::needless_update)] // more fields exist with some tobj features
         let options = tobj::LoadOptions {
             triangulate: true,
-            single_index: true,
+            // indices into the positions alone, so that faces sharing a `v` share the vertex
+            // whatever their normals and texture coordinates
+            single_index: false,
             ignore_points: true,
             ignore_lines: true,
             ..Default::default()
@@ -1122,7 +1274,10 @@ impl<'a> Cx<'a> {
             );
             for t in m.indices.chunks_exact(3) {
                 if t.iter().any(|&i| i as usize >= count) {
-                    return Err(malformed("a face refers to a missing vertex".to_string(), None));
+                    return Err(malformed(
+                        "a face refers to a missing vertex".to_string(),
+                        None,
+                    ));
                 }
                 let tri = [
                     offset + t[0] as usize,
@@ -1143,7 +1298,11 @@ impl<'a> Cx<'a> {
         }
         if let Some(k) = positions.iter().position(|p| !p.is_finite()) {
             return Err(malformed(
-                format!("vertex {} is not a finite point: {}", k + 1, show_vec(positions[k])),
+                format!(
+                    "vertex {} is not a finite point: {}",
+                    k + 1,
+                    show_vec(positions[k])
+                ),
                 None,
             ));
         }
@@ -1208,7 +1367,10 @@ impl BufRead for LineCounter<'_> {
 
     fn consume(&mut self, amt: usize) {
         let end = (self.pos + amt).min(self.data.len());
-        self.newlines += self.data[self.pos..end].iter().filter(|&&b| b == b'\n').count();
+        self.newlines += self.data[self.pos..end]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
         self.pos = end;
     }
 }
@@ -1276,7 +1438,11 @@ fn syntax_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
         ),
         None => SceneError {
             source_text: Some(text.to_string()),
-            ..SceneError::file_level(file, format!("TOML syntax error: {msg}"), Some(hint.to_string()))
+            ..SceneError::file_level(
+                file,
+                format!("TOML syntax error: {msg}"),
+                Some(hint.to_string()),
+            )
         },
     }
 }
@@ -1311,7 +1477,9 @@ fn friendly_expected(expected: &str) -> String {
         "a sequence" => "a list [ … ]".to_string(),
         "a map" => "a table".to_string(),
         e if e.starts_with("struct ") => "a table".to_string(),
-        e if e.starts_with("enum ") => "one of the names listed in the documentation (a string)".to_string(),
+        e if e.starts_with("enum ") => {
+            "one of the names listed in the documentation (a string)".to_string()
+        }
         e => match e.strip_prefix("an array of length ") {
             Some(n) => format!("a list of {n} values"),
             None => e.to_string(),
@@ -1412,7 +1580,10 @@ mod tests {
         assert_eq!(closest("Fov", ["eye", "look_at", "fov"]), Some("fov"));
         assert_eq!(closest("fvo", ["eye", "look_at", "fov"]), Some("fov"));
         assert_eq!(closest("zzzz", ["eye", "look_at", "fov"]), None);
-        assert_eq!(closest("gauss_seidel", ["direct", "jacobi", "gauss-seidel"]), Some("gauss-seidel"));
+        assert_eq!(
+            closest("gauss_seidel", ["direct", "jacobi", "gauss-seidel"]),
+            Some("gauss-seidel")
+        );
     }
 
     #[test]
@@ -1425,7 +1596,9 @@ mod tests {
     #[test]
     fn object_key_lists_match_the_schema() {
         let schema: serde_json::Value = serde_json::from_str(&json_schema()).unwrap();
-        let props = schema["$defs"]["ObjectFile"]["properties"].as_object().unwrap();
+        let props = schema["$defs"]["ObjectFile"]["properties"]
+            .as_object()
+            .unwrap();
         let mut from_schema: Vec<&str> = props.keys().map(String::as_str).collect();
         let mut ours: Vec<&str> = super::super::types::OBJECT_COMMON_KEYS
             .iter()
@@ -1449,6 +1622,9 @@ mod tests {
         s.clear();
         r.read_line(&mut s).unwrap();
         assert_eq!(r.line(), 3);
-        assert_eq!(out_of_bounds_line("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n"), Some(5));
+        assert_eq!(
+            out_of_bounds_line("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n"),
+            Some(5)
+        );
     }
 }

@@ -5,8 +5,8 @@
 use schemars::JsonSchema;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::collections::BTreeMap;
+use std::fmt;
 
 /// A radiosity scene file (TOML), format version 1. See docs/scene-format.md.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -180,7 +180,10 @@ impl<'de> Deserialize<'de> for Scale {
                     extra += 1;
                 }
                 if extra > 0 {
-                    return Err(de::Error::invalid_length(3 + extra, &"three factors [x, y, z]"));
+                    return Err(de::Error::invalid_length(
+                        3 + extra,
+                        &"three factors [x, y, z]",
+                    ));
                 }
                 Ok(Scale::PerAxis(v))
             }
@@ -195,7 +198,8 @@ impl<'de> Deserialize<'de> for Scale {
 pub struct RotateFile {
     /// Rotation axis (any non-zero length).
     pub axis: [f64; 3],
-    /// Angle in degrees, counter-clockwise looking down the axis.
+    /// Angle in degrees, by the right-hand rule: counter-clockwise when the axis points at the
+    /// viewer (90 about +z turns +x into +y).
     pub degrees: f64,
 }
 

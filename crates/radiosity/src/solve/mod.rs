@@ -39,6 +39,8 @@ pub struct Solution {
     /// Ambient radiosity per band (shooting only; zero otherwise): light not yet shot, spread
     /// evenly. Display B + ρ·ambient for intermediate results.
     pub ambient: Vec<f64>,
+    /// Whether each element takes part (has exposed area); buried elements get no ambient.
+    pub active: Vec<bool>,
     pub method: SolverMethod,
     pub iterations: u64,
     pub converged: bool,
@@ -52,7 +54,7 @@ impl Solution {
         self.radiosity
             .iter()
             .enumerate()
-            .map(|(k, b)| b + el.reflectance[k] * self.ambient[k % self.bands])
+            .map(|(k, b)| if self.active[k / self.bands] { b + el.reflectance[k] * self.ambient[k % self.bands] } else { *b })
             .collect()
     }
 }
@@ -67,6 +69,7 @@ pub fn solve(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progres
         SolverMethod::Shooting => shooting(el, ff, settings, progress, started)?,
     };
     sol.seconds = started.elapsed().as_secs_f64();
+    sol.active = ff.area.iter().map(|&a| a > 0.0).collect();
     if sol.radiosity.iter().any(|b| !b.is_finite()) {
         return Err(Error::Solver {
             message: "the solution is not finite".into(),
@@ -154,8 +157,7 @@ fn gather(
         let mut max_change: f64 = 0.0;
         let mut power_change = 0.0;
         for i in 0..n {
-            let src = if in_place { &b } else { &b };
-            gather_row(ff, i, src, bands, &mut g);
+            gather_row(ff, i, &b, bands, &mut g);
             for k in 0..bands {
                 let v = el.emission[i * bands + k] + el.reflectance[i * bands + k] * g[k];
                 let d = v - b[i * bands + k];
@@ -191,6 +193,7 @@ fn gather(
         bands,
         radiosity: b,
         ambient: vec![0.0; bands],
+        active: Vec::new(),
         method: if in_place { SolverMethod::GaussSeidel } else { SolverMethod::Jacobi },
         iterations,
         converged,
@@ -284,6 +287,7 @@ fn shooting(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress
         bands,
         radiosity: b,
         ambient,
+        active: Vec::new(),
         method: SolverMethod::Shooting,
         iterations,
         converged,
@@ -339,6 +343,7 @@ fn direct(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: 
         bands,
         radiosity: b,
         ambient: vec![0.0; bands],
+        active: Vec::new(),
         method: SolverMethod::Direct,
         iterations: 1,
         converged: res < settings.tolerance.max(1e-9),

@@ -1,0 +1,247 @@
+//! End-to-end tests of the `radiosity` binary: the main job, and every bad input of the scene
+//! format giving its own message, a non-zero exit, no panic and no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_radiosity"))
+}
+
+fn tmpdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+const GOOD: &str = r#"
+[camera]
+eye = [0.5, 0.5, 0.02]
+look_at = [0.5, 0.5, 0.5]
+up = [0, 1, 0]
+fov = 40
+resolution = [24, 16]
+
+[materials]
+wall = { reflectance = [0.7, 0.6, 0.5] }
+lamp = { reflectance = 0.5, emission = 10 }
+
+[meshing]
+element_size = 0.5
+
+[[objects]]
+name = "room"
+type = "box"
+min = [0, 0, 0]
+max = [1, 1, 1]
+inward = true
+material = "wall"
+
+[[objects]]
+name = "lamp"
+type = "polygon"
+material = "lamp"
+vertices = [[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]
+"#;
+
+fn run_scene(dir: &Path, text: &str, out: &str) -> (Output, PathBuf) {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join(out);
+    let o = bin().arg("render").arg(&scene).arg("-o").arg(&out).arg("--quiet").output().unwrap();
+    (o, out)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// Runs a bad scene: non-zero exit, no panic, message contains every `needles`, no output.
+fn bad(text: &str, needles: &[&str]) {
+    let d = tmpdir();
+    let (o, out) = run_scene(d.path(), text, "out.png");
+    let err = stderr(&o);
+    assert!(!o.status.success(), "should fail: {err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "missing '{n}' in:\n{err}");
+    }
+    assert!(!out.exists(), "an output file was written");
+    // and no temporary file was left behind
+    let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+}
+
+#[test]
+fn renders_a_scene_to_png_pfm_and_exr() {
+    let d = tmpdir();
+    let (o, out) = run_scene(d.path(), GOOD, "room.png");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let scene = d.path().join("scene.toml");
+    let pfm = d.path().join("room.pfm");
+    let exr = d.path().join("room.exr");
+    let o = bin().arg("render").arg(&scene).arg("-o").arg(&pfm).arg("--linear").arg(&exr).arg("-q").output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = radiosity::io::read_pfm(&pfm).unwrap();
+    assert_eq!((img.width, img.height), (24, 16));
+    // the camera sees the inside of a lit room: every pixel is positive and finite
+    assert!(img.rgb.iter().all(|v| v.is_finite() && *v > 0.0));
+    assert_eq!(&std::fs::read(&exr).unwrap()[..4], &[0x76, 0x2f, 0x31, 0x01]);
+}
+
+#[test]
+fn the_built_in_cornell_box_renders_with_a_summary() {
+    let d = tmpdir();
+    let out = d.path().join("cornell.png");
+    let o = bin()
+        .args(["render", "-o"])
+        .arg(&out)
+        .args(["--resolution", "48x48", "--element-size", "120", "--spp", "1"])
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    for k in ["elements", "form factors", "solve", "render", "total"] {
+        assert!(err.contains(k), "summary lacks '{k}': {err}");
+    }
+    assert!(out.exists());
+}
+
+#[test]
+fn every_solver_and_mode_runs_from_the_command_line() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    for solver in ["direct", "jacobi", "gauss-seidel", "shooting"] {
+        for mode in ["interpolate", "gather"] {
+            let out = d.path().join(format!("{solver}-{mode}.png"));
+            let o = bin()
+                .arg("render")
+                .arg(&scene)
+                .arg("-o")
+                .arg(&out)
+                .args(["-q", "--solver", solver, "--mode", mode, "--spp", "1"])
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{solver} {mode}: {}", stderr(&o));
+        }
+    }
+}
+
+#[test]
+fn a_failed_run_keeps_the_previous_output() {
+    let d = tmpdir();
+    let out = d.path().join("keep.png");
+    std::fs::write(&out, b"previous").unwrap();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD.replace("0.7, 0.6, 0.5", "1.7, 0.6, 0.5")).unwrap();
+    let o = bin().arg("render").arg(&scene).arg("-o").arg(&out).output().unwrap();
+    assert!(!o.status.success());
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous");
+}
+
+#[test]
+fn missing_scene_file() {
+    let d = tmpdir();
+    let out = d.path().join("x.png");
+    let o = bin().arg("render").arg(d.path().join("nope.toml")).arg("-o").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("nope.toml"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn unknown_output_extension() {
+    let d = tmpdir();
+    let o = bin().arg("render").arg("-o").arg(d.path().join("x.bmp")).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains(".bmp"), "{}", stderr(&o));
+}
+
+#[test]
+fn toml_syntax_error() {
+    bad(&GOOD.replace("fov = 40", "fov = = 40"), &["scene.toml:6:"]);
+}
+
+#[test]
+fn unknown_key_suggests_the_right_one() {
+    bad(&GOOD.replace("fov = 40", "fvo = 40"), &["scene.toml:6:", "fvo", "fov"]);
+}
+
+#[test]
+fn wrong_type() {
+    bad(&GOOD.replace("fov = 40", "fov = \"wide\""), &["scene.toml:6:"]);
+}
+
+#[test]
+fn reflectance_out_of_range() {
+    bad(&GOOD.replace("0.7, 0.6, 0.5", "0.7, 1.0, 0.5"), &["scene.toml:10:", "reflectance"]);
+}
+
+#[test]
+fn reflectance_not_finite() {
+    bad(&GOOD.replace("0.7, 0.6, 0.5", "0.7, nan, 0.5"), &["scene.toml:10:", "reflectance"]);
+}
+
+#[test]
+fn negative_emission() {
+    bad(&GOOD.replace("emission = 10", "emission = -10"), &["scene.toml:11:", "emission"]);
+}
+
+#[test]
+fn polygon_with_two_vertices() {
+    bad(&GOOD.replace("[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]", "[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4]]"), &["scene.toml:", "3"]);
+}
+
+#[test]
+fn polygon_with_zero_area() {
+    bad(&GOOD.replace("[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]", "[[0.4, 0.99, 0.4], [0.5, 0.99, 0.4], [0.6, 0.99, 0.4]]"), &["scene.toml:", "area"]);
+}
+
+#[test]
+fn non_planar_polygon() {
+    bad(&GOOD.replace("[0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]", "[0.6, 0.5, 0.6], [0.4, 0.99, 0.6]]"), &["scene.toml:", "planar"]);
+}
+
+#[test]
+fn material_that_does_not_exist() {
+    bad(&GOOD.replace("material = \"wall\"", "material = \"wal\""), &["scene.toml:", "wal", "wall"]);
+}
+
+#[test]
+fn camera_looking_along_up() {
+    bad(&GOOD.replace("up = [0, 1, 0]", "up = [0, 0, 1]"), &["scene.toml:", "up"]);
+}
+
+#[test]
+fn zero_resolution() {
+    bad(&GOOD.replace("resolution = [24, 16]", "resolution = [0, 16]"), &["scene.toml:", "resolution"]);
+}
+
+#[test]
+fn missing_obj_file() {
+    let text = format!("{GOOD}\n[[objects]]\ntype = \"mesh\"\nfile = \"missing.obj\"\nmaterial = \"wall\"\n");
+    bad(&text, &["scene.toml:", "missing.obj"]);
+}
+
+#[test]
+fn malformed_obj_file() {
+    let d = tmpdir();
+    std::fs::write(d.path().join("broken.obj"), "v 0 0 0\nv 1 0 0\nf 1 2 zebra\n").unwrap();
+    let text = format!("{GOOD}\n[[objects]]\ntype = \"mesh\"\nfile = \"broken.obj\"\nmaterial = \"wall\"\n");
+    let (o, out) = run_scene(d.path(), &text, "out.png");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("broken.obj") && !err.contains("panicked"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn schema_command_prints_the_checked_in_schema() {
+    let o = bin().arg("schema").output().unwrap();
+    assert!(o.status.success());
+    let printed = String::from_utf8(o.stdout).unwrap();
+    let checked_in = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scene.schema.json")).unwrap();
+    assert_eq!(printed.trim(), checked_in.trim(), "docs/scene.schema.json is stale: run `radiosity schema -o docs/scene.schema.json`");
+}

@@ -1,0 +1,30 @@
+//! Prints per-surface statistics of a solved scene: exposed fraction, mean row sum, mean radiosity.
+//! Usage: cargo run --release -p radiosity --example surface_stats [SCENE]
+fn main() {
+    let scene = match std::env::args().nth(1) {
+        Some(p) => radiosity::scene::load(std::path::Path::new(&p)).unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        }),
+        None => radiosity::scene::cornell_box(),
+    };
+    let solved = radiosity::pipeline::solve_scene(&scene, &radiosity::progress::Silent).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(1)
+    });
+    let el = &solved.elements;
+    let ff = &solved.form_factors;
+    let b = &solved.solution.radiosity;
+    let bands = el.bands;
+    println!("{:<22} {:>6} {:>8} {:>8} {}", "surface", "elems", "exposed", "rowsum", "mean B per band");
+    for (si, s) in solved.surfaces.surfaces.iter().enumerate() {
+        let r = el.surface_start[si] as usize..el.surface_start[si + 1] as usize;
+        let area: f64 = r.clone().map(|i| el.area[i]).sum();
+        let exposed: f64 = r.clone().map(|i| el.area[i] * ff.exposed[i]).sum::<f64>() / area;
+        let rows: f64 = r.clone().map(|i| ff.area[i] * ff.row_sum(i)).sum::<f64>() / (area * exposed).max(1e-300);
+        let mean: Vec<String> = (0..bands)
+            .map(|k| format!("{:.3}", r.clone().map(|i| ff.area[i] * b[i * bands + k]).sum::<f64>() / (area * exposed).max(1e-300)))
+            .collect();
+        println!("{:<22} {:>6} {:>8.4} {:>8.4} {}", scene.objects[s.object].name, r.len(), exposed, rows, mean.join(" "));
+    }
+}
