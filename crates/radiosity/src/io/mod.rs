@@ -59,6 +59,12 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
         write(&mut buf).map_err(|e| io_err(e, "cannot write"))?;
         buf.flush().map_err(|e| io_err(e, "cannot write"))?;
     }
+    // temporary files are created private (0600); a finished output is an ordinary file
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
     tmp.persist(path).map_err(|e| io_err(e.error, "cannot move the finished file into place"))?;
     Ok(())
 }
