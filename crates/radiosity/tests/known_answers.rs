@@ -127,16 +127,8 @@ fn shape_polygon(s: &serde_json::Value) -> Vec<DVec3> {
 
 /// F from polygon a to polygon b through the whole pipeline, each meshed at `size`.
 fn pipeline_factor(a: Vec<DVec3>, b: Vec<DVec3>, size: f64, method: FormFactorMethod) -> f64 {
-    let s = scene(vec![material("m", 0.5, 0.0)], vec![polygon("first", 0, a), polygon("second", 0, b)], size, method);
-    let (_, el, ff) = prepare(&s);
-    let (mut num, mut area) = (0.0, 0.0);
-    for i in (0..el.len()).filter(|&i| el.surface[i] == 0) {
-        area += el.area[i];
-        for j in (0..el.len()).filter(|&j| el.surface[j] == 1) {
-            num += ff.area[i] * ff.f(i, j);
-        }
-    }
-    num / area
+    let settings = FormFactorSettings { method, ..Default::default() };
+    formfactor::between_polygons(&a, &b, Some(size), &settings).unwrap()
 }
 
 #[test]
@@ -159,7 +151,6 @@ fn every_reference_view_factor_within_one_percent() {
             pipeline_factor(a, b, 1e6, FormFactorMethod::Analytic)
         };
         let err = (got - expect).abs() / expect;
-        println!("{id}: {got} vs {expect} ({:.4}%)", err * 100.0);
         assert!(err < 0.01, "{id}: {got} vs {expect} ({:.3}%)", err * 100.0);
     }
 }

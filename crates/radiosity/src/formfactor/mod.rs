@@ -538,3 +538,50 @@ impl Context<'_> {
         ((k * ai * aj).min(ai.min(aj)), true, 1)
     }
 }
+
+/// The form factor from polygon `first` to polygon `second` (each counter-clockwise about its
+/// front, the fronts facing each other), each cut into elements of at most `element_size`
+/// (`None`: one element per polygon), with obstruction by the two polygons only.
+///
+/// ```
+/// use glam::DVec3;
+/// use radiosity::formfactor::between_polygons;
+/// use radiosity::scene::FormFactorSettings;
+/// let a = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+/// let b = [DVec3::new(0.0, 1.0, 1.0), DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
+/// let f = between_polygons(&a, &b, None, &FormFactorSettings::default()).unwrap();
+/// assert!((f - 0.199825).abs() < 1e-5);
+/// ```
+pub fn between_polygons(first: &[DVec3], second: &[DVec3], element_size: Option<f64>, settings: &FormFactorSettings) -> Result<f64> {
+    use crate::scene::{Camera, Material, Object, Scene, Shape};
+    let object = |name: &str, v: &[DVec3]| Object {
+        name: name.into(),
+        material: 0,
+        shape: Shape::Polygon { vertices: v.to_vec() },
+        transform: glam::DAffine3::IDENTITY,
+        element_size: None,
+    };
+    let all: Vec<DVec3> = first.iter().chain(second).copied().collect();
+    let size = element_size.unwrap_or(1e3 * crate::geometry::polygon::bounding_diagonal(&all).max(1e-300));
+    let scene = Scene {
+        camera: Camera { eye: DVec3::Z, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 45.0, width: 1, height: 1 },
+        bands: 1,
+        materials: vec![Material { name: "m".into(), reflectance: vec![0.5], emission: vec![0.0], two_sided: false }],
+        objects: vec![object("first", first), object("second", second)],
+        element_size: Some(size),
+        form_factors: settings.clone(),
+        solver: Default::default(),
+        render: Default::default(),
+    };
+    let surfaces = crate::modeling::build(&scene)?;
+    let el = crate::mesh::discretize(&scene, &surfaces)?;
+    let ff = compute(&el, &surfaces, settings, 4096, &crate::progress::Silent)?;
+    let (mut coupled, mut area) = (0.0, 0.0);
+    for i in (0..el.len()).filter(|&i| scene.objects[surfaces.surfaces[el.surface[i] as usize].object].name == "first") {
+        area += el.area[i];
+        for j in (0..el.len()).filter(|&j| el.surface[j] != el.surface[i]) {
+            coupled += ff.coupling[i * ff.n + j] as f64;
+        }
+    }
+    Ok(if area > 0.0 { coupled / area } else { 0.0 })
+}
