@@ -316,21 +316,21 @@ fn nearly_planar_polygons_are_accepted() {
         panic!("not a polygon")
     };
     assert_eq!(vertices[2], v(1.0, 1e-10, -1.0));
-    // slightly bent (within 1% of its size): flattened onto its mean plane
+    // slightly bent (within 0.25% of its size): kept as given, meshed as a bilinear patch
     let text = format!("{HEAD}{}", QUAD.replace("[1, 0, -1]", "[1, 0.004, -1]"));
     let s = parse(&text).unwrap();
     let Shape::Polygon { vertices } = &s.objects[0].shape else {
         panic!("not a polygon")
     };
-    assert!(planarity_deviation(vertices) <= 1e-6 * bounding_diagonal(vertices));
-    assert!((vertices[2] - v(1.0, 0.004, -1.0)).length() < 0.002);
-    // the measured Cornell box's left wall is 0.8 mm off its plane
+    assert_eq!(vertices[2], v(1.0, 0.004, -1.0));
+    // the measured Cornell box's left wall is 0.8 mm off its plane, and loads
     let box_ = radiosity::scene::cornell_box();
     let wall = box_.objects.iter().find(|o| o.name == "left-wall").unwrap();
     let Shape::Polygon { vertices } = &wall.shape else {
         panic!("not a polygon")
     };
-    assert!(planarity_deviation(vertices) <= 1e-6 * bounding_diagonal(vertices));
+    let d = planarity_deviation(vertices) / bounding_diagonal(vertices);
+    assert!(d > 1e-3 && d < radiosity::geometry::polygon::PLANARITY_TOLERANCE);
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -178,16 +178,25 @@ const ROBUST_SCALE: f32 = 1.0 + 16.0 * f32::EPSILON;
 /// Box padding relative to the largest coordinate magnitude in the scene.
 const PAD_REL: f64 = 1.0 / (1u64 << 36) as f64;
 
-/// Wide node: the boxes of up to four children, in two adjacent cache lines.
+/// Wide node: the boxes of up to four children, quantized to 8 bits per side and axis so that
+/// the node fills exactly one cache line.
 ///
 /// The four slots are the grandchildren of one node of the binary SAH tree,
 /// `[left.left, left.right, right.left, right.right]`; a binary child that is a leaf takes the
-/// first slot of its pair and leaves the second unused.
+/// first slot of its pair and leaves the second unused. A slot's box side along axis `a` is
+/// `origin[a] + q·2^exp[a]`, evaluated in f32 exactly as in [`dequant`]; the build checks that
+/// this encloses the slot's f32 box, so quantization only ever enlarges boxes.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(128))]
+#[repr(C, align(64))]
 struct Node {
-    /// `b[side][axis][slot]`, side 0 = min, 1 = max; an unused slot has an empty box.
-    b: [[[f32; 4]; 3]; 2],
+    /// Minimum corner of the union of the slot boxes.
+    origin: [f32; 3],
+    /// Per axis: the quantum is 2^(exp − 127), a normal f32 (`exp` is its biased exponent).
+    exp: [u8; 3],
+    /// Bit `s` set when slot `s` is used.
+    used: u8,
+    /// `q[side][axis][slot]`, side 0 = min, 1 = max.
+    q: [[[u8; 4]; 3]; 2],
     /// Inner slot: node index; leaf slot: first position in `tris`; unused: `EMPTY`.
     child: [u32; 4],
     /// Triangles in a leaf slot; 0 for inner and unused slots.
@@ -197,6 +206,22 @@ struct Node {
     /// Bit `s` set when slot `s` is a leaf.
     leaves: u8,
 }
+
+/// The f32 with biased exponent `b` (1..=254) and zero mantissa: 2^(b − 127).
+#[inline(always)]
+fn quantum(b: u8) -> f32 {
+    f32::from_bits((b as u32) << 23)
+}
+
+/// A quantized box side: `origin + q·scale` in f32 (the product is exact, the sum rounds once).
+#[inline(always)]
+fn dequant(origin: f32, q: u8, scale: f32) -> f32 {
+    origin + q as f32 * scale
+}
+
+/// Largest coordinate magnitude accepted: beyond it f32 boxes and their quantization could
+/// overflow, so such triangles are left out like degenerate ones.
+const MAX_COORD: f64 = (1u128 << 100) as f64;
 
 /// Visiting order of the slots given, per bit, whether the direction is negative along
 /// `axes[0]` (bit 0), `axes[1]` (bit 1) and `axes[2]` (bit 2): near half first, and within each
@@ -332,12 +357,13 @@ fn next_toward_neg_inf(f: f32) -> f32 {
     }
 }
 
-/// Whether a triangle can be hit at all: finite coordinates and an edge cross product that is
+/// Whether a triangle can be hit at all: finite coordinates (below `MAX_COORD` in magnitude)
+/// and an edge cross product that is
 /// not zero up to its own rounding error (|e1×e2| > 8ε·|e1|·|e2|, i.e. the triangle is not a
 /// sliver with an angle below ~2·10⁻¹⁵ rad, which only rounding can make non-degenerate).
 fn is_valid(t: &[DVec3; 3]) -> bool {
-    if !(t[0].is_finite() && t[1].is_finite() && t[2].is_finite()) {
-        return false;
+    if !t.iter().all(|v| v.abs().max_element() < MAX_COORD) {
+        return false; // also rejects NaN and ±∞
     }
     let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
     let n = e1.cross(e2).length();
@@ -620,34 +646,73 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) -> u32 {
     // Step 2: reserve this node, then flatten the inner slots in order.
     let idx = nodes.len();
     let mut out = Node {
-        b: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+        origin: [0.0; 3],
+        exp: [0; 3],
+        used: 0,
+        q: [[[0; 4]; 3]; 2],
         child: [EMPTY; 4],
         count: [0; 4],
         axes,
         leaves: 0,
     };
     nodes.push(out);
+    let mut boxes = [None; 4];
     for (s, slot) in slots.iter().enumerate() {
-        let b = match *slot {
+        boxes[s] = match *slot {
             Slot::Unused => continue,
             Slot::Leaf { first, count, b } => {
                 out.child[s] = first;
                 out.count[s] = count as u8;
                 out.leaves |= 1 << s;
-                b
+                Some(b)
             }
             Slot::Inner { node, b } => {
                 out.child[s] = flatten(node, nodes);
-                b
+                Some(b)
             }
         };
-        for a in 0..3 {
-            out.b[0][a][s] = b.lo[a];
-            out.b[1][a][s] = b.hi[a];
-        }
+        out.used |= 1 << s;
     }
+    // Step 3: quantize the slot boxes.
+    quantize(&mut out, &boxes);
     nodes[idx] = out;
     idx as u32
+}
+
+/// Sets `origin`, `exp` and `q` of `node` so that every used slot's decoded box encloses its box.
+fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
+    let union = boxes.iter().flatten().fold(Aabb::EMPTY, |acc, b| acc.union(b));
+    for a in 0..3 {
+        // Step 1: the smallest quantum 2^e with 255·2^e ≥ the extent (all exact in f64).
+        let origin = union.lo[a];
+        let ext = union.hi[a] as f64 - origin as f64;
+        let mut e: i32 = if ext > 0.0 { ((ext / 255.0).log2().ceil() as i32).clamp(-126, 127) } else { -126 };
+        while e > -126 && 255.0 * ((e - 1) as f64).exp2() >= ext {
+            e -= 1;
+        }
+        while 255.0 * (e as f64).exp2() < ext {
+            e += 1;
+        }
+        let scale = quantum((e + 127) as u8);
+        node.origin[a] = origin;
+        node.exp[a] = (e + 127) as u8;
+        // Step 2: round each side outward, then step until the f32 decoding encloses it.
+        // dequant(0) = origin ≤ lo and dequant(255) ≥ union.hi ≥ hi, so both loops end.
+        for (s, b) in boxes.iter().enumerate() {
+            let Some(b) = b else { continue };
+            let step = scale as f64;
+            let mut lo = ((b.lo[a] as f64 - origin as f64) / step).floor().clamp(0.0, 255.0) as u8;
+            while dequant(origin, lo, scale) > b.lo[a] {
+                lo -= 1;
+            }
+            let mut hi = ((b.hi[a] as f64 - origin as f64) / step).ceil().clamp(0.0, 255.0) as u8;
+            while dequant(origin, hi, scale) < b.hi[a] {
+                hi += 1;
+            }
+            node.q[0][a][s] = lo;
+            node.q[1][a][s] = hi;
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -659,14 +724,15 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) -> u32 {
 struct Prepared {
     o: [f64; 3],
     d: [f64; 3],
-    /// Per axis: the origin rounded to f32 toward the side that makes the near distance
-    /// smaller and the far distance larger, so that the rounding is conservative.
-    o_near: [f32; 3],
-    o_far: [f32; 3],
-    /// 1/d in f32 (±∞ for a zero component).
-    inv: [f32; 3],
-    /// 1/d · (1 + 2γ), for far distances (Ize 2013).
-    inv_far: [f32; 3],
+    /// Per axis (each repeated 4 times, for the 4 slots): the origin rounded to f32 toward the
+    /// side that makes the near distance smaller and the far distance larger, so that the
+    /// rounding is conservative.
+    o_near: [[f32; 4]; 3],
+    o_far: [[f32; 4]; 3],
+    /// 1/d in f32 (±∞ for a zero component), repeated 4 times.
+    inv: [[f32; 4]; 3],
+    /// 1/d · (1 + 2γ), for far distances (Ize 2013), repeated 4 times.
+    inv_far: [[f32; 4]; 3],
     /// Per axis: 1 when the direction is negative (the near plane is the box maximum).
     neg: [usize; 3],
     /// Bit `a` set when the direction is negative along axis `a`.
@@ -717,10 +783,10 @@ impl Prepared {
         Some(Prepared {
             o,
             d,
-            o_near: std::array::from_fn(|a| if neg[a] == 0 { up[a] } else { down[a] }),
-            o_far: std::array::from_fn(|a| if neg[a] == 0 { down[a] } else { up[a] }),
-            inv,
-            inv_far: inv.map(|i| i * ROBUST_SCALE),
+            o_near: std::array::from_fn(|a| [if neg[a] == 0 { up[a] } else { down[a] }; 4]),
+            o_far: std::array::from_fn(|a| [if neg[a] == 0 { down[a] } else { up[a] }; 4]),
+            inv: inv.map(|i| [i; 4]),
+            inv_far: inv.map(|i| [i * ROBUST_SCALE; 4]),
             neg,
             neg_bits: (neg[0] | neg[1] << 1 | neg[2] << 2) as u8,
             k: [kx, ky, kz],
@@ -738,17 +804,60 @@ impl Prepared {
     ///
     /// `(plane − o)·(1/d)` is NaN only when the origin lies exactly on a box plane parallel to
     /// the ray; since every box is padded, no triangle of the box touches such a plane, so
-    /// whatever NaN makes of the test is harmless.
+    /// whatever NaN makes of the test is harmless. (Both versions below treat NaN alike: a NaN
+    /// distance leaves the interval as it was.)
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read `[f32; 4]`
+        // arrays and the store writes one, all through valid references.
+        #[allow(unused_unsafe)]
+        unsafe {
+            let zero = _mm_setzero_si128();
+            let widen = |q: [u8; 4]| {
+                let v = _mm_cvtsi32_si128(i32::from_le_bytes(q));
+                _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(v, zero), zero))
+            };
+            let mut tn = _mm_set1_ps(self.t_min32);
+            let mut tf = _mm_set1_ps(t_max);
+            for a in 0..3 {
+                let origin = _mm_set1_ps(n.origin[a]);
+                let scale = _mm_set1_ps(quantum(n.exp[a]));
+                let near = _mm_add_ps(origin, _mm_mul_ps(widen(n.q[self.neg[a]][a]), scale));
+                let far = _mm_add_ps(origin, _mm_mul_ps(widen(n.q[1 - self.neg[a]][a]), scale));
+                let t0 = _mm_mul_ps(
+                    _mm_sub_ps(near, _mm_loadu_ps(self.o_near[a].as_ptr())),
+                    _mm_loadu_ps(self.inv[a].as_ptr()),
+                );
+                let t1 = _mm_mul_ps(
+                    _mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())),
+                    _mm_loadu_ps(self.inv_far[a].as_ptr()),
+                );
+                // maxps/minps return the second operand when either is NaN.
+                tn = _mm_max_ps(t0, tn);
+                tf = _mm_min_ps(t1, tf);
+            }
+            let mask = _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32;
+            let mut out = [0.0f32; 4];
+            _mm_storeu_ps(out.as_mut_ptr(), tn);
+            (mask & n.used as u32, out)
+        }
+    }
+
+    /// Portable version of the x86_64 slab test above (same arithmetic, same results).
+    #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
     fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
         let mut tn = [self.t_min32; 4];
         let mut tf = [t_max; 4];
         for a in 0..3 {
-            let near = &n.b[self.neg[a]][a];
-            let far = &n.b[1 - self.neg[a]][a];
+            let (origin, scale) = (n.origin[a], quantum(n.exp[a]));
+            let near = &n.q[self.neg[a]][a];
+            let far = &n.q[1 - self.neg[a]][a];
             for s in 0..4 {
-                let t0 = (near[s] - self.o_near[a]) * self.inv[a];
-                let t1 = (far[s] - self.o_far[a]) * self.inv_far[a];
+                let t0 = (dequant(origin, near[s], scale) - self.o_near[a][s]) * self.inv[a][s];
+                let t1 = (dequant(origin, far[s], scale) - self.o_far[a][s]) * self.inv_far[a][s];
                 tn[s] = if t0 > tn[s] { t0 } else { tn[s] };
                 tf[s] = if t1 < tf[s] { t1 } else { tf[s] };
             }
@@ -757,7 +866,7 @@ impl Prepared {
         for s in 0..4 {
             mask |= ((tn[s] <= tf[s]) as u32) << s;
         }
-        (mask, tn)
+        (mask & n.used as u32, tn)
     }
 
     /// The near-to-far visiting order of the slots of `n` for this ray's direction signs.
@@ -910,8 +1019,14 @@ impl Bvh {
     /// Conservative box around all valid triangles (`None` when there are none).
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let n = self.nodes.first()?;
-        let lo = DVec3::from_array(std::array::from_fn(|a| n.b[0][a].iter().fold(f32::INFINITY, |m, &x| m.min(x)) as f64));
-        let hi = DVec3::from_array(std::array::from_fn(|a| n.b[1][a].iter().fold(f32::NEG_INFINITY, |m, &x| m.max(x)) as f64));
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for s in (0..4).filter(|s| n.used & (1 << s) != 0) {
+            for a in 0..3 {
+                let scale = quantum(n.exp[a]);
+                lo[a] = lo[a].min(dequant(n.origin[a], n.q[0][a][s], scale) as f64);
+                hi[a] = hi[a].max(dequant(n.origin[a], n.q[1][a][s], scale) as f64);
+            }
+        }
         Some((lo, hi))
     }
 
@@ -949,12 +1064,10 @@ impl Bvh {
         });
     }
 
-    /// Prefetches node `i` (both cache lines).
+    /// Prefetches node `i` (one cache line).
     #[inline(always)]
     fn prefetch_node(&self, i: u32) {
-        let p = self.nodes.as_ptr().wrapping_add(i as usize) as *const u8;
-        prefetch(p);
-        prefetch(p.wrapping_add(64));
+        prefetch(self.nodes.as_ptr().wrapping_add(i as usize));
     }
 
     /// Prefetches the triangles of a leaf (its first and last line, and the one after the

@@ -21,7 +21,7 @@ use super::{
     Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings,
 };
 use crate::error::SceneError;
-use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean};
+use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
 use glam::{DAffine3, DQuat, DVec3};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Read};
@@ -29,10 +29,6 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
-
-/// A polygon whose vertices are off their mean plane by at most this fraction of its bounding
-/// diagonal is flattened onto that plane; beyond it, the polygon is an error.
-const FLATTEN_LIMIT: f64 = 1e-2;
 
 /// Where users are sent for the meaning of every key.
 const DOCS: &str = "docs/scene-format.md";
@@ -1081,13 +1077,11 @@ impl<'a> Cx<'a> {
                  are not on one line",
             ));
         };
-        // Exactly planar up to rounding: kept as given. Slightly bent (as measured data often
-        // is; the Cornell box's left wall is 0.8 mm off): flattened onto the mean plane, so that
-        // every later stage sees a planar polygon. More: an error.
+        // Slightly bent polygons (as measured data often is; the Cornell box's left wall is
+        // 0.8 mm off) are kept as given and meshed as bilinear patches; more: an error.
         let deviation = planarity_deviation(&verts);
         let diagonal = bounding_diagonal(&verts);
-        let planar = 1e-6 * diagonal + 1e-9;
-        let limit = FLATTEN_LIMIT * diagonal + 1e-9;
+        let limit = PLANARITY_TOLERANCE * diagonal + 1e-12;
         let mean = vertex_mean(&verts);
         if deviation > limit {
             let worst = verts
@@ -1106,7 +1100,7 @@ impl<'a> Cx<'a> {
                 &join(&vp, path![worst]),
                 format!(
                     "polygon `{name}` is not planar: vertex {worst} lies {} from the mean plane \
-                     of its vertices (tolerance {}, 1% of the polygon's size)",
+                     of its vertices (tolerance {}, 0.25% of the polygon's size)",
                     sig(deviation),
                     sig(limit)
                 ),
@@ -1114,14 +1108,6 @@ impl<'a> Cx<'a> {
                  other planar polygons",
             ));
         }
-        let verts = if deviation > planar {
-            verts
-                .iter()
-                .map(|v| *v - (*v - mean).dot(normal) * normal)
-                .collect()
-        } else {
-            verts
-        };
         Ok(Shape::Polygon { vertices: verts })
     }
 

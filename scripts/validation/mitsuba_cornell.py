@@ -1,0 +1,526 @@
+#!/usr/bin/env python3
+"""Side-by-side check of our radiosity renderer against the Mitsuba 3 path tracer.
+
+Builds examples/cornell-box.toml in Mitsuba 3 (dict API, one mesh per polygon), renders a
+high-spp reference and a series of lower-spp images, runs `radiosity render` at several quality
+levels, and measures every image against the reference (mean relative error, RMSE) and its wall
+time. See docs/validation-mitsuba.md for the method and the results.
+
+    bash scripts/validation/setup.sh
+    scripts/validation/.venv/bin/python scripts/validation/mitsuba_cornell.py
+
+Outputs go to scripts/validation/out/ (ignored by git): reference.npy / reference.exr, every
+image as .npy, results.json and results.md; the side-by-side picture goes to
+docs/images/cornell-vs-mitsuba.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+SCENE = ROOT / "examples" / "cornell-box.toml"
+OUT = HERE / "out"
+BINARY = ROOT / "target" / "release" / "radiosity"
+PICTURE = ROOT / "docs" / "images" / "cornell-vs-mitsuba.png"
+
+# Relative-error epsilon: |a - r| / (r + EPS), radiance units (W sr^-1 m^-2 per unit of the
+# scene's emission; the light's radiance is (17, 12, 4)).
+EPS = 0.01
+# Pixels whose reference radiance (sum of the three channels) is below this are background
+# (rays that leave past the box's open front) and are left out of every error.
+MASK_THRESHOLD = 1e-4
+
+
+def _set_llvm_path() -> None:
+    """Point Dr.Jit at a libLLVM unless the caller already did."""
+    if os.environ.get("DRJIT_LIBLLVM_PATH"):
+        return
+    recorded = HERE / ".venv" / "llvm_path"
+    candidates = []
+    if recorded.exists():
+        candidates.append(recorded.read_text().strip())
+    candidates += [
+        "/usr/lib/llvm-19/lib/libLLVM-19.so",
+        "/usr/lib/x86_64-linux-gnu/libLLVM-19.so",
+        "/usr/lib/x86_64-linux-gnu/libLLVM-19.so.1",
+    ]
+    for c in candidates:
+        if c and Path(c).exists():
+            os.environ["DRJIT_LIBLLVM_PATH"] = c
+            return
+
+
+_set_llvm_path()
+
+import numpy as np  # noqa: E402
+import mitsuba as mi  # noqa: E402
+
+VARIANT = None
+
+
+def choose_variant(requested: str | None) -> str:
+    global VARIANT
+    order = [requested] if requested else ["llvm_ad_rgb", "scalar_rgb"]
+    last = None
+    for v in order:
+        try:
+            mi.set_variant(v)
+            # Touch the JIT so that a missing libLLVM shows here, not mid-render.
+            import drjit as dr
+
+            dr.eval(mi.Float(1.0) + 1.0)
+            VARIANT = v
+            return v
+        except Exception as e:  # pragma: no cover - depends on the machine
+            last = e
+            print(f"variant {v} unavailable: {e}", file=sys.stderr)
+    raise SystemExit(f"no usable Mitsuba variant: {last}")
+
+
+# ---------------------------------------------------------------------------------------------
+# Scene
+
+
+def rgb3(v) -> list[float]:
+    if isinstance(v, (int, float)):
+        return [float(v)] * 3
+    return [float(x) for x in v]
+
+
+def load_scene_toml(path: Path) -> dict:
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+def make_mesh(name: str, vertices: list[list[float]], bsdf, emitter=None):
+    """A polygon as a triangle fan (v0, vi, vi+1): keeps the counter-clockwise winding, so the
+    face normal (v1 - v0) x (v2 - v0) points to the lit front, as in our scene format."""
+    n = len(vertices)
+    props = mi.Properties()
+    props["bsdf"] = bsdf
+    if emitter is not None:
+        props["emitter"] = emitter
+    mesh = mi.Mesh(name, n, n - 2, props=props, has_vertex_normals=False, has_vertex_texcoords=False)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = np.asarray(vertices, dtype=np.float32).ravel()
+    faces = []
+    for i in range(1, n - 1):
+        faces += [0, i, i + 1]
+    params["faces"] = np.asarray(faces, dtype=np.uint32)
+    params.update()
+    return mesh
+
+
+def build_scene(cfg: dict, resolution: tuple[int, int], max_depth: int, rr_depth: int, mirror_x: bool = False):
+    cam = cfg["camera"]
+    materials = cfg["materials"]
+    scene = {"type": "scene"}
+    scene["integrator"] = {"type": "path", "max_depth": max_depth, "rr_depth": rr_depth, "hide_emitters": False}
+    to_world = mi.ScalarTransform4f().look_at(origin=cam["eye"], target=cam["look_at"], up=cam["up"])
+    if mirror_x:
+        to_world = to_world @ mi.ScalarTransform4f().scale([-1, 1, 1])
+    scene["sensor"] = {
+        "type": "perspective",
+        "fov": float(cam["fov"]),
+        "fov_axis": "y",
+        "to_world": to_world,
+        "near_clip": 1.0,
+        "far_clip": 1.0e5,
+        "film": {
+            "type": "hdrfilm",
+            "width": resolution[0],
+            "height": resolution[1],
+            "pixel_format": "rgb",
+            "component_format": "float32",
+            "rfilter": {"type": "box"},
+        },
+        "sampler": {"type": "independent", "sample_count": 16},
+    }
+    for obj in cfg["objects"]:
+        if obj.get("type", "polygon") != "polygon":
+            raise SystemExit(f"object {obj['name']}: only polygons are supported here")
+        mat = materials[obj["material"]]
+        if mat.get("two_sided", False):
+            raise SystemExit(f"material {obj['material']}: two-sided materials are not mapped")
+        bsdf = mi.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": rgb3(mat["reflectance"])}})
+        emitter = None
+        if "radiance" in mat:
+            # Mitsuba's area emitter takes radiance (one-sided, front face only), as ours does.
+            emitter = mi.load_dict({"type": "area", "radiance": {"type": "rgb", "value": rgb3(mat["radiance"])}})
+        scene[obj["name"]] = make_mesh(obj["name"], obj["vertices"], bsdf, emitter)
+    return mi.load_dict(scene)
+
+
+# ---------------------------------------------------------------------------------------------
+# Rendering
+
+
+def mitsuba_render(scene, spp: int, pass_spp: int, seed0: int = 0) -> np.ndarray:
+    """Render `spp` samples per pixel as passes of at most `pass_spp` (equal passes, so the mean
+    of the passes is exactly the box-filtered pixel average). Returns H x W x 3 float64, row 0 at
+    the top."""
+    import drjit as dr
+
+    passes = max(1, math.ceil(spp / pass_spp))
+    per = spp // passes
+    assert per * passes == spp, f"spp {spp} must split into equal passes of <= {pass_spp}"
+    acc = None
+    for k in range(passes):
+        img = mi.render(scene, spp=per, seed=seed0 + k)
+        dr.eval(img)
+        a = np.array(img, dtype=np.float64)
+        acc = a if acc is None else acc + a
+    return acc / passes
+
+
+def read_pfm(path: Path) -> np.ndarray:
+    with open(path, "rb") as f:
+        kind = f.readline().strip()
+        if kind not in (b"PF", b"Pf"):
+            raise ValueError(f"{path}: not a PFM file")
+        w, h = (int(x) for x in f.readline().split())
+        scale = float(f.readline().strip())
+        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4")
+    ch = 3 if kind == b"PF" else 1
+    img = data.reshape(h, w, ch).astype(np.float64)
+    return img[::-1].copy()  # PFM rows run bottom to top
+
+
+def run_ours(binary: Path, scene: Path, resolution: tuple[int, int], args: list[str], out: Path) -> float:
+    cmd = [str(binary), "render", str(scene), "-o", str(out), "--resolution", f"{resolution[0]}x{resolution[1]}", "-q", *args]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True)
+    return time.perf_counter() - t0
+
+
+# ---------------------------------------------------------------------------------------------
+# Metrics
+
+
+def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
+    a = img[mask]
+    r = ref[mask]
+    rel = np.abs(a - r) / (r + EPS)
+    return {
+        "mre": float(rel.mean()),
+        "rmse": float(np.sqrt(np.mean((a - r) ** 2))),
+        "mean_ratio": [float(x) for x in a.mean(axis=0) / r.mean(axis=0)],
+    }
+
+
+# Regions (pixel boxes at 256x256, rows from the top; scaled for other sizes) well inside flat
+# areas, away from edges and shadows, for a direct look at levels.
+REGIONS_256 = {
+    "back wall, upper": (50, 70, 60, 196),  # (row0, row1, col0, col1)
+    "back wall, right of tall block": (80, 110, 140, 196),
+    "red wall (left)": (80, 180, 10, 35),
+    "green wall (right)": (80, 180, 225, 248),
+    "ceiling": (5, 25, 60, 196),
+    "floor, front left": (240, 252, 60, 110),
+    "light": (33, 38, 110, 145),
+}
+
+
+def region_means(img: np.ndarray) -> dict:
+    h, w, _ = img.shape
+    out = {}
+    for name, (r0, r1, c0, c1) in REGIONS_256.items():
+        sr, sc = h / 256, w / 256
+        box = img[int(r0 * sr) : int(r1 * sr), int(c0 * sc) : int(c1 * sc)]
+        out[name] = [float(x) for x in box.reshape(-1, 3).mean(axis=0)]
+    return out
+
+
+def crossing_time(points: list[tuple[float, float]], target: float) -> float | None:
+    """Time at which the error reaches `target`, interpolating log(error) against log(time)
+    between the measured points (error falls with time). None if it never gets there."""
+    pts = sorted(points)
+    for (t0, e0), (t1, e1) in zip(pts, pts[1:]):
+        if e0 > target >= e1:
+            f = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
+            return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
+    if pts and pts[0][1] <= target:
+        return pts[0][0]  # already below at the first point: an upper bound
+    return None
+
+
+# ---------------------------------------------------------------------------------------------
+# Picture
+
+
+def tonemap(img: np.ndarray, exposure: float) -> np.ndarray:
+    x = np.clip(img * exposure, 0.0, 1.0)
+    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+    return (srgb * 255 + 0.5).astype(np.uint8)
+
+
+def diff_image(img: np.ndarray, ref: np.ndarray, mask: np.ndarray, scale: float) -> np.ndarray:
+    """Signed relative difference of luminance: red where `img` is brighter, blue where darker;
+    full colour at +-scale."""
+    lum = lambda x: 0.2126 * x[..., 0] + 0.7152 * x[..., 1] + 0.0722 * x[..., 2]
+    d = (lum(img) - lum(ref)) / (lum(ref) + EPS)
+    d = np.clip(d / scale, -1, 1)
+    d[~mask] = 0
+    out = np.zeros(img.shape, dtype=np.float64)
+    out[..., 0] = np.where(d > 0, 1.0, 1.0 + d)
+    out[..., 1] = 1.0 - np.abs(d)
+    out[..., 2] = np.where(d < 0, 1.0, 1.0 - d)
+    out[~mask] = 0.0
+    return (out * 255 + 0.5).astype(np.uint8)
+
+
+def save_picture(ours: np.ndarray, ref: np.ndarray, mask: np.ndarray, path: Path, diff_scale: float) -> None:
+    from PIL import Image, ImageDraw
+
+    exposure = 1.0
+    gap = 4
+    h, w, _ = ref.shape
+    label_h = 16
+    tiles = [tonemap(ours, exposure), tonemap(ref, exposure), diff_image(ours, ref, mask, diff_scale)]
+    canvas = np.full((h + label_h, 3 * w + 2 * gap, 3), 255, dtype=np.uint8)
+    for k, t in enumerate(tiles):
+        canvas[label_h:, k * (w + gap) : k * (w + gap) + w] = t
+    im = Image.fromarray(canvas)
+    draw = ImageDraw.Draw(im)
+    labels = ["radiosity (ours)", "Mitsuba 3 reference", f"luminance diff (+-{diff_scale:.0%})"]
+    for k, s in enumerate(labels):
+        draw.text((k * (w + gap) + 4, 2), s, fill=(0, 0, 0))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    im.save(path)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def loadavg() -> list[float]:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--resolution", default="256x256")
+    p.add_argument("--ref-spp", type=int, default=16384, help="reference samples per pixel")
+    p.add_argument("--spp", default="16,64,256,1024,4096", help="Mitsuba spp series (comma-separated)")
+    p.add_argument("--pass-spp", type=int, default=256, help="largest spp of one mi.render call")
+    p.add_argument("--max-depth", type=int, default=64)
+    p.add_argument("--rr-depth", type=int, default=5, help="Russian roulette starts at this depth (Mitsuba's default)")
+    p.add_argument("--no-rr-spp", type=int, default=1024,
+                   help="also time this spp with Russian roulette off (rr_depth = max_depth); 0: skip")
+    p.add_argument("--repeats", type=int, default=2, help="timed runs per setting; the fastest is kept")
+    p.add_argument("--variant", default=None)
+    p.add_argument("--binary", type=Path, default=BINARY)
+    p.add_argument("--reuse-reference", action="store_true", help="load out/reference.npy instead of rendering it")
+    p.add_argument("--ours", default="56,28,14", help="element sizes (mm) for interpolate mode")
+    p.add_argument("--gather-spp", type=int, default=16, help="spp of the gather-mode run at the default size (0: none)")
+    args = p.parse_args()
+
+    res = tuple(int(x) for x in args.resolution.lower().split("x"))
+    OUT.mkdir(parents=True, exist_ok=True)
+    cfg = load_scene_toml(SCENE)
+    variant = choose_variant(args.variant)
+    import drjit as dr
+
+    info = {
+        "variant": variant,
+        "mitsuba": mi.__version__,
+        "drjit": dr.__version__,
+        "threads": dr.thread_count() if hasattr(dr, "thread_count") else None,
+        "cpu_count": os.cpu_count(),
+        "machine": platform.platform(),
+        "llvm": os.environ.get("DRJIT_LIBLLVM_PATH"),
+        "resolution": list(res),
+        "max_depth": args.max_depth,
+        "rr_depth": args.rr_depth,
+        "eps": EPS,
+        "mask_threshold": MASK_THRESHOLD,
+        "load_start": loadavg(),
+    }
+    print(json.dumps(info, indent=1), flush=True)
+    if not args.binary.exists():
+        raise SystemExit(f"{args.binary} not found: run `cargo build --release` first")
+
+    # Scene construction and the first (JIT-compiling) render.
+    t0 = time.perf_counter()
+    scene = build_scene(cfg, res, args.max_depth, args.rr_depth)
+    info["scene_build_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    mitsuba_render(scene, 16, args.pass_spp, seed0=10_000_000)
+    info["first_render_16spp_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    mitsuba_render(scene, 16, args.pass_spp, seed0=10_000_100)
+    info["second_render_16spp_s"] = time.perf_counter() - t0
+    # Warm every pass size the series uses so that no timed run compiles a kernel.
+    spp_list = [int(s) for s in args.spp.split(",") if s]
+    for pass_spp in sorted({min(s, args.pass_spp) for s in spp_list} - {16}):
+        mitsuba_render(scene, pass_spp, args.pass_spp, seed0=10_000_200 + pass_spp)
+    scene_norr = None
+    if args.no_rr_spp:
+        scene_norr = build_scene(cfg, res, args.max_depth, args.max_depth)
+        for pass_spp in sorted({16, min(args.no_rr_spp, args.pass_spp)}):
+            mitsuba_render(scene_norr, pass_spp, args.pass_spp, seed0=10_000_500 + pass_spp)
+    print(f"scene {info['scene_build_s']:.2f}s, first 16 spp {info['first_render_16spp_s']:.2f}s, "
+          f"second {info['second_render_16spp_s']:.2f}s", flush=True)
+
+    # Reference.
+    ref_path = OUT / "reference.npy"
+    if args.reuse_reference and ref_path.exists():
+        ref = np.load(ref_path)
+        meta = json.loads((OUT / "reference.json").read_text())
+        info["reference"] = meta
+        print(f"reused reference ({meta['spp']} spp)", flush=True)
+    else:
+        # Two independent halves: their mean is the reference, their difference its noise.
+        half = args.ref_spp // 2
+        la = loadavg()
+        t0 = time.perf_counter()
+        ref_a = mitsuba_render(scene, half, args.pass_spp, seed0=1_000_000)
+        ref_b = mitsuba_render(scene, half, args.pass_spp, seed0=2_000_000)
+        t_ref = time.perf_counter() - t0
+        ref = 0.5 * (ref_a + ref_b)
+        np.save(ref_path, ref)
+        np.save(OUT / "reference_half_a.npy", ref_a)
+        np.save(OUT / "reference_half_b.npy", ref_b)
+        try:
+            mi.Bitmap(ref.astype(np.float32)).write(str(OUT / "reference.exr"))
+        except Exception as e:  # pragma: no cover
+            print(f"could not write EXR: {e}", file=sys.stderr)
+        meta = {"spp": 2 * half, "time_s": t_ref, "load": la}
+        (OUT / "reference.json").write_text(json.dumps(meta))
+        info["reference"] = meta
+        print(f"reference {2 * half} spp in {t_ref:.1f}s", flush=True)
+
+    mask = ref.sum(axis=2) > MASK_THRESHOLD
+    info["mask_pixels"] = int(mask.sum())
+    info["total_pixels"] = int(mask.size)
+    if (OUT / "reference_half_a.npy").exists():
+        ra, rb = np.load(OUT / "reference_half_a.npy"), np.load(OUT / "reference_half_b.npy")
+        # MRE between two independent halves of N/2 spp; the reference (N spp) has about half
+        # that noise-vs-truth MRE (each half vs truth ~ 1/sqrt(2) of the half-vs-half figure,
+        # the mean of both another 1/sqrt(2)).
+        info["reference_noise"] = {
+            "half_vs_half_mre": metrics(ra, rb, mask)["mre"],
+            "est_reference_mre_vs_truth": metrics(ra, rb, mask)["mre"] / 2,
+            "half_vs_half_rmse": metrics(ra, rb, mask)["rmse"],
+            "est_reference_rmse_vs_truth": metrics(ra, rb, mask)["rmse"] / 2,
+        }
+
+    # Orientation check: ours against the reference as rendered and mirrored.
+    rows = []
+    ours_default = OUT / "ours_probe.pfm"
+    run_ours(args.binary, SCENE, res, [], ours_default)
+    probe = read_pfm(ours_default)
+    info["orientation"] = {
+        "mre_as_rendered": metrics(probe, ref, mask)["mre"],
+        "mre_mirrored": metrics(probe, ref[:, ::-1], mask[:, ::-1])["mre"],
+        "red_left_in_reference": bool(ref[128, 5:20, 0].mean() > 3 * ref[128, 5:20, 1].mean()),
+        "red_left_in_ours": bool(probe[128, 5:20, 0].mean() > 3 * probe[128, 5:20, 1].mean()),
+    }
+    print("orientation", info["orientation"], flush=True)
+
+    # Timed runs, interleaved so that each comparison pair runs close together.
+    mitsuba_jobs = [("mitsuba", s) for s in spp_list]
+    ours_jobs = [("ours", ("interpolate", float(e), None)) for e in args.ours.split(",") if e]
+    if args.gather_spp:
+        ours_jobs.insert(min(2, len(ours_jobs)), ("ours", ("gather", 28.0, args.gather_spp)))
+    jobs = []
+    for k in range(max(len(mitsuba_jobs), len(ours_jobs))):
+        if k < len(mitsuba_jobs):
+            jobs.append(mitsuba_jobs[k])
+        if k < len(ours_jobs):
+            jobs.append(ours_jobs[k])
+    if scene_norr is not None:
+        jobs.append(("mitsuba_norr", args.no_rr_spp))
+
+    images = {}
+    for kind, spec in jobs:
+        times, loads = [], []
+        for rep in range(args.repeats):
+            loads.append(loadavg())
+            if kind in ("mitsuba", "mitsuba_norr"):
+                sc = scene if kind == "mitsuba" else scene_norr
+                t0 = time.perf_counter()
+                img = mitsuba_render(sc, spec, args.pass_spp, seed0=100_000 * (rep + 1) + spec)
+                times.append(time.perf_counter() - t0)
+            else:
+                mode, es, gspp = spec
+                extra = ["--mode", mode, "--element-size", f"{es:g}"]
+                if gspp:
+                    extra += ["--spp", str(gspp)]
+                out = OUT / f"ours_{mode}_{es:g}{'_' + str(gspp) + 'spp' if gspp else ''}.pfm"
+                times.append(run_ours(args.binary, SCENE, res, extra, out))
+                img = read_pfm(out)
+            # Keep the first repeat's image (any would do: ours is deterministic).
+            if rep == 0:
+                first = img
+        img = first
+        if kind == "mitsuba":
+            name, setting = "Mitsuba 3 path", f"{spec} spp"
+            np.save(OUT / f"mitsuba_{spec}spp.npy", img)
+        elif kind == "mitsuba_norr":
+            name, setting = "Mitsuba 3 path", f"{spec} spp, no Russian roulette"
+            np.save(OUT / f"mitsuba_{spec}spp_norr.npy", img)
+        else:
+            mode, es, gspp = spec
+            name = f"radiosity {mode}"
+            setting = f"element {es:g} mm" + (f", {gspp} spp gather" if gspp else "")
+            np.save(OUT / f"ours_{mode}_{es:g}.npy", img)
+        images[(kind, spec)] = img
+        m = metrics(img, ref, mask)
+        row = {"method": name, "kind": kind, "setting": setting, "spec": list(spec) if kind == "ours" else spec,
+               "time_s": min(times), "times_s": times, "load": loads, **m}
+        rows.append(row)
+        print(f"{name:22s} {setting:32s} {row['time_s']:8.2f}s  MRE {m['mre']:.4f}  RMSE {m['rmse']:.5f}  "
+              f"mean ratio {np.round(m['mean_ratio'], 4)}  load {loads[0]}", flush=True)
+
+    info["load_end"] = loadavg()
+
+    # 2 % MRE crossing.
+    target = 0.02
+    mpts = [(r["time_s"], r["mre"]) for r in rows if r["kind"] == "mitsuba"]
+    opts = [r for r in rows if r["kind"] == "ours" and r["mre"] <= target]
+    cross = {
+        "target_mre": target,
+        "mitsuba_s": crossing_time(mpts, target),
+        "ours_fastest_below_s": min((r["time_s"] for r in opts), default=None),
+        "ours_fastest_below_setting": min(opts, key=lambda r: r["time_s"])["setting"] if opts else None,
+        "ours_best_mre": min(r["mre"] for r in rows if r["kind"] == "ours"),
+    }
+    # Time Mitsuba needs to match each of our settings' MRE.
+    for r in rows:
+        if r["kind"] == "ours":
+            r["mitsuba_s_same_mre"] = crossing_time(mpts, r["mre"])
+    info["crossing"] = cross
+
+    # Levels per region.
+    ours28 = images.get(("ours", ("interpolate", 28.0, None)), probe)
+    info["regions"] = {"reference": region_means(ref), "ours_28": region_means(ours28)}
+
+    save_picture(ours28, ref, mask, PICTURE, diff_scale=0.10)
+
+    result = {"info": info, "rows": rows}
+    (OUT / "results.json").write_text(json.dumps(result, indent=1))
+    lines = ["| method | quality setting | time (s) | MRE | RMSE | mean ratio R,G,B (img/ref) |", "|---|---|---:|---:|---:|---|"]
+    for r in rows:
+        lines.append(f"| {r['method']} | {r['setting']} | {r['time_s']:.2f} | {r['mre'] * 100:.2f} % | {r['rmse']:.5f} | "
+                     + ", ".join(f"{x:.4f}" for x in r["mean_ratio"]) + " |")
+    (OUT / "results.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(json.dumps({k: info[k] for k in ("crossing", "reference", "reference_noise", "regions", "load_end") if k in info}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
