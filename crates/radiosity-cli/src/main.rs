@@ -11,7 +11,11 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 #[derive(Parser)]
-#[command(name = "radiosity", version, about = "A validated radiosity engine: scene in, light out.")]
+#[command(
+    name = "radiosity",
+    version,
+    about = "A validated radiosity engine: scene in, light out."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -178,27 +182,47 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
 }
 
 fn check_args(a: &RenderArgs) -> Result<(), Error> {
-    let bad = |message: String, hint: &str| Err(Error::Invalid { message, hint: hint.into() });
+    let bad = |message: String, hint: &str| {
+        Err(Error::Invalid {
+            message,
+            hint: hint.into(),
+        })
+    };
     if let Some(s) = a.element_size {
         if !(s > 0.0 && s.is_finite()) {
-            return bad(format!("--element-size {s} is not a positive length"), "give a length in scene units, e.g. --element-size 30");
+            return bad(
+                format!("--element-size {s} is not a positive length"),
+                "give a length in scene units, e.g. --element-size 30",
+            );
         }
     }
     if a.spp == Some(0) {
-        return bad("--spp 0: an image needs at least one sample per pixel".into(), "use --spp 1 or more");
+        return bad(
+            "--spp 0: an image needs at least one sample per pixel".into(),
+            "use --spp 1 or more",
+        );
     }
     if a.threads == Some(0) {
-        return bad("--threads 0".into(), "use --threads 1 or more, or leave it out to use every core");
+        return bad(
+            "--threads 0".into(),
+            "use --threads 1 or more, or leave it out to use every core",
+        );
     }
     if let Some(e) = a.exposure {
         if !e.is_finite() {
-            return bad("--exposure is not a finite number".into(), "give stops, e.g. --exposure 1");
+            return bad(
+                "--exposure is not a finite number".into(),
+                "give stops, e.g. --exposure 1",
+            );
         }
     }
     radiosity::io::ImageFormat::from_path(&a.output)?;
     if let Some(l) = &a.linear {
         if radiosity::io::ImageFormat::from_path(l)? == radiosity::io::ImageFormat::Png {
-            return bad("--linear must name a .exr or .pfm file".into(), "PNG is tone-mapped; use --linear out.exr");
+            return bad(
+                "--linear must name a .exr or .pfm file".into(),
+                "PNG is tone-mapped; use --linear out.exr",
+            );
         }
     }
     Ok(())

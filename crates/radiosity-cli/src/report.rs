@@ -77,7 +77,11 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
     let t = &s.timings;
     let sol = &s.solution;
     let name = |m: radiosity::scene::SolverMethod| format!("{m:?}").to_lowercase();
-    eprintln!("  elements       {:>10}   ({} surfaces)", s.elements.len(), s.surfaces.surfaces.len());
+    eprintln!(
+        "  elements       {:>10}   ({} surfaces)",
+        s.elements.len(),
+        s.surfaces.surfaces.len()
+    );
     eprintln!(
         "  form factors   {:>9.3}s   {:?}, {} pairs, {} rays ({:.1} M rays/s)",
         t.form_factors,
@@ -92,7 +96,11 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
         name(sol.method),
         sol.iterations,
         sol.history.last().map_or(0.0, |h| h.residual),
-        if sol.converged { "" } else { " (NOT converged: raise solver.max_iterations)" }
+        if sol.converged {
+            ""
+        } else {
+            " (NOT converged: raise solver.max_iterations)"
+        }
     );
     eprintln!(
         "  render         {:>9.3}s   {}x{}, {} spp, {:?}",
@@ -123,7 +131,10 @@ fn print_scene_error(se: &SceneError) {
             diag = diag.with_help(h.clone());
         }
         let len = span.end.saturating_sub(span.start).max(1);
-        diag = diag.with_label(LabeledSpan::at(span.start..span.start + len.min(text.len().saturating_sub(span.start)).max(0), "here"));
+        diag = diag.with_label(LabeledSpan::at(
+            span.start..span.start + len.min(text.len().saturating_sub(span.start)),
+            "here",
+        ));
         let report = miette::Report::new(diag).with_source_code(NamedSource::new(se.file.clone(), text.clone()));
         let mut out = String::new();
         let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor());

@@ -46,7 +46,14 @@ fn run_scene(dir: &Path, text: &str, out: &str) -> (Output, PathBuf) {
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.join(out);
-    let o = bin().arg("render").arg(&scene).arg("-o").arg(&out).arg("--quiet").output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
     (o, out)
 }
 
@@ -67,7 +74,11 @@ fn bad(text: &str, needles: &[&str]) {
     }
     assert!(!out.exists(), "an output file was written");
     // and no temporary file was left behind
-    let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+    let left: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect();
     assert_eq!(left.len(), 1, "{left:?}");
 }
 
@@ -81,7 +92,16 @@ fn renders_a_scene_to_png_pfm_and_exr() {
     let scene = d.path().join("scene.toml");
     let pfm = d.path().join("room.pfm");
     let exr = d.path().join("room.exr");
-    let o = bin().arg("render").arg(&scene).arg("-o").arg(&pfm).arg("--linear").arg(&exr).arg("-q").output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&pfm)
+        .arg("--linear")
+        .arg(&exr)
+        .arg("-q")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let img = radiosity::io::read_pfm(&pfm).unwrap();
     assert_eq!((img.width, img.height), (24, 16));
@@ -145,7 +165,13 @@ fn a_failed_run_keeps_the_previous_output() {
 fn missing_scene_file() {
     let d = tmpdir();
     let out = d.path().join("x.png");
-    let o = bin().arg("render").arg(d.path().join("nope.toml")).arg("-o").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(d.path().join("nope.toml"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("nope.toml"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -154,7 +180,12 @@ fn missing_scene_file() {
 #[test]
 fn unknown_output_extension() {
     let d = tmpdir();
-    let o = bin().arg("render").arg("-o").arg(d.path().join("x.bmp")).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg("-o")
+        .arg(d.path().join("x.bmp"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains(".bmp"), "{}", stderr(&o));
 }
@@ -176,47 +207,83 @@ fn wrong_type() {
 
 #[test]
 fn reflectance_out_of_range() {
-    bad(&GOOD.replace("0.7, 0.6, 0.5", "0.7, 1.0, 0.5"), &["scene.toml:10:", "reflectance"]);
+    bad(
+        &GOOD.replace("0.7, 0.6, 0.5", "0.7, 1.0, 0.5"),
+        &["scene.toml:10:", "reflectance"],
+    );
 }
 
 #[test]
 fn reflectance_not_finite() {
-    bad(&GOOD.replace("0.7, 0.6, 0.5", "0.7, nan, 0.5"), &["scene.toml:10:", "reflectance"]);
+    bad(
+        &GOOD.replace("0.7, 0.6, 0.5", "0.7, nan, 0.5"),
+        &["scene.toml:10:", "reflectance"],
+    );
 }
 
 #[test]
 fn negative_emission() {
-    bad(&GOOD.replace("emission = 10", "emission = -10"), &["scene.toml:11:", "emission"]);
+    bad(
+        &GOOD.replace("emission = 10", "emission = -10"),
+        &["scene.toml:11:", "emission"],
+    );
 }
 
 #[test]
 fn polygon_with_two_vertices() {
-    bad(&GOOD.replace("[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]", "[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4]]"), &["scene.toml:", "3"]);
+    bad(
+        &GOOD.replace(
+            "[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]",
+            "[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4]]",
+        ),
+        &["scene.toml:", "3"],
+    );
 }
 
 #[test]
 fn polygon_with_zero_area() {
-    bad(&GOOD.replace("[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]", "[[0.4, 0.99, 0.4], [0.5, 0.99, 0.4], [0.6, 0.99, 0.4]]"), &["scene.toml:", "area"]);
+    bad(
+        &GOOD.replace(
+            "[[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]",
+            "[[0.4, 0.99, 0.4], [0.5, 0.99, 0.4], [0.6, 0.99, 0.4]]",
+        ),
+        &["scene.toml:", "area"],
+    );
 }
 
 #[test]
 fn non_planar_polygon() {
-    bad(&GOOD.replace("[0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]", "[0.6, 0.5, 0.6], [0.4, 0.99, 0.6]]"), &["scene.toml:", "planar"]);
+    bad(
+        &GOOD.replace(
+            "[0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]",
+            "[0.6, 0.5, 0.6], [0.4, 0.99, 0.6]]",
+        ),
+        &["scene.toml:", "planar"],
+    );
 }
 
 #[test]
 fn material_that_does_not_exist() {
-    bad(&GOOD.replace("material = \"wall\"", "material = \"wal\""), &["scene.toml:", "wal", "wall"]);
+    bad(
+        &GOOD.replace("material = \"wall\"", "material = \"wal\""),
+        &["scene.toml:", "wal", "wall"],
+    );
 }
 
 #[test]
 fn camera_looking_along_up() {
-    bad(&GOOD.replace("up = [0, 1, 0]", "up = [0, 0, 1]"), &["scene.toml:", "up"]);
+    bad(
+        &GOOD.replace("up = [0, 1, 0]", "up = [0, 0, 1]"),
+        &["scene.toml:", "up"],
+    );
 }
 
 #[test]
 fn zero_resolution() {
-    bad(&GOOD.replace("resolution = [24, 16]", "resolution = [0, 16]"), &["scene.toml:", "resolution"]);
+    bad(
+        &GOOD.replace("resolution = [24, 16]", "resolution = [0, 16]"),
+        &["scene.toml:", "resolution"],
+    );
 }
 
 #[test]
@@ -242,6 +309,11 @@ fn schema_command_prints_the_checked_in_schema() {
     let o = bin().arg("schema").output().unwrap();
     assert!(o.status.success());
     let printed = String::from_utf8(o.stdout).unwrap();
-    let checked_in = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scene.schema.json")).unwrap();
-    assert_eq!(printed.trim(), checked_in.trim(), "docs/scene.schema.json is stale: run `radiosity schema -o docs/scene.schema.json`");
+    let checked_in =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scene.schema.json")).unwrap();
+    assert_eq!(
+        printed.trim(),
+        checked_in.trim(),
+        "docs/scene.schema.json is stale: run `radiosity schema -o docs/scene.schema.json`"
+    );
 }

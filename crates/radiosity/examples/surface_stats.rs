@@ -16,15 +16,30 @@ fn main() {
     let ff = &solved.form_factors;
     let b = &solved.solution.radiosity;
     let bands = el.bands;
-    println!("{:<22} {:>6} {:>8} {:>8} {}", "surface", "elems", "exposed", "rowsum", "mean B per band");
+    println!(
+        "{:<22} {:>6} {:>8} {:>8} mean B per band",
+        "surface", "elems", "exposed", "rowsum"
+    );
     for (si, s) in solved.surfaces.surfaces.iter().enumerate() {
         let r = el.surface_start[si] as usize..el.surface_start[si + 1] as usize;
         let area: f64 = r.clone().map(|i| el.area[i]).sum();
         let exposed: f64 = r.clone().map(|i| el.area[i] * ff.exposed[i]).sum::<f64>() / area;
         let rows: f64 = r.clone().map(|i| ff.area[i] * ff.row_sum(i)).sum::<f64>() / (area * exposed).max(1e-300);
         let mean: Vec<String> = (0..bands)
-            .map(|k| format!("{:.3}", r.clone().map(|i| ff.area[i] * b[i * bands + k]).sum::<f64>() / (area * exposed).max(1e-300)))
+            .map(|k| {
+                format!(
+                    "{:.3}",
+                    r.clone().map(|i| ff.area[i] * b[i * bands + k]).sum::<f64>() / (area * exposed).max(1e-300)
+                )
+            })
             .collect();
-        println!("{:<22} {:>6} {:>8.4} {:>8.4} {}", scene.objects[s.object].name, r.len(), exposed, rows, mean.join(" "));
+        println!(
+            "{:<22} {:>6} {:>8.4} {:>8.4} {}",
+            scene.objects[s.object].name,
+            r.len(),
+            exposed,
+            rows,
+            mean.join(" ")
+        );
     }
 }

@@ -15,7 +15,11 @@ fn polygon_of(s: &serde_json::Value) -> Vec<DVec3> {
         return p.as_array().unwrap().iter().map(v).collect();
     }
     let d = &s["disk"];
-    let (c, n, r) = (v(&d["center"]), v(&d["normal"]).normalize(), d["radius"].as_f64().unwrap());
+    let (c, n, r) = (
+        v(&d["center"]),
+        v(&d["normal"]).normalize(),
+        d["radius"].as_f64().unwrap(),
+    );
     let (u, w) = radiosity::geometry::polygon::plane_basis(n);
     (0..512)
         .map(|i| {
@@ -49,7 +53,10 @@ fn main() {
             let d = if a.len() > 8 {
                 None
             } else {
-                let s = FormFactorSettings { method: FormFactorMethod::Differential, ..Default::default() };
+                let s = FormFactorSettings {
+                    method: FormFactorMethod::Differential,
+                    ..Default::default()
+                };
                 Some(between_polygons(&a, &b, Some(size), &s).unwrap())
             };
             (f, secs, d)
@@ -66,22 +73,43 @@ fn main() {
 
     println!("\n### Closed cube (unit cube, inward faces, elements of 0.2): row sums and furnace\n");
     let cube = |method| Scene {
-        camera: Camera { eye: DVec3::splat(0.5), look_at: DVec3::ONE, up: DVec3::Y, fov_y_deg: 40.0, width: 8, height: 8 },
+        camera: Camera {
+            eye: DVec3::splat(0.5),
+            look_at: DVec3::ONE,
+            up: DVec3::Y,
+            fov_y_deg: 40.0,
+            width: 8,
+            height: 8,
+        },
         bands: 3,
-        materials: vec![Material { name: "w".into(), reflectance: vec![0.6; 3], emission: vec![2.0; 3], two_sided: false }],
+        materials: vec![Material {
+            name: "w".into(),
+            reflectance: vec![0.6; 3],
+            emission: vec![2.0; 3],
+            two_sided: false,
+        }],
         objects: vec![Object {
             name: "room".into(),
             material: 0,
-            shape: Shape::Box { min: DVec3::ZERO, max: DVec3::ONE, inward: true },
+            shape: Shape::Box {
+                min: DVec3::ZERO,
+                max: DVec3::ONE,
+                inward: true,
+            },
             transform: DAffine3::IDENTITY,
             element_size: None,
         }],
         element_size: Some(0.2),
-        form_factors: FormFactorSettings { method, ..Default::default() },
+        form_factors: FormFactorSettings {
+            method,
+            ..Default::default()
+        },
         solver: SolverSettings::default(),
         render: RenderSettings::default(),
     };
-    println!("| form factors | elements | worst row-sum error | solver | worst furnace error (B vs E/(1−ρ)) | iterations |");
+    println!(
+        "| form factors | elements | worst row-sum error | solver | worst furnace error (B vs E/(1−ρ)) | iterations |"
+    );
     println!("|---|---|---|---|---|---|");
     for method in [FormFactorMethod::Analytic, FormFactorMethod::Differential] {
         let s = cube(method);
@@ -89,8 +117,17 @@ fn main() {
         let el = radiosity::mesh::discretize(&s, &surfaces).unwrap();
         let ff = formfactor::compute(&el, &surfaces, &s.form_factors, 4096, &Silent).unwrap();
         let rows = (0..el.len()).map(|i| (ff.row_sum(i) - 1.0).abs()).fold(0.0, f64::max);
-        for solver in [SolverMethod::Direct, SolverMethod::Jacobi, SolverMethod::GaussSeidel, SolverMethod::Shooting] {
-            let settings = SolverSettings { method: solver, tolerance: 1e-9, ..Default::default() };
+        for solver in [
+            SolverMethod::Direct,
+            SolverMethod::Jacobi,
+            SolverMethod::GaussSeidel,
+            SolverMethod::Shooting,
+        ] {
+            let settings = SolverSettings {
+                method: solver,
+                tolerance: 1e-9,
+                ..Default::default()
+            };
             let sol = radiosity::solve::solve(&el, &ff, &settings, &Silent).unwrap();
             let b = sol.display_radiosity(&el);
             let worst = b.iter().map(|x| (x - 5.0).abs() / 5.0).fold(0.0, f64::max);

@@ -94,7 +94,7 @@ impl std::error::Error for SceneError {}
 pub enum Error {
     /// The scene file or a file it names is wrong.
     #[error("{0}")]
-    Scene(#[from] SceneError),
+    Scene(Box<SceneError>),
     /// An object could not be turned into surfaces or elements.
     #[error("object '{object}': {message}\n  hint: {hint}")]
     Object {
@@ -119,6 +119,12 @@ pub enum Error {
     /// The caller asked to stop (the best result so far is discarded by this error).
     #[error("cancelled")]
     Cancelled,
+}
+
+impl From<SceneError> for Error {
+    fn from(e: SceneError) -> Self {
+        Error::Scene(Box::new(e))
+    }
 }
 
 /// Result with the library's [`Error`].

@@ -41,7 +41,13 @@ pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
     let elements = mesh::discretize(scene, &surfaces)?;
     timings.meshing = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let form_factors = formfactor::compute(&elements, &surfaces, &scene.form_factors, scene.solver.memory_budget_mib, progress)?;
+    let form_factors = formfactor::compute(
+        &elements,
+        &surfaces,
+        &scene.form_factors,
+        scene.solver.memory_budget_mib,
+        progress,
+    )?;
     timings.form_factors = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let solution = solve::solve(&elements, &form_factors, &scene.solver, progress)?;

@@ -9,27 +9,46 @@ use radiosity::progress::Silent;
 use radiosity::scene::*;
 use radiosity::solve;
 
-const SOLVERS: [SolverMethod; 4] = [SolverMethod::Direct, SolverMethod::Jacobi, SolverMethod::GaussSeidel, SolverMethod::Shooting];
+const SOLVERS: [SolverMethod; 4] = [
+    SolverMethod::Direct,
+    SolverMethod::Jacobi,
+    SolverMethod::GaussSeidel,
+    SolverMethod::Shooting,
+];
 
 fn material(name: &str, rho: f64, e: f64) -> Material {
-    Material { name: name.into(), reflectance: vec![rho; 3], emission: vec![e; 3], two_sided: false }
+    Material {
+        name: name.into(),
+        reflectance: vec![rho; 3],
+        emission: vec![e; 3],
+        two_sided: false,
+    }
 }
 
 fn scene(materials: Vec<Material>, objects: Vec<Object>, element_size: f64, method: FormFactorMethod) -> Scene {
     Scene {
-        camera: Camera { eye: DVec3::new(0.5, 0.5, -3.0), look_at: DVec3::new(0.5, 0.5, 0.5), up: DVec3::Y, fov_y_deg: 40.0, width: 32, height: 32 },
+        camera: Camera {
+            eye: DVec3::new(0.5, 0.5, -3.0),
+            look_at: DVec3::new(0.5, 0.5, 0.5),
+            up: DVec3::Y,
+            fov_y_deg: 40.0,
+            width: 32,
+            height: 32,
+        },
         bands: 3,
         materials,
         objects,
         element_size: Some(element_size),
-        form_factors: FormFactorSettings { method, ..Default::default() },
-        solver: SolverSettings { tolerance: 1e-9, ..Default::default() },
+        form_factors: FormFactorSettings {
+            method,
+            ..Default::default()
+        },
+        solver: SolverSettings {
+            tolerance: 1e-9,
+            ..Default::default()
+        },
         render: RenderSettings::default(),
     }
-}
-
-fn polygon(name: &str, material: usize, vertices: Vec<DVec3>) -> Object {
-    Object { name: name.into(), material, shape: Shape::Polygon { vertices }, transform: DAffine3::IDENTITY, element_size: None }
 }
 
 fn prepare(s: &Scene) -> (Surfaces, Elements, FormFactors) {
@@ -43,7 +62,11 @@ fn closed_cube(size: f64, method: FormFactorMethod, rho: f64, e: f64) -> Scene {
     let obj = Object {
         name: "room".into(),
         material: 0,
-        shape: Shape::Box { min: DVec3::ZERO, max: DVec3::ONE, inward: true },
+        shape: Shape::Box {
+            min: DVec3::ZERO,
+            max: DVec3::ONE,
+            inward: true,
+        },
         transform: DAffine3::IDENTITY,
         element_size: None,
     };
@@ -56,19 +79,31 @@ fn furnace_every_solver_gives_e_over_one_minus_rho() {
     let s = closed_cube(0.25, FormFactorMethod::Analytic, rho, e);
     let (_, el, ff) = prepare(&s);
     for method in SOLVERS {
-        let settings = SolverSettings { method, tolerance: 1e-9, ..Default::default() };
+        let settings = SolverSettings {
+            method,
+            tolerance: 1e-9,
+            ..Default::default()
+        };
         let sol = solve::solve(&el, &ff, &settings, &Silent).unwrap();
         let b = sol.display_radiosity(&el);
         let expect = e / (1.0 - rho);
         for (k, v) in b.iter().enumerate() {
-            assert!((v - expect).abs() / expect < 5e-3, "{method:?}: element {} band {}: {v} vs {expect}", k / 3, k % 3);
+            assert!(
+                (v - expect).abs() / expect < 5e-3,
+                "{method:?}: element {} band {}: {v} vs {expect}",
+                k / 3,
+                k % 3
+            );
         }
     }
 }
 
 #[test]
 fn closed_box_rows_sum_to_one_and_reciprocity_holds() {
-    for (method, tol) in [(FormFactorMethod::Analytic, 0.01), (FormFactorMethod::Differential, 0.3)] {
+    for (method, tol) in [
+        (FormFactorMethod::Analytic, 0.01),
+        (FormFactorMethod::Differential, 0.3),
+    ] {
         let s = closed_cube(0.2, method, 0.5, 1.0);
         let (_, el, ff) = prepare(&s);
         let mut worst: f64 = 0.0;
@@ -88,23 +123,45 @@ fn closed_box_rows_sum_to_one_and_reciprocity_holds() {
 #[test]
 fn a_cube_with_a_block_inside_still_closes() {
     // occlusion must not lose light: rows of a closed room with a block in it still sum to 1
-    let room = Object { name: "room".into(), material: 0, shape: Shape::Box { min: DVec3::ZERO, max: DVec3::ONE, inward: true }, transform: DAffine3::IDENTITY, element_size: None };
-    let block = Object {
-        name: "block".into(),
+    let room = Object {
+        name: "room".into(),
         material: 0,
-        shape: Shape::Box { min: DVec3::new(0.3, 0.0, 0.3), max: DVec3::new(0.6, 0.4, 0.7), inward: false },
+        shape: Shape::Box {
+            min: DVec3::ZERO,
+            max: DVec3::ONE,
+            inward: true,
+        },
         transform: DAffine3::IDENTITY,
         element_size: None,
     };
-    let s = scene(vec![material("wall", 0.5, 1.0)], vec![room, block], 0.1, FormFactorMethod::Analytic);
+    let block = Object {
+        name: "block".into(),
+        material: 0,
+        shape: Shape::Box {
+            min: DVec3::new(0.3, 0.0, 0.3),
+            max: DVec3::new(0.6, 0.4, 0.7),
+            inward: false,
+        },
+        transform: DAffine3::IDENTITY,
+        element_size: None,
+    };
+    let s = scene(
+        vec![material("wall", 0.5, 1.0)],
+        vec![room, block],
+        0.1,
+        FormFactorMethod::Analytic,
+    );
     let (_, el, ff) = prepare(&s);
-    let mut errs: Vec<f64> = (0..el.len()).filter(|&i| ff.exposed[i] > 0.0).map(|i| (ff.row_sum(i) - 1.0).abs()).collect();
+    let mut errs: Vec<f64> = (0..el.len())
+        .filter(|&i| ff.exposed[i] > 0.0)
+        .map(|i| (ff.row_sum(i) - 1.0).abs())
+        .collect();
     errs.sort_by(f64::total_cmp);
     let median = errs[errs.len() / 2];
     let p95 = errs[errs.len() * 95 / 100];
     assert!(median < 0.01 && p95 < 0.05, "median {median} p95 {p95}");
     // the floor under the block is buried
-    assert!(ff.exposed.iter().any(|&x| x == 0.0));
+    assert!(ff.exposed.contains(&0.0));
 }
 
 fn v(a: &serde_json::Value) -> DVec3 {
@@ -116,18 +173,27 @@ fn shape_polygon(s: &serde_json::Value) -> Vec<DVec3> {
         return p.as_array().unwrap().iter().map(v).collect();
     }
     let d = &s["disk"];
-    let (c, n, r) = (v(&d["center"]), v(&d["normal"]).normalize(), d["radius"].as_f64().unwrap());
+    let (c, n, r) = (
+        v(&d["center"]),
+        v(&d["normal"]).normalize(),
+        d["radius"].as_f64().unwrap(),
+    );
     let (u, w) = radiosity::geometry::polygon::plane_basis(n);
     let k = 512;
-    (0..k).map(|i| {
-        let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
-        c + (u * a.cos() + w * a.sin()) * r
-    }).collect()
+    (0..k)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
+            c + (u * a.cos() + w * a.sin()) * r
+        })
+        .collect()
 }
 
 /// F from polygon a to polygon b through the whole pipeline, each meshed at `size`.
 fn pipeline_factor(a: Vec<DVec3>, b: Vec<DVec3>, size: f64, method: FormFactorMethod) -> f64 {
-    let settings = FormFactorSettings { method, ..Default::default() };
+    let settings = FormFactorSettings {
+        method,
+        ..Default::default()
+    };
     formfactor::between_polygons(&a, &b, Some(size), &settings).unwrap()
 }
 
@@ -159,7 +225,12 @@ fn every_reference_view_factor_within_one_percent() {
 fn differential_method_converges_with_meshing() {
     // the seed's formula is poor for a single pair of near elements but converges as they shrink
     let a = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
-    let b = vec![DVec3::new(0.0, 1.0, 1.0), DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
+    let b = vec![
+        DVec3::new(0.0, 1.0, 1.0),
+        DVec3::new(1.0, 1.0, 1.0),
+        DVec3::new(1.0, 0.0, 1.0),
+        DVec3::new(0.0, 0.0, 1.0),
+    ];
     let coarse = pipeline_factor(a.clone(), b.clone(), 0.5, FormFactorMethod::Differential);
     let fine = pipeline_factor(a, b, 0.1, FormFactorMethod::Differential);
     let exact = 0.19982489569838738;
@@ -180,10 +251,29 @@ fn cornell() -> Scene {
 fn four_solvers_agree_on_the_cornell_box() {
     let s = cornell();
     let (_, el, ff) = prepare(&s);
-    let reference = solve::solve(&el, &ff, &SolverSettings { method: SolverMethod::Direct, ..Default::default() }, &Silent).unwrap();
+    let reference = solve::solve(
+        &el,
+        &ff,
+        &SolverSettings {
+            method: SolverMethod::Direct,
+            ..Default::default()
+        },
+        &Silent,
+    )
+    .unwrap();
     let rb = reference.display_radiosity(&el);
     for method in [SolverMethod::Jacobi, SolverMethod::GaussSeidel, SolverMethod::Shooting] {
-        let sol = solve::solve(&el, &ff, &SolverSettings { method, tolerance: 1e-7, ..Default::default() }, &Silent).unwrap();
+        let sol = solve::solve(
+            &el,
+            &ff,
+            &SolverSettings {
+                method,
+                tolerance: 1e-7,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .unwrap();
         assert!(sol.converged, "{method:?}");
         let b = sol.display_radiosity(&el);
         // per surface, area-weighted, every band
@@ -194,11 +284,18 @@ fn four_solvers_agree_on_the_cornell_box() {
                     x += el.area[i] * b[i * 3 + band];
                     y += el.area[i] * rb[i * 3 + band];
                 }
-                assert!((x - y).abs() <= 1e-3 * y.abs() + 1e-12, "{method:?} surface {si} band {band}: {x} vs {y}");
+                assert!(
+                    (x - y).abs() <= 1e-3 * y.abs() + 1e-12,
+                    "{method:?} surface {si} band {band}: {x} vs {y}"
+                );
             }
         }
         // and per element
-        let worst = b.iter().zip(&rb).map(|(a, r)| (a - r).abs() / r.abs().max(1e-9)).fold(0.0, f64::max);
+        let worst = b
+            .iter()
+            .zip(&rb)
+            .map(|(a, r)| (a - r).abs() / r.abs().max(1e-9))
+            .fold(0.0, f64::max);
         assert!(worst < 1e-3, "{method:?}: worst element difference {worst}");
     }
 }
@@ -208,7 +305,17 @@ fn energy_balance_of_the_open_cornell_box() {
     let s = cornell();
     let (_, el, ff) = prepare(&s);
     for method in SOLVERS {
-        let sol = solve::solve(&el, &ff, &SolverSettings { method, tolerance: 1e-9, ..Default::default() }, &Silent).unwrap();
+        let sol = solve::solve(
+            &el,
+            &ff,
+            &SolverSettings {
+                method,
+                tolerance: 1e-9,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .unwrap();
         let b = &sol.radiosity;
         for band in 0..3 {
             let (mut emitted, mut absorbed, mut escaped) = (0.0, 0.0, 0.0);
@@ -223,7 +330,10 @@ fn energy_balance_of_the_open_cornell_box() {
                 escaped += a * b[i * 3 + band] * (1.0 - ff.row_sum(i));
             }
             let err = (emitted - absorbed - escaped).abs() / emitted;
-            assert!(err < 1e-4, "{method:?} band {band}: emitted {emitted} absorbed {absorbed} escaped {escaped}");
+            assert!(
+                err < 1e-4,
+                "{method:?} band {band}: emitted {emitted} absorbed {absorbed} escaped {escaped}"
+            );
             assert!(escaped > 0.05 * emitted, "the open front lets light out");
         }
     }
@@ -253,7 +363,9 @@ fn meshing_respects_the_target_size_and_shares_vertices() {
     }
     // area is preserved per surface
     for (si, surf) in surfaces.surfaces.iter().enumerate() {
-        let total: f64 = (el.surface_start[si]..el.surface_start[si + 1]).map(|i| el.area[i as usize]).sum();
+        let total: f64 = (el.surface_start[si]..el.surface_start[si + 1])
+            .map(|i| el.area[i as usize])
+            .sum();
         let exact = radiosity::geometry::polygon::polygon_area(&surf.polygon);
         assert!((total - exact).abs() < 1e-3 * exact, "surface {si}: {total} vs {exact}");
     }
@@ -265,7 +377,11 @@ fn meshing_respects_the_target_size_and_shares_vertices() {
 fn direct_solver_refuses_beyond_its_budget() {
     let s = closed_cube(0.1, FormFactorMethod::Analytic, 0.5, 1.0);
     let (_, el, ff) = prepare(&s);
-    let settings = SolverSettings { method: SolverMethod::Direct, memory_budget_mib: 1, ..Default::default() };
+    let settings = SolverSettings {
+        method: SolverMethod::Direct,
+        memory_budget_mib: 1,
+        ..Default::default()
+    };
     let err = solve::solve(&el, &ff, &settings, &Silent).unwrap_err().to_string();
     assert!(err.contains("budget") && err.contains("gauss-seidel"), "{err}");
 }

@@ -56,11 +56,7 @@ fn pos(text: &str, needle: &str) -> (usize, usize) {
 /// Asserts the error is at `needle`'s first occurrence and its message contains `message`.
 #[track_caller]
 fn assert_at(e: &SceneError, text: &str, needle: &str, message: &str) {
-    assert_eq!(
-        (e.line, e.column),
-        pos(text, needle),
-        "error at the wrong place: {e}"
-    );
+    assert_eq!((e.line, e.column), pos(text, needle), "error at the wrong place: {e}");
     assert!(
         e.message.contains(message),
         "message {:?} does not contain {message:?}",
@@ -75,10 +71,7 @@ fn assert_at(e: &SceneError, text: &str, needle: &str, message: &str) {
 #[track_caller]
 fn assert_hint(e: &SceneError, part: &str) {
     let hint = e.hint.as_deref().unwrap_or_default();
-    assert!(
-        hint.contains(part),
-        "hint {hint:?} does not contain {part:?}"
-    );
+    assert!(hint.contains(part), "hint {hint:?} does not contain {part:?}");
 }
 
 fn repo_root() -> PathBuf {
@@ -149,10 +142,7 @@ fn load_reads_a_file_and_resolves_meshes_beside_it() {
     assert_eq!(triangles.len(), 2);
     assert_eq!(positions[2], v(1.0, 0.0, -1.0));
     // scale 2, then translate +y
-    assert_eq!(
-        tile.transform.transform_point3(positions[2]),
-        v(2.0, 1.0, -2.0)
-    );
+    assert_eq!(tile.transform.transform_point3(positions[2]), v(2.0, 1.0, -2.0));
 }
 
 #[test]
@@ -201,11 +191,7 @@ fn documented_example_loads() {
         .and_then(|rest| rest.split("```").next())
         .expect("docs/scene-format.md starts with a TOML example");
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("plant.obj"),
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path().join("plant.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
     let s = parse_str(example, "example.toml", Some(dir.path())).unwrap();
     let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
     assert_eq!(names, ["room", "lamp", "box2", "plant"]);
@@ -239,10 +225,7 @@ gather_rays = 32
     use radiosity::scene::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
     assert_eq!(s.element_size, Some(0.25));
     assert_eq!(s.form_factors.method, FormFactorMethod::Differential);
-    assert_eq!(
-        (s.form_factors.visibility_rays, s.form_factors.seed),
-        (4, 7)
-    );
+    assert_eq!((s.form_factors.visibility_rays, s.form_factors.seed), (4, 7));
     assert_eq!(s.solver.method, SolverMethod::Shooting);
     assert_eq!(s.solver.tolerance, 1e-4);
     assert_eq!(s.solver.max_iterations, Some(50));
@@ -298,8 +281,7 @@ c = { reflectance = 0.4 }
 fn one_band_when_every_value_is_a_number() {
     let text = format!(
         "{}{QUAD}",
-        HEAD.replace("[0.5, 0.5, 0.5]", "0.5")
-            .replace("[10, 10, 10]", "10")
+        HEAD.replace("[0.5, 0.5, 0.5]", "0.5").replace("[10, 10, 10]", "10")
     );
     let s = parse(&text).unwrap();
     assert_eq!(s.bands, 1);
@@ -378,12 +360,7 @@ fn wrong_type_inside_a_band_list() {
 fn wrong_array_length() {
     let text = HEAD.replace("eye = [0, 1, 5]", "eye = [0, 1]");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "[0, 1]",
-        "wrong number of values in `camera.eye`",
-    );
+    assert_at(&e, &text, "[0, 1]", "wrong number of values in `camera.eye`");
     assert!(e.message.contains("found 2"), "{e}");
 }
 
@@ -391,12 +368,7 @@ fn wrong_array_length() {
 fn negative_count_is_invalid() {
     let text = format!("{HEAD}{QUAD}[render]\nsamples_per_pixel = -4\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "-4",
-        "invalid value for `render.samples_per_pixel`",
-    );
+    assert_at(&e, &text, "-4", "invalid value for `render.samples_per_pixel`");
 }
 
 #[test]
@@ -404,12 +376,7 @@ fn missing_required_key() {
     let text = HEAD.replace("fov = 45\n", "");
     let e = fail(&text);
     assert_eq!((e.line, e.column), (1, 1), "{e}");
-    assert_at(
-        &e,
-        &text,
-        "[camera]",
-        "missing required key `fov` in `camera`",
-    );
+    assert_at(&e, &text, "[camera]", "missing required key `fov` in `camera`");
     assert_hint(&e, "fov = 45");
 }
 
@@ -417,10 +384,7 @@ fn missing_required_key() {
 fn missing_camera_table() {
     let text = "[materials]\nwhite = { reflectance = 0.5 }\n";
     let e = fail(text);
-    assert!(
-        e.message.contains("missing required table `[camera]`"),
-        "{e}"
-    );
+    assert!(e.message.contains("missing required table `[camera]`"), "{e}");
     assert_hint(&e, "[camera]");
     assert_eq!(e.line, 1);
 }
@@ -463,12 +427,7 @@ fn unknown_material_key_suggests_the_right_one() {
 fn unknown_object_key_suggests_the_right_one() {
     let text = format!("{HEAD}{QUAD}elemnt_size = 0.1\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "elemnt_size",
-        "unknown key `elemnt_size` in `objects[0]`",
-    );
+    assert_at(&e, &text, "elemnt_size", "unknown key `elemnt_size` in `objects[0]`");
     assert_hint(&e, "did you mean `element_size`?");
 }
 
@@ -529,12 +488,7 @@ fn non_finite_numbers_are_rejected() {
     assert_at(&e, &text, "-inf", "`camera.eye[2]` is not a finite number");
     let text = format!("{HEAD}{QUAD}[render]\nexposure = +inf\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "+inf",
-        "`render.exposure` is not a finite number",
-    );
+    assert_at(&e, &text, "+inf", "`render.exposure` is not a finite number");
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -568,36 +522,21 @@ fn reflectance_outside_zero_one() {
 fn negative_emission() {
     let text = HEAD.replace("emission = [10, 10, 10]", "emission = [10, -1, 10]");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "-1",
-        "emission -1 of material `lamp` (band 1) is negative",
-    );
+    assert_at(&e, &text, "-1", "emission -1 of material `lamp` (band 1) is negative");
 }
 
 #[test]
 fn negative_radiance() {
     let text = HEAD.replace("emission = [10, 10, 10]", "radiance = -3");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "-3",
-        "radiance -3 of material `lamp` is negative",
-    );
+    assert_at(&e, &text, "-3", "radiance -3 of material `lamp` is negative");
 }
 
 #[test]
 fn emission_and_radiance_together() {
     let text = HEAD.replace("emission = [10, 10, 10]", "emission = 1, radiance = 2");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "radiance",
-        "gives both `emission` and `radiance`",
-    );
+    assert_at(&e, &text, "radiance", "gives both `emission` and `radiance`");
     assert_hint(&e, "E = π·L");
 }
 
@@ -605,16 +544,8 @@ fn emission_and_radiance_together() {
 fn band_count_mismatch() {
     let text = HEAD.replace("emission = [10, 10, 10]", "emission = [10, 10]");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "[10, 10]",
-        "has 2 values, but the scene has 3 bands",
-    );
-    assert!(
-        e.message.contains("`materials.white.reflectance` has 3"),
-        "{e}"
-    );
+    assert_at(&e, &text, "[10, 10]", "has 2 values, but the scene has 3 bands");
+    assert!(e.message.contains("`materials.white.reflectance` has 3"), "{e}");
 }
 
 #[test]
@@ -682,8 +613,7 @@ fn shape_key_of_another_type() {
 
 #[test]
 fn missing_shape_key() {
-    let text =
-        format!("{HEAD}\n[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\n");
+    let text = format!("{HEAD}\n[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\n");
     let e = fail(&text);
     assert_at(&e, &text, "[[objects]]", "(type = \"box\") has no `max`");
     assert_hint(&e, "max = [1, 1, 1]");
@@ -691,9 +621,7 @@ fn missing_shape_key() {
 
 #[test]
 fn box_with_min_not_below_max() {
-    let text = format!(
-        "{HEAD}\n[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 2, 0]\nmax = [1, 2, 1]\n"
-    );
+    let text = format!("{HEAD}\n[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 2, 0]\nmax = [1, 2, 1]\n");
     let e = fail(&text);
     assert_at(&e, &text, "2, 1]", "min.y = 2 is not less than max.y = 2");
 }
@@ -702,20 +630,10 @@ fn box_with_min_not_below_max() {
 fn element_size_must_be_positive() {
     let text = format!("{HEAD}{QUAD}element_size = -1\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "-1\n",
-        "`objects[0].element_size` must be a positive length",
-    );
+    assert_at(&e, &text, "-1\n", "`objects[0].element_size` must be a positive length");
     let text = format!("{HEAD}{QUAD}[meshing]\nelement_size = 0\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "0\n",
-        "`meshing.element_size` must be a positive length",
-    );
+    assert_at(&e, &text, "0\n", "`meshing.element_size` must be a positive length");
 }
 
 #[test]
@@ -747,12 +665,7 @@ fn camera_looking_along_up() {
     assert_hint(&e, "defaults to [0, 1, 0]");
     let text = HEAD.replace("fov = 45", "up = [0, 0, -2]\nfov = 45");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "[0, 0, -2]",
-        "camera `up` [0, 0, -2] is parallel",
-    );
+    assert_at(&e, &text, "[0, 0, -2]", "camera `up` [0, 0, -2] is parallel");
 }
 
 #[test]
@@ -782,24 +695,14 @@ fn zero_resolution() {
 fn zero_visibility_rays() {
     let text = format!("{HEAD}{QUAD}[form_factors]\nvisibility_rays = 0\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "0\n",
-        "`form_factors.visibility_rays` must be at least 1",
-    );
+    assert_at(&e, &text, "0\n", "`form_factors.visibility_rays` must be at least 1");
 }
 
 #[test]
 fn zero_samples_per_pixel() {
     let text = format!("{HEAD}{QUAD}[render]\nsamples_per_pixel = 0\n");
     let e = fail(&text);
-    assert_at(
-        &e,
-        &text,
-        "0\n",
-        "`render.samples_per_pixel` must be at least 1",
-    );
+    assert_at(&e, &text, "0\n", "`render.samples_per_pixel` must be at least 1");
 }
 
 #[test]
@@ -807,12 +710,7 @@ fn solver_tolerance_must_be_positive() {
     for bad in ["0.0", "-1e-6"] {
         let text = format!("{HEAD}{QUAD}[solver]\ntolerance = {bad}\n");
         let e = fail(&text);
-        assert_at(
-            &e,
-            &text,
-            &format!("{bad}\n"),
-            "solver `tolerance` must be positive",
-        );
+        assert_at(&e, &text, &format!("{bad}\n"), "solver `tolerance` must be positive");
     }
 }
 
@@ -820,9 +718,7 @@ fn solver_tolerance_must_be_positive() {
 // Meshes
 
 fn mesh_scene(file: &str) -> String {
-    format!(
-        "{HEAD}\n[[objects]]\nname = \"m\"\ntype = \"mesh\"\nmaterial = \"white\"\nfile = \"{file}\"\n"
-    )
+    format!("{HEAD}\n[[objects]]\nname = \"m\"\ntype = \"mesh\"\nmaterial = \"white\"\nfile = \"{file}\"\n")
 }
 
 #[test]
@@ -854,10 +750,7 @@ fn mesh_loads_from_an_obj_file() {
     // the second object's triangle refers to its own vertices
     let t = triangles[2];
     let corners: Vec<DVec3> = t.iter().map(|&i| positions[i as usize]).collect();
-    assert_eq!(
-        corners,
-        [v(5.0, 5.0, 5.0), v(6.0, 5.0, 5.0), v(5.0, 6.0, 5.0)]
-    );
+    assert_eq!(corners, [v(5.0, 5.0, 5.0), v(6.0, 5.0, 5.0), v(5.0, 6.0, 5.0)]);
     // an absolute path works without a base folder
     let abs = dir.path().join("tri.obj");
     let text = mesh_scene(&abs.display().to_string().replace('\\', "/"));
@@ -876,19 +769,14 @@ fn mesh_vertices_are_shared_whatever_their_normals() {
     let text = mesh_scene("quad.obj");
     let s = parse_str(&text, "test.toml", Some(dir.path())).unwrap();
     let Shape::Mesh {
-        positions,
-        triangles,
-        ..
+        positions, triangles, ..
     } = &s.objects[0].shape
     else {
         panic!("not a mesh")
     };
     assert_eq!(positions.len(), 4);
     assert_eq!(triangles.len(), 2);
-    let corners: Vec<DVec3> = triangles[1]
-        .iter()
-        .map(|&i| positions[i as usize])
-        .collect();
+    let corners: Vec<DVec3> = triangles[1].iter().map(|&i| positions[i as usize]).collect();
     assert_eq!(corners, [DVec3::ZERO, v(1.0, 1.0, 0.0), v(0.0, 1.0, 0.0)]);
 }
 
@@ -907,12 +795,7 @@ fn malformed_obj_names_its_line() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let text = mesh_scene("bad-position.obj");
     let e = parse_str(&text, "test.toml", Some(&data)).unwrap_err();
-    assert_at(
-        &e,
-        &text,
-        "\"bad-position.obj\"",
-        "bad-position.obj`, line 4",
-    );
+    assert_at(&e, &text, "\"bad-position.obj\"", "bad-position.obj`, line 4");
     assert!(e.message.contains("position parse error"), "{e}");
 }
 
@@ -932,11 +815,7 @@ fn obj_face_index_out_of_range_names_its_line() {
 #[test]
 fn obj_without_triangles() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("empty.obj"),
-        "# nothing\nv 0 0 0\nv 1 0 0\nl 1 2\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path().join("empty.obj"), "# nothing\nv 0 0 0\nv 1 0 0\nl 1 2\n").unwrap();
     let text = mesh_scene("empty.obj");
     let e = parse_str(&text, "test.toml", Some(dir.path())).unwrap_err();
     assert_at(&e, &text, "\"empty.obj\"", "contains no triangles");

@@ -19,7 +19,11 @@ pub fn point_to_polygon(x: DVec3, n: DVec3, poly: &[DVec3], poly_normal: DVec3) 
     }
     if poly.len() >= 15 {
         let clipped = clip_vec(poly, x, n);
-        return if clipped.len() < 3 { 0.0 } else { contour_sum(x, n, &clipped) };
+        return if clipped.len() < 3 {
+            0.0
+        } else {
+            contour_sum(x, n, &clipped)
+        };
     }
     let mut clipped = [DVec3::ZERO; 16];
     let Some(m) = clip_to_halfspace(poly, x, n, &mut clipped) else {
@@ -128,7 +132,12 @@ mod tests {
     #[test]
     fn corner_of_unit_square_at_height_one() {
         // Howell B-3: 0.138531605994893
-        let sq = [DVec3::new(0.0, 1.0, 1.0), DVec3::new(1.0, 1.0, 1.0), DVec3::new(1.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 1.0)];
+        let sq = [
+            DVec3::new(0.0, 1.0, 1.0),
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(1.0, 0.0, 1.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ];
         let f = point_to_polygon(DVec3::ZERO, DVec3::Z, &sq, -DVec3::Z);
         assert!((f - 0.138531605994893).abs() < 1e-12, "{f}");
     }
@@ -137,7 +146,12 @@ mod tests {
     fn half_space_is_clipped() {
         // a huge square centred above a point whose normal is tilted 90°: sees half the square
         let s = 1e4;
-        let sq = [DVec3::new(-s, s, 1.0), DVec3::new(s, s, 1.0), DVec3::new(s, -s, 1.0), DVec3::new(-s, -s, 1.0)];
+        let sq = [
+            DVec3::new(-s, s, 1.0),
+            DVec3::new(s, s, 1.0),
+            DVec3::new(s, -s, 1.0),
+            DVec3::new(-s, -s, 1.0),
+        ];
         let f = point_to_polygon(DVec3::ZERO, DVec3::X, &sq, -DVec3::Z);
         assert!((f - 0.5).abs() < 1e-3, "{f}");
         let behind = point_to_polygon(DVec3::new(0.0, 0.0, 2.0), DVec3::Z, &sq, -DVec3::Z);

@@ -18,6 +18,7 @@
 //! with one visibility ray, for comparison.
 
 pub mod analytic;
+pub mod exact;
 
 use crate::error::{Error, Result};
 use crate::geometry::sampling::{gauss_legendre_unit, grid_side, Rng};
@@ -83,7 +84,11 @@ impl FormFactors {
         if self.area[i] <= 0.0 {
             return 0.0;
         }
-        self.coupling[i * self.n..(i + 1) * self.n].iter().map(|&g| g as f64).sum::<f64>() / self.area[i]
+        self.coupling[i * self.n..(i + 1) * self.n]
+            .iter()
+            .map(|&g| g as f64)
+            .sum::<f64>()
+            / self.area[i]
     }
 }
 
@@ -199,7 +204,10 @@ pub fn compute(
         diam,
         lo,
         hi,
-        tri_bounds: tris.iter().map(|t| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]))).collect(),
+        tri_bounds: tris
+            .iter()
+            .map(|t| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2])))
+            .collect(),
         exposed,
         masks,
         candidates,
@@ -267,7 +275,11 @@ fn burial_mask(
     eps: f64,
 ) -> (f64, Option<Box<[bool; MASK * MASK]>>) {
     let (u, _) = crate::geometry::polygon::plane_basis(n);
-    let dirs = [n, n * 0.5 + u * 0.866_025_403_784_438_6, n * 0.5 - u * 0.866_025_403_784_438_6];
+    let dirs = [
+        n,
+        n * 0.5 + u * 0.866_025_403_784_438_6,
+        n * 0.5 - u * 0.866_025_403_784_438_6,
+    ];
     let mut mask = [false; MASK * MASK];
     let mut any = false;
     let mut total = 0.0;
@@ -347,7 +359,13 @@ fn may_block(t: &[DVec3; 3], a: &[DVec3], na: DVec3, b: &[DVec3], nb: DVec3, eps
     }
     let tlo = t[0].min(t[1]).min(t[2]);
     let thi = t[0].max(t[1]).max(t[2]);
-    if tlo.x >= hi.x - eps || tlo.y >= hi.y - eps || tlo.z >= hi.z - eps || thi.x <= lo.x + eps || thi.y <= lo.y + eps || thi.z <= lo.z + eps {
+    if tlo.x >= hi.x - eps
+        || tlo.y >= hi.y - eps
+        || tlo.z >= hi.z - eps
+        || thi.x <= lo.x + eps
+        || thi.y <= lo.y + eps
+        || thi.z <= lo.z + eps
+    {
         return false;
     }
     // Step: the planes of the two polygons (when the other lies in front)
@@ -428,7 +446,13 @@ impl Context<'_> {
         let e = self.eps;
         for &t in list {
             let (tlo, thi) = self.tri_bounds[t as usize];
-            if tlo.x < hi.x - e && tlo.y < hi.y - e && tlo.z < hi.z - e && thi.x > lo.x + e && thi.y > lo.y + e && thi.z > lo.z + e {
+            if tlo.x < hi.x - e
+                && tlo.y < hi.y - e
+                && tlo.z < hi.z - e
+                && thi.x > lo.x + e
+                && thi.y > lo.y + e
+                && thi.z > lo.z + e
+            {
                 out.push(t);
             }
         }
@@ -488,11 +512,17 @@ impl Context<'_> {
         let mut cast = 0u32;
         let ignore = [el.geometry[r], el.geometry[s]];
         for (k, &pk) in perm.iter().enumerate() {
-            let (sr, tr) = (((k % g) as f64 + rng.next_f64()) / g as f64, ((k / g) as f64 + rng.next_f64()) / g as f64);
+            let (sr, tr) = (
+                ((k % g) as f64 + rng.next_f64()) / g as f64,
+                ((k / g) as f64 + rng.next_f64()) / g as f64,
+            );
             if buried(&self.masks[r], sr, tr) {
                 continue;
             }
-            let (ss, ts) = (((pk % g) as f64 + rng.next_f64()) / g as f64, ((pk / g) as f64 + rng.next_f64()) / g as f64);
+            let (ss, ts) = (
+                ((pk % g) as f64 + rng.next_f64()) / g as f64,
+                ((pk / g) as f64 + rng.next_f64()) / g as f64,
+            );
             let (xr, jr) = bilinear(qr, sr, tr);
             let (xs, js) = bilinear(qs, ss, ts);
             let d = xs - xr;
@@ -504,7 +534,9 @@ impl Context<'_> {
             }
             cast += 1;
             let blocked = if use_list {
-                cands.iter().any(|&t| segment_hits(&self.tris[t as usize], xr, d, 1e-9, 1.0 - 1e-9))
+                cands
+                    .iter()
+                    .any(|&t| segment_hits(&self.tris[t as usize], xr, d, 1e-9, 1.0 - 1e-9))
             } else {
                 self.bvh.occluded(xr, d, 1e-9, 1.0 - 1e-9, &ignore)
             };
@@ -530,7 +562,9 @@ impl Context<'_> {
         }
         let ai = el.area[i] * self.exposed[i];
         let aj = el.area[j] * self.exposed[j];
-        let blocked = self.bvh.occluded(ci, cj - ci, 1e-9, 1.0 - 1e-9, &[el.geometry[i], el.geometry[j]]);
+        let blocked = self
+            .bvh
+            .occluded(ci, cj - ci, 1e-9, 1.0 - 1e-9, &[el.geometry[i], el.geometry[j]]);
         if blocked {
             return (0.0, true, 1);
         }
@@ -552,7 +586,12 @@ impl Context<'_> {
 /// let f = between_polygons(&a, &b, None, &FormFactorSettings::default()).unwrap();
 /// assert!((f - 0.199825).abs() < 1e-5);
 /// ```
-pub fn between_polygons(first: &[DVec3], second: &[DVec3], element_size: Option<f64>, settings: &FormFactorSettings) -> Result<f64> {
+pub fn between_polygons(
+    first: &[DVec3],
+    second: &[DVec3],
+    element_size: Option<f64>,
+    settings: &FormFactorSettings,
+) -> Result<f64> {
     use crate::scene::{Camera, Material, Object, Scene, Shape};
     let object = |name: &str, v: &[DVec3]| Object {
         name: name.into(),
@@ -564,9 +603,21 @@ pub fn between_polygons(first: &[DVec3], second: &[DVec3], element_size: Option<
     let all: Vec<DVec3> = first.iter().chain(second).copied().collect();
     let size = element_size.unwrap_or(1e3 * crate::geometry::polygon::bounding_diagonal(&all).max(1e-300));
     let scene = Scene {
-        camera: Camera { eye: DVec3::Z, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 45.0, width: 1, height: 1 },
+        camera: Camera {
+            eye: DVec3::Z,
+            look_at: DVec3::ZERO,
+            up: DVec3::Y,
+            fov_y_deg: 45.0,
+            width: 1,
+            height: 1,
+        },
         bands: 1,
-        materials: vec![Material { name: "m".into(), reflectance: vec![0.5], emission: vec![0.0], two_sided: false }],
+        materials: vec![Material {
+            name: "m".into(),
+            reflectance: vec![0.5],
+            emission: vec![0.0],
+            two_sided: false,
+        }],
         objects: vec![object("first", first), object("second", second)],
         element_size: Some(size),
         form_factors: settings.clone(),
@@ -577,7 +628,8 @@ pub fn between_polygons(first: &[DVec3], second: &[DVec3], element_size: Option<
     let el = crate::mesh::discretize(&scene, &surfaces)?;
     let ff = compute(&el, &surfaces, settings, 4096, &crate::progress::Silent)?;
     let (mut coupled, mut area) = (0.0, 0.0);
-    for i in (0..el.len()).filter(|&i| scene.objects[surfaces.surfaces[el.surface[i] as usize].object].name == "first") {
+    for i in (0..el.len()).filter(|&i| scene.objects[surfaces.surfaces[el.surface[i] as usize].object].name == "first")
+    {
         area += el.area[i];
         for j in (0..el.len()).filter(|&j| el.surface[j] != el.surface[i]) {
             coupled += ff.coupling[i * ff.n + j] as f64;

@@ -88,10 +88,7 @@ pub fn planarity_deviation(vertices: &[DVec3]) -> f64 {
         return 0.0;
     };
     let c = vertex_mean(vertices);
-    vertices
-        .iter()
-        .map(|v| (*v - c).dot(n).abs())
-        .fold(0.0, f64::max)
+    vertices.iter().map(|v| (*v - c).dot(n).abs()).fold(0.0, f64::max)
 }
 
 /// An orthonormal basis `(u, v)` of the plane with normal `n`, so that `u × v = n`.
@@ -142,10 +139,7 @@ pub fn triangulate(vertices: &[DVec3]) -> Option<Vec<[usize; 3]>> {
     if is_convex(vertices) {
         return Some((1..vertices.len() - 1).map(|i| [0, i, i + 1]).collect());
     }
-    let flat: Vec<f64> = project_to_plane(vertices, n)
-        .iter()
-        .flat_map(|p| [p.x, p.y])
-        .collect();
+    let flat: Vec<f64> = project_to_plane(vertices, n).iter().flat_map(|p| [p.x, p.y]).collect();
     let idx = earcutr::earcut(&flat, &[], 2).ok()?;
     let mut tris: Vec<[usize; 3]> = idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
     // earcut may return either winding; restore the polygon's own orientation
@@ -159,7 +153,11 @@ pub fn triangulate(vertices: &[DVec3]) -> Option<Vec<[usize; 3]>> {
     }
     let covered: f64 = tris
         .iter()
-        .map(|t| 0.5 * (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]).length())
+        .map(|t| {
+            0.5 * (vertices[t[1]] - vertices[t[0]])
+                .cross(vertices[t[2]] - vertices[t[0]])
+                .length()
+        })
         .sum();
     let area = polygon_area(vertices);
     if tris.is_empty() || (covered - area).abs() > 1e-6 * area.max(1e-300) {

@@ -22,7 +22,12 @@ pub enum ImageFormat {
 impl ImageFormat {
     /// The format named by a path's extension.
     pub fn from_path(path: &Path) -> Result<ImageFormat> {
-        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
             Some("png") => Ok(ImageFormat::Png),
             Some("exr") => Ok(ImageFormat::Exr),
             Some("pfm") => Ok(ImageFormat::Pfm),
@@ -65,7 +70,8 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
         use std::os::unix::fs::PermissionsExt;
         let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
     }
-    tmp.persist(path).map_err(|e| io_err(e.error, "cannot move the finished file into place"))?;
+    tmp.persist(path)
+        .map_err(|e| io_err(e.error, "cannot move the finished file into place"))?;
     Ok(())
 }
 
@@ -111,10 +117,12 @@ fn exr_bytes(image: &Image) -> Result<Vec<u8>> {
     });
     let img = exr::image::Image::from_channels((w, h), channels);
     let mut out = std::io::Cursor::new(Vec::new());
-    img.write().to_buffered(&mut out).map_err(|e| crate::error::Error::Invalid {
-        message: format!("cannot encode OpenEXR: {e}"),
-        hint: "write .pfm instead".into(),
-    })?;
+    img.write()
+        .to_buffered(&mut out)
+        .map_err(|e| crate::error::Error::Invalid {
+            message: format!("cannot encode OpenEXR: {e}"),
+            hint: "write .pfm instead".into(),
+        })?;
     Ok(out.into_inner())
 }
 
@@ -159,9 +167,17 @@ pub fn read_pfm(path: &Path) -> Result<Image> {
         for k in 0..row {
             let o = pos + (y * row + k) * 4;
             let b = [bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]];
-            let v = if scale < 0.0 { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) };
+            let v = if scale < 0.0 {
+                f32::from_le_bytes(b)
+            } else {
+                f32::from_be_bytes(b)
+            };
             rgb[(h as usize - 1 - y) * row + k] = v;
         }
     }
-    Ok(Image { width: w, height: h, rgb })
+    Ok(Image {
+        width: w,
+        height: h,
+        rgb,
+    })
 }

@@ -83,7 +83,9 @@ impl Elements {
     /// Largest edge length of element `i`.
     pub fn size(&self, i: usize) -> f64 {
         let p = self.polygon(i);
-        (0..p.len()).map(|k| (p[(k + 1) % p.len()] - p[k]).length()).fold(0.0, f64::max)
+        (0..p.len())
+            .map(|k| (p[(k + 1) % p.len()] - p[k]).length())
+            .fold(0.0, f64::max)
     }
 }
 
@@ -145,7 +147,8 @@ pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
             let poly = el.polygon(i);
             let area = polygon_area(&poly);
             el.area.push(area);
-            el.normal.push(crate::geometry::polygon::unit_normal(&poly).unwrap_or(surf.normal));
+            el.normal
+                .push(crate::geometry::polygon::unit_normal(&poly).unwrap_or(surf.normal));
             el.centroid.push(crate::geometry::polygon::area_centroid(&poly));
             el.surface.push(si as u32);
             el.geometry.push(surf.geometry);
@@ -159,8 +162,12 @@ pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
 
 /// Bilinear grid over a convex quad: cells no longer than `size` along either direction.
 fn grid_quad(q: &[DVec3], size: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
-    let nu = (((q[1] - q[0]).length().max((q[2] - q[3]).length())) / size).ceil().max(1.0) as usize;
-    let nv = (((q[3] - q[0]).length().max((q[2] - q[1]).length())) / size).ceil().max(1.0) as usize;
+    let nu = (((q[1] - q[0]).length().max((q[2] - q[3]).length())) / size)
+        .ceil()
+        .max(1.0) as usize;
+    let nv = (((q[3] - q[0]).length().max((q[2] - q[1]).length())) / size)
+        .ceil()
+        .max(1.0) as usize;
     let quad = [q[0], q[1], q[2], q[3]];
     let mut verts = Vec::with_capacity((nu + 1) * (nv + 1));
     for j in 0..=nv {
@@ -195,7 +202,9 @@ fn lattice_triangles(poly: &[DVec3], tris: &[[usize; 3]], size: f64) -> (Vec<DVe
             let mut key: Vec<(u32, u32)> = w.iter().copied().filter(|x| x.1 > 0).collect();
             key.sort_unstable();
             *ids.entry(key).or_insert_with(|| {
-                let p = poly[t[0]] * ((k - i - j) as f64 / k as f64) + poly[t[1]] * (i as f64 / k as f64) + poly[t[2]] * (j as f64 / k as f64);
+                let p = poly[t[0]] * ((k - i - j) as f64 / k as f64)
+                    + poly[t[1]] * (i as f64 / k as f64)
+                    + poly[t[2]] * (j as f64 / k as f64);
                 verts.push(p);
                 verts.len() as u32 - 1
             })
@@ -260,7 +269,12 @@ mod tests {
 
     #[test]
     fn grid_sizes_and_sharing() {
-        let q = [DVec3::ZERO, DVec3::new(10.0, 0.0, 0.0), DVec3::new(10.0, 5.0, 0.0), DVec3::new(0.0, 5.0, 0.0)];
+        let q = [
+            DVec3::ZERO,
+            DVec3::new(10.0, 0.0, 0.0),
+            DVec3::new(10.0, 5.0, 0.0),
+            DVec3::new(0.0, 5.0, 0.0),
+        ];
         let (v, c) = grid_quad(&q, 2.0);
         assert_eq!(c.len(), 5 * 3);
         assert_eq!(v.len(), 6 * 4);
@@ -278,7 +292,10 @@ mod tests {
         ];
         let tris = triangulate(&poly).unwrap();
         let (v, c) = lattice_triangles(&poly, &tris, 0.5);
-        let total: f64 = c.iter().map(|c| polygon_area(&[v[c[0] as usize], v[c[1] as usize], v[c[2] as usize]])).sum();
+        let total: f64 = c
+            .iter()
+            .map(|c| polygon_area(&[v[c[0] as usize], v[c[1] as usize], v[c[2] as usize]]))
+            .sum();
         assert!((total - 3.0).abs() < 1e-9);
         // every interior edge is used by exactly two cells: count edge uses
         let mut uses: HashMap<(u32, u32), i32> = HashMap::new();

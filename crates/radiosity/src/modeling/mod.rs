@@ -59,7 +59,9 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
                     polys.push((oi, place(&face)));
                 }
             }
-            Shape::Mesh { positions, triangles, .. } => {
+            Shape::Mesh {
+                positions, triangles, ..
+            } => {
                 for t in triangles {
                     let tri: Option<Vec<DVec3>> = t.iter().map(|&k| positions.get(k as usize).copied()).collect();
                     let Some(tri) = tri else {
@@ -118,10 +120,34 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         if two_sided {
             let mut rev = poly.clone();
             rev.reverse();
-            out.surfaces.push(Surface { object: oi, polygon: poly, normal, material, element_size, geometry, back: false });
-            out.surfaces.push(Surface { object: oi, polygon: rev, normal: -normal, material, element_size, geometry, back: true });
+            out.surfaces.push(Surface {
+                object: oi,
+                polygon: poly,
+                normal,
+                material,
+                element_size,
+                geometry,
+                back: false,
+            });
+            out.surfaces.push(Surface {
+                object: oi,
+                polygon: rev,
+                normal: -normal,
+                material,
+                element_size,
+                geometry,
+                back: true,
+            });
         } else {
-            out.surfaces.push(Surface { object: oi, polygon: poly, normal, material, element_size, geometry, back: false });
+            out.surfaces.push(Surface {
+                object: oi,
+                polygon: poly,
+                normal,
+                material,
+                element_size,
+                geometry,
+                back: false,
+            });
         }
     }
     Ok(out)
@@ -129,14 +155,50 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
 
 /// The six faces of an axis-aligned box, counter-clockwise seen from outside (or inside).
 pub fn box_faces(lo: DVec3, hi: DVec3, inward: bool) -> Vec<Vec<DVec3>> {
-    let c = |x: bool, y: bool, z: bool| DVec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z });
+    let c = |x: bool, y: bool, z: bool| {
+        DVec3::new(
+            if x { hi.x } else { lo.x },
+            if y { hi.y } else { lo.y },
+            if z { hi.z } else { lo.z },
+        )
+    };
     let mut faces = vec![
-        vec![c(false, false, false), c(false, false, true), c(false, true, true), c(false, true, false)], // -x
-        vec![c(true, false, false), c(true, true, false), c(true, true, true), c(true, false, true)],     // +x
-        vec![c(false, false, false), c(true, false, false), c(true, false, true), c(false, false, true)], // -y
-        vec![c(false, true, false), c(false, true, true), c(true, true, true), c(true, true, false)],     // +y
-        vec![c(false, false, false), c(false, true, false), c(true, true, false), c(true, false, false)], // -z
-        vec![c(false, false, true), c(true, false, true), c(true, true, true), c(false, true, true)],     // +z
+        vec![
+            c(false, false, false),
+            c(false, false, true),
+            c(false, true, true),
+            c(false, true, false),
+        ], // -x
+        vec![
+            c(true, false, false),
+            c(true, true, false),
+            c(true, true, true),
+            c(true, false, true),
+        ], // +x
+        vec![
+            c(false, false, false),
+            c(true, false, false),
+            c(true, false, true),
+            c(false, false, true),
+        ], // -y
+        vec![
+            c(false, true, false),
+            c(false, true, true),
+            c(true, true, true),
+            c(true, true, false),
+        ], // +y
+        vec![
+            c(false, false, false),
+            c(false, true, false),
+            c(true, true, false),
+            c(true, false, false),
+        ], // -z
+        vec![
+            c(false, false, true),
+            c(true, false, true),
+            c(true, true, true),
+            c(false, true, true),
+        ], // +z
     ];
     if inward {
         for f in &mut faces {

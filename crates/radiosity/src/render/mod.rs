@@ -138,14 +138,22 @@ impl<'a> Lookup<'a> {
                 prim_element.push(i as u32);
             }
         }
-        let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| (b - e).max(0.0)).collect();
+        let reflected: Vec<f64> = display
+            .iter()
+            .zip(&el.emission)
+            .map(|(b, e)| (b - e).max(0.0))
+            .collect();
         Lookup {
             el,
             bvh: Bvh::build(&tris, &tags),
             prim_element,
             vertex: vertex_values(el, display, exposed),
             vertex_reflected: vertex_values(el, &reflected, exposed),
-            two_sided_surface: surfaces.surfaces.iter().map(|s| surfaces.two_sided[s.geometry as usize]).collect(),
+            two_sided_surface: surfaces
+                .surfaces
+                .iter()
+                .map(|s| surfaces.two_sided[s.geometry as usize])
+                .collect(),
             diag: surfaces.diagonal,
         }
     }
@@ -163,7 +171,9 @@ impl<'a> Lookup<'a> {
             let mut ig = ignore.to_vec();
             ig.push(s);
             let t = h.t;
-            h = self.bvh.closest_hit(o, d, t - 1e-6 * t.max(eps), t + 1e-6 * t.max(eps), &ig)?;
+            h = self
+                .bvh
+                .closest_hit(o, d, t - 1e-6 * t.max(eps), t + 1e-6 * t.max(eps), &ig)?;
             if !h.front {
                 return None;
             }
@@ -325,14 +335,31 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
             .filter(|(si, _)| input.surface_emission[*si].iter().any(|&e| e > 0.0))
             .filter_map(|(si, s)| {
                 let t = triangulate(&s.polygon)?;
-                let tris: Vec<[DVec3; 3]> = t.iter().map(|t| [s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]).collect();
+                let tris: Vec<[DVec3; 3]> = t
+                    .iter()
+                    .map(|t| [s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]])
+                    .collect();
                 let mut acc = 0.0;
                 let areas: Vec<f64> = tris.iter().map(|t| polygon_area(t)).collect();
                 let total: f64 = areas.iter().sum();
-                let cdf = areas.iter().map(|a| { acc += a / total; acc }).collect();
+                let cdf = areas
+                    .iter()
+                    .map(|a| {
+                        acc += a / total;
+                        acc
+                    })
+                    .collect();
                 let e = &input.surface_emission[si];
                 let em = if e.len() == 1 { [e[0]; 3] } else { [e[0], e[1], e[2]] };
-                Some(Emitter { polygon: s.polygon.clone(), normal: s.normal, geometry: s.geometry, surface: si as u32, emission: em, tris, cdf })
+                Some(Emitter {
+                    polygon: s.polygon.clone(),
+                    normal: s.normal,
+                    geometry: s.geometry,
+                    surface: si as u32,
+                    emission: em,
+                    tris,
+                    cdf,
+                })
             })
             .collect()
     } else {
@@ -342,49 +369,66 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     // Step: pixels, one row per task, stratified samples per pixel
     progress.start("render", h as u64);
     let mut rgb = vec![0f32; (w * h * 3) as usize];
-    rgb.par_chunks_mut((w * 3) as usize).enumerate().try_for_each(|(y, row)| {
-        if progress.cancelled() {
-            return Err(Error::Cancelled);
-        }
-        for x in 0..w as usize {
-            let mut rng = Rng::keyed(&[input.seed, 0x5049_5845_4c, x as u64, y as u64]);
-            let mut acc = [0.0f64; 3];
-            for k in 0..spp {
-                let (jx, jy) = if square {
-                    (((k % grid) as f64 + rng.next_f64()) / grid as f64, ((k / grid) as f64 + rng.next_f64()) / grid as f64)
-                } else {
-                    (rng.next_f64(), rng.next_f64())
-                };
-                let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
-                let l = if let Some(vis) = &vis {
-                    gather_sample(&lookup, vis, &emitters, input, o, d, &mut rng)
-                } else {
-                    match lookup.hit(o, d, &[]) {
-                        Some((e, _, wts)) => {
-                            let mut v = [0.0; 3];
-                            Lookup::interpolate(&lookup.vertex, el, e, &wts, &mut v);
-                            v
+    rgb.par_chunks_mut((w * 3) as usize)
+        .enumerate()
+        .try_for_each(|(y, row)| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            for x in 0..w as usize {
+                let mut rng = Rng::keyed(&[input.seed, 0x0050_4958_454c, x as u64, y as u64]);
+                let mut acc = [0.0f64; 3];
+                for k in 0..spp {
+                    let (jx, jy) = if square {
+                        (
+                            ((k % grid) as f64 + rng.next_f64()) / grid as f64,
+                            ((k / grid) as f64 + rng.next_f64()) / grid as f64,
+                        )
+                    } else {
+                        (rng.next_f64(), rng.next_f64())
+                    };
+                    let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
+                    let l = if let Some(vis) = &vis {
+                        gather_sample(&lookup, vis, &emitters, input, o, d, &mut rng)
+                    } else {
+                        match lookup.hit(o, d, &[]) {
+                            Some((e, _, wts)) => {
+                                let mut v = [0.0; 3];
+                                Lookup::interpolate(&lookup.vertex, el, e, &wts, &mut v);
+                                v
+                            }
+                            None => [0.0; 3],
                         }
-                        None => [0.0; 3],
+                    };
+                    for c in 0..3 {
+                        acc[c] += l[c];
                     }
-                };
+                }
                 for c in 0..3 {
-                    acc[c] += l[c];
+                    row[x * 3 + c] = (acc[c] / spp as f64 / std::f64::consts::PI) as f32;
                 }
             }
-            for c in 0..3 {
-                row[x * 3 + c] = (acc[c] / spp as f64 / std::f64::consts::PI) as f32;
-            }
-        }
-        progress.advance(1);
-        Ok(())
-    })?;
+            progress.advance(1);
+            Ok(())
+        })?;
     progress.finish();
-    Ok(Image { width: w, height: h, rgb })
+    Ok(Image {
+        width: w,
+        height: h,
+        rgb,
+    })
 }
 
 /// Radiosity (not yet divided by π) seen along one camera ray, by final gather.
-fn gather_sample(lookup: &Lookup, vis: &Bvh, emitters: &[Emitter], input: &RenderInput, o: DVec3, d: DVec3, rng: &mut Rng) -> [f64; 3] {
+fn gather_sample(
+    lookup: &Lookup,
+    vis: &Bvh,
+    emitters: &[Emitter],
+    input: &RenderInput,
+    o: DVec3,
+    d: DVec3,
+    rng: &mut Rng,
+) -> [f64; 3] {
     let el = input.elements;
     let Some((e, p, _)) = lookup.hit(o, d, &[]) else {
         return [0.0; 3];

@@ -14,12 +14,8 @@
 
 #![allow(clippy::result_large_err)] // SceneError carries the source text and span by design
 
-use super::types::{
-    Bands, CameraFile, MaterialFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile,
-};
-use super::{
-    Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings,
-};
+use super::types::{Bands, CameraFile, MaterialFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile};
+use super::{Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings};
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
 use glam::{DAffine3, DQuat, DVec3};
@@ -52,16 +48,10 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
                     .unwrap_or_default();
                 format!("check the path; a relative path is taken from the current directory{cwd}")
             }
-            std::io::ErrorKind::PermissionDenied => {
-                "check the file's permissions: it must be readable".to_string()
-            }
+            std::io::ErrorKind::PermissionDenied => "check the file's permissions: it must be readable".to_string(),
             _ => "check that the file exists and can be read".to_string(),
         };
-        SceneError::file_level(
-            label.clone(),
-            format!("cannot read scene file: {e}"),
-            Some(hint),
-        )
+        SceneError::file_level(label.clone(), format!("cannot read scene file: {e}"), Some(hint))
     })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         SceneError::file_level(
@@ -82,11 +72,7 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 
 /// Parses and validates scene text. `file_label` names the text in errors; `base_dir` is the
 /// folder that relative mesh paths are resolved against (the current directory if `None`).
-pub fn parse_str(
-    text: &str,
-    file_label: &str,
-    base_dir: Option<&Path>,
-) -> Result<Scene, SceneError> {
+pub fn parse_str(text: &str, file_label: &str, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
     let doc = DeTable::parse(text).map_err(|e| syntax_error(text, file_label, &e))?;
     let cx = Cx {
         text,
@@ -155,9 +141,7 @@ fn show_path(path: &[Seg]) -> String {
                 if !s.is_empty() {
                     s.push('.');
                 }
-                let bare = !k.is_empty()
-                    && k.chars()
-                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+                let bare = !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
                 if bare {
                     s.push_str(k);
                 } else {
@@ -199,10 +183,7 @@ struct Loc {
     found: bool,
 }
 
-fn table_get<'d, 'a>(
-    t: &'d DeTable<'a>,
-    key: &str,
-) -> Option<(Range<usize>, &'d Spanned<DeValue<'a>>)> {
+fn table_get<'d, 'a>(t: &'d DeTable<'a>, key: &str) -> Option<(Range<usize>, &'d Spanned<DeValue<'a>>)> {
     t.iter()
         .find(|(k, _)| k.get_ref().as_ref() == key)
         .map(|(k, v)| (k.span(), v))
@@ -223,19 +204,13 @@ impl<'a> Cx<'a> {
         let mut cur: Option<&Spanned<DeValue<'a>>> = None;
         for (i, seg) in path.iter().enumerate() {
             let next = match (cur, seg) {
-                (None, Seg::Key(k)) => {
-                    table_get(self.doc.get_ref(), k).map(|(ks, v)| (Some(ks), v))
-                }
+                (None, Seg::Key(k)) => table_get(self.doc.get_ref(), k).map(|(ks, v)| (Some(ks), v)),
                 (Some(v), Seg::Key(k)) => v
                     .get_ref()
                     .as_table()
                     .and_then(|t| table_get(t, k))
                     .map(|(ks, v)| (Some(ks), v)),
-                (Some(v), Seg::Index(n)) => v
-                    .get_ref()
-                    .as_array()
-                    .and_then(|a| a.get(*n))
-                    .map(|v| (None, v)),
+                (Some(v), Seg::Index(n)) => v.get_ref().as_array().and_then(|a| a.get(*n)).map(|v| (None, v)),
                 (None, Seg::Index(_)) => None,
             };
             match next {
@@ -255,12 +230,7 @@ impl<'a> Cx<'a> {
         self.locate(path).found
     }
 
-    fn error(
-        &self,
-        span: Range<usize>,
-        message: impl Into<String>,
-        hint: impl Into<String>,
-    ) -> SceneError {
+    fn error(&self, span: Range<usize>, message: impl Into<String>, hint: impl Into<String>) -> SceneError {
         SceneError::at_span(self.file, self.text, span, message, Some(hint.into()))
     }
 
@@ -270,12 +240,7 @@ impl<'a> Cx<'a> {
     }
 
     /// An error at the key of `path` (or the value, for array elements).
-    fn at_key(
-        &self,
-        path: &[Seg],
-        message: impl Into<String>,
-        hint: impl Into<String>,
-    ) -> SceneError {
+    fn at_key(&self, path: &[Seg], message: impl Into<String>, hint: impl Into<String>) -> SceneError {
         let loc = self.locate(path);
         let span = match (loc.found, loc.key) {
             (true, Some(k)) => k,
@@ -312,11 +277,7 @@ impl<'a> Cx<'a> {
     /// The key path of the key or value whose span is exactly `target`, deepest first, and
     /// whether it is the key.
     fn find_span(&self, target: &Range<usize>) -> Option<(Vec<Seg>, bool)> {
-        fn in_table(
-            t: &DeTable<'_>,
-            target: &Range<usize>,
-            path: &mut Vec<Seg>,
-        ) -> Option<(Vec<Seg>, bool)> {
+        fn in_table(t: &DeTable<'_>, target: &Range<usize>, path: &mut Vec<Seg>) -> Option<(Vec<Seg>, bool)> {
             for (k, v) in t.iter() {
                 path.push(Seg::Key(k.get_ref().to_string()));
                 if k.span() == *target {
@@ -329,11 +290,7 @@ impl<'a> Cx<'a> {
             }
             None
         }
-        fn in_value(
-            v: &Spanned<DeValue<'_>>,
-            target: &Range<usize>,
-            path: &mut Vec<Seg>,
-        ) -> Option<(Vec<Seg>, bool)> {
+        fn in_value(v: &Spanned<DeValue<'_>>, target: &Range<usize>, path: &mut Vec<Seg>) -> Option<(Vec<Seg>, bool)> {
             match v.get_ref() {
                 DeValue::Table(t) => {
                     if let Some(found) = in_table(t, target, path) {
@@ -362,10 +319,7 @@ impl<'a> Cx<'a> {
 
     fn serde_error(&self, e: &toml::de::Error) -> SceneError {
         let msg = e.message();
-        let (path, _is_key) = e
-            .span()
-            .and_then(|s| self.find_span(&s))
-            .unwrap_or_default();
+        let (path, _is_key) = e.span().and_then(|s| self.find_span(&s)).unwrap_or_default();
         let span = e.span().unwrap_or_else(|| self.root_span());
         let names = backticked(msg);
         let last_key = path.iter().rev().find_map(|s| match s {
@@ -373,10 +327,7 @@ impl<'a> Cx<'a> {
             Seg::Index(_) => None,
         });
         let example_hint = |key: Option<&str>| match key.and_then(example) {
-            Some(ex) => format!(
-                "for example `{} = {ex}`; see {DOCS}",
-                key.unwrap_or_default()
-            ),
+            Some(ex) => format!("for example `{} = {ex}`; see {DOCS}", key.unwrap_or_default()),
             None => format!("see {DOCS} for the type of every key"),
         };
         let table_hint = || {
@@ -400,16 +351,8 @@ impl<'a> Cx<'a> {
                 &path[..path.len() - 1]
             };
             let allowed = &names[1..];
-            let list = allowed
-                .iter()
-                .map(|k| format!("`{k}`"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            let what = if table.is_empty() {
-                "top-level key"
-            } else {
-                "key"
-            };
+            let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+            let what = if table.is_empty() { "top-level key" } else { "key" };
             const TOP_LEVEL: [&str; 8] = [
                 "version",
                 "camera",
@@ -426,36 +369,21 @@ impl<'a> Cx<'a> {
                      belong to that table: move it before the first header (or write \
                      `[{unknown}]` / `[[{unknown}]]` as a header of its own)"
                 ),
-                Some(c) => format!(
-                    "did you mean `{c}`? The keys allowed in {} are {list}",
-                    place(table)
-                ),
+                Some(c) => format!("did you mean `{c}`? The keys allowed in {} are {list}", place(table)),
                 None if allowed.is_empty() => format!("{} takes no keys", place(table)),
                 None => format!("the keys allowed in {} are {list}", place(table)),
             };
-            return self.error(
-                span,
-                format!("unknown {what} `{unknown}` in {}", place(table)),
-                hint,
-            );
+            return self.error(span, format!("unknown {what} `{unknown}` in {}", place(table)), hint);
         }
         if msg.starts_with("unknown variant `") && !names.is_empty() {
             let unknown = names[0];
             let allowed = &names[1..];
-            let list = allowed
-                .iter()
-                .map(|k| format!("`{k}`"))
-                .collect::<Vec<_>>()
-                .join(", ");
+            let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
             let hint = match closest(unknown, allowed.iter().copied()) {
                 Some(c) => format!("did you mean `{c}`? The possible values are {list}"),
                 None => format!("the possible values are {list}"),
             };
-            return self.error(
-                span,
-                format!("unknown value \"{unknown}\" for {}", place(&path)),
-                hint,
-            );
+            return self.error(span, format!("unknown value \"{unknown}\" for {}", place(&path)), hint);
         }
         if msg.starts_with("missing field `") && !names.is_empty() {
             let key = names[0];
@@ -541,21 +469,13 @@ impl<'a> Cx<'a> {
     // Non-finite numbers anywhere
 
     fn check_finite(&self) -> Result<(), SceneError> {
-        fn walk(
-            v: &Spanned<DeValue<'_>>,
-            path: &mut Vec<Seg>,
-            bad: &mut Option<(Vec<Seg>, Range<usize>)>,
-        ) {
+        fn walk(v: &Spanned<DeValue<'_>>, path: &mut Vec<Seg>, bad: &mut Option<(Vec<Seg>, Range<usize>)>) {
             if bad.is_some() {
                 return;
             }
             match v.get_ref() {
                 DeValue::Float(f) => {
-                    let ok = f
-                        .as_str()
-                        .parse::<f64>()
-                        .map(f64::is_finite)
-                        .unwrap_or(false);
+                    let ok = f.as_str().parse::<f64>().map(f64::is_finite).unwrap_or(false);
                     if !ok {
                         *bad = Some((path.clone(), v.span()));
                     }
@@ -571,11 +491,7 @@ impl<'a> Cx<'a> {
                 _ => {}
             }
         }
-        fn walk_table(
-            t: &DeTable<'_>,
-            path: &mut Vec<Seg>,
-            bad: &mut Option<(Vec<Seg>, Range<usize>)>,
-        ) {
+        fn walk_table(t: &DeTable<'_>, path: &mut Vec<Seg>, bad: &mut Option<(Vec<Seg>, Range<usize>)>) {
             for (k, v) in t.iter() {
                 path.push(Seg::Key(k.get_ref().to_string()));
                 walk(v, path, bad);
@@ -694,18 +610,9 @@ impl<'a> Cx<'a> {
     }
 
     /// A count that must be at least 1 when given.
-    fn at_least_one(
-        &self,
-        path: &[Seg],
-        value: Option<u64>,
-        meaning: &str,
-    ) -> Result<Option<u64>, SceneError> {
+    fn at_least_one(&self, path: &[Seg], value: Option<u64>, meaning: &str) -> Result<Option<u64>, SceneError> {
         match value {
-            Some(0) => Err(self.at(
-                path,
-                format!("{} must be at least 1", place(path)),
-                meaning.to_string(),
-            )),
+            Some(0) => Err(self.at(path, format!("{} must be at least 1", place(path)), meaning.to_string())),
             v => Ok(v),
         }
     }
@@ -750,17 +657,13 @@ impl<'a> Cx<'a> {
         if dir.length_squared() == 0.0 {
             return Err(self.at(
                 &join(&base, path!["look_at"]),
-                format!(
-                    "camera `look_at` {} is the same point as `eye`",
-                    show_vec(look_at)
-                ),
+                format!("camera `look_at` {} is the same point as `eye`", show_vec(look_at)),
                 "`look_at` is a point the camera looks at, so it must differ from `eye`",
             ));
         }
         let up_path = join(&base, path!["up"]);
         let given = self.exists(&up_path);
-        let parallel =
-            up.length_squared() == 0.0 || dir.normalize().cross(up.normalize()).length() < 1e-9;
+        let parallel = up.length_squared() == 0.0 || dir.normalize().cross(up.normalize()).length() < 1e-9;
         if parallel {
             let message = if up.length_squared() == 0.0 {
                 "camera `up` is the zero vector".to_string()
@@ -790,10 +693,7 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn materials(
-        &self,
-        m: &BTreeMap<String, MaterialFile>,
-    ) -> Result<(usize, Vec<Material>), SceneError> {
+    fn materials(&self, m: &BTreeMap<String, MaterialFile>) -> Result<(usize, Vec<Material>), SceneError> {
         fn lists(mat: &MaterialFile) -> [(&'static str, Option<&Bands>); 3] {
             [
                 ("reflectance", Some(&mat.reflectance)),
@@ -867,17 +767,16 @@ impl<'a> Cx<'a> {
                 ));
             }
             let non_negative = |key: &str, b: &Bands| {
-                self.bands(&base, key, b, bands, |v| v >= 0.0)
-                    .map_err(|(p, v, band)| {
-                        self.at(
-                            &p,
-                            format!("{key} {v} of material `{name}`{band} is negative"),
-                            format!(
-                                "`{key}` must be 0 or more in every band; leave it out for a \
+                self.bands(&base, key, b, bands, |v| v >= 0.0).map_err(|(p, v, band)| {
+                    self.at(
+                        &p,
+                        format!("{key} {v} of material `{name}`{band} is negative"),
+                        format!(
+                            "`{key}` must be 0 or more in every band; leave it out for a \
                              surface that does not emit"
-                            ),
-                        )
-                    })
+                        ),
+                    )
+                })
             };
             let emission = match (&mat.emission, &mat.radiance) {
                 (Some(e), _) => non_negative("emission", e)?,
@@ -928,12 +827,7 @@ impl<'a> Cx<'a> {
         }
     }
 
-    fn object(
-        &self,
-        index: usize,
-        o: &ObjectFile,
-        materials: &[&str],
-    ) -> Result<Object, SceneError> {
+    fn object(&self, index: usize, o: &ObjectFile, materials: &[&str]) -> Result<Object, SceneError> {
         let base = path!["objects", index];
         let kind = o.kind.as_str();
         let name = o.name.clone().unwrap_or_else(|| format!("{kind}{index}"));
@@ -1007,9 +901,7 @@ impl<'a> Cx<'a> {
         }
 
         let shape = match o.kind {
-            ObjectType::Polygon => {
-                self.polygon(&base, &name, o.vertices.as_deref().unwrap_or_default())?
-            }
+            ObjectType::Polygon => self.polygon(&base, &name, o.vertices.as_deref().unwrap_or_default())?,
             ObjectType::Box => {
                 let min = DVec3::from_array(o.min.unwrap_or_default());
                 let max = DVec3::from_array(o.max.unwrap_or_default());
@@ -1050,12 +942,7 @@ impl<'a> Cx<'a> {
         })
     }
 
-    fn polygon(
-        &self,
-        base: &[Seg],
-        name: &str,
-        vertices: &[[f64; 3]],
-    ) -> Result<Shape, SceneError> {
+    fn polygon(&self, base: &[Seg], name: &str, vertices: &[[f64; 3]]) -> Result<Shape, SceneError> {
         let vp = join(base, path!["vertices"]);
         let verts: Vec<DVec3> = vertices.iter().map(|v| DVec3::from_array(*v)).collect();
         if verts.len() < 3 {
@@ -1088,13 +975,16 @@ impl<'a> Cx<'a> {
                 .iter()
                 .map(|v| (*v - mean).dot(normal).abs())
                 .enumerate()
-                .fold((0, f64::NEG_INFINITY), |best, (i, d)| {
-                    if d > best.1 {
-                        (i, d)
-                    } else {
-                        best
-                    }
-                })
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |best, (i, d)| {
+                        if d > best.1 {
+                            (i, d)
+                        } else {
+                            best
+                        }
+                    },
+                )
                 .0;
             return Err(self.at(
                 &join(&vp, path![worst]),
@@ -1111,12 +1001,7 @@ impl<'a> Cx<'a> {
         Ok(Shape::Polygon { vertices: verts })
     }
 
-    fn transform(
-        &self,
-        base: &[Seg],
-        name: &str,
-        t: Option<&TransformFile>,
-    ) -> Result<DAffine3, SceneError> {
+    fn transform(&self, base: &[Seg], name: &str, t: Option<&TransformFile>) -> Result<DAffine3, SceneError> {
         let Some(t) = t else {
             return Ok(DAffine3::IDENTITY);
         };
@@ -1161,11 +1046,7 @@ impl<'a> Cx<'a> {
             }
         };
         let translation = t.translate.map_or(DVec3::ZERO, DVec3::from_array);
-        Ok(DAffine3::from_scale_rotation_translation(
-            scale,
-            rotation,
-            translation,
-        ))
+        Ok(DAffine3::from_scale_rotation_translation(scale, rotation, translation))
     }
 
     fn mesh(&self, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
@@ -1231,9 +1112,7 @@ impl<'a> Cx<'a> {
             ..Default::default()
         };
         let mut reader = LineCounter::new(text.as_bytes());
-        let models = match tobj::load_obj_buf(&mut reader, &options, |_| {
-            Err(tobj::LoadError::OpenFileFailed)
-        }) {
+        let models = match tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed)) {
             Ok((models, _materials)) => models,
             Err(e) => {
                 let line = match e {
@@ -1260,35 +1139,19 @@ impl<'a> Cx<'a> {
             );
             for t in m.indices.chunks_exact(3) {
                 if t.iter().any(|&i| i as usize >= count) {
-                    return Err(malformed(
-                        "a face refers to a missing vertex".to_string(),
-                        None,
-                    ));
+                    return Err(malformed("a face refers to a missing vertex".to_string(), None));
                 }
-                let tri = [
-                    offset + t[0] as usize,
-                    offset + t[1] as usize,
-                    offset + t[2] as usize,
-                ];
+                let tri = [offset + t[0] as usize, offset + t[1] as usize, offset + t[2] as usize];
                 let tri = tri.map(u32::try_from);
                 match tri {
                     [Ok(a), Ok(b), Ok(c)] => triangles.push([a, b, c]),
-                    _ => {
-                        return Err(malformed(
-                            "too many vertices (more than 2³² − 1)".to_string(),
-                            None,
-                        ))
-                    }
+                    _ => return Err(malformed("too many vertices (more than 2³² − 1)".to_string(), None)),
                 }
             }
         }
         if let Some(k) = positions.iter().position(|p| !p.is_finite()) {
             return Err(malformed(
-                format!(
-                    "vertex {} is not a finite point: {}",
-                    k + 1,
-                    show_vec(positions[k])
-                ),
+                format!("vertex {} is not a finite point: {}", k + 1, show_vec(positions[k])),
                 None,
             ));
         }
@@ -1353,10 +1216,7 @@ impl BufRead for LineCounter<'_> {
 
     fn consume(&mut self, amt: usize) {
         let end = (self.pos + amt).min(self.data.len());
-        self.newlines += self.data[self.pos..end]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
+        self.newlines += self.data[self.pos..end].iter().filter(|&&b| b == b'\n').count();
         self.pos = end;
     }
 }
@@ -1424,11 +1284,7 @@ fn syntax_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
         ),
         None => SceneError {
             source_text: Some(text.to_string()),
-            ..SceneError::file_level(
-                file,
-                format!("TOML syntax error: {msg}"),
-                Some(hint.to_string()),
-            )
+            ..SceneError::file_level(file, format!("TOML syntax error: {msg}"), Some(hint.to_string()))
         },
     }
 }
@@ -1463,9 +1319,7 @@ fn friendly_expected(expected: &str) -> String {
         "a sequence" => "a list [ … ]".to_string(),
         "a map" => "a table".to_string(),
         e if e.starts_with("struct ") => "a table".to_string(),
-        e if e.starts_with("enum ") => {
-            "one of the names listed in the documentation (a string)".to_string()
-        }
+        e if e.starts_with("enum ") => "one of the names listed in the documentation (a string)".to_string(),
         e => match e.strip_prefix("an array of length ") {
             Some(n) => format!("a list of {n} values"),
             None => e.to_string(),
@@ -1582,9 +1436,7 @@ mod tests {
     #[test]
     fn object_key_lists_match_the_schema() {
         let schema: serde_json::Value = serde_json::from_str(&json_schema()).unwrap();
-        let props = schema["$defs"]["ObjectFile"]["properties"]
-            .as_object()
-            .unwrap();
+        let props = schema["$defs"]["ObjectFile"]["properties"].as_object().unwrap();
         let mut from_schema: Vec<&str> = props.keys().map(String::as_str).collect();
         let mut ours: Vec<&str> = super::super::types::OBJECT_COMMON_KEYS
             .iter()

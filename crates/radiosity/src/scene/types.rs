@@ -180,10 +180,7 @@ impl<'de> Deserialize<'de> for Scale {
                     extra += 1;
                 }
                 if extra > 0 {
-                    return Err(de::Error::invalid_length(
-                        3 + extra,
-                        &"three factors [x, y, z]",
-                    ));
+                    return Err(de::Error::invalid_length(3 + extra, &"three factors [x, y, z]"));
                 }
                 Ok(Scale::PerAxis(v))
             }

@@ -54,7 +54,13 @@ impl Solution {
         self.radiosity
             .iter()
             .enumerate()
-            .map(|(k, b)| if self.active[k / self.bands] { b + el.reflectance[k] * self.ambient[k % self.bands] } else { *b })
+            .map(|(k, b)| {
+                if self.active[k / self.bands] {
+                    b + el.reflectance[k] * self.ambient[k % self.bands]
+                } else {
+                    *b
+                }
+            })
             .collect()
     }
 }
@@ -127,7 +133,9 @@ fn gather_row(ff: &FormFactors, i: usize, b: &[f64], bands: usize, out: &mut [f6
 
 fn emitted_power(el: &Elements, ff: &FormFactors) -> f64 {
     let bands = el.bands;
-    (0..el.len()).map(|i| ff.area[i] * (0..bands).map(|k| el.emission[i * bands + k]).sum::<f64>()).sum()
+    (0..el.len())
+        .map(|i| ff.area[i] * (0..bands).map(|k| el.emission[i * bands + k]).sum::<f64>())
+        .sum()
 }
 
 fn gather(
@@ -147,7 +155,14 @@ fn gather(
     let mut converged = false;
     let mut iterations = 0;
     let emitted = emitted_power(el, ff).max(1e-300);
-    progress.start(if in_place { "solve (gauss-seidel)" } else { "solve (jacobi)" }, cap);
+    progress.start(
+        if in_place {
+            "solve (gauss-seidel)"
+        } else {
+            "solve (jacobi)"
+        },
+        cap,
+    );
     let mut g = vec![0.0; bands];
     while iterations < cap {
         if progress.cancelled() {
@@ -194,7 +209,11 @@ fn gather(
         radiosity: b,
         ambient: vec![0.0; bands],
         active: Vec::new(),
-        method: if in_place { SolverMethod::GaussSeidel } else { SolverMethod::Jacobi },
+        method: if in_place {
+            SolverMethod::GaussSeidel
+        } else {
+            SolverMethod::Jacobi
+        },
         iterations,
         converged,
         history,
@@ -202,7 +221,13 @@ fn gather(
     })
 }
 
-fn shooting(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: &dyn Progress, started: Instant) -> Result<Solution> {
+fn shooting(
+    el: &Elements,
+    ff: &FormFactors,
+    settings: &SolverSettings,
+    progress: &dyn Progress,
+    started: Instant,
+) -> Result<Solution> {
     let bands = el.bands;
     let n = el.len();
     let cap = settings.max_iterations.unwrap_or(1000 * n as u64 + 1000);
@@ -219,7 +244,9 @@ fn shooting(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress
     let mean_rho: Vec<f64> = (0..bands)
         .map(|k| (0..n).map(|i| ff.area[i] * el.reflectance[i * bands + k]).sum::<f64>() / total_area)
         .collect();
-    let mut power: Vec<f64> = (0..n).map(|i| ff.area[i] * (0..bands).map(|k| unshot[i * bands + k]).sum::<f64>()).collect();
+    let mut power: Vec<f64> = (0..n)
+        .map(|i| ff.area[i] * (0..bands).map(|k| unshot[i * bands + k]).sum::<f64>())
+        .collect();
     let mut history = Vec::new();
     let mut iterations = 0;
     let mut converged = false;
@@ -228,7 +255,10 @@ fn shooting(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress
     let mut shot = vec![0.0; bands];
     loop {
         // Step: the element with the most unshot power
-        let (imax, pmax) = power.iter().enumerate().fold((0, -1.0), |acc, (i, &p)| if p > acc.1 { (i, p) } else { acc });
+        let (imax, pmax) = power
+            .iter()
+            .enumerate()
+            .fold((0, -1.0), |acc, (i, &p)| if p > acc.1 { (i, p) } else { acc });
         let total_unshot: f64 = power.iter().sum();
         let ratio = total_unshot / emitted;
         if iterations % report_every == 0 || ratio < settings.tolerance || iterations >= cap {
@@ -296,7 +326,13 @@ fn shooting(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress
     })
 }
 
-fn direct(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: &dyn Progress, started: Instant) -> Result<Solution> {
+fn direct(
+    el: &Elements,
+    ff: &FormFactors,
+    settings: &SolverSettings,
+    progress: &dyn Progress,
+    started: Instant,
+) -> Result<Solution> {
     use faer::linalg::solvers::Solve;
     let bands = el.bands;
     let n = el.len();
