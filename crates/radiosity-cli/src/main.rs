@@ -45,6 +45,10 @@ enum SolverArg {
 enum FormFactorArg {
     Analytic,
     Differential,
+    Hemicube,
+    Hemisphere,
+    MonteCarlo,
+    Exact,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -148,6 +152,10 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
         scene.form_factors.method = match f {
             FormFactorArg::Analytic => FormFactorMethod::Analytic,
             FormFactorArg::Differential => FormFactorMethod::Differential,
+            FormFactorArg::Hemicube => FormFactorMethod::Hemicube,
+            FormFactorArg::Hemisphere => FormFactorMethod::Hemisphere,
+            FormFactorArg::MonteCarlo => FormFactorMethod::MonteCarlo,
+            FormFactorArg::Exact => FormFactorMethod::Exact,
         };
     }
     if let Some(s) = a.element_size {

@@ -42,4 +42,21 @@ fn main() {
             mean.join(" ")
         );
     }
+    // energy balance per band: emitted = absorbed + escaped through openings
+    for k in 0..bands {
+        let (mut emitted, mut absorbed, mut escaped) = (0.0, 0.0, 0.0);
+        for i in 0..el.len() {
+            let a = ff.area[i];
+            let h: f64 = (0..el.len()).map(|j| ff.f(i, j) * b[j * bands + k]).sum();
+            emitted += a * el.emission[i * bands + k];
+            absorbed += a * (1.0 - el.reflectance[i * bands + k]) * h;
+            escaped += a * b[i * bands + k] * (1.0 - ff.row_sum(i));
+        }
+        println!(
+            "band {k}: emitted {emitted:.4e}, absorbed {:.1}%, escaped {:.1}%, balance error {:.1e}",
+            100.0 * absorbed / emitted,
+            100.0 * escaped / emitted,
+            (emitted - absorbed - escaped).abs() / emitted
+        );
+    }
 }

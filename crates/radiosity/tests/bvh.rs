@@ -228,8 +228,9 @@ fn check_ray(
 /// A grid of `n`×`n` quads, each split into two triangles along a random diagonal, at
 /// `p0 + i·ax + j·ay`. Returns the triangles and the vertex grid.
 fn grid(rng: &mut Rng, n: usize, p0: DVec3, ax: DVec3, ay: DVec3) -> (Vec<[DVec3; 3]>, Vec<Vec<DVec3>>) {
-    let verts: Vec<Vec<DVec3>> =
-        (0..=n).map(|i| (0..=n).map(|j| p0 + ax * i as f64 + ay * j as f64).collect()).collect();
+    let verts: Vec<Vec<DVec3>> = (0..=n)
+        .map(|i| (0..=n).map(|j| p0 + ax * i as f64 + ay * j as f64).collect())
+        .collect();
     let mut tris = Vec::new();
     for i in 0..n {
         for j in 0..n {
@@ -253,7 +254,15 @@ fn grid(rng: &mut Rng, n: usize, p0: DVec3, ax: DVec3, ay: DVec3) -> (Vec<[DVec3
 #[test]
 fn random_soups_match_brute_force() {
     let mut rng = Rng(0x5EED_0001);
-    for &(n, rays) in &[(1, 2000), (2, 2000), (5, 2000), (10, 3000), (100, 3000), (1000, 3000), (20000, 2000)] {
+    for &(n, rays) in &[
+        (1, 2000),
+        (2, 2000),
+        (5, 2000),
+        (10, 3000),
+        (100, 3000),
+        (1000, 3000),
+        (20000, 2000),
+    ] {
         let (tris, tags) = random_soup(&mut rng, n, 7);
         let bvh = Bvh::build(&tris, &tags);
         assert_eq!(bvh.len(), n);
@@ -271,7 +280,11 @@ fn random_soups_match_brute_force() {
                 rng.unit() * rng.range(0.1, 10.0)
             };
             let t_min = if r % 3 == 0 { 0.0 } else { rng.range(-1.0, 1.0) };
-            let t_max = if r % 5 == 0 { f64::INFINITY } else { t_min + rng.range(0.0, 20.0) };
+            let t_max = if r % 5 == 0 {
+                f64::INFINITY
+            } else {
+                t_min + rng.range(0.0, 20.0)
+            };
             let ignore: Vec<u32> = (0..r % 3).map(|_| rng.below(7) as u32).collect();
             if let Err(e) = check_ray(&bvh, &tris, &tags, o, d, t_min, t_max, &ignore) {
                 panic!("n={n} ray {r}: {e} (o={o:?} d={d:?} t=({t_min},{t_max}) ignore={ignore:?})");
@@ -294,7 +307,11 @@ fn barycentrics_reconstruct_hit_point() {
         if let Some(h) = bvh.closest_hit(o, d, 0.0, f64::INFINITY, &[]) {
             let t = bvh.triangle(h.prim).unwrap();
             let p = t[0] * (1.0 - h.u - h.v) + t[1] * h.u + t[2] * h.v;
-            assert!((p - (o + d * h.t)).length() < 1e-9 * (1.0 + o.length()), "{p:?} vs {:?}", o + d * h.t);
+            assert!(
+                (p - (o + d * h.t)).length() < 1e-9 * (1.0 + o.length()),
+                "{p:?} vs {:?}",
+                o + d * h.t
+            );
             assert!(h.u >= 0.0 && h.v >= 0.0 && h.u + h.v <= 1.0 + 1e-12);
             hits += 1;
         }
@@ -310,17 +327,27 @@ fn coincident_and_deep_inputs_build_and_match() {
     let mut tris = vec![[DVec3::ZERO, DVec3::X, DVec3::Y]; 300];
     for i in 0..400 {
         let x = 1.1f64.powi(i);
-        tris.push([DVec3::new(x, 0.0, 0.0), DVec3::new(x, 1.0, 0.0), DVec3::new(x, 0.0, 1.0)]);
+        tris.push([
+            DVec3::new(x, 0.0, 0.0),
+            DVec3::new(x, 1.0, 0.0),
+            DVec3::new(x, 0.0, 1.0),
+        ]);
     }
     let tags: Vec<u32> = (0..tris.len() as u32).collect();
     let bvh = Bvh::build(&tris, &tags);
     assert_eq!(bvh.triangle_count(), tris.len());
     for r in 0..3000 {
         let (o, d) = if r % 2 == 0 {
-            (DVec3::new(rng.range(-1.0, 2.0), rng.range(-1.0, 2.0), 3.0), DVec3::new(0.01, 0.02, -1.0))
+            (
+                DVec3::new(rng.range(-1.0, 2.0), rng.range(-1.0, 2.0), 3.0),
+                DVec3::new(0.01, 0.02, -1.0),
+            )
         } else {
             let x = 1.1f64.powf(rng.range(0.0, 400.0));
-            (DVec3::new(-5.0, rng.range(0.0, 1.0) * 0.5, rng.range(0.0, 1.0) * 0.5), DVec3::new(x + 5.0, 0.0, 0.0))
+            (
+                DVec3::new(-5.0, rng.range(0.0, 1.0) * 0.5, rng.range(0.0, 1.0) * 0.5),
+                DVec3::new(x + 5.0, 0.0, 0.0),
+            )
         };
         check_ray(&bvh, &tris, &tags, o, d, 0.0, f64::INFINITY, &[]).unwrap_or_else(|e| panic!("ray {r}: {e}"));
     }
@@ -339,8 +366,16 @@ fn rays_through_shared_edges_and_vertices_never_miss() {
         (DVec3::ZERO, DVec3::X, DVec3::Y),
         (DVec3::new(3.0, -2.0, 1.0), DVec3::Z * 0.5, DVec3::Y * 0.25),
         // Tilted, with coordinates that no float represents exactly.
-        (DVec3::new(0.1, 0.2, 0.3), DVec3::new(s2, s2, 0.0) * 0.1, DVec3::new(-0.3, 0.3, 0.9).normalize() * 0.1),
-        (DVec3::new(-7.3, 1e3 / 3.0, 2.2), DVec3::new(1.0, 2.0, 3.0) / 7.0, DVec3::new(3.0, 0.0, -1.0) / 11.0),
+        (
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(s2, s2, 0.0) * 0.1,
+            DVec3::new(-0.3, 0.3, 0.9).normalize() * 0.1,
+        ),
+        (
+            DVec3::new(-7.3, 1e3 / 3.0, 2.2),
+            DVec3::new(1.0, 2.0, 3.0) / 7.0,
+            DVec3::new(3.0, 0.0, -1.0) / 11.0,
+        ),
     ];
     for (pi, &(p0, ax, ay)) in planes.iter().enumerate() {
         let n = 40;
@@ -353,7 +388,13 @@ fn rays_through_shared_edges_and_vertices_never_miss() {
             // Step 1: a target on an interior edge (row, column or diagonal) or an interior vertex.
             let i = 1 + rng.below(n - 1);
             let j = 1 + rng.below(n - 1);
-            let s = if r % 4 == 0 { 0.0 } else if r % 4 == 1 { 0.5 } else { rng.f() };
+            let s = if r % 4 == 0 {
+                0.0
+            } else if r % 4 == 1 {
+                0.5
+            } else {
+                rng.f()
+            };
             let target = match r % 3 {
                 0 => verts[i][j] + (verts[i + 1][j] - verts[i][j]) * s,
                 1 => verts[i][j] + (verts[i][j + 1] - verts[i][j]) * s,
@@ -378,8 +419,15 @@ fn rays_through_shared_edges_and_vertices_never_miss() {
             let h = bvh.closest_hit(o, d, 0.0, f64::INFINITY, &[]);
             assert!(h.is_some(), "plane {pi} ray {r}: miss through {target:?} from {o:?}");
             let expect = (target - o).dot(normal) / d.dot(normal);
-            assert!(close(h.unwrap().t, expect, 1e-9), "plane {pi} ray {r}: t {} vs {expect}", h.unwrap().t);
-            assert!(bvh.occluded(o, d, 0.0, expect * 1.001, &[]), "plane {pi} ray {r}: occluded missed");
+            assert!(
+                close(h.unwrap().t, expect, 1e-9),
+                "plane {pi} ray {r}: t {} vs {expect}",
+                h.unwrap().t
+            );
+            assert!(
+                bvh.occluded(o, d, 0.0, expect * 1.001, &[]),
+                "plane {pi} ray {r}: occluded missed"
+            );
         }
     }
 }
@@ -408,7 +456,10 @@ fn axis_parallel_rays_hit_grid_edges_and_vertices() {
         }
         for j in 1..n {
             let o = DVec3::new(i as f64, j as f64, 5.0);
-            assert!(bvh.closest_hit(o, DVec3::NEG_Z, 0.0, f64::INFINITY, &[]).is_some(), "vertex {i},{j}");
+            assert!(
+                bvh.closest_hit(o, DVec3::NEG_Z, 0.0, f64::INFINITY, &[]).is_some(),
+                "vertex {i},{j}"
+            );
             assert!(bvh.occluded(o, DVec3::NEG_Z, 0.0, 6.0, &[]));
         }
     }
@@ -443,7 +494,10 @@ fn closed_sphere_is_watertight() {
 
 fn quad(z: f64) -> [[DVec3; 3]; 2] {
     let p = |x: f64, y: f64| DVec3::new(x, y, z);
-    [[p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)], [p(0.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)]]
+    [
+        [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)],
+        [p(0.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+    ]
 }
 
 #[test]
@@ -487,14 +541,28 @@ fn front_flag_follows_winding() {
     // Counter-clockwise seen from +z: normal +z.
     let tris = [[DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 2.0, 0.0)]];
     let bvh = Bvh::build(&tris, &[0]);
-    let down = bvh.closest_hit(DVec3::new(0.5, 0.5, 3.0), DVec3::new(0.1, 0.0, -7.0), 0.0, f64::INFINITY, &[]);
+    let down = bvh.closest_hit(
+        DVec3::new(0.5, 0.5, 3.0),
+        DVec3::new(0.1, 0.0, -7.0),
+        0.0,
+        f64::INFINITY,
+        &[],
+    );
     let h = down.expect("hit from above");
     assert!(h.front);
     assert!(close(h.t, 3.0 / 7.0, 1e-12));
-    let up = bvh.closest_hit(DVec3::new(0.5, 0.5, -3.0), DVec3::new(0.0, 0.1, 0.5), 0.0, f64::INFINITY, &[]);
+    let up = bvh.closest_hit(
+        DVec3::new(0.5, 0.5, -3.0),
+        DVec3::new(0.0, 0.1, 0.5),
+        0.0,
+        f64::INFINITY,
+        &[],
+    );
     assert!(!up.expect("hit from below").front);
     // Barycentrics of an exact point: (0.5, 0.5) = 0.25·v1 + 0.25·v2 → u = v = 0.25.
-    let h = bvh.closest_hit(DVec3::new(0.5, 0.5, 1.0), DVec3::NEG_Z, 0.0, f64::INFINITY, &[]).unwrap();
+    let h = bvh
+        .closest_hit(DVec3::new(0.5, 0.5, 1.0), DVec3::NEG_Z, 0.0, f64::INFINITY, &[])
+        .unwrap();
     assert_eq!((h.t, h.prim, h.u, h.v, h.front), (1.0, 0, 0.25, 0.25, true));
 }
 
@@ -523,7 +591,9 @@ fn t_interval_is_open() {
     assert!(bvh.closest_hit(o, d, 2.0, 0.5, &[]).is_none());
     assert!(!bvh.occluded(o, d, 0.5, 0.5, &[]));
     // Non-finite rays are rejected, not propagated.
-    assert!(bvh.closest_hit(DVec3::new(f64::NAN, 0.0, 1.0), d, 0.0, inf, &[]).is_none());
+    assert!(bvh
+        .closest_hit(DVec3::new(f64::NAN, 0.0, 1.0), d, 0.0, inf, &[])
+        .is_none());
     assert!(!bvh.occluded(o, DVec3::ZERO, 0.0, inf, &[]));
     assert!(!bvh.occluded(o, d, f64::NAN, inf, &[]));
 }
@@ -542,7 +612,7 @@ fn degenerate_triangles_are_never_hit() {
         [p(0.0, 0.0, 5.0), p(inf, 0.0, 5.0), p(0.0, 1.0, 5.0)], // infinite
         [p(-inf, 0.0, 6.0), p(1.0, -inf, 6.0), p(0.0, 1.0, inf)],
         [p(0.0, 0.0, 7.0), p(1.0, 1e-20, 7.0), p(0.5, 0.0, 7.0)], // sliver below rounding
-        [p(0.0, 0.0, 8.0), p(1.0, 0.0, 8.0), p(0.0, 1.0, 8.0)], // valid
+        [p(0.0, 0.0, 8.0), p(1.0, 0.0, 8.0), p(0.0, 1.0, 8.0)],   // valid
     ];
     let tags: Vec<u32> = (0..tris.len() as u32).collect();
     let bvh = Bvh::build(&tris, &tags);
@@ -559,14 +629,24 @@ fn degenerate_triangles_are_never_hit() {
     for _ in 0..5000 {
         let o = p(rng.range(-0.5, 2.5), rng.range(-0.5, 2.5), rng.range(-1.0, 10.0));
         let d = rng.unit();
-        for h in [bvh.closest_hit(o, d, 0.0, inf, &[]), bvh.closest_hit(o, d, 0.0, inf, &[0, 8])].into_iter().flatten() {
+        for h in [
+            bvh.closest_hit(o, d, 0.0, inf, &[]),
+            bvh.closest_hit(o, d, 0.0, inf, &[0, 8]),
+        ]
+        .into_iter()
+        .flatten()
+        {
             assert!(h.prim == 0 || h.prim == 8, "degenerate prim {} hit", h.prim);
         }
         assert!(!bvh.occluded(o, d, 0.0, inf, &[0, 8]));
     }
     // Straight through the collinear and repeated-vertex triangles.
     assert!(bvh.closest_hit(p(0.5, 0.5, 2.5), DVec3::NEG_Z, 0.0, 1.0, &[]).is_none());
-    assert_eq!(bvh.closest_hit(p(0.2, 0.2, 7.5), DVec3::NEG_Z, 0.0, inf, &[]).map(|h| h.prim), Some(0));
+    assert_eq!(
+        bvh.closest_hit(p(0.2, 0.2, 7.5), DVec3::NEG_Z, 0.0, inf, &[])
+            .map(|h| h.prim),
+        Some(0)
+    );
     // Only degenerate input: an empty tree.
     let bad = Bvh::build(&tris[1..8], &tags[1..8]);
     assert_eq!((bad.len(), bad.triangle_count(), bad.node_count()), (7, 0, 0));
@@ -580,7 +660,9 @@ fn empty_bvh_hits_nothing() {
     assert!(bvh.is_empty());
     assert_eq!((bvh.len(), bvh.triangle_count(), bvh.node_count()), (0, 0, 0));
     assert!(bvh.bounds().is_none());
-    assert!(bvh.closest_hit(DVec3::ZERO, DVec3::X, 0.0, f64::INFINITY, &[]).is_none());
+    assert!(bvh
+        .closest_hit(DVec3::ZERO, DVec3::X, 0.0, f64::INFINITY, &[])
+        .is_none());
     assert!(!bvh.occluded(DVec3::ZERO, DVec3::X, 0.0, f64::INFINITY, &[]));
     let rays = vec![Ray::new(DVec3::ZERO, DVec3::Y, 0.0, 1.0); 3];
     let mut occ = vec![true; 3];
@@ -600,7 +682,11 @@ fn tiny_scenes() {
         for r in 0..2000 {
             let o = rng.vec(-15.0, 15.0);
             let t = &tris[rng.below(n)];
-            let d = if r % 2 == 0 { (t[0] + t[1] + t[2]) / 3.0 - o } else { rng.unit() };
+            let d = if r % 2 == 0 {
+                (t[0] + t[1] + t[2]) / 3.0 - o
+            } else {
+                rng.unit()
+            };
             check_ray(&bvh, &tris, &tags, o, d, 0.0, f64::INFINITY, &[]).unwrap_or_else(|e| panic!("n={n}: {e}"));
         }
     }
@@ -626,7 +712,15 @@ fn axis_parallel_rays_match_brute_force() {
     }
     let tags: Vec<u32> = (0..tris.len() as u32).map(|i| i / 2).collect();
     let bvh = Bvh::build(&tris, &tags);
-    let axes = [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z, DVec3::new(-0.0, 0.0, 1.0)];
+    let axes = [
+        DVec3::X,
+        DVec3::NEG_X,
+        DVec3::Y,
+        DVec3::NEG_Y,
+        DVec3::Z,
+        DVec3::NEG_Z,
+        DVec3::new(-0.0, 0.0, 1.0),
+    ];
     let mut hits = 0;
     for r in 0..20_000 {
         let q = |rng: &mut Rng| {
@@ -638,7 +732,11 @@ fn axis_parallel_rays_match_brute_force() {
         };
         let o = DVec3::new(q(&mut rng), q(&mut rng), q(&mut rng));
         let d = axes[r % axes.len()] * (1 + r % 3) as f64;
-        let ignore: Vec<u32> = if r % 4 == 0 { vec![rng.below(300) as u32] } else { vec![] };
+        let ignore: Vec<u32> = if r % 4 == 0 {
+            vec![rng.below(300) as u32]
+        } else {
+            vec![]
+        };
         check_ray(&bvh, &tris, &tags, o, d, 0.0, f64::INFINITY, &ignore).unwrap_or_else(|e| panic!("ray {r}: {e}"));
         hits += bvh.occluded(o, d, 0.0, f64::INFINITY, &ignore) as usize;
     }
@@ -683,4 +781,63 @@ fn same_results_with_one_or_two_threads() {
         assert_eq!(two.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored()), o2[i]);
         assert_eq!(o2[i], h2[i].is_some());
     }
+}
+
+#[test]
+fn batch_queries_match_single_queries() {
+    // More rays than one rayon task holds, some invalid (NaN, zero direction, empty interval),
+    // with ignore tags: the interleaved batch must agree with the single queries ray by ray.
+    let mut rng = Rng(0xBA7C);
+    let (tris, tags) = random_soup(&mut rng, 3000, 50);
+    let bvh = Bvh::build(&tris, &tags);
+    let rays: Vec<Ray> = (0..5000)
+        .map(|i| {
+            let o = rng.vec(-12.0, 12.0);
+            let t = &tris[rng.below(tris.len())];
+            let d = if i % 2 == 0 {
+                (t[0] + t[1] + t[2]) / 3.0 - o
+            } else {
+                rng.unit() * 5.0
+            };
+            let ignore = [
+                rng.below(50) as u32,
+                if i % 3 == 0 { NO_TAG } else { rng.below(50) as u32 },
+            ];
+            match i % 37 {
+                0 => Ray::new(DVec3::new(f64::NAN, 0.0, 0.0), d, 0.0, 1.0),
+                1 => Ray::new(o, DVec3::ZERO, 0.0, 1.0),
+                2 => Ray::new(o, d, 1.0, 0.5),
+                _ => Ray {
+                    ignore,
+                    ..Ray::new(o, d, 0.0, rng.range(0.2, 1.5))
+                },
+            }
+        })
+        .collect();
+    let mut occ = vec![true; rays.len()];
+    bvh.occluded_batch(&rays, &mut occ);
+    let mut hits = vec![None; rays.len()];
+    bvh.closest_hit_batch(&rays, &mut hits);
+    let mut blocked = 0;
+    for (i, r) in rays.iter().enumerate() {
+        assert_eq!(
+            occ[i],
+            bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored()),
+            "ray {i}"
+        );
+        assert_eq!(
+            hits[i],
+            bvh.closest_hit(r.origin, r.dir, r.t_min, r.t_max, r.ignored()),
+            "ray {i}"
+        );
+        assert_eq!(occ[i], hits[i].is_some(), "ray {i}");
+        blocked += occ[i] as usize;
+    }
+    assert!(blocked > 500 && blocked < 4500, "{blocked} blocked: test too weak");
+}
+
+#[test]
+fn bvh_is_send_and_sync() {
+    fn check<T: Send + Sync + Clone>() {}
+    check::<Bvh>();
 }

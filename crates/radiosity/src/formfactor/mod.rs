@@ -19,9 +19,12 @@
 
 pub mod analytic;
 pub mod exact;
+pub mod hemicube;
+pub mod hemisphere;
 
 use crate::error::{Error, Result};
 use crate::geometry::sampling::{gauss_legendre_unit, grid_side, Rng};
+
 use crate::geometry::Bvh;
 use crate::mesh::{bilinear, Elements};
 use crate::modeling::Surfaces;
@@ -47,8 +50,11 @@ const MASK: usize = 6;
 pub struct FormFactors {
     /// Number of elements.
     pub n: usize,
-    /// G_ij = A_i F_ij (symmetric), row-major n × n.
+    /// G_ij = A_i F_ij, row-major n × n (symmetric for the pair methods).
     pub coupling: Vec<f32>,
+    /// Whether G is symmetric (exact reciprocity): true for the pair methods, false for the
+    /// receiver-row methods (hemicube, hemisphere).
+    pub symmetric: bool,
     /// Exposed area of each element (area × exposed fraction): the A of A_i F_ij.
     pub area: Vec<f64>,
     /// Exposed fraction of each element (0: buried inside an object).
@@ -112,7 +118,6 @@ struct Context<'a> {
     el: &'a Elements,
     bvh: &'a Bvh,
     tris: &'a [[DVec3; 3]],
-    tri_tag: &'a [u32],
     quads: Vec<[DVec3; 4]>,
     polys: Vec<Vec<DVec3>>,
     diam: Vec<f64>,
@@ -126,6 +131,8 @@ struct Context<'a> {
     geometry_count: usize,
     eps: f64,
     rays: u32,
+    samples: u32,
+    obstruction: bool,
     seed: u64,
 }
 
@@ -171,10 +178,14 @@ pub fn compute(
             d
         })
         .collect();
+    let obstruction = settings.obstruction;
     progress.start("burial test", n as u64);
     let burial: Vec<(f64, Option<Box<[bool; MASK * MASK]>>)> = (0..n)
         .into_par_iter()
         .map(|i| {
+            if !obstruction {
+                return (1.0, None);
+            }
             let r = burial_mask(&bvh, &surfaces.two_sided, &quads[i], el.normal[i], el.geometry[i], eps);
             rays_cast.fetch_add((MASK * MASK * 3) as u64, Ordering::Relaxed);
             progress.advance(1);
@@ -186,7 +197,7 @@ pub fn compute(
 
     // Step: candidate occluders per pair of polygons (small scenes)
     let gcount = surfaces.geometry_count as usize;
-    let candidates = if gcount <= 256 && settings.method == FormFactorMethod::Analytic {
+    let candidates = if gcount <= 256 && obstruction {
         Some(geometry_pair_candidates(surfaces, &tris, &tri_tag, eps))
     } else {
         None
@@ -198,7 +209,6 @@ pub fn compute(
         el,
         bvh: &bvh,
         tris: &tris,
-        tri_tag: &tri_tag,
         quads,
         polys,
         diam,
@@ -214,45 +224,75 @@ pub fn compute(
         geometry_count: gcount,
         eps,
         rays: grid_side(settings.visibility_rays).pow(2),
+        samples: grid_side(settings.monte_carlo_samples).pow(2),
+        obstruction,
         seed: settings.seed,
     };
 
-    // Step: upper triangle of the coupling matrix, one row per task
-    let mut coupling = vec![0f32; n * n];
     let pairs = AtomicU64::new(0);
-    progress.start("form factors", (n as u64) * (n as u64).saturating_sub(1) / 2);
-    coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each(|(i, row)| {
-        if progress.cancelled() {
-            return Err(Error::Cancelled);
-        }
-        let mut local_pairs = 0u64;
-        let mut local_rays = 0u64;
-        for j in i + 1..n {
-            let (g, evaluated, rays) = match settings.method {
-                FormFactorMethod::Analytic => ctx.analytic_pair(i, j),
-                FormFactorMethod::Differential => ctx.differential_pair(i, j),
-            };
-            row[j] = g as f32;
-            local_pairs += evaluated as u64;
-            local_rays += rays as u64;
-        }
-        pairs.fetch_add(local_pairs, Ordering::Relaxed);
-        rays_cast.fetch_add(local_rays, Ordering::Relaxed);
-        progress.advance((n - 1 - i) as u64);
-        Ok(())
-    })?;
-    progress.finish();
+    let mut coupling = vec![0f32; n * n];
+    let symmetric = !matches!(settings.method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere);
+    if symmetric {
+        // Step: upper triangle of the coupling matrix, one row per task
+        progress.start("form factors", (n as u64) * (n as u64).saturating_sub(1) / 2);
+        coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each(|(i, row)| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            let mut local_pairs = 0u64;
+            let mut local_rays = 0u64;
+            for j in i + 1..n {
+                let (g, evaluated, rays) = match settings.method {
+                    FormFactorMethod::Differential => ctx.differential_pair(i, j),
+                    FormFactorMethod::MonteCarlo => ctx.monte_carlo_pair(i, j),
+                    FormFactorMethod::Exact => ctx.pair(i, j, true),
+                    _ => ctx.pair(i, j, false),
+                };
+                row[j] = g as f32;
+                local_pairs += evaluated as u64;
+                local_rays += rays as u64;
+            }
+            pairs.fetch_add(local_pairs, Ordering::Relaxed);
+            rays_cast.fetch_add(local_rays, Ordering::Relaxed);
+            progress.advance((n - 1 - i) as u64);
+            Ok(())
+        })?;
+        progress.finish();
 
-    // Step: mirror into the lower triangle
-    for i in 0..n {
-        for j in i + 1..n {
-            coupling[j * n + i] = coupling[i * n + j];
+        // Step: mirror into the lower triangle
+        for i in 0..n {
+            for j in i + 1..n {
+                coupling[j * n + i] = coupling[i * n + j];
+            }
         }
+    } else {
+        // Step: one row per receiver (hemicube or hemisphere at the element's centre)
+        let rows = RowMethod::new(&ctx, settings);
+        progress.start("form factors", n as u64);
+        coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each_init(
+            || (hemicube::HemicubeScratch::new(), Vec::new(), Vec::new()),
+            |(scratch, visible, out), (i, row)| {
+                if progress.cancelled() {
+                    return Err(Error::Cancelled);
+                }
+                let rays = rows.row(&ctx, i, scratch, visible, out);
+                let a = el.area[i] * ctx.exposed[i];
+                for &(j, f) in out.iter() {
+                    row[j as usize] = (a * f) as f32;
+                }
+                pairs.fetch_add(out.len() as u64, Ordering::Relaxed);
+                rays_cast.fetch_add(rays, Ordering::Relaxed);
+                progress.advance(1);
+                Ok(())
+            },
+        )?;
+        progress.finish();
     }
     let area: Vec<f64> = (0..n).map(|i| el.area[i] * ctx.exposed[i]).collect();
     Ok(FormFactors {
         n,
         coupling,
+        symmetric,
         area,
         exposed: ctx.exposed,
         stats: FormFactorStats {
@@ -399,6 +439,114 @@ fn may_block(t: &[DVec3; 3], a: &[DVec3], na: DVec3, b: &[DVec3], nb: DVec3, eps
     true
 }
 
+/// The receiver-row methods: a hemicube or hemisphere at each element.
+struct RowMethod {
+    method: FormFactorMethod,
+    hemicube: Option<hemicube::Hemicube>,
+    /// Element-level BVH (for the hemisphere), tagged by geometry id.
+    elements_bvh: Option<(Bvh, Vec<u32>)>,
+    /// Every element as a hemicube polygon (id = element index).
+    polygons: Vec<(u32, [DVec3; 4])>,
+    rays: usize,
+    rotate: bool,
+    seed: u64,
+}
+
+impl RowMethod {
+    fn new(ctx: &Context, settings: &FormFactorSettings) -> RowMethod {
+        let el = ctx.el;
+        let n = el.len();
+        let method = settings.method;
+        let elements_bvh = (method == FormFactorMethod::Hemisphere).then(|| {
+            let mut tris = Vec::with_capacity(2 * n);
+            let mut tags = Vec::with_capacity(2 * n);
+            let mut prim_element = Vec::with_capacity(2 * n);
+            for i in 0..n {
+                let q = ctx.quads[i];
+                tris.push([q[0], q[1], q[2]]);
+                tags.push(el.geometry[i]);
+                prim_element.push(i as u32);
+                if !el.is_triangle(i) {
+                    tris.push([q[0], q[2], q[3]]);
+                    tags.push(el.geometry[i]);
+                    prim_element.push(i as u32);
+                }
+            }
+            (Bvh::build(&tris, &tags), prim_element)
+        });
+        RowMethod {
+            method,
+            hemicube: (method == FormFactorMethod::Hemicube)
+                .then(|| hemicube::Hemicube::new(settings.hemicube_resolution as usize)),
+            elements_bvh,
+            polygons: (0..n).map(|i| (i as u32, ctx.quads[i])).collect(),
+            rays: settings.hemisphere_rays as usize,
+            rotate: settings.hemicube_rotate,
+            seed: settings.seed,
+        }
+    }
+
+    /// The exposed point nearest the element's centre (parameter space), where the receiver sits.
+    fn eye(ctx: &Context, i: usize) -> DVec3 {
+        let mut best = (f64::INFINITY, (0.5, 0.5));
+        if ctx.masks[i].is_some() {
+            for a in 0..MASK {
+                for b in 0..MASK {
+                    let (s, t) = ((a as f64 + 0.5) / MASK as f64, (b as f64 + 0.5) / MASK as f64);
+                    let d = (s - 0.5).powi(2) + (t - 0.5).powi(2);
+                    if !buried(&ctx.masks[i], s, t) && d < best.0 {
+                        best = (d, (s, t));
+                    }
+                }
+            }
+        }
+        let (s, t) = best.1;
+        let x = if ctx.masks[i].is_some() { bilinear(&ctx.quads[i], s, t).0 } else { ctx.el.centroid[i] };
+        x + ctx.el.normal[i] * ctx.eps
+    }
+
+    /// Row i of F into `out` as (j, F_ij); returns the rays cast.
+    fn row(
+        &self,
+        ctx: &Context,
+        i: usize,
+        scratch: &mut hemicube::HemicubeScratch,
+        visible: &mut Vec<(u32, [DVec3; 4])>,
+        out: &mut Vec<(u32, f64)>,
+    ) -> u64 {
+        out.clear();
+        if ctx.exposed[i] <= 0.0 {
+            return 0;
+        }
+        let el = ctx.el;
+        let eye = Self::eye(ctx, i);
+        let n = el.normal[i];
+        let mut rng = Rng::keyed(&[self.seed, 0x524f_57, i as u64]);
+        match self.method {
+            FormFactorMethod::Hemicube => {
+                let hc = self.hemicube.as_ref().expect("hemicube built for the hemicube method");
+                let up = ctx.quads[i][1] - ctx.quads[i][0];
+                let angle = if self.rotate { rng.next_f64() * std::f64::consts::TAU } else { 0.0 };
+                // the receiver's own polygon cannot be seen; leaving it out also keeps the
+                // neighbours on a slightly bent surface from shading the eye
+                let own = el.geometry[i];
+                visible.clear();
+                visible.extend(self.polygons.iter().filter(|(j, _)| el.geometry[*j as usize] != own));
+                hc.render_rotated(scratch, eye, n, up, angle, visible, out);
+                out.retain(|&(j, _)| ctx.exposed[j as usize] > 0.0);
+                0
+            }
+            _ => {
+                let (bvh, prim_element) = self.elements_bvh.as_ref().expect("element BVH built for the hemisphere method");
+                let map = |p: u32| Some(prim_element[p as usize]);
+                hemisphere::hemisphere_row(bvh, &map, eye, n, self.rays, &mut rng, &[el.geometry[i]], ctx.eps, out);
+                out.retain(|&(j, _)| ctx.exposed[j as usize] > 0.0);
+                self.rays as u64
+            }
+        }
+    }
+}
+
 /// Möller–Trumbore segment test for the candidate lists (t in (t0, t1), any side).
 #[inline]
 fn segment_hits(tri: &[DVec3; 3], o: DVec3, d: DVec3, t0: f64, t1: f64) -> bool {
@@ -459,18 +607,45 @@ impl Context<'_> {
         true
     }
 
-    fn analytic_pair(&self, i: usize, j: usize) -> (f64, bool, u32) {
+    /// Whether the pair (i, j) can exchange light at all (different polygons, both exposed,
+    /// each partly in front of the other).
+    fn facing(&self, i: usize, j: usize) -> bool {
         let el = self.el;
-        // Step: cull pairs that cannot exchange light
         if el.geometry[i] == el.geometry[j] || self.exposed[i] <= 0.0 || self.exposed[j] <= 0.0 {
-            return (0.0, false, 0);
+            return false;
         }
         let (ci, ni, cj, nj) = (el.centroid[i], el.normal[i], el.centroid[j], el.normal[j]);
-        if !self.any_in_front(&self.polys[j], ci, ni) || !self.any_in_front(&self.polys[i], cj, nj) {
+        self.any_in_front(&self.polys[j], ci, ni) && self.any_in_front(&self.polys[i], cj, nj)
+    }
+
+    /// Analytic (or exact) unoccluded coupling times the visible fraction.
+    fn pair(&self, i: usize, j: usize, exact_factor: bool) -> (f64, bool, u32) {
+        let el = self.el;
+        // Step: cull pairs that cannot exchange light
+        if !self.facing(i, j) {
             return (0.0, false, 0);
         }
-        // Step: unoccluded factor from the smaller element, Gauss–Legendre refined for close pairs
+        // Step: unoccluded coupling, integrated over the smaller element
         let (r, s) = if el.area[i] <= el.area[j] { (i, j) } else { (j, i) };
+        let unoccluded = if exact_factor {
+            exact::coupling(&self.polys[r], &self.polys[s]) * self.exposed[r]
+        } else {
+            self.analytic_coupling(r, s)
+        };
+        if unoccluded <= 0.0 {
+            return (0.0, true, 0);
+        }
+        if !self.obstruction {
+            return (unoccluded, true, 0);
+        }
+        let (vis, cast) = self.visible_fraction(i, j, r, s);
+        (unoccluded * vis, true, cast)
+    }
+
+    /// A_r F_rs unoccluded, by Gauss–Legendre quadrature of the point-to-polygon factor over
+    /// the exposed part of r, refined for close pairs.
+    fn analytic_coupling(&self, r: usize, s: usize) -> f64 {
+        let el = self.el;
         let dist = (el.centroid[r] - el.centroid[s]).length().max(1e-300);
         let m = if dist > SINGLE_POINT_DISTANCE * self.diam[r] {
             1
@@ -492,62 +667,104 @@ impl Context<'_> {
             }
         }
         if wsum <= 0.0 || fsum <= 0.0 {
-            return (0.0, true, 0);
+            return 0.0;
         }
-        let unoccluded = el.area[r] * fsum / wsum;
+        el.area[r] * fsum / wsum
+    }
 
-        // Step: visible fraction, kernel-weighted, over stratified point pairs
-        let mut cands = Vec::new();
-        let mut use_list = self.pair_candidates(i, j, &mut cands);
-        if use_list && cands.is_empty() {
-            return (unoccluded, true, 0);
+    /// Whether the segment from `x` along `d` (t in (0, 1)) is blocked, by the candidate list
+    /// when there is one, else by the BVH.
+    #[inline]
+    fn blocked(&self, x: DVec3, d: DVec3, list: Option<&[u32]>, ignore: &[u32; 2]) -> bool {
+        match list {
+            Some(c) => c.iter().any(|&t| segment_hits(&self.tris[t as usize], x, d, 1e-9, 1.0 - 1e-9)),
+            None => self.bvh.occluded(x, d, 1e-9, 1.0 - 1e-9, ignore),
         }
-        use_list &= cands.len() <= 12;
+    }
+
+    /// Kernel-weighted visible fraction between r and s over stratified, shuffled point pairs.
+    fn visible_fraction(&self, i: usize, j: usize, r: usize, s: usize) -> (f64, u32) {
+        let el = self.el;
+        let mut cands = Vec::new();
+        let has_list = self.pair_candidates(i, j, &mut cands);
+        if has_list && cands.is_empty() {
+            return (1.0, 0);
+        }
+        let list = if has_list && cands.len() <= 12 { Some(&cands[..]) } else { None };
         let g = (self.rays as f64).sqrt() as usize;
         let mut rng = Rng::keyed(&[self.seed, i as u64, j as u64]);
         let mut perm: Vec<usize> = (0..g * g).collect();
         rng.shuffle(&mut perm);
-        let qs = &self.quads[s];
+        let (qr, qs, nr, ns) = (&self.quads[r], &self.quads[s], el.normal[r], el.normal[s]);
         let (mut wv, mut wt) = (0.0, 0.0);
         let mut cast = 0u32;
         let ignore = [el.geometry[r], el.geometry[s]];
         for (k, &pk) in perm.iter().enumerate() {
-            let (sr, tr) = (
-                ((k % g) as f64 + rng.next_f64()) / g as f64,
-                ((k / g) as f64 + rng.next_f64()) / g as f64,
-            );
+            let (sr, tr) = (((k % g) as f64 + rng.next_f64()) / g as f64, ((k / g) as f64 + rng.next_f64()) / g as f64);
             if buried(&self.masks[r], sr, tr) {
                 continue;
             }
-            let (ss, ts) = (
-                ((pk % g) as f64 + rng.next_f64()) / g as f64,
-                ((pk / g) as f64 + rng.next_f64()) / g as f64,
-            );
+            let (ss, ts) = (((pk % g) as f64 + rng.next_f64()) / g as f64, ((pk / g) as f64 + rng.next_f64()) / g as f64);
             let (xr, jr) = bilinear(qr, sr, tr);
             let (xs, js) = bilinear(qs, ss, ts);
             let d = xs - xr;
             let r2 = d.length_squared();
-            let kernel = (nr.dot(d)).max(0.0) * (-ns.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
-            let w = jr * js * kernel;
+            let w = jr * js * (nr.dot(d)).max(0.0) * (-ns.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
             if w <= 0.0 {
                 continue;
             }
             cast += 1;
-            let blocked = if use_list {
-                cands
-                    .iter()
-                    .any(|&t| segment_hits(&self.tris[t as usize], xr, d, 1e-9, 1.0 - 1e-9))
-            } else {
-                self.bvh.occluded(xr, d, 1e-9, 1.0 - 1e-9, &ignore)
-            };
             wt += w;
-            if !blocked {
+            if !self.blocked(xr, d, list, &ignore) {
                 wv += w;
             }
         }
-        let _ = self.tri_tag;
-        let vis = if wt > 0.0 { wv / wt } else { 1.0 };
-        (unoccluded * vis, true, cast)
+        (if wt > 0.0 { wv / wt } else { 1.0 }, cast)
+    }
+
+    /// Area-to-area Monte Carlo: G = (1/N) Σ cos θi cos θj V / (π r²) J_i J_j over stratified
+    /// point pairs, capped so that no factor exceeds 1.
+    fn monte_carlo_pair(&self, i: usize, j: usize) -> (f64, bool, u32) {
+        let el = self.el;
+        if !self.facing(i, j) {
+            return (0.0, false, 0);
+        }
+        let mut cands = Vec::new();
+        let has_list = self.obstruction && self.pair_candidates(i, j, &mut cands);
+        let list = if has_list && cands.len() <= 12 { Some(&cands[..]) } else { None };
+        let no_occluder = !self.obstruction || (has_list && cands.is_empty());
+        let g = (self.samples as f64).sqrt() as usize;
+        let mut rng = Rng::keyed(&[self.seed, 0x4d43, i as u64, j as u64]);
+        let mut perm: Vec<usize> = (0..g * g).collect();
+        rng.shuffle(&mut perm);
+        let (qi, qj, ni, nj) = (&self.quads[i], &self.quads[j], el.normal[i], el.normal[j]);
+        let ignore = [el.geometry[i], el.geometry[j]];
+        let mut sum = 0.0;
+        let mut cast = 0u32;
+        for (k, &pk) in perm.iter().enumerate() {
+            let (si, ti) = (((k % g) as f64 + rng.next_f64()) / g as f64, ((k / g) as f64 + rng.next_f64()) / g as f64);
+            let (sj, tj) = (((pk % g) as f64 + rng.next_f64()) / g as f64, ((pk / g) as f64 + rng.next_f64()) / g as f64);
+            if buried(&self.masks[i], si, ti) || buried(&self.masks[j], sj, tj) {
+                continue;
+            }
+            let (xi, ji) = bilinear(qi, si, ti);
+            let (xj, jj) = bilinear(qj, sj, tj);
+            let k = analytic::differential(xi, ni, xj, nj);
+            if k <= 0.0 {
+                continue;
+            }
+            if !no_occluder {
+                cast += 1;
+                if self.blocked(xi, xj - xi, list, &ignore) {
+                    continue;
+                }
+            }
+            sum += k * ji * jj;
+        }
+        let g2 = (g * g) as f64;
+        let ai = el.area[i] * self.exposed[i];
+        let aj = el.area[j] * self.exposed[j];
+        ((sum / g2).min(ai.min(aj)), true, cast)
     }
 
     fn differential_pair(&self, i: usize, j: usize) -> (f64, bool, u32) {

@@ -2,54 +2,64 @@
 //!
 //! # Method and sources
 //!
-//! * **Cost model** — the surface area heuristic (SAH) of MacDonald & Booth, "Heuristics for ray
+//! * **Cost model**: the surface area heuristic (SAH) of MacDonald & Booth, "Heuristics for ray
 //!   tracing using space subdivision", *The Visual Computer* 6(3), 1990: the expected cost of a
 //!   split is `C_trav + (A_L·N_L + A_R·N_R)/A · C_isect`.
-//! * **Construction** — binned SAH over the centroid bounds, as in Wald, "On fast construction of
-//!   SAH-based bounding volume hierarchies", IEEE Symposium on Interactive Ray Tracing 2007: each
+//! * **Construction**: binned SAH over the centroid bounds, as in Wald, "On fast construction of
+//!   SAH-based bounding volume hierarchies", IEEE Symposium on Interactive Ray Tracing 2007: a
 //!   node's primitives are dropped into K equal-width bins along each axis of their *centroid*
 //!   bounds, the K−1 planes between bins are scored with two sweeps, and the primitives are
 //!   partitioned in place at the cheapest plane.
-//! * **Box test** — the slab test with the conservative far-distance enlargement of Ize,
-//!   "Robust BVH ray traversal", *Journal of Computer Graphics Techniques* 2(2), 2013: the far
-//!   distance is multiplied by `1 + 2γ₃` so that rounding can never cull a box that the exact ray
-//!   touches, including rays that graze a box face.
-//! * **Triangle test** — the watertight ray/triangle test of Woop, Benthin & Wald, "Watertight
+//! * **Wide nodes**: the binary tree is collapsed into 4-wide nodes whose children are the
+//!   grandchildren of a binary node, traversed near-first by the signs of the ray direction along
+//!   the three binary split axes, as in Dammertz, Hanika & Keller, "Shallow bounding volume
+//!   hierarchies for fast SIMD ray tracing of incoherent rays", EGSR 2008. Child boxes are
+//!   quantized to 8 bits relative to the node's box, as in Ylitie, Karras & Laine, "Efficient
+//!   incoherent ray traversal on GPUs through compressed wide BVHs", HPG 2017.
+//! * **Box test**: the slab test with the conservative far-distance enlargement of Ize, "Robust
+//!   BVH ray traversal", *Journal of Computer Graphics Techniques* 2(2), 2013, so that rounding
+//!   never culls a box that the exact ray touches, including rays that graze a box face.
+//! * **Triangle test**: the watertight ray/triangle test of Woop, Benthin & Wald, "Watertight
 //!   ray/triangle intersection", *Journal of Computer Graphics Techniques* 2(1), 2013: the
 //!   vertices are translated to the ray origin, sheared so that the ray becomes the +z axis, and
 //!   tested with 2-D edge functions. Each edge function depends only on the two vertices of its
-//!   edge, so the two triangles sharing an edge evaluate it bit-for-bit identically (up to
-//!   sign) and a ray through the edge, or through a vertex, cannot slip between them.
+//!   edge, so the two triangles sharing an edge evaluate it bit-for-bit identically (up to sign)
+//!   and a ray through an edge or a vertex cannot slip between them.
 //!
 //! # Departures from those papers
 //!
-//! * Wald 2007 bins with a fixed K and parallelises with a horizontal/vertical scheme; here K is
-//!   32 (fewer, down to 4, for nodes with fewer primitives), the tree is built in parallel with
-//!   `rayon::join` on large subtrees plus a parallel map-reduce of the bins on very large nodes,
-//!   and leaves hold at most 4 triangles (a node with ≤ 4 triangles becomes a leaf only when the
-//!   SAH says so). Below depth 48, or when all centroids coincide, the split is an object median
-//!   instead, which bounds the depth (and the traversal stack) for any input. Child bounds are
-//!   taken from the bins, child centroid bounds from the partition pass.
-//! * The tree is binary but every node stores the boxes of its *two children* (64 bytes, one
-//!   cache line), and leaves are stored in their parent's child slot rather than as nodes, so a
-//!   node visit tests both children at once and no cache line is fetched for a child that is
-//!   missed. The node array is flattened depth first: an inner left child directly follows its
-//!   parent.
-//! * Boxes are stored in f32, rounded outward from the exact f64 bounds and padded by
-//!   2⁻³⁶ × (largest coordinate magnitude of the scene), which absorbs the rounding of the
-//!   triangle test so that a triangle the test would accept is never culled by its box. The slab
-//!   test itself runs in f64 (f32 box coordinates convert exactly), so Ize's bound is used with
-//!   the f64 γ₃; a negative far distance is enlarged by `|t|·2γ₃` rather than scaled.
+//! * Wald 2007 bins with one K and parallelises with a horizontal/vertical scheme. Here nodes of
+//!   more than 12 primitives use 32 bins, smaller ones an exact sweep over the sorted centroids;
+//!   large subtrees are built in parallel with `rayon::join` and very large nodes are binned with
+//!   a parallel map-reduce. Leaves hold at most 4 triangles (a node of ≤ 4 becomes a leaf when
+//!   the SAH says so, with `C_trav = C_isect = 1`). From binary depth 40 on, or when all
+//!   centroids coincide, the split is an object median, which bounds the depth, hence the
+//!   traversal stack, for any input.
+//! * Dammertz et al. store f32 child boxes; Ylitie et al. quantize 8-wide nodes for GPUs. Here a
+//!   4-wide node is one 64-byte cache line: the node box's f32 minimum, a power-of-two quantum
+//!   per axis and 8-bit child sides. The build checks, with the exact f32 arithmetic the
+//!   traversal uses, that every decoded child box encloses its f32 box. A binary child that is a
+//!   leaf fills one slot of its pair and leaves the other unused. Nodes are flattened depth
+//!   first: a node's first inner child directly follows it.
+//! * Boxes are rounded outward from the exact f64 bounds and padded by 2⁻³⁶ × the largest
+//!   coordinate magnitude of the scene; the padding absorbs the rounding of the f64 triangle test
+//!   (for rays starting within some 10⁴ scene radii), so that a triangle the test would accept is
+//!   never culled by its box. The slab test runs in f32, 4 slots at a time (SSE2 on x86_64): the
+//!   ray origin is rounded to f32 toward the side that makes each near distance smaller and each
+//!   far distance larger, and instead of Ize's scaling of the far distance by `1 + 2γ₃` it is
+//!   enlarged by `|t|·16ε` (≥ 2γ₃, and conservative also for boxes at negative t).
 //! * The watertight test runs in f64 on the input's own f64 vertices, so the paper's fallback to
 //!   double precision for edge functions that evaluate to exactly zero is not needed (zero is
-//!   accepted, so a ray exactly through an edge hits both triangles); the distance is one
+//!   accepted, so a ray exactly through an edge hits both triangles); the distance takes one
 //!   division after the edge test has passed instead of the paper's division-free comparison.
-//! * Traversal is stack based. `closest_hit` visits the near child first by the sign of the ray
-//!   direction along the node's split axis, skips popped nodes whose entry distance is beyond the
-//!   best hit so far, and intersects leaves as soon as their box is hit; `occluded` is any-hit
-//!   and returns at the first accepted triangle.
-//! * Triangles that are degenerate (a NaN or infinite coordinate, or an edge cross product that
-//!   is zero up to rounding) are left out of the tree and can never be returned.
+//! * Traversal is stack based and prefetches every node it pushes. `closest_hit` visits the near
+//!   slots first, skips popped nodes whose entry distance is beyond the best hit so far, and
+//!   intersects leaves as soon as their box is hit; `occluded` is any-hit and returns at the
+//!   first accepted triangle. `occluded_batch` additionally interleaves 16 rays per thread, one
+//!   traversal step each in turn, so that the cache misses of different rays overlap (a single
+//!   incoherent ray on a large scene is a chain of dependent misses).
+//! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
+//!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
 //! Everything is deterministic: the same input gives the same tree and the same answers whatever
 //! the size of the rayon pool, because every parallel step either splits disjoint work whose
@@ -98,13 +108,25 @@ pub struct Ray {
 impl Ray {
     /// A ray that ignores nothing.
     pub fn new(origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> Ray {
-        Ray { origin, dir, t_min, t_max, ignore: [NO_TAG; 2] }
+        Ray {
+            origin,
+            dir,
+            t_min,
+            t_max,
+            ignore: [NO_TAG; 2],
+        }
     }
 
     /// The segment from `a` (t = 0) to `b` (t = 1), open at both ends, skipping the triangles
     /// tagged `tag_a` and `tag_b` (pass [`NO_TAG`] for none).
     pub fn segment(a: DVec3, b: DVec3, tag_a: u32, tag_b: u32) -> Ray {
-        Ray { origin: a, dir: b - a, t_min: 0.0, t_max: 1.0, ignore: [tag_a, tag_b] }
+        Ray {
+            origin: a,
+            dir: b - a,
+            t_min: 0.0,
+            t_max: 1.0,
+            ignore: [tag_a, tag_b],
+        }
     }
 
     /// The same ray skipping the tags in `tags` (at most two; panics on more).
@@ -171,10 +193,11 @@ const C_TRAV: f64 = 1.0;
 const C_ISECT: f64 = 1.0;
 /// Child index of an unused slot.
 const EMPTY: u32 = u32::MAX;
-/// Ize 2013: far distances are scaled by 1 + 2γ₃ (γₙ = nu/(1−nu), u = 2⁻²⁴ in f32); the
-/// scale is folded into the reciprocal direction, which adds roundings, so 16 ulps are used
-/// (≥ 2γ₆).
-const ROBUST_SCALE: f32 = 1.0 + 16.0 * f32::EPSILON;
+/// Ize 2013: the far distance t is enlarged to t + |t|·ROBUST, with ROBUST ≥ 2γ₃ for f32
+/// (γₙ = nu/(1−nu), u = 2⁻²⁴); we take 16 ulps of 1, which also covers the rounding of 1/d.
+/// Enlarging by |t| rather than scaling by 1 + 2γ₃ keeps the test conservative for boxes at
+/// negative t too (rays with a negative `t_min`).
+const ROBUST: f32 = 16.0 * f32::EPSILON;
 /// Box padding relative to the largest coordinate magnitude in the scene.
 const PAD_REL: f64 = 1.0 / (1u64 << 36) as f64;
 
@@ -277,7 +300,10 @@ struct Aabb {
 }
 
 impl Aabb {
-    const EMPTY: Aabb = Aabb { lo: [f32::INFINITY; 3], hi: [f32::NEG_INFINITY; 3] };
+    const EMPTY: Aabb = Aabb {
+        lo: [f32::INFINITY; 3],
+        hi: [f32::NEG_INFINITY; 3],
+    };
 
     #[inline(always)]
     fn grow(&mut self, o: &Aabb) {
@@ -315,9 +341,7 @@ struct PrimRef {
 }
 
 impl PrimRef {
-    /// Box centre (never NaN: an infinite box side only arises beyond f32 range, and then both
-    /// sides are not infinite in opposite directions unless the triangle spans ±3.4·10³⁸, in
-    /// which case NaN is still mapped consistently to bin 0).
+    /// Box centre (finite: coordinates are below `MAX_COORD`).
     #[inline(always)]
     fn centroid(&self) -> [f32; 3] {
         std::array::from_fn(|a| self.b.lo[a] * 0.5 + self.b.hi[a] * 0.5)
@@ -357,13 +381,13 @@ fn next_toward_neg_inf(f: f32) -> f32 {
     }
 }
 
-/// Whether a triangle can be hit at all: finite coordinates (below `MAX_COORD` in magnitude)
-/// and an edge cross product that is
-/// not zero up to its own rounding error (|e1×e2| > 8ε·|e1|·|e2|, i.e. the triangle is not a
-/// sliver with an angle below ~2·10⁻¹⁵ rad, which only rounding can make non-degenerate).
+/// Whether a triangle can be hit at all: coordinates below `MAX_COORD` in magnitude (so not NaN
+/// or infinite) and an edge cross product that is not zero up to its own rounding error
+/// (|e1×e2| > 8ε·|e1|·|e2|: not a sliver with an angle below ~2·10⁻¹⁵ rad, which only rounding
+/// can make non-degenerate).
 fn is_valid(t: &[DVec3; 3]) -> bool {
     if !t.iter().all(|v| v.abs().max_element() < MAX_COORD) {
-        return false; // also rejects NaN and ±∞
+        return false;
     }
     let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
     let n = e1.cross(e2).length();
@@ -388,8 +412,15 @@ fn prefetch<T>(p: *const T) {
 
 /// Temporary binary tree produced by the recursive build and flattened afterwards.
 enum BuildNode {
-    Leaf { first: u32, count: u32 },
-    Inner { axis: u8, boxes: [Aabb; 2], kids: Box<[BuildNode; 2]> },
+    Leaf {
+        first: u32,
+        count: u32,
+    },
+    Inner {
+        axis: u8,
+        boxes: [Aabb; 2],
+        kids: Box<[BuildNode; 2]>,
+    },
 }
 
 /// Maps centroid coordinates to bins.
@@ -428,7 +459,10 @@ struct Bins {
 
 impl Bins {
     fn empty() -> Bins {
-        Bins { b: [[Aabb::EMPTY; MAX_BINS]; 3], n: [[0; MAX_BINS]; 3] }
+        Bins {
+            b: [[Aabb::EMPTY; MAX_BINS]; 3],
+            n: [[0; MAX_BINS]; 3],
+        }
     }
 
     fn merge(mut self, o: &Bins) -> Bins {
@@ -455,29 +489,37 @@ fn bin_seq(prims: &[PrimRef], binner: &Binner) -> Bins {
     bins
 }
 
-/// A chosen SAH split.
-struct Split {
+/// A split that has been applied: `prims[..mid]` and `prims[mid..]` are the two children.
+struct Applied {
+    mid: usize,
     axis: usize,
-    /// Last bin of the left side.
-    bin: usize,
-    /// `A_L·N_L + A_R·N_R`.
+    /// `A_L·N_L + A_R·N_R` (for the leaf-or-split decision).
     cost: f64,
+    /// Boxes and centroid boxes of the two children.
     boxes: [Aabb; 2],
+    cboxes: [Aabb; 2],
 }
 
-/// Best binned-SAH split of `prims` (Wald 2007), or `None` when no plane separates them.
+/// Binned SAH (Wald 2007) over `prims` with centroid box `cb`, applied by an in-place
+/// partition; `None` when no bin plane separates the centroids.
 #[inline(never)]
-fn sah_split(prims: &[PrimRef], binner: &Binner) -> Option<Split> {
+fn binned_split(prims: &mut [PrimRef], cb: &Aabb) -> Option<Applied> {
+    let n = prims.len();
+    let binner = Binner::new(cb, MAX_BINS);
+
     // Step 1: bin (in parallel for very large nodes; the merge is exact, hence deterministic).
-    let bins = if prims.len() >= PAR_BIN {
-        prims.par_chunks(BIN_CHUNK).map(|c| bin_seq(c, binner)).reduce(Bins::empty, |a, b| a.merge(&b))
+    let bins = if n >= PAR_BIN {
+        prims
+            .par_chunks(BIN_CHUNK)
+            .map(|c| bin_seq(c, &binner))
+            .reduce(Bins::empty, |a, b| a.merge(&b))
     } else {
-        bin_seq(prims, binner)
+        bin_seq(prims, &binner)
     };
 
     // Step 2: per axis, sweep from the right for suffix areas and counts, then from the left.
     let nb = binner.nb;
-    let mut best: Option<Split> = None;
+    let mut best: Option<(usize, usize, f64)> = None;
     for a in 0..3 {
         if binner.scale[a] == 0.0 {
             continue;
@@ -486,35 +528,149 @@ fn sah_split(prims: &[PrimRef], binner: &Binner) -> Option<Split> {
         let mut right_area = [0.0f64; MAX_BINS];
         let mut right_n = [0u32; MAX_BINS];
         let mut acc = Aabb::EMPTY;
-        let mut n = 0;
+        let mut count = 0;
         for k in (1..nb).rev() {
             acc.grow(&ab[k]);
-            n += an[k];
+            count += an[k];
             right_area[k] = acc.half_area();
-            right_n[k] = n;
+            right_n[k] = count;
         }
         let mut acc = Aabb::EMPTY;
-        let mut n = 0;
+        let mut count = 0;
         for k in 0..nb - 1 {
             acc.grow(&ab[k]);
-            n += an[k];
-            if n == 0 || right_n[k + 1] == 0 {
+            count += an[k];
+            if count == 0 || right_n[k + 1] == 0 {
                 continue;
             }
-            let cost = n as f64 * acc.half_area() + right_n[k + 1] as f64 * right_area[k + 1];
+            let cost = count as f64 * acc.half_area() + right_n[k + 1] as f64 * right_area[k + 1];
             // Strict `<` and a fixed visiting order make ties deterministic.
-            if cost < best.as_ref().map_or(f64::INFINITY, |b| b.cost) {
-                best = Some(Split { axis: a, bin: k, cost, boxes: [Aabb::EMPTY; 2] });
+            if cost < best.map_or(f64::INFINITY, |b| b.2) {
+                best = Some((a, k, cost));
             }
         }
     }
+    let (axis, bin, cost) = best?;
 
-    // Step 3: the children's boxes are the unions of their bins.
-    let mut s = best?;
-    let ab = &bins.b[s.axis];
-    s.boxes[0] = ab[..=s.bin].iter().fold(Aabb::EMPTY, |acc, b| acc.union(b));
-    s.boxes[1] = ab[s.bin + 1..nb].iter().fold(Aabb::EMPTY, |acc, b| acc.union(b));
-    Some(s)
+    // Step 3: partition in place; child boxes are unions of bins, centroid boxes come along.
+    let (mut i, mut j) = (0, n);
+    let mut cboxes = [Aabb::EMPTY; 2];
+    while i < j {
+        let c = prims[i].centroid();
+        if binner.bin(c[axis], axis) <= bin {
+            cboxes[0].grow_point(&c);
+            i += 1;
+        } else {
+            cboxes[1].grow_point(&c);
+            j -= 1;
+            prims.swap(i, j);
+        }
+    }
+    let ab = &bins.b[axis];
+    let boxes = [
+        ab[..=bin].iter().fold(Aabb::EMPTY, |acc, b| acc.union(b)),
+        ab[bin + 1..nb].iter().fold(Aabb::EMPTY, |acc, b| acc.union(b)),
+    ];
+    Some(Applied {
+        mid: i,
+        axis,
+        cost,
+        boxes,
+        cboxes,
+    })
+}
+
+/// Nodes with at most this many primitives get an exact (sorted) SAH sweep instead of bins.
+const SMALL: usize = 12;
+
+/// Order-preserving u64 key of a centroid coordinate (as `f32::total_cmp`), with `pos` (the
+/// position in the node) below it to break ties deterministically.
+#[inline(always)]
+fn sort_key(c: f32, pos: usize) -> u64 {
+    let b = c.to_bits();
+    let k = if b >> 31 != 0 { !b } else { b | 0x8000_0000 };
+    (k as u64) << 32 | pos as u64
+}
+
+/// Exact SAH for a small node (at most `SMALL` primitives): every split of the centroid order
+/// along every axis is scored; applied by reordering. `None` when all centroids coincide.
+#[inline(never)]
+fn sorted_split(prims: &mut [PrimRef]) -> Option<Applied> {
+    let n = prims.len();
+    debug_assert!((2..=SMALL).contains(&n));
+    // Step 1: per axis, the centroid order (insertion sort of ≤ SMALL keys).
+    let mut keys = [[0u64; SMALL]; 3];
+    for (i, p) in prims.iter().enumerate() {
+        let c = p.centroid();
+        for a in 0..3 {
+            keys[a][i] = sort_key(c[a], i);
+        }
+    }
+    let mut best: Option<(usize, usize, f64)> = None;
+    let mut right_area = [0.0f64; SMALL];
+    for (a, k) in keys.iter_mut().enumerate() {
+        let k = &mut k[..n];
+        for i in 1..n {
+            let mut j = i;
+            while j > 0 && k[j - 1] > k[j] {
+                k.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        if k[0] >> 32 == k[n - 1] >> 32 {
+            continue;
+        }
+        // Step 2: sweep: suffix areas, then prefix costs.
+        let at = |i: usize| &prims[(k[i] & 0xFFFF_FFFF) as usize].b;
+        let mut acc = Aabb::EMPTY;
+        for i in (1..n).rev() {
+            acc.grow(at(i));
+            right_area[i] = acc.half_area();
+        }
+        let mut acc = Aabb::EMPTY;
+        for i in 1..n {
+            acc.grow(at(i - 1));
+            let cost = i as f64 * acc.half_area() + (n - i) as f64 * right_area[i];
+            if cost < best.map_or(f64::INFINITY, |b| b.2) {
+                best = Some((a, i, cost));
+            }
+        }
+    }
+    // Step 3: reorder along the best axis.
+    let (axis, mid, cost) = best?;
+    let mut tmp = [prims[0]; SMALL];
+    for (i, &k) in keys[axis][..n].iter().enumerate() {
+        tmp[i] = prims[(k & 0xFFFF_FFFF) as usize];
+    }
+    prims.copy_from_slice(&tmp[..n]);
+    let (l, r) = (bounds_of(&prims[..mid]), bounds_of(&prims[mid..]));
+    Some(Applied {
+        mid,
+        axis,
+        cost,
+        boxes: [l.0, r.0],
+        cboxes: [l.1, r.1],
+    })
+}
+
+/// Object median along the widest centroid axis (for deep nodes and coincident centroids).
+fn median_split(prims: &mut [PrimRef], cb: &Aabb) -> Applied {
+    let ext = |a: usize| cb.hi[a] - cb.lo[a];
+    let axis = (0..3).fold(0, |best, a| if ext(a) > ext(best) { a } else { best });
+    let mid = prims.len() / 2;
+    prims.select_nth_unstable_by(mid, |p, q| {
+        p.centroid()[axis]
+            .total_cmp(&q.centroid()[axis])
+            .then(p.idx.cmp(&q.idx))
+    });
+    let (l, r) = (bounds_of(&prims[..mid]), bounds_of(&prims[mid..]));
+    Applied {
+        mid,
+        axis,
+        cost: f64::INFINITY,
+        boxes: [l.0, r.0],
+        cboxes: [l.1, r.1],
+    }
 }
 
 /// Box and centroid box of `prims`.
@@ -537,59 +693,46 @@ fn bounds_of(prims: &[PrimRef]) -> (Aabb, Aabb) {
 /// Builds the binary subtree over `prims`, which occupy slots `offset..` of the final order.
 fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth: u32) -> BuildNode {
     let n = prims.len();
-    let leaf = BuildNode::Leaf { first: offset, count: n as u32 };
+    let leaf = BuildNode::Leaf {
+        first: offset,
+        count: n as u32,
+    };
     if n == 1 {
         return leaf;
     }
 
-    // Step 1: choose a split: binned SAH, or an object median deep down / for equal centroids.
-    let nb = n.clamp(4, MAX_BINS);
-    let binner = Binner::new(cb, nb);
-    let split = if depth < MEDIAN_DEPTH { sah_split(prims, &binner) } else { None };
+    // Step 1: choose and apply a split: exact SAH for small nodes, binned SAH for larger ones,
+    // an object median deep down or when no plane separates the centroids.
+    let split = if depth >= MEDIAN_DEPTH {
+        None
+    } else if n <= SMALL {
+        sorted_split(prims)
+    } else {
+        binned_split(prims, cb)
+    };
     if n <= MAX_LEAF {
-        let leaf_cost = C_ISECT * n as f64;
         let area = bounds.half_area();
         let keep_leaf = match &split {
-            Some(s) if area > 0.0 => leaf_cost <= C_TRAV + C_ISECT * s.cost / area,
+            Some(s) if area > 0.0 => C_ISECT * n as f64 <= C_TRAV + C_ISECT * s.cost / area,
             _ => true,
         };
         if keep_leaf {
             return leaf;
         }
     }
-
-    // Step 2: partition in place and find the children's boxes and centroid boxes.
-    let (mid, axis, boxes, cboxes) = match split {
-        Some(s) => {
-            let (mut i, mut j) = (0, n);
-            let mut cbs = [Aabb::EMPTY; 2];
-            while i < j {
-                let c = prims[i].centroid();
-                if binner.bin(c[s.axis], s.axis) <= s.bin {
-                    cbs[0].grow_point(&c);
-                    i += 1;
-                } else {
-                    cbs[1].grow_point(&c);
-                    j -= 1;
-                    prims.swap(i, j);
-                }
-            }
-            (i, s.axis, s.boxes, cbs)
-        }
-        None => {
-            let ext = |a: usize| cb.hi[a] - cb.lo[a];
-            let axis = (0..3).fold(0, |best, a| if ext(a) > ext(best) { a } else { best });
-            let mid = n / 2;
-            prims.select_nth_unstable_by(mid, |p, q| {
-                p.centroid()[axis].total_cmp(&q.centroid()[axis]).then(p.idx.cmp(&q.idx))
-            });
-            let (l, r) = (bounds_of(&prims[..mid]), bounds_of(&prims[mid..]));
-            (mid, axis, [l.0, r.0], [l.1, r.1])
-        }
+    let Applied {
+        mid,
+        axis,
+        boxes,
+        cboxes,
+        ..
+    } = match split {
+        Some(s) => s,
+        None => median_split(prims, cb),
     };
     debug_assert!(mid > 0 && mid < n);
 
-    // Step 3: recurse, in parallel for large subtrees (results are combined in a fixed order).
+    // Step 2: recurse, in parallel for large subtrees (results are combined in a fixed order).
     let (lp, rp) = prims.split_at_mut(mid);
     let roff = offset + mid as u32;
     let (l, r) = if n >= PAR_SPLIT {
@@ -603,7 +746,11 @@ fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth
             build_rec(rp, roff, &boxes[1], &cboxes[1], depth + 1),
         )
     };
-    BuildNode::Inner { axis: axis as u8, boxes, kids: Box::new([l, r]) }
+    BuildNode::Inner {
+        axis: axis as u8,
+        boxes,
+        kids: Box::new([l, r]),
+    }
 }
 
 /// One slot of a wide node while flattening.
@@ -618,7 +765,11 @@ impl<'a> Slot<'a> {
     fn of(node: &'a BuildNode, b: Aabb) -> Slot<'a> {
         match node {
             BuildNode::Leaf { count: 0, .. } => Slot::Unused,
-            BuildNode::Leaf { first, count } => Slot::Leaf { first: *first, count: *count, b },
+            BuildNode::Leaf { first, count } => Slot::Leaf {
+                first: *first,
+                count: *count,
+                b,
+            },
             inner => Slot::Inner { node: inner, b },
         }
     }
@@ -635,7 +786,11 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) -> u32 {
     let mut axes = [*axis, 0, 0];
     for c in 0..2 {
         match &kids[c] {
-            BuildNode::Inner { axis, boxes: kb, kids: kk } => {
+            BuildNode::Inner {
+                axis,
+                boxes: kb,
+                kids: kk,
+            } => {
                 slots[2 * c] = Slot::of(&kk[0], kb[0]);
                 slots[2 * c + 1] = Slot::of(&kk[1], kb[1]);
                 axes[1 + c] = *axis;
@@ -686,7 +841,11 @@ fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
         // Step 1: the smallest quantum 2^e with 255·2^e ≥ the extent (all exact in f64).
         let origin = union.lo[a];
         let ext = union.hi[a] as f64 - origin as f64;
-        let mut e: i32 = if ext > 0.0 { ((ext / 255.0).log2().ceil() as i32).clamp(-126, 127) } else { -126 };
+        let mut e: i32 = if ext > 0.0 {
+            ((ext / 255.0).log2().ceil() as i32).clamp(-126, 127)
+        } else {
+            -126
+        };
         while e > -126 && 255.0 * ((e - 1) as f64).exp2() >= ext {
             e -= 1;
         }
@@ -731,8 +890,6 @@ struct Prepared {
     o_far: [[f32; 4]; 3],
     /// 1/d in f32 (±∞ for a zero component), repeated 4 times.
     inv: [[f32; 4]; 3],
-    /// 1/d · (1 + 2γ), for far distances (Ize 2013), repeated 4 times.
-    inv_far: [[f32; 4]; 3],
     /// Per axis: 1 when the direction is negative (the near plane is the box maximum).
     neg: [usize; 3],
     /// Bit `a` set when the direction is negative along axis `a`.
@@ -786,7 +943,6 @@ impl Prepared {
             o_near: std::array::from_fn(|a| [if neg[a] == 0 { up[a] } else { down[a] }; 4]),
             o_far: std::array::from_fn(|a| [if neg[a] == 0 { down[a] } else { up[a] }; 4]),
             inv: inv.map(|i| [i; 4]),
-            inv_far: inv.map(|i| [i * ROBUST_SCALE; 4]),
             neg,
             neg_bits: (neg[0] | neg[1] << 1 | neg[2] << 2) as u8,
             k: [kx, ky, kz],
@@ -832,12 +988,15 @@ impl Prepared {
                 );
                 let t1 = _mm_mul_ps(
                     _mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())),
-                    _mm_loadu_ps(self.inv_far[a].as_ptr()),
+                    _mm_loadu_ps(self.inv[a].as_ptr()),
                 );
                 // maxps/minps return the second operand when either is NaN.
                 tn = _mm_max_ps(t0, tn);
                 tf = _mm_min_ps(t1, tf);
             }
+            // Ize 2013: tf + |tf|·ROBUST.
+            let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), tf);
+            let tf = _mm_add_ps(tf, _mm_mul_ps(abs, _mm_set1_ps(ROBUST)));
             let mask = _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32;
             let mut out = [0.0f32; 4];
             _mm_storeu_ps(out.as_mut_ptr(), tn);
@@ -857,14 +1016,15 @@ impl Prepared {
             let far = &n.q[1 - self.neg[a]][a];
             for s in 0..4 {
                 let t0 = (dequant(origin, near[s], scale) - self.o_near[a][s]) * self.inv[a][s];
-                let t1 = (dequant(origin, far[s], scale) - self.o_far[a][s]) * self.inv_far[a][s];
+                let t1 = (dequant(origin, far[s], scale) - self.o_far[a][s]) * self.inv[a][s];
                 tn[s] = if t0 > tn[s] { t0 } else { tn[s] };
                 tf[s] = if t1 < tf[s] { t1 } else { tf[s] };
             }
         }
         let mut mask = 0;
         for s in 0..4 {
-            mask |= ((tn[s] <= tf[s]) as u32) << s;
+            let tf = tf[s] + tf[s].abs() * ROBUST;
+            mask |= ((tn[s] <= tf) as u32) << s;
         }
         (mask & n.used as u32, tn)
     }
@@ -919,7 +1079,10 @@ impl Bvh {
     /// not depend on the pool size.
     pub fn build(triangles: &[[DVec3; 3]], tags: &[u32]) -> Bvh {
         assert_eq!(triangles.len(), tags.len(), "Bvh::build needs one tag per triangle");
-        assert!(triangles.len() <= LEAF_FIRST as usize, "Bvh::build supports fewer than 2^29 triangles");
+        assert!(
+            triangles.len() <= LEAF_FIRST as usize,
+            "Bvh::build supports fewer than 2^29 triangles"
+        );
         let n = triangles.len();
 
         // Step 1: validity and the scene's largest coordinate (for the box padding).
@@ -961,7 +1124,11 @@ impl Bvh {
             let root = match root {
                 leaf @ BuildNode::Leaf { .. } => {
                     let empty = BuildNode::Leaf { first: 0, count: 0 };
-                    BuildNode::Inner { axis: 0, boxes: [bounds, Aabb::EMPTY], kids: Box::new([leaf, empty]) }
+                    BuildNode::Inner {
+                        axis: 0,
+                        boxes: [bounds, Aabb::EMPTY],
+                        kids: Box::new([leaf, empty]),
+                    }
                 }
                 inner => inner,
             };
@@ -975,14 +1142,23 @@ impl Bvh {
             .with_min_len(4096)
             .map(|p| {
                 let t = &triangles[p.idx as usize];
-                Tri { v: [t[0].to_array(), t[1].to_array(), t[2].to_array()], tag: tags[p.idx as usize], prim: p.idx }
+                Tri {
+                    v: [t[0].to_array(), t[1].to_array(), t[2].to_array()],
+                    tag: tags[p.idx as usize],
+                    prim: p.idx,
+                }
             })
             .collect();
         let mut slot_of = vec![EMPTY; n];
         for (s, p) in prims.iter().enumerate() {
             slot_of[p.idx as usize] = s as u32;
         }
-        Bvh { nodes, tris, tags: tags.to_vec(), slot_of }
+        Bvh {
+            nodes,
+            tris,
+            tags: tags.to_vec(),
+            slot_of,
+        }
     }
 
     /// Number of triangles given to `build` (degenerate ones included).
@@ -1000,7 +1176,7 @@ impl Bvh {
         self.tris.len()
     }
 
-    /// Number of (4-wide) nodes.
+    /// Number of nodes (each holds the quantized boxes of up to four children).
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
@@ -1059,9 +1235,12 @@ impl Bvh {
     /// (`out.len() == rays.len()`, else panics).
     pub fn closest_hit_batch(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
         assert_eq!(rays.len(), out.len(), "closest_hit_batch needs one output per ray");
-        rays.par_iter().zip(out.par_iter_mut()).with_min_len(256).for_each(|(r, o)| {
-            *o = self.closest_hit(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
-        });
+        rays.par_iter()
+            .zip(out.par_iter_mut())
+            .with_min_len(256)
+            .for_each(|(r, o)| {
+                *o = self.closest_hit(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
+            });
     }
 
     /// Prefetches node `i` (one cache line).
@@ -1123,16 +1302,17 @@ impl Bvh {
                         }
                     }
                 }
-                // Step 2: push the hit inner slots that may still hold a closer hit, far first.
+                // Step 2: push the hit inner slots that may still hold a closer hit, far first
+                // (branch-free, as in the stream).
                 let inner_hits = mask & !(node.leaves as u32);
                 if inner_hits != 0 {
                     for &s in order.iter().rev() {
-                        if inner_hits & (1 << s) != 0 && tn[s] <= best_t32 {
-                            self.prefetch_node(node.child[s]);
-                            stack[sp] = node.child[s];
-                            stack_t[sp] = tn[s];
-                            sp += 1;
-                        }
+                        let bit = ((inner_hits >> s) & 1) & (tn[s] <= best_t32) as u32;
+                        let c = node.child[s];
+                        self.prefetch_node(if bit != 0 { c } else { ni });
+                        stack[sp] = c;
+                        stack_t[sp] = tn[s];
+                        sp += bit as usize;
                     }
                 }
             }
@@ -1154,7 +1334,13 @@ impl Bvh {
         let tri = &self.tris[slot as usize];
         let [a, b, c] = tri.v.map(DVec3::from_array);
         let front = DVec3::from_array(ray.d).dot((b - a).cross(c - a)) < 0.0;
-        Hit { t, prim: tri.prim, u, v, front }
+        Hit {
+            t,
+            prim: tri.prim,
+            u,
+            v,
+            front,
+        }
     }
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
@@ -1189,15 +1375,15 @@ impl Bvh {
                         }
                     }
                 }
-                // Step 2: push the hit inner slots, far first.
+                // Step 2: push the hit inner slots, far first (branch-free, as in the stream).
                 let inner_hits = mask & !(node.leaves as u32);
                 if inner_hits != 0 {
                     for &s in order.iter().rev() {
-                        if inner_hits & (1 << s) != 0 {
-                            self.prefetch_node(node.child[s]);
-                            stack[sp] = node.child[s];
-                            sp += 1;
-                        }
+                        let bit = (inner_hits >> s) & 1;
+                        let c = node.child[s];
+                        self.prefetch_node(if bit != 0 { c } else { ni });
+                        stack[sp] = c;
+                        sp += bit as usize;
                     }
                 }
             }
@@ -1221,7 +1407,9 @@ impl Bvh {
             out.fill(false);
             return;
         }
-        let Some(dummy) = Prepared::new(DVec3::ZERO, DVec3::X, 0.0, 1.0) else { unreachable!() };
+        let Some(dummy) = Prepared::new(DVec3::ZERO, DVec3::X, 0.0, 1.0) else {
+            unreachable!()
+        };
         let mut lanes: [Lane; LANES] = std::array::from_fn(|_| Lane {
             ray: dummy,
             ignore: [NO_TAG; 2],
@@ -1259,20 +1447,29 @@ impl Bvh {
                         let order = lane.ray.order(node);
                         let leaves = node.leaves as u32;
                         // Far first, so that the nearest pops first; leaves above nodes.
+                        // Branch-free: every slot is written, the stack grows only for hits,
+                        // and a missed slot prefetches the current node (already cached).
+                        let (inner, leaf) = (mask & !leaves, mask & leaves);
+                        let here = self.nodes.as_ptr().wrapping_add(item as usize) as *const u8;
                         for &s in order.iter().rev() {
-                            if mask & !leaves & (1 << s) != 0 {
-                                self.prefetch_node(node.child[s]);
-                                lane.stack[lane.sp] = node.child[s];
-                                lane.sp += 1;
-                            }
+                            let bit = (inner >> s) & 1;
+                            let c = node.child[s];
+                            let p = self.nodes.as_ptr().wrapping_add(c as usize) as *const u8;
+                            prefetch(if bit != 0 { p } else { here });
+                            lane.stack[lane.sp] = c;
+                            lane.sp += bit as usize;
                         }
                         for &s in order.iter().rev() {
-                            if mask & leaves & (1 << s) != 0 {
-                                self.prefetch_leaf(node.child[s], node.count[s]);
-                                lane.stack[lane.sp] =
-                                    LEAF_ITEM | (node.count[s] as u32 - 1) << LEAF_COUNT_SHIFT | node.child[s];
-                                lane.sp += 1;
-                            }
+                            let bit = (leaf >> s) & 1;
+                            let (c, k) = (node.child[s], node.count[s] as u32);
+                            let p = self.tris.as_ptr().wrapping_add(c as usize) as *const u8;
+                            let end = p.wrapping_add((k as usize * std::mem::size_of::<Tri>()).max(1) - 1);
+                            prefetch(if bit != 0 { p } else { here });
+                            prefetch(if bit != 0 { p.wrapping_add(64) } else { here });
+                            prefetch(if bit != 0 { end } else { here });
+                            lane.stack[lane.sp] =
+                                LEAF_ITEM | (k.wrapping_sub(1) & 3) << LEAF_COUNT_SHIFT | (c & LEAF_FIRST);
+                            lane.sp += bit as usize;
                         }
                     }
                     false
@@ -1317,7 +1514,7 @@ impl Bvh {
 }
 
 /// Rays traced together by one thread in [`Bvh::occluded_batch`].
-const LANES: usize = 8;
+const LANES: usize = 16;
 /// Rays per rayon task in the batch queries.
 const STREAM_CHUNK: usize = 1024;
 /// Stack items of the interleaved traversal: a node index, or

@@ -543,6 +543,30 @@ impl<'a> Cx<'a> {
                     "the number of shadow rays per element pair; 16 if omitted",
                 )?
                 .map_or(defaults.visibility_rays, |v| v as u32),
+            obstruction: ff.obstruction.unwrap_or(defaults.obstruction),
+            hemicube_resolution: self
+                .at_least(
+                    &path!["form_factors", "hemicube_resolution"],
+                    ff.hemicube_resolution.map(u64::from),
+                    2,
+                    "pixels along the hemicube's top face; 128 if omitted",
+                )?
+                .map_or(defaults.hemicube_resolution, |v| v as u32),
+            hemicube_rotate: ff.hemicube_rotate.unwrap_or(defaults.hemicube_rotate),
+            hemisphere_rays: self
+                .at_least_one(
+                    &path!["form_factors", "hemisphere_rays"],
+                    ff.hemisphere_rays.map(u64::from),
+                    "rays per element for the hemisphere method; 1024 if omitted",
+                )?
+                .map_or(defaults.hemisphere_rays, |v| v as u32),
+            monte_carlo_samples: self
+                .at_least_one(
+                    &path!["form_factors", "monte_carlo_samples"],
+                    ff.monte_carlo_samples.map(u64::from),
+                    "point pairs per element pair for the monte-carlo method; 64 if omitted",
+                )?
+                .map_or(defaults.monte_carlo_samples, |v| v as u32),
             seed: ff.seed.unwrap_or(defaults.seed),
         };
 
@@ -610,6 +634,13 @@ impl<'a> Cx<'a> {
     }
 
     /// A count that must be at least 1 when given.
+    fn at_least(&self, path: &[Seg], value: Option<u64>, min: u64, meaning: &str) -> Result<Option<u64>, SceneError> {
+        match value {
+            Some(v) if v < min => Err(self.at(path, format!("{} must be at least {min}", place(path)), meaning.to_string())),
+            v => Ok(v),
+        }
+    }
+
     fn at_least_one(&self, path: &[Seg], value: Option<u64>, meaning: &str) -> Result<Option<u64>, SceneError> {
         match value {
             Some(0) => Err(self.at(path, format!("{} must be at least 1", place(path)), meaning.to_string())),
@@ -1356,6 +1387,11 @@ fn example(key: &str) -> Option<&'static str> {
         "degrees" => "90",
         "translate" => "[0, 1, 0]",
         "visibility_rays" => "16",
+        "obstruction" => "false",
+        "hemicube_resolution" => "128",
+        "hemicube_rotate" => "true",
+        "hemisphere_rays" => "1024",
+        "monte_carlo_samples" => "64",
         "seed" => "0",
         "tolerance" => "1e-6",
         "max_iterations" => "10000",

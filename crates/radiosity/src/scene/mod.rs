@@ -65,7 +65,14 @@ pub struct Object {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FormFactorSettings {
     pub method: FormFactorMethod,
+    /// Rays per element pair for the pair methods (rounded up to a square).
     pub visibility_rays: u32,
+    /// Whether surfaces block each other.
+    pub obstruction: bool,
+    pub hemicube_resolution: u32,
+    pub hemicube_rotate: bool,
+    pub hemisphere_rays: u32,
+    pub monte_carlo_samples: u32,
     pub seed: u64,
 }
 
@@ -74,6 +81,11 @@ impl Default for FormFactorSettings {
         Self {
             method: FormFactorMethod::Analytic,
             visibility_rays: 16,
+            obstruction: true,
+            hemicube_resolution: 128,
+            hemicube_rotate: true,
+            hemisphere_rays: 1024,
+            monte_carlo_samples: 64,
             seed: 0,
         }
     }

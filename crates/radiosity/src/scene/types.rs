@@ -339,13 +339,22 @@ pub struct MeshingFile {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum FormFactorMethod {
-    /// Analytic point-to-polygon factor (Baum, Rushmeier & Winget 1989) at several points of the
-    /// receiver, times the visible fraction of rays to stratified points of the source.
+    /// Analytic point-to-polygon factor (Baum, Rushmeier & Winget 1989) integrated over the
+    /// smaller element, times the visible fraction of rays between stratified points.
     #[default]
     Analytic,
     /// The differential formula cos θi cos θj / (π r²) A_j between element centres, times
     /// visibility of the centre ray: the simplest method, for comparison.
     Differential,
+    /// A z-buffered hemicube at each element centre (Cohen & Greenberg 1985).
+    Hemicube,
+    /// Cosine-weighted rays over the hemisphere of each element centre (the Nusselt analog).
+    Hemisphere,
+    /// Area-to-area Monte Carlo: stratified point pairs with visibility rays.
+    MonteCarlo,
+    /// The exact unoccluded polygon-to-polygon factor by the double contour integral (Schröder &
+    /// Hanrahan 1993), times the visible fraction of rays as for `analytic`.
+    Exact,
 }
 
 /// How form factors are computed.
@@ -356,10 +365,33 @@ pub struct FormFactorsFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "FormFactorMethod", extend("default" = "analytic"))]
     pub method: Option<FormFactorMethod>,
-    /// Visibility rays per element pair (analytic method); 16 if omitted.
+    /// Visibility rays per element pair (analytic, exact, monte-carlo), rounded up to a square;
+    /// 16 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
     pub visibility_rays: Option<u32>,
+    /// Whether surfaces block each other; `true` if omitted. Off: every pair sees each other
+    /// whole (the unobstructed view factor of thermal engineering).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "bool", extend("default" = true))]
+    pub obstruction: Option<bool>,
+    /// Hemicube resolution: pixels along the edge of the top face; 128 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("default" = 128, "minimum" = 2))]
+    pub hemicube_resolution: Option<u32>,
+    /// Rotate each receiver's hemicube by a random angle about its normal (against aliasing);
+    /// `true` if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "bool", extend("default" = true))]
+    pub hemicube_rotate: Option<bool>,
+    /// Hemisphere method: rays per element; 1024 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("default" = 1024, "minimum" = 1))]
+    pub hemisphere_rays: Option<u32>,
+    /// Monte-Carlo method: point pairs per element pair, rounded up to a square; 64 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("default" = 64, "minimum" = 1))]
+    pub monte_carlo_samples: Option<u32>,
     /// Seed of the stratified jitter; results are identical for a seed whatever the thread count.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u64", extend("default" = 0))]
