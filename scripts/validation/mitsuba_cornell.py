@@ -219,6 +219,24 @@ def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
     }
 
 
+def emitter_mask(ref: np.ndarray) -> np.ndarray:
+    """Pixels that see the light (reference above 0.5 in any channel), grown by one pixel. Their
+    values are ~17 while the rest of the box is ~0.1, so the anti-aliasing of the light's edges
+    alone sets the RMSE (and the mean level) of a whole image unless they are left out."""
+    em = ref.max(axis=2) > 0.5
+    grown = em.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            grown |= np.roll(np.roll(em, dy, axis=0), dx, axis=1)
+    return grown
+
+
+def all_metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray, mask_noemit: np.ndarray) -> dict:
+    m = metrics(img, ref, mask)
+    n = metrics(img, ref, mask_noemit)
+    return {**m, "mre_noemit": n["mre"], "rmse_noemit": n["rmse"], "mean_ratio_noemit": n["mean_ratio"]}
+
+
 # Regions (pixel boxes at 256x256, rows from the top; scaled for other sizes) well inside flat
 # areas, away from edges and shadows, for a direct look at levels.
 REGIONS_256 = {
@@ -324,15 +342,42 @@ def main() -> None:
     p.add_argument("--variant", default=None)
     p.add_argument("--binary", type=Path, default=BINARY)
     p.add_argument("--reuse-reference", action="store_true", help="load out/reference.npy instead of rendering it")
-    p.add_argument("--ours", default="56,28,14", help="element sizes (mm) for interpolate mode")
+    p.add_argument("--ours", default="56,28,14,28@16,14@16",
+                   help="interpolate-mode runs: element size in mm, optionally @spp (default spp: the scene's, 4)")
     p.add_argument("--gather-spp", type=int, default=16, help="spp of the gather-mode run at the default size (0: none)")
+    p.add_argument("--jit-probe", action="store_true",
+                   help="only time the first and second 16-spp render and print them as JSON (used with an empty "
+                        "kernel cache to measure JIT compilation)")
     args = p.parse_args()
 
     res = tuple(int(x) for x in args.resolution.lower().split("x"))
     OUT.mkdir(parents=True, exist_ok=True)
     cfg = load_scene_toml(SCENE)
+    if args.jit_probe:
+        t0 = time.perf_counter()
+        choose_variant(args.variant)
+        sc = build_scene(cfg, res, args.max_depth, args.rr_depth)
+        t1 = time.perf_counter()
+        mitsuba_render(sc, 16, args.pass_spp, seed0=7)
+        t2 = time.perf_counter()
+        mitsuba_render(sc, 16, args.pass_spp, seed0=8)
+        t3 = time.perf_counter()
+        print(json.dumps({"setup_s": t1 - t0, "first_16spp_s": t2 - t1, "second_16spp_s": t3 - t2}))
+        return
     variant = choose_variant(args.variant)
     import drjit as dr
+
+    # JIT compilation from an empty kernel cache (Dr.Jit caches compiled kernels under ~/.drjit,
+    # so a second run of this script would otherwise hide it): a child process with its own HOME.
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as home:
+        env = dict(os.environ, HOME=home)
+        child = subprocess.run([sys.executable, __file__, "--jit-probe", "--resolution", args.resolution,
+                                "--max-depth", str(args.max_depth), "--rr-depth", str(args.rr_depth)],
+                               env=env, capture_output=True, text=True)
+        cold = json.loads(child.stdout.strip().splitlines()[-1]) if child.returncode == 0 else {"error": child.stderr[-500:]}
+        cold["cache_files"] = len(list(Path(home, ".drjit").glob("*"))) if Path(home, ".drjit").exists() else 0
 
     info = {
         "variant": variant,
@@ -348,10 +393,26 @@ def main() -> None:
         "eps": EPS,
         "mask_threshold": MASK_THRESHOLD,
         "load_start": loadavg(),
+        "cold_jit": cold,
     }
     print(json.dumps(info, indent=1), flush=True)
     if not args.binary.exists():
         raise SystemExit(f"{args.binary} not found: run `cargo build --release` first")
+    # Work on a private copy: others may rebuild target/release while this runs.
+    import hashlib
+    import shutil
+
+    binary = OUT / "radiosity-under-test"
+    shutil.copy2(args.binary, binary)
+    info["binary_sha256"] = hashlib.sha256(binary.read_bytes()).hexdigest()
+    try:
+        info["git_head"] = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
+                                          text=True).stdout.strip()
+        info["git_dirty"] = bool(subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--", "crates"],
+                                                capture_output=True, text=True).stdout.strip())
+    except OSError:
+        pass
+    args.binary = binary
 
     # Scene construction and the first (JIT-compiling) render.
     t0 = time.perf_counter()
@@ -404,18 +465,23 @@ def main() -> None:
         print(f"reference {2 * half} spp in {t_ref:.1f}s", flush=True)
 
     mask = ref.sum(axis=2) > MASK_THRESHOLD
+    mask_noemit = mask & ~emitter_mask(ref)
     info["mask_pixels"] = int(mask.sum())
+    info["mask_noemit_pixels"] = int(mask_noemit.sum())
     info["total_pixels"] = int(mask.size)
     if (OUT / "reference_half_a.npy").exists():
         ra, rb = np.load(OUT / "reference_half_a.npy"), np.load(OUT / "reference_half_b.npy")
         # MRE between two independent halves of N/2 spp; the reference (N spp) has about half
         # that noise-vs-truth MRE (each half vs truth ~ 1/sqrt(2) of the half-vs-half figure,
         # the mean of both another 1/sqrt(2)).
+        hh = all_metrics(ra, rb, mask, mask_noemit)
         info["reference_noise"] = {
-            "half_vs_half_mre": metrics(ra, rb, mask)["mre"],
-            "est_reference_mre_vs_truth": metrics(ra, rb, mask)["mre"] / 2,
-            "half_vs_half_rmse": metrics(ra, rb, mask)["rmse"],
-            "est_reference_rmse_vs_truth": metrics(ra, rb, mask)["rmse"] / 2,
+            "half_vs_half_mre": hh["mre"],
+            "est_reference_mre_vs_truth": hh["mre"] / 2,
+            "half_vs_half_rmse": hh["rmse"],
+            "est_reference_rmse_vs_truth": hh["rmse"] / 2,
+            "half_vs_half_rmse_noemit": hh["rmse_noemit"],
+            "est_reference_rmse_noemit_vs_truth": hh["rmse_noemit"] / 2,
         }
 
     # Orientation check: ours against the reference as rendered and mirrored.
@@ -433,7 +499,11 @@ def main() -> None:
 
     # Timed runs, interleaved so that each comparison pair runs close together.
     mitsuba_jobs = [("mitsuba", s) for s in spp_list]
-    ours_jobs = [("ours", ("interpolate", float(e), None)) for e in args.ours.split(",") if e]
+    ours_jobs = []
+    for e in args.ours.split(","):
+        if e:
+            size, _, spp = e.partition("@")
+            ours_jobs.append(("ours", ("interpolate", float(size), int(spp) if spp else None)))
     if args.gather_spp:
         ours_jobs.insert(min(2, len(ours_jobs)), ("ours", ("gather", 28.0, args.gather_spp)))
     jobs = []
@@ -476,15 +546,16 @@ def main() -> None:
         else:
             mode, es, gspp = spec
             name = f"radiosity {mode}"
-            setting = f"element {es:g} mm" + (f", {gspp} spp gather" if gspp else "")
-            np.save(OUT / f"ours_{mode}_{es:g}.npy", img)
+            setting = f"element {es:g} mm" + (f", {gspp} spp" if gspp else ", 4 spp")
+            np.save(OUT / f"ours_{mode}_{es:g}{'_' + str(gspp) + 'spp' if gspp else ''}.npy", img)
         images[(kind, spec)] = img
-        m = metrics(img, ref, mask)
+        m = all_metrics(img, ref, mask, mask_noemit)
         row = {"method": name, "kind": kind, "setting": setting, "spec": list(spec) if kind == "ours" else spec,
                "time_s": min(times), "times_s": times, "load": loads, **m}
         rows.append(row)
         print(f"{name:22s} {setting:32s} {row['time_s']:8.2f}s  MRE {m['mre']:.4f}  RMSE {m['rmse']:.5f}  "
-              f"mean ratio {np.round(m['mean_ratio'], 4)}  load {loads[0]}", flush=True)
+              f"RMSE w/o light {m['rmse_noemit']:.5f}  mean ratio w/o light {np.round(m['mean_ratio_noemit'], 4)}  "
+              f"load {loads[0]}", flush=True)
 
     info["load_end"] = loadavg()
 
@@ -499,6 +570,15 @@ def main() -> None:
         "ours_fastest_below_setting": min(opts, key=lambda r: r["time_s"])["setting"] if opts else None,
         "ours_best_mre": min(r["mre"] for r in rows if r["kind"] == "ours"),
     }
+    # The reference's own noise adds to every measured MRE. For Mitsuba (noise against noise,
+    # independent) the MRE against the truth is about sqrt(measured^2 - reference^2).
+    ref_mre = info.get("reference_noise", {}).get("est_reference_mre_vs_truth")
+    if ref_mre:
+        corr = [(t, math.sqrt(max(e * e - ref_mre * ref_mre, 1e-12))) for t, e in mpts]
+        cross["mitsuba_s_noise_corrected"] = crossing_time(corr, target)
+        for r in rows:
+            if r["kind"] == "mitsuba":
+                r["mre_noise_corrected"] = math.sqrt(max(r["mre"] ** 2 - ref_mre**2, 0.0))
     # Time Mitsuba needs to match each of our settings' MRE.
     for r in rows:
         if r["kind"] == "ours":
@@ -513,10 +593,12 @@ def main() -> None:
 
     result = {"info": info, "rows": rows}
     (OUT / "results.json").write_text(json.dumps(result, indent=1))
-    lines = ["| method | quality setting | time (s) | MRE | RMSE | mean ratio R,G,B (img/ref) |", "|---|---|---:|---:|---:|---|"]
+    lines = ["| method | quality setting | time (s) | MRE | RMSE | MRE w/o light | RMSE w/o light | mean ratio R,G,B w/o light |",
+             "|---|---|---:|---:|---:|---:|---:|---|"]
     for r in rows:
-        lines.append(f"| {r['method']} | {r['setting']} | {r['time_s']:.2f} | {r['mre'] * 100:.2f} % | {r['rmse']:.5f} | "
-                     + ", ".join(f"{x:.4f}" for x in r["mean_ratio"]) + " |")
+        lines.append(f"| {r['method']} | {r['setting']} | {r['time_s']:.2f} | {r['mre'] * 100:.2f} % | {r['rmse']:.4f} | "
+                     f"{r['mre_noemit'] * 100:.2f} % | {r['rmse_noemit']:.4f} | "
+                     + ", ".join(f"{x:.4f}" for x in r["mean_ratio_noemit"]) + " |")
     (OUT / "results.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(json.dumps({k: info[k] for k in ("crossing", "reference", "reference_noise", "regions", "load_end") if k in info}, indent=1))

@@ -1,6 +1,7 @@
 //! `radiosity`: the command-line face of the radiosity engine.
 
 mod report;
+mod viewfactors;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use radiosity::scene::{FormFactorMethod, RenderMode, Scene, SolverMethod, ToneMapping};
@@ -25,6 +26,8 @@ struct Cli {
 enum Command {
     /// Solve a scene by radiosity and render it to an image (PNG, EXR or PFM).
     Render(RenderArgs),
+    /// View factors between the faces of a mesh (OBJ, STL, PLY) or the polygons of a scene.
+    Viewfactors(ViewFactorArgs),
     /// Print the JSON Schema of the scene format (or write it to a file).
     Schema {
         /// Write here instead of standard output.
@@ -41,6 +44,19 @@ enum SolverArg {
     Shooting,
 }
 
+impl FormFactorArg {
+    fn method(self) -> FormFactorMethod {
+        match self {
+            FormFactorArg::Analytic => FormFactorMethod::Analytic,
+            FormFactorArg::Differential => FormFactorMethod::Differential,
+            FormFactorArg::Hemicube => FormFactorMethod::Hemicube,
+            FormFactorArg::Hemisphere => FormFactorMethod::Hemisphere,
+            FormFactorArg::MonteCarlo => FormFactorMethod::MonteCarlo,
+            FormFactorArg::Exact => FormFactorMethod::Exact,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum FormFactorArg {
     Analytic,
@@ -49,6 +65,58 @@ enum FormFactorArg {
     Hemisphere,
     MonteCarlo,
     Exact,
+}
+
+#[derive(clap::Args)]
+struct ViewFactorArgs {
+    /// A mesh (.obj, .stl, .ply) or a scene (.toml).
+    input: PathBuf,
+    /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Form-factor method.
+    #[arg(long, value_enum, default_value = "analytic")]
+    method: FormFactorArg,
+    /// Ignore obstruction: every pair of facets sees each other whole.
+    #[arg(long)]
+    no_obstruction: bool,
+    /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
+    #[arg(long)]
+    groups: bool,
+    /// A label per face, one per line, in face order: aggregate into these named surfaces.
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
+    #[arg(long, value_delimiter = ',')]
+    enforce: Vec<EnforceArg>,
+    /// NPZ only: drop factors at or below this value.
+    #[arg(long, default_value_t = 0.0)]
+    threshold: f64,
+    /// Cut facets into elements of at most this size first (more accurate for close facets).
+    #[arg(long)]
+    element_size: Option<f64>,
+    /// Rays per facet pair (analytic, exact, monte-carlo) or per facet (hemisphere).
+    #[arg(long)]
+    rays: Option<u32>,
+    /// Hemicube resolution.
+    #[arg(long)]
+    resolution: Option<u32>,
+    /// Receiver quadrature multiplier of the analytic method (1: about 1e-3 per factor, as for
+    /// images; 6, the default here: within 1e-4 of the exact value).
+    #[arg(long, default_value_t = 6.0)]
+    quadrature: f64,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum EnforceArg {
+    Reciprocity,
+    Closure,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -120,6 +188,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Render(args) => render(args),
+        Command::Viewfactors(args) => match viewfactors::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(Error::Cancelled) => {
+                eprintln!("radiosity: cancelled; nothing was written");
+                ExitCode::from(130)
+            }
+            Err(e) => {
+                print_error(&e);
+                ExitCode::FAILURE
+            }
+        },
         Command::Schema { output } => {
             let schema = radiosity::scene::json_schema();
             match output {
@@ -149,14 +228,7 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
         };
     }
     if let Some(f) = a.form_factors {
-        scene.form_factors.method = match f {
-            FormFactorArg::Analytic => FormFactorMethod::Analytic,
-            FormFactorArg::Differential => FormFactorMethod::Differential,
-            FormFactorArg::Hemicube => FormFactorMethod::Hemicube,
-            FormFactorArg::Hemisphere => FormFactorMethod::Hemisphere,
-            FormFactorArg::MonteCarlo => FormFactorMethod::MonteCarlo,
-            FormFactorArg::Exact => FormFactorMethod::Exact,
-        };
+        scene.form_factors.method = f.method();
     }
     if let Some(s) = a.element_size {
         scene.element_size = Some(s);

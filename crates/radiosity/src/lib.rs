@@ -22,5 +22,6 @@ pub mod progress;
 pub mod render;
 pub mod scene;
 pub mod solve;
+pub mod viewfactor;
 
 pub use error::{Error, Result, SceneError};

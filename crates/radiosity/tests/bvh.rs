@@ -296,6 +296,31 @@ fn random_soups_match_brute_force() {
 }
 
 #[test]
+fn extreme_scales_and_offsets_match_brute_force() {
+    // Tiny and huge scenes, and small triangles far from the origin (box sizes far below the f32
+    // spacing of their coordinates): boxes stay conservative whatever the quantization.
+    let mut rng = Rng(0x5CA1E);
+    for &(scale, offset) in &[(1e-25, 0.0), (1e-6, 3.0e-2), (1.0, 1e5), (1e6, 0.0), (1e25, 1e27)] {
+        let (unit, tags) = random_soup(&mut rng, 400, 5);
+        let shift = DVec3::new(offset, -0.5 * offset, 0.25 * offset);
+        let tris: Vec<[DVec3; 3]> = unit.iter().map(|t| t.map(|v| v * scale + shift)).collect();
+        let bvh = Bvh::build(&tris, &tags);
+        assert_eq!(bvh.triangle_count(), tris.len());
+        for r in 0..1500 {
+            let o = rng.vec(-15.0, 15.0) * scale + shift;
+            let t = &tris[rng.below(tris.len())];
+            let d = if r % 2 == 0 {
+                (t[0] + t[1] + t[2]) / 3.0 - o
+            } else {
+                rng.unit() * scale
+            };
+            check_ray(&bvh, &tris, &tags, o, d, 0.0, f64::INFINITY, &[])
+                .unwrap_or_else(|e| panic!("scale {scale} offset {offset} ray {r}: {e}"));
+        }
+    }
+}
+
+#[test]
 fn barycentrics_reconstruct_hit_point() {
     let mut rng = Rng(7);
     let (tris, tags) = random_soup(&mut rng, 500, 1);

@@ -687,6 +687,11 @@ fn timing_per_pair() {
             rect_z(0.0, 1.0, 0.0, 1.0, 0.0, true),
             rect_z(0.0, 1.0, 0.0, 1.0, 1.0, false),
         ),
+        (
+            "opposed unit quads at distance 20 (far field)",
+            rect_z(0.0, 1.0, 0.0, 1.0, 0.0, true),
+            rect_z(0.0, 1.0, 0.0, 1.0, 20.0, false),
+        ),
         ("perpendicular quads sharing an edge", sa, sb),
         ("the same, rotated (not axis-aligned)", ra, rb),
         ("tilted quads, no parallel edges", tilted_a, tilted_b),
@@ -766,4 +771,60 @@ fn nearly_parallel_and_nearly_collinear_edges() {
         assert!((f - f0).abs() < 1e-9 + 10.0 * theta, "θ = {theta}: {f} vs {f0}");
         assert!(rel(coupling(&p, &qt), coupling(&qt, &p)) < 1e-9);
     }
+}
+
+#[test]
+fn far_apart_polygons_match_brute_force() {
+    // near the switch-over between the contour sum and the far-field rule, and far beyond it
+    let r = generic_rotation();
+    let mut worst: f64 = 0.0;
+    for c in [3.0, 8.0, 11.0, 12.0, 30.0, 1e3, 1e5] {
+        let a = [v(0.0, 0.0, 0.0), v(1.0, 0.2, 0.1), v(0.3, 0.9, -0.1)];
+        let b = [
+            r * v(0.1, 0.2, 0.0) + v(0.3, 0.2, c),
+            r * v(0.3, 0.8, 0.4),
+            r * v(0.9, -0.2, 0.3),
+        ];
+        let b = if b[1].cross(b[2]).z < 0.0 {
+            b
+        } else {
+            [b[0], b[2], b[1]]
+        };
+        let (got, want) = (
+            polygon_to_polygon(&parallelogram(a), &parallelogram(b)),
+            brute_force(a, b, 12, 1),
+        );
+        println!(
+            "distance {c:e}: F = {got:.6e}, brute force {want:.6e}, rel {:.1e}",
+            rel(got, want)
+        );
+        worst = worst.max(rel(got, want));
+        assert!(
+            rel(
+                coupling(&parallelogram(a), &parallelogram(b)),
+                coupling(&parallelogram(b), &parallelogram(a))
+            ) < 1e-9
+        );
+    }
+    assert!(worst < 1e-9, "{worst}");
+    // concave polygons far apart: additivity of the L-shape holds on the far-field route too
+    let l = vec![
+        v(0.0, 0.0, 0.0),
+        v(2.0, 0.0, 0.0),
+        v(2.0, 1.0, 0.0),
+        v(1.0, 1.0, 0.0),
+        v(1.0, 2.0, 0.0),
+        v(0.0, 2.0, 0.0),
+    ];
+    let target = rect_z(0.5, 1.7, 0.3, 1.9, 40.0, false);
+    let parts = coupling(&rect_z(0.0, 2.0, 0.0, 1.0, 0.0, true), &target)
+        + coupling(&rect_z(0.0, 1.0, 1.0, 2.0, 0.0, true), &target);
+    assert!(rel(coupling(&l, &target), parts) < 1e-10);
+    // and the limit A_b cos cos / (π D²) for tiny polygons
+    let tiny = 1e-4;
+    let f = polygon_to_polygon(
+        &rect_z(0.0, tiny, 0.0, tiny, 0.0, true),
+        &rect_z(0.0, tiny, 0.0, tiny, 1.0, false),
+    );
+    assert!(rel(f, tiny * tiny / PI) < 1e-7, "{f}");
 }

@@ -132,6 +132,20 @@ fn a_huge_polygon_above_covers_everything() {
             assert!((f - 1.0).abs() < 1e-12, "N={n} angle={angle}: {f}");
         }
     }
+    // an up hint along the normal (or zero) falls back to some tangent
+    let mut sc = HemicubeScratch::new();
+    let mut out = Vec::new();
+    for up in [DVec3::Z, DVec3::ZERO, -DVec3::Z * 3.0] {
+        Hemicube::new(32).render(
+            &mut sc,
+            DVec3::ZERO,
+            DVec3::Z,
+            up,
+            &[(1, down_rect(-s, s, -s, s, 1.0))],
+            &mut out,
+        );
+        assert!((total(&out) - 1.0).abs() < 1e-12);
+    }
     // tilted receiver normal: it sees the plane z = 1 over the part of its hemisphere above
     // z = 0, i.e. the huge square (exact value from the contour integral)
     let hc = Hemicube::new(256);
@@ -326,36 +340,72 @@ fn adjacent_quads_are_neither_double_counted_nor_holed() {
         );
     }
 
-    // Step 3: a fan of triangles around a vertex that projects to a pixel centre, and a grid of
-    // tilted quads: the mesh gives the same total as the separately rendered pieces.
+    // Step 3: fans of triangles around a vertex that projects to a pixel centre: together they
+    // give what the triangles give separately (no pixel counted twice), and a fan filling the
+    // whole hemisphere gives exactly 1 (no pixel left out).
     let c = DVec3::new(h, h, 1.0);
-    let ring: Vec<DVec3> = (0..7)
-        .map(|k| {
-            let t = k as f64 * 2.0 * PI / 7.0;
-            DVec3::new(0.4 * t.cos(), 0.4 * t.sin(), 1.0)
-        })
-        .collect();
-    let fan: Vec<(u32, [DVec3; 4])> = (0..7)
-        .map(|k| (k as u32, [c, ring[(k + 1) % 7], ring[k], ring[k]]))
-        .collect();
-    render(&fan, 0.0, &mut out);
-    let together = total(&out);
-    let separate: f64 = fan
-        .iter()
-        .map(|p| {
-            let mut o = Vec::new();
-            hc.render(
-                &mut HemicubeScratch::new(),
-                DVec3::ZERO,
-                DVec3::Z,
-                DVec3::Y,
-                &[*p],
-                &mut o,
-            );
-            total(&o)
-        })
-        .sum();
-    assert!((together - separate).abs() < 1e-14, "fan {together} vs {separate}");
+    for (radius, angle) in [(0.4, 0.0), (1e6, 0.0), (1e6, 0.3)] {
+        let ring: Vec<DVec3> = (0..7)
+            .map(|k| {
+                let t = k as f64 * 2.0 * PI / 7.0;
+                DVec3::new(radius * t.cos(), radius * t.sin(), 1.0)
+            })
+            .collect();
+        let fan: Vec<(u32, [DVec3; 4])> = (0..7)
+            .map(|k| (k as u32, [c, ring[(k + 1) % 7], ring[k], ring[k]]))
+            .collect();
+        render(&fan, angle, &mut out);
+        let together = total(&out);
+        assert_eq!(out.len(), 7);
+        let separate: f64 = fan
+            .iter()
+            .map(|p| {
+                let mut o = Vec::new();
+                hc.render_rotated(
+                    &mut HemicubeScratch::new(),
+                    DVec3::ZERO,
+                    DVec3::Z,
+                    DVec3::Y,
+                    angle,
+                    &[*p],
+                    &mut o,
+                );
+                total(&o)
+            })
+            .sum();
+        assert!((together - separate).abs() < 1e-14, "fan {together} vs {separate}");
+        if radius > 1.0 {
+            assert!((together - 1.0).abs() < 1e-12, "hemisphere-filling fan: {together}");
+        }
+    }
+}
+
+#[test]
+fn concave_quads_are_split_at_the_reflex_corner() {
+    // A dart (reflex corner at index 3), clockwise seen from above: facing down at height 1.
+    let dart = [
+        DVec3::new(-0.6, -0.5, 1.0),
+        DVec3::new(0.0, 0.7, 1.0),
+        DVec3::new(0.7, -0.5, 1.0),
+        DVec3::new(0.05, -0.1, 1.0),
+    ];
+    let newell = (dart[2] - dart[0]).cross(dart[3] - dart[1]);
+    assert!(newell.z < 0.0);
+    let hc = Hemicube::new(256);
+    let f = hemicube_one(&hc, dart, 0.2);
+    let tri = |a: DVec3, b: DVec3, c: DVec3| [a, b, c, c];
+    let halves =
+        hemicube_one(&hc, tri(dart[3], dart[0], dart[1]), 0.2) + hemicube_one(&hc, tri(dart[3], dart[1], dart[2]), 0.2);
+    let e = point_to_polygon(DVec3::ZERO, DVec3::Z, &dart, -DVec3::Z);
+    println!("concave quad N=256: exact {e:.6}, hemicube {f:.6}, as two triangles {halves:.6}");
+    assert!(e > 0.05);
+    assert!((f - e).abs() < 5e-4, "{f} vs {e}");
+    assert!((halves - e).abs() < 5e-4);
+    // the same pixels, whichever corner the quad starts at
+    for k in 1..4 {
+        let turned = [dart[k], dart[(k + 1) % 4], dart[(k + 2) % 4], dart[(k + 3) % 4]];
+        assert!((hemicube_one(&hc, turned, 0.2) - f).abs() < 1e-15);
+    }
 }
 
 #[test]
@@ -394,7 +444,7 @@ fn a_closed_box_sums_to_one() {
                         [q[3], q[2], q[1], q[0]]
                     };
                     let id = polys.len() as u32;
-                    if id % 3 == 0 {
+                    if matches!(id % 3, 0) {
                         // some quads as two triangles
                         polys.push((id, [q[0], q[1], q[2], q[2]]));
                         polys.push((id, [q[0], q[2], q[3], q[0]]));
@@ -606,9 +656,12 @@ fn hemicube_is_deterministic_and_agrees_with_ray_casting() {
     assert!(worst < 5e-3);
 }
 
+/// Quads with ids, their triangles and the triangles' tags.
+type RandomScene = (Vec<(u32, [DVec3; 4])>, Vec<[DVec3; 3]>, Vec<u32>);
+
 /// Random quads (ids = index) in [-1.5, 1.5]³ and their triangles (tags = id), all facing the
 /// origin side.
-fn random_scene(count: usize, seed: u64) -> (Vec<(u32, [DVec3; 4])>, Vec<[DVec3; 3]>, Vec<u32>) {
+fn random_scene(count: usize, seed: u64) -> RandomScene {
     let mut rng = Rng::keyed(&[seed]);
     let mut polys = Vec::new();
     let mut tris = Vec::new();

@@ -1,15 +1,15 @@
 //! Exact unoccluded form factor between two planar polygons by the double contour integral.
 //!
 //! Sources:
-//! - Goldstein 1960 and Mitalas & Stephenson 1966 ("FORTRAN IV programs to calculate radiant
-//!   interchange factors"): by Stokes' theorem applied twice, the area integral
+//! - The contour-integral form factor (Goldstein; Sparrow 1963, "A new and simpler formulation for
+//!   radiative angle factors"; programmed by Mitalas & Stephenson 1966, "FORTRAN IV programs to
+//!   calculate radiant interchange factors"): by Stokes' theorem applied twice, the area integral
 //!   A_i F_ij = ∫_{A_i} ∫_{A_j} cos θ_i cos θ_j / (π r²) dA_j dA_i becomes
 //!   A_i F_ij = (1/2π) ∮_{∂A_i} ∮_{∂A_j} ln r dx_i · dx_j,
-//!   a sum over edge pairs (p, q) of (e_p · e_q) ∫_p ∫_q ln r ds dt.
-//! - Schröder & Hanrahan 1993, "On the form factor between two polygons" (SIGGRAPH '93): the
-//!   closed form of that sum (dilogarithms) and the analysis of the degenerate configurations
-//!   (shared edges, shared vertices, parallel and coplanar edge pairs), and the remark that the
-//!   formula holds for touching polygons because the singularity of ln r is integrable.
+//!   for polygons a sum over edge pairs (p, q) of (e_p · e_q) ∫_p ∫_q ln r ds dt.
+//! - Schröder & Hanrahan 1993, "On the form factor between two polygons" (SIGGRAPH '93): the same
+//!   edge-pair sum evaluated in closed form for general polygons (with dilogarithms), including the
+//!   degenerate configurations (parallel and collinear edges, touching polygons).
 //!
 //! Sign convention: both polygons counter-clockwise about their own front normal and the fronts
 //! facing each other, A_i F_ij = +(1/2π) Σ (e_p·e_q) I_pq with I_pq = ∫_p ∫_q ln r ds dt (checked
@@ -41,9 +41,14 @@
 //!   diagonal L before integration, and the result is multiplied by L². This computes ln(r/L)
 //!   instead of ln r: the difference, ln L Σ (∮dx_i)·(∮dx_j), vanishes over closed contours, so the
 //!   change is exact, and it keeps the edge-pair terms O(1) whatever the units (scale invariance).
-//! - Limitation (inherent in contour sums): for polygons far apart compared with their size D/s, the
-//!   edge-pair terms are O(s² ln D) and cancel to A F = O(s⁴/D²): the absolute error is about
-//!   1e-16 s² ln(D/s), so the relative error grows like (D/s)² · 1e-16.
+//! - Far apart, the contour sum loses digits (inherent in it: the edge-pair terms are O(s² ln D)
+//!   for polygons of size s at distance D and cancel to A F = O(s⁴/D²); measured: 1e-13 relative
+//!   at D = 10 s, 2e-10 at 1000 s, wrong at 1e4 s). So polygons whose centres are more than
+//!   FAR_FIELD = 8 times the sum of their radii apart take another route, where the kernel is
+//!   smooth: a 5 × 5 collapsed Gauss–Legendre rule on each triangle of the (signed) fan of one
+//!   polygon, and at each point Lambert's exact point-to-polygon contour formula for the other
+//!   (as in [`super::analytic`]). Measured against brute-force quadrature: ≤ 1e-12 relative from
+//!   the switch-over out to D = 1e6 s.
 
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -62,13 +67,15 @@ const PERPENDICULAR_COS: f64 = 1e-15;
 /// magnitude here: at 1e-12 the measured error of F is at the 1e-14 level.
 const QUAD_TOL: f64 = 1e-12;
 /// Polygons whose centres are more than FAR_FIELD × (sum of their radii) apart are integrated by
-/// area quadrature (relative error of the 5 × 5 rule about (1/FAR_FIELD)^10).
-const FAR_FIELD: f64 = 1e9;
+/// area quadrature over one of them (see [`far_field`]).
+const FAR_FIELD: f64 = 8.0;
 /// A piece of the outer edge is graded towards an end where p comes within TOUCH × the piece's
 /// length of q.
 const TOUCH: f64 = 1e-3;
 /// Deepest bisection of the outer quadrature.
 const MAX_DEPTH: u32 = 48;
+/// Most Kronrod evaluations (bisections) of one edge pair's outer quadrature.
+const MAX_PIECES: u32 = 2000;
 
 /// The form factor F_ab from polygon `a` to polygon `b`: the fraction of the light leaving `a`
 /// (Lambertian, uniform) that arrives at `b`, with no occluder but the two polygons' own planes.
@@ -178,7 +185,8 @@ const GL5: [(f64, f64); 5] = [
 /// Quadrature points (position, signed weight) of a polygon: the fan of triangles from its first
 /// vertex, each with a collapsed 5 × 5 Gauss–Legendre rule, weights signed by the orientation of
 /// the triangle about `n`. The signed fan covers a concave polygon exactly (winding number), so
-/// Σ w f(x) integrates any function smooth over the polygon's convex hull.
+/// Σ w f(x) integrates any function smooth over the polygon's convex hull. (Each weight carries
+/// twice the triangle's area times the reference weights, which sum to 1/2.)
 fn fan_points(poly: &[DVec3], n: DVec3) -> Vec<(DVec3, f64)> {
     let o = poly[0];
     let mut pts = Vec::with_capacity(25 * (poly.len() - 2));
@@ -197,21 +205,29 @@ fn fan_points(poly: &[DVec3], n: DVec3) -> Vec<(DVec3, f64)> {
     pts
 }
 
-/// A F by area quadrature of the kernel cos θ_a cos θ_b / (π r²) over the signed fans of both
-/// polygons; for polygons at least FAR_FIELD times their radii apart, where the kernel is smooth.
+/// A F for polygons at least FAR_FIELD times their radii apart: the polygon with fewer vertices
+/// (the outer one) is integrated by its signed fan rule, the factor from each of its points to the
+/// other polygon by Lambert's contour formula (exact),
+/// F(x → P) = −(1/2π) Σ_k γ_k n_x · (R_k × R_{k+1}) / |R_k × R_{k+1}|, R_k = v_k − x,
+/// γ_k the angle between R_k and R_{k+1} (P counter-clockwise about its normal, x in front).
 fn far_field(a: &[DVec3], na: DVec3, b: &[DVec3], nb: DVec3) -> f64 {
-    let (pa, pb) = (fan_points(a, na), fan_points(b, nb));
+    let (outer, n, other) = if b.len() < a.len() { (b, nb, a) } else { (a, na, b) };
     let mut sum = 0.0;
-    for &(x, wx) in &pa {
-        let mut inner = 0.0;
-        for &(y, wy) in &pb {
-            let d = y - x;
-            let r2 = d.length_squared();
-            inner += wy * na.dot(d) * -nb.dot(d) / (r2 * r2);
+    for (x, w) in fan_points(outer, n) {
+        let mut lambert = 0.0;
+        let mut r0 = other[other.len() - 1] - x;
+        for v in other {
+            let r1 = *v - x;
+            let c = r0.cross(r1);
+            let cl = c.length();
+            if cl > 0.0 {
+                lambert += cl.atan2(r0.dot(r1)) * n.dot(c) / cl;
+            }
+            r0 = r1;
         }
-        sum += wx * inner;
+        sum += w * lambert;
     }
-    sum / PI
+    -sum / (2.0 * PI)
 }
 
 /// One oriented edge: start point, unit direction, length.
@@ -392,6 +408,7 @@ fn general_pair(p: &Edge, q: &Edge, cross: f64) -> f64 {
     };
     let mut total = 0.0;
     let mut a = 0.0;
+    let mut budget = MAX_PIECES;
     for &b in cuts.iter().chain(std::iter::once(&p.len)) {
         if b <= a {
             continue;
@@ -403,31 +420,19 @@ fn general_pair(p: &Edge, q: &Edge, cross: f64) -> f64 {
         } else {
             (false, false)
         };
+        let start_graded = |x: f64| inner(a + width * x * x * x) * 3.0 * width * x * x;
+        let end_graded = |x: f64| inner(b - width * x * x * x) * 3.0 * width * x * x;
+        // quintic smoothstep φ, φ' = 30 x² (1 − x)²
+        let both_graded = |x: f64| {
+            let phi = x * x * x * (10.0 + x * (6.0 * x - 15.0));
+            let y = x * (1.0 - x);
+            inner(a + width * phi) * 30.0 * width * y * y
+        };
         total += match (ga, gb) {
-            (false, false) => adaptive(&inner, a, b, piece_tol, 0),
-            (true, false) => adaptive(
-                &|x: f64| inner(a + width * x * x * x) * 3.0 * width * x * x,
-                0.0,
-                1.0,
-                piece_tol,
-                0,
-            ),
-            (false, true) => adaptive(
-                &|x: f64| inner(b - width * x * x * x) * 3.0 * width * x * x,
-                0.0,
-                1.0,
-                piece_tol,
-                0,
-            ),
-            (true, true) => {
-                // quintic smoothstep φ, φ' = 30 x² (1 − x)²
-                let graded = |x: f64| {
-                    let phi = x * x * x * (10.0 + x * (6.0 * x - 15.0));
-                    let y = x * (1.0 - x);
-                    inner(a + width * phi) * 30.0 * width * y * y
-                };
-                adaptive(&graded, 0.0, 1.0, piece_tol, 0)
-            }
+            (false, false) => adaptive(&inner, a, b, piece_tol, 0, &mut budget),
+            (true, false) => adaptive(&start_graded, 0.0, 1.0, piece_tol, 0, &mut budget),
+            (false, true) => adaptive(&end_graded, 0.0, 1.0, piece_tol, 0, &mut budget),
+            (true, true) => adaptive(&both_graded, 0.0, 1.0, piece_tol, 0, &mut budget),
         };
         a = b;
     }
@@ -482,13 +487,17 @@ fn gk15<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64) -> (f64, f64) {
     (k * h, ((k - g) * h).abs())
 }
 
-fn adaptive<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
+/// Adaptive bisection of [a, b] until |K15 − G7| ≤ tol on every piece, the tolerance halved with
+/// each split; at most `budget` more Kronrod evaluations (rounding noise can keep the estimate
+/// above a tolerance that is too strict: the work stays bounded).
+fn adaptive<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, tol: f64, depth: u32, budget: &mut u32) -> f64 {
     let (k, err) = gk15(f, a, b);
-    if err <= tol || depth >= MAX_DEPTH || !err.is_finite() {
+    if err <= tol || depth >= MAX_DEPTH || *budget < 2 || !err.is_finite() {
         return k;
     }
+    *budget -= 2;
     let m = 0.5 * (a + b);
-    adaptive(f, a, m, 0.5 * tol, depth + 1) + adaptive(f, m, b, 0.5 * tol, depth + 1)
+    adaptive(f, a, m, 0.5 * tol, depth + 1, budget) + adaptive(f, m, b, 0.5 * tol, depth + 1, budget)
 }
 
 #[cfg(test)]
@@ -500,7 +509,14 @@ mod tests {
         // degree 22 is exact for Kronrod 15
         let (k, _) = gk15(&|x: f64| x.powi(22), 0.0, 1.0);
         assert!((k - 1.0 / 23.0).abs() < 1e-15);
-        let v = adaptive(&|x: f64| if x > 0.0 { x * x.ln() } else { 0.0 }, 0.0, 1.0, 1e-14, 0);
+        let v = adaptive(
+            &|x: f64| if x > 0.0 { x * x.ln() } else { 0.0 },
+            0.0,
+            1.0,
+            1e-14,
+            0,
+            &mut 10_000,
+        );
         assert!((v + 0.25).abs() < 1e-13, "{v}");
     }
 

@@ -42,7 +42,7 @@
 //! * **Back faces** (polygons whose counter-clockwise front faces away from the receiving point)
 //!   are drawn, so they hide what is behind them, but receive no factor (one-sided surfaces; see
 //!   [`Hemicube::with_back_faces`]). Polygons whose plane contains the receiving point are
-//!   edge-on and skipped.
+//!   edge-on and skipped, as are polygons with no vertex above the receiver's tangent plane.
 //! * **Rotation.** [`Hemicube::render_rotated`] turns the hemicube about the normal by a given
 //!   angle; a random angle per receiver turns the aliasing of the pixel grid into noise (a
 //!   remedy discussed in Cohen & Wallace, *Radiosity and Realistic Image Synthesis*, 1993).
@@ -498,10 +498,10 @@ impl FaceView<'_> {
 impl Hemicube {
     /// A hemicube with `resolution` pixels along a full face edge (even, 2 to
     /// [`MAX_RESOLUTION`]; the side faces are resolution × resolution/2). Computes the exact
-    /// delta factors: O(resolution²) point-to-polygon evaluations (about 0.1 s at 1024).
+    /// delta factors: O(resolution²) point-to-polygon evaluations (about 0.15 s at 1024).
     pub fn new(resolution: usize) -> Self {
         assert!(
-            resolution >= 2 && resolution % 2 == 0 && resolution <= MAX_RESOLUTION,
+            resolution >= 2 && resolution & 1 == 0 && resolution <= MAX_RESOLUTION,
             "hemicube resolution must be even, 2 to {MAX_RESOLUTION} (got {resolution})"
         );
         let n = resolution;

@@ -132,6 +132,7 @@ struct Context<'a> {
     eps: f64,
     rays: u32,
     samples: u32,
+    quadrature: f64,
     obstruction: bool,
     seed: u64,
 }
@@ -225,6 +226,7 @@ pub fn compute(
         eps,
         rays: grid_side(settings.visibility_rays).pow(2),
         samples: grid_side(settings.monte_carlo_samples).pow(2),
+        quadrature: settings.quadrature.max(1e-3),
         obstruction,
         seed: settings.seed,
     };
@@ -647,22 +649,26 @@ impl Context<'_> {
     fn analytic_coupling(&self, r: usize, s: usize) -> f64 {
         let el = self.el;
         let dist = (el.centroid[r] - el.centroid[s]).length().max(1e-300);
-        let m = if dist > SINGLE_POINT_DISTANCE * self.diam[r] {
+        let q = self.quadrature;
+        let m = if dist > SINGLE_POINT_DISTANCE * q * self.diam[r] {
             1
         } else {
-            ((QUADRATURE_SCALE * self.diam[r] / dist).ceil() as usize).clamp(2, 16)
+            ((QUADRATURE_SCALE * q * self.diam[r] / dist).ceil() as usize).clamp(2, 16)
         };
         let (qr, nr, ns) = (&self.quads[r], el.normal[r], el.normal[s]);
-        let nodes = gauss_legendre_unit(m);
         let mut fsum = 0.0;
         let mut wsum = 0.0;
-        for &(st, ws) in nodes {
-            for &(tt, wt) in nodes {
-                let (x, jac) = bilinear(qr, st, tt);
-                let w = ws * wt * jac;
-                wsum += w;
-                if !buried(&self.masks[r], st, tt) {
-                    fsum += w * analytic::point_to_polygon(x, nr, &self.polys[s], ns);
+        {
+            // Step: Gauss–Legendre on the bilinear map (for a triangle: Duffy's collapsed square)
+            let nodes = gauss_legendre_unit(m);
+            for &(st, ws) in nodes {
+                for &(tt, wt) in nodes {
+                    let (x, jac) = bilinear(qr, st, tt);
+                    let w = ws * wt * jac;
+                    wsum += w;
+                    if !buried(&self.masks[r], st, tt) {
+                        fsum += w * analytic::point_to_polygon(x, nr, &self.polys[s], ns);
+                    }
                 }
             }
         }

@@ -2,6 +2,9 @@
 //! into place, so an interrupted or failed run never leaves a half-written file where a good
 //! one was.
 
+pub mod matrix;
+pub mod mesh;
+
 use crate::error::{Error, Result};
 use crate::render::Image;
 use crate::scene::ToneMapping;

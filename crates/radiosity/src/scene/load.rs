@@ -544,14 +544,17 @@ impl<'a> Cx<'a> {
                 )?
                 .map_or(defaults.visibility_rays, |v| v as u32),
             obstruction: ff.obstruction.unwrap_or(defaults.obstruction),
-            hemicube_resolution: self
-                .at_least(
-                    &path!["form_factors", "hemicube_resolution"],
-                    ff.hemicube_resolution.map(u64::from),
-                    2,
-                    "pixels along the hemicube's top face; 128 if omitted",
-                )?
-                .map_or(defaults.hemicube_resolution, |v| v as u32),
+            hemicube_resolution: match ff.hemicube_resolution {
+                Some(r) if !(2..=8192).contains(&r) || r % 2 != 0 => {
+                    return Err(self.at(
+                        &path!["form_factors", "hemicube_resolution"],
+                        format!("`form_factors.hemicube_resolution` = {r} must be an even number from 2 to 8192"),
+                        "pixels along the hemicube's top face (the side faces are half as tall); 128 if omitted",
+                    ))
+                }
+                Some(r) => r,
+                None => defaults.hemicube_resolution,
+            },
             hemicube_rotate: ff.hemicube_rotate.unwrap_or(defaults.hemicube_rotate),
             hemisphere_rays: self
                 .at_least_one(
@@ -567,6 +570,7 @@ impl<'a> Cx<'a> {
                     "point pairs per element pair for the monte-carlo method; 64 if omitted",
                 )?
                 .map_or(defaults.monte_carlo_samples, |v| v as u32),
+            quadrature: defaults.quadrature,
             seed: ff.seed.unwrap_or(defaults.seed),
         };
 
@@ -634,13 +638,6 @@ impl<'a> Cx<'a> {
     }
 
     /// A count that must be at least 1 when given.
-    fn at_least(&self, path: &[Seg], value: Option<u64>, min: u64, meaning: &str) -> Result<Option<u64>, SceneError> {
-        match value {
-            Some(v) if v < min => Err(self.at(path, format!("{} must be at least {min}", place(path)), meaning.to_string())),
-            v => Ok(v),
-        }
-    }
-
     fn at_least_one(&self, path: &[Seg], value: Option<u64>, meaning: &str) -> Result<Option<u64>, SceneError> {
         match value {
             Some(0) => Err(self.at(path, format!("{} must be at least 1", place(path)), meaning.to_string())),

@@ -73,6 +73,9 @@ pub struct FormFactorSettings {
     pub hemicube_rotate: bool,
     pub hemisphere_rays: u32,
     pub monte_carlo_samples: u32,
+    /// Multiplier of the analytic method's receiver quadrature (1: about 1e-3 per factor, the
+    /// default for images; 4: about 1e-5, for view-factor tables). Not in the scene format.
+    pub quadrature: f64,
     pub seed: u64,
 }
 
@@ -86,6 +89,7 @@ impl Default for FormFactorSettings {
             hemicube_rotate: true,
             hemisphere_rays: 1024,
             monte_carlo_samples: 64,
+            quadrature: 1.0,
             seed: 0,
         }
     }

@@ -1,0 +1,153 @@
+//! `radiosity viewfactors`: view-factor matrices for engineers.
+
+use crate::report::Bars;
+use crate::{EnforceArg, ViewFactorArgs};
+use radiosity::io::matrix::{write_matrix, MatrixFormat};
+use radiosity::scene::FormFactorMethod;
+use radiosity::viewfactor::{self, Facets, Summary};
+use radiosity::Error;
+use std::sync::Arc;
+
+pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
+    // Step: check arguments before any work
+    MatrixFormat::from_path(&a.output)?;
+    let invalid = |message: String, hint: &str| Error::Invalid { message, hint: hint.into() };
+    if !(a.threshold >= 0.0 && a.threshold.is_finite()) {
+        return Err(invalid(format!("--threshold {} is not a non-negative number", a.threshold), "e.g. --threshold 1e-6"));
+    }
+    if let Some(s) = a.element_size {
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(invalid(format!("--element-size {s} is not a positive length"), "leave it out for one element per face"));
+        }
+    }
+    if !(a.quadrature >= 0.1 && a.quadrature <= 100.0) {
+        return Err(invalid(format!("--quadrature {} is outside [0.1, 100]", a.quadrature), "leave it out for 6"));
+    }
+    if a.rays == Some(0) || a.resolution.is_some_and(|r| r < 2) || a.threads == Some(0) {
+        return Err(invalid("--rays, --resolution and --threads must be positive (resolution at least 2)".into(), "leave them out for the defaults"));
+    }
+    if a.resolution.is_some_and(|r| r % 2 != 0 || r > 8192) {
+        return Err(invalid("--resolution must be an even number from 2 to 8192".into(), "e.g. --resolution 256"));
+    }
+    let method = a.method.method();
+    if a.no_obstruction && matches!(method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
+        return Err(invalid(
+            format!("--no-obstruction does not apply to {method:?}: its z-buffer or rays always see the nearest face"),
+            "use --method analytic or exact for unobstructed view factors",
+        ));
+    }
+    if let Some(t) = a.threads {
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
+    }
+
+    // Step: facets from a mesh or a scene
+    let is_scene = a.input.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let (facets, mut settings) = if is_scene {
+        let scene = radiosity::scene::load(&a.input)?;
+        (Facets::from_scene(&scene)?, scene.form_factors.clone())
+    } else {
+        let mesh = radiosity::io::mesh::read_mesh(&a.input)?;
+        (Facets::from_mesh(&mesh), Default::default())
+    };
+    settings.method = method;
+    settings.quadrature = a.quadrature;
+    settings.obstruction = !a.no_obstruction;
+    if let Some(r) = a.rays {
+        settings.visibility_rays = r;
+        settings.hemisphere_rays = r;
+        settings.monte_carlo_samples = r;
+    }
+    if let Some(r) = a.resolution {
+        settings.hemicube_resolution = r;
+    }
+    let labels = match &a.labels {
+        None => None,
+        Some(p) => Some(read_labels(p, facets.len())?),
+    };
+    for w in &facets.warnings {
+        eprintln!("warning: {w}");
+    }
+
+    // Step: the facet matrix, then groups and corrections
+    let bars = Arc::new(Bars::new(a.quiet));
+    {
+        let b = bars.clone();
+        let _ = ctrlc::set_handler(move || b.cancel());
+    }
+    let started = std::time::Instant::now();
+    let (mut vf, stats) = viewfactor::compute(&facets, &settings, a.element_size, 16 * 1024, bars.as_ref())?;
+    if let Some((group, groups)) = &labels {
+        vf = vf.grouped(group, groups);
+    } else if a.groups {
+        vf = vf.grouped(&facets.group, &facets.groups);
+    }
+    let before = vf.summary();
+    let reciprocity = a.enforce.contains(&EnforceArg::Reciprocity);
+    let closure = a.enforce.contains(&EnforceArg::Closure);
+    let change = match (reciprocity, closure) {
+        (true, true) => Some(vf.enforce_both()),
+        (true, false) => Some(vf.enforce_reciprocity()),
+        (false, true) => Some(vf.enforce_closure()),
+        (false, false) => None,
+    };
+    let after = vf.summary();
+
+    // Step: stream the rows to the output
+    let m = &vf;
+    write_matrix(&a.output, &vf.names, a.threshold, &|i, buf| m.row(i, buf))?;
+    if !a.quiet {
+        eprintln!(
+            "  {} × {} view factors ({:?}{}) in {:.3}s: {} facet pairs, {} rays",
+            vf.len(),
+            vf.len(),
+            method,
+            if a.no_obstruction { ", no obstruction" } else { "" },
+            started.elapsed().as_secs_f64(),
+            stats.pairs,
+            stats.rays
+        );
+        print_summary("as computed", &before);
+        if let Some(c) = change {
+            print_summary("after --enforce", &after);
+            eprintln!("  largest change of a factor: {c:.3e}");
+        }
+        eprintln!("  wrote {}", a.output.display());
+    }
+    Ok(())
+}
+
+fn print_summary(label: &str, s: &Summary) {
+    eprintln!(
+        "  {label:<16} row sums min {:.6} mean {:.6} max {:.6}; reciprocity error {:.2e}",
+        s.row_sum_min, s.row_sum_mean, s.row_sum_max, s.reciprocity_error
+    );
+}
+
+/// A label per face, one per line; faces with the same label form one group.
+fn read_labels(path: &std::path::Path, faces: usize) -> Result<(Vec<u32>, Vec<String>), Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        message: format!("cannot read the label file: {e}"),
+        source: Some(e),
+    })?;
+    let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    if lines.len() != faces {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            message: format!("{} labels for {faces} faces", lines.len()),
+            source: None,
+        });
+    }
+    let mut groups: Vec<String> = Vec::new();
+    let group = lines
+        .iter()
+        .map(|l| match groups.iter().position(|g| g == l) {
+            Some(k) => k as u32,
+            None => {
+                groups.push(l.to_string());
+                groups.len() as u32 - 1
+            }
+        })
+        .collect();
+    Ok((group, groups))
+}

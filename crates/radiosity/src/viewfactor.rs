@@ -1,0 +1,343 @@
+//! View factors between named surfaces, for engineers: facets (mesh faces or scene polygons),
+//! aggregation into groups, reciprocity and closure enforcement, and a summary.
+//!
+//! The facet matrix is kept as the coupling G_ab = A_a F_ab in f32 (as [`FormFactors`]); F is
+//! formed row by row when written, so a large matrix is held once.
+
+use crate::error::{Error, Result};
+use crate::formfactor::{self, FormFactorStats, FormFactors};
+use crate::geometry::polygon::{is_planar, polygon_area, unit_normal};
+use crate::io::mesh::MeshData;
+use crate::progress::Progress;
+use crate::scene::{Camera, FormFactorSettings, Material, Object, Scene, Shape};
+use glam::{DAffine3, DVec3};
+
+/// Facets: the rows and columns of a view-factor matrix.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Facets {
+    /// Each facet's polygons (a non-planar face is split into triangles that stay one facet).
+    pub pieces: Vec<Vec<Vec<DVec3>>>,
+    /// Facet names.
+    pub names: Vec<String>,
+    /// Group of each facet (index into `groups`).
+    pub group: Vec<u32>,
+    /// Group names.
+    pub groups: Vec<String>,
+    /// Notes about faces whose factors are uncertain (non-planar, zero area).
+    pub warnings: Vec<String>,
+}
+
+impl Facets {
+    /// Facets from mesh faces; faces are named `<group>/<index>`.
+    pub fn from_mesh(mesh: &MeshData) -> Facets {
+        let mut out = Facets {
+            groups: mesh.groups.clone(),
+            ..Default::default()
+        };
+        let (mut nonplanar, mut degenerate) = (Vec::new(), Vec::new());
+        for f in 0..mesh.faces.len() {
+            let poly = mesh.polygon(f);
+            let g = mesh.face_group[f];
+            out.names.push(format!("{}/{}", mesh.groups[g as usize], f));
+            out.group.push(g);
+            out.pieces.push(split_face(&poly, f, &mut nonplanar, &mut degenerate));
+        }
+        out.note(nonplanar, degenerate);
+        out
+    }
+
+    /// Facets from the polygons of a scene (each object's faces), grouped by object.
+    pub fn from_scene(scene: &Scene) -> Result<Facets> {
+        let surfaces = crate::modeling::build(scene)?;
+        let mut out = Facets {
+            groups: scene.objects.iter().map(|o| o.name.clone()).collect(),
+            ..Default::default()
+        };
+        let mut count = vec![0usize; scene.objects.len()];
+        for s in surfaces.surfaces.iter() {
+            let k = count[s.object];
+            count[s.object] += 1;
+            let name = &scene.objects[s.object].name;
+            out.names.push(if s.back { format!("{name}/{k}-back") } else { format!("{name}/{k}") });
+            out.group.push(s.object as u32);
+            out.pieces.push(vec![s.polygon.clone()]);
+        }
+        // single-face objects keep the plain object name
+        for (i, s) in surfaces.surfaces.iter().enumerate() {
+            if count[s.object] == 1 {
+                out.names[i] = scene.objects[s.object].name.clone();
+            }
+        }
+        Ok(out)
+    }
+
+    fn note(&mut self, nonplanar: Vec<usize>, degenerate: Vec<usize>) {
+        let list = |v: &[usize]| {
+            let shown: Vec<String> = v.iter().take(8).map(|f| (f + 1).to_string()).collect();
+            format!("{}{}", shown.join(", "), if v.len() > 8 { format!(" and {} more", v.len() - 8) } else { String::new() })
+        };
+        if !nonplanar.is_empty() {
+            self.warnings.push(format!(
+                "{} non-planar face(s) split into triangles (faces {}); their factors are those of the triangulated face",
+                nonplanar.len(),
+                list(&nonplanar)
+            ));
+        }
+        if !degenerate.is_empty() {
+            self.warnings.push(format!(
+                "{} face(s) of zero area get zero rows and columns (faces {})",
+                degenerate.len(),
+                list(&degenerate)
+            ));
+        }
+    }
+
+    /// Number of facets.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Whether there are no facets.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+}
+
+fn split_face(poly: &[DVec3], f: usize, nonplanar: &mut Vec<usize>, degenerate: &mut Vec<usize>) -> Vec<Vec<DVec3>> {
+    if unit_normal(poly).is_none() || polygon_area(poly) <= 0.0 {
+        degenerate.push(f);
+        return Vec::new();
+    }
+    if is_planar(poly) {
+        return vec![poly.to_vec()];
+    }
+    nonplanar.push(f);
+    // a fan from the first vertex: every triangle is planar
+    let tris: Vec<Vec<DVec3>> = (1..poly.len() - 1)
+        .map(|k| vec![poly[0], poly[k], poly[k + 1]])
+        .filter(|t| unit_normal(t).is_some())
+        .collect();
+    tris
+}
+
+/// A view-factor matrix between facets (or groups).
+#[derive(Debug, Clone)]
+pub struct ViewFactors {
+    pub names: Vec<String>,
+    /// Area of each row.
+    pub area: Vec<f64>,
+    /// G_ab = A_a F_ab, row-major.
+    pub coupling: Vec<f32>,
+}
+
+impl ViewFactors {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Whether the matrix is empty.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// F_ab.
+    pub fn f(&self, a: usize, b: usize) -> f64 {
+        if self.area[a] > 0.0 {
+            self.coupling[a * self.len() + b] as f64 / self.area[a]
+        } else {
+            0.0
+        }
+    }
+
+    /// Row a of F into `out`.
+    pub fn row(&self, a: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend((0..self.len()).map(|b| self.f(a, b)));
+    }
+
+    /// Row sums, and the largest reciprocity error |A_a F_ab − A_b F_ba| / max(A_a F_ab, A_b F_ba)
+    /// over pairs whose factor exceeds 1e-6.
+    pub fn summary(&self) -> Summary {
+        let n = self.len();
+        let rows: Vec<f64> = (0..n).filter(|&a| self.area[a] > 0.0).map(|a| (0..n).map(|b| self.f(a, b)).sum()).collect();
+        let mut recip: f64 = 0.0;
+        for a in 0..n {
+            for b in a + 1..n {
+                let (x, y) = (self.coupling[a * n + b] as f64, self.coupling[b * n + a] as f64);
+                let m = x.max(y);
+                if m > 0.0 && (self.f(a, b) > 1e-6 || self.f(b, a) > 1e-6) {
+                    recip = recip.max((x - y).abs() / m);
+                }
+            }
+        }
+        Summary {
+            rows: n,
+            row_sum_min: rows.iter().copied().fold(f64::INFINITY, f64::min),
+            row_sum_max: rows.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            row_sum_mean: rows.iter().sum::<f64>() / rows.len().max(1) as f64,
+            reciprocity_error: recip,
+        }
+    }
+
+    /// Aggregates rows and columns into groups: G_AB = Σ_{a∈A, b∈B} G_ab.
+    pub fn grouped(&self, group: &[u32], groups: &[String]) -> ViewFactors {
+        let (n, m) = (self.len(), groups.len());
+        let mut coupling = vec![0f64; m * m];
+        let mut area = vec![0f64; m];
+        for a in 0..n {
+            let ga = group[a] as usize;
+            area[ga] += self.area[a];
+            for b in 0..n {
+                coupling[ga * m + group[b] as usize] += self.coupling[a * n + b] as f64;
+            }
+        }
+        ViewFactors {
+            names: groups.to_vec(),
+            area,
+            coupling: coupling.into_iter().map(|g| g as f32).collect(),
+        }
+    }
+
+    /// Makes A_a F_ab = A_b F_ba by averaging; returns the largest change of a factor.
+    pub fn enforce_reciprocity(&mut self) -> f64 {
+        let n = self.len();
+        let mut change: f64 = 0.0;
+        for a in 0..n {
+            for b in a + 1..n {
+                let (x, y) = (self.coupling[a * n + b], self.coupling[b * n + a]);
+                let mean = 0.5 * (x + y);
+                if self.area[a] > 0.0 {
+                    change = change.max(((mean - x) as f64 / self.area[a]).abs());
+                }
+                if self.area[b] > 0.0 {
+                    change = change.max(((mean - y) as f64 / self.area[b]).abs());
+                }
+                self.coupling[a * n + b] = mean;
+                self.coupling[b * n + a] = mean;
+            }
+        }
+        change
+    }
+
+    /// Scales every row with a positive sum to sum to 1 (for closed enclosures); returns the
+    /// largest change of a factor.
+    pub fn enforce_closure(&mut self) -> f64 {
+        let n = self.len();
+        let mut change: f64 = 0.0;
+        for a in 0..n {
+            let row = &mut self.coupling[a * n..(a + 1) * n];
+            let sum: f64 = row.iter().map(|&g| g as f64).sum();
+            if sum <= 0.0 || self.area[a] <= 0.0 {
+                continue;
+            }
+            let k = self.area[a] / sum;
+            for g in row.iter_mut() {
+                let new = (*g as f64 * k) as f32;
+                change = change.max(((new - *g) as f64 / self.area[a]).abs());
+                *g = new;
+            }
+        }
+        change
+    }
+
+    /// Both: alternate closure and reciprocity (iterative proportional fitting) until the rows
+    /// sum to 1 within 1e-6 and the matrix is reciprocal; returns the largest total change.
+    pub fn enforce_both(&mut self) -> f64 {
+        let before = self.coupling.clone();
+        for _ in 0..200 {
+            self.enforce_closure();
+            self.enforce_reciprocity();
+            let s = self.summary();
+            if (s.row_sum_max - 1.0).abs() < 1e-6 && (s.row_sum_min - 1.0).abs() < 1e-6 {
+                break;
+            }
+        }
+        let n = self.len();
+        (0..n * n)
+            .map(|k| ((self.coupling[k] - before[k]) as f64 / self.area[k / n].max(1e-300)).abs())
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Row sums and reciprocity of a matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    pub rows: usize,
+    pub row_sum_min: f64,
+    pub row_sum_max: f64,
+    pub row_sum_mean: f64,
+    pub reciprocity_error: f64,
+}
+
+/// Computes the facet view-factor matrix; facets are cut into elements of at most
+/// `element_size` first if given (one element per facet otherwise).
+pub fn compute(
+    facets: &Facets,
+    settings: &FormFactorSettings,
+    element_size: Option<f64>,
+    memory_budget_mib: u64,
+    progress: &dyn Progress,
+) -> Result<(ViewFactors, FormFactorStats)> {
+    // Step: a scene of one-sided polygons, one object per facet piece
+    let mut objects = Vec::new();
+    let mut piece_facet = Vec::new();
+    for (f, pieces) in facets.pieces.iter().enumerate() {
+        for p in pieces {
+            objects.push(Object {
+                name: facets.names[f].clone(),
+                material: 0,
+                shape: Shape::Polygon { vertices: p.clone() },
+                transform: DAffine3::IDENTITY,
+                element_size: None,
+            });
+            piece_facet.push(f);
+        }
+    }
+    if objects.is_empty() {
+        return Err(Error::Invalid {
+            message: "there is no face of non-zero area".into(),
+            hint: "check the input mesh".into(),
+        });
+    }
+    let all: Vec<DVec3> = facets.pieces.iter().flatten().flatten().copied().collect();
+    let diag = crate::geometry::polygon::bounding_diagonal(&all);
+    let scene = Scene {
+        camera: Camera { eye: DVec3::Z, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 45.0, width: 1, height: 1 },
+        bands: 1,
+        materials: vec![Material { name: "facet".into(), reflectance: vec![0.0], emission: vec![0.0], two_sided: false }],
+        objects,
+        element_size: Some(element_size.unwrap_or(10.0 * diag.max(1e-300))),
+        form_factors: settings.clone(),
+        solver: Default::default(),
+        render: Default::default(),
+    };
+    let surfaces = crate::modeling::build(&scene)?;
+    let el = crate::mesh::discretize(&scene, &surfaces)?;
+    let ff: FormFactors = formfactor::compute(&el, &surfaces, settings, memory_budget_mib, progress)?;
+    let stats = ff.stats;
+
+    // Step: elements → facets (reusing the element matrix when they are one to one)
+    let n = facets.len();
+    let element_facet: Vec<usize> = (0..el.len()).map(|i| piece_facet[surfaces.surfaces[el.surface[i] as usize].object]).collect();
+    let mut area = vec![0f64; n];
+    for i in 0..el.len() {
+        area[element_facet[i]] += ff.area[i];
+    }
+    let one_to_one = el.len() == n && element_facet.iter().enumerate().all(|(i, &f)| i == f);
+    let coupling = if one_to_one {
+        ff.coupling
+    } else {
+        let mut c = vec![0f64; n * n];
+        let m = el.len();
+        for i in 0..m {
+            let fi = element_facet[i];
+            for j in 0..m {
+                c[fi * n + element_facet[j]] += ff.coupling[i * m + j] as f64;
+            }
+        }
+        c.into_iter().map(|g| g as f32).collect()
+    };
+    Ok((ViewFactors { names: facets.names.clone(), area, coupling }, stats))
+}
