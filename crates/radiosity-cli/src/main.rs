@@ -90,12 +90,12 @@ struct ViewFactorArgs {
     #[arg(long, value_delimiter = ',')]
     enforce: Vec<EnforceArg>,
     /// NPZ only: drop factors at or below this value.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     threshold: f64,
     /// Cut facets into elements of at most this size first (more accurate for close facets).
     #[arg(long)]
     element_size: Option<f64>,
-    /// Rays per facet pair (analytic, exact, monte-carlo) or per facet (hemisphere).
+    /// Rays per facet pair (analytic, exact, monte-carlo; 256) or per facet (hemisphere; 4096).
     #[arg(long)]
     rays: Option<u32>,
     /// Hemicube resolution.
@@ -206,7 +206,7 @@ fn main() -> ExitCode {
                     println!("{schema}");
                     ExitCode::SUCCESS
                 }
-                Some(p) => match radiosity::io::write_atomic(&p, |w| w.write_all(schema.as_bytes())) {
+                Some(p) => match radiosity::io::write_atomic(&p, |w| writeln!(w, "{schema}")) {
                     Ok(()) => ExitCode::SUCCESS,
                     Err(e) => {
                         print_error(&e);

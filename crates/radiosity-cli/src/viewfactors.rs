@@ -11,23 +11,41 @@ use std::sync::Arc;
 pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     // Step: check arguments before any work
     MatrixFormat::from_path(&a.output)?;
-    let invalid = |message: String, hint: &str| Error::Invalid { message, hint: hint.into() };
+    let invalid = |message: String, hint: &str| Error::Invalid {
+        message,
+        hint: hint.into(),
+    };
     if !(a.threshold >= 0.0 && a.threshold.is_finite()) {
-        return Err(invalid(format!("--threshold {} is not a non-negative number", a.threshold), "e.g. --threshold 1e-6"));
+        return Err(invalid(
+            format!("--threshold {} is not a non-negative number", a.threshold),
+            "e.g. --threshold 1e-6",
+        ));
     }
     if let Some(s) = a.element_size {
         if !(s > 0.0 && s.is_finite()) {
-            return Err(invalid(format!("--element-size {s} is not a positive length"), "leave it out for one element per face"));
+            return Err(invalid(
+                format!("--element-size {s} is not a positive length"),
+                "leave it out for one element per face",
+            ));
         }
     }
     if !(a.quadrature >= 0.1 && a.quadrature <= 100.0) {
-        return Err(invalid(format!("--quadrature {} is outside [0.1, 100]", a.quadrature), "leave it out for 6"));
+        return Err(invalid(
+            format!("--quadrature {} is outside [0.1, 100]", a.quadrature),
+            "leave it out for 6",
+        ));
     }
     if a.rays == Some(0) || a.resolution.is_some_and(|r| r < 2) || a.threads == Some(0) {
-        return Err(invalid("--rays, --resolution and --threads must be positive (resolution at least 2)".into(), "leave them out for the defaults"));
+        return Err(invalid(
+            "--rays, --resolution and --threads must be positive (resolution at least 2)".into(),
+            "leave them out for the defaults",
+        ));
     }
     if a.resolution.is_some_and(|r| r % 2 != 0 || r > 8192) {
-        return Err(invalid("--resolution must be an even number from 2 to 8192".into(), "e.g. --resolution 256"));
+        return Err(invalid(
+            "--resolution must be an even number from 2 to 8192".into(),
+            "e.g. --resolution 256",
+        ));
     }
     let method = a.method.method();
     if a.no_obstruction && matches!(method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
@@ -41,7 +59,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     }
 
     // Step: facets from a mesh or a scene
-    let is_scene = a.input.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let is_scene = a
+        .input
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     let (facets, mut settings) = if is_scene {
         let scene = radiosity::scene::load(&a.input)?;
         (Facets::from_scene(&scene)?, scene.form_factors.clone())
@@ -52,11 +74,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     settings.method = method;
     settings.quadrature = a.quadrature;
     settings.obstruction = !a.no_obstruction;
-    if let Some(r) = a.rays {
-        settings.visibility_rays = r;
-        settings.hemisphere_rays = r;
-        settings.monte_carlo_samples = r;
-    }
+    // facets are usually far larger than render elements: more rays per pair by default
+    let r = a.rays.unwrap_or(256);
+    settings.visibility_rays = r;
+    settings.monte_carlo_samples = r;
+    settings.hemisphere_rays = a.rays.unwrap_or(4096);
     if let Some(r) = a.resolution {
         settings.hemicube_resolution = r;
     }

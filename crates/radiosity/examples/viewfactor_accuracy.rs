@@ -17,7 +17,11 @@ fn main() {
         std::process::exit(1)
     });
     let facets = Facets::from_mesh(&mesh);
-    let mut settings = FormFactorSettings { obstruction: false, quadrature: 6.0, ..Default::default() };
+    let mut settings = FormFactorSettings {
+        obstruction: false,
+        quadrature: 6.0,
+        ..Default::default()
+    };
     if let Some(q) = args.get(3).and_then(|s| s.parse().ok()) {
         settings.quadrature = q;
     }

@@ -58,7 +58,11 @@ impl Facets {
             let k = count[s.object];
             count[s.object] += 1;
             let name = &scene.objects[s.object].name;
-            out.names.push(if s.back { format!("{name}/{k}-back") } else { format!("{name}/{k}") });
+            out.names.push(if s.back {
+                format!("{name}/{k}-back")
+            } else {
+                format!("{name}/{k}")
+            });
             out.group.push(s.object as u32);
             out.pieces.push(vec![s.polygon.clone()]);
         }
@@ -74,7 +78,15 @@ impl Facets {
     fn note(&mut self, nonplanar: Vec<usize>, degenerate: Vec<usize>) {
         let list = |v: &[usize]| {
             let shown: Vec<String> = v.iter().take(8).map(|f| (f + 1).to_string()).collect();
-            format!("{}{}", shown.join(", "), if v.len() > 8 { format!(" and {} more", v.len() - 8) } else { String::new() })
+            format!(
+                "{}{}",
+                shown.join(", "),
+                if v.len() > 8 {
+                    format!(" and {} more", v.len() - 8)
+                } else {
+                    String::new()
+                }
+            )
         };
         if !nonplanar.is_empty() {
             self.warnings.push(format!(
@@ -160,7 +172,10 @@ impl ViewFactors {
     /// over pairs whose factor exceeds 1e-6.
     pub fn summary(&self) -> Summary {
         let n = self.len();
-        let rows: Vec<f64> = (0..n).filter(|&a| self.area[a] > 0.0).map(|a| (0..n).map(|b| self.f(a, b)).sum()).collect();
+        let rows: Vec<f64> = (0..n)
+            .filter(|&a| self.area[a] > 0.0)
+            .map(|a| (0..n).map(|b| self.f(a, b)).sum())
+            .collect();
         let mut recip: f64 = 0.0;
         for a in 0..n {
             for b in a + 1..n {
@@ -304,9 +319,21 @@ pub fn compute(
     let all: Vec<DVec3> = facets.pieces.iter().flatten().flatten().copied().collect();
     let diag = crate::geometry::polygon::bounding_diagonal(&all);
     let scene = Scene {
-        camera: Camera { eye: DVec3::Z, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 45.0, width: 1, height: 1 },
+        camera: Camera {
+            eye: DVec3::Z,
+            look_at: DVec3::ZERO,
+            up: DVec3::Y,
+            fov_y_deg: 45.0,
+            width: 1,
+            height: 1,
+        },
         bands: 1,
-        materials: vec![Material { name: "facet".into(), reflectance: vec![0.0], emission: vec![0.0], two_sided: false }],
+        materials: vec![Material {
+            name: "facet".into(),
+            reflectance: vec![0.0],
+            emission: vec![0.0],
+            two_sided: false,
+        }],
         objects,
         element_size: Some(element_size.unwrap_or(10.0 * diag.max(1e-300))),
         form_factors: settings.clone(),
@@ -320,7 +347,9 @@ pub fn compute(
 
     // Step: elements → facets (reusing the element matrix when they are one to one)
     let n = facets.len();
-    let element_facet: Vec<usize> = (0..el.len()).map(|i| piece_facet[surfaces.surfaces[el.surface[i] as usize].object]).collect();
+    let element_facet: Vec<usize> = (0..el.len())
+        .map(|i| piece_facet[surfaces.surfaces[el.surface[i] as usize].object])
+        .collect();
     let mut area = vec![0f64; n];
     for i in 0..el.len() {
         area[element_facet[i]] += ff.area[i];
@@ -339,5 +368,12 @@ pub fn compute(
         }
         c.into_iter().map(|g| g as f32).collect()
     };
-    Ok((ViewFactors { names: facets.names.clone(), area, coupling }, stats))
+    Ok((
+        ViewFactors {
+            names: facets.names.clone(),
+            area,
+            coupling,
+        },
+        stats,
+    ))
 }

@@ -415,7 +415,9 @@ fn every_method_on_the_reference_polygon_cases() {
                 continue;
             }
             let (a, b) = (shape_polygon(&c["first"]), shape_polygon(&c["second"]));
-            let size = split.map(|k| radiosity::geometry::polygon::bounding_diagonal(&a) / k).unwrap_or(1e6);
+            let size = split
+                .map(|k| radiosity::geometry::polygon::bounding_diagonal(&a) / k)
+                .unwrap_or(1e6);
             let got = pipeline_factor(a, b, size, method);
             let expect = c["F"].as_f64().unwrap();
             let err = (got - expect).abs() / expect;
@@ -454,7 +456,17 @@ fn every_method_closes_the_cube_and_passes_the_furnace() {
                 }
             }
         }
-        let sol = solve::solve(&el, &ff, &SolverSettings { method: SolverMethod::GaussSeidel, tolerance: 1e-10, ..Default::default() }, &Silent).unwrap();
+        let sol = solve::solve(
+            &el,
+            &ff,
+            &SolverSettings {
+                method: SolverMethod::GaussSeidel,
+                tolerance: 1e-10,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .unwrap();
         let furnace = sol.radiosity.iter().map(|b| (b - 5.0).abs() / 5.0).fold(0.0, f64::max);
         println!("{method:?}: rows {rows:.2e}, furnace {furnace:.2e}, reciprocity {recip:.2e}");
         assert!(rows < rows_tol, "{method:?}: row sums off by {rows}");

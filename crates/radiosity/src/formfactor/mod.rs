@@ -121,6 +121,8 @@ struct Context<'a> {
     quads: Vec<[DVec3; 4]>,
     polys: Vec<Vec<DVec3>>,
     diam: Vec<f64>,
+    /// Largest distance from an element's centroid to its corners.
+    radius: Vec<f64>,
     lo: Vec<DVec3>,
     hi: Vec<DVec3>,
     tri_bounds: Vec<(DVec3, DVec3)>,
@@ -204,6 +206,14 @@ pub fn compute(
         None
     };
 
+    let radius: Vec<f64> = (0..n)
+        .map(|i| {
+            quads[i]
+                .iter()
+                .map(|c| (*c - el.centroid[i]).length())
+                .fold(0.0, f64::max)
+        })
+        .collect();
     let lo: Vec<DVec3> = quads.iter().map(|q| q[0].min(q[1]).min(q[2]).min(q[3])).collect();
     let hi: Vec<DVec3> = quads.iter().map(|q| q[0].max(q[1]).max(q[2]).max(q[3])).collect();
     let ctx = Context {
@@ -213,6 +223,7 @@ pub fn compute(
         quads,
         polys,
         diam,
+        radius,
         lo,
         hi,
         tri_bounds: tris
@@ -233,7 +244,10 @@ pub fn compute(
 
     let pairs = AtomicU64::new(0);
     let mut coupling = vec![0f32; n * n];
-    let symmetric = !matches!(settings.method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere);
+    let symmetric = !matches!(
+        settings.method,
+        FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere
+    );
     if symmetric {
         // Step: upper triangle of the coupling matrix, one row per task
         progress.start("form factors", (n as u64) * (n as u64).saturating_sub(1) / 2);
@@ -503,7 +517,11 @@ impl RowMethod {
             }
         }
         let (s, t) = best.1;
-        let x = if ctx.masks[i].is_some() { bilinear(&ctx.quads[i], s, t).0 } else { ctx.el.centroid[i] };
+        let x = if ctx.masks[i].is_some() {
+            bilinear(&ctx.quads[i], s, t).0
+        } else {
+            ctx.el.centroid[i]
+        };
         x + ctx.el.normal[i] * ctx.eps
     }
 
@@ -523,12 +541,16 @@ impl RowMethod {
         let el = ctx.el;
         let eye = Self::eye(ctx, i);
         let n = el.normal[i];
-        let mut rng = Rng::keyed(&[self.seed, 0x524f_57, i as u64]);
+        let mut rng = Rng::keyed(&[self.seed, 0x0052_4f57, i as u64]);
         match self.method {
             FormFactorMethod::Hemicube => {
                 let hc = self.hemicube.as_ref().expect("hemicube built for the hemicube method");
                 let up = ctx.quads[i][1] - ctx.quads[i][0];
-                let angle = if self.rotate { rng.next_f64() * std::f64::consts::TAU } else { 0.0 };
+                let angle = if self.rotate {
+                    rng.next_f64() * std::f64::consts::TAU
+                } else {
+                    0.0
+                };
                 // the receiver's own polygon cannot be seen; leaving it out also keeps the
                 // neighbours on a slightly bent surface from shading the eye
                 let own = el.geometry[i];
@@ -539,7 +561,10 @@ impl RowMethod {
                 0
             }
             _ => {
-                let (bvh, prim_element) = self.elements_bvh.as_ref().expect("element BVH built for the hemisphere method");
+                let (bvh, prim_element) = self
+                    .elements_bvh
+                    .as_ref()
+                    .expect("element BVH built for the hemisphere method");
                 let map = |p: u32| Some(prim_element[p as usize]);
                 hemisphere::hemisphere_row(bvh, &map, eye, n, self.rays, &mut rng, &[el.geometry[i]], ctx.eps, out);
                 out.retain(|&(j, _)| ctx.exposed[j as usize] > 0.0);
@@ -648,7 +673,10 @@ impl Context<'_> {
     /// the exposed part of r, refined for close pairs.
     fn analytic_coupling(&self, r: usize, s: usize) -> f64 {
         let el = self.el;
-        let dist = (el.centroid[r] - el.centroid[s]).length().max(1e-300);
+        // the gap to the source's bounding sphere, not the centre distance: a small element
+        // touching a large one is a close pair however far apart their centres are
+        let centre = (el.centroid[r] - el.centroid[s]).length();
+        let dist = (centre - self.radius[s]).max(0.1 * self.diam[r]).max(1e-300);
         let q = self.quadrature;
         let m = if dist > SINGLE_POINT_DISTANCE * q * self.diam[r] {
             1
@@ -683,7 +711,9 @@ impl Context<'_> {
     #[inline]
     fn blocked(&self, x: DVec3, d: DVec3, list: Option<&[u32]>, ignore: &[u32; 2]) -> bool {
         match list {
-            Some(c) => c.iter().any(|&t| segment_hits(&self.tris[t as usize], x, d, 1e-9, 1.0 - 1e-9)),
+            Some(c) => c
+                .iter()
+                .any(|&t| segment_hits(&self.tris[t as usize], x, d, 1e-9, 1.0 - 1e-9)),
             None => self.bvh.occluded(x, d, 1e-9, 1.0 - 1e-9, ignore),
         }
     }
@@ -696,7 +726,11 @@ impl Context<'_> {
         if has_list && cands.is_empty() {
             return (1.0, 0);
         }
-        let list = if has_list && cands.len() <= 12 { Some(&cands[..]) } else { None };
+        let list = if has_list && cands.len() <= 12 {
+            Some(&cands[..])
+        } else {
+            None
+        };
         let g = (self.rays as f64).sqrt() as usize;
         let mut rng = Rng::keyed(&[self.seed, i as u64, j as u64]);
         let mut perm: Vec<usize> = (0..g * g).collect();
@@ -706,11 +740,17 @@ impl Context<'_> {
         let mut cast = 0u32;
         let ignore = [el.geometry[r], el.geometry[s]];
         for (k, &pk) in perm.iter().enumerate() {
-            let (sr, tr) = (((k % g) as f64 + rng.next_f64()) / g as f64, ((k / g) as f64 + rng.next_f64()) / g as f64);
+            let (sr, tr) = (
+                ((k % g) as f64 + rng.next_f64()) / g as f64,
+                ((k / g) as f64 + rng.next_f64()) / g as f64,
+            );
             if buried(&self.masks[r], sr, tr) {
                 continue;
             }
-            let (ss, ts) = (((pk % g) as f64 + rng.next_f64()) / g as f64, ((pk / g) as f64 + rng.next_f64()) / g as f64);
+            let (ss, ts) = (
+                ((pk % g) as f64 + rng.next_f64()) / g as f64,
+                ((pk / g) as f64 + rng.next_f64()) / g as f64,
+            );
             let (xr, jr) = bilinear(qr, sr, tr);
             let (xs, js) = bilinear(qs, ss, ts);
             let d = xs - xr;
@@ -737,7 +777,11 @@ impl Context<'_> {
         }
         let mut cands = Vec::new();
         let has_list = self.obstruction && self.pair_candidates(i, j, &mut cands);
-        let list = if has_list && cands.len() <= 12 { Some(&cands[..]) } else { None };
+        let list = if has_list && cands.len() <= 12 {
+            Some(&cands[..])
+        } else {
+            None
+        };
         let no_occluder = !self.obstruction || (has_list && cands.is_empty());
         let g = (self.samples as f64).sqrt() as usize;
         let mut rng = Rng::keyed(&[self.seed, 0x4d43, i as u64, j as u64]);
@@ -748,8 +792,14 @@ impl Context<'_> {
         let mut sum = 0.0;
         let mut cast = 0u32;
         for (k, &pk) in perm.iter().enumerate() {
-            let (si, ti) = (((k % g) as f64 + rng.next_f64()) / g as f64, ((k / g) as f64 + rng.next_f64()) / g as f64);
-            let (sj, tj) = (((pk % g) as f64 + rng.next_f64()) / g as f64, ((pk / g) as f64 + rng.next_f64()) / g as f64);
+            let (si, ti) = (
+                ((k % g) as f64 + rng.next_f64()) / g as f64,
+                ((k / g) as f64 + rng.next_f64()) / g as f64,
+            );
+            let (sj, tj) = (
+                ((pk % g) as f64 + rng.next_f64()) / g as f64,
+                ((pk / g) as f64 + rng.next_f64()) / g as f64,
+            );
             if buried(&self.masks[i], si, ti) || buried(&self.masks[j], sj, tj) {
                 continue;
             }

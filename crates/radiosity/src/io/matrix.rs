@@ -21,7 +21,12 @@ pub enum MatrixFormat {
 impl MatrixFormat {
     /// The format named by a path's extension.
     pub fn from_path(path: &Path) -> Result<MatrixFormat> {
-        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
             Some("csv") => Ok(MatrixFormat::Csv),
             Some("npy") => Ok(MatrixFormat::Npy),
             Some("npz") => Ok(MatrixFormat::Npz),
@@ -78,7 +83,11 @@ fn write_csv(w: &mut dyn Write, names: &[String], row: &(dyn Fn(usize, &mut Vec<
 }
 
 fn write_npy_rows(w: &mut dyn Write, n: usize, row: &(dyn Fn(usize, &mut Vec<f64>) + Sync)) -> std::io::Result<()> {
-    let mut out = npyz::WriteOptions::<f64>::new().default_dtype().shape(&[n as u64, n as u64]).writer(w).begin_nd()?;
+    let mut out = npyz::WriteOptions::<f64>::new()
+        .default_dtype()
+        .shape(&[n as u64, n as u64])
+        .writer(w)
+        .begin_nd()?;
     let mut buf = Vec::with_capacity(n);
     for i in 0..n {
         row(i, &mut buf);
@@ -89,13 +98,22 @@ fn write_npy_rows(w: &mut dyn Write, n: usize, row: &(dyn Fn(usize, &mut Vec<f64
 
 fn npy_bytes<T: npyz::Serialize + npyz::AutoSerialize + Copy>(shape: &[u64], data: &[T]) -> std::io::Result<Vec<u8>> {
     let mut bytes = Vec::new();
-    let mut out = npyz::WriteOptions::<T>::new().default_dtype().shape(shape).writer(&mut bytes).begin_nd()?;
+    let mut out = npyz::WriteOptions::<T>::new()
+        .default_dtype()
+        .shape(shape)
+        .writer(&mut bytes)
+        .begin_nd()?;
     out.extend(data.iter().copied())?;
     out.finish()?;
     Ok(bytes)
 }
 
-fn write_npz(w: &mut dyn Write, n: usize, threshold: f64, row: &(dyn Fn(usize, &mut Vec<f64>) + Sync)) -> std::io::Result<()> {
+fn write_npz(
+    w: &mut dyn Write,
+    n: usize,
+    threshold: f64,
+    row: &(dyn Fn(usize, &mut Vec<f64>) + Sync),
+) -> std::io::Result<()> {
     // Step: collect the kept entries (the sparse matrix is what is held, not the dense one)
     let (mut rows, mut cols, mut data) = (Vec::new(), Vec::new(), Vec::new());
     let mut buf = Vec::with_capacity(n);

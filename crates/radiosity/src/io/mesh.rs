@@ -35,7 +35,10 @@ fn bad(path: &Path, message: String) -> Error {
 
 /// Reads a mesh by its extension (.obj, .stl, .ply).
 pub fn read_mesh(path: &Path) -> Result<MeshData> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
     let mesh = match ext.as_deref() {
         Some("obj") => read_obj(path)?,
         Some("stl") => read_stl(path)?,
@@ -50,12 +53,20 @@ pub fn read_mesh(path: &Path) -> Result<MeshData> {
     // Step: every index in range, every face at least a triangle
     for (f, face) in mesh.faces.iter().enumerate() {
         if face.len() < 3 {
-            return Err(bad(path, format!("face {} has {} vertices; a face needs at least 3", f + 1, face.len())));
+            return Err(bad(
+                path,
+                format!("face {} has {} vertices; a face needs at least 3", f + 1, face.len()),
+            ));
         }
         if let Some(&k) = face.iter().find(|&&k| k as usize >= mesh.positions.len()) {
             return Err(bad(
                 path,
-                format!("face {} refers to vertex {} but the file has {} vertices", f + 1, k + 1, mesh.positions.len()),
+                format!(
+                    "face {} refers to vertex {} but the file has {} vertices",
+                    f + 1,
+                    k + 1,
+                    mesh.positions.len()
+                ),
             ));
         }
     }
@@ -80,9 +91,16 @@ fn read_obj(path: &Path) -> Result<MeshData> {
     for m in models {
         let base = out.positions.len() as u32;
         let g = out.groups.len() as u32;
-        out.groups.push(if m.name.is_empty() { format!("group{g}") } else { m.name.clone() });
+        out.groups.push(if m.name.is_empty() {
+            format!("group{g}")
+        } else {
+            m.name.clone()
+        });
         let p = &m.mesh.positions;
-        out.positions.extend(p.chunks_exact(3).map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)));
+        out.positions.extend(
+            p.chunks_exact(3)
+                .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)),
+        );
         let idx = &m.mesh.indices;
         if m.mesh.face_arities.is_empty() {
             for t in idx.chunks_exact(3) {
@@ -117,8 +135,16 @@ fn read_stl(path: &Path) -> Result<MeshData> {
     })?;
     let m = stl_io::read_stl(&mut f).map_err(|e| bad(path, format!("cannot read STL: {e}")))?;
     Ok(MeshData {
-        positions: m.vertices.iter().map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect(),
-        faces: m.faces.iter().map(|t| t.vertices.iter().map(|&k| k as u32).collect()).collect(),
+        positions: m
+            .vertices
+            .iter()
+            .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+            .collect(),
+        faces: m
+            .faces
+            .iter()
+            .map(|t| t.vertices.iter().map(|&k| k as u32).collect())
+            .collect(),
         face_group: vec![0; m.faces.len()],
         groups: vec![stem(path)],
     })
@@ -133,7 +159,9 @@ fn read_ply(path: &Path) -> Result<MeshData> {
         source: Some(e),
     })?;
     let mut r = std::io::BufReader::new(f);
-    let ply = Parser::<DefaultElement>::new().read_ply(&mut r).map_err(|e| bad(path, format!("cannot read PLY: {e}")))?;
+    let ply = Parser::<DefaultElement>::new()
+        .read_ply(&mut r)
+        .map_err(|e| bad(path, format!("cannot read PLY: {e}")))?;
     let scalar = |p: Option<&Property>| -> Option<f64> {
         Some(match p? {
             Property::Float(v) => *v as f64,
@@ -158,7 +186,10 @@ fn read_ply(path: &Path) -> Result<MeshData> {
             _ => return None,
         })
     };
-    let verts = ply.payload.get("vertex").ok_or_else(|| bad(path, "no `vertex` element".into()))?;
+    let verts = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| bad(path, "no `vertex` element".into()))?;
     let mut positions = Vec::with_capacity(verts.len());
     for (k, v) in verts.iter().enumerate() {
         let (Some(x), Some(y), Some(z)) = (scalar(v.get("x")), scalar(v.get("y")), scalar(v.get("z"))) else {
@@ -166,7 +197,10 @@ fn read_ply(path: &Path) -> Result<MeshData> {
         };
         positions.push(DVec3::new(x, y, z));
     }
-    let faces_el = ply.payload.get("face").ok_or_else(|| bad(path, "no `face` element".into()))?;
+    let faces_el = ply
+        .payload
+        .get("face")
+        .ok_or_else(|| bad(path, "no `face` element".into()))?;
     let mut faces = Vec::with_capacity(faces_el.len());
     for (k, f) in faces_el.iter().enumerate() {
         let Some(ix) = list(f.get("vertex_indices")).or_else(|| list(f.get("vertex_index"))) else {

@@ -288,7 +288,11 @@ fn shooting(
         let row = &ff.coupling[imax * n..(imax + 1) * n];
         for j in 0..n {
             // F_ji = G_ji / A_j; G is symmetric for the pair methods, so its row serves
-            let g = if ff.symmetric { row[j] } else { ff.coupling[j * n + imax] };
+            let g = if ff.symmetric {
+                row[j]
+            } else {
+                ff.coupling[j * n + imax]
+            };
             if g == 0.0 || ff.area[j] <= 0.0 {
                 continue;
             }

@@ -1,0 +1,288 @@
+//! `radiosity viewfactors`: formats read back, groups, enforcement, robustness, bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_radiosity"))
+}
+
+/// A unit cube seen from inside: six quads facing in, the floor in its own group.
+const CUBE_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+g floor\nf 5 6 2 1\ng walls\nf 3 7 8 4\nf 4 8 5 1\nf 6 7 3 2\nf 2 3 4 1\nf 8 7 6 5\n";
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let names = lines.next().unwrap().split(',').skip(1).map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (names, rows)
+}
+
+fn read_npy(bytes: &[u8]) -> (Vec<u64>, Vec<f64>) {
+    let npy = npyz::NpyFile::new(bytes).unwrap();
+    let shape = npy.shape().to_vec();
+    (shape, npy.into_vec::<f64>().unwrap())
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn cube_csv_npy_npz_agree_and_match_the_closed_form() {
+    let d = tempfile::tempdir().unwrap();
+    let obj = write(d.path(), "cube.obj", CUBE_OBJ);
+    let csv = d.path().join("f.csv");
+    let npy = d.path().join("f.npy");
+    let npz = d.path().join("f.npz");
+    for out in [&csv, &npy, &npz] {
+        let o = run(&[
+            "viewfactors",
+            &obj,
+            "-o",
+            out.to_str().unwrap(),
+            "--method",
+            "exact",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", err(&o));
+    }
+    let (names, rows) = read_csv(&csv);
+    assert_eq!(names.len(), 6);
+    assert_eq!(names[0], "floor/0");
+    for r in &rows {
+        assert!((r.iter().sum::<f64>() - 1.0).abs() < 1e-6);
+    }
+    // floor (y = 0) to ceiling (y = 1): Howell C-11 for a unit square at distance 1
+    assert!((rows[0][1] - 0.19982489569838738).abs() < 1e-6, "{}", rows[0][1]);
+    let (shape, dense) = read_npy(&std::fs::read(&npy).unwrap());
+    assert_eq!(shape, vec![6, 6]);
+    for i in 0..6 {
+        for j in 0..6 {
+            assert_eq!(dense[i * 6 + j], rows[i][j]);
+        }
+    }
+    // NPZ: sparse COO as scipy.sparse.save_npz writes it
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(&npz).unwrap()).unwrap();
+    let mut member = |name: &str| {
+        let mut f = zip.by_name(name).unwrap();
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut b).unwrap();
+        b
+    };
+    let row: Vec<i32> = npyz::NpyFile::new(&member("row.npy")[..]).unwrap().into_vec().unwrap();
+    let col: Vec<i32> = npyz::NpyFile::new(&member("col.npy")[..]).unwrap().into_vec().unwrap();
+    let data: Vec<f64> = npyz::NpyFile::new(&member("data.npy")[..]).unwrap().into_vec().unwrap();
+    let shape: Vec<i64> = npyz::NpyFile::new(&member("shape.npy")[..])
+        .unwrap()
+        .into_vec()
+        .unwrap();
+    assert_eq!(shape, vec![6, 6]);
+    assert_eq!(data.len(), 30, "every face sees the five others");
+    for k in 0..data.len() {
+        assert_eq!(data[k], rows[row[k] as usize][col[k] as usize]);
+    }
+    assert!(member("format.npy").ends_with(b"coo"));
+}
+
+#[test]
+fn groups_labels_and_enforcement() {
+    let d = tempfile::tempdir().unwrap();
+    let obj = write(d.path(), "cube.obj", CUBE_OBJ);
+    let out = d.path().join("g.csv");
+    let o = run(&[
+        "viewfactors",
+        &obj,
+        "-o",
+        out.to_str().unwrap(),
+        "--groups",
+        "--method",
+        "exact",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let (names, rows) = read_csv(&out);
+    assert_eq!(names, vec!["floor", "walls"]);
+    assert!(rows[0][0].abs() < 1e-12 && (rows[0][1] - 1.0).abs() < 1e-6);
+    // a label file: top and bottom versus the four sides
+    let labels = write(d.path(), "labels.txt", "caps\ncaps\nsides\nsides\nsides\nsides\n");
+    let o = run(&[
+        "viewfactors",
+        &obj,
+        "-o",
+        out.to_str().unwrap(),
+        "--labels",
+        &labels,
+        "--method",
+        "exact",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let (names, rows) = read_csv(&out);
+    assert_eq!(names, vec!["caps", "sides"]);
+    assert!((rows[0][0] - 0.19982489569838738).abs() < 1e-6);
+    // a noisy method, then both corrections: rows sum to 1 and the matrix is reciprocal
+    let o = run(&[
+        "viewfactors",
+        &obj,
+        "-o",
+        out.to_str().unwrap(),
+        "--method",
+        "hemisphere",
+        "--rays",
+        "64",
+        "--enforce",
+        "reciprocity,closure",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    assert!(err(&o).contains("after --enforce"), "{}", err(&o));
+    let (_, rows) = read_csv(&out);
+    for i in 0..6 {
+        assert!((rows[i].iter().sum::<f64>() - 1.0).abs() < 1e-5);
+        for j in 0..6 {
+            assert!((rows[i][j] - rows[j][i]).abs() < 1e-5, "equal areas: F_ij = F_ji");
+        }
+    }
+}
+
+#[test]
+fn stl_and_ply_inputs() {
+    let d = tempfile::tempdir().unwrap();
+    // two facing unit squares at distance 1, as triangles
+    let tris = [
+        ([0., 0., 0.], [1., 0., 0.], [1., 1., 0.]),
+        ([0., 0., 0.], [1., 1., 0.], [0., 1., 0.]),
+        ([0., 0., 1.], [1., 1., 1.], [1., 0., 1.]),
+        ([0., 0., 1.], [0., 1., 1.], [1., 1., 1.]),
+    ];
+    let mut stl = String::from("solid plates\n");
+    for (a, b, c) in tris {
+        stl += "facet normal 0 0 0\nouter loop\n";
+        for v in [a, b, c] {
+            stl += &format!("vertex {} {} {}\n", v[0], v[1], v[2]);
+        }
+        stl += "endloop\nendfacet\n";
+    }
+    stl += "endsolid plates\n";
+    let ply = "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n\
+element face 2\nproperty list uchar int vertex_indices\nend_header\n\
+0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n4 0 1 2 3\n4 4 7 6 5\n";
+    for (name, text) in [("plates.stl", stl.as_str()), ("plates.ply", ply)] {
+        let input = write(d.path(), name, text);
+        let out = d.path().join("p.csv");
+        let o = run(&[
+            "viewfactors",
+            &input,
+            "-o",
+            out.to_str().unwrap(),
+            "--groups",
+            "--method",
+            "exact",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{name}: {}", err(&o));
+        let (_, rows) = read_csv(&out);
+        assert_eq!(rows.len(), 1, "one group per STL/PLY file");
+        // the group holds both plates: F(group → group) = F(plate → other plate)
+        assert!(
+            (rows[0][0] - 0.19982489569838738).abs() < 1e-6,
+            "{name}: {}",
+            rows[0][0]
+        );
+    }
+}
+
+#[test]
+fn degenerate_and_non_planar_faces_warn_and_stay_finite() {
+    let d = tempfile::tempdir().unwrap();
+    let text = format!("{CUBE_OBJ}v 0.5 0.5 0.5\nv 0.6 0.5 0.5\nv 0.7 0.5 0.5\nf 9 10 11\nv 0.2 0.2 0.2\nv 0.8 0.2 0.2\nv 0.8 0.8 0.5\nv 0.2 0.8 0.2\nf 12 13 14 15\n");
+    let obj = write(d.path(), "odd.obj", &text);
+    let out = d.path().join("o.npy");
+    let o = run(&["viewfactors", &obj, "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", err(&o));
+    let e = err(&o);
+    assert!(e.contains("zero area") && e.contains("non-planar"), "{e}");
+    let (shape, f) = read_npy(&std::fs::read(&out).unwrap());
+    assert_eq!(shape, vec![8, 8]);
+    assert!(f.iter().all(|v| v.is_finite() && *v >= 0.0 && *v <= 1.0));
+}
+
+#[test]
+fn bad_viewfactor_inputs() {
+    let d = tempfile::tempdir().unwrap();
+    let obj = write(d.path(), "cube.obj", CUBE_OBJ);
+    let out = d.path().join("x.csv");
+    let o = out.to_str().unwrap();
+    let bad_index = write(d.path(), "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
+    let labels = write(d.path(), "labels.txt", "a\nb\n");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["viewfactors", "missing.obj", "-o", o], "missing.obj"),
+        (vec!["viewfactors", &obj, "-o", "x.bmp"], ".npy"),
+        (vec!["viewfactors", "cube.dae", "-o", o], "mesh format"),
+        (vec!["viewfactors", &bad_index, "-o", o], "bad.obj"),
+        (
+            vec!["viewfactors", &obj, "-o", o, "--labels", &labels],
+            "2 labels for 6 faces",
+        ),
+        (
+            vec!["viewfactors", &obj, "-o", o, "--method", "hemicube", "--no-obstruction"],
+            "no-obstruction",
+        ),
+        (
+            vec![
+                "viewfactors",
+                &obj,
+                "-o",
+                o,
+                "--method",
+                "hemicube",
+                "--resolution",
+                "7",
+            ],
+            "even",
+        ),
+        (vec!["viewfactors", &obj, "-o", o, "--threshold", "-1"], "threshold"),
+    ];
+    for (args, needle) in cases {
+        let r = run(&args);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {}", err(&r));
+        assert!(
+            err(&r).contains(needle) && !err(&r).contains("panicked"),
+            "{args:?}: {}",
+            err(&r)
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_scene_gives_factors_between_its_objects() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("c.csv");
+    let cornell = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/cornell-box.toml");
+    let o = run(&["viewfactors", cornell, "-o", out.to_str().unwrap(), "--groups", "-q"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let (names, rows) = read_csv(&out);
+    assert_eq!(names.len(), 16);
+    assert!(names.contains(&"floor".to_string()));
+    // the open box loses light through its front: no row sums above 1 (beyond the visibility
+    // sampling noise of 256 rays per pair), most below
+    for (n, r) in names.iter().zip(&rows) {
+        let sum: f64 = r.iter().sum();
+        assert!(sum > 0.0 && sum < 1.0 + 1e-3, "{n}: {sum}");
+    }
+    assert!(rows.iter().filter(|r| r.iter().sum::<f64>() < 0.99).count() > 8);
+}
