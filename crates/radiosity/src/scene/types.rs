@@ -427,7 +427,7 @@ pub struct SolverFile {
     #[schemars(with = "f64", extend("default" = 1e-6, "exclusiveMinimum" = 0))]
     pub tolerance: Option<f64>,
     /// Iteration cap (sweeps for gathering, shots for shooting); 10000 if omitted
-    /// (100 × elements for shooting).
+    /// (1000 × elements + 1000 for shooting).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u64", extend("minimum" = 1))]
     pub max_iterations: Option<u64>,
