@@ -273,6 +273,68 @@ def crossing_time(points: list[tuple[float, float]], target: float) -> float | N
     return None
 
 
+def value_at(points: list[tuple[float, float]], t: float) -> float | None:
+    """Error at time `t`, interpolating log(error) against log(time); None outside the points."""
+    pts = sorted(points)
+    for (t0, e0), (t1, e1) in zip(pts, pts[1:]):
+        if t0 <= t <= t1:
+            f = (math.log(t) - math.log(t0)) / (math.log(t1) - math.log(t0))
+            return math.exp(math.log(e0) + f * (math.log(e1) - math.log(e0)))
+    return None
+
+
+def derive(rows: list[dict]) -> None:
+    """For each of our runs: the Mitsuba time to the same MRE (and to the same RMSE without the
+    light), the speed-ups those give, and Mitsuba's MRE in the same time."""
+    m = [r for r in rows if r["kind"] == "mitsuba"]
+    mre_pts = [(r["time_s"], r["mre"]) for r in m]
+    rmse_pts = [(r["time_s"], r["rmse_noemit"]) for r in m]
+    for r in rows:
+        if r["kind"] != "ours":
+            continue
+        t_mre = crossing_time(mre_pts, r["mre"])
+        t_rmse = crossing_time(rmse_pts, r["rmse_noemit"])
+        r["mitsuba_s_same_mre"] = t_mre
+        r["speedup_same_mre"] = t_mre / r["time_s"] if t_mre else None
+        r["mitsuba_s_same_rmse_noemit"] = t_rmse
+        r["speedup_same_rmse_noemit"] = t_rmse / r["time_s"] if t_rmse else None
+        r["mitsuba_mre_same_time"] = value_at(mre_pts, r["time_s"])
+
+
+def tables(rows: list[dict]) -> str:
+    def f(x, fmt):
+        return "n/a" if x is None else format(x, fmt)
+
+    lines = [
+        "| method | quality setting | time (s) | MRE | RMSE | MRE w/o light | RMSE w/o light | mean ratio R,G,B w/o light |",
+        "|---|---|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['method']} | {r['setting']} | {r['time_s']:.2f} | {r['mre'] * 100:.2f} % | {r['rmse']:.4f} | "
+            f"{r['mre_noemit'] * 100:.2f} % | {r['rmse_noemit']:.4f} | "
+            + ", ".join(f"{x:.4f}" for x in r["mean_ratio_noemit"])
+            + " |"
+        )
+    lines += [
+        "",
+        "| our run | time (s) | MRE | Mitsuba s to same MRE | speed-up (x) | Mitsuba MRE in same time | "
+        "Mitsuba s to same RMSE w/o light | speed-up (x) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        if r["kind"] != "ours":
+            continue
+        mm = r.get("mitsuba_mre_same_time")
+        lines.append(
+            f"| {r['method']}, {r['setting']} | {r['time_s']:.2f} | {r['mre'] * 100:.2f} % | "
+            f"{f(r['mitsuba_s_same_mre'], '.1f')} | {f(r['speedup_same_mre'], '.1f')} | "
+            f"{'n/a' if mm is None else format(mm * 100, '.2f') + ' %'} | "
+            f"{f(r['mitsuba_s_same_rmse_noemit'], '.1f')} | {f(r['speedup_same_rmse_noemit'], '.1f')} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 # ---------------------------------------------------------------------------------------------
 # Picture
 
@@ -348,7 +410,16 @@ def main() -> None:
     p.add_argument("--jit-probe", action="store_true",
                    help="only time the first and second 16-spp render and print them as JSON (used with an empty "
                         "kernel cache to measure JIT compilation)")
+    p.add_argument("--summarize", action="store_true", help="only rebuild out/results.md from out/results.json")
     args = p.parse_args()
+    if args.summarize:
+        result = json.loads((OUT / "results.json").read_text())
+        derive(result["rows"])
+        (OUT / "results.json").write_text(json.dumps(result, indent=1))
+        text = tables(result["rows"])
+        (OUT / "results.md").write_text(text)
+        print(text)
+        return
 
     res = tuple(int(x) for x in args.resolution.lower().split("x"))
     OUT.mkdir(parents=True, exist_ok=True)
@@ -579,10 +650,7 @@ def main() -> None:
         for r in rows:
             if r["kind"] == "mitsuba":
                 r["mre_noise_corrected"] = math.sqrt(max(r["mre"] ** 2 - ref_mre**2, 0.0))
-    # Time Mitsuba needs to match each of our settings' MRE.
-    for r in rows:
-        if r["kind"] == "ours":
-            r["mitsuba_s_same_mre"] = crossing_time(mpts, r["mre"])
+    derive(rows)
     info["crossing"] = cross
 
     # Levels per region.
@@ -593,14 +661,9 @@ def main() -> None:
 
     result = {"info": info, "rows": rows}
     (OUT / "results.json").write_text(json.dumps(result, indent=1))
-    lines = ["| method | quality setting | time (s) | MRE | RMSE | MRE w/o light | RMSE w/o light | mean ratio R,G,B w/o light |",
-             "|---|---|---:|---:|---:|---:|---:|---|"]
-    for r in rows:
-        lines.append(f"| {r['method']} | {r['setting']} | {r['time_s']:.2f} | {r['mre'] * 100:.2f} % | {r['rmse']:.4f} | "
-                     f"{r['mre_noemit'] * 100:.2f} % | {r['rmse_noemit']:.4f} | "
-                     + ", ".join(f"{x:.4f}" for x in r["mean_ratio_noemit"]) + " |")
-    (OUT / "results.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    text = tables(rows)
+    (OUT / "results.md").write_text(text)
+    print(text)
     print(json.dumps({k: info[k] for k in ("crossing", "reference", "reference_noise", "regions", "load_end") if k in info}, indent=1))
 
 

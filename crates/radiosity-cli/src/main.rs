@@ -169,9 +169,40 @@ struct RenderArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Write intermediate images into this folder while solving (progressive display).
+    #[arg(long)]
+    snapshots: Option<PathBuf>,
+    /// With --snapshots: every N iterations (`--every 5`) or seconds (`--every 0.5s`).
+    #[arg(long, default_value = "1", value_parser = parse_every)]
+    every: Every,
     /// No progress bars and no summary.
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// How often snapshots are written.
+#[derive(Clone, Copy, Debug)]
+pub enum Every {
+    Iterations(u64),
+    Seconds(f64),
+}
+
+fn parse_every(s: &str) -> Result<Every, String> {
+    let t = s.trim();
+    if let Some(sec) = t.strip_suffix('s') {
+        let v: f64 = sec
+            .trim()
+            .parse()
+            .map_err(|_| "expected a number of seconds, e.g. 0.5s")?;
+        if v > 0.0 && v.is_finite() {
+            return Ok(Every::Seconds(v));
+        }
+        return Err("seconds must be positive".into());
+    }
+    match t.parse::<u64>() {
+        Ok(n) if n > 0 => Ok(Every::Iterations(n)),
+        _ => Err("expected a positive whole number of iterations (e.g. 5) or seconds (e.g. 0.5s)".into()),
+    }
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -311,10 +342,7 @@ fn check_args(a: &RenderArgs) -> Result<(), Error> {
 fn render(args: RenderArgs) -> ExitCode {
     match run_render(&args) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Error::Cancelled) => {
-            eprintln!("radiosity: cancelled; nothing was written");
-            ExitCode::from(130)
-        }
+        Err(Error::Cancelled) => ExitCode::from(130),
         Err(e) => {
             print_error(&e);
             ExitCode::FAILURE
@@ -339,11 +367,44 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         let b = bars.clone();
         let _ = ctrlc::set_handler(move || b.cancel());
     }
-    let mut solved = radiosity::pipeline::solve_scene(&scene, bars.as_ref())?;
-    let image = radiosity::pipeline::render_solved(&scene, &mut solved, bars.as_ref())?;
+    if let Ok(v) = std::env::var("RADIOSITY_STOP_AFTER_ITERATIONS") {
+        // for tests of an interrupted solve: behave as if Ctrl-C came after this many iterations
+        bars.stop_after(v.parse().unwrap_or(0));
+    }
+    let prepared = radiosity::pipeline::prepare(&scene, bars.as_ref())?;
+    let mut snapshots = match &args.snapshots {
+        Some(dir) => Some(report::Snapshots::new(dir, args.every, &scene, &prepared)?),
+        None => None,
+    };
+    let mut solved = match snapshots.as_mut() {
+        Some(obs) => radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), obs)?,
+        None => {
+            radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), &mut radiosity::solve::NoObserver)?
+        }
+    };
+    if let Some(obs) = snapshots.as_ref() {
+        obs.error()?;
+    }
+    // a stopped solve still gives an image: render it without letting the stop cancel that too
+    let stopped = solved.solution.cancelled;
+    let quiet_bars = Bars::new(true);
+    let render_progress: &dyn radiosity::progress::Progress = if stopped { &quiet_bars } else { bars.as_ref() };
+    let image = radiosity::pipeline::render_solved(&scene, &mut solved, render_progress)?;
     radiosity::io::write_image(&args.output, &image, scene.render.exposure, scene.render.tone_mapping)?;
     if let Some(l) = &args.linear {
         radiosity::io::write_image(l, &image, 0.0, ToneMapping::Clamp)?;
+    }
+    if let Some(obs) = snapshots.as_mut() {
+        obs.write_final(&image)?;
+    }
+    if stopped {
+        report::summary(&scene, &solved, args, started.elapsed().as_secs_f64());
+        eprintln!(
+            "radiosity: stopped after {} iterations; wrote the solution so far to {}",
+            solved.solution.iterations,
+            args.output.display()
+        );
+        return Err(Error::Cancelled);
     }
     if !args.quiet {
         report::summary(&scene, &solved, args, started.elapsed().as_secs_f64());

@@ -5,7 +5,7 @@ use radiosity::pipeline::Solved;
 use radiosity::progress::Progress;
 use radiosity::scene::Scene;
 use radiosity::{Error, SceneError};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// One progress bar per stage, drawn on standard error (hidden when it is not a terminal).
@@ -13,6 +13,10 @@ pub struct Bars {
     quiet: bool,
     bar: Mutex<Option<ProgressBar>>,
     cancelled: AtomicBool,
+    /// Units the solve stage may advance before it is told to stop (tests); u64::MAX: never.
+    stop_after: AtomicU64,
+    solving: AtomicBool,
+    done: AtomicU64,
 }
 
 impl Bars {
@@ -21,7 +25,15 @@ impl Bars {
             quiet,
             bar: Mutex::new(None),
             cancelled: AtomicBool::new(false),
+            stop_after: AtomicU64::new(u64::MAX),
+            solving: AtomicBool::new(false),
+            done: AtomicU64::new(0),
         }
+    }
+
+    /// Behave as if Ctrl-C came after the solver reported `n` iterations.
+    pub fn stop_after(&self, n: u64) {
+        self.stop_after.store(n, Ordering::Relaxed);
     }
 
     pub fn cancel(&self) {
@@ -35,6 +47,8 @@ impl Bars {
 
 impl Progress for Bars {
     fn start(&self, stage: &str, total: u64) {
+        self.solving.store(stage.starts_with("solve"), Ordering::Relaxed);
+        self.done.store(0, Ordering::Relaxed);
         if self.quiet {
             return;
         }
@@ -50,6 +64,10 @@ impl Progress for Bars {
         }
     }
     fn advance(&self, n: u64) {
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
+        if self.solving.load(Ordering::Relaxed) && done >= self.stop_after.load(Ordering::Relaxed) {
+            self.cancel();
+        }
         if let Some(b) = self.current() {
             b.inc(n);
         }
@@ -145,5 +163,104 @@ fn print_scene_error(se: &SceneError) {
     }
     if let Some(h) = &se.hint {
         eprintln!("  hint: {h}");
+    }
+}
+
+/// Writes intermediate images while a solve runs.
+pub struct Snapshots<'a> {
+    dir: std::path::PathBuf,
+    every: super::Every,
+    scene: &'a Scene,
+    surfaces: radiosity::modeling::Surfaces,
+    elements: radiosity::mesh::Elements,
+    exposed: Vec<f64>,
+    last_time: f64,
+    count: u32,
+    failed: Option<String>,
+}
+
+impl<'a> Snapshots<'a> {
+    pub fn new(
+        dir: &std::path::Path,
+        every: super::Every,
+        scene: &'a Scene,
+        p: &radiosity::pipeline::Prepared,
+    ) -> Result<Self, Error> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+            path: dir.to_path_buf(),
+            message: format!("cannot create the snapshot folder: {e}"),
+            source: Some(e),
+        })?;
+        Ok(Snapshots {
+            dir: dir.to_path_buf(),
+            every,
+            scene,
+            surfaces: p.surfaces.clone(),
+            elements: p.elements.clone(),
+            exposed: p.form_factors.exposed.clone(),
+            last_time: 0.0,
+            count: 0,
+            failed: None,
+        })
+    }
+
+    fn path(&self) -> std::path::PathBuf {
+        self.dir.join(format!("snapshot-{:04}.png", self.count))
+    }
+
+    /// The first error met while writing, if any.
+    pub fn error(&self) -> Result<(), Error> {
+        match &self.failed {
+            Some(m) => Err(Error::Io {
+                path: self.dir.clone(),
+                message: m.clone(),
+                source: None,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// The final image, as the last snapshot.
+    pub fn write_final(&mut self, image: &radiosity::render::Image) -> Result<(), Error> {
+        self.count += 1;
+        let s = &self.scene.render;
+        radiosity::io::write_image(&self.path(), image, s.exposure, s.tone_mapping)
+    }
+}
+
+impl radiosity::solve::Observer for Snapshots<'_> {
+    fn wants(&mut self, iteration: u64, elapsed: f64) -> bool {
+        if self.failed.is_some() {
+            return false;
+        }
+        match self.every {
+            super::Every::Iterations(n) => iteration % n == 0,
+            super::Every::Seconds(s) => {
+                if elapsed - self.last_time >= s {
+                    self.last_time = elapsed;
+                    true
+                } else {
+                    false
+                }
+            }
+        }
+    }
+
+    fn observe(&mut self, _iteration: u64, _elapsed: f64, display: &[f64]) {
+        let silent = radiosity::progress::Silent;
+        let image = radiosity::pipeline::render_values(
+            self.scene,
+            &self.surfaces,
+            &self.elements,
+            &self.exposed,
+            display,
+            &silent,
+        );
+        self.count += 1;
+        let s = &self.scene.render;
+        let result = image.and_then(|img| radiosity::io::write_image(&self.path(), &img, s.exposure, s.tone_mapping));
+        if let Err(e) = result {
+            self.failed = Some(e.to_string());
+        }
     }
 }

@@ -317,3 +317,59 @@ fn schema_command_prints_the_checked_in_schema() {
         "docs/scene.schema.json is stale: run `radiosity schema -o docs/scene.schema.json`"
     );
 }
+
+#[test]
+fn snapshots_are_written_and_the_last_is_the_final_image() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = d.path().join("final.png");
+    let snaps = d.path().join("snaps");
+    for solver in ["jacobi", "shooting"] {
+        let o = bin()
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .arg("--snapshots")
+            .arg(&snaps)
+            .args(["--every", "1", "--solver", solver, "-q"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut names: Vec<_> = std::fs::read_dir(&snaps).unwrap().map(|e| e.unwrap().path()).collect();
+        names.sort();
+        assert!(names.len() >= 3, "{solver}: {names:?}");
+        assert_eq!(
+            std::fs::read(names.last().unwrap()).unwrap(),
+            std::fs::read(&out).unwrap()
+        );
+        std::fs::remove_dir_all(&snaps).unwrap();
+    }
+}
+
+#[test]
+fn an_interrupted_solve_writes_the_solution_so_far_and_no_partial_file() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = d.path().join("stopped.png");
+    let o = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .args(["--solver", "jacobi"])
+        .env("RADIOSITY_STOP_AFTER_ITERATIONS", "2")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stopped after 2 iterations"), "{}", stderr(&o));
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let left: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "only the scene and the image: {left:?}");
+}

@@ -8,7 +8,7 @@ use crate::modeling::{self, Surfaces};
 use crate::progress::Progress;
 use crate::render::{self, Image, RenderInput};
 use crate::scene::Scene;
-use crate::solve::{self, Solution};
+use crate::solve::{self, Observer, Solution};
 use std::time::Instant;
 
 /// Seconds spent in each stage.
@@ -31,8 +31,17 @@ pub struct Solved {
     pub timings: Timings,
 }
 
-/// Builds, meshes, computes form factors and solves.
-pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
+/// A scene up to its form factors: everything the solver needs.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    pub surfaces: Surfaces,
+    pub elements: Elements,
+    pub form_factors: FormFactors,
+    pub timings: Timings,
+}
+
+/// Builds, meshes and computes form factors.
+pub fn prepare(scene: &Scene, progress: &dyn Progress) -> Result<Prepared> {
     let mut timings = Timings::default();
     let t = Instant::now();
     let surfaces = modeling::build(scene)?;
@@ -49,24 +58,50 @@ pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
         progress,
     )?;
     timings.form_factors = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let solution = solve::solve(&elements, &form_factors, &scene.solver, progress)?;
-    timings.solve = t.elapsed().as_secs_f64();
-    Ok(Solved {
+    Ok(Prepared {
         surfaces,
         elements,
         form_factors,
+        timings,
+    })
+}
+
+/// Solves a prepared scene, handing intermediate solutions to `observer`.
+pub fn solve_prepared(
+    scene: &Scene,
+    p: Prepared,
+    progress: &dyn Progress,
+    observer: &mut dyn Observer,
+) -> Result<Solved> {
+    let mut timings = p.timings;
+    let t = Instant::now();
+    let solution = solve::solve_observed(&p.elements, &p.form_factors, &scene.solver, progress, observer)?;
+    timings.solve = t.elapsed().as_secs_f64();
+    Ok(Solved {
+        surfaces: p.surfaces,
+        elements: p.elements,
+        form_factors: p.form_factors,
         solution,
         timings,
     })
 }
 
-/// Renders a solved scene with the scene's camera and render settings.
-pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress) -> Result<Image> {
-    let t = Instant::now();
-    let display = solved.solution.display_radiosity(&solved.elements);
-    let surface_emission = solved
-        .surfaces
+/// Builds, meshes, computes form factors and solves.
+pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
+    let p = prepare(scene, progress)?;
+    solve_prepared(scene, p, progress, &mut solve::NoObserver)
+}
+
+/// Renders `display` values (per element and band) of a scene with its camera and settings.
+pub fn render_values(
+    scene: &Scene,
+    surfaces: &Surfaces,
+    elements: &Elements,
+    exposed: &[f64],
+    display: &[f64],
+    progress: &dyn Progress,
+) -> Result<Image> {
+    let surface_emission = surfaces
         .surfaces
         .iter()
         .map(|s| scene.materials[s.material].emission.clone())
@@ -74,14 +109,28 @@ pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress
     let input = RenderInput {
         camera: &scene.camera,
         settings: &scene.render,
-        elements: &solved.elements,
-        surfaces: &solved.surfaces,
-        radiosity: &display,
-        exposed: &solved.form_factors.exposed,
+        elements,
+        surfaces,
+        radiosity: display,
+        exposed,
         surface_emission,
         seed: scene.form_factors.seed,
     };
-    let image = render::render(&input, progress)?;
+    render::render(&input, progress)
+}
+
+/// Renders a solved scene with the scene's camera and render settings.
+pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress) -> Result<Image> {
+    let t = Instant::now();
+    let display = solved.solution.display_radiosity(&solved.elements);
+    let image = render_values(
+        scene,
+        &solved.surfaces,
+        &solved.elements,
+        &solved.form_factors.exposed,
+        &display,
+        progress,
+    )?;
     solved.timings.render = t.elapsed().as_secs_f64();
     Ok(image)
 }

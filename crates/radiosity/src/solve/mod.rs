@@ -44,6 +44,8 @@ pub struct Solution {
     pub method: SolverMethod,
     pub iterations: u64,
     pub converged: bool,
+    /// Whether the caller stopped the solve early (the values are the best so far).
+    pub cancelled: bool,
     pub history: Vec<IterationRecord>,
     pub seconds: f64,
 }
@@ -65,14 +67,41 @@ impl Solution {
     }
 }
 
+/// Watches a solve: intermediate solutions while the user waits (progressive display).
+pub trait Observer {
+    /// Called after every iteration; return true to be handed the current values.
+    fn wants(&mut self, _iteration: u64, _elapsed: f64) -> bool {
+        false
+    }
+    /// The current display values (B, plus ρ·ambient for shooting) per element and band.
+    fn observe(&mut self, _iteration: u64, _elapsed: f64, _display: &[f64]) {}
+}
+
+/// Observes nothing.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
 /// Solves with the method in `settings`.
 pub fn solve(el: &Elements, ff: &FormFactors, settings: &SolverSettings, progress: &dyn Progress) -> Result<Solution> {
+    solve_observed(el, ff, settings, progress, &mut NoObserver)
+}
+
+/// Solves, handing intermediate solutions to `observer`. When `progress` asks to stop during
+/// an iterative solve, the current solution is returned with `cancelled` set (and `converged`
+/// false) rather than an error, so the caller can keep it.
+pub fn solve_observed(
+    el: &Elements,
+    ff: &FormFactors,
+    settings: &SolverSettings,
+    progress: &dyn Progress,
+    observer: &mut dyn Observer,
+) -> Result<Solution> {
     let started = Instant::now();
     let mut sol = match settings.method {
         SolverMethod::Direct => direct(el, ff, settings, progress, started)?,
-        SolverMethod::Jacobi => gather(el, ff, settings, false, progress, started)?,
-        SolverMethod::GaussSeidel => gather(el, ff, settings, true, progress, started)?,
-        SolverMethod::Shooting => shooting(el, ff, settings, progress, started)?,
+        SolverMethod::Jacobi => gather(el, ff, settings, false, progress, started, observer)?,
+        SolverMethod::GaussSeidel => gather(el, ff, settings, true, progress, started, observer)?,
+        SolverMethod::Shooting => shooting(el, ff, settings, progress, started, observer)?,
     };
     sol.seconds = started.elapsed().as_secs_f64();
     sol.active = ff.area.iter().map(|&a| a > 0.0).collect();
@@ -145,6 +174,7 @@ fn gather(
     in_place: bool,
     progress: &dyn Progress,
     started: Instant,
+    observer: &mut dyn Observer,
 ) -> Result<Solution> {
     let bands = el.bands;
     let n = el.len();
@@ -164,9 +194,11 @@ fn gather(
         cap,
     );
     let mut g = vec![0.0; bands];
+    let mut cancelled = false;
     while iterations < cap {
         if progress.cancelled() {
-            return Err(Error::Cancelled);
+            cancelled = true;
+            break;
         }
         // Step: one sweep; the largest change is the residual of the previous iterate
         let mut max_change: f64 = 0.0;
@@ -198,6 +230,10 @@ fn gather(
             unshot: power_change / emitted,
         });
         progress.advance(1);
+        let elapsed = started.elapsed().as_secs_f64();
+        if observer.wants(iterations, elapsed) {
+            observer.observe(iterations, elapsed, &b);
+        }
         if residual < settings.tolerance {
             converged = true;
             break;
@@ -216,6 +252,7 @@ fn gather(
         },
         iterations,
         converged,
+        cancelled,
         history,
         seconds: 0.0,
     })
@@ -227,6 +264,7 @@ fn shooting(
     settings: &SolverSettings,
     progress: &dyn Progress,
     started: Instant,
+    observer: &mut dyn Observer,
 ) -> Result<Solution> {
     let bands = el.bands;
     let n = el.len();
@@ -251,6 +289,7 @@ fn shooting(
     let mut iterations = 0;
     let mut converged = false;
     let report_every = (n as u64 / 4).max(1);
+    let mut cancelled = false;
     progress.start("solve (shooting)", cap);
     let mut shot = vec![0.0; bands];
     loop {
@@ -269,7 +308,8 @@ fn shooting(
                 unshot: ratio,
             });
             if progress.cancelled() {
-                return Err(Error::Cancelled);
+                cancelled = true;
+                break;
             }
         }
         if ratio < settings.tolerance || pmax <= 0.0 {
@@ -310,15 +350,20 @@ fn shooting(
         if iterations % report_every == 0 {
             progress.advance(report_every);
         }
+        let elapsed = started.elapsed().as_secs_f64();
+        if observer.wants(iterations, elapsed) {
+            let ambient = ambient_term(el, ff, &unshot, &mean_rho, total_area);
+            let display: Vec<f64> = b
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v + el.reflectance[k] * ambient[k % bands])
+                .collect();
+            observer.observe(iterations, elapsed, &display);
+        }
     }
     progress.finish();
     // Step: the ambient term of the light still unshot
-    let ambient: Vec<f64> = (0..bands)
-        .map(|k| {
-            let u: f64 = (0..n).map(|i| ff.area[i] * unshot[i * bands + k]).sum::<f64>() / total_area;
-            u / (1.0 - mean_rho[k]).max(1e-6)
-        })
-        .collect();
+    let ambient = ambient_term(el, ff, &unshot, &mean_rho, total_area);
     Ok(Solution {
         bands,
         radiosity: b,
@@ -327,9 +372,22 @@ fn shooting(
         method: SolverMethod::Shooting,
         iterations,
         converged,
+        cancelled,
         history,
         seconds: 0.0,
     })
+}
+
+/// Cohen et al.'s ambient term: the unshot radiosity, spread evenly and multiplied by the
+/// interreflection factor 1 / (1 − mean ρ), per band.
+fn ambient_term(el: &Elements, ff: &FormFactors, unshot: &[f64], mean_rho: &[f64], total_area: f64) -> Vec<f64> {
+    let bands = el.bands;
+    (0..bands)
+        .map(|k| {
+            let u: f64 = (0..el.len()).map(|i| ff.area[i] * unshot[i * bands + k]).sum::<f64>() / total_area;
+            u / (1.0 - mean_rho[k]).max(1e-6)
+        })
+        .collect()
 }
 
 fn direct(
@@ -389,6 +447,7 @@ fn direct(
         method: SolverMethod::Direct,
         iterations: 1,
         converged: res < settings.tolerance.max(1e-9),
+        cancelled: false,
         history: vec![IterationRecord {
             iteration: 1,
             elapsed: started.elapsed().as_secs_f64(),
