@@ -10,10 +10,19 @@
 //!   a two-sided opaque partition of full height and depth; each half of the floor sees only
 //!   its half of the ceiling, so F = F_C11(0.5 × 1 opposed at 1), with obstruction.
 //!
+//! Studies (the `study` column):
+//! - `convergence`: every method over its accuracy parameter on the three cases;
+//! - `aliasing`: the hemicube at every resolution from 16 to 256 in steps of 8, fixed and rotated;
+//! - `visibility`: the analytic method's visibility rays in the room when elements straddle the
+//!   partition (element size 1 and 1/3).
+//!
 //! The stochastic evaluations (hemisphere, monte-carlo, the rotated hemicube, and the pair
-//! methods' visibility rays in the room) are repeated over SEEDS seeds (default 4).
+//! methods' visibility rays in the room) are repeated over SEEDS seeds (default 4; twice that
+//! for the visibility study). The `centre_limit` column is, for the receiver-point methods
+//! (hemicube, hemisphere), the value they tend to as their resolution grows: the exact
+//! point-to-polygon factor at each receiver element's centre, averaged over the receiver.
 use glam::{DAffine3, DVec3};
-use radiosity::formfactor::{self, between_polygons};
+use radiosity::formfactor::{self, analytic::point_to_polygon, between_polygons};
 use radiosity::progress::Silent;
 use radiosity::scene::*;
 use std::f64::consts::PI;
@@ -132,6 +141,31 @@ fn room_floor_to_ceiling(element_size: f64, settings: &FormFactorSettings) -> f6
     coupled / area
 }
 
+/// The limit of the receiver-point methods (hemicube, hemisphere) as their resolution grows: the
+/// exact point-to-polygon factor at each receiver element's centre, averaged over the receiver
+/// (elements of `element_size`, which must divide 0.5 for the room).
+fn centre_point_limit(case: Case, element_size: f64) -> f64 {
+    let k = (1.0 / element_size).round() as usize;
+    let top = [v(0.0, 1.0, 1.0), v(1.0, 1.0, 1.0), v(1.0, 0.0, 1.0), v(0.0, 0.0, 1.0)];
+    let wall = [v(0.0, 0.0, 0.0), v(0.0, 0.0, 1.0), v(1.0, 0.0, 1.0), v(1.0, 0.0, 0.0)];
+    let ceiling = |x0: f64, x1: f64| [v(x0, 1.0, 0.0), v(x1, 1.0, 0.0), v(x1, 1.0, 1.0), v(x0, 1.0, 1.0)];
+    let mut sum = 0.0;
+    for a in 0..k {
+        for b in 0..k {
+            let (s, t) = ((a as f64 + 0.5) / k as f64, (b as f64 + 0.5) / k as f64);
+            sum += match case {
+                Case::Parallel => point_to_polygon(v(s, t, 0.0), DVec3::Z, &top, -DVec3::Z),
+                Case::Perpendicular => point_to_polygon(v(s, t, 0.0), DVec3::Z, &wall, DVec3::Y),
+                Case::PartitionedRoom => {
+                    let half = if s < 0.5 { ceiling(0.0, 0.5) } else { ceiling(0.5, 1.0) };
+                    point_to_polygon(v(s, 0.0, t), DVec3::Y, &half, -DVec3::Y)
+                }
+            };
+        }
+    }
+    sum / (k * k) as f64
+}
+
 fn evaluate(case: Case, element_size: f64, settings: &FormFactorSettings) -> f64 {
     let plate = vec![v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(1.0, 1.0, 0.0), v(0.0, 1.0, 0.0)];
     match case {
@@ -147,12 +181,18 @@ fn evaluate(case: Case, element_size: f64, settings: &FormFactorSettings) -> f64
     }
 }
 
-/// One sweep: a method (and variant) with its parameter values.
+/// One sweep: a method (and variant) with its parameter values, on some cases.
 struct Sweep {
+    /// `convergence` (the main figure), `aliasing` (dense hemicube resolutions) or
+    /// `visibility` (the pair methods' visibility rays).
+    study: &'static str,
     method: &'static str,
     variant: &'static str,
     parameter: &'static str,
     values: Vec<f64>,
+    cases: Vec<Case>,
+    /// Seeds to run (1 for deterministic sweeps; the pair methods' visibility rays make the
+    /// room stochastic for them, see `main`).
     stochastic: bool,
     /// Element size and settings for one parameter value.
     setup: fn(f64) -> (f64, FormFactorSettings),
@@ -165,81 +205,155 @@ fn with(method: FormFactorMethod) -> FormFactorSettings {
     }
 }
 
+fn hemicube(resolution: f64, rotate: bool) -> (f64, FormFactorSettings) {
+    let mut s = with(FormFactorMethod::Hemicube);
+    s.hemicube_resolution = resolution as u32;
+    s.hemicube_rotate = rotate;
+    (0.125, s)
+}
+
+fn visibility(rays: f64) -> FormFactorSettings {
+    let mut s = with(FormFactorMethod::Analytic);
+    s.visibility_rays = rays as u32;
+    s
+}
+
 fn sweeps() -> Vec<Sweep> {
+    let all = vec![Case::Parallel, Case::Perpendicular, Case::PartitionedRoom];
+    let resolutions = vec![16.0, 32.0, 64.0, 128.0, 256.0, 512.0];
+    let dense: Vec<f64> = (2..=32).map(|k| 8.0 * k as f64).collect();
+    let rays = vec![4.0, 16.0, 64.0, 256.0, 1024.0, 4096.0];
+    let sweep = |study, method, variant, parameter, values: &Vec<f64>, cases: &Vec<Case>, stochastic, setup| Sweep {
+        study,
+        method,
+        variant,
+        parameter,
+        values: values.clone(),
+        cases: cases.clone(),
+        stochastic,
+        setup,
+    };
     vec![
-        Sweep {
-            method: "analytic",
-            variant: "",
-            parameter: "element_size",
-            values: vec![1.0, 0.5, 0.25, 0.125],
-            stochastic: false,
-            setup: |h| (h, with(FormFactorMethod::Analytic)),
-        },
-        Sweep {
-            method: "differential",
-            variant: "",
-            parameter: "element_size",
-            values: vec![0.5, 0.25, 0.125, 0.0625],
-            stochastic: false,
-            setup: |h| (h, with(FormFactorMethod::Differential)),
-        },
-        Sweep {
-            method: "hemicube",
-            variant: "rotated",
-            parameter: "hemicube_resolution",
-            values: vec![16.0, 32.0, 64.0, 128.0, 256.0, 512.0],
-            stochastic: true,
-            setup: |r| {
-                let mut s = with(FormFactorMethod::Hemicube);
-                s.hemicube_resolution = r as u32;
-                (0.125, s)
-            },
-        },
-        Sweep {
-            method: "hemicube",
-            variant: "fixed",
-            parameter: "hemicube_resolution",
-            values: vec![16.0, 32.0, 64.0, 128.0, 256.0, 512.0],
-            stochastic: false,
-            setup: |r| {
-                let mut s = with(FormFactorMethod::Hemicube);
-                s.hemicube_resolution = r as u32;
-                s.hemicube_rotate = false;
-                (0.125, s)
-            },
-        },
-        Sweep {
-            method: "hemisphere",
-            variant: "",
-            parameter: "hemisphere_rays",
-            values: vec![64.0, 256.0, 1024.0, 4096.0, 16384.0],
-            stochastic: true,
-            setup: |n| {
+        sweep(
+            "convergence",
+            "analytic",
+            "",
+            "element_size",
+            &vec![1.0, 0.5, 0.25, 0.125],
+            &all,
+            false,
+            |h| (h, with(FormFactorMethod::Analytic)),
+        ),
+        sweep(
+            "convergence",
+            "differential",
+            "",
+            "element_size",
+            &vec![0.5, 0.25, 0.125, 0.0625],
+            &all,
+            false,
+            |h| (h, with(FormFactorMethod::Differential)),
+        ),
+        sweep(
+            "convergence",
+            "hemicube",
+            "rotated",
+            "hemicube_resolution",
+            &resolutions,
+            &all,
+            true,
+            |r| hemicube(r, true),
+        ),
+        sweep(
+            "convergence",
+            "hemicube",
+            "fixed",
+            "hemicube_resolution",
+            &resolutions,
+            &all,
+            false,
+            |r| hemicube(r, false),
+        ),
+        sweep(
+            "convergence",
+            "hemisphere",
+            "",
+            "hemisphere_rays",
+            &vec![64.0, 256.0, 1024.0, 4096.0, 16384.0],
+            &all,
+            true,
+            |n| {
                 let mut s = with(FormFactorMethod::Hemisphere);
                 s.hemisphere_rays = n as u32;
                 (0.125, s)
             },
-        },
-        Sweep {
-            method: "monte-carlo",
-            variant: "",
-            parameter: "monte_carlo_samples",
-            values: vec![4.0, 16.0, 64.0, 256.0, 1024.0],
-            stochastic: true,
-            setup: |n| {
+        ),
+        sweep(
+            "convergence",
+            "monte-carlo",
+            "",
+            "monte_carlo_samples",
+            &vec![4.0, 16.0, 64.0, 256.0, 1024.0],
+            &all,
+            true,
+            |n| {
                 let mut s = with(FormFactorMethod::MonteCarlo);
                 s.monte_carlo_samples = n as u32;
                 (0.25, s)
             },
-        },
-        Sweep {
-            method: "exact",
-            variant: "",
-            parameter: "element_size",
-            values: vec![1.0, 0.5, 0.25],
-            stochastic: false,
-            setup: |h| (h, with(FormFactorMethod::Exact)),
-        },
+        ),
+        sweep(
+            "convergence",
+            "exact",
+            "",
+            "element_size",
+            &vec![1.0, 0.5, 0.25],
+            &all,
+            false,
+            |h| (h, with(FormFactorMethod::Exact)),
+        ),
+        // every resolution from 16 to 256 in steps of 8: aliasing against the pixel grid
+        sweep(
+            "aliasing",
+            "hemicube",
+            "fixed",
+            "hemicube_resolution",
+            &dense,
+            &vec![Case::Parallel, Case::Perpendicular],
+            false,
+            |r| hemicube(r, false),
+        ),
+        sweep(
+            "aliasing",
+            "hemicube",
+            "rotated",
+            "hemicube_resolution",
+            &dense,
+            &vec![Case::Parallel, Case::Perpendicular],
+            true,
+            |r| hemicube(r, true),
+        ),
+        // elements straddling the partition: one element per face, and thirds
+        sweep(
+            "visibility",
+            "analytic",
+            "h=1",
+            "visibility_rays",
+            &rays,
+            &vec![Case::PartitionedRoom],
+            true,
+            |n| (1.0, visibility(n)),
+        ),
+        sweep(
+            "visibility",
+            "analytic",
+            "h=1/3",
+            "visibility_rays",
+            &rays,
+            &vec![Case::PartitionedRoom],
+            true,
+            |n| (1.0 / 3.0 + 1e-9, visibility(n)),
+        ),
     ]
 }
 
@@ -253,19 +367,25 @@ fn main() {
     }));
     writeln!(
         out,
-        "method,variant,case,parameter,value,element_size,seed,F,exact,rel_error,seconds"
+        "study,method,variant,case,parameter,value,element_size,seed,F,exact,rel_error,seconds,centre_limit"
     )
     .unwrap();
     let started = Instant::now();
     for sweep in sweeps() {
-        for case in [Case::Parallel, Case::Perpendicular, Case::PartitionedRoom] {
+        for &case in &sweep.cases {
             // the pair methods sample visibility only where something can block
             let stochastic =
                 sweep.stochastic || (case == Case::PartitionedRoom && matches!(sweep.method, "analytic" | "exact"));
             let exact = case.exact();
             for &value in &sweep.values {
                 let (size, base) = (sweep.setup)(value);
-                for seed in 0..if stochastic { seeds } else { 1 } {
+                // twice the seeds for the visibility study: its spread is the point
+                let count = match (stochastic, sweep.study) {
+                    (false, _) => 1,
+                    (true, "visibility") => 2 * seeds,
+                    (true, _) => seeds,
+                };
+                for seed in 0..count {
                     let settings = FormFactorSettings { seed, ..base.clone() };
                     // Step: repeat cheap evaluations so that their time is measurable
                     let t = Instant::now();
@@ -280,9 +400,15 @@ fn main() {
                     }
                     let seconds = t.elapsed().as_secs_f64() / reps as f64;
                     let err = (f - exact) / exact;
+                    let limit = if matches!(sweep.method, "hemicube" | "hemisphere") {
+                        format!("{:.12}", centre_point_limit(case, size))
+                    } else {
+                        String::new()
+                    };
                     writeln!(
                         out,
-                        "{},{},{},{},{},{},{},{:.12},{:.12},{:.6e},{:.6e}",
+                        "{},{},{},{},{},{},{},{},{:.12},{:.12},{:.6e},{:.6e},{}",
+                        sweep.study,
                         sweep.method,
                         sweep.variant,
                         case.name(),
@@ -293,7 +419,8 @@ fn main() {
                         f,
                         exact,
                         err,
-                        seconds
+                        seconds,
+                        limit
                     )
                     .unwrap();
                     eprintln!(

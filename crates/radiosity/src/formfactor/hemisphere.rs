@@ -47,6 +47,36 @@ pub fn hemisphere_row(
     t_min: f64,
     out: &mut Vec<(u32, f64)>,
 ) {
+    hemisphere_row_two_sided(
+        bvh,
+        prim_to_id,
+        &|_, _| None,
+        eye,
+        normal,
+        rays,
+        rng,
+        ignore_tags,
+        t_min,
+        out,
+    )
+}
+
+/// [`hemisphere_row`] where a ray that first meets the back of triangle `prim` at `point` counts
+/// for `back_to_id(prim, point)`: the other side of a two-sided polygon, which lies in the same
+/// plane (a ray would otherwise stop at whichever of the two coincident sides it met first).
+#[allow(clippy::too_many_arguments)]
+pub fn hemisphere_row_two_sided(
+    bvh: &Bvh,
+    prim_to_id: &dyn Fn(u32) -> Option<u32>,
+    back_to_id: &dyn Fn(u32, DVec3) -> Option<u32>,
+    eye: DVec3,
+    normal: DVec3,
+    rays: usize,
+    rng: &mut Rng,
+    ignore_tags: &[u32],
+    t_min: f64,
+    out: &mut Vec<(u32, f64)>,
+) {
     out.clear();
     if rays == 0 {
         return;
@@ -77,10 +107,12 @@ pub fn hemisphere_row(
         let Some(hit) = bvh.closest_hit(eye, dir, t_min, f64::INFINITY, ignore_tags) else {
             continue;
         };
-        if !hit.front {
-            continue;
-        }
-        let Some(id) = prim_to_id(hit.prim) else {
+        let id = if hit.front {
+            prim_to_id(hit.prim)
+        } else {
+            back_to_id(hit.prim, eye + dir * hit.t)
+        };
+        let Some(id) = id else {
             continue;
         };
         match out.binary_search_by_key(&id, |e| e.0) {

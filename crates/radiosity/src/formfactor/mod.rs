@@ -121,6 +121,12 @@ struct Context<'a> {
     quads: Vec<[DVec3; 4]>,
     polys: Vec<Vec<DVec3>>,
     diam: Vec<f64>,
+    /// Whether each element is on the back side of a two-sided polygon.
+    back: Vec<bool>,
+    /// Whether each geometry id is two-sided.
+    two_sided: &'a [bool],
+    /// For each surface, the surface on the other side of the same polygon (two-sided only).
+    twin: Vec<Option<u32>>,
     /// Largest distance from an element's centroid to its corners.
     radius: Vec<f64>,
     lo: Vec<DVec3>,
@@ -223,6 +229,16 @@ pub fn compute(
         quads,
         polys,
         diam,
+        back: (0..n).map(|i| surfaces.surfaces[el.surface[i] as usize].back).collect(),
+        two_sided: &surfaces.two_sided,
+        twin: (0..surfaces.surfaces.len())
+            .map(|k| {
+                let g = surfaces.surfaces[k].geometry;
+                (0..surfaces.surfaces.len())
+                    .find(|&m| m != k && surfaces.surfaces[m].geometry == g)
+                    .map(|m| m as u32)
+            })
+            .collect(),
         radius,
         lo,
         hi,
@@ -478,6 +494,10 @@ impl RowMethod {
             let mut tags = Vec::with_capacity(2 * n);
             let mut prim_element = Vec::with_capacity(2 * n);
             for i in 0..n {
+                // the back side of a two-sided polygon is found through its front (see `row`)
+                if ctx.back[i] {
+                    continue;
+                }
                 let q = ctx.quads[i];
                 tris.push([q[0], q[1], q[2]]);
                 tags.push(el.geometry[i]);
@@ -553,9 +573,15 @@ impl RowMethod {
                 };
                 // the receiver's own polygon cannot be seen; leaving it out also keeps the
                 // neighbours on a slightly bent surface from shading the eye
+                // a two-sided polygon's two sides lie in one plane: keep only the side facing
+                // the eye, or the z-buffer may keep the other (a depth tie) and lose the light
                 let own = el.geometry[i];
                 visible.clear();
-                visible.extend(self.polygons.iter().filter(|(j, _)| el.geometry[*j as usize] != own));
+                visible.extend(self.polygons.iter().filter(|(j, _)| {
+                    let j = *j as usize;
+                    el.geometry[j] != own
+                        && !(ctx.two_sided[el.geometry[j] as usize] && (el.centroid[j] - eye).dot(el.normal[j]) >= 0.0)
+                }));
                 hc.render_rotated(scratch, eye, n, up, angle, visible, out);
                 out.retain(|&(j, _)| ctx.exposed[j as usize] > 0.0);
                 0
@@ -566,7 +592,19 @@ impl RowMethod {
                     .as_ref()
                     .expect("element BVH built for the hemisphere method");
                 let map = |p: u32| Some(prim_element[p as usize]);
-                hemisphere::hemisphere_row(bvh, &map, eye, n, self.rays, &mut rng, &[el.geometry[i]], ctx.eps, out);
+                let back = |p: u32, x: DVec3| ctx.twin_element(prim_element[p as usize] as usize, x);
+                hemisphere::hemisphere_row_two_sided(
+                    bvh,
+                    &map,
+                    &back,
+                    eye,
+                    n,
+                    self.rays,
+                    &mut rng,
+                    &[el.geometry[i]],
+                    ctx.eps,
+                    out,
+                );
                 out.retain(|&(j, _)| ctx.exposed[j as usize] > 0.0);
                 self.rays as u64
             }
@@ -600,6 +638,23 @@ fn segment_hits(tri: &[DVec3; 3], o: DVec3, d: DVec3, t0: f64, t1: f64) -> bool 
 }
 
 impl Context<'_> {
+    /// The element of the other side of element `e`'s two-sided polygon that contains `x`.
+    fn twin_element(&self, e: usize, x: DVec3) -> Option<u32> {
+        let el = self.el;
+        let t = self.twin[el.surface[e] as usize]? as usize;
+        let range = el.surface_start[t] as usize..el.surface_start[t + 1] as usize;
+        let n = el.normal[range.start];
+        range
+            .clone()
+            .find(|&k| {
+                let p = &self.polys[k];
+                (0..p.len()).all(|a| {
+                    (p[(a + 1) % p.len()] - p[a]).cross(x - p[a]).dot(n) >= -1e-12 * self.diam[k] * self.diam[k]
+                })
+            })
+            .map(|k| k as u32)
+    }
+
     /// Whether some vertex of `poly` lies strictly in front of the plane through `o` with normal `n`.
     fn any_in_front(&self, poly: &[DVec3], o: DVec3, n: DVec3) -> bool {
         poly.iter().any(|p| (*p - o).dot(n) > self.eps)
