@@ -234,7 +234,7 @@ impl radiosity::solve::Observer for Snapshots<'_> {
             return false;
         }
         match self.every {
-            super::Every::Iterations(n) => iteration % n == 0,
+            super::Every::Iterations(n) => iteration.is_multiple_of(n),
             super::Every::Seconds(s) => {
                 if elapsed - self.last_time >= s {
                     self.last_time = elapsed;

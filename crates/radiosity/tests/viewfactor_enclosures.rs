@@ -68,7 +68,7 @@ fn icosphere(level: u32) -> MeshData {
     MeshData {
         positions: v,
         faces: f.iter().map(|&[a, b, c]| vec![a, c, b]).collect(),
-        face_group: (0..n as u32).map(|k| (k % 2)).collect(),
+        face_group: (0..n as u32).map(|k| k % 2).collect(),
         groups: vec!["even".into(), "odd".into()],
     }
 }
