@@ -102,64 +102,9 @@ fn index_triangles(tris: &[[DVec3; 3]]) -> Mesh {
     Mesh { vertices, faces }
 }
 
-/// Icosahedron subdivided `levels` times onto the unit sphere: 20·4^levels triangles, indexed
-/// (each edge midpoint is made once and shared by the two triangles of the edge).
+/// Icosahedron subdivided `levels` times onto the unit sphere: 20·4^levels triangles, indexed.
 fn icosphere(levels: u32) -> Mesh {
-    let p = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<DVec3> = [
-        (-1.0, p, 0.0),
-        (1.0, p, 0.0),
-        (-1.0, -p, 0.0),
-        (1.0, -p, 0.0),
-        (0.0, -1.0, p),
-        (0.0, 1.0, p),
-        (0.0, -1.0, -p),
-        (0.0, 1.0, -p),
-        (p, 0.0, -1.0),
-        (p, 0.0, 1.0),
-        (-p, 0.0, -1.0),
-        (-p, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mids: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 3 / 2);
-        let mut mid = |a: u32, b: u32, v: &mut Vec<DVec3>| {
-            *mids.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
-                (v.len() - 1) as u32
-            })
-        };
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        for [a, b, c] in faces {
-            let (ab, bc, ca) = (mid(a, b, &mut v), mid(b, c, &mut v), mid(c, a, &mut v));
-            next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-        }
-        faces = next;
-    }
+    let (v, faces) = radiosity::modeling::primitives::icosphere(levels);
     Mesh {
         vertices: v.into_iter().map(narrow).collect(),
         faces: faces.into_iter().map(|f| f.map(|i| i as i32)).collect(),

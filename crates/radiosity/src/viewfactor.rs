@@ -9,8 +9,8 @@ use crate::formfactor::{self, FormFactorStats, FormFactors};
 use crate::geometry::polygon::{is_planar, polygon_area, unit_normal};
 use crate::io::mesh::MeshData;
 use crate::progress::Progress;
-use crate::scene::{Camera, FormFactorSettings, Material, Object, Scene, Shape};
-use glam::{DAffine3, DVec3};
+use crate::scene::{FormFactorSettings, Scene};
+use glam::DVec3;
 
 /// Facets: the rows and columns of a view-factor matrix.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -300,13 +300,7 @@ pub fn compute(
     let mut piece_facet = Vec::new();
     for (f, pieces) in facets.pieces.iter().enumerate() {
         for p in pieces {
-            objects.push(Object {
-                name: facets.names[f].clone(),
-                material: 0,
-                shape: Shape::Polygon { vertices: p.clone() },
-                transform: DAffine3::IDENTITY,
-                element_size: None,
-            });
+            objects.push((facets.names[f].clone(), p.clone()));
             piece_facet.push(f);
         }
     }
@@ -318,28 +312,11 @@ pub fn compute(
     }
     let all: Vec<DVec3> = facets.pieces.iter().flatten().flatten().copied().collect();
     let diag = crate::geometry::polygon::bounding_diagonal(&all);
-    let scene = Scene {
-        camera: Camera {
-            eye: DVec3::Z,
-            look_at: DVec3::ZERO,
-            up: DVec3::Y,
-            fov_y_deg: 45.0,
-            width: 1,
-            height: 1,
-        },
-        bands: 1,
-        materials: vec![Material {
-            name: "facet".into(),
-            reflectance: vec![0.0],
-            emission: vec![0.0],
-            two_sided: false,
-        }],
+    let scene = Scene::of_polygons(
         objects,
-        element_size: Some(element_size.unwrap_or(10.0 * diag.max(1e-300))),
-        form_factors: settings.clone(),
-        solver: Default::default(),
-        render: Default::default(),
-    };
+        element_size.unwrap_or(10.0 * diag.max(1e-300)),
+        settings.clone(),
+    );
     let surfaces = crate::modeling::build(&scene)?;
     let el = crate::mesh::discretize(&scene, &surfaces)?;
     let ff: FormFactors = formfactor::compute(&el, &surfaces, settings, memory_budget_mib, progress)?;

@@ -128,61 +128,12 @@ fn random_soup(rng: &mut Rng, n: usize, ntags: u32) -> (Vec<[DVec3; 3]>, Vec<u32
     (tris, tags)
 }
 
-/// Icosahedron subdivided `levels` times onto the unit sphere (20·4^levels triangles,
-/// counter-clockwise seen from outside). Midpoints are computed symmetrically, so the mesh is
-/// closed with bit-identical shared vertices.
+/// Icosahedron subdivided `levels` times onto the unit sphere: 20·4^levels triangles.
 fn icosphere(levels: u32) -> Vec<[DVec3; 3]> {
-    let p = (1.0 + 5f64.sqrt()) / 2.0;
-    let v: Vec<DVec3> = [
-        (-1.0, p, 0.0),
-        (1.0, p, 0.0),
-        (-1.0, -p, 0.0),
-        (1.0, -p, 0.0),
-        (0.0, -1.0, p),
-        (0.0, 1.0, p),
-        (0.0, -1.0, -p),
-        (0.0, 1.0, -p),
-        (p, 0.0, -1.0),
-        (p, 0.0, 1.0),
-        (-p, 0.0, -1.0),
-        (-p, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let f: [[usize; 3]; 20] = [
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let mut tris: Vec<[DVec3; 3]> = f.iter().map(|t| [v[t[0]], v[t[1]], v[t[2]]]).collect();
-    let mid = |a: DVec3, b: DVec3| ((a + b) * 0.5).normalize();
-    for _ in 0..levels {
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for [a, b, c] in tris {
-            let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
-            next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
-        }
-        tris = next;
-    }
-    tris
+    let (v, t) = radiosity::modeling::primitives::icosphere(levels);
+    t.iter()
+        .map(|t| [v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]])
+        .collect()
 }
 
 /// Checks one ray against brute force; returns a description of any disagreement.

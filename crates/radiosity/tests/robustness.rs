@@ -40,7 +40,9 @@ fn corrupted_scene_files_never_panic() {
     for _ in 0..3000 {
         let bytes = mutate(CORNELL.as_bytes(), &mut rng);
         let text = String::from_utf8_lossy(&bytes).to_string();
-        let r = catch_unwind(AssertUnwindSafe(|| radiosity::scene::parse_str(&text, "fuzz.toml", None)));
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            radiosity::scene::parse_str(&text, "fuzz.toml", None).map_err(Box::new)
+        }));
         match r {
             Err(_) => panic!("the parser panicked on:\n{text}"),
             Ok(Err(e)) => {
@@ -73,7 +75,10 @@ element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0
                 if let Ok(mesh) = radiosity::io::mesh::read_mesh(&path) {
                     // whatever was read must also survive the view-factor stages
                     let facets = radiosity::viewfactor::Facets::from_mesh(&mesh);
-                    let settings = radiosity::scene::FormFactorSettings { visibility_rays: 4, ..Default::default() };
+                    let settings = radiosity::scene::FormFactorSettings {
+                        visibility_rays: 4,
+                        ..Default::default()
+                    };
                     let _ = radiosity::viewfactor::compute(&facets, &settings, None, 64, &radiosity::progress::Silent);
                 }
             }));

@@ -1,72 +1,17 @@
 //! Closed enclosures through the view-factor API: rows of an icosphere seen from inside and of a
 //! subdivided cube sum to 1 within each method's tolerance; reciprocity; group aggregation.
 
-use glam::DVec3;
 use radiosity::io::mesh::MeshData;
 use radiosity::progress::Silent;
 use radiosity::scene::{FormFactorMethod, FormFactorSettings};
 use radiosity::viewfactor::{compute, Facets};
 
-/// An icosphere of radius 1 with faces facing inward.
+/// An icosphere of radius 1 with faces facing inward, in two interleaved groups.
 fn icosphere(level: u32) -> MeshData {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..level {
-        let mut cache = std::collections::HashMap::new();
-        let mut mid = |a: u32, b: u32, v: &mut Vec<DVec3>| -> u32 {
-            *cache.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                v.push(((v[a as usize] + v[b as usize]) / 2.0).normalize());
-                v.len() as u32 - 1
-            })
-        };
-        let mut nf = Vec::new();
-        for [a, b, c] in f {
-            let (ab, bc, ca) = (mid(a, b, &mut v), mid(b, c, &mut v), mid(c, a, &mut v));
-            nf.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = nf;
-    }
+    let (positions, f) = radiosity::modeling::primitives::icosphere(level);
     let n = f.len();
     MeshData {
-        positions: v,
+        positions,
         faces: f.iter().map(|&[a, b, c]| vec![a, c, b]).collect(),
         face_group: (0..n as u32).map(|k| k % 2).collect(),
         groups: vec!["even".into(), "odd".into()],

@@ -920,38 +920,14 @@ pub fn between_polygons(
     element_size: Option<f64>,
     settings: &FormFactorSettings,
 ) -> Result<f64> {
-    use crate::scene::{Camera, Material, Object, Scene, Shape};
-    let object = |name: &str, v: &[DVec3]| Object {
-        name: name.into(),
-        material: 0,
-        shape: Shape::Polygon { vertices: v.to_vec() },
-        transform: glam::DAffine3::IDENTITY,
-        element_size: None,
-    };
+    use crate::scene::Scene;
     let all: Vec<DVec3> = first.iter().chain(second).copied().collect();
     let size = element_size.unwrap_or(1e3 * crate::geometry::polygon::bounding_diagonal(&all).max(1e-300));
-    let scene = Scene {
-        camera: Camera {
-            eye: DVec3::Z,
-            look_at: DVec3::ZERO,
-            up: DVec3::Y,
-            fov_y_deg: 45.0,
-            width: 1,
-            height: 1,
-        },
-        bands: 1,
-        materials: vec![Material {
-            name: "m".into(),
-            reflectance: vec![0.5],
-            emission: vec![0.0],
-            two_sided: false,
-        }],
-        objects: vec![object("first", first), object("second", second)],
-        element_size: Some(size),
-        form_factors: settings.clone(),
-        solver: Default::default(),
-        render: Default::default(),
-    };
+    let scene = Scene::of_polygons(
+        vec![("first".into(), first.to_vec()), ("second".into(), second.to_vec())],
+        size,
+        settings.clone(),
+    );
     let surfaces = crate::modeling::build(&scene)?;
     let el = crate::mesh::discretize(&scene, &surfaces)?;
     let ff = compute(&el, &surfaces, settings, 4096, &crate::progress::Silent)?;

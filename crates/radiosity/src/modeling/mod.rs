@@ -2,6 +2,8 @@
 //! space. Later issues add curves, parametric, implicit and swept surfaces and CSG here; each
 //! of them ends as the same flat list of planar polygons.
 
+pub mod primitives;
+
 use crate::error::{Error, Result};
 use crate::geometry::polygon::{bounding_diagonal, is_planar, planarity_deviation, polygon_area, unit_normal};
 use crate::scene::{Scene, Shape};

@@ -153,6 +153,48 @@ pub struct Scene {
     pub render: RenderSettings,
 }
 
+impl Scene {
+    /// A scene of one-sided grey polygons (one object each) with a placeholder camera: what the
+    /// form-factor and view-factor tools run the pipeline on.
+    pub fn of_polygons(
+        polygons: Vec<(String, Vec<DVec3>)>,
+        element_size: f64,
+        form_factors: FormFactorSettings,
+    ) -> Scene {
+        Scene {
+            camera: Camera {
+                eye: DVec3::Z,
+                look_at: DVec3::ZERO,
+                up: DVec3::Y,
+                fov_y_deg: 45.0,
+                width: 1,
+                height: 1,
+            },
+            bands: 1,
+            materials: vec![Material {
+                name: "grey".into(),
+                reflectance: vec![0.5],
+                emission: vec![0.0],
+                two_sided: false,
+            }],
+            objects: polygons
+                .into_iter()
+                .map(|(name, vertices)| Object {
+                    name,
+                    material: 0,
+                    shape: Shape::Polygon { vertices },
+                    transform: DAffine3::IDENTITY,
+                    element_size: None,
+                })
+                .collect(),
+            element_size: Some(element_size),
+            form_factors,
+            solver: SolverSettings::default(),
+            render: RenderSettings::default(),
+        }
+    }
+}
+
 /// The Cornell box as measured (examples/cornell-box.toml), built into the library.
 pub const CORNELL_BOX_TOML: &str = include_str!("../../../../examples/cornell-box.toml");
 
