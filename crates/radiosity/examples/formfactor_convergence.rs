@@ -22,24 +22,12 @@
 //! (hemicube, hemisphere), the value they tend to as their resolution grows: the exact
 //! point-to-polygon factor at each receiver element's centre, averaged over the receiver.
 use glam::{DAffine3, DVec3};
+use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
 use radiosity::formfactor::{self, analytic::point_to_polygon, between_polygons};
 use radiosity::progress::Silent;
 use radiosity::scene::*;
-use std::f64::consts::PI;
 use std::io::Write;
 use std::time::Instant;
-
-/// Howell C-11: directly opposed parallel rectangles a × b at distance c.
-fn howell_c11(a: f64, b: f64, c: f64) -> f64 {
-    let (x, y) = (a / c, b / c);
-    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
-    2.0 / (PI * x * y)
-        * (0.5 * ((1.0 + x * x) * (1.0 + y * y) / (1.0 + x * x + y * y)).ln()
-            + x * sy * (x / sy).atan()
-            + y * sx * (y / sx).atan()
-            - x * x.atan()
-            - y * y.atan())
-}
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)

@@ -2,6 +2,8 @@
 //! algebra, closure of polyhedra and brute-force area quadrature.
 
 use glam::{DQuat, DVec3};
+use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
+use radiosity::formfactor::closed_form::perpendicular_rectangles as howell_c14;
 use radiosity::formfactor::exact::{coupling, polygon_to_polygon};
 use std::f64::consts::PI;
 
@@ -11,30 +13,6 @@ fn v(x: f64, y: f64, z: f64) -> DVec3 {
 
 fn rel(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
-}
-
-/// Howell C-11: directly opposed parallel rectangles a × b at distance c.
-fn howell_c11(a: f64, b: f64, c: f64) -> f64 {
-    let (x, y) = (a / c, b / c);
-    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
-    2.0 / (PI * x * y)
-        * (0.5 * ((1.0 + x * x) * (1.0 + y * y) / (1.0 + x * x + y * y)).ln()
-            + x * sy * (x / sy).atan()
-            + y * sx * (y / sx).atan()
-            - x * x.atan()
-            - y * y.atan())
-}
-
-/// Howell C-14: perpendicular rectangles with a common edge of length l, from the first (width w)
-/// to the second (height h).
-fn howell_c14(l: f64, w: f64, h: f64) -> f64 {
-    let (h, w) = (h / l, w / l);
-    let (h2, w2) = (h * h, w * w);
-    let s = (h2 + w2).sqrt();
-    let log = ((1.0 + w2) * (1.0 + h2) / (1.0 + w2 + h2)).ln()
-        + w2 * (w2 * (1.0 + w2 + h2) / ((1.0 + w2) * (w2 + h2))).ln()
-        + h2 * (h2 * (1.0 + h2 + w2) / ((1.0 + h2) * (h2 + w2))).ln();
-    (w * (1.0 / w).atan() + h * (1.0 / h).atan() - s * (1.0 / s).atan() + 0.25 * log) / (PI * w)
 }
 
 /// The perpendicular pair of Howell C-14: first in z = 0 (x ∈ [0, l], y ∈ [0, w], facing +z),

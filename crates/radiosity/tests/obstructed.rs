@@ -23,34 +23,13 @@
 //! examples/formfactor_convergence.rs and docs/validation-formfactors.md).
 
 use glam::{DAffine3, DVec3};
+use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
+use radiosity::formfactor::closed_form::perpendicular_rectangles as howell_c14;
 use radiosity::formfactor::{self, FormFactors};
 use radiosity::mesh::{self, Elements};
 use radiosity::modeling::{self, Surfaces};
 use radiosity::progress::Silent;
 use radiosity::scene::*;
-use std::f64::consts::PI;
-
-/// Howell C-11: directly opposed parallel rectangles a × b at distance c.
-fn howell_c11(a: f64, b: f64, c: f64) -> f64 {
-    let (x, y) = (a / c, b / c);
-    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
-    2.0 / (PI * x * y)
-        * ((sx * sy / (1.0 + x * x + y * y).sqrt()).ln() + x * sy * (x / sy).atan() + y * sx * (y / sx).atan()
-            - x * x.atan()
-            - y * y.atan())
-}
-
-/// Howell C-14: perpendicular rectangles with a common edge of length l, from the first (width w
-/// across the edge) to the second (height h across the edge).
-fn howell_c14(l: f64, w: f64, h: f64) -> f64 {
-    let (h, w) = (h / l, w / l);
-    let (h2, w2) = (h * h, w * w);
-    let s = (h2 + w2).sqrt();
-    let log = ((1.0 + w2) * (1.0 + h2) / (1.0 + w2 + h2)).ln()
-        + w2 * (w2 * (1.0 + w2 + h2) / ((1.0 + w2) * (w2 + h2))).ln()
-        + h2 * (h2 * (1.0 + h2 + w2) / ((1.0 + h2) * (h2 + w2))).ln();
-    (w * (1.0 / w).atan() + h * (1.0 / h).atan() - s * (1.0 / s).atan() + 0.25 * log) / (PI * w)
-}
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)

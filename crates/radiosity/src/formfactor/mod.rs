@@ -18,6 +18,7 @@
 //! with one visibility ray, for comparison.
 
 pub mod analytic;
+pub mod closed_form;
 pub mod exact;
 pub mod hemicube;
 pub mod hemisphere;
