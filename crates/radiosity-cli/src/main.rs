@@ -1,5 +1,6 @@
 //! `radiosity`: the command-line face of the radiosity engine.
 
+mod converge;
 mod report;
 mod viewfactors;
 
@@ -28,6 +29,8 @@ enum Command {
     Render(RenderArgs),
     /// View factors between the faces of a mesh (OBJ, STL, PLY) or the polygons of a scene.
     Viewfactors(ViewFactorArgs),
+    /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
+    Converge(ConvergeArgs),
     /// Print the JSON Schema of the scene format (or write it to a file).
     Schema {
         /// Write here instead of standard output.
@@ -108,6 +111,27 @@ struct ViewFactorArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct ConvergeArgs {
+    /// Scene file (TOML). Without one, the built-in Cornell box.
+    scene: Option<PathBuf>,
+    /// The chart (.png).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// The history as CSV (default: the chart's path with .csv).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Stop each solver at this residual.
+    #[arg(long, default_value_t = 1e-8)]
+    tolerance: f64,
+    /// Largest element edge (overrides the scene's meshing).
+    #[arg(long)]
+    element_size: Option<f64>,
     /// No progress bars and no summary.
     #[arg(short, long)]
     quiet: bool,
@@ -219,6 +243,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Render(args) => render(args),
+        Command::Converge(args) => match converge::run(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(Error::Cancelled) => ExitCode::from(130),
+            Err(e) => {
+                print_error(&e);
+                ExitCode::FAILURE
+            }
+        },
         Command::Viewfactors(args) => match viewfactors::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(Error::Cancelled) => {

@@ -373,3 +373,42 @@ fn an_interrupted_solve_writes_the_solution_so_far_and_no_partial_file() {
         .collect();
     assert_eq!(left.len(), 2, "only the scene and the image: {left:?}");
 }
+
+#[test]
+fn converge_writes_a_chart_and_a_csv_for_every_solver() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let png = d.path().join("conv.png");
+    let o = bin()
+        .arg("converge")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&png)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let csv = std::fs::read_to_string(d.path().join("conv.csv")).unwrap();
+    for solver in ["jacobi", "gaussseidel", "shooting", "direct"] {
+        let last: f64 = csv
+            .lines()
+            .rfind(|l| l.starts_with(&format!("{solver},")))
+            .unwrap()
+            .rsplit(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(last < 1e-7, "{solver} ends at residual {last}");
+    }
+    let o = bin()
+        .arg("converge")
+        .arg(&scene)
+        .arg("-o")
+        .arg(d.path().join("conv.svg"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}
