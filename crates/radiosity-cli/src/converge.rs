@@ -74,15 +74,24 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
     let n = prepared.elements.len() as u64;
 
     // Step: every solver from the same form factors
+    if a.relaxation.iter().any(|w| !(*w > 0.0 && *w < 2.0)) {
+        return Err(invalid(
+            "--relaxation factors must lie in (0, 2)".into(),
+            "e.g. --relaxation 1.1,1.2",
+        ));
+    }
+    let mut runs: Vec<(SolverMethod, f64)> = vec![
+        (SolverMethod::Jacobi, 1.0),
+        (SolverMethod::GaussSeidel, 1.0),
+        (SolverMethod::Shooting, 1.0),
+        (SolverMethod::Direct, 1.0),
+    ];
+    runs.extend(a.relaxation.iter().map(|&w| (SolverMethod::GaussSeidel, w)));
     let mut series = Vec::new();
-    for method in [
-        SolverMethod::Jacobi,
-        SolverMethod::GaussSeidel,
-        SolverMethod::Shooting,
-        SolverMethod::Direct,
-    ] {
+    for (method, omega) in runs {
         let mut settings = scene.solver.clone();
         settings.method = method;
+        settings.relaxation = omega;
         settings.tolerance = a.tolerance;
         let stride = if method == SolverMethod::Shooting {
             (n / 8).max(1)
@@ -109,16 +118,21 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
             rec.points.push((1.0, sol.seconds, r0));
             rec.points.push((1.0, sol.seconds, r.max(1e-300)));
         }
+        let name = if omega == 1.0 {
+            format!("{method:?}").to_lowercase()
+        } else {
+            format!("sor-{omega}")
+        };
         if !a.quiet {
             eprintln!(
                 "  {:<13} {:>8} iterations {:>8.3}s  final residual {:.2e}",
-                format!("{method:?}").to_lowercase(),
+                name,
                 sol.iterations,
                 sol.seconds,
                 rec.points.last().map_or(0.0, |p| p.2)
             );
         }
-        series.push((method, rec.points));
+        series.push((name, rec.points));
     }
 
     // Step: the CSV, then the chart
@@ -127,7 +141,7 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
         writeln!(w, "solver,iteration,seconds,residual")?;
         for (m, pts) in &series {
             for (it, t, r) in pts {
-                writeln!(w, "{},{it},{t},{r:e}", format!("{m:?}").to_lowercase())?;
+                writeln!(w, "{m},{it},{t},{r:e}")?;
             }
         }
         Ok(())
@@ -140,7 +154,7 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
     Ok(())
 }
 
-type Series = Vec<(SolverMethod, Vec<(f64, f64, f64)>)>;
+type Series = Vec<(String, Vec<(f64, f64, f64)>)>;
 
 fn draw(series: &Series, elements: u64) -> Result<Vec<u8>, Error> {
     let fail = |e: String| Error::Invalid {
@@ -203,7 +217,7 @@ fn draw(series: &Series, elements: u64) -> Result<Vec<u8>, Error> {
                 chart
                     .draw_series(LineSeries::new(line, c.stroke_width(2)))
                     .map_err(|e| fail(e.to_string()))?
-                    .label(format!("{m:?}").to_lowercase())
+                    .label(m.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
             }
             chart

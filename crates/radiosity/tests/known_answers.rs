@@ -262,18 +262,19 @@ fn four_solvers_agree_on_the_cornell_box() {
     )
     .unwrap();
     let rb = reference.display_radiosity(&el);
-    for method in [SolverMethod::Jacobi, SolverMethod::GaussSeidel, SolverMethod::Shooting] {
-        let sol = solve::solve(
-            &el,
-            &ff,
-            &SolverSettings {
-                method,
-                tolerance: 1e-7,
-                ..Default::default()
-            },
-            &Silent,
-        )
-        .unwrap();
+    for (method, relaxation) in [
+        (SolverMethod::Jacobi, 1.0),
+        (SolverMethod::GaussSeidel, 1.0),
+        (SolverMethod::GaussSeidel, 1.2),
+        (SolverMethod::Shooting, 1.0),
+    ] {
+        let settings = SolverSettings {
+            method,
+            relaxation,
+            tolerance: 1e-7,
+            ..Default::default()
+        };
+        let sol = solve::solve(&el, &ff, &settings, &Silent).unwrap();
         assert!(sol.converged, "{method:?}");
         let b = sol.display_radiosity(&el);
         // per surface, area-weighted, every band

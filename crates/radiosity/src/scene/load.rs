@@ -596,7 +596,17 @@ impl<'a> Cx<'a> {
             s.memory_budget_mib,
             "the memory the direct solver may use, in MiB; 2048 if omitted",
         )?;
+        if let Some(w) = s.relaxation {
+            if !(w > 0.0 && w < 2.0) {
+                return Err(self.at(
+                    &path!["solver", "relaxation"],
+                    format!("solver `relaxation` = {w} is outside (0, 2)"),
+                    "over-relaxation converges only for 0 < ω < 2; 1 is plain Gauss–Seidel, 1.1–1.3 is often faster",
+                ));
+            }
+        }
         let solver = SolverSettings {
+            relaxation: s.relaxation.unwrap_or(defaults.relaxation),
             method: s.method.unwrap_or(defaults.method),
             tolerance: s.tolerance.unwrap_or(defaults.tolerance),
             max_iterations: max_iterations.or(defaults.max_iterations),
@@ -1393,6 +1403,7 @@ fn example(key: &str) -> Option<&'static str> {
         "tolerance" => "1e-6",
         "max_iterations" => "10000",
         "memory_budget_mib" => "2048",
+        "relaxation" => "1.2",
         "mode" => "\"interpolate\"",
         "samples_per_pixel" => "4",
         "exposure" => "0.0",

@@ -103,6 +103,8 @@ pub struct SolverSettings {
     /// `None`: the method's own default cap.
     pub max_iterations: Option<u64>,
     pub memory_budget_mib: u64,
+    /// Gauss–Seidel over-relaxation factor ω in (0, 2); 1 is plain Gauss–Seidel.
+    pub relaxation: f64,
 }
 
 impl Default for SolverSettings {
@@ -112,6 +114,7 @@ impl Default for SolverSettings {
             tolerance: 1e-6,
             max_iterations: None,
             memory_budget_mib: 2048,
+            relaxation: 1.0,
         }
     }
 }

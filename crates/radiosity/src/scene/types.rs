@@ -435,6 +435,11 @@ pub struct SolverFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u64", extend("default" = 2048, "minimum" = 1))]
     pub memory_budget_mib: Option<u64>,
+    /// Over-relaxation factor ω of Gauss–Seidel, in (0, 2): B_i ← B_i + ω (gathered − B_i);
+    /// 1 (plain Gauss–Seidel) if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("default" = 1.0, "exclusiveMinimum" = 0, "exclusiveMaximum" = 2))]
+    pub relaxation: Option<f64>,
 }
 
 /// Image mode.

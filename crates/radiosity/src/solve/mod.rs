@@ -194,6 +194,7 @@ fn gather(
         cap,
     );
     let mut g = vec![0.0; bands];
+    let omega = if in_place { settings.relaxation } else { 1.0 };
     let mut cancelled = false;
     while iterations < cap {
         if progress.cancelled() {
@@ -206,8 +207,14 @@ fn gather(
         for i in 0..n {
             gather_row(ff, i, &b, bands, &mut g);
             for k in 0..bands {
-                let v = el.emission[i * bands + k] + el.reflectance[i * bands + k] * g[k];
-                let d = v - b[i * bands + k];
+                let gathered = el.emission[i * bands + k] + el.reflectance[i * bands + k] * g[k];
+                let d = gathered - b[i * bands + k];
+                // successive over-relaxation (Gauss–Seidel only; ω = 1 is the plain sweep)
+                let v = if in_place {
+                    b[i * bands + k] + omega * d
+                } else {
+                    gathered
+                };
                 max_change = max_change.max(d.abs());
                 power_change += d.abs() * ff.area[i];
                 if in_place {
