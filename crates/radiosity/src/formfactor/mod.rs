@@ -156,6 +156,19 @@ pub fn compute(
 ) -> Result<FormFactors> {
     let started = Instant::now();
     let n = el.len();
+    let r = settings.hemicube_resolution;
+    if settings.method == FormFactorMethod::Hemicube && (!(2..=8192).contains(&r) || r % 2 != 0) {
+        return Err(Error::Invalid {
+            message: format!("hemicube resolution {r} must be an even number from 2 to 8192"),
+            hint: "e.g. 128 (the default) or 256".into(),
+        });
+    }
+    if settings.visibility_rays == 0 || settings.hemisphere_rays == 0 || settings.monte_carlo_samples == 0 {
+        return Err(Error::Invalid {
+            message: "ray and sample counts must be at least 1".into(),
+            hint: "leave them at their defaults (16 visibility rays, 1024 hemisphere rays, 64 samples)".into(),
+        });
+    }
     let bytes = (n as u128) * (n as u128) * 4;
     if bytes > memory_budget_mib as u128 * 1024 * 1024 {
         return Err(Error::Invalid {
