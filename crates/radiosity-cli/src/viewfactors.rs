@@ -41,7 +41,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             "leave them out for the defaults",
         ));
     }
-    if a.resolution.is_some_and(|r| r % 2 != 0 || r > 8192) {
+    if a.resolution.is_some_and(|r| !r.is_multiple_of(2) || r > 8192) {
         return Err(invalid(
             "--resolution must be an even number from 2 to 8192".into(),
             "e.g. --resolution 256",

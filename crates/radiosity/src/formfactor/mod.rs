@@ -157,7 +157,7 @@ pub fn compute(
     let started = Instant::now();
     let n = el.len();
     let r = settings.hemicube_resolution;
-    if settings.method == FormFactorMethod::Hemicube && (!(2..=8192).contains(&r) || r % 2 != 0) {
+    if settings.method == FormFactorMethod::Hemicube && (!(2..=8192).contains(&r) || !r.is_multiple_of(2)) {
         return Err(Error::Invalid {
             message: format!("hemicube resolution {r} must be an even number from 2 to 8192"),
             hint: "e.g. 128 (the default) or 256".into(),

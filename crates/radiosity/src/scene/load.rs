@@ -545,7 +545,7 @@ impl<'a> Cx<'a> {
                 .map_or(defaults.visibility_rays, |v| v as u32),
             obstruction: ff.obstruction.unwrap_or(defaults.obstruction),
             hemicube_resolution: match ff.hemicube_resolution {
-                Some(r) if !(2..=8192).contains(&r) || r % 2 != 0 => {
+                Some(r) if !(2..=8192).contains(&r) || !r.is_multiple_of(2) => {
                     return Err(self.at(
                         &path!["form_factors", "hemicube_resolution"],
                         format!("`form_factors.hemicube_resolution` = {r} must be an even number from 2 to 8192"),
