@@ -104,9 +104,9 @@ struct ViewFactorArgs {
     /// Hemicube resolution.
     #[arg(long)]
     resolution: Option<u32>,
-    /// Receiver quadrature multiplier of the analytic method (1: about 1e-3 per factor, as for
-    /// images; 6, the default here: within 1e-4 of the exact value).
-    #[arg(long, default_value_t = 6.0)]
+    /// Receiver quadrature accuracy of the analytic method (1: about 1e-3 per factor, as for
+    /// images; above 1: tolerance 1e-3 / q³; 3, the default here: within 1e-4 of the exact value).
+    #[arg(long, default_value_t = 3.0)]
     quadrature: f64,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]

@@ -32,7 +32,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     if !(a.quadrature >= 0.1 && a.quadrature <= 100.0) {
         return Err(invalid(
             format!("--quadrature {} is outside [0.1, 100]", a.quadrature),
-            "leave it out for 6",
+            "leave it out for 3",
         ));
     }
     if a.rays == Some(0) || a.resolution.is_some_and(|r| r < 2) || a.threads == Some(0) {
@@ -103,7 +103,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     } else if a.groups {
         vf = vf.grouped(&facets.group, &facets.groups);
     }
-    let before = vf.summary();
+    let before = if a.quiet && a.enforce.is_empty() {
+        None
+    } else {
+        Some(vf.summary())
+    };
     let reciprocity = a.enforce.contains(&EnforceArg::Reciprocity);
     let closure = a.enforce.contains(&EnforceArg::Closure);
     let change = match (reciprocity, closure) {
@@ -112,7 +116,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         (false, true) => Some(vf.enforce_closure()),
         (false, false) => None,
     };
-    let after = vf.summary();
+    let after = if change.is_some() && !a.quiet {
+        Some(vf.summary())
+    } else {
+        None
+    };
 
     // Step: stream the rows to the output
     let m = &vf;
@@ -128,9 +136,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             stats.pairs,
             stats.rays
         );
-        print_summary("as computed", &before);
-        if let Some(c) = change {
-            print_summary("after --enforce", &after);
+        if let Some(b) = &before {
+            print_summary("as computed", b);
+        }
+        if let (Some(c), Some(after)) = (change, &after) {
+            print_summary("after --enforce", after);
             eprintln!("  largest change of a factor: {c:.3e}");
         }
         eprintln!("  wrote {}", a.output.display());

@@ -19,7 +19,7 @@ fn main() {
     let facets = Facets::from_mesh(&mesh);
     let mut settings = FormFactorSettings {
         obstruction: false,
-        quadrature: 6.0,
+        quadrature: 3.0,
         ..Default::default()
     };
     if let Some(q) = args.get(3).and_then(|s| s.parse().ok()) {

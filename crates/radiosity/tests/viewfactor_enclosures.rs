@@ -25,7 +25,7 @@ fn icosphere_interior_rows_sum_to_one_for_every_method() {
     // (method, row-sum tolerance): pair methods integrate each pair, so a closed sphere's rows
     // sum to 1 to their quadrature error; the ray methods lose nothing in a closed enclosure.
     let cases = [
-        (FormFactorMethod::Analytic, 2e-3, 6.0),
+        (FormFactorMethod::Analytic, 2e-3, 3.0),
         (FormFactorMethod::Exact, 1e-5, 1.0),
         (FormFactorMethod::Hemicube, 1e-3, 1.0),
         (FormFactorMethod::Hemisphere, 1e-6, 1.0),

@@ -42,6 +42,9 @@ use std::time::Instant;
 /// point at 4 diameters overestimates a directly opposed pair by about 1%.)
 const QUADRATURE_SCALE: f64 = 2.5;
 const SINGLE_POINT_DISTANCE: f64 = 12.0;
+/// Gauss–Legendre points per direction for touching pairs of tables (fewer lets the worst factor of
+/// an icosphere interior exceed 1e-4: 12 gives 1.5e-4, 10 gives 3e-4).
+const TOUCHING_POINTS: usize = 16;
 
 /// Resolution of the burial mask of an element, per parameter direction.
 const MASK: usize = 6;
@@ -747,10 +750,22 @@ impl Context<'_> {
         let centre = (el.centroid[r] - el.centroid[s]).length();
         let dist = (centre - self.radius[s]).max(0.1 * self.diam[r]).max(1e-300);
         let q = self.quadrature;
-        let m = if dist > SINGLE_POINT_DISTANCE * q * self.diam[r] {
+        let m = if q > 1.0 {
+            // tables (quadrature > 1): Gauss–Legendre's error falls like (size / (2 gap))^(2m), so
+            // take the fewest points that reach the tolerance; the centre alone only where its
+            // error, about 0.2 (size / gap)², is below it; all 16 for touching pairs
+            let tol = 1e-3 / (q * q * q);
+            let rho = self.diam[r] / dist;
+            if 0.2 * rho * rho < tol {
+                1
+            } else {
+                let ratio = (0.5 * rho).min(0.999);
+                ((tol.ln() / (2.0 * ratio.ln())).ceil() as usize).clamp(2, TOUCHING_POINTS)
+            }
+        } else if dist > SINGLE_POINT_DISTANCE * self.diam[r] {
             1
         } else {
-            ((QUADRATURE_SCALE * q * self.diam[r] / dist).ceil() as usize).clamp(2, 16)
+            ((QUADRATURE_SCALE * self.diam[r] / dist).ceil() as usize).clamp(2, 16)
         };
         let (qr, nr, ns) = (&self.quads[r], el.normal[r], el.normal[s]);
         let mut fsum = 0.0;

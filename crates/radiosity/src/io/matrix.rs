@@ -83,17 +83,32 @@ fn write_csv(w: &mut dyn Write, names: &[String], row: &(dyn Fn(usize, &mut Vec<
 }
 
 fn write_npy_rows(w: &mut dyn Write, n: usize, row: &(dyn Fn(usize, &mut Vec<f64>) + Sync)) -> std::io::Result<()> {
-    let mut out = npyz::WriteOptions::<f64>::new()
-        .default_dtype()
-        .shape(&[n as u64, n as u64])
-        .writer(w)
-        .begin_nd()?;
+    // the header by hand (the format is five lines of spec), then each row as raw little-endian
+    // bytes: a third of the time of serialising value by value, which matters at 26 M values
+    w.write_all(&npy_header("<f8", &format!("({n}, {n})")))?;
     let mut buf = Vec::with_capacity(n);
+    let mut bytes = Vec::with_capacity(n * 8);
     for i in 0..n {
         row(i, &mut buf);
-        out.extend(buf.iter().copied())?;
+        bytes.clear();
+        for v in &buf {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        w.write_all(&bytes)?;
     }
-    out.finish()
+    Ok(())
+}
+
+/// An NPY version 1.0 header for `descr` and `shape`, padded so the data starts on 64 bytes.
+fn npy_header(descr: &str, shape: &str) -> Vec<u8> {
+    let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}").into_bytes();
+    let total = 10 + h.len() + 1;
+    h.extend(std::iter::repeat_n(b' ', (64 - total % 64) % 64));
+    h.push(b'\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    out.extend_from_slice(&h);
+    out
 }
 
 fn npy_bytes<T: npyz::Serialize + npyz::AutoSerialize + Copy>(shape: &[u64], data: &[T]) -> std::io::Result<Vec<u8>> {
@@ -151,16 +166,7 @@ fn write_npz(
 
 /// A 0-d NumPy bytes array (dtype |S3), as scipy stores the sparse format name.
 fn npy_string(s: &str) -> Vec<u8> {
-    let header = format!("{{'descr': '|S{}', 'fortran_order': False, 'shape': (), }}", s.len());
-    let mut h = header.into_bytes();
-    // magic (6) + version (2) + header length (2) + header, padded with spaces to a multiple of 64
-    let total = 10 + h.len() + 1;
-    let pad = (64 - total % 64) % 64;
-    h.extend(std::iter::repeat_n(b' ', pad));
-    h.push(b'\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend_from_slice(&(h.len() as u16).to_le_bytes());
-    out.extend_from_slice(&h);
+    let mut out = npy_header(&format!("|S{}", s.len()), "()");
     out.extend_from_slice(s.as_bytes());
     out
 }

@@ -73,8 +73,10 @@ pub struct FormFactorSettings {
     pub hemicube_rotate: bool,
     pub hemisphere_rays: u32,
     pub monte_carlo_samples: u32,
-    /// Multiplier of the analytic method's receiver quadrature (1: about 1e-3 per factor, the
-    /// default for images; 4: about 1e-5, for view-factor tables). Not in the scene format.
+    /// Accuracy of the analytic method's receiver quadrature. 1 (the default, for images): points
+    /// in proportion to size over gap, about 1e-3 per factor. Above 1 (for view-factor tables):
+    /// the fewest Gauss–Legendre points for a tolerance of 1e-3 / q³ (3: within 1e-4 of the exact
+    /// factor on icosphere interiors). Not in the scene format.
     pub quadrature: f64,
     pub seed: u64,
 }
