@@ -21,13 +21,17 @@
 //! for the visibility study). The `centre_limit` column is, for the receiver-point methods
 //! (hemicube, hemisphere), the value they tend to as their resolution grows: the exact
 //! point-to-polygon factor at each receiver element's centre, averaged over the receiver.
-use glam::{DAffine3, DVec3};
+use glam::DVec3;
 use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
 use radiosity::formfactor::{self, analytic::point_to_polygon, between_polygons};
 use radiosity::progress::Silent;
 use radiosity::scene::*;
 use std::io::Write;
 use std::time::Instant;
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::partitioned_room;
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)
@@ -58,60 +62,9 @@ impl Case {
     }
 }
 
-/// The unit cube room split by a two-sided partition at x = 0.5 (floor y = 0, ceiling y = 1).
-fn partitioned_room(element_size: f64, settings: &FormFactorSettings) -> Scene {
-    let material = |name: &str, two_sided| Material {
-        name: name.into(),
-        reflectance: vec![0.5],
-        emission: vec![0.0],
-        two_sided,
-    };
-    let object = |name: &str, material, shape| Object {
-        name: String::from(name),
-        material,
-        shape,
-        transform: DAffine3::IDENTITY,
-        element_size: None,
-    };
-    Scene {
-        camera: Camera {
-            eye: v(0.5, 0.5, -3.0),
-            look_at: v(0.5, 0.5, 0.5),
-            up: DVec3::Y,
-            fov_y_deg: 40.0,
-            width: 1,
-            height: 1,
-        },
-        bands: 1,
-        materials: vec![material("wall", false), material("partition", true)],
-        objects: vec![
-            object(
-                "room",
-                0,
-                Shape::Box {
-                    min: DVec3::ZERO,
-                    max: DVec3::ONE,
-                    inward: true,
-                },
-            ),
-            object(
-                "partition",
-                1,
-                Shape::Polygon {
-                    vertices: vec![v(0.5, 0.0, 0.0), v(0.5, 1.0, 0.0), v(0.5, 1.0, 1.0), v(0.5, 0.0, 1.0)],
-                },
-            ),
-        ],
-        element_size: Some(element_size),
-        form_factors: settings.clone(),
-        solver: Default::default(),
-        render: Default::default(),
-    }
-}
-
 /// F(floor → ceiling) of the partitioned room through the whole pipeline.
 fn room_floor_to_ceiling(element_size: f64, settings: &FormFactorSettings) -> f64 {
-    let scene = partitioned_room(element_size, settings);
+    let scene = partitioned_room(element_size, settings.clone());
     let surfaces = radiosity::modeling::build(&scene).unwrap();
     let el = radiosity::mesh::discretize(&scene, &surfaces).unwrap();
     let ff = formfactor::compute(&el, &surfaces, settings, 4096, &Silent).unwrap();

@@ -6,28 +6,9 @@ use radiosity::progress::Silent;
 use radiosity::scene::*;
 use std::time::Instant;
 
-fn v(a: &serde_json::Value) -> DVec3 {
-    DVec3::new(a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap())
-}
-
-fn polygon_of(s: &serde_json::Value) -> Vec<DVec3> {
-    if let Some(p) = s.get("polygon") {
-        return p.as_array().unwrap().iter().map(v).collect();
-    }
-    let d = &s["disk"];
-    let (c, n, r) = (
-        v(&d["center"]),
-        v(&d["normal"]).normalize(),
-        d["radius"].as_f64().unwrap(),
-    );
-    let (u, w) = radiosity::geometry::polygon::plane_basis(n);
-    (0..512)
-        .map(|i| {
-            let a = 2.0 * std::f64::consts::PI * i as f64 / 512.0;
-            c + (u * a.cos() + w * a.sin()) * r
-        })
-        .collect()
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{json_point as v, shape_polygon};
 
 fn main() {
     let data: serde_json::Value =
@@ -39,13 +20,13 @@ fn main() {
         let id = c["id"].as_str().unwrap();
         let exact = c["F"].as_f64().unwrap();
         let (analytic, seconds, diff) = if let Some(p) = c["first"].get("point") {
-            let poly = polygon_of(&c["second"]);
+            let poly = shape_polygon(&c["second"]);
             let n = radiosity::geometry::polygon::unit_normal(&poly).unwrap();
             let t = Instant::now();
             let f = point_to_polygon(v(&p["position"]), v(&p["normal"]).normalize(), &poly, n);
             (f, t.elapsed().as_secs_f64(), None)
         } else {
-            let (a, b) = (polygon_of(&c["first"]), polygon_of(&c["second"]));
+            let (a, b) = (shape_polygon(&c["first"]), shape_polygon(&c["second"]));
             let t = Instant::now();
             let f = between_polygons(&a, &b, None, &FormFactorSettings::default()).unwrap();
             let secs = t.elapsed().as_secs_f64();

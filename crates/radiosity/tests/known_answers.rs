@@ -164,30 +164,6 @@ fn a_cube_with_a_block_inside_still_closes() {
     assert!(ff.exposed.contains(&0.0));
 }
 
-fn v(a: &serde_json::Value) -> DVec3 {
-    DVec3::new(a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap())
-}
-
-fn shape_polygon(s: &serde_json::Value) -> Vec<DVec3> {
-    if let Some(p) = s.get("polygon") {
-        return p.as_array().unwrap().iter().map(v).collect();
-    }
-    let d = &s["disk"];
-    let (c, n, r) = (
-        v(&d["center"]),
-        v(&d["normal"]).normalize(),
-        d["radius"].as_f64().unwrap(),
-    );
-    let (u, w) = radiosity::geometry::polygon::plane_basis(n);
-    let k = 512;
-    (0..k)
-        .map(|i| {
-            let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
-            c + (u * a.cos() + w * a.sin()) * r
-        })
-        .collect()
-}
-
 /// F from polygon a to polygon b through the whole pipeline, each meshed at `size`.
 fn pipeline_factor(a: Vec<DVec3>, b: Vec<DVec3>, size: f64, method: FormFactorMethod) -> f64 {
     let settings = FormFactorSettings {
@@ -196,6 +172,9 @@ fn pipeline_factor(a: Vec<DVec3>, b: Vec<DVec3>, size: f64, method: FormFactorMe
     };
     formfactor::between_polygons(&a, &b, Some(size), &settings).unwrap()
 }
+
+mod common;
+use common::{json_point as v, shape_polygon};
 
 #[test]
 fn every_reference_view_factor_within_one_percent() {

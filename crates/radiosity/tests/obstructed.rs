@@ -22,7 +22,7 @@
 //! the statistics of rays across a shadow boundary (for that, see the `visibility` study of
 //! examples/formfactor_convergence.rs and docs/validation-formfactors.md).
 
-use glam::{DAffine3, DVec3};
+use glam::DVec3;
 use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
 use radiosity::formfactor::closed_form::perpendicular_rectangles as howell_c14;
 use radiosity::formfactor::{self, FormFactors};
@@ -31,60 +31,8 @@ use radiosity::modeling::{self, Surfaces};
 use radiosity::progress::Silent;
 use radiosity::scene::*;
 
-fn v(x: f64, y: f64, z: f64) -> DVec3 {
-    DVec3::new(x, y, z)
-}
-
-/// The partitioned room meshed at `element_size`, with `settings`.
-fn partitioned_room(element_size: f64, settings: FormFactorSettings) -> Scene {
-    let material = |name: &str, two_sided| Material {
-        name: name.into(),
-        reflectance: vec![0.5],
-        emission: vec![0.0],
-        two_sided,
-    };
-    let object = |name: &str, material, shape| Object {
-        name: String::from(name),
-        material,
-        shape,
-        transform: DAffine3::IDENTITY,
-        element_size: None,
-    };
-    Scene {
-        camera: Camera {
-            eye: v(0.5, 0.5, -3.0),
-            look_at: v(0.5, 0.5, 0.5),
-            up: DVec3::Y,
-            fov_y_deg: 40.0,
-            width: 1,
-            height: 1,
-        },
-        bands: 1,
-        materials: vec![material("wall", false), material("partition", true)],
-        objects: vec![
-            object(
-                "room",
-                0,
-                Shape::Box {
-                    min: DVec3::ZERO,
-                    max: DVec3::ONE,
-                    inward: true,
-                },
-            ),
-            object(
-                "partition",
-                1,
-                Shape::Polygon {
-                    vertices: vec![v(0.5, 0.0, 0.0), v(0.5, 1.0, 0.0), v(0.5, 1.0, 1.0), v(0.5, 0.0, 1.0)],
-                },
-            ),
-        ],
-        element_size: Some(element_size),
-        form_factors: settings,
-        solver: Default::default(),
-        render: Default::default(),
-    }
-}
+mod common;
+use common::partitioned_room;
 
 /// The room's form factors, with the elements classified.
 struct Room {

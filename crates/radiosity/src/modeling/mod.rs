@@ -157,51 +157,24 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
 
 /// The six faces of an axis-aligned box, counter-clockwise seen from outside (or inside).
 pub fn box_faces(lo: DVec3, hi: DVec3, inward: bool) -> Vec<Vec<DVec3>> {
-    let c = |x: bool, y: bool, z: bool| {
+    // corner k has x from bit 0, y from bit 1, z from bit 2
+    let c = |k: usize| {
         DVec3::new(
-            if x { hi.x } else { lo.x },
-            if y { hi.y } else { lo.y },
-            if z { hi.z } else { lo.z },
+            if k & 1 != 0 { hi.x } else { lo.x },
+            if k & 2 != 0 { hi.y } else { lo.y },
+            if k & 4 != 0 { hi.z } else { lo.z },
         )
     };
-    let mut faces = vec![
-        vec![
-            c(false, false, false),
-            c(false, false, true),
-            c(false, true, true),
-            c(false, true, false),
-        ], // -x
-        vec![
-            c(true, false, false),
-            c(true, true, false),
-            c(true, true, true),
-            c(true, false, true),
-        ], // +x
-        vec![
-            c(false, false, false),
-            c(true, false, false),
-            c(true, false, true),
-            c(false, false, true),
-        ], // -y
-        vec![
-            c(false, true, false),
-            c(false, true, true),
-            c(true, true, true),
-            c(true, true, false),
-        ], // +y
-        vec![
-            c(false, false, false),
-            c(false, true, false),
-            c(true, true, false),
-            c(true, false, false),
-        ], // -z
-        vec![
-            c(false, false, true),
-            c(true, false, true),
-            c(true, true, true),
-            c(false, true, true),
-        ], // +z
+    // −x, +x, −y, +y, −z, +z, counter-clockwise seen from outside
+    const FACES: [[usize; 4]; 6] = [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
     ];
+    let mut faces: Vec<Vec<DVec3>> = FACES.iter().map(|f| f.iter().map(|&k| c(k)).collect()).collect();
     if inward {
         for f in &mut faces {
             f.reverse();
