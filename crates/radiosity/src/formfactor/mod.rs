@@ -507,24 +507,8 @@ impl RowMethod {
         let n = el.len();
         let method = settings.method;
         let elements_bvh = (method == FormFactorMethod::Hemisphere).then(|| {
-            let mut tris = Vec::with_capacity(2 * n);
-            let mut tags = Vec::with_capacity(2 * n);
-            let mut prim_element = Vec::with_capacity(2 * n);
-            for i in 0..n {
-                // the back side of a two-sided polygon is found through its front (see `row`)
-                if ctx.back[i] {
-                    continue;
-                }
-                let q = ctx.quads[i];
-                tris.push([q[0], q[1], q[2]]);
-                tags.push(el.geometry[i]);
-                prim_element.push(i as u32);
-                if !el.is_triangle(i) {
-                    tris.push([q[0], q[2], q[3]]);
-                    tags.push(el.geometry[i]);
-                    prim_element.push(i as u32);
-                }
-            }
+            // the back side of a two-sided polygon is found through its front (see `row`)
+            let (tris, tags, prim_element) = el.triangles(|i| !ctx.back[i], |i| el.geometry[i]);
             (Bvh::build(&tris, &tags), prim_element)
         });
         RowMethod {

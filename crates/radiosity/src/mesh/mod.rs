@@ -80,6 +80,32 @@ impl Elements {
         }
     }
 
+    /// Triangles of the elements `keep` accepts (a quad gives two), each tagged by `tag`, and
+    /// the element of each triangle: the soup a BVH over elements is built from.
+    pub fn triangles(
+        &self,
+        keep: impl Fn(usize) -> bool,
+        tag: impl Fn(usize) -> u32,
+    ) -> (Vec<[DVec3; 3]>, Vec<u32>, Vec<u32>) {
+        let mut tris = Vec::with_capacity(2 * self.len());
+        let mut tags = Vec::with_capacity(2 * self.len());
+        let mut element = Vec::with_capacity(2 * self.len());
+        for i in (0..self.len()).filter(|&i| keep(i)) {
+            let q = self.quad(i);
+            let halves: &[[DVec3; 3]] = if self.is_triangle(i) {
+                &[[q[0], q[1], q[2]]]
+            } else {
+                &[[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+            };
+            for t in halves {
+                tris.push(*t);
+                tags.push(tag(i));
+                element.push(i as u32);
+            }
+        }
+        (tris, tags, element)
+    }
+
     /// Largest edge length of element `i`.
     pub fn size(&self, i: usize) -> f64 {
         let p = self.polygon(i);

@@ -119,18 +119,18 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         out.geometry_count += 1;
         let two_sided = scene.materials[material].two_sided;
         out.two_sided.push(two_sided);
-        if two_sided {
-            let mut rev = poly.clone();
-            rev.reverse();
-            out.surfaces.push(Surface {
-                object: oi,
-                polygon: poly,
-                normal,
-                material,
-                element_size,
-                geometry,
-                back: false,
-            });
+        let back = two_sided.then(|| poly.iter().rev().copied().collect::<Vec<_>>());
+        let front = Surface {
+            object: oi,
+            polygon: poly,
+            normal,
+            material,
+            element_size,
+            geometry,
+            back: false,
+        };
+        out.surfaces.push(front);
+        if let Some(rev) = back {
             out.surfaces.push(Surface {
                 object: oi,
                 polygon: rev,
@@ -139,16 +139,6 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
                 element_size,
                 geometry,
                 back: true,
-            });
-        } else {
-            out.surfaces.push(Surface {
-                object: oi,
-                polygon: poly,
-                normal,
-                material,
-                element_size,
-                geometry,
-                back: false,
             });
         }
     }

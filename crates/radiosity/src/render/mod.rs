@@ -124,20 +124,7 @@ pub struct Lookup<'a> {
 impl<'a> Lookup<'a> {
     /// Builds the element-level BVH and the vertex values of `display` (per element and band).
     pub fn new(el: &'a Elements, surfaces: &Surfaces, display: &[f64], exposed: &[f64]) -> Lookup<'a> {
-        let mut tris = Vec::with_capacity(el.len() * 2);
-        let mut tags = Vec::with_capacity(el.len() * 2);
-        let mut prim_element = Vec::with_capacity(el.len() * 2);
-        for i in 0..el.len() {
-            let q = el.quad(i);
-            tris.push([q[0], q[1], q[2]]);
-            tags.push(el.surface[i]);
-            prim_element.push(i as u32);
-            if !el.is_triangle(i) {
-                tris.push([q[0], q[2], q[3]]);
-                tags.push(el.surface[i]);
-                prim_element.push(i as u32);
-            }
-        }
+        let (tris, tags, prim_element) = el.triangles(|_| true, |i| el.surface[i]);
         let reflected: Vec<f64> = display
             .iter()
             .zip(&el.emission)
