@@ -3,6 +3,7 @@
 //! of them ends as the same flat list of planar polygons.
 
 pub mod primitives;
+pub mod trimesh;
 
 use crate::error::{Error, Result};
 use crate::geometry::polygon::{bounding_diagonal, is_planar, planarity_deviation, polygon_area, unit_normal};
