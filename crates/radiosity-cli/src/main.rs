@@ -41,10 +41,12 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum SolverArg {
+    Auto,
     Direct,
     Jacobi,
     GaussSeidel,
     Shooting,
+    Hierarchical,
 }
 
 impl FormFactorArg {
@@ -287,6 +289,8 @@ fn main() -> ExitCode {
 fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
     if let Some(s) = a.solver {
         scene.solver.method = match s {
+            SolverArg::Auto => SolverMethod::Auto,
+            SolverArg::Hierarchical => SolverMethod::Hierarchical,
             SolverArg::Direct => SolverMethod::Direct,
             SolverArg::Jacobi => SolverMethod::Jacobi,
             SolverArg::GaussSeidel => SolverMethod::GaussSeidel,
@@ -406,15 +410,33 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         // for tests of an interrupted solve: behave as if Ctrl-C came after this many iterations
         bars.stop_after(v.parse().unwrap_or(0));
     }
-    let prepared = radiosity::pipeline::prepare(&scene, bars.as_ref())?;
-    let mut snapshots = match &args.snapshots {
-        Some(dir) => Some(report::Snapshots::new(dir, args.every, &scene, &prepared)?),
-        None => None,
-    };
-    let mut solved = match snapshots.as_mut() {
-        Some(obs) => radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), obs)?,
-        None => {
-            radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), &mut radiosity::solve::NoObserver)?
+    let t = std::time::Instant::now();
+    let surfaces = radiosity::modeling::build(&scene)?;
+    let modeling = t.elapsed().as_secs_f64();
+    let choice = radiosity::pipeline::choose(&scene, &surfaces);
+    if scene.solver.method == SolverMethod::Auto && !args.quiet {
+        eprintln!("solver: {} ({})", choice.method.as_str(), choice.reason);
+    }
+    let mut snapshots = None;
+    let mut solved = if choice.method == SolverMethod::Hierarchical {
+        if args.snapshots.is_some() {
+            eprintln!(
+                "note: --snapshots is not available with the hierarchical solver (its elements change while it \
+                 refines); writing the final image only"
+            );
+        }
+        radiosity::pipeline::solve_hierarchical(&scene, surfaces, modeling, bars.as_ref())?
+    } else {
+        let prepared = radiosity::pipeline::prepare_surfaces(&scene, surfaces, modeling, bars.as_ref())?;
+        snapshots = match &args.snapshots {
+            Some(dir) => Some(report::Snapshots::new(dir, args.every, &scene, &prepared)?),
+            None => None,
+        };
+        match snapshots.as_mut() {
+            Some(obs) => radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), obs)?,
+            None => {
+                radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), &mut radiosity::solve::NoObserver)?
+            }
         }
     };
     if let Some(obs) = snapshots.as_ref() {

@@ -94,20 +94,31 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
     let ff = &s.form_factors.stats;
     let t = &s.timings;
     let sol = &s.solution;
-    let name = |m: radiosity::scene::SolverMethod| format!("{m:?}").to_lowercase();
+    let name = |m: radiosity::scene::SolverMethod| m.as_str();
     eprintln!(
         "  elements       {:>10}   ({} surfaces)",
         s.elements.len(),
         s.surfaces.surfaces.len()
     );
-    eprintln!(
-        "  form factors   {:>9.3}s   {:?}, {} pairs, {} rays ({:.1} M rays/s)",
-        t.form_factors,
-        scene.form_factors.method,
-        ff.pairs,
-        ff.rays,
-        ff.rays as f64 / ff.seconds.max(1e-9) / 1e6
-    );
+    match &s.hierarchy {
+        Some(h) => eprintln!(
+            "  links          {:>9.3}s   {} links, {} nodes ({} roots), {} rays, {:.0} MiB",
+            t.form_factors,
+            h.links,
+            h.nodes,
+            h.roots,
+            h.rays,
+            h.bytes as f64 / 1048576.0
+        ),
+        None => eprintln!(
+            "  form factors   {:>9.3}s   {:?}, {} pairs, {} rays ({:.1} M rays/s)",
+            t.form_factors,
+            scene.form_factors.method,
+            ff.pairs,
+            ff.rays,
+            ff.rays as f64 / ff.seconds.max(1e-9) / 1e6
+        ),
+    }
     eprintln!(
         "  solve          {:>9.3}s   {}, {} iterations, residual {:.2e}{}",
         t.solve,

@@ -86,6 +86,7 @@ fn main() {
             ..Default::default()
         },
         solver: SolverSettings::default(),
+        hierarchical: Default::default(),
         render: RenderSettings::default(),
     };
     println!(

@@ -14,6 +14,7 @@
 pub mod error;
 pub mod formfactor;
 pub mod geometry;
+pub mod hierarchical;
 pub mod io;
 pub mod mesh;
 pub mod modeling;

@@ -3,11 +3,12 @@
 
 use crate::error::Result;
 use crate::formfactor::{self, FormFactors};
+use crate::hierarchical::{self, HierarchyStats};
 use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
 use crate::progress::Progress;
 use crate::render::{self, Image, RenderInput};
-use crate::scene::Scene;
+use crate::scene::{Scene, SolverMethod};
 use crate::solve::{self, Observer, Solution};
 use std::time::Instant;
 
@@ -26,9 +27,48 @@ pub struct Timings {
 pub struct Solved {
     pub surfaces: Surfaces,
     pub elements: Elements,
+    /// The dense form factors; for a hierarchical solve, only the exposed areas and the cost
+    /// (`coupling` is empty: light moved along links).
     pub form_factors: FormFactors,
     pub solution: Solution,
     pub timings: Timings,
+    /// Nodes, links and memory of a hierarchical solve.
+    pub hierarchy: Option<HierarchyStats>,
+}
+
+/// The solver a scene gets and why (for `auto`, the reason names the element count).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    pub method: SolverMethod,
+    pub reason: String,
+}
+
+/// Largest element count (at the element size) that `auto` solves over a dense matrix.
+pub const AUTO_DENSE_LIMIT: u64 = 10_000;
+
+/// Chooses the solver: the scene's own, or for `auto` Gauss–Seidel over a dense matrix when the
+/// uniform mesh has at most [`AUTO_DENSE_LIMIT`] elements and its matrix fits the memory budget,
+/// hierarchical radiosity otherwise.
+pub fn choose(scene: &Scene, surfaces: &Surfaces) -> Choice {
+    let n = mesh::estimate_count(surfaces);
+    let mib = (n as f64) * (n as f64) * 4.0 / 1048576.0;
+    match scene.solver.method {
+        SolverMethod::Auto if n > AUTO_DENSE_LIMIT || mib > scene.solver.memory_budget_mib as f64 => Choice {
+            method: SolverMethod::Hierarchical,
+            reason: format!(
+                "{n} elements at the element size would need a {mib:.0} MiB form-factor matrix; \
+                 hierarchical radiosity links only the pairs that matter"
+            ),
+        },
+        SolverMethod::Auto => Choice {
+            method: SolverMethod::GaussSeidel,
+            reason: format!("{n} elements: the dense form-factor matrix ({mib:.0} MiB) is small"),
+        },
+        m => Choice {
+            method: m,
+            reason: "chosen in the scene or on the command line".into(),
+        },
+    }
 }
 
 /// A scene up to its form factors: everything the solver needs.
@@ -42,10 +82,18 @@ pub struct Prepared {
 
 /// Builds, meshes and computes form factors.
 pub fn prepare(scene: &Scene, progress: &dyn Progress) -> Result<Prepared> {
-    let mut timings = Timings::default();
     let t = Instant::now();
     let surfaces = modeling::build(scene)?;
-    timings.modeling = t.elapsed().as_secs_f64();
+    let modeling = t.elapsed().as_secs_f64();
+    prepare_surfaces(scene, surfaces, modeling, progress)
+}
+
+/// Meshes built surfaces and computes their form factors (`modeling`: seconds already spent).
+pub fn prepare_surfaces(scene: &Scene, surfaces: Surfaces, modeling: f64, progress: &dyn Progress) -> Result<Prepared> {
+    let mut timings = Timings {
+        modeling,
+        ..Default::default()
+    };
     let t = Instant::now();
     let elements = mesh::discretize(scene, &surfaces)?;
     timings.meshing = t.elapsed().as_secs_f64();
@@ -83,12 +131,56 @@ pub fn solve_prepared(
         form_factors: p.form_factors,
         solution,
         timings,
+        hierarchy: None,
     })
 }
 
-/// Builds, meshes, computes form factors and solves.
+/// Solves built surfaces by hierarchical radiosity.
+pub fn solve_hierarchical(scene: &Scene, surfaces: Surfaces, modeling: f64, progress: &dyn Progress) -> Result<Solved> {
+    let h = hierarchical::solve(scene, &surfaces, progress)?;
+    let area: Vec<f64> = h.elements.area.iter().zip(&h.exposed).map(|(a, x)| a * x).collect();
+    let stats = h.stats;
+    Ok(Solved {
+        surfaces,
+        form_factors: FormFactors {
+            n: h.elements.len(),
+            coupling: Vec::new(),
+            symmetric: true,
+            area,
+            exposed: h.exposed,
+            stats: formfactor::FormFactorStats {
+                pairs: stats.pairs,
+                rays: stats.rays,
+                seconds: stats.refine_seconds,
+            },
+        },
+        elements: h.elements,
+        timings: Timings {
+            modeling,
+            meshing: 0.0,
+            form_factors: stats.refine_seconds,
+            solve: stats.solve_seconds,
+            render: 0.0,
+        },
+        solution: h.solution,
+        hierarchy: Some(stats),
+    })
+}
+
+/// Builds, meshes, computes form factors and solves, with the solver [`choose`] picks (reported
+/// through `progress.message`).
 pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
-    let p = prepare(scene, progress)?;
+    let t = Instant::now();
+    let surfaces = modeling::build(scene)?;
+    let modeling = t.elapsed().as_secs_f64();
+    let choice = choose(scene, &surfaces);
+    if scene.solver.method == SolverMethod::Auto {
+        progress.message(&format!("solver: {} ({})", choice.method.as_str(), choice.reason));
+    }
+    if choice.method == SolverMethod::Hierarchical {
+        return solve_hierarchical(scene, surfaces, modeling, progress);
+    }
+    let p = prepare_surfaces(scene, surfaces, modeling, progress)?;
     solve_prepared(scene, p, progress, &mut solve::NoObserver)
 }
 

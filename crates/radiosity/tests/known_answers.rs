@@ -47,6 +47,7 @@ fn scene(materials: Vec<Material>, objects: Vec<Object>, element_size: f64, meth
             tolerance: 1e-9,
             ..Default::default()
         },
+        hierarchical: Default::default(),
         render: RenderSettings::default(),
     }
 }

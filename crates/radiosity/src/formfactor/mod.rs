@@ -47,7 +47,7 @@ const SINGLE_POINT_DISTANCE: f64 = 12.0;
 const TOUCHING_POINTS: usize = 16;
 
 /// Resolution of the burial mask of an element, per parameter direction.
-const MASK: usize = 6;
+pub(crate) const MASK: usize = 6;
 
 /// Form factors of all element pairs.
 #[derive(Debug, Clone)]
@@ -82,7 +82,7 @@ impl FormFactors {
     /// F_ij: the fraction of light leaving element i that reaches element j.
     #[inline]
     pub fn f(&self, i: usize, j: usize) -> f64 {
-        if self.area[i] > 0.0 {
+        if self.area[i] > 0.0 && !self.coupling.is_empty() {
             self.coupling[i * self.n + j] as f64 / self.area[i]
         } else {
             0.0
@@ -91,7 +91,7 @@ impl FormFactors {
 
     /// Σ_j F_ij.
     pub fn row_sum(&self, i: usize) -> f64 {
-        if self.area[i] <= 0.0 {
+        if self.area[i] <= 0.0 || self.coupling.is_empty() {
             return 0.0;
         }
         self.coupling[i * self.n..(i + 1) * self.n]
@@ -355,7 +355,7 @@ pub fn compute(
 /// Which of a MASK × MASK grid of points of an element are buried inside a closed object: the
 /// majority of three rays (the normal and two tilted by 60°) first meet the back of a one-sided
 /// polygon. Returns the exposed fraction and the mask (None when nothing is buried).
-fn burial_mask(
+pub(crate) fn burial_mask(
     bvh: &Bvh,
     two_sided: &[bool],
     quad: &[DVec3; 4],

@@ -41,6 +41,10 @@ pub struct Elements {
     pub emission: Vec<f64>,
     /// First element of each surface, and one past the last (length surfaces + 1).
     pub surface_start: Vec<u32>,
+    /// Hanging vertices of adaptive or hierarchical meshes: `[v, a, b]` says that vertex v lies
+    /// at the midpoint of the edge from a to b of a larger element (a T-junction). Listed from
+    /// the coarsest edge down, so that the display sets each one from values already final.
+    pub hanging: Vec<[u32; 3]>,
 }
 
 impl Elements {
@@ -186,6 +190,148 @@ pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
     Ok(el)
 }
 
+/// The number of elements [`discretize`] would make, without making them.
+pub fn estimate_count(surfaces: &Surfaces) -> u64 {
+    surfaces
+        .surfaces
+        .iter()
+        .map(|s| {
+            let q = &s.polygon;
+            let size = s.element_size;
+            if !(size > 0.0 && size.is_finite()) {
+                return 0;
+            }
+            if q.len() == 4 && is_convex(q) {
+                let nu = (((q[1] - q[0]).length().max((q[2] - q[3]).length())) / size)
+                    .ceil()
+                    .max(1.0);
+                let nv = (((q[3] - q[0]).length().max((q[2] - q[1]).length())) / size)
+                    .ceil()
+                    .max(1.0);
+                (nu * nv) as u64
+            } else {
+                let tris = q.len().saturating_sub(2) as u64;
+                let longest = (0..q.len())
+                    .map(|k| (q[(k + 1) % q.len()] - q[k]).length())
+                    .fold(0.0, f64::max);
+                let k = (longest / size).ceil().max(1.0) as u64;
+                tris * k * k
+            }
+        })
+        .sum()
+}
+
+/// One element to be: a convex quad, or a triangle (its last corner repeats the third).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// Index into [`Surfaces::surfaces`].
+    pub surface: u32,
+    pub quad: [DVec3; 4],
+    pub triangle: bool,
+}
+
+/// Elements from cells grouped by surface (in increasing surface order), as left by adaptive or
+/// hierarchical subdivision: vertices at the same place on one surface are shared, and the
+/// vertices that lie at the midpoint of a larger cell's edge are listed as hanging.
+pub fn from_cells(scene: &Scene, surfaces: &Surfaces, cells: &[Cell]) -> Result<Elements> {
+    let bands = scene.bands;
+    let mut el = Elements {
+        bands,
+        ..Default::default()
+    };
+    el.surface_start.push(0);
+    let quantum = 1e-9 * surfaces.diagonal.max(1e-300);
+    let key = |p: DVec3| -> [i64; 3] {
+        [
+            (p.x / quantum).round() as i64,
+            (p.y / quantum).round() as i64,
+            (p.z / quantum).round() as i64,
+        ]
+    };
+    let mut start = 0;
+    for si in 0..surfaces.surfaces.len() as u32 {
+        let end = start + cells[start..].iter().take_while(|c| c.surface == si).count();
+        let group = &cells[start..end];
+        start = end;
+        let surf = &surfaces.surfaces[si as usize];
+        let mat = &scene.materials[surf.material];
+        // Step: shared vertices of this surface
+        let mut ids: HashMap<[i64; 3], u32> = HashMap::with_capacity(group.len() * 2);
+        let mut vid = |p: DVec3, verts: &mut Vec<DVec3>| -> u32 {
+            *ids.entry(key(p)).or_insert_with(|| {
+                verts.push(p);
+                verts.len() as u32 - 1
+            })
+        };
+        let first = el.corners.len();
+        for c in group {
+            let n = if c.triangle { 3 } else { 4 };
+            let mut corner = [0u32; 4];
+            for k in 0..n {
+                corner[k] = vid(c.quad[k], &mut el.vertices);
+            }
+            if c.triangle {
+                corner[3] = corner[2];
+            }
+            el.corners.push(corner);
+            let i = el.corners.len() - 1;
+            let poly = el.polygon(i);
+            el.area.push(polygon_area(&poly));
+            el.normal
+                .push(crate::geometry::polygon::unit_normal(&poly).unwrap_or(surf.normal));
+            el.centroid.push(crate::geometry::polygon::area_centroid(&poly));
+            el.surface.push(si);
+            el.geometry.push(surf.geometry);
+            el.reflectance.extend_from_slice(&mat.reflectance);
+            el.emission.extend_from_slice(&mat.emission);
+        }
+        // Step: hanging vertices, from the largest cells' edges down
+        let mut order: Vec<usize> = (first..el.corners.len()).collect();
+        order.sort_by(|&a, &b| el.area[b].total_cmp(&el.area[a]).then(a.cmp(&b)));
+        let mut seen = std::collections::HashSet::new();
+        for i in order {
+            let n = if el.is_triangle(i) { 3 } else { 4 };
+            let c = el.corners[i];
+            for k in 0..n {
+                let (a, b) = (c[k], c[(k + 1) % n]);
+                hanging_on_edge(&el.vertices, &ids, &key, a, b, 0, &mut seen, &mut el.hanging);
+            }
+        }
+        el.surface_start.push(el.corners.len() as u32);
+    }
+    if start != cells.len() {
+        return Err(Error::Invalid {
+            message: "cells are not grouped by surface in increasing order".into(),
+            hint: "this is a bug in the caller of mesh::from_cells".into(),
+        });
+    }
+    Ok(el)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn hanging_on_edge(
+    verts: &[DVec3],
+    ids: &HashMap<[i64; 3], u32>,
+    key: &impl Fn(DVec3) -> [i64; 3],
+    a: u32,
+    b: u32,
+    depth: u32,
+    seen: &mut std::collections::HashSet<u32>,
+    out: &mut Vec<[u32; 3]>,
+) {
+    if depth > 30 {
+        return;
+    }
+    let m = (verts[a as usize] + verts[b as usize]) * 0.5;
+    if let Some(&h) = ids.get(&key(m)) {
+        if h != a && h != b && seen.insert(h) {
+            out.push([h, a, b]);
+            hanging_on_edge(verts, ids, key, a, h, depth + 1, seen, out);
+            hanging_on_edge(verts, ids, key, h, b, depth + 1, seen, out);
+        }
+    }
+}
+
 /// Bilinear grid over a convex quad: cells no longer than `size` along either direction.
 fn grid_quad(q: &[DVec3], size: f64) -> (Vec<DVec3>, Vec<[u32; 4]>) {
     let nu = (((q[1] - q[0]).length().max((q[2] - q[3]).length())) / size)
@@ -255,6 +401,19 @@ fn lattice_triangles(poly: &[DVec3], tris: &[[usize; 3]], size: f64) -> (Vec<DVe
 /// `weight` gives each element's weight factor (its exposed fraction); elements of weight 0
 /// count only where no other element touches the vertex.
 pub fn vertex_values(el: &Elements, values: &[f64], weight: &[f64]) -> Vec<f64> {
+    let mut v = vertex_means(el, values, weight);
+    // T-junctions: a hanging vertex takes the value the larger element interpolates there, so
+    // that the display is continuous across the junction (no cracks)
+    let bands = el.bands;
+    for &[h, a, b] in &el.hanging {
+        for k in 0..bands {
+            v[h as usize * bands + k] = 0.5 * (v[a as usize * bands + k] + v[b as usize * bands + k]);
+        }
+    }
+    v
+}
+
+fn vertex_means(el: &Elements, values: &[f64], weight: &[f64]) -> Vec<f64> {
     let bands = el.bands;
     let nv = el.vertices.len();
     let mut sum = vec![0.0; nv * bands];

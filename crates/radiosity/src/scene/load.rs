@@ -18,6 +18,7 @@ use super::types::{Bands, CameraFile, MaterialFile, ObjectFile, ObjectType, Scal
 use super::{Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings};
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
+use crate::hierarchical::HierarchicalSettings;
 use glam::{DAffine3, DQuat, DVec3};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Read};
@@ -353,7 +354,7 @@ impl<'a> Cx<'a> {
             let allowed = &names[1..];
             let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
             let what = if table.is_empty() { "top-level key" } else { "key" };
-            const TOP_LEVEL: [&str; 8] = [
+            const TOP_LEVEL: [&str; 9] = [
                 "version",
                 "camera",
                 "materials",
@@ -361,6 +362,7 @@ impl<'a> Cx<'a> {
                 "meshing",
                 "form_factors",
                 "solver",
+                "hierarchical",
                 "render",
             ];
             let hint = match closest(unknown, allowed.iter().copied()) {
@@ -613,6 +615,42 @@ impl<'a> Cx<'a> {
             memory_budget_mib: memory_budget_mib.unwrap_or(defaults.memory_budget_mib),
         };
 
+        let defaults = HierarchicalSettings::default();
+        let h = &f.hierarchical;
+        for (key, v) in [("tolerance", h.tolerance), ("root_size", h.root_size)] {
+            if let Some(v) = v {
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(self.at(
+                        &path!["hierarchical", key],
+                        format!("hierarchical `{key}` must be a positive number, not {v}"),
+                        if key == "tolerance" {
+                            "the largest error one link may bring to its receiver, relative to its radiosity; e.g. 0.05 (the default)"
+                        } else {
+                            "the largest edge of a root patch, in scene units; leave it out for 8 × the element size"
+                        },
+                    ));
+                }
+            }
+        }
+        let hierarchical = HierarchicalSettings {
+            tolerance: h.tolerance.unwrap_or(defaults.tolerance),
+            root_size: h.root_size.or(defaults.root_size),
+            visibility_rays: self
+                .at_least_one(
+                    &path!["hierarchical", "visibility_rays"],
+                    h.visibility_rays.map(u64::from),
+                    "visibility rays per link; 4 if omitted",
+                )?
+                .map_or(defaults.visibility_rays, |v| v as u32),
+            refinements: self
+                .at_least_one(
+                    &path!["hierarchical", "refinements"],
+                    h.refinements.map(u64::from),
+                    "refinement passes; 3 if omitted",
+                )?
+                .map_or(defaults.refinements, |v| v as u32),
+        };
+
         let defaults = RenderSettings::default();
         let r = &f.render;
         let render = RenderSettings {
@@ -643,6 +681,7 @@ impl<'a> Cx<'a> {
             element_size,
             form_factors,
             solver,
+            hierarchical,
             render,
         })
     }

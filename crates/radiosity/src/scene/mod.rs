@@ -112,7 +112,7 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {
-            method: SolverMethod::GaussSeidel,
+            method: SolverMethod::Auto,
             tolerance: 1e-6,
             max_iterations: None,
             memory_budget_mib: 2048,
@@ -155,6 +155,7 @@ pub struct Scene {
     pub element_size: Option<f64>,
     pub form_factors: FormFactorSettings,
     pub solver: SolverSettings,
+    pub hierarchical: crate::hierarchical::HierarchicalSettings,
     pub render: RenderSettings,
 }
 
@@ -195,6 +196,7 @@ impl Scene {
             element_size: Some(element_size),
             form_factors,
             solver: SolverSettings::default(),
+            hierarchical: Default::default(),
             render: RenderSettings::default(),
         }
     }

@@ -34,6 +34,9 @@ pub struct SceneFile {
     /// How the radiosity equation is solved.
     #[serde(default)]
     pub solver: SolverFile,
+    /// Hierarchical radiosity (solver method `hierarchical`, or `auto` on large scenes).
+    #[serde(default)]
+    pub hierarchical: HierarchicalFile,
     /// How the image is made.
     #[serde(default)]
     pub render: RenderFile,
@@ -402,24 +405,70 @@ pub struct FormFactorsFile {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum SolverMethod {
+    /// Gauss–Seidel over the dense form-factor matrix for scenes of up to 10,000 elements (at the
+    /// element size) whose matrix fits the memory budget; hierarchical radiosity beyond.
+    #[default]
+    Auto,
     /// Dense LU factorisation of (I − ρF), once per band.
     Direct,
     /// Jacobi gathering iteration.
     Jacobi,
     /// Gauss–Seidel gathering iteration.
-    #[default]
     GaussSeidel,
     /// Progressive refinement: shoot from the element with the most unshot power first.
     Shooting,
+    /// Hierarchical radiosity (Hanrahan, Salzman & Aupperle 1991): quadtrees over root patches,
+    /// links refined by a BF oracle, gathering with push-pull. No dense matrix.
+    Hierarchical,
+}
+
+impl SolverMethod {
+    /// The name used in scene files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverMethod::Auto => "auto",
+            SolverMethod::Direct => "direct",
+            SolverMethod::Jacobi => "jacobi",
+            SolverMethod::GaussSeidel => "gauss-seidel",
+            SolverMethod::Shooting => "shooting",
+            SolverMethod::Hierarchical => "hierarchical",
+        }
+    }
+}
+
+/// Hierarchical radiosity settings.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HierarchicalFile {
+    /// Largest error a link (or all the links of a node together) may bring to the radiosity of
+    /// its receiver, relative to that radiosity (but never to less than a tenth of the scene's
+    /// mean radiosity); 0.05 if omitted. Smaller: more links, finer shadows, slower.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("default" = 0.05, "exclusiveMinimum" = 0))]
+    pub tolerance: Option<f64>,
+    /// Largest edge of a root patch (the top of each quadtree); 8 × the element size if omitted.
+    /// Elements are never split below the element size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub root_size: Option<f64>,
+    /// Visibility rays per link, rounded up to a square; 4 if omitted (root pairs get 4× as many).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("default" = 4, "minimum" = 1))]
+    pub visibility_rays: Option<u32>,
+    /// Refinement passes, each followed by a solve (the first refines by emission only, the
+    /// later ones by the solved radiosity); 3 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("default" = 3, "minimum" = 1))]
+    pub refinements: Option<u32>,
 }
 
 /// How the radiosity equation is solved.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolverFile {
-    /// Method; `gauss-seidel` if omitted.
+    /// Method; `auto` if omitted (Gauss–Seidel for small scenes, hierarchical for large ones).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "SolverMethod", extend("default" = "gauss-seidel"))]
+    #[schemars(with = "SolverMethod", extend("default" = "auto"))]
     pub method: Option<SolverMethod>,
     /// Stop when the residual (largest |E + ρFB − B| over the largest B; for shooting the unshot
     /// power over the emitted power) falls below this; 1e-6 if omitted.

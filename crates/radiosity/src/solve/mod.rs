@@ -100,8 +100,16 @@ pub fn solve_observed(
     let mut sol = match settings.method {
         SolverMethod::Direct => direct(el, ff, settings, progress, started)?,
         SolverMethod::Jacobi => gather(el, ff, settings, false, progress, started, observer)?,
-        SolverMethod::GaussSeidel => gather(el, ff, settings, true, progress, started, observer)?,
+        // over a dense matrix, `auto` is Gauss–Seidel (pipeline::solve_scene picks hierarchical
+        // radiosity for large scenes before any matrix is made)
+        SolverMethod::GaussSeidel | SolverMethod::Auto => gather(el, ff, settings, true, progress, started, observer)?,
         SolverMethod::Shooting => shooting(el, ff, settings, progress, started, observer)?,
+        SolverMethod::Hierarchical => {
+            return Err(Error::Solver {
+                message: "hierarchical radiosity does not solve over a dense form-factor matrix".into(),
+                hint: "call pipeline::solve_scene (or hierarchical::solve), which builds its own links".into(),
+            })
+        }
     };
     sol.seconds = started.elapsed().as_secs_f64();
     sol.active = ff.area.iter().map(|&a| a > 0.0).collect();

@@ -82,6 +82,7 @@ pub fn partitioned_room(element_size: f64, settings: FormFactorSettings) -> Scen
         element_size: Some(element_size),
         form_factors: settings,
         solver: Default::default(),
+        hierarchical: Default::default(),
         render: Default::default(),
     }
 }

@@ -1,0 +1,1164 @@
+//! Hierarchical radiosity (Hanrahan, Salzman & Aupperle 1991).
+//!
+//! Each root patch (a surface cut at a coarse size) is the top of a quadtree: a quad splits at its
+//! edge midpoints and centre into four quads, a triangle at its edge midpoints into four
+//! triangles. Light moves along *links* between nodes at any level. Refinement starts from every
+//! pair of roots that face each other and are not wholly occluded; a pair is linked where its
+//! estimated contribution ρ·B·F (the "BF oracle") is below the tolerance, and otherwise the node
+//! that subtends the larger solid angle from the other is split, down to the finest element
+//! size. Visibility of every candidate pair is estimated with rays between stratified points;
+//! wholly occluded pairs are dropped, which is what keeps the link count of a building of closed
+//! rooms near linear. The system is solved by Jacobi gathering over the links with push-pull
+//! (irradiance gathered at a node is pushed down to its leaves, radiosity pulled up as area
+//! means), and refinement is repeated with the solved radiosity so that links from bright
+//! reflectors are refined too.
+//!
+//! The leaves become [`Elements`] (with the hanging vertices of the quadtree listed, so that the
+//! display is continuous across T-junctions) and the solution a [`Solution`] over them: the
+//! renderer and the exporters treat a hierarchical solution like any other.
+
+use crate::error::{Error, Result};
+use crate::formfactor::analytic::point_to_polygon;
+use crate::formfactor::{burial_mask, scene_triangles, MASK};
+use crate::geometry::bvh::Bvh;
+use crate::geometry::polygon::{area_centroid, polygon_area, unit_normal};
+use crate::geometry::sampling::{gauss_legendre_unit, Rng};
+use crate::mesh::{self, bilinear, Cell, Elements};
+use crate::modeling::Surfaces;
+use crate::progress::Progress;
+use crate::scene::{Scene, SolverMethod};
+use crate::solve::{IterationRecord, Solution};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+const NONE: u32 = u32::MAX;
+
+/// A pair of nodes to examine, with the coupling and visibility of its link if it has one.
+type Candidate = (u32, u32, Option<(f32, f32)>);
+/// New values (index into the node × band array, value), largest change and largest value.
+type PushPullResult = (Vec<(u32, f64)>, f64, f64);
+/// Deepest subdivision below a root.
+const MAX_DEPTH: u8 = 24;
+/// Most colour bands (values are kept on the stack during push-pull).
+const MAX_BANDS: usize = 16;
+/// How much more finely partly visible links are refined.
+const PARTIAL_BOOST: f64 = 4.0;
+/// Darkest radiosity, relative to the scene mean, that errors are measured against.
+const DARK_FLOOR: f64 = 0.1;
+
+/// Hierarchical radiosity settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HierarchicalSettings {
+    /// Largest contribution ρ·B·F a single link may carry, relative to the scene's mean
+    /// radiosity (estimated as mean emission / (1 − mean reflectance)).
+    pub tolerance: f64,
+    /// Largest root patch edge; `None`: 8 × the element size.
+    pub root_size: Option<f64>,
+    /// Rays per link for visibility (rounded up to a square); root pairs get 4× as many, and a
+    /// pair that looks wholly hidden is looked at again with 4× as many before it is dropped.
+    pub visibility_rays: u32,
+    /// Refinement passes (each followed by a solve); the first uses emission only.
+    pub refinements: u32,
+}
+
+impl Default for HierarchicalSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.05,
+            root_size: None,
+            visibility_rays: 16,
+            refinements: 3,
+        }
+    }
+}
+
+/// What a hierarchical solve built.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HierarchyStats {
+    pub roots: u64,
+    pub nodes: u64,
+    pub leaves: u64,
+    pub links: u64,
+    /// Candidate node pairs examined over all passes.
+    pub pairs: u64,
+    pub rays: u64,
+    /// Bytes held by nodes and links at the end.
+    pub bytes: u64,
+    pub refine_seconds: f64,
+    pub solve_seconds: f64,
+}
+
+/// The result of [`solve`]: leaves as elements, a solution over them and the exposed fraction
+/// of each leaf.
+#[derive(Debug, Clone)]
+pub struct Hierarchical {
+    pub elements: Elements,
+    pub solution: Solution,
+    pub exposed: Vec<f64>,
+    pub stats: HierarchyStats,
+}
+
+/// One quadtree node.
+#[derive(Debug, Clone)]
+struct Node {
+    quad: [DVec3; 4],
+    normal: DVec3,
+    centroid: DVec3,
+    area: f64,
+    /// Largest distance between two corners.
+    size: f64,
+    root: u32,
+    first_child: u32,
+    depth: u8,
+    triangle: bool,
+}
+
+impl Node {
+    fn new(quad: [DVec3; 4], triangle: bool, root: u32, depth: u8, fallback_normal: DVec3) -> Node {
+        let poly: &[DVec3] = if triangle { &quad[..3] } else { &quad[..] };
+        let mut size: f64 = 0.0;
+        for a in 0..4 {
+            for b in a + 1..4 {
+                size = size.max((quad[a] - quad[b]).length());
+            }
+        }
+        Node {
+            quad,
+            normal: unit_normal(poly).unwrap_or(fallback_normal),
+            centroid: area_centroid(poly),
+            area: polygon_area(poly),
+            size,
+            root,
+            first_child: NONE,
+            depth,
+            triangle,
+        }
+    }
+
+    fn polygon(&self) -> &[DVec3] {
+        if self.triangle {
+            &self.quad[..3]
+        } else {
+            &self.quad[..]
+        }
+    }
+
+    fn children(&self) -> [([DVec3; 4], bool); 4] {
+        let q = &self.quad;
+        if self.triangle {
+            let (a, b, c) = (q[0], q[1], q[2]);
+            let (ab, bc, ca) = ((a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5);
+            [
+                ([a, ab, ca, ca], true),
+                ([ab, b, bc, bc], true),
+                ([ca, bc, c, c], true),
+                ([ab, bc, ca, ca], true),
+            ]
+        } else {
+            let m01 = (q[0] + q[1]) * 0.5;
+            let m12 = (q[1] + q[2]) * 0.5;
+            let m23 = (q[2] + q[3]) * 0.5;
+            let m30 = (q[3] + q[0]) * 0.5;
+            let c = bilinear(q, 0.5, 0.5).0;
+            [
+                ([q[0], m01, c, m30], false),
+                ([m01, q[1], m12, c], false),
+                ([c, m12, q[2], m23], false),
+                ([m30, c, m23, q[3]], false),
+            ]
+        }
+    }
+
+    /// A point at (s, t) of the unit square: bilinear for a quad, Duffy's collapsed square for a
+    /// triangle (its last two corners coincide).
+    #[inline]
+    fn point(&self, s: f64, t: f64) -> (DVec3, f64) {
+        bilinear(&self.quad, s, t)
+    }
+}
+
+/// Per-root data.
+struct Root {
+    geometry: u32,
+    reflectance: Vec<f64>,
+    emission: Vec<f64>,
+    /// Whether part of the root is buried inside an object (then its nodes test burial).
+    may_be_buried: bool,
+    /// Nodes are not split below this size (the surface's element size).
+    min_size: f64,
+}
+
+/// What refinement decided for one candidate pair.
+#[derive(Debug, Clone, Copy)]
+enum Decision {
+    /// Cannot exchange light (facing away or wholly occluded).
+    Drop,
+    /// Link with coupling G = A_p F_pq (visibility included) and the visible fraction.
+    Link(f32, f32),
+    /// Split this node (one of the pair) and examine its children with the other.
+    Split(u32),
+}
+
+struct Tree {
+    nodes: Vec<Node>,
+    /// Exposed fraction of each node (0: buried inside an object): for leaves, burial votes at
+    /// 2×2 points; for inner nodes, the area mean of their children's (see `Tree::pull_exposure`).
+    exposed: Vec<f64>,
+    /// The 2×2-point estimate of every node, kept for when a node becomes a leaf again.
+    exposed_points: Vec<f64>,
+    roots: Vec<Root>,
+    bands: usize,
+}
+
+impl Tree {
+    /// Exposure of inner nodes as the area mean of their children's, from the leaves up
+    /// (children always come after their parent in the arena).
+    fn pull_exposure(&mut self) {
+        for i in (0..self.nodes.len()).rev() {
+            let n = &self.nodes[i];
+            if n.first_child == NONE {
+                self.exposed[i] = self.exposed_points[i];
+            } else {
+                let (mut w, mut a) = (0.0, 0.0);
+                for c in n.first_child..n.first_child + 4 {
+                    let ac = self.nodes[c as usize].area;
+                    w += ac * self.exposed[c as usize];
+                    a += ac;
+                }
+                self.exposed[i] = if a > 0.0 { w / a } else { 0.0 };
+            }
+        }
+    }
+
+    fn ensure_children(&mut self, n: u32) {
+        if self.nodes[n as usize].first_child != NONE {
+            return;
+        }
+        let first = self.nodes.len() as u32;
+        let parent = self.nodes[n as usize].clone();
+        for (quad, tri) in parent.children() {
+            self.nodes
+                .push(Node::new(quad, tri, parent.root, parent.depth + 1, parent.normal));
+        }
+        self.nodes[n as usize].first_child = first;
+    }
+}
+
+/// Shared state of refinement.
+struct Refiner<'a> {
+    tree: &'a Tree,
+    bvh: &'a Bvh,
+    /// Radiosity per node and band (the oracle's B).
+    b: &'a [f64],
+    /// Largest reflectance of each root over bands.
+    rho_max: Vec<f64>,
+    threshold: f64,
+    b_ref: f64,
+    rays: usize,
+    root_rays: usize,
+    seed: u64,
+    rays_cast: AtomicU64,
+}
+
+impl Refiner<'_> {
+    fn bmax(&self, n: u32) -> f64 {
+        let k = self.tree.bands;
+        self.b[n as usize * k..(n as usize + 1) * k]
+            .iter()
+            .fold(0.0f64, |m, &x| m.max(x))
+    }
+
+    /// The radiosity an error at node `n` is measured against.
+    fn scale(&self, n: u32) -> f64 {
+        (self.bmax(n) / self.b_ref).clamp(DARK_FLOOR, 1.0)
+    }
+
+    fn can_split(&self, n: &Node) -> bool {
+        n.size > self.tree.roots[n.root as usize].min_size * (1.0 + 1e-9) && n.depth < MAX_DEPTH
+    }
+
+    /// Whether any corner of `poly` lies in front of the plane through `x` with normal `n`.
+    fn any_in_front(poly: &[DVec3], x: DVec3, n: DVec3, eps: f64) -> bool {
+        poly.iter().any(|&v| (v - x).dot(n) > eps)
+    }
+
+    fn facing(&self, p: &Node, q: &Node) -> bool {
+        let eps = 1e-9 * (p.size + q.size);
+        Self::any_in_front(q.polygon(), p.centroid, p.normal, eps)
+            && Self::any_in_front(p.polygon(), q.centroid, q.normal, eps)
+    }
+
+    /// Visible fraction of the pair by `g`×`g` stratified, shuffled point pairs, kernel weighted.
+    fn visibility(&self, pi: u32, qi: u32, g: usize) -> f64 {
+        let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
+        let ignore = [
+            self.tree.roots[p.root as usize].geometry,
+            self.tree.roots[q.root as usize].geometry,
+        ];
+        let mut rng = Rng::keyed(&[self.seed, 0x4852, pi as u64, qi as u64, g as u64]);
+        let mut perm: Vec<usize> = (0..g * g).collect();
+        rng.shuffle(&mut perm);
+        let (mut wv, mut wt) = (0.0, 0.0);
+        let mut cast = 0;
+        for (k, &pk) in perm.iter().enumerate() {
+            let (xp, jp) = p.point(
+                ((k % g) as f64 + rng.next_f64()) / g as f64,
+                ((k / g) as f64 + rng.next_f64()) / g as f64,
+            );
+            let (xq, jq) = q.point(
+                ((pk % g) as f64 + rng.next_f64()) / g as f64,
+                ((pk / g) as f64 + rng.next_f64()) / g as f64,
+            );
+            let d = xq - xp;
+            let r2 = d.length_squared();
+            let w = jp * jq * p.normal.dot(d).max(0.0) * (-q.normal.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
+            if w <= 0.0 {
+                continue;
+            }
+            cast += 1;
+            wt += w;
+            if !self.bvh.occluded(xp, d, 1e-9, 1.0 - 1e-9, &ignore) {
+                wv += w;
+            }
+        }
+        self.rays_cast.fetch_add(cast, Ordering::Relaxed);
+        if wt > 0.0 {
+            wv / wt
+        } else {
+            // no point pair faces: the pair is grazing; count it as seen if the centres are
+            let d = q.centroid - p.centroid;
+            self.rays_cast.fetch_add(1, Ordering::Relaxed);
+            if self.bvh.occluded(p.centroid, d, 1e-9, 1.0 - 1e-9, &ignore) {
+                0.0
+            } else {
+                1.0
+            }
+        }
+    }
+
+    /// Unoccluded coupling A_p F_pq by Gauss–Legendre quadrature of the point-to-polygon factor
+    /// over the smaller node toward the larger one.
+    fn coupling(p: &Node, q: &Node) -> f64 {
+        let (r, s) = if p.area <= q.area { (p, q) } else { (q, p) };
+        let dist = (r.centroid - s.centroid).length() - 0.5 * s.size;
+        let ratio = r.size / dist.max(1e-300);
+        // Gauss–Legendre points per direction: the centre alone errs by about 0.2·ratio²
+        let m = if dist <= 0.0 || ratio > 1.0 {
+            5
+        } else if ratio > 0.4 {
+            3
+        } else if ratio > 0.08 {
+            2
+        } else {
+            1
+        };
+        let mut sum = 0.0;
+        for &(st, ws) in gauss_legendre_unit(m) {
+            for &(tt, wt) in gauss_legendre_unit(m) {
+                let (x, jac) = r.point(st, tt);
+                sum += ws * wt * jac * point_to_polygon(x, r.normal, s.polygon(), s.normal);
+            }
+        }
+        sum
+    }
+
+    /// The spread (largest minus smallest) of the point-to-polygon factor from points of `r`
+    /// (near its corners, and its centre) toward `s`, and their mean: how unevenly light from s
+    /// falls on r.
+    fn spread(r: &Node, s: &Node) -> (f64, f64) {
+        const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
+        let (mut lo, mut hi, mut sum) = (f64::INFINITY, 0.0f64, 0.0);
+        for (u, v) in AT {
+            let f = point_to_polygon(r.point(u, v).0, r.normal, s.polygon(), s.normal);
+            lo = lo.min(f);
+            hi = hi.max(f);
+            sum += f;
+        }
+        (hi - lo, sum / AT.len() as f64)
+    }
+
+    /// Spread of radiosity over the children of `n` (0 for a leaf: not known yet).
+    fn b_spread(&self, n: &Node) -> f64 {
+        if n.first_child == NONE {
+            return 0.0;
+        }
+        let k = self.tree.bands;
+        let mut spread: f64 = 0.0;
+        for band in 0..k {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for c in n.first_child..n.first_child + 4 {
+                if self.tree.exposed[c as usize] > 0.0 {
+                    let v = self.b[c as usize * k + band];
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+            if hi >= lo {
+                spread = spread.max(hi - lo);
+            }
+        }
+        spread
+    }
+
+    /// Oracle: the error of gathering along the link (p, q) at the level of p and q, at each end.
+    /// At the receiver p, light from q falls unevenly (the spread of F over p, or all of F when q
+    /// is partly hidden), and q's radiosity varies over its children.
+    fn link_errors(&self, pi: u32, qi: u32, vis: f64) -> (f64, f64) {
+        let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
+        // the BF oracle: the most light the link brings to any point of either end; a partly
+        // hidden source (a shadow boundary crosses the pair) is refined further
+        let boost = if vis < 1.0 { PARTIAL_BOOST } else { 1.0 };
+        let (sp, fp) = Self::spread(p, q);
+        let (sq, fq) = Self::spread(q, p);
+        let (bp, bq) = (self.bmax(pi), self.bmax(qi));
+        let (rp, rq) = (self.rho_max[p.root as usize], self.rho_max[q.root as usize]);
+        let at_p = boost * rp * bq * (fp + 0.5 * sp);
+        let at_q = boost * rq * bp * (fq + 0.5 * sq);
+        // source-side: radiosity of q varies over q (known once q has children)
+        let from_q = rp * fp * self.b_spread(q);
+        let from_p = rq * fq * self.b_spread(p);
+        (at_p.max(from_p), at_q.max(from_q))
+    }
+
+    fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>) -> Decision {
+        let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
+        // a node whose every burial point is buried is dropped only when it cannot be split (its
+        // children may be partly exposed); rays from its buried part are blocked anyway
+        let buried = |i: u32, n: &Node| self.tree.exposed_points[i as usize] <= 0.0 && !self.can_split(n);
+        if buried(pi, p) || buried(qi, q) || !self.facing(p, q) {
+            return Decision::Drop;
+        }
+        // Step: visibility (wholly occluded pairs are neither linked nor refined)
+        let vis = match cached {
+            Some((_, v)) => v as f64,
+            None => {
+                let g = if p.depth == 0 && q.depth == 0 {
+                    self.root_rays
+                } else {
+                    self.rays
+                };
+                let v = self.visibility(pi, qi, g);
+                if v <= 0.0 {
+                    // before dropping the pair as hidden, look again with four times the rays
+                    self.visibility(pi, qi, 2 * g)
+                } else {
+                    v
+                }
+            }
+        };
+        if vis <= 0.0 {
+            return Decision::Drop;
+        }
+        // Step: oracle; split the end whose error is larger, if it can be split
+        let (ep, eq) = self.link_errors(pi, qi, vis);
+        let (sp, sq) = (self.can_split(p), self.can_split(q));
+        // errors relative to each receiver's own radiosity (dark surfaces need absolute accuracy
+        // to match relatively), but never tighter than a tenth of the scene's mean
+        let (ep, eq) = (ep / self.scale(pi), eq / self.scale(qi));
+        let split = if ep.max(eq) <= self.threshold || (!sp && !sq) {
+            None
+        } else if (eq > ep && sq) || !sp {
+            Some(qi)
+        } else {
+            Some(pi)
+        };
+        match (split, cached) {
+            (Some(n), _) => Decision::Split(n),
+            (None, Some((g, v))) => Decision::Link(g, v),
+            (None, None) => {
+                let c = Self::coupling(p, q) * vis;
+                if c > 0.0 {
+                    Decision::Link(c as f32, vis as f32)
+                } else {
+                    Decision::Drop
+                }
+            }
+        }
+    }
+}
+
+/// Solves the scene by hierarchical radiosity over the given surfaces.
+pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Result<Hierarchical> {
+    let started = Instant::now();
+    let hs = &scene.hierarchical;
+    let bands = scene.bands;
+    if !(hs.tolerance > 0.0 && hs.tolerance.is_finite()) {
+        return Err(Error::Invalid {
+            message: format!("hierarchical tolerance {} is not a positive number", hs.tolerance),
+            hint: "e.g. hierarchical.tolerance = 0.05".into(),
+        });
+    }
+    if hs.visibility_rays == 0 {
+        return Err(Error::Invalid {
+            message: "hierarchical visibility rays must be at least 1".into(),
+            hint: "leave hierarchical.visibility_rays at its default (4)".into(),
+        });
+    }
+
+    // Step: roots — the surfaces cut at the root size
+    let mut root_surfaces = surfaces.clone();
+    for s in &mut root_surfaces.surfaces {
+        let own = s.element_size;
+        s.element_size = hs.root_size.unwrap_or(8.0 * own).max(own);
+    }
+    let roots_el = mesh::discretize(scene, &root_surfaces)?;
+    let nroots = roots_el.len();
+    let (tris, tags) = scene_triangles(surfaces);
+    let bvh = Bvh::build(&tris, &tags);
+    let eps = 1e-7 * surfaces.diagonal.max(1e-300);
+    if bands > MAX_BANDS {
+        return Err(Error::Invalid {
+            message: format!("hierarchical radiosity handles up to {MAX_BANDS} colour bands, the scene has {bands}"),
+            hint: "use solver.method = \"gauss-seidel\" for many bands".into(),
+        });
+    }
+    let mut tree = Tree {
+        nodes: Vec::with_capacity(nroots * 8),
+        exposed: Vec::with_capacity(nroots * 8),
+        exposed_points: Vec::with_capacity(nroots * 8),
+        roots: Vec::with_capacity(nroots),
+        bands,
+    };
+    for i in 0..nroots {
+        let surf = &surfaces.surfaces[roots_el.surface[i] as usize];
+        let quad = roots_el.quad(i);
+        tree.nodes.push(Node::new(
+            quad,
+            roots_el.is_triangle(i),
+            i as u32,
+            0,
+            roots_el.normal[i],
+        ));
+        let m = &scene.materials[surf.material];
+        tree.roots.push(Root {
+            geometry: surf.geometry,
+            reflectance: m.reflectance.clone(),
+            emission: m.emission.clone(),
+            may_be_buried: false,
+            min_size: surf.element_size,
+        });
+    }
+    // Step: which roots are partly buried inside objects
+    progress.start("burial test", nroots as u64);
+    let buried_roots: Vec<(bool, f64)> = (0..nroots)
+        .into_par_iter()
+        .map(|i| {
+            let n = &tree.nodes[i];
+            let (frac, mask) = burial_mask(
+                &bvh,
+                &surfaces.two_sided,
+                &n.quad,
+                n.normal,
+                tree.roots[i].geometry,
+                eps,
+            );
+            progress.advance(1);
+            (mask.is_some() || frac < 1.0, frac)
+        })
+        .collect();
+    progress.finish();
+    for (r, &(b, frac)) in tree.roots.iter_mut().zip(&buried_roots) {
+        r.may_be_buried = b;
+        tree.exposed.push(frac);
+        tree.exposed_points.push(frac);
+    }
+    let mut rays_total = (nroots * MASK * MASK * 3) as u64;
+
+    // Step: the oracle's reference radiosity: mean emission / (1 − mean reflectance)
+    let (mut ea, mut ra, mut at) = (0.0, 0.0, 0.0);
+    for i in 0..nroots {
+        let a = tree.nodes[i].area;
+        let r = &tree.roots[i];
+        ea += a * r.emission.iter().cloned().fold(0.0, f64::max);
+        ra += a * r.reflectance.iter().sum::<f64>() / bands as f64;
+        at += a;
+    }
+    if at <= 0.0 || ea <= 0.0 {
+        return Err(Error::Invalid {
+            message: "the scene emits no light".into(),
+            hint: "give at least one material an emission above zero".into(),
+        });
+    }
+    let b_ref = (ea / at) / (1.0 - (ra / at).min(0.99));
+    let threshold = hs.tolerance * b_ref;
+    let rho_max: Vec<f64> = tree
+        .roots
+        .iter()
+        .map(|r| r.reflectance.iter().cloned().fold(0.0, f64::max))
+        .collect();
+
+    // Step: candidate root pairs (facing each other)
+    let mut frontier: Vec<Candidate> = (0..nroots as u32)
+        .into_par_iter()
+        .flat_map_iter(|p| {
+            let nodes = &tree.nodes;
+            let roots = &tree.roots;
+            (p + 1..nroots as u32).filter_map(move |q| {
+                let (a, b) = (&nodes[p as usize], &nodes[q as usize]);
+                if roots[a.root as usize].geometry == roots[b.root as usize].geometry {
+                    return None;
+                }
+                let eps = 1e-9 * (a.size + b.size);
+                (Refiner::any_in_front(b.polygon(), a.centroid, a.normal, eps)
+                    && Refiner::any_in_front(a.polygon(), b.centroid, b.normal, eps))
+                .then_some((p, q, None))
+            })
+        })
+        .collect();
+
+    // node radiosity: start from emission
+    let mut b = vec![0.0; tree.nodes.len() * bands];
+    for (i, n) in tree.nodes.iter().enumerate() {
+        b[i * bands..(i + 1) * bands].copy_from_slice(&tree.roots[n.root as usize].emission);
+    }
+    let mut links: Vec<(u32, u32, f32)> = Vec::new();
+    let mut link_vis: Vec<f32> = Vec::new();
+    let mut stats = HierarchyStats {
+        roots: nroots as u64,
+        ..Default::default()
+    };
+    let mut history = Vec::new();
+    let mut iterations = 0u64;
+    let mut converged = false;
+    let mut cancelled = false;
+    let passes = hs.refinements.max(1);
+    for pass in 0..passes {
+        // Step: refine links with the current radiosity
+        let t_refine = Instant::now();
+        progress.start(&format!("refine links (pass {} of {passes})", pass + 1), 0);
+        links.clear();
+        link_vis.clear();
+        let mut rounds = 0;
+        loop {
+            while !frontier.is_empty() {
+                if progress.cancelled() {
+                    return Err(Error::Cancelled);
+                }
+                rounds += 1;
+                let refiner = Refiner {
+                    tree: &tree,
+                    bvh: &bvh,
+                    b: &b,
+                    rho_max: rho_max.clone(),
+                    threshold,
+                    b_ref,
+                    rays: crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
+                    root_rays: 2 * crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
+                    seed: scene.form_factors.seed,
+                    rays_cast: AtomicU64::new(0),
+                };
+                let decisions: Vec<Decision> = frontier
+                    .par_iter()
+                    .map(|&(p, q, cached)| refiner.decide(p, q, cached))
+                    .collect();
+                stats.pairs += frontier.len() as u64;
+                rays_total += refiner.rays_cast.into_inner();
+                progress.advance(frontier.len() as u64);
+                // Step: split the chosen nodes in a fixed order (deterministic numbering)
+                let mut to_split: Vec<u32> = decisions
+                    .iter()
+                    .filter_map(|d| match d {
+                        Decision::Split(n) => Some(*n),
+                        _ => None,
+                    })
+                    .collect();
+                to_split.sort_unstable();
+                to_split.dedup();
+                let before = tree.nodes.len();
+                for &n in &to_split {
+                    tree.ensure_children(n);
+                }
+                grow_node_data(
+                    &mut tree,
+                    &mut b,
+                    before,
+                    &to_split,
+                    &bvh,
+                    &surfaces.two_sided,
+                    eps,
+                    &mut rays_total,
+                );
+                let mut next = Vec::with_capacity(frontier.len() * 2);
+                for (&(p, q, _), d) in frontier.iter().zip(&decisions) {
+                    match *d {
+                        Decision::Drop => {}
+                        Decision::Link(g, v) => {
+                            links.push((p, q, g));
+                            link_vis.push(v);
+                        }
+                        Decision::Split(n) => {
+                            let first = tree.nodes[n as usize].first_child;
+                            for c in first..first + 4 {
+                                if n == p {
+                                    next.push((c, q, None));
+                                } else {
+                                    next.push((p, c, None));
+                                }
+                            }
+                        }
+                    }
+                }
+                frontier = next;
+            }
+            // Step: aggregate oracle — the light of all a node's links together must fall evenly on it
+            // (many small links that each pass the oracle can together vary strongly, as at a
+            // concave corner); nodes where it does not are split and their links re-examined
+            let split = aggregate_splits(&tree, &b, &links, &link_vis, &rho_max, threshold, hs.tolerance);
+            if split.is_empty() {
+                break;
+            }
+            let before = tree.nodes.len();
+            for &n in &split {
+                tree.ensure_children(n);
+            }
+            grow_node_data(
+                &mut tree,
+                &mut b,
+                before,
+                &split,
+                &bvh,
+                &surfaces.two_sided,
+                eps,
+                &mut rays_total,
+            );
+            let mut is_split = vec![false; tree.nodes.len()];
+            for &n in &split {
+                is_split[n as usize] = true;
+            }
+            let mut kept = Vec::with_capacity(links.len());
+            let mut kept_vis = Vec::with_capacity(links.len());
+            for (&(p, q, g), &v) in links.iter().zip(&link_vis) {
+                let n = if is_split[p as usize] {
+                    p
+                } else if is_split[q as usize] {
+                    q
+                } else {
+                    kept.push((p, q, g));
+                    kept_vis.push(v);
+                    continue;
+                };
+                let first = tree.nodes[n as usize].first_child;
+                for c in first..first + 4 {
+                    frontier.push(if n == p { (c, q, None) } else { (p, c, None) });
+                }
+            }
+            links = kept;
+            link_vis = kept_vis;
+        }
+        progress.finish();
+        stats.refine_seconds += t_refine.elapsed().as_secs_f64();
+        progress.message(&format!(
+            "hierarchical pass {}: {} nodes, {} links ({} rounds)",
+            pass + 1,
+            tree.nodes.len(),
+            links.len(),
+            rounds
+        ));
+
+        tree.pull_exposure();
+        // Step: solve by Jacobi gathering with push-pull
+        let t_solve = Instant::now();
+        let out = gather_solve(
+            &tree,
+            &links,
+            &mut b,
+            &scene.solver,
+            progress,
+            started,
+            iterations,
+            &mut history,
+        );
+        iterations = out.0;
+        converged = out.1;
+        cancelled = out.2;
+        stats.solve_seconds += t_solve.elapsed().as_secs_f64();
+        if cancelled {
+            break;
+        }
+        // Step: the next pass re-examines the links with the solved radiosity
+        if pass + 1 < passes {
+            frontier = links
+                .iter()
+                .zip(&link_vis)
+                .map(|(&(p, q, g), &v)| (p, q, Some((g, v))))
+                .collect();
+        }
+    }
+
+    // Step: leaves → elements, exposure of possibly buried leaves
+    let mut leaves: Vec<u32> = Vec::new();
+    for r in 0..nroots as u32 {
+        collect_leaves(&tree, r, &mut leaves);
+    }
+    let cells: Vec<Cell> = leaves
+        .iter()
+        .map(|&l| {
+            let n = &tree.nodes[l as usize];
+            Cell {
+                surface: roots_el.surface[n.root as usize],
+                quad: n.quad,
+                triangle: n.triangle,
+            }
+        })
+        .collect();
+    let elements = mesh::from_cells(scene, surfaces, &cells)?;
+    let exposed: Vec<f64> = leaves.iter().map(|&l| tree.exposed[l as usize]).collect();
+    let mut radiosity = Vec::with_capacity(leaves.len() * bands);
+    for &l in &leaves {
+        radiosity.extend_from_slice(&b[l as usize * bands..(l as usize + 1) * bands]);
+    }
+    stats.nodes = tree.nodes.len() as u64;
+    stats.leaves = leaves.len() as u64;
+    stats.links = links.len() as u64;
+    stats.rays = rays_total;
+    stats.bytes = (tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands)) as u64
+        + (links.len() * (std::mem::size_of::<(u32, u32, f32)>() + 16)) as u64;
+    let solution = Solution {
+        bands,
+        radiosity,
+        ambient: vec![0.0; bands],
+        active: exposed.iter().map(|&e| e > 0.0).collect(),
+        method: SolverMethod::Hierarchical,
+        iterations,
+        converged,
+        cancelled,
+        history,
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok(Hierarchical {
+        elements,
+        solution,
+        exposed,
+        stats,
+    })
+}
+
+/// Exposure and oracle radiosity of the nodes made since `before` (children of `split`).
+#[allow(clippy::too_many_arguments)]
+fn grow_node_data(
+    tree: &mut Tree,
+    b: &mut Vec<f64>,
+    before: usize,
+    split: &[u32],
+    bvh: &Bvh,
+    two_sided: &[bool],
+    eps: f64,
+    rays_total: &mut u64,
+) {
+    let bands = tree.bands;
+    let new_exposed: Vec<f64> = (before..tree.nodes.len())
+        .into_par_iter()
+        .map(|i| {
+            let n = &tree.nodes[i];
+            let root = &tree.roots[n.root as usize];
+            if root.may_be_buried {
+                leaf_exposure(bvh, two_sided, n, root.geometry, eps)
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    *rays_total += 12
+        * (before..tree.nodes.len())
+            .filter(|&i| tree.roots[tree.nodes[i].root as usize].may_be_buried)
+            .count() as u64;
+    tree.exposed.extend_from_slice(&new_exposed);
+    tree.exposed_points.extend(new_exposed);
+    // new nodes inherit their parent's radiosity for the oracle
+    b.resize(tree.nodes.len() * bands, 0.0);
+    for &n in split {
+        let first = tree.nodes[n as usize].first_child as usize;
+        if first >= before {
+            for ci in first..first + 4 {
+                for k in 0..bands {
+                    b[ci * bands + k] = b[n as usize * bands + k];
+                }
+            }
+        }
+    }
+}
+
+/// Nodes whose links together bring light that varies over them by more than the threshold:
+/// the spread over 5 points of Σ_links ρ B_source F(point → source) × visibility.
+fn aggregate_splits(
+    tree: &Tree,
+    b: &[f64],
+    links: &[(u32, u32, f32)],
+    link_vis: &[f32],
+    rho_max: &[f64],
+    threshold: f64,
+    tolerance: f64,
+) -> Vec<u32> {
+    const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
+    let n = tree.nodes.len();
+    let bands = tree.bands;
+    let mut count = vec![0u32; n + 1];
+    for &(p, q, _) in links {
+        count[p as usize + 1] += 1;
+        count[q as usize + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut other = vec![(0u32, 0f32); count[n] as usize];
+    for (&(p, q, _), &v) in links.iter().zip(link_vis) {
+        other[fill[p as usize] as usize] = (q, v);
+        fill[p as usize] += 1;
+        other[fill[q as usize] as usize] = (p, v);
+        fill[q as usize] += 1;
+    }
+    let bmax = |i: u32| {
+        b[i as usize * bands..(i as usize + 1) * bands]
+            .iter()
+            .fold(0.0f64, |m, &x| m.max(x))
+    };
+    let b_ref = threshold / tolerance;
+    let mut out: Vec<u32> = (0..n as u32)
+        .into_par_iter()
+        .filter(|&i| {
+            let node = &tree.nodes[i as usize];
+            let (lo, hi) = (count[i as usize] as usize, count[i as usize + 1] as usize);
+            if hi - lo < 2
+                || node.depth >= MAX_DEPTH
+                || node.size <= tree.roots[node.root as usize].min_size * (1.0 + 1e-9)
+            {
+                return false;
+            }
+            let mut sums = [0.0; 5];
+            for &(y, v) in &other[lo..hi] {
+                let src = &tree.nodes[y as usize];
+                let w = bmax(y) * v as f64;
+                if w <= 0.0 {
+                    continue;
+                }
+                for (k, &(u, t)) in AT.iter().enumerate() {
+                    sums[k] += w * point_to_polygon(node.point(u, t).0, node.normal, src.polygon(), src.normal);
+                }
+            }
+            let (mn, mx) = sums
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+            let scale = (bmax(i) / b_ref).clamp(DARK_FLOOR, 1.0);
+            rho_max[node.root as usize] * (mx - mn) > threshold * scale
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+fn collect_leaves(tree: &Tree, n: u32, out: &mut Vec<u32>) {
+    let node = &tree.nodes[n as usize];
+    if node.first_child == NONE {
+        out.push(n);
+    } else {
+        for c in node.first_child..node.first_child + 4 {
+            collect_leaves(tree, c, out);
+        }
+    }
+}
+
+/// Exposed fraction of a leaf: burial votes at 2×2 points (see `formfactor::burial_mask`).
+fn leaf_exposure(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, eps: f64) -> f64 {
+    let (u, _) = crate::geometry::polygon::plane_basis(n.normal);
+    let dirs = [
+        n.normal,
+        n.normal * 0.5 + u * 0.866_025_403_784_438_6,
+        n.normal * 0.5 - u * 0.866_025_403_784_438_6,
+    ];
+    let (mut open, mut total) = (0.0, 0.0);
+    for &(s, ws) in gauss_legendre_unit(2) {
+        for &(t, wt) in gauss_legendre_unit(2) {
+            let (x, jac) = n.point(s, t);
+            let w = ws * wt * jac;
+            total += w;
+            let votes = dirs
+                .iter()
+                .filter(|&&d| {
+                    bvh.closest_hit(x, d, eps, f64::INFINITY, &[own])
+                        .is_some_and(|h| !h.front && !two_sided.get(bvh.tag(h.prim) as usize).copied().unwrap_or(false))
+                })
+                .count();
+            if votes < 2 {
+                open += w;
+            }
+        }
+    }
+    if total > 0.0 {
+        open / total
+    } else {
+        1.0
+    }
+}
+
+/// Jacobi gathering over the links with push-pull, warm-started from `b`. Returns (iterations
+/// so far, converged, cancelled).
+#[allow(clippy::too_many_arguments)]
+fn gather_solve(
+    tree: &Tree,
+    links: &[(u32, u32, f32)],
+    b: &mut [f64],
+    settings: &crate::scene::SolverSettings,
+    progress: &dyn Progress,
+    started: Instant,
+    mut iterations: u64,
+    history: &mut Vec<IterationRecord>,
+) -> (u64, bool, bool) {
+    let bands = tree.bands;
+    let n = tree.nodes.len();
+    // Step: both directions of every link, grouped by receiver (CSR)
+    let mut count = vec![0u32; n + 1];
+    for &(p, q, _) in links {
+        count[p as usize + 1] += 1;
+        count[q as usize + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut src = vec![0u32; count[n] as usize];
+    let mut fac = vec![0f32; count[n] as usize];
+    for &(p, q, g) in links {
+        // gathering factors per unit of exposed area (rays from buried points were blocked)
+        let ap = tree.nodes[p as usize].area * tree.exposed[p as usize];
+        let aq = tree.nodes[q as usize].area * tree.exposed[q as usize];
+        let k = fill[p as usize] as usize;
+        src[k] = q;
+        // a wholly buried end receives nothing
+        fac[k] = if ap > 0.0 { (g as f64 / ap) as f32 } else { 0.0 };
+        fill[p as usize] += 1;
+        let k = fill[q as usize] as usize;
+        src[k] = p;
+        fac[k] = if aq > 0.0 { (g as f64 / aq) as f32 } else { 0.0 };
+        fill[q as usize] += 1;
+    }
+    drop(fill);
+    let cap = settings.max_iterations.unwrap_or(10_000);
+    let tol = settings.tolerance;
+    let roots: Vec<u32> = (0..n as u32).filter(|&i| tree.nodes[i as usize].depth == 0).collect();
+    progress.start("solve (hierarchical)", 0);
+    let mut gathered = vec![0.0; n * bands];
+    let mut sweeps = 0u64;
+    loop {
+        if progress.cancelled() {
+            progress.finish();
+            return (iterations, false, true);
+        }
+        // Step: gather irradiance along links
+        gathered.par_chunks_mut(bands).enumerate().for_each(|(i, g)| {
+            g.iter_mut().for_each(|x| *x = 0.0);
+            for k in count[i] as usize..count[i + 1] as usize {
+                let s = src[k] as usize;
+                let f = fac[k] as f64;
+                for c in 0..bands {
+                    g[c] += f * b[s * bands + c];
+                }
+            }
+        });
+        // Step: push-pull per root; roots are disjoint subtrees
+        let results: Vec<PushPullResult> = roots
+            .par_iter()
+            .map(|&r| {
+                let mut updates = Vec::new();
+                let mut change: f64 = 0.0;
+                let mut bmax: f64 = 0.0;
+                push_pull(
+                    tree,
+                    r,
+                    &[0.0; MAX_BANDS],
+                    &gathered,
+                    b,
+                    &mut updates,
+                    &mut change,
+                    &mut bmax,
+                );
+                (updates, change, bmax)
+            })
+            .collect();
+        let mut change: f64 = 0.0;
+        let mut bmax: f64 = 0.0;
+        for (updates, c, m) in results {
+            change = change.max(c);
+            bmax = bmax.max(m);
+            for (k, v) in updates {
+                b[k as usize] = v;
+            }
+        }
+        iterations += 1;
+        sweeps += 1;
+        let residual = change / bmax.max(1e-300);
+        history.push(IterationRecord {
+            iteration: iterations,
+            elapsed: started.elapsed().as_secs_f64(),
+            residual,
+            unshot: residual,
+        });
+        progress.advance(1);
+        if residual < tol {
+            progress.finish();
+            return (iterations, true, false);
+        }
+        if sweeps >= cap {
+            progress.finish();
+            return (iterations, false, false);
+        }
+    }
+}
+
+/// Push `down` (irradiance gathered above) to the leaves of `n`, pull radiosity up as the
+/// exposed-area mean; records the new values of every node of the subtree.
+#[allow(clippy::too_many_arguments)]
+fn push_pull(
+    tree: &Tree,
+    n: u32,
+    down: &[f64; MAX_BANDS],
+    gathered: &[f64],
+    b: &[f64],
+    updates: &mut Vec<(u32, f64)>,
+    change: &mut f64,
+    bmax: &mut f64,
+) -> [f64; MAX_BANDS] {
+    let bands = tree.bands;
+    let node = &tree.nodes[n as usize];
+    let mut acc = [0.0; MAX_BANDS];
+    for c in 0..bands {
+        acc[c] = down[c] + gathered[n as usize * bands + c];
+    }
+    let mut up = [0.0; MAX_BANDS];
+    if node.first_child == NONE {
+        let root = &tree.roots[node.root as usize];
+        for c in 0..bands {
+            up[c] = root.emission[c] + root.reflectance[c] * acc[c];
+            if tree.exposed[n as usize] > 0.0 {
+                *change = change.max((up[c] - b[n as usize * bands + c]).abs());
+                *bmax = bmax.max(up[c].abs());
+            }
+        }
+    } else {
+        let mut wsum = 0.0;
+        let mut plain = [0.0; MAX_BANDS];
+        for c in node.first_child..node.first_child + 4 {
+            let a = tree.nodes[c as usize].area;
+            let w = a * tree.exposed[c as usize];
+            let v = push_pull(tree, c, &acc, gathered, b, updates, change, bmax);
+            for k in 0..bands {
+                up[k] += w * v[k];
+                plain[k] += 0.25 * v[k];
+            }
+            wsum += w;
+        }
+        if wsum > 0.0 {
+            for v in up.iter_mut().take(bands) {
+                *v /= wsum;
+            }
+        } else {
+            up = plain;
+        }
+    }
+    for c in 0..bands {
+        updates.push(((n as usize * bands + c) as u32, up[c]));
+    }
+    up
+}

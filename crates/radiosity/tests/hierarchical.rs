@@ -1,0 +1,198 @@
+//! Hierarchical radiosity against the dense solution, closed forms and itself.
+
+use glam::DVec3;
+use radiosity::mesh::{self, Cell};
+use radiosity::modeling;
+use radiosity::pipeline::{self, Solved};
+use radiosity::progress::Silent;
+use radiosity::scene::{self, Scene, SolverMethod};
+
+/// Exposed-area-weighted mean radiosity per surface and band.
+fn surface_means(s: &Solved) -> Vec<Vec<f64>> {
+    let bands = s.elements.bands;
+    let ns = s.surfaces.surfaces.len();
+    let mut sum = vec![vec![0.0; bands]; ns];
+    let mut w = vec![0.0; ns];
+    for i in 0..s.elements.len() {
+        let k = s.elements.surface[i] as usize;
+        let a = s.form_factors.area[i];
+        w[k] += a;
+        for b in 0..bands {
+            sum[k][b] += a * s.solution.radiosity[i * bands + b];
+        }
+    }
+    sum.into_iter()
+        .zip(w)
+        .map(|(v, w)| v.into_iter().map(|x| x / w.max(1e-300)).collect())
+        .collect()
+}
+
+fn solve(mut scene: Scene, method: SolverMethod) -> Solved {
+    scene.solver.method = method;
+    pipeline::solve_scene(&scene, &Silent).unwrap()
+}
+
+fn furnace(reflectance: f64, emission: f64, element_size: f64) -> Scene {
+    let text = format!(
+        r#"
+[camera]
+eye = [0.5, 0.5, -1.5]
+look_at = [0.5, 0.5, 0.5]
+fov = 40
+resolution = [32, 32]
+[materials.wall]
+reflectance = {reflectance}
+emission = {emission}
+[[objects]]
+type = "box"
+min = [0, 0, 0]
+max = [1, 1, 1]
+inward = true
+material = "wall"
+[meshing]
+element_size = {element_size}
+"#
+    );
+    scene::parse_str(&text, "furnace.toml", None).unwrap()
+}
+
+/// The tolerance the oracle works to is relative to each receiver's radiosity, floored at a
+/// tenth of the scene's mean; per-surface means are held to 1% where a surface is at least that
+/// bright, and to 1% of a tenth of the mean (the oracle's floor) where it is darker.
+#[test]
+fn cornell_box_agrees_with_the_dense_solution_per_surface() {
+    let mut scene = scene::cornell_box();
+    scene.hierarchical.tolerance = 0.03;
+    let dense = solve(scene.clone(), SolverMethod::GaussSeidel);
+    let hier = solve(scene, SolverMethod::Hierarchical);
+    let h = hier.hierarchy.expect("a hierarchical solve reports its hierarchy");
+    assert!(h.links > 0 && h.leaves as usize == hier.elements.len());
+    let (d, hm) = (surface_means(&dense), surface_means(&hier));
+    let area: f64 = dense.form_factors.area.iter().sum();
+    let mean: f64 = (0..dense.elements.len())
+        .map(|i| dense.form_factors.area[i] * dense.solution.radiosity[i * 3 + 1])
+        .sum::<f64>()
+        / area;
+    let mut worst: f64 = 0.0;
+    for (k, (dv, hv)) in d.iter().zip(&hm).enumerate() {
+        for b in 0..dv.len() {
+            let scale = dv[b].max(0.1 * mean);
+            let rel = (hv[b] - dv[b]).abs() / scale;
+            eprintln!(
+                "surface {k} band {b}: dense {:.5} hierarchical {:.5} ({:.3}%)",
+                dv[b],
+                hv[b],
+                100.0 * rel
+            );
+            worst = worst.max(rel);
+        }
+    }
+    assert!(worst < 0.01, "worst per-surface difference {:.3}%", 100.0 * worst);
+}
+
+#[test]
+fn furnace_gives_e_over_one_minus_rho() {
+    // closed room, every wall emits E and reflects ρ: B = E / (1 − ρ) everywhere
+    let mut scene = furnace(0.5, 1.0, 0.1);
+    scene.hierarchical.tolerance = 0.05;
+    let s = solve(scene, SolverMethod::Hierarchical);
+    let b = &s.solution.radiosity;
+    let a = &s.form_factors.area;
+    let mean = b.iter().zip(a).map(|(b, a)| b * a).sum::<f64>() / a.iter().sum::<f64>();
+    assert!((mean - 2.0).abs() < 2.0 * 0.002, "mean {mean}");
+    let worst = b.iter().map(|&v| (v - 2.0).abs() / 2.0).fold(0.0, f64::max);
+    // the aggregate oracle keeps every element within a few tolerances
+    assert!(worst < 0.1, "worst element off by {:.2}%", 100.0 * worst);
+    assert!(s.solution.converged);
+}
+
+#[test]
+fn same_result_whatever_the_thread_count() {
+    let mut scene = furnace(0.6, 1.0, 0.125);
+    scene.hierarchical.tolerance = 0.1;
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| solve(scene.clone(), SolverMethod::Hierarchical))
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.solution.radiosity, b.solution.radiosity);
+    assert_eq!(a.hierarchy.unwrap().links, b.hierarchy.unwrap().links);
+    assert_eq!(a.elements.vertices, b.elements.vertices);
+}
+
+#[test]
+fn auto_picks_dense_for_small_scenes_and_hierarchical_for_large_ones() {
+    let mut small = scene::cornell_box();
+    small.solver.method = SolverMethod::Auto;
+    let surfaces = modeling::build(&small).unwrap();
+    let c = pipeline::choose(&small, &surfaces);
+    assert_eq!(c.method, SolverMethod::GaussSeidel, "{}", c.reason);
+    let mut large = small.clone();
+    large.element_size = Some(3.0);
+    for o in &mut large.objects {
+        o.element_size = None;
+    }
+    let surfaces = modeling::build(&large).unwrap();
+    let c = pipeline::choose(&large, &surfaces);
+    assert_eq!(c.method, SolverMethod::Hierarchical, "{}", c.reason);
+    assert!(
+        c.reason.contains("elements"),
+        "the reason names the element count: {}",
+        c.reason
+    );
+}
+
+/// A quad split into four next to an unsplit neighbour: the shared edge's midpoint is a hanging
+/// vertex, and the display interpolates the same value there from both sides.
+#[test]
+fn t_junctions_are_continuous_in_the_display() {
+    let scene = scene::parse_str(
+        r#"
+[camera]
+eye = [1, 0.5, 3]
+look_at = [1, 0.5, 0]
+resolution = [8, 8]
+fov = 40
+[materials.m]
+reflectance = 0.5
+[[objects]]
+type = "polygon"
+vertices = [[0, 0, 0], [2, 0, 0], [2, 1, 0], [0, 1, 0]]
+material = "m"
+"#,
+        "t.toml",
+        None,
+    )
+    .unwrap();
+    let surfaces = modeling::build(&scene).unwrap();
+    let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+    let quad = |x0: f64, y0: f64, s: f64| Cell {
+        surface: 0,
+        quad: [p(x0, y0), p(x0 + s, y0), p(x0 + s, y0 + s), p(x0, y0 + s)],
+        triangle: false,
+    };
+    // left: one unit quad; right: four half quads
+    let cells = vec![
+        quad(0.0, 0.0, 1.0),
+        quad(1.0, 0.0, 0.5),
+        quad(1.5, 0.0, 0.5),
+        quad(1.0, 0.5, 0.5),
+        quad(1.5, 0.5, 0.5),
+    ];
+    let el = mesh::from_cells(&scene, &surfaces, &cells).unwrap();
+    assert_eq!(el.len(), 5);
+    assert_eq!(
+        el.vertices.len(),
+        4 + 9 - 2,
+        "corners shared, one hanging vertex at (1, 0.5)"
+    );
+    assert_eq!(el.hanging.len(), 1);
+    let [h, a, b] = el.hanging[0];
+    assert!((el.vertices[h as usize] - p(1.0, 0.5)).length() < 1e-12);
+    assert!((el.vertices[a as usize] + el.vertices[b as usize] - 2.0 * p(1.0, 0.5)).length() < 1e-12);
+    // values: the big quad dark, the small ones bright
+    let values = vec![0.0, 1.0, 1.0, 1.0, 1.0];
+    let v = mesh::vertex_values(&el, &values, &[1.0; 5]);
+    let interpolated_on_big_edge = 0.5 * (v[a as usize] + v[b as usize]);
+    assert!((v[h as usize] - interpolated_on_big_edge).abs() < 1e-12);
+}
