@@ -31,11 +31,36 @@ enum Command {
     Viewfactors(ViewFactorArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
     Converge(ConvergeArgs),
+    /// Write a generated scene file (for benchmarks and demos).
+    Generate {
+        #[command(subcommand)]
+        kind: GenerateKind,
+    },
     /// Print the JSON Schema of the scene format (or write it to a file).
     Schema {
         /// Write here instead of standard output.
         #[arg(short, long)]
         output: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum GenerateKind {
+    /// An office floor: rooms of 4 × 5 m on a grid, each with desks, a shelf and two ceiling
+    /// lights, doors between neighbours (about 11,000 elements per room at 0.1 m).
+    Office {
+        /// Number of rooms.
+        #[arg(long, default_value_t = 4)]
+        rooms: u32,
+        /// Element size in metres.
+        #[arg(long, default_value_t = 0.1)]
+        element_size: f64,
+        /// Seed of the desk placement.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Scene file to write.
+        #[arg(short, long)]
+        output: PathBuf,
     },
 }
 
@@ -267,6 +292,28 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::Generate {
+            kind:
+                GenerateKind::Office {
+                    rooms,
+                    element_size,
+                    seed,
+                    output,
+                },
+        } => {
+            let written = radiosity::generate::office(rooms, element_size, seed)
+                .and_then(|text| radiosity::io::write_atomic(&output, |w| w.write_all(text.as_bytes())));
+            match written {
+                Ok(()) => {
+                    eprintln!("wrote an office of {rooms} rooms to {}", output.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    print_error(&e);
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Command::Schema { output } => {
             let schema = radiosity::scene::json_schema();
             match output {

@@ -13,6 +13,7 @@
 
 pub mod error;
 pub mod formfactor;
+pub mod generate;
 pub mod geometry;
 pub mod hierarchical;
 pub mod io;
