@@ -81,22 +81,22 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
 /// Writes an image in the format of the path's extension.
 pub fn write_image(path: &Path, image: &Image, exposure: f64, tone: ToneMapping) -> Result<()> {
     match ImageFormat::from_path(path)? {
-        ImageFormat::Png => {
-            let pixels = image.to_srgb8(exposure, tone);
-            write_atomic(path, |w| {
-                let mut enc = image::codecs::png::PngEncoder::new(w);
-                let _ = &mut enc;
-                use image::ImageEncoder;
-                enc.write_image(&pixels, image.width, image.height, image::ExtendedColorType::Rgb8)
-                    .map_err(std::io::Error::other)
-            })
-        }
+        ImageFormat::Png => write_atomic(path, |w| write_png(w, image, exposure, tone)),
         ImageFormat::Pfm => write_atomic(path, |w| write_pfm(w, image)),
         ImageFormat::Exr => {
             let bytes = exr_bytes(image)?;
             write_atomic(path, |w| w.write_all(&bytes))
         }
     }
+}
+
+/// Encodes an image as an 8-bit sRGB PNG after exposure (stops) and tone mapping.
+pub fn write_png(w: &mut dyn Write, image: &Image, exposure: f64, tone: ToneMapping) -> std::io::Result<()> {
+    use image::ImageEncoder;
+    let pixels = image.to_srgb8(exposure, tone);
+    image::codecs::png::PngEncoder::new(w)
+        .write_image(&pixels, image.width, image.height, image::ExtendedColorType::Rgb8)
+        .map_err(std::io::Error::other)
 }
 
 /// Portable Float Map: "PF", size, negative scale for little-endian, rows bottom to top.

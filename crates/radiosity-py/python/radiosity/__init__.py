@@ -1,0 +1,56 @@
+"""radiosity: a validated radiosity engine, with numpy arrays.
+
+>>> import radiosity
+>>> scene = radiosity.Scene.cornell_box()
+>>> solution = scene.solve(solver="gauss-seidel")
+>>> image = solution.render(width=256)          # float32 (H, W, 3), linear radiance
+>>> solution.save_image("cornell.png")
+
+See docs/python.md for the whole API.
+"""
+
+from . import closed_form, errors, progress
+from ._radiosity import (
+    Prepared,
+    Scene,
+    Solution,
+    ViewFactors,
+    __version__,
+    load,
+    schema,
+    view_factors,
+    write_image,
+)
+from .errors import (
+    Cancelled,
+    FileError,
+    InvalidArgument,
+    ObjectError,
+    RadiosityError,
+    RadiosityWarning,
+    SceneError,
+    SolverError,
+)
+
+__all__ = [
+    "Scene",
+    "Prepared",
+    "Solution",
+    "ViewFactors",
+    "load",
+    "schema",
+    "view_factors",
+    "write_image",
+    "closed_form",
+    "errors",
+    "progress",
+    "RadiosityError",
+    "SceneError",
+    "ObjectError",
+    "SolverError",
+    "FileError",
+    "InvalidArgument",
+    "Cancelled",
+    "RadiosityWarning",
+    "__version__",
+]

@@ -1,0 +1,298 @@
+//! `radiosity.view_factors`: view-factor matrices between the faces of a mesh, the objects of
+//! a scene, or polygons given as arrays, through the core's `viewfactor` module (the same
+//! stages and defaults as `radiosity viewfactors`).
+
+use crate::arrays::view;
+use crate::errors::{self, invalid};
+use crate::progress;
+use crate::scene::Scene;
+use crate::solution::factor_matrix;
+use glam::DVec3;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use radiosity::io::mesh::MeshData;
+use radiosity::scene::{FormFactorMethod, FormFactorSettings};
+use radiosity::viewfactor::{self, Facets, Summary};
+use std::path::PathBuf;
+
+/// A view-factor matrix between named facets or groups.
+#[pyclass(module = "radiosity", frozen)]
+pub struct ViewFactors {
+    vf: viewfactor::ViewFactors,
+    stats: radiosity::formfactor::FormFactorStats,
+    warnings: Vec<String>,
+    change: Option<f64>,
+    method: FormFactorMethod,
+}
+
+fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("rows", s.rows)?;
+    d.set_item("row_sum_min", s.row_sum_min)?;
+    d.set_item("row_sum_max", s.row_sum_max)?;
+    d.set_item("row_sum_mean", s.row_sum_mean)?;
+    d.set_item("reciprocity_error", s.reciprocity_error)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl ViewFactors {
+    /// Row and column names (facets, or groups).
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.vf.names.clone()
+    }
+
+    /// Area of each row, shape (n,) (a read-only view).
+    #[getter]
+    fn areas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let v = &slf.get().vf;
+        unsafe { view(slf.as_any(), &v.area, [v.len()]) }
+    }
+
+    /// The coupling G_ab = A_a F_ab, shape (n, n), float32 (a read-only view).
+    #[getter]
+    fn coupling<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let v = &slf.get().vf;
+        unsafe { view(slf.as_any(), &v.coupling, [v.len(), v.len()]) }
+    }
+
+    /// The view factors F_ab, a dense float64 (n, n) array.
+    #[getter]
+    fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        factor_matrix(py, self.vf.len(), |a, b| self.vf.f(a, b), false, 0.0)
+    }
+
+    /// The view factors above `threshold` as a scipy.sparse CSR array (needs scipy).
+    #[pyo3(signature = (threshold = 0.0))]
+    fn to_sparse<'py>(&self, py: Python<'py>, threshold: f64) -> PyResult<Bound<'py, PyAny>> {
+        factor_matrix(py, self.vf.len(), |a, b| self.vf.f(a, b), true, threshold)
+    }
+
+    /// Row sums (min, max, mean) and the largest reciprocity error.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        summary_dict(py, &self.vf.summary())
+    }
+
+    /// The largest change of a factor made by `enforce`, or None.
+    #[getter]
+    fn enforce_change(&self) -> Option<f64> {
+        self.change
+    }
+
+    /// Notes about faces whose factors are uncertain (non-planar or zero-area faces).
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.warnings.clone()
+    }
+
+    /// What the computation cost: element `pairs`, visibility `rays`, `seconds`.
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("pairs", self.stats.pairs)?;
+        d.set_item("rays", self.stats.rays)?;
+        d.set_item("seconds", self.stats.seconds)?;
+        Ok(d)
+    }
+
+    /// Writes the matrix as .csv (with names), .npy (dense) or .npz (sparse COO, for
+    /// scipy.sparse.load_npz; entries above `threshold`); atomically.
+    #[pyo3(signature = (path, threshold = 0.0))]
+    fn save(&self, py: Python<'_>, path: PathBuf, threshold: f64) -> PyResult<()> {
+        let vf = &self.vf;
+        radiosity::io::matrix::write_matrix(&path, &vf.names, threshold, &|i, buf| vf.row(i, buf))
+            .map_err(|e| errors::to_py(py, e))
+    }
+
+    fn __len__(&self) -> usize {
+        self.vf.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ViewFactors({} × {}, {})",
+            self.vf.len(),
+            self.vf.len(),
+            crate::solution::enum_name(&self.method)
+        )
+    }
+}
+
+/// Facets from polygons given as (k, 3) arrays, one facet each.
+fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Facets> {
+    let mut mesh = MeshData {
+        groups: vec!["polygons".into()],
+        ..Default::default()
+    };
+    for (f, poly) in source.try_iter()?.enumerate() {
+        let pts: Vec<Vec<f64>> = poly?.extract().map_err(|_| {
+            invalid(
+                py,
+                format!("polygon {f} is not a list of points"),
+                "give each polygon as an array of shape (k, 3), k ≥ 3",
+            )
+        })?;
+        if pts.len() < 3 || pts.iter().any(|p| p.len() != 3 || p.iter().any(|x| !x.is_finite())) {
+            return Err(invalid(
+                py,
+                format!("polygon {f} needs at least 3 finite points [x, y, z]"),
+                "give each polygon as an array of shape (k, 3), k ≥ 3",
+            ));
+        }
+        let first = mesh.positions.len() as u32;
+        mesh.positions.extend(pts.iter().map(|p| DVec3::new(p[0], p[1], p[2])));
+        mesh.faces.push((first..first + pts.len() as u32).collect());
+        mesh.face_group.push(0);
+    }
+    Ok(Facets::from_mesh(&mesh))
+}
+
+/// View factors between the faces of a mesh file (.obj, .stl, .ply), the objects of a scene
+/// (a `Scene` or a .toml path), or polygons (a list of (k, 3) arrays). Defaults as for
+/// `radiosity viewfactors`: the analytic method with 256 visibility rays per pair (hemisphere:
+/// 4096), receiver quadrature 3 (within about 1e-4 of the exact factor), one element per face.
+/// `groups=True` sums faces into their groups (OBJ groups, scene objects); `enforce` takes
+/// "reciprocity" and/or "closure".
+#[pyfunction]
+#[pyo3(signature = (source, *, names = None, method = "analytic", obstruction = true, element_size = None,
+    quadrature = 3.0, rays = None, resolution = None, groups = false, enforce = Vec::new(), progress = None))]
+pub fn view_factors(
+    py: Python<'_>,
+    source: &Bound<'_, PyAny>,
+    names: Option<Vec<String>>,
+    method: &str,
+    obstruction: bool,
+    element_size: Option<f64>,
+    quadrature: f64,
+    rays: Option<u32>,
+    resolution: Option<u32>,
+    groups: bool,
+    enforce: Vec<String>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<ViewFactors> {
+    // Step: arguments
+    let method = crate::solution::parse_enum::<FormFactorMethod>(
+        py,
+        "method",
+        method,
+        &[
+            "analytic",
+            "differential",
+            "hemicube",
+            "hemisphere",
+            "monte-carlo",
+            "exact",
+        ],
+    )?;
+    if !obstruction && matches!(method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
+        return Err(invalid(
+            py,
+            format!(
+                "obstruction=False does not apply to {}: its z-buffer or rays always see the nearest face",
+                crate::solution::enum_name(&method)
+            ),
+            "use method=\"analytic\" or \"exact\" for unobstructed view factors",
+        ));
+    }
+    if !(0.1..=100.0).contains(&quadrature) {
+        return Err(invalid(
+            py,
+            format!("quadrature = {quadrature} is outside [0.1, 100]"),
+            "leave it out for 3",
+        ));
+    }
+    if let Some(s) = element_size {
+        if !(s > 0.0 && s.is_finite()) {
+            return Err(invalid(
+                py,
+                format!("element_size = {s} is not a positive length"),
+                "leave it out for one element per face",
+            ));
+        }
+    }
+    let (mut reciprocity, mut closure) = (false, false);
+    for e in &enforce {
+        match e.as_str() {
+            "reciprocity" => reciprocity = true,
+            "closure" => closure = true,
+            other => {
+                return Err(invalid(
+                    py,
+                    format!("unknown value \"{other}\" in `enforce`"),
+                    "the possible values are \"reciprocity\", \"closure\"",
+                ))
+            }
+        }
+    }
+
+    // Step: facets from a scene, a file or polygons
+    let (mut facets, mut settings) = if let Ok(scene) = source.cast::<Scene>() {
+        let core = scene.borrow().core(py)?;
+        (
+            Facets::from_scene(&core).map_err(|e| errors::to_py(py, e))?,
+            core.form_factors.clone(),
+        )
+    } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
+        let path: PathBuf = source.extract()?;
+        let is_scene = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        if is_scene {
+            let core = radiosity::scene::load(&path).map_err(|e| errors::scene_error(py, &e))?;
+            (
+                Facets::from_scene(&core).map_err(|e| errors::to_py(py, e))?,
+                core.form_factors.clone(),
+            )
+        } else {
+            let mesh = radiosity::io::mesh::read_mesh(&path).map_err(|e| errors::to_py(py, e))?;
+            (Facets::from_mesh(&mesh), FormFactorSettings::default())
+        }
+    } else {
+        (facets_of_polygons(py, source)?, FormFactorSettings::default())
+    };
+    if let Some(n) = names {
+        if n.len() != facets.len() {
+            return Err(invalid(
+                py,
+                format!("{} names for {} faces", n.len(), facets.len()),
+                "give one name per face, or leave `names` out",
+            ));
+        }
+        facets.names = n;
+    }
+    settings.method = method;
+    settings.quadrature = quadrature;
+    settings.obstruction = obstruction;
+    // facets are usually far larger than render elements: more rays per pair by default
+    let r = rays.unwrap_or(256);
+    settings.visibility_rays = r;
+    settings.monte_carlo_samples = r;
+    settings.hemisphere_rays = rays.unwrap_or(4096);
+    if let Some(r) = resolution {
+        settings.hemicube_resolution = r;
+    }
+
+    // Step: the matrix, groups and corrections
+    let (mut vf, stats) = progress::run(py, progress, |p| {
+        viewfactor::compute(&facets, &settings, element_size, 16 * 1024, p)
+    })?;
+    if groups {
+        vf = vf.grouped(&facets.group, &facets.groups);
+    }
+    let change = match (reciprocity, closure) {
+        (true, true) => Some(vf.enforce_both()),
+        (true, false) => Some(vf.enforce_reciprocity()),
+        (false, true) => Some(vf.enforce_closure()),
+        (false, false) => None,
+    };
+    Ok(ViewFactors {
+        vf,
+        stats,
+        warnings: facets.warnings.clone(),
+        change,
+        method,
+    })
+}
