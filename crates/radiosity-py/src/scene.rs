@@ -2,6 +2,8 @@
 //! scene format (docs/scene-format.md) and validated by the core parser after every change, so
 //! a mistake is reported where it is made, with the messages the CLI gives for a file.
 
+#![allow(clippy::result_large_err)] // SceneError carries the source text and span by design
+
 use crate::errors::{self, kwargs_pairs};
 use crate::progress;
 use crate::solution::{self, Solution};

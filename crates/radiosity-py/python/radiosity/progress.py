@@ -19,7 +19,7 @@ class TqdmProgress:
     """
 
     def __init__(self, **tqdm_kwargs: Any) -> None:
-        from tqdm.auto import tqdm  # imported here: tqdm is optional
+        from tqdm.auto import tqdm  # type: ignore[import-untyped,unused-ignore]  # optional
 
         self._tqdm = tqdm
         self._kwargs = tqdm_kwargs
