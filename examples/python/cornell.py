@@ -7,6 +7,7 @@ Writes cornell.png (sRGB) and cornell.pfm (linear radiance) and prints what the 
 
 import pathlib
 import sys
+from typing import Any, Optional
 
 import numpy as np
 
@@ -17,6 +18,7 @@ out = pathlib.Path(next((a for a in sys.argv[1:] if not a.startswith("--")), "."
 quick = "--quick" in sys.argv  # the test suite's setting: coarse elements, a small image
 
 scene = radiosity.load(here.parent / "cornell-box.toml")
+progress: Optional[Any] = None
 try:
     from radiosity.progress import TqdmProgress
 

@@ -1,0 +1,112 @@
+"""Errors are Python exceptions with the messages of the CLI."""
+
+import os
+import pathlib
+import subprocess
+
+import pytest
+
+import radiosity
+
+BAD = """[camera]
+eye = [0, 0, 5]
+look_at = [0, 0, 0]
+fov = 40
+resolution = [8, 8]
+
+[materials]
+white = { reflectance = 0.5 }
+
+[[objects]]
+type = "box"
+material = "whte"
+min = [0, 0, 0]
+max = [1, 1, 1]
+"""
+
+
+def test_scene_error_has_location_and_hint():
+    with pytest.raises(radiosity.SceneError) as info:
+        radiosity.Scene.from_toml(BAD, name="bad.toml")
+    e = info.value
+    assert isinstance(e, ValueError) and isinstance(e, radiosity.RadiosityError)
+    assert (e.file, e.line, e.column) == ("bad.toml", 12, 12)
+    assert e.message == "object `box0` uses the unknown material `whte`"
+    assert "did you mean `white`?" in e.hint
+    assert str(e).splitlines()[0] == "bad.toml:12:12: object `box0` uses the unknown material `whte`"
+    assert e.source_text == BAD and BAD[e.span[0] : e.span[1]] == '"whte"'
+
+
+def cli():
+    exe = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", pathlib.Path(__file__).parents[2] / "target"))
+    exe = exe / "release" / "radiosity"
+    if not exe.exists():
+        pytest.skip("the CLI is not built (cargo build --release)")
+    return exe
+
+
+def test_same_message_as_the_cli(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(BAD)
+    with pytest.raises(radiosity.SceneError) as info:
+        radiosity.load(path)
+    run = subprocess.run([cli(), "render", path, "-o", tmp_path / "x.png"], capture_output=True, text=True)
+    assert run.returncode == 1 and not (tmp_path / "x.png").exists()
+    first, hint = str(info.value).splitlines()
+    assert run.stderr.splitlines()[0] == "error: " + first
+    assert info.value.hint in " ".join(run.stderr.split())
+
+
+def test_missing_file_is_a_scene_error(tmp_path):
+    with pytest.raises(radiosity.SceneError, match="cannot read scene file") as info:
+        radiosity.load(tmp_path / "nope.toml")
+    assert info.value.line == 0 and "check the path" in info.value.hint
+
+
+def test_builder_errors_name_the_key_and_leave_the_scene_unchanged(room):
+    before = room.to_toml()
+    with pytest.raises(radiosity.SceneError, match=r"unknown key `inwards`") as info:
+        room.add_box([0, 0, 0], [1, 1, 1], "glow", inwards=True)
+    assert "did you mean `inward`?" in info.value.hint
+    with pytest.raises(radiosity.SceneError, match="reflectance 1.5 of material `hot` is outside"):
+        room.add_material("hot", reflectance=1.5)
+    with pytest.raises(radiosity.SceneError, match="unknown value"):
+        room.add_object("sphere", "glow")
+    with pytest.raises(radiosity.SceneError, match="has zero area"):
+        room.add_polygon([[0, 0, 0], [1, 0, 0], [2, 0, 0]], "glow")
+    with pytest.raises(TypeError, match="cannot use a value of type object"):
+        room.add_box(object(), [1, 1, 1], "glow")
+    assert room.to_toml() == before
+    assert room.object_names == ["room"]
+
+
+def test_solve_overrides_are_validated(room):
+    with pytest.raises(radiosity.SceneError, match="did you mean `jacobi`"):
+        room.solve(solver="jacobbi")
+    with pytest.raises(radiosity.SceneError, match="tolerance` must be positive"):
+        room.solve(tolerance=-1)
+    with pytest.raises(radiosity.SceneError, match="must be a positive length"):
+        room.solve(element_size=0)
+
+
+def test_other_errors(room, tmp_path):
+    sol = room.solve()
+    with pytest.raises(radiosity.InvalidArgument, match="cannot tell the image format"):
+        sol.save_image(tmp_path / "x.jpg")
+    with pytest.raises(radiosity.InvalidArgument, match=r"unknown value \"gathr\""):
+        sol.render(mode="gathr")
+    with pytest.raises(radiosity.FileError) as info:
+        sol.save_image(tmp_path / "no" / "such" / "dir.png")
+    assert isinstance(info.value, OSError)
+    with pytest.raises(radiosity.FileError):
+        radiosity.view_factors(tmp_path / "missing.obj")
+    with pytest.raises(radiosity.InvalidArgument, match="does not apply to hemicube"):
+        radiosity.view_factors(tmp_path / "missing.obj", method="hemicube", obstruction=False)
+    # 600 elements: the form factors (1.4 MiB) fit in 2 MiB, the direct solver's LU does not
+    room.set_solver(method="direct", memory_budget_mib=2)
+    big = room.prepare(element_size=0.2)
+    with pytest.raises(radiosity.SolverError, match="the direct solver needs about") as info:
+        big.solve()
+    assert "gauss-seidel" in info.value.hint
+    with pytest.raises(radiosity.InvalidArgument, match="over the memory budget of 2 MiB"):
+        room.prepare(element_size=0.1)
