@@ -23,3 +23,13 @@ def test_example_runs(root, tmp_path, name):
     assert run.returncode == 0, run.stdout + run.stderr
     for f in EXPECTED[name]:
         assert (tmp_path / f).stat().st_size > 0, f
+
+
+def test_readme_example_runs(root, monkeypatch):
+    text = (root / "README.md").read_text()
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    assert len(code.strip().splitlines()) == 5
+    monkeypatch.chdir(root)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    assert namespace["image"].shape == (256, 256, 3)

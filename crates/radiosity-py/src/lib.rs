@@ -22,8 +22,8 @@ use std::path::PathBuf;
 
 /// Reads and validates a scene file (TOML); relative mesh paths are taken from its folder.
 #[pyfunction]
-fn load(path: PathBuf) -> PyResult<scene::Scene> {
-    scene::Scene::load_path(&path)
+fn load(py: Python<'_>, path: PathBuf) -> PyResult<scene::Scene> {
+    scene::Scene::load_path(py, &path)
 }
 
 /// The JSON Schema of the scene format, as text.

@@ -68,23 +68,20 @@ impl Scene {
     }
 
     /// `radiosity.load(path)`.
-    pub fn load_path(path: &Path) -> PyResult<Scene> {
-        Python::attach(|py| {
-            let core = radiosity::scene::load(path).map_err(|e| errors::scene_error(py, &e))?;
-            // load() read the file already; a second read can only fail if it changed meanwhile
-            let text = std::fs::read_to_string(path).map_err(|e| {
-                errors::scene_error(
-                    py,
-                    &SceneError::file_level(path.display().to_string(), e.to_string(), None),
-                )
-            })?;
-            let base = match path.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-                _ => PathBuf::from("."),
-            };
-            Scene::from_text(text, &path.display().to_string(), Some(base), core)
-                .map_err(|e| errors::scene_error(py, &e))
-        })
+    pub fn load_path(py: Python<'_>, path: &Path) -> PyResult<Scene> {
+        let core = radiosity::scene::load(path).map_err(|e| errors::scene_error(py, &e))?;
+        // load() read the file already; a second read can only fail if it changed meanwhile
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            errors::scene_error(
+                py,
+                &SceneError::file_level(path.display().to_string(), e.to_string(), None),
+            )
+        })?;
+        let base = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        Scene::from_text(text, &path.display().to_string(), Some(base), core).map_err(|e| errors::scene_error(py, &e))
     }
 
     /// Validates `doc`: the scene when it has a camera, `None` when it is valid but for the
