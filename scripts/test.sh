@@ -21,7 +21,9 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.9,<2" numpy pytest scipy tqdm mypy
-# the same one-line install a user runs (maturin from the venv: no second download per run)
+# the same one-line install a user runs (maturin from the venv: no second download per run;
+# its build hook calls `maturin` by name, so the venv's bin goes first on PATH)
+export PATH="$PWD/$VENV/bin:$PATH"
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation ./crates/radiosity-py
 
 echo "== pytest tests/python"
