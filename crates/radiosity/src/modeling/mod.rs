@@ -2,6 +2,7 @@
 //! space. Later issues add curves, parametric, implicit and swept surfaces and CSG here; each
 //! of them ends as the same flat list of planar polygons.
 
+pub mod expr;
 pub mod primitives;
 pub mod trimesh;
 
