@@ -2,8 +2,14 @@
 //! space. Later issues add curves, parametric, implicit and swept surfaces and CSG here; each
 //! of them ends as the same flat list of planar polygons.
 
+pub mod curves;
 pub mod expr;
+pub mod fit;
+pub mod generator;
 pub mod primitives;
+pub mod surfaces;
+pub mod sweep;
+pub mod tessellate;
 pub mod trimesh;
 
 use crate::error::{Error, Result};

@@ -1,8 +1,118 @@
-//! Built-in meshes. (More primitives — UV sphere, torus, cylinder, cone — come with the modeling
-//! kit.)
+//! Built-in meshes: box, UV sphere and icosphere, torus, cylinder, cone (or frustum) and disk,
+//! closed ones with caps. The round ones are surfaces of revolution of exact profiles
+//! ([`super::sweep::revolve`]), so a pole, an apex or a cap centre is one shared vertex and the
+//! seam is not duplicated; their tessellation follows a [`Resolved`] tolerance.
 
+use super::curves::Curve;
+use super::sweep::revolve;
+use super::tessellate::{Resolved, TessError};
+use super::trimesh::TriMesh;
 use glam::DVec3;
 use std::collections::HashMap;
+use std::f64::consts::FRAC_PI_2;
+
+/// The axis-aligned box from `lo` to `hi`: 8 vertices, 12 triangles facing outward.
+pub fn box_mesh(lo: DVec3, hi: DVec3) -> TriMesh {
+    let positions = (0..8)
+        .map(|k| {
+            DVec3::new(
+                if k & 1 != 0 { hi.x } else { lo.x },
+                if k & 2 != 0 { hi.y } else { lo.y },
+                if k & 4 != 0 { hi.z } else { lo.z },
+            )
+        })
+        .collect();
+    let quads = [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+    ];
+    let triangles = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    TriMesh::new(positions, triangles)
+}
+
+/// The UV sphere of `radius` about the origin (poles on the z axis).
+pub fn uv_sphere(radius: f64, tol: &Resolved) -> Result<TriMesh, TessError> {
+    let arc = Curve::Arc {
+        center: DVec3::ZERO,
+        radius,
+        start: -FRAC_PI_2,
+        end: FRAC_PI_2,
+    };
+    revolve(&arc, 360.0, None, tol)
+}
+
+/// The icosphere of `radius` about the origin, subdivided until it meets the tolerance (the
+/// sagitta of its longest edge within the chordal tolerance, the turn across an edge within the
+/// angle tolerance), or `levels` times if given.
+pub fn icosphere_mesh(radius: f64, tol: &Resolved, levels: Option<u32>) -> TriMesh {
+    let level = levels.unwrap_or_else(|| {
+        // level 0 edges subtend 63.4°; each level halves the angle
+        let mut l = 0;
+        let mut angle = 1.1071487177940904_f64;
+        while l < 7 && (radius * (1.0 - (0.5 * angle).cos()) > tol.chordal || angle > tol.angle) {
+            angle *= 0.5;
+            l += 1;
+        }
+        l
+    });
+    let (v, t) = icosphere(level);
+    TriMesh::new(v.into_iter().map(|p| p * radius).collect(), t)
+}
+
+/// The torus about the z axis: tube of radius `minor` around a circle of radius `major`.
+pub fn torus(major: f64, minor: f64, tol: &Resolved) -> Result<TriMesh, TessError> {
+    let circle = Curve::Arc {
+        center: DVec3::new(major, 0.0, 0.0),
+        radius: minor,
+        start: 0.0,
+        end: std::f64::consts::TAU,
+    };
+    revolve(&circle, 360.0, None, tol)
+}
+
+/// The cone (or frustum, `top_radius > 0`, or cylinder, `top_radius == radius`) from z = 0 to
+/// z = `height`, closed by caps unless `caps` is false.
+pub fn cone(radius: f64, top_radius: f64, height: f64, caps: bool, tol: &Resolved) -> Result<TriMesh, TessError> {
+    let mut pts = Vec::new();
+    if caps {
+        pts.push(DVec3::ZERO);
+    }
+    pts.push(DVec3::new(radius, 0.0, 0.0));
+    pts.push(DVec3::new(top_radius, height, 0.0));
+    if caps && top_radius > 0.0 {
+        pts.push(DVec3::new(0.0, height, 0.0));
+    }
+    revolve(
+        &Curve::Polyline {
+            points: pts,
+            closed: false,
+        },
+        360.0,
+        None,
+        tol,
+    )
+}
+
+/// The cylinder from z = 0 to z = `height`.
+pub fn cylinder(radius: f64, height: f64, caps: bool, tol: &Resolved) -> Result<TriMesh, TessError> {
+    cone(radius, radius, height, caps, tol)
+}
+
+/// The disk of `radius` in the xy plane about the origin, facing +z.
+pub fn disk(radius: f64, tol: &Resolved) -> Result<TriMesh, TessError> {
+    let seg = Curve::Polyline {
+        points: vec![DVec3::new(radius, 0.0, 0.0), DVec3::ZERO],
+        closed: false,
+    };
+    revolve(&seg, 360.0, None, tol)
+}
 
 /// An icosahedron subdivided `levels` times onto the unit sphere: 20·4^levels triangles,
 /// 10·4^levels + 2 shared vertices, counter-clockwise seen from outside (reverse each triangle
