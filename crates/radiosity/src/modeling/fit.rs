@@ -4,7 +4,7 @@
 //! of parameter correction (each point's parameter moved to its closest point on the fitted
 //! curve, Hoschek 1988). With a smoothing factor instead of a control-point count, the count is
 //! the smallest for which the sum of squared distances is at most the factor, as in FITPACK's
-//! `s` (Dierckx 1993), found by bisection over the count.
+//! `s` (Dierckx 1993), found by bisection over the count (up to half the number of points).
 
 use super::curves::BSpline;
 use faer::linalg::solvers::SolveLstsq;
@@ -76,6 +76,7 @@ pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String
                 let f = fit_n(points, p, n, options.closed)?;
                 Ok((f.rms * f.rms * m as f64 <= s, f))
             };
+            let max_ctrl = (m / 2).max(min_ctrl);
             let (good_hi, fit_hi) = ok(max_ctrl)?;
             if !good_hi {
                 return Ok(fit_hi);
@@ -131,7 +132,10 @@ fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, Stri
     const ROUNDS: usize = 10;
     for round in 0..ROUNDS {
         // Step: least squares for the control points (columns folded modulo n when periodic)
-        let mut design = faer::Mat::<f64>::zeros(m, n);
+        // (below the data rows, a faint second-difference penalty, 1e-6, so that knot spans
+        // without points are bridged smoothly instead of leaving the system singular)
+        let penalty = if closed { n } else { n.saturating_sub(2) };
+        let mut design = faer::Mat::<f64>::zeros(m + penalty, n);
         for (row, &u) in params.iter().enumerate() {
             let s = spline.span(u);
             let basis = spline.basis(s, u);
@@ -140,7 +144,13 @@ fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, Stri
                 design[(row, col)] += *w;
             }
         }
-        let rhs = faer::Mat::<f64>::from_fn(m, 3, |i, k| points[i][k]);
+        const LAMBDA: f64 = 1e-6;
+        for k in 0..penalty {
+            for (d, w) in [1.0, -2.0, 1.0].iter().enumerate() {
+                design[(m + k, (k + d) % n)] += LAMBDA * w;
+            }
+        }
+        let rhs = faer::Mat::<f64>::from_fn(m + penalty, 3, |i, k| if i < m { points[i][k] } else { 0.0 });
         let x = design.qr().solve_lstsq(&rhs);
         let ctrl: Vec<DVec3> = (0..n).map(|i| DVec3::new(x[(i, 0)], x[(i, 1)], x[(i, 2)])).collect();
         if !ctrl.iter().all(|c| c.is_finite()) {

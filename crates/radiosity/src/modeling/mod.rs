@@ -84,6 +84,18 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
                     polys.push((oi, place(&tri)));
                 }
             }
+            Shape::Generated { generator, tolerance } => {
+                let m = &obj.transform.matrix3;
+                let world_scale = m.x_axis.length().max(m.y_axis.length()).max(m.z_axis.length());
+                let mesh = generator.mesh(tolerance, world_scale).map_err(|e| Error::Object {
+                    object: obj.name.clone(),
+                    message: e.message,
+                    hint: e.hint,
+                })?;
+                for t in 0..mesh.triangles.len() {
+                    polys.push((oi, place(&mesh.corners(t))));
+                }
+            }
         }
     }
 
@@ -101,7 +113,7 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         let obj = &scene.objects[oi];
         let Some(normal) = unit_normal(&poly) else {
             // zero-area faces of meshes carry no light; polygons were checked by the loader
-            if matches!(obj.shape, Shape::Mesh { .. }) {
+            if matches!(obj.shape, Shape::Mesh { .. } | Shape::Generated { .. }) {
                 continue;
             }
             return Err(Error::Object {

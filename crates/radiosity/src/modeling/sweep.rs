@@ -26,8 +26,16 @@ pub type Caps = Option<bool>;
 /// Samples the planar profile: its parameters' points, the closed flag, and an error if it
 /// leaves the xy plane.
 fn profile_points(profile: &Curve, tol: &Resolved) -> Result<(Vec<DVec3>, bool), TessError> {
+    profile_points_with(profile, tol, 0.0)
+}
+
+/// As [`profile_points`] for a profile that turns by up to `dphi` radians (at scale up to 1)
+/// between neighbouring rows: a profile chord of length L then makes a twisted quad whose
+/// middle lies about L·dphi/4 off its two triangles, so chords are kept within 4·tol/dphi.
+fn profile_points_with(profile: &Curve, tol: &Resolved, dphi: f64) -> Result<(Vec<DVec3>, bool), TessError> {
     let count = tol.segments.map(|s| s[0]);
-    let ts = profile.sample(tol, count)?;
+    let extra = |t0: f64, t1: f64| (profile.point(t1) - profile.point(t0)).length() * dphi.abs() / 4.0 > tol.chordal;
+    let ts = profile.sample_with(tol, count, &extra)?;
     let closed = profile.closed();
     let mut pts: Vec<DVec3> = ts.iter().map(|&t| profile.point(t)).collect();
     if closed {
@@ -80,16 +88,17 @@ pub fn extrude(
     caps: Caps,
     tol: &Resolved,
 ) -> Result<TriMesh, TessError> {
-    let (pts, closed) = profile_points(profile, &tol.finer(end_scale))?;
-    if caps == Some(true) && !closed {
-        return Err(caps_error("extrusion"));
-    }
-    let r = pts.iter().map(|p| p.length()).fold(0.0, f64::max) * end_scale.max(1.0);
+    let r = profile.coarse().iter().map(|p| p.length()).fold(0.0, f64::max) * end_scale.max(1.0);
     let steps = match tol.segments {
         Some(s) => s[1].max(1) as usize,
         None if twist == 0.0 => 1,
         None => angle_steps(twist, r, tol),
     };
+    let dphi = twist / steps as f64 * end_scale.max(1.0);
+    let (pts, closed) = profile_points_with(profile, &tol.finer(end_scale), dphi)?;
+    if caps == Some(true) && !closed {
+        return Err(caps_error("extrusion"));
+    }
     let nu = pts.len();
     let mut points = Vec::with_capacity(nu * (steps + 1));
     for j in 0..=steps {
@@ -330,7 +339,6 @@ pub fn sweep(
     caps: Caps,
     tol: &Resolved,
 ) -> Result<TriMesh, TessError> {
-    let (pts, closed_profile) = profile_points(profile, &tol.finer(end_scale))?;
     let path_closed = path.closed();
     if path_closed {
         let turns = twist / std::f64::consts::TAU;
@@ -347,12 +355,17 @@ pub fn sweep(
             ));
         }
     }
+    let reach = profile.coarse().iter().map(|p| p.length()).fold(0.0, f64::max) * end_scale.max(1.0);
+    let (ts, frames) = path_frames(path, reach, twist, tol)?;
+    let (a, b) = path.domain();
+    let dphi = ts
+        .windows(2)
+        .map(|w| twist * (w[1] - w[0]) / (b - a))
+        .fold(0.0, |m: f64, d| m.max(d.abs()));
+    let (pts, closed_profile) = profile_points_with(profile, &tol.finer(end_scale), dphi * end_scale.max(1.0))?;
     if caps == Some(true) && !closed_profile {
         return Err(caps_error("sweep"));
     }
-    let reach = pts.iter().map(|p| p.length()).fold(0.0, f64::max) * end_scale.max(1.0);
-    let (ts, frames) = path_frames(path, reach, twist, tol)?;
-    let (a, b) = path.domain();
     let nu = pts.len();
     let nv = frames.len();
     let mut points = Vec::with_capacity(nu * nv);

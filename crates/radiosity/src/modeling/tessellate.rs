@@ -15,6 +15,7 @@
 
 use super::trimesh::TriMesh;
 use glam::DVec3;
+use std::collections::HashMap;
 
 /// Default largest turn between neighbouring segments, in degrees.
 pub const DEFAULT_ANGLE_DEGREES: f64 = 15.0;
@@ -343,8 +344,11 @@ impl GridMesh {
     }
 }
 
-/// Triangulates the (nearly planar) polygon of mesh vertices `ring` (ear clipping) and adds it
-/// with triangles running in the ring's order.
+/// Triangulates the (nearly planar) polygon of mesh vertices `ring` and adds it with triangles
+/// running in the ring's order. Ear clipping (earcutr) runs on the ring without its collinear
+/// vertices; those are then put back on the edges they lie on (a fan from the opposite corner,
+/// or from a new centre vertex when a triangle has them on several edges), so the cap uses every
+/// boundary vertex and makes no sliver.
 pub fn add_cap(mesh: &mut TriMesh, ring: &[u32]) {
     let mut r: Vec<u32> = Vec::with_capacity(ring.len());
     for &k in ring {
@@ -358,32 +362,95 @@ pub fn add_cap(mesh: &mut TriMesh, ring: &[u32]) {
     if r.len() < 3 {
         return;
     }
-    let pts: Vec<DVec3> = r.iter().map(|&k| mesh.positions[k as usize]).collect();
+    let pos = |k: u32| mesh.positions[k as usize];
+    let pts: Vec<DVec3> = r.iter().map(|&k| pos(k)).collect();
     let mut n = DVec3::ZERO;
     for k in 0..pts.len() {
-        let (a, b) = (pts[k], pts[(k + 1) % pts.len()]);
-        n += a.cross(b);
+        n += pts[k].cross(pts[(k + 1) % pts.len()]);
     }
     if n.length_squared() <= 0.0 {
         return;
     }
     let n = n.normalize();
+    let size = diagonal(&pts);
+    // Step: drop collinear vertices, remembering which edge of the simplified ring holds them
+    let len = r.len();
+    let collinear = |k: usize| {
+        let (a, b, c) = (pts[(k + len - 1) % len], pts[k], pts[(k + 1) % len]);
+        (b - a).cross(c - b).length() <= 1e-12 * size * size && (b - a).dot(c - b) > 0.0
+    };
+    let kept: Vec<usize> = (0..len).filter(|&k| !collinear(k)).collect();
+    if kept.len() < 3 {
+        return;
+    }
+    // between[i]: the dropped vertices from kept[i] to kept[i + 1], in ring order
+    let mut between: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for (i, &k) in kept.iter().enumerate() {
+        let next = kept[(i + 1) % kept.len()];
+        let mut mids = Vec::new();
+        let mut j = (k + 1) % len;
+        while j != next {
+            mids.push(r[j]);
+            j = (j + 1) % len;
+        }
+        if !mids.is_empty() {
+            between.insert((r[k], r[next]), mids);
+        }
+    }
+    // Step: ear clipping in the cap's plane
     let e1 = n.any_orthonormal_vector();
     let e2 = n.cross(e1);
-    let flat: Vec<f64> = pts.iter().flat_map(|p| [p.dot(e1), p.dot(e2)]).collect();
+    let flat: Vec<f64> = kept.iter().flat_map(|&k| [pts[k].dot(e1), pts[k].dot(e2)]).collect();
     let Ok(idx) = earcutr::earcut(&flat, &[], 2) else {
         return;
     };
+    let mut new_triangles: Vec<[u32; 3]> = Vec::new();
+    let mut new_positions: Vec<DVec3> = Vec::new();
+    let first_new = mesh.positions.len() as u32;
     for t in idx.chunks_exact(3) {
-        let [a, b, c] = [t[0], t[1], t[2]];
-        let (pa, pb, pc) = (pts[a], pts[b], pts[c]);
-        let tri = if (pb - pa).cross(pc - pa).dot(n) >= 0.0 {
-            [r[a], r[b], r[c]]
-        } else {
-            [r[a], r[c], r[b]]
-        };
-        mesh.triangles.push(tri);
+        let mut tri = [r[kept[t[0]]], r[kept[t[1]]], r[kept[t[2]]]];
+        let (pa, pb, pc) = (pos(tri[0]), pos(tri[1]), pos(tri[2]));
+        if (pb - pa).cross(pc - pa).dot(n) < 0.0 {
+            tri.swap(1, 2);
+        }
+        // Step: put the collinear vertices back on their edges
+        let mut boundary: Vec<u32> = Vec::new();
+        let mut split_edges = 0;
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            boundary.push(a);
+            if let Some(m) = between.get(&(a, b)) {
+                boundary.extend_from_slice(m);
+                split_edges += 1;
+            }
+        }
+        match split_edges {
+            0 => new_triangles.push(tri),
+            1 => {
+                // rotate so the split edge comes first, then fan from the opposite corner
+                let k = (0..3)
+                    .find(|&k| between.contains_key(&(tri[k], tri[(k + 1) % 3])))
+                    .unwrap_or(0);
+                let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+                let mut chain = vec![a];
+                chain.extend_from_slice(&between[&(a, b)]);
+                chain.push(b);
+                for w in chain.windows(2) {
+                    new_triangles.push([w[0], w[1], c]);
+                }
+            }
+            _ => {
+                let centre = (pa + pb + pc) / 3.0;
+                let ci = first_new + new_positions.len() as u32;
+                new_positions.push(centre);
+                for k in 0..boundary.len() {
+                    new_triangles.push([boundary[k], boundary[(k + 1) % boundary.len()], ci]);
+                }
+            }
+        }
     }
+    mesh.positions.extend(new_positions);
+    mesh.triangles.extend(new_triangles);
 }
 
 /// Makes a closed mesh face outward (positive volume); leaves open meshes as they are.

@@ -14,7 +14,9 @@
 
 #![allow(clippy::result_large_err)] // SceneError carries the source text and span by design
 
-use super::types::{Bands, CameraFile, MaterialFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile};
+use super::types::{
+    Bands, CameraFile, MaterialFile, MeshingFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile,
+};
 use super::{Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings};
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
@@ -124,6 +126,10 @@ impl From<usize> for Seg {
 macro_rules! path {
     ($($seg:expr),* $(,)?) => { [$(Seg::from($seg)),*] };
 }
+
+// The modeling kit's object types and curves (part A).
+#[path = "load_generators.rs"]
+mod generators;
 
 /// `base` followed by `more`.
 fn join(base: &[Seg], more: impl IntoIterator<Item = Seg>) -> Vec<Seg> {
@@ -525,7 +531,7 @@ impl<'a> Cx<'a> {
             .objects
             .iter()
             .enumerate()
-            .map(|(i, o)| self.object(i, o, &names))
+            .map(|(i, o)| self.object(i, o, &names, &f.meshing))
             .collect::<Result<Vec<_>, _>>()?;
         let element_size = match f.meshing.element_size {
             Some(s) => Some(self.element_size(&path!["meshing", "element_size"], s)?),
@@ -865,7 +871,13 @@ impl<'a> Cx<'a> {
         }
     }
 
-    fn object(&self, index: usize, o: &ObjectFile, materials: &[&str]) -> Result<Object, SceneError> {
+    fn object(
+        &self,
+        index: usize,
+        o: &ObjectFile,
+        materials: &[&str],
+        meshing: &MeshingFile,
+    ) -> Result<Object, SceneError> {
         let base = path!["objects", index];
         let kind = o.kind.as_str();
         let name = o.name.clone().unwrap_or_else(|| format!("{kind}{index}"));
@@ -894,15 +906,9 @@ impl<'a> Cx<'a> {
         };
 
         // Shape keys that belong to another type, then the required ones.
-        let present = [
-            ("vertices", o.vertices.is_some()),
-            ("min", o.min.is_some()),
-            ("max", o.max.is_some()),
-            ("inward", o.inward.is_some()),
-            ("file", o.file.is_some()),
-        ];
-        for (key, is_present) in present {
-            if is_present && !o.kind.shape_keys().contains(&key) {
+        let present = o.present_shape_keys();
+        for &key in &present {
+            if !o.kind.shape_keys().contains(&key) {
                 let owners: Vec<&str> = ObjectType::ALL
                     .iter()
                     .filter(|t| t.shape_keys().contains(&key))
@@ -925,8 +931,8 @@ impl<'a> Cx<'a> {
                 ));
             }
         }
-        for (key, is_present) in present {
-            if !is_present && o.kind.required_keys().contains(&key) {
+        for &key in o.kind.required_keys() {
+            if !present.contains(&key) {
                 return Err(self.at(
                     &base,
                     format!("object `{name}` (type = \"{kind}\") has no `{key}`"),
@@ -964,6 +970,7 @@ impl<'a> Cx<'a> {
                 }
             }
             ObjectType::Mesh => self.mesh(&base, &name, o.file.as_deref().unwrap_or_default())?,
+            _ => self.generator(&base, &name, o, meshing)?,
         };
 
         let transform = self.transform(&base, &name, o.transform.as_ref())?;
@@ -1409,7 +1416,7 @@ fn example(key: &str) -> Option<&'static str> {
         "exposure" => "0.0",
         "tone_mapping" => "\"clamp\"",
         "gather_rays" => "16",
-        _ => return None,
+        _ => return generators::example(key),
     })
 }
 

@@ -46,6 +46,11 @@ pub enum Shape {
         positions: Vec<DVec3>,
         triangles: Vec<[u32; 3]>,
     },
+    /// A shape of the modeling kit (docs/modeling.md), tessellated by `modeling::build`.
+    Generated {
+        generator: crate::modeling::generator::Generator,
+        tolerance: crate::modeling::tessellate::Tolerance,
+    },
 }
 
 /// A validated object.

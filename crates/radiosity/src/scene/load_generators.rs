@@ -1,0 +1,780 @@
+//! Validation of the modeling kit's object types (part A: generated meshes) and of the curves
+//! they take as `profile` and `path`. A child of `load`, so it uses the same key paths, spans
+//! and messages; the generated shapes themselves are in `crate::modeling`.
+
+use super::*;
+use crate::modeling::curves::{trace_implicit, BSpline, Curve};
+use crate::modeling::expr::Expr;
+use crate::modeling::fit::{fit_bspline, read_points_csv, FitOptions};
+use crate::modeling::generator::Generator;
+use crate::modeling::surfaces::{read_height_csv, read_height_image};
+use crate::modeling::tessellate::{Tolerance, DEFAULT_ANGLE_DEGREES};
+use crate::scene::types::{CurveFile, CurveType, MeshingFile, Segments};
+use std::f64::consts::TAU;
+
+/// Example values of the kit's keys, for hints.
+pub(super) fn example(key: &str) -> Option<&'static str> {
+    Some(match key {
+        "radius" => "1",
+        "major_radius" => "1",
+        "minor_radius" => "0.25",
+        "top_radius" => "0.5",
+        "height" => "2",
+        "icosphere" => "true",
+        "caps" => "true",
+        "x" => "\"cos(s) * sin(t)\"",
+        "y" => "\"sin(s) * sin(t)\"",
+        "z" => "\"cos(t)\"",
+        "s_range" => "[0, 6.283185]",
+        "t_range" => "[0, 3.141593]",
+        "x_range" => "[-1, 1]",
+        "y_range" => "[-1, 1]",
+        "profile" => "{ type = \"circle\", radius = 1 }",
+        "path" => "{ type = \"helix\", radius = 2, pitch = 1, turns = 3 }",
+        "twist" => "90",
+        "end_scale" => "0.5",
+        "degrees" => "360",
+        "apex" => "[0, 0, 2]",
+        "angle_tolerance" => "15",
+        "segments" => "32",
+        "points" => "[[0, 0], [1, 0], [1, 1]]",
+        "closed" => "true",
+        "from" => "[0, 0]",
+        "to" => "[1, 0]",
+        "center" => "[0, 0]",
+        "start" => "0",
+        "end" => "90",
+        "degree" => "3",
+        "knots" => "[0, 0, 0, 0, 1, 1, 1, 1]",
+        "pitch" => "1",
+        "turns" => "3",
+        "f" => "\"x^2 + y^2 - 1\"",
+        "range" => "[0, 1]",
+        "bounds" => "[[-2, -2], [2, 2]]",
+        "resolution" => "64",
+        "control_points" => "12",
+        "smoothing" => "0.01",
+        _ => return None,
+    })
+}
+
+impl CurveType {
+    fn name(self) -> &'static str {
+        match self {
+            CurveType::Segment => "segment",
+            CurveType::Polyline => "polyline",
+            CurveType::Circle => "circle",
+            CurveType::Arc => "arc",
+            CurveType::Bezier => "bezier",
+            CurveType::Bspline => "bspline",
+            CurveType::CatmullRom => "catmull-rom",
+            CurveType::Helix => "helix",
+            CurveType::TwistedCubic => "twisted-cubic",
+            CurveType::Parametric => "parametric",
+            CurveType::Explicit => "explicit",
+            CurveType::Implicit => "implicit",
+            CurveType::Fit => "fit",
+        }
+    }
+
+    /// Keys a curve of this type accepts besides `type`.
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            CurveType::Segment => &["from", "to"],
+            CurveType::Polyline | CurveType::CatmullRom => &["points", "closed"],
+            CurveType::Circle => &["radius", "center"],
+            CurveType::Arc => &["radius", "center", "start", "end"],
+            CurveType::Bezier => &["points"],
+            CurveType::Bspline => &["points", "degree", "knots", "closed"],
+            CurveType::Helix => &["radius", "pitch", "turns"],
+            CurveType::TwistedCubic => &["range"],
+            CurveType::Parametric => &["x", "y", "z", "range"],
+            CurveType::Explicit => &["f", "range"],
+            CurveType::Implicit => &["f", "bounds", "resolution"],
+            CurveType::Fit => &["file", "control_points", "smoothing", "degree", "closed"],
+        }
+    }
+}
+
+fn curve_keys_present(c: &CurveFile) -> Vec<&'static str> {
+    [
+        ("points", c.points.is_some()),
+        ("closed", c.closed.is_some()),
+        ("from", c.from.is_some()),
+        ("to", c.to.is_some()),
+        ("radius", c.radius.is_some()),
+        ("center", c.center.is_some()),
+        ("start", c.start.is_some()),
+        ("end", c.end.is_some()),
+        ("degree", c.degree.is_some()),
+        ("knots", c.knots.is_some()),
+        ("pitch", c.pitch.is_some()),
+        ("turns", c.turns.is_some()),
+        ("x", c.x.is_some()),
+        ("y", c.y.is_some()),
+        ("z", c.z.is_some()),
+        ("f", c.f.is_some()),
+        ("range", c.range.is_some()),
+        ("bounds", c.bounds.is_some()),
+        ("resolution", c.resolution.is_some()),
+        ("file", c.file.is_some()),
+        ("control_points", c.control_points.is_some()),
+        ("smoothing", c.smoothing.is_some()),
+    ]
+    .into_iter()
+    .filter(|(_, p)| *p)
+    .map(|(k, _)| k)
+    .collect()
+}
+
+impl Cx<'_> {
+    /// An expression in `vars` at `path`; a bad one is reported at its character in the file.
+    fn expression(&self, path: &[Seg], text: &str, vars: &[&str], owner: &str) -> Result<Expr, SceneError> {
+        Expr::compile(text, vars).map_err(|e| {
+            let loc = self.locate(path);
+            let raw = self.text.get(loc.span.clone()).unwrap_or("");
+            // the offset of the expression's text inside the TOML string, when it is a plain
+            // string written without escapes
+            let quote = if raw.starts_with("\"\"\"") || raw.starts_with("'''") {
+                3
+            } else if raw.starts_with('"') || raw.starts_with('\'') {
+                1
+            } else {
+                0
+            };
+            let escaped = raw.starts_with('"') && raw.contains('\\');
+            let start = if loc.found && quote > 0 && !escaped {
+                let at = loc.span.start + quote + e.byte;
+                let len = self.text[at..].chars().next().map_or(0, char::len_utf8);
+                at..(at + len).min(loc.span.end)
+            } else {
+                loc.span.clone()
+            };
+            let vlist = vars.iter().map(|v| format!("`{v}`")).collect::<Vec<_>>().join(", ");
+            self.error(
+                start,
+                format!(
+                    "bad expression {} of {owner} at character {}: {}",
+                    place(path),
+                    e.position + 1,
+                    e.message
+                ),
+                format!("{}; the variables of this expression are {vlist}", e.hint),
+            )
+        })
+    }
+
+    fn positive(&self, path: &[Seg], v: f64, meaning: &str) -> Result<f64, SceneError> {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.at(
+                path,
+                format!("{} must be positive, not {v}", place(path)),
+                meaning.to_string(),
+            ))
+        }
+    }
+
+    fn range(&self, path: &[Seg], r: [f64; 2], meaning: &str) -> Result<[f64; 2], SceneError> {
+        if r[0] == r[1] {
+            return Err(self.at(
+                path,
+                format!("{} is empty: both ends are {}", place(path), r[0]),
+                format!("give [first, last] with two different values; {meaning}"),
+            ));
+        }
+        Ok(r)
+    }
+
+    fn point(&self, path: &[Seg], p: &[f64]) -> Result<DVec3, SceneError> {
+        match p.len() {
+            2 => Ok(DVec3::new(p[0], p[1], 0.0)),
+            3 => Ok(DVec3::new(p[0], p[1], p[2])),
+            n => Err(self.at(
+                path,
+                format!(
+                    "{} has {n} coordinates; a point has 2 (x, y) or 3 (x, y, z)",
+                    place(path)
+                ),
+                "write points as [x, y] (in the xy plane) or [x, y, z]",
+            )),
+        }
+    }
+
+    fn points(&self, path: &[Seg], pts: &[Vec<f64>], at_least: usize, what: &str) -> Result<Vec<DVec3>, SceneError> {
+        if pts.len() < at_least {
+            return Err(self.at(
+                path,
+                format!(
+                    "{} has {} points; {what} needs at least {at_least}",
+                    place(path),
+                    pts.len()
+                ),
+                format!("for example `points = {}`", example("points").unwrap_or("[…]")),
+            ));
+        }
+        pts.iter()
+            .enumerate()
+            .map(|(i, p)| self.point(&join(path, path![i]), p))
+            .collect()
+    }
+
+    fn resolve_file(&self, file: &str) -> PathBuf {
+        let rel = Path::new(file);
+        match self.base_dir {
+            Some(dir) if rel.is_relative() => dir.join(rel),
+            _ => rel.to_path_buf(),
+        }
+    }
+
+    fn read_file(&self, path: &[Seg], file: &str, owner: &str) -> Result<(PathBuf, Vec<u8>), SceneError> {
+        let resolved = self.resolve_file(file);
+        let shown = resolved.display().to_string();
+        let bytes = std::fs::read(&resolved).map_err(|e| {
+            let hint = match self.base_dir {
+                Some(dir) => format!(
+                    "a relative path is taken from the scene file's folder ({})",
+                    dir.display()
+                ),
+                None => "a relative path is taken from the current directory".to_string(),
+            };
+            self.at(path, format!("cannot read `{shown}` ({owner}): {e}"), hint)
+        })?;
+        Ok((resolved, bytes))
+    }
+
+    /// The curve at `path` (a `profile` or `path` table).
+    fn curve(&self, path: &[Seg], c: &CurveFile, owner: &str) -> Result<Curve, SceneError> {
+        let kind = c.kind.name();
+        let owner = format!("the {kind} curve of {owner}");
+        // Step: keys of another curve type, then required keys
+        for key in curve_keys_present(c) {
+            if !c.kind.keys().contains(&key) {
+                let list = c
+                    .kind
+                    .keys()
+                    .iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                return Err(self.at_key(
+                    &join(path, path![key]),
+                    format!("`{key}` is not a key of a {kind} curve"),
+                    format!("a {kind} curve takes {list} besides `type`"),
+                ));
+            }
+        }
+        let need = |key: &str| {
+            self.at(
+                path,
+                format!("{owner} has no `{key}`"),
+                format!("add `{key} = {}`; see docs/modeling.md", example(key).unwrap_or("…")),
+            )
+        };
+        let p = |key: &str| join(path, path![key]);
+        let closed = c.closed.unwrap_or(false);
+        let curve = match c.kind {
+            CurveType::Segment => {
+                let from = self.point(&p("from"), c.from.as_deref().ok_or_else(|| need("from"))?)?;
+                let to = self.point(&p("to"), c.to.as_deref().ok_or_else(|| need("to"))?)?;
+                if from == to {
+                    return Err(self.at(
+                        &p("to"),
+                        format!("{owner} has zero length"),
+                        "`to` must differ from `from`",
+                    ));
+                }
+                Curve::Polyline {
+                    points: vec![from, to],
+                    closed: false,
+                }
+            }
+            CurveType::Polyline => {
+                let pts = c.points.as_deref().ok_or_else(|| need("points"))?;
+                let points = self.points(&p("points"), pts, if closed { 3 } else { 2 }, "a polyline")?;
+                if let Some(k) = points.windows(2).position(|w| w[0] == w[1]) {
+                    return Err(self.at(
+                        &join(&p("points"), path![k + 1]),
+                        format!("point {} of {owner} repeats the one before it", k + 1),
+                        "remove the repeated point",
+                    ));
+                }
+                Curve::Polyline { points, closed }
+            }
+            CurveType::CatmullRom => {
+                let pts = c.points.as_deref().ok_or_else(|| need("points"))?;
+                let points = self.points(&p("points"), pts, if closed { 3 } else { 2 }, "a Catmull–Rom spline")?;
+                Curve::CatmullRom {
+                    points,
+                    closed,
+                    alpha: 0.5,
+                }
+            }
+            CurveType::Circle | CurveType::Arc => {
+                let radius = self.positive(&p("radius"), c.radius.ok_or_else(|| need("radius"))?, "the radius")?;
+                let center = match &c.center {
+                    Some(v) => self.point(&p("center"), v)?,
+                    None => DVec3::ZERO,
+                };
+                let (start, end) = if c.kind == CurveType::Circle {
+                    (0.0, TAU)
+                } else {
+                    let s = c.start.ok_or_else(|| need("start"))?;
+                    let e = c.end.ok_or_else(|| need("end"))?;
+                    if s == e || (e - s).abs() > 360.0 {
+                        return Err(self.at(
+                            &p("end"),
+                            format!("{owner} spans {} degrees", e - s),
+                            "`end` − `start` must be non-zero and at most 360 degrees",
+                        ));
+                    }
+                    (s.to_radians(), e.to_radians())
+                };
+                Curve::Arc {
+                    center,
+                    radius,
+                    start,
+                    end,
+                }
+            }
+            CurveType::Bezier => {
+                let pts = c.points.as_deref().ok_or_else(|| need("points"))?;
+                Curve::Bezier {
+                    points: self.points(&p("points"), pts, 2, "a Bézier curve")?,
+                }
+            }
+            CurveType::Bspline => {
+                let degree = c.degree.unwrap_or(3) as usize;
+                if !(1..=5).contains(&degree) {
+                    return Err(self.at(
+                        &p("degree"),
+                        format!("{owner}: degree {degree} is not from 1 to 5"),
+                        "3 (cubic) is usual",
+                    ));
+                }
+                let pts = c.points.as_deref().ok_or_else(|| need("points"))?;
+                let points = self.points(&p("points"), pts, degree + 1, &format!("a B-spline of degree {degree}"))?;
+                match (&c.knots, closed) {
+                    (Some(_), true) => {
+                        return Err(self.at_key(
+                            &p("knots"),
+                            format!("{owner} is closed and also gives `knots`"),
+                            "a closed B-spline uses uniform knots; leave `knots` out or `closed` false",
+                        ))
+                    }
+                    (Some(k), false) => {
+                        let n = points.len();
+                        if k.len() != n + degree + 1 {
+                            return Err(self.at(
+                                &p("knots"),
+                                format!(
+                                    "{owner} has {} knots; {n} points of degree {degree} need {}",
+                                    k.len(),
+                                    n + degree + 1
+                                ),
+                                "the knot vector has (points + degree + 1) values",
+                            ));
+                        }
+                        if let Some(i) = k.windows(2).position(|w| w[1] < w[0]) {
+                            return Err(self.at(
+                                &join(&p("knots"), path![i + 1]),
+                                format!("knot {} of {owner} is less than the one before it", i + 1),
+                                "knots never decrease",
+                            ));
+                        }
+                        if k[degree] >= k[n] {
+                            return Err(self.at(
+                                &p("knots"),
+                                format!("{owner} has an empty domain (knot {degree} = knot {n})"),
+                                "the curve runs from knot `degree` to knot `points`; make them differ",
+                            ));
+                        }
+                        Curve::BSpline(BSpline {
+                            degree,
+                            points,
+                            knots: k.clone(),
+                            periodic: false,
+                        })
+                    }
+                    (None, true) => Curve::BSpline(BSpline::periodic(points, degree)),
+                    (None, false) => Curve::BSpline(BSpline::clamped(points, degree)),
+                }
+            }
+            CurveType::Helix => {
+                let radius = self.positive(
+                    &p("radius"),
+                    c.radius.ok_or_else(|| need("radius"))?,
+                    "the helix radius",
+                )?;
+                let turns = self.positive(
+                    &p("turns"),
+                    c.turns.ok_or_else(|| need("turns"))?,
+                    "the number of turns",
+                )?;
+                let pitch = c.pitch.ok_or_else(|| need("pitch"))?;
+                Curve::Helix { radius, pitch, turns }
+            }
+            CurveType::TwistedCubic => Curve::TwistedCubic {
+                range: self.range(&p("range"), c.range.unwrap_or([-1.0, 1.0]), "the range of t")?,
+            },
+            CurveType::Parametric => {
+                let x = self.expression(&p("x"), c.x.as_deref().ok_or_else(|| need("x"))?, &["t"], &owner)?;
+                let y = self.expression(&p("y"), c.y.as_deref().ok_or_else(|| need("y"))?, &["t"], &owner)?;
+                let z = self.expression(&p("z"), c.z.as_deref().unwrap_or("0"), &["t"], &owner)?;
+                let range = self.range(&p("range"), c.range.ok_or_else(|| need("range"))?, "the range of t")?;
+                Curve::Parametric { x, y, z, range }
+            }
+            CurveType::Explicit => {
+                let f = self.expression(&p("f"), c.f.as_deref().ok_or_else(|| need("f"))?, &["x"], &owner)?;
+                let range = self.range(&p("range"), c.range.ok_or_else(|| need("range"))?, "the range of x")?;
+                Curve::Explicit { f, range }
+            }
+            CurveType::Implicit => {
+                let f = self.expression(&p("f"), c.f.as_deref().ok_or_else(|| need("f"))?, &["x", "y"], &owner)?;
+                let b = c.bounds.ok_or_else(|| need("bounds"))?;
+                if !(b[0][0] < b[1][0] && b[0][1] < b[1][1]) {
+                    return Err(self.at(
+                        &p("bounds"),
+                        format!("{owner}: `bounds` is not [[x_min, y_min], [x_max, y_max]] with min < max"),
+                        "for example `bounds = [[-2, -2], [2, 2]]`",
+                    ));
+                }
+                let res = c.resolution.unwrap_or(64);
+                if !(4..=4096).contains(&res) {
+                    return Err(self.at(
+                        &p("resolution"),
+                        format!("{owner}: resolution {res} is not from 4 to 4096"),
+                        "64 is usual",
+                    ));
+                }
+                let comps = trace_implicit(&f, b, res);
+                let Some((points, closed)) = comps.into_iter().next() else {
+                    return Err(self.at(
+                        &p("f"),
+                        format!("{owner}: f(x, y) = 0 has no solution within `bounds` at this resolution"),
+                        "check the expression's sign change within `bounds` (f < 0 inside, f > 0 outside), or raise `resolution`",
+                    ));
+                };
+                Curve::Polyline { points, closed }
+            }
+            CurveType::Fit => {
+                let file = c.file.as_deref().ok_or_else(|| need("file"))?;
+                if c.control_points.is_some() && c.smoothing.is_some() {
+                    return Err(self.at_key(
+                        &p("smoothing"),
+                        format!("{owner} gives both `control_points` and `smoothing`"),
+                        "give one: the number of control points, or the largest sum of squared distances",
+                    ));
+                }
+                if let Some(s) = c.smoothing {
+                    if s < 0.0 {
+                        return Err(self.at(
+                            &p("smoothing"),
+                            format!("{owner}: smoothing {s} is negative"),
+                            "a sum of squared distances is 0 or more",
+                        ));
+                    }
+                }
+                let (resolved, bytes) = self.read_file(&p("file"), file, &owner)?;
+                let shown = resolved.display().to_string();
+                let text = String::from_utf8(bytes).map_err(|_| {
+                    self.at(
+                        &p("file"),
+                        format!("`{shown}` ({owner}) is not UTF-8 text"),
+                        "give a CSV of points",
+                    )
+                })?;
+                let pts = read_points_csv(&text).map_err(|(line, m)| {
+                    self.at(
+                        &p("file"),
+                        format!("`{shown}`, line {line} ({owner}): {m}"),
+                        "one point per line: x, y or x, y, z",
+                    )
+                })?;
+                let options = FitOptions {
+                    degree: c.degree.unwrap_or(3) as usize,
+                    control_points: c.control_points.map(|n| n as usize),
+                    smoothing: c.smoothing,
+                    closed,
+                };
+                let fit = fit_bspline(&pts, &options).map_err(|m| {
+                    self.at(
+                        &p("file"),
+                        format!("cannot fit `{shown}` ({owner}): {m}"),
+                        "check the points and `control_points`",
+                    )
+                })?;
+                Curve::BSpline(fit.curve)
+            }
+        };
+        Ok(curve)
+    }
+
+    /// The tessellation settings of a generated object, with the scene's defaults.
+    fn tolerance(&self, base: &[Seg], o: &ObjectFile, meshing: &MeshingFile) -> Result<Tolerance, SceneError> {
+        let chordal = match (o.tolerance, meshing.tolerance) {
+            (Some(t), _) => Some(self.positive(
+                &join(base, path!["tolerance"]),
+                t,
+                "the largest distance from the true surface, in scene units",
+            )?),
+            (None, Some(t)) => Some(self.positive(
+                &path!["meshing", "tolerance"],
+                t,
+                "the largest distance from the true surface, in scene units",
+            )?),
+            (None, None) => None,
+        };
+        let (angle, apath) = match (o.angle_tolerance, meshing.angle_tolerance) {
+            (Some(a), _) => (a, join(base, path!["angle_tolerance"])),
+            (None, Some(a)) => (a, path!["meshing", "angle_tolerance"].to_vec()),
+            (None, None) => (DEFAULT_ANGLE_DEGREES, Vec::new()),
+        };
+        if !(angle > 0.0 && angle <= 180.0) {
+            return Err(self.at(
+                &apath,
+                format!("{} = {angle} is outside (0, 180]", place(&apath)),
+                "the largest turn between neighbouring segments, in degrees; e.g. 15",
+            ));
+        }
+        let segments = match &o.segments {
+            None => None,
+            Some(s) => {
+                let [a, b] = match s {
+                    Segments::Uniform(n) => [*n, *n],
+                    Segments::PerDirection(v) => *v,
+                };
+                if a == 0 || b == 0 {
+                    return Err(self.at(
+                        &join(base, path!["segments"]),
+                        "`segments` must be at least 1".to_string(),
+                        "the number of segments along each direction; leave it out to use the tolerances",
+                    ));
+                }
+                Some([a, b])
+            }
+        };
+        Ok(Tolerance {
+            chordal,
+            angle: angle.to_radians(),
+            segments,
+        })
+    }
+
+    /// A generated object's shape (its keys were checked against its type already).
+    pub(super) fn generator(
+        &self,
+        base: &[Seg],
+        name: &str,
+        o: &ObjectFile,
+        meshing: &MeshingFile,
+    ) -> Result<Shape, SceneError> {
+        let p = |key: &str| join(base, path![key]);
+        let owner = format!("object `{name}`");
+        let tolerance = self.tolerance(base, o, meshing)?;
+        let num = |key: &str, v: Option<f64>| v.map(|x| (p(key), x));
+        let radius = || -> Result<f64, SceneError> {
+            let (path, r) = num("radius", o.radius).unwrap_or((p("radius"), 0.0));
+            self.positive(&path, r, "the radius, in scene units")
+        };
+        let height = || -> Result<f64, SceneError> {
+            let h = o.height.unwrap_or(0.0);
+            if h == 0.0 {
+                return Err(self.at(
+                    &p("height"),
+                    format!("`height` of {owner} is 0"),
+                    "the height along +z, non-zero",
+                ));
+            }
+            Ok(h)
+        };
+        let profile = || self.curve(&p("profile"), o.profile.as_ref().expect("required key checked"), &owner);
+        let end_scale = || -> Result<f64, SceneError> {
+            let s = o.end_scale.unwrap_or(1.0);
+            if s < 0.0 {
+                return Err(self.at(
+                    &p("end_scale"),
+                    format!("`end_scale` of {owner} is negative"),
+                    "the scale of the profile at the end, 0 or more (1: unchanged)",
+                ));
+            }
+            Ok(s)
+        };
+        let generator = match o.kind {
+            ObjectType::Sphere => Generator::Sphere {
+                radius: radius()?,
+                icosphere: o.icosphere.unwrap_or(false),
+            },
+            ObjectType::Torus => {
+                let major = self.positive(
+                    &p("major_radius"),
+                    o.major_radius.unwrap_or(0.0),
+                    "the distance from the axis to the tube's centre",
+                )?;
+                let minor = self.positive(&p("minor_radius"), o.minor_radius.unwrap_or(0.0), "the tube's radius")?;
+                if minor >= major {
+                    return Err(self.at(
+                        &p("minor_radius"),
+                        format!("torus {owner}: minor_radius {minor} is not less than major_radius {major}"),
+                        "the tube would cross the axis and the surface itself; make minor_radius smaller",
+                    ));
+                }
+                Generator::Torus { major, minor }
+            }
+            ObjectType::Cylinder => Generator::Cylinder {
+                radius: radius()?,
+                height: self.positive(&p("height"), o.height.unwrap_or(0.0), "the height along +z")?,
+                caps: o.caps.unwrap_or(true),
+            },
+            ObjectType::Cone => {
+                let top = o.top_radius.unwrap_or(0.0);
+                if top < 0.0 {
+                    return Err(self.at(
+                        &p("top_radius"),
+                        format!("`top_radius` of {owner} is negative"),
+                        "0 for a cone, more for a frustum",
+                    ));
+                }
+                Generator::Cone {
+                    radius: radius()?,
+                    top_radius: top,
+                    height: self.positive(&p("height"), o.height.unwrap_or(0.0), "the height along +z")?,
+                    caps: o.caps.unwrap_or(true),
+                }
+            }
+            ObjectType::Disk => Generator::Disk { radius: radius()? },
+            ObjectType::Parametric => {
+                let vars = ["s", "t"];
+                let get = |k: &str, v: &Option<String>| {
+                    self.expression(&p(k), v.as_deref().unwrap_or_default(), &vars, &owner)
+                };
+                Generator::Parametric {
+                    x: get("x", &o.x)?,
+                    y: get("y", &o.y)?,
+                    z: get("z", &o.z)?,
+                    s_range: self.range(&p("s_range"), o.s_range.unwrap_or_default(), "the range of s")?,
+                    t_range: self.range(&p("t_range"), o.t_range.unwrap_or_default(), "the range of t")?,
+                }
+            }
+            ObjectType::Heightfield => {
+                let x_range = self.range(&p("x_range"), o.x_range.unwrap_or_default(), "the range of x")?;
+                let y_range = self.range(&p("y_range"), o.y_range.unwrap_or_default(), "the range of y")?;
+                match (&o.z, &o.file) {
+                    (Some(_), Some(_)) => {
+                        return Err(self.at_key(
+                            &p("file"),
+                            format!("heightfield {owner} gives both `z` and `file`"),
+                            "give the expression `z` or the sampled `file`, not both",
+                        ))
+                    }
+                    (None, None) => {
+                        return Err(self.at(
+                            base,
+                            format!("heightfield {owner} has neither `z` nor `file`"),
+                            "add `z = \"sin(x) * cos(y)\"` or `file = \"heights.csv\"` (or a greyscale .png)",
+                        ))
+                    }
+                    (Some(z), None) => {
+                        if o.height.is_some() {
+                            return Err(self.at_key(
+                                &p("height"),
+                                format!("`height` of {owner} applies to a sampled `file` only"),
+                                "scale the expression itself, e.g. `z = \"0.5 * sin(x)\"`",
+                            ));
+                        }
+                        Generator::HeightExpr {
+                            z: self.expression(&p("z"), z, &["x", "y"], &owner)?,
+                            x_range,
+                            y_range,
+                        }
+                    }
+                    (None, Some(file)) => {
+                        let (resolved, bytes) = self.read_file(&p("file"), file, &owner)?;
+                        let shown = resolved.display().to_string();
+                        let is_image = resolved
+                            .extension()
+                            .and_then(|e| e.to_str())
+                            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+                        let (mut values, nx, ny) = if is_image {
+                            read_height_image(&bytes).map_err(|m| {
+                                self.at(
+                                    &p("file"),
+                                    format!("cannot read the image `{shown}` ({owner}): {m}"),
+                                    "give a PNG (greyscale or colour: its luma is used)",
+                                )
+                            })?
+                        } else {
+                            let text = String::from_utf8(bytes).map_err(|_| {
+                                self.at(
+                                    &p("file"),
+                                    format!("`{shown}` ({owner}) is not UTF-8 text"),
+                                    "give a CSV grid of heights or a .png image",
+                                )
+                            })?;
+                            read_height_csv(&text).map_err(|(line, m)| {
+                                let at = if line > 0 {
+                                    format!(", line {line}")
+                                } else {
+                                    String::new()
+                                };
+                                self.at(
+                                    &p("file"),
+                                    format!("`{shown}`{at} ({owner}): {m}"),
+                                    "one row of heights per line, the same number in every row",
+                                )
+                            })?
+                        };
+                        let h = o.height.unwrap_or(1.0);
+                        for v in &mut values {
+                            *v *= h;
+                        }
+                        Generator::HeightGrid {
+                            values,
+                            nx,
+                            ny,
+                            x_range,
+                            y_range,
+                        }
+                    }
+                }
+            }
+            ObjectType::Extrude => Generator::Extrude {
+                profile: profile()?,
+                height: height()?,
+                twist: o.twist.unwrap_or(0.0).to_radians(),
+                end_scale: end_scale()?,
+                caps: o.caps,
+            },
+            ObjectType::Revolve => {
+                let degrees = o.degrees.unwrap_or(360.0);
+                if !(degrees > 0.0 && degrees <= 360.0) {
+                    return Err(self.at(
+                        &p("degrees"),
+                        format!("`degrees` of {owner} = {degrees} is outside (0, 360]"),
+                        "the angle of revolution; 360 for all the way round",
+                    ));
+                }
+                Generator::Revolve {
+                    profile: profile()?,
+                    degrees,
+                    caps: o.caps,
+                }
+            }
+            ObjectType::Sweep => Generator::Sweep {
+                profile: profile()?,
+                path: self.curve(&p("path"), o.path.as_ref().expect("required key checked"), &owner)?,
+                twist: o.twist.unwrap_or(0.0).to_radians(),
+                end_scale: end_scale()?,
+                caps: o.caps,
+            },
+            ObjectType::GeneralizedCone => Generator::GeneralizedCone {
+                profile: profile()?,
+                apex: DVec3::from_array(o.apex.unwrap_or_default()),
+                caps: o.caps,
+            },
+            ObjectType::Polygon | ObjectType::Box | ObjectType::Mesh => unreachable!("not a generated type"),
+        };
+        Ok(Shape::Generated { generator, tolerance })
+    }
+}
