@@ -1,6 +1,8 @@
 //! Modeling: evaluates every object of a [`Scene`] into planar, oriented [`Surface`]s in world
-//! space. Later issues add curves, parametric, implicit and swept surfaces and CSG here; each
-//! of them ends as the same flat list of planar polygons.
+//! space. The modeling kit (docs/modeling.md) lives in the submodules: curves, expressions,
+//! fitting, parametric surfaces and height fields, surfaces from curves, built-in meshes and the
+//! tessellation that turns them into a [`trimesh::TriMesh`]; each generated triangle becomes one
+//! surface here.
 
 pub mod curves;
 pub mod expr;
