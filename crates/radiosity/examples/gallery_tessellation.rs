@@ -27,7 +27,12 @@ fn main() {
             let mesh = generator.mesh(tolerance, scale).expect("gallery objects mesh");
             let dt = t0.elapsed().as_secs_f64();
             total += mesh.triangles.len();
-            println!("{:>16}  {:>6} triangles  {:>8.2} ms", obj.name, mesh.triangles.len(), dt * 1e3);
+            println!(
+                "{:>16}  {:>6} triangles  {:>8.2} ms",
+                obj.name,
+                mesh.triangles.len(),
+                dt * 1e3
+            );
         }
     }
     // Step: the whole build, median of `runs`
@@ -40,7 +45,10 @@ fn main() {
         })
         .collect();
     times.sort_by(f64::total_cmp);
-    let surfaces = radiosity::modeling::build(&scene).expect("gallery builds").surfaces.len();
+    let surfaces = radiosity::modeling::build(&scene)
+        .expect("gallery builds")
+        .surfaces
+        .len();
     println!(
         "{path}: {total} generated triangles, {surfaces} surfaces; modeling::build median {:.1} ms over {runs} runs (min {:.1}, max {:.1})",
         times[runs / 2] * 1e3,

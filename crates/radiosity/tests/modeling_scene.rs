@@ -36,11 +36,17 @@ fn fails_at(body: &str, needle: &str, message: &str) -> SceneError {
         Ok(_) => panic!("expected an error for:\n{body}"),
         Err(e) => e,
     };
-    let at = text.find(needle).unwrap_or_else(|| panic!("`{needle}` not in the text"));
+    let at = text
+        .find(needle)
+        .unwrap_or_else(|| panic!("`{needle}` not in the text"));
     let line = text[..at].matches('\n').count() + 1;
     let column = text[..at].rsplit('\n').next().unwrap().chars().count() + 1;
     assert_eq!((e.line, e.column), (line, column), "wrong place: {e}");
-    assert!(e.message.contains(message), "`{}` should mention `{message}`", e.message);
+    assert!(
+        e.message.contains(message),
+        "`{}` should mention `{message}`",
+        e.message
+    );
     assert!(e.hint.as_deref().is_some_and(|h| !h.is_empty()), "no hint: {e}");
     e
 }
@@ -167,7 +173,9 @@ path = { type = "twisted-cubic" }
         assert!(n >= 2, "object {k} ({}) gave {n} surfaces", obj.name);
     }
     // the angle tolerance of [meshing] reaches the objects
-    let Shape::Generated { tolerance, .. } = &s.objects[0].shape else { unreachable!() };
+    let Shape::Generated { tolerance, .. } = &s.objects[0].shape else {
+        unreachable!()
+    };
     assert!((tolerance.angle - 30f64.to_radians()).abs() < 1e-12);
 }
 

@@ -139,6 +139,7 @@ pub fn clamped_knots(n: usize, p: usize) -> Vec<f64> {
 
 /// A curve. Every curve has a parameter domain, is closed or open, and is evaluated pointwise.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // a few per object, never stored in bulk
 pub enum Curve {
     /// Straight pieces through the points (two points: a segment). Parameter k at point k.
     Polyline {
@@ -464,7 +465,7 @@ pub fn trace_implicit(f: &Expr, bounds: [[f64; 2]; 2], resolution: u32) -> Vec<(
     let point_of = |e: usize| -> DVec3 {
         let k = e / 2;
         let (i, j) = (k % (nx + 1), k / (nx + 1));
-        let (a, b) = if e % 2 == 0 {
+        let (a, b) = if e.is_multiple_of(2) {
             (xy(i, j), xy(i + 1, j))
         } else {
             (xy(i, j), xy(i, j + 1))

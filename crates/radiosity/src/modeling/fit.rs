@@ -52,14 +52,14 @@ pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String
         return Err(format!("degree {p} is not from 1 to 5"));
     }
     let m = points.len();
-    let min_ctrl = if options.closed { p + 1 } else { p + 1 };
+    let min_ctrl = p + 1;
     if m < min_ctrl + 1 {
         return Err(format!(
             "{m} points are too few to fit a curve of degree {p} (at least {})",
             min_ctrl + 1
         ));
     }
-    let max_ctrl = if options.closed { m } else { m };
+    let max_ctrl = m;
     match (options.control_points, options.smoothing) {
         (Some(n), _) => {
             if n < min_ctrl || n > max_ctrl {

@@ -12,6 +12,7 @@ use glam::DVec3;
 
 /// A generated shape, in object space.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per object, never stored in bulk
 pub enum Generator {
     /// Sphere about the origin: a UV sphere (poles on z) or an icosphere.
     Sphere { radius: f64, icosphere: bool },

@@ -35,6 +35,7 @@ pub struct Material {
 
 /// A validated shape, in object space (before the object's transform).
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per object, never stored in bulk
 pub enum Shape {
     /// Planar polygon, counter-clockwise seen from its front; at least 3 vertices, non-zero area.
     Polygon { vertices: Vec<DVec3> },
