@@ -9,6 +9,9 @@ use super::tessellate::{adapt, diagonal, orient_outward, span_needs_split, unifo
 use super::trimesh::TriMesh;
 use glam::DVec3;
 
+/// Most points one surface grid may have.
+const MAX_GRID: usize = 1 << 23;
+
 /// Rows of initial intervals for each direction before refinement.
 const INITIAL: usize = 8;
 
@@ -38,6 +41,12 @@ pub fn adapt_grid(
 
 /// Evaluates `f` on the samples and checks the values.
 fn grid_of(f: &dyn Fn(f64, f64) -> DVec3, us: &[f64], vs: &[f64]) -> Result<Vec<DVec3>, TessError> {
+    if us.len().saturating_mul(vs.len()) > MAX_GRID {
+        return Err(TessError::new(
+            format!("the tolerance asks for a grid of {} × {} points", us.len(), vs.len()),
+            "raise `tolerance` or `angle_tolerance`, or give `segments`",
+        ));
+    }
     let mut points = Vec::with_capacity(us.len() * vs.len());
     for &t in vs {
         for &s in us {

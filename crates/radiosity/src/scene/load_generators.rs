@@ -143,12 +143,14 @@ impl Cx<'_> {
                 0
             };
             let escaped = raw.starts_with('"') && raw.contains('\\');
-            let start = if loc.found && quote > 0 && !escaped {
-                let at = loc.span.start + quote + e.byte;
-                let len = self.text[at..].chars().next().map_or(0, char::len_utf8);
-                at..(at + len).min(loc.span.end)
-            } else {
-                loc.span.clone()
+            let at = loc.span.start + quote + e.byte;
+            let multiline = quote == 3;
+            let start = match self.text.get(at..) {
+                Some(rest) if loc.found && quote > 0 && !escaped && !multiline => {
+                    let len = rest.chars().next().map_or(0, char::len_utf8);
+                    at..(at + len).min(loc.span.end)
+                }
+                _ => loc.span.clone(),
             };
             let vlist = vars.iter().map(|v| format!("`{v}`")).collect::<Vec<_>>().join(", ");
             self.error(
@@ -545,6 +547,13 @@ impl Cx<'_> {
                     Segments::Uniform(n) => [*n, *n],
                     Segments::PerDirection(v) => *v,
                 };
+                if a > 100_000 || b > 100_000 {
+                    return Err(self.at(
+                        &join(base, path!["segments"]),
+                        "`segments` is more than 100000".to_string(),
+                        "the number of segments along each direction; a few hundred at most is usual",
+                    ));
+                }
                 if a == 0 || b == 0 {
                     return Err(self.at(
                         &join(base, path!["segments"]),
