@@ -1,8 +1,17 @@
 //! Modeling: evaluates every object of a [`Scene`] into planar, oriented [`Surface`]s in world
-//! space. Later issues add curves, parametric, implicit and swept surfaces and CSG here; each
-//! of them ends as the same flat list of planar polygons.
+//! space. The modeling kit (docs/modeling.md) lives in the submodules: curves, expressions,
+//! fitting, parametric surfaces and height fields, surfaces from curves, built-in meshes and the
+//! tessellation that turns them into a [`trimesh::TriMesh`]; each generated triangle becomes one
+//! surface here.
 
+pub mod curves;
+pub mod expr;
+pub mod fit;
+pub mod generator;
 pub mod primitives;
+pub mod surfaces;
+pub mod sweep;
+pub mod tessellate;
 pub mod trimesh;
 
 use crate::error::{Error, Result};
@@ -77,6 +86,18 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
                     polys.push((oi, place(&tri)));
                 }
             }
+            Shape::Generated { generator, tolerance } => {
+                let m = &obj.transform.matrix3;
+                let world_scale = m.x_axis.length().max(m.y_axis.length()).max(m.z_axis.length());
+                let mesh = generator.mesh(tolerance, world_scale).map_err(|e| Error::Object {
+                    object: obj.name.clone(),
+                    message: e.message,
+                    hint: e.hint,
+                })?;
+                for t in 0..mesh.triangles.len() {
+                    polys.push((oi, place(&mesh.corners(t))));
+                }
+            }
         }
     }
 
@@ -94,7 +115,7 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         let obj = &scene.objects[oi];
         let Some(normal) = unit_normal(&poly) else {
             // zero-area faces of meshes carry no light; polygons were checked by the loader
-            if matches!(obj.shape, Shape::Mesh { .. }) {
+            if matches!(obj.shape, Shape::Mesh { .. } | Shape::Generated { .. }) {
                 continue;
             }
             return Err(Error::Object {
