@@ -1,6 +1,7 @@
 //! `radiosity`: the command-line face of the radiosity engine.
 
 mod converge;
+mod formats;
 mod report;
 mod viewfactors;
 
@@ -25,8 +26,20 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Solve a scene by radiosity and render it to an image (PNG, EXR or PFM).
+    /// Solve a scene (or a model: .obj, .gltf, .glb, .ply, .stl) by radiosity and render it to
+    /// an image (PNG, EXR or PFM); --export also writes the baked light (GLB, PLY, OBJ, CSV, NPY).
     Render(RenderArgs),
+    /// Solve a scene and write its baked light only: `-o baked.glb` (unlit vertex colours), .ply
+    /// or .obj (vertex colours), .csv or .npy (per element: area, normal, B per band).
+    Bake(RenderArgs),
+    /// Write the modeled geometry of a scene (triangles grouped per object, no colours) as
+    /// .glb, .ply, .obj or .stl.
+    Mesh(formats::MeshArgs),
+    /// Write a scene as a Mitsuba 3 scene (scene.xml + PLY meshes) for a path-traced reference.
+    ExportMitsuba(formats::MitsubaArgs),
+    /// Image error metrics of an image against a reference (RMSE, mean relative error, per
+    /// channel, optional mask).
+    Compare(formats::CompareArgs),
     /// View factors between the faces of a mesh (OBJ, STL, PLY) or the polygons of a scene.
     Viewfactors(ViewFactorArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
@@ -161,11 +174,18 @@ enum ToneArg {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene file (TOML). Without one, the built-in Cornell box.
+    /// Scene file (TOML) or model file (.obj, .gltf, .glb, .ply, .stl: framed with a default
+    /// camera and a head light if it has none). Without one, the built-in Cornell box.
     scene: Option<PathBuf>,
-    /// Output image: .png (tone-mapped sRGB), .exr or .pfm (linear radiance).
+    /// Output image: .png (tone-mapped sRGB), .exr or .pfm (linear radiance). With `bake`: the
+    /// baked file (as for --export).
     #[arg(short, long)]
-    output: PathBuf,
+    output: Option<PathBuf>,
+    /// Also write the baked light (repeatable): .glb (linear COLOR_0, KHR_materials_unlit),
+    /// .ply or .obj (sRGB vertex colours), .stl (geometry), .csv or .npy (per element: object,
+    /// area, normal, centroid, B per band). Colours get the image's exposure and tone mapping.
+    #[arg(long)]
+    export: Vec<PathBuf>,
     /// Also write the linear radiance image here (.exr or .pfm).
     #[arg(long)]
     linear: Option<PathBuf>,
@@ -246,6 +266,22 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Render(args) => render(args),
+        Command::Bake(mut args) => {
+            if let Some(o) = args.output.take() {
+                args.export.insert(0, o);
+            }
+            if args.export.is_empty() {
+                print_error(&Error::Invalid {
+                    message: "bake needs an output: -o baked.glb".into(),
+                    hint: "name a .glb, .ply, .obj, .stl, .csv or .npy file".into(),
+                });
+                return ExitCode::FAILURE;
+            }
+            render(args)
+        }
+        Command::Mesh(args) => simple(formats::run_mesh(&args)),
+        Command::ExportMitsuba(args) => simple(formats::run_mitsuba(&args)),
+        Command::Compare(args) => simple(formats::run_compare(&args)),
         Command::Converge(args) => match converge::run(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(Error::Cancelled) => ExitCode::from(130),
@@ -280,6 +316,16 @@ fn main() -> ExitCode {
                     }
                 },
             }
+        }
+    }
+}
+
+fn simple(r: Result<(), Error>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            print_error(&e);
+            ExitCode::FAILURE
         }
     }
 }
@@ -362,7 +408,21 @@ fn check_args(a: &RenderArgs) -> Result<(), Error> {
             );
         }
     }
-    radiosity::io::ImageFormat::from_path(&a.output)?;
+    match &a.output {
+        Some(o) => {
+            radiosity::io::ImageFormat::from_path(o)?;
+        }
+        None if a.export.is_empty() => {
+            return bad(
+                "no output: give -o IMAGE or --export FILE".into(),
+                "e.g. -o out.png, or --export baked.glb",
+            )
+        }
+        None => {}
+    }
+    for e in &a.export {
+        formats::check_export(e)?;
+    }
     if let Some(l) = &a.linear {
         if radiosity::io::ImageFormat::from_path(l)? == radiosity::io::ImageFormat::Png {
             return bad(
@@ -392,10 +452,7 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
     }
     let started = std::time::Instant::now();
-    let mut scene = match &args.scene {
-        Some(p) => radiosity::scene::load(p)?,
-        None => radiosity::scene::cornell_box(),
-    };
+    let mut scene = formats::load_input(args.scene.as_deref(), args.quiet)?;
     apply_overrides(&mut scene, args);
     let bars = Arc::new(Bars::new(args.quiet));
     {
@@ -424,20 +481,29 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
     let stopped = solved.solution.cancelled;
     let quiet_bars = Bars::new(true);
     let render_progress: &dyn radiosity::progress::Progress = if stopped { &quiet_bars } else { bars.as_ref() };
-    let image = radiosity::pipeline::render_solved(&scene, &mut solved, render_progress)?;
-    radiosity::io::write_image(&args.output, &image, scene.render.exposure, scene.render.tone_mapping)?;
-    if let Some(l) = &args.linear {
-        radiosity::io::write_image(l, &image, 0.0, ToneMapping::Clamp)?;
+    let wants_image = args.output.is_some() || args.linear.is_some() || snapshots.is_some();
+    if wants_image {
+        let image = radiosity::pipeline::render_solved(&scene, &mut solved, render_progress)?;
+        if let Some(o) = &args.output {
+            radiosity::io::write_image(o, &image, scene.render.exposure, scene.render.tone_mapping)?;
+        }
+        if let Some(l) = &args.linear {
+            radiosity::io::write_image(l, &image, 0.0, ToneMapping::Clamp)?;
+        }
+        if let Some(obs) = snapshots.as_mut() {
+            obs.write_final(&image)?;
+        }
     }
-    if let Some(obs) = snapshots.as_mut() {
-        obs.write_final(&image)?;
-    }
+    formats::write_exports(&args.export, &scene, &solved, args.quiet)?;
     if stopped {
         report::summary(&scene, &solved, args, started.elapsed().as_secs_f64());
         eprintln!(
             "radiosity: stopped after {} iterations; wrote the solution so far to {}",
             solved.solution.iterations,
-            args.output.display()
+            args.output
+                .as_ref()
+                .or(args.export.first())
+                .map_or(String::new(), |p| p.display().to_string())
         );
         return Err(Error::Cancelled);
     }

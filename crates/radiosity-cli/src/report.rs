@@ -124,7 +124,13 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
         "  render         {:>9.3}s   {}x{}, {} spp, {:?}",
         t.render, scene.camera.width, scene.camera.height, scene.render.samples_per_pixel, scene.render.mode
     );
-    eprintln!("  total          {:>9.3}s   wrote {}", total, args.output.display());
+    let wrote: Vec<String> = args
+        .output
+        .iter()
+        .chain(&args.export)
+        .map(|p| p.display().to_string())
+        .collect();
+    eprintln!("  total          {:>9.3}s   wrote {}", total, wrote.join(", "));
 }
 
 /// Prints an error: scene errors with their snippet (miette), others as text with the hint.

@@ -11,6 +11,8 @@
 //! The library has no terminal, CLI, Python or HTTP code; it reports progress through the
 //! [`progress::Progress`] trait and can be cancelled through it.
 
+pub mod bake;
+pub mod compare;
 pub mod error;
 pub mod formfactor;
 pub mod geometry;

@@ -731,6 +731,9 @@ fn mesh_loads_from_an_obj_file() {
     .unwrap();
     let text = mesh_scene("tri.obj");
     let s = parse_str(&text, "test.toml", Some(dir.path())).unwrap();
+    // the file's two objects become two scene objects, named after them
+    let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["m/a", "m/b"]);
     let Shape::Mesh {
         source,
         positions,
@@ -740,16 +743,21 @@ fn mesh_loads_from_an_obj_file() {
         panic!("not a mesh")
     };
     assert_eq!(source, &dir.path().join("tri.obj"));
-    assert_eq!(positions.len(), 7);
-    assert_eq!(triangles.len(), 3);
+    assert_eq!(positions.len(), 4);
+    assert_eq!(triangles.len(), 2);
     for t in triangles {
         for &i in t {
             assert!((i as usize) < positions.len());
         }
     }
     // the second object's triangle refers to its own vertices
-    let t = triangles[2];
-    let corners: Vec<DVec3> = t.iter().map(|&i| positions[i as usize]).collect();
+    let Shape::Mesh {
+        positions, triangles, ..
+    } = &s.objects[1].shape
+    else {
+        panic!("not a mesh")
+    };
+    let corners: Vec<DVec3> = triangles[0].iter().map(|&i| positions[i as usize]).collect();
     assert_eq!(corners, [v(5.0, 5.0, 5.0), v(6.0, 5.0, 5.0), v(5.0, 6.0, 5.0)]);
     // an absolute path works without a base folder
     let abs = dir.path().join("tri.obj");
@@ -795,7 +803,12 @@ fn malformed_obj_names_its_line() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let text = mesh_scene("bad-position.obj");
     let e = parse_str(&text, "test.toml", Some(&data)).unwrap_err();
-    assert_at(&e, &text, "\"bad-position.obj\"", "bad-position.obj`, line 4");
+    assert_at(
+        &e,
+        &text,
+        "\"bad-position.obj\"",
+        "bad-position.obj` (object `m`): line 4",
+    );
     assert!(e.message.contains("position parse error"), "{e}");
 }
 
@@ -809,7 +822,7 @@ fn obj_face_index_out_of_range_names_its_line() {
     .unwrap();
     let text = mesh_scene("oob.obj");
     let e = parse_str(&text, "test.toml", Some(dir.path())).unwrap_err();
-    assert_at(&e, &text, "\"oob.obj\"", "oob.obj`, line 5");
+    assert_at(&e, &text, "\"oob.obj\"", "oob.obj` (object `m`): line 5");
 }
 
 #[test]
@@ -818,7 +831,7 @@ fn obj_without_triangles() {
     std::fs::write(dir.path().join("empty.obj"), "# nothing\nv 0 0 0\nv 1 0 0\nl 1 2\n").unwrap();
     let text = mesh_scene("empty.obj");
     let e = parse_str(&text, "test.toml", Some(dir.path())).unwrap_err();
-    assert_at(&e, &text, "\"empty.obj\"", "contains no triangles");
+    assert_at(&e, &text, "\"empty.obj\"", "the file has no triangles");
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -2,8 +2,11 @@
 //! into place, so an interrupted or failed run never leaves a half-written file where a good
 //! one was.
 
+pub mod export;
 pub mod matrix;
 pub mod mesh;
+pub mod mitsuba;
+pub mod model;
 
 use crate::error::{Error, Result};
 use crate::render::Image;

@@ -42,15 +42,22 @@ impl Image {
         self.rgb
             .iter()
             .map(|&v| {
-                let x = (v * scale).max(0.0);
-                let y = match tone {
-                    ToneMapping::Clamp => x.min(1.0),
-                    ToneMapping::Reinhard => x / (1.0 + x),
-                    ToneMapping::Aces => ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0),
-                };
-                (srgb_encode(y) * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
+                (srgb_encode(tone_map(v * scale, tone)) * 255.0 + 0.5)
+                    .floor()
+                    .clamp(0.0, 255.0) as u8
             })
             .collect()
+    }
+}
+
+/// The tone-mapping curve: a linear value (after exposure) to a linear display value in [0, 1].
+#[inline]
+pub fn tone_map(v: f32, tone: ToneMapping) -> f32 {
+    let x = v.max(0.0);
+    match tone {
+        ToneMapping::Clamp => x.min(1.0),
+        ToneMapping::Reinhard => x / (1.0 + x),
+        ToneMapping::Aces => ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0),
     }
 }
 

@@ -14,13 +14,16 @@
 
 #![allow(clippy::result_large_err)] // SceneError carries the source text and span by design
 
-use super::types::{Bands, CameraFile, MaterialFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile};
+use super::types::{
+    Bands, CameraFile, MaterialFile, MeshMaterials, ObjectFile, ObjectType, Scale, SceneFile, TransformFile,
+};
 use super::{Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings};
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
+use crate::io::model::{self, Model, ModelFormat};
 use glam::{DAffine3, DQuat, DVec3};
+use std::cell::RefCell;
 use std::collections::BTreeMap;
-use std::io::{BufRead, Read};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
@@ -79,6 +82,7 @@ pub fn parse_str(text: &str, file_label: &str, base_dir: Option<&Path>) -> Resul
         file: file_label,
         doc: &doc,
         base_dir,
+        models: RefCell::new(Vec::new()),
     };
     cx.check_version()?;
     let file: SceneFile = toml::from_str(text).map_err(|e| cx.serde_error(&e))?;
@@ -171,6 +175,8 @@ struct Cx<'a> {
     file: &'a str,
     doc: &'a Spanned<DeTable<'a>>,
     base_dir: Option<&'a Path>,
+    /// Models read for mesh objects, by object index: split into parts after validation.
+    models: RefCell<Vec<(usize, Model)>>,
 }
 
 /// Where a key path leads in the spanned document.
@@ -519,14 +525,15 @@ impl<'a> Cx<'a> {
 
     fn validate(&self, f: &SceneFile) -> Result<Scene, SceneError> {
         let camera = self.camera(&f.camera)?;
-        let (bands, materials) = self.materials(&f.materials)?;
+        let (mut bands, mut materials) = self.materials(&f.materials)?;
         let names: Vec<&str> = f.materials.keys().map(String::as_str).collect();
-        let objects = f
+        let mut objects = f
             .objects
             .iter()
             .enumerate()
             .map(|(i, o)| self.object(i, o, &names))
             .collect::<Result<Vec<_>, _>>()?;
+        self.split_meshes(f, &mut objects, &mut materials, &mut bands)?;
         let element_size = match f.meshing.element_size {
             Some(s) => Some(self.element_size(&path!["meshing", "element_size"], s)?),
             None => None,
@@ -900,6 +907,7 @@ impl<'a> Cx<'a> {
             ("max", o.max.is_some()),
             ("inward", o.inward.is_some()),
             ("file", o.file.is_some()),
+            ("materials", o.materials.is_some()),
         ];
         for (key, is_present) in present {
             if is_present && !o.kind.shape_keys().contains(&key) {
@@ -963,7 +971,7 @@ impl<'a> Cx<'a> {
                     inward: o.inward.unwrap_or(false),
                 }
             }
-            ObjectType::Mesh => self.mesh(&base, &name, o.file.as_deref().unwrap_or_default())?,
+            ObjectType::Mesh => self.mesh(index, &base, &name, o.file.as_deref().unwrap_or_default())?,
         };
 
         let transform = self.transform(&base, &name, o.transform.as_ref())?;
@@ -1087,7 +1095,7 @@ impl<'a> Cx<'a> {
         Ok(DAffine3::from_scale_rotation_translation(scale, rotation, translation))
     }
 
-    fn mesh(&self, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
+    fn mesh(&self, index: usize, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
         let fp = join(base, path!["file"]);
         let rel = Path::new(file);
         let resolved: PathBuf = match self.base_dir {
@@ -1102,11 +1110,18 @@ impl<'a> Cx<'a> {
             ),
             None => "a relative mesh path is taken from the current directory".to_string(),
         };
+        let Some(format) = ModelFormat::from_path(&resolved) else {
+            return Err(self.at(
+                &fp,
+                format!("mesh file `{shown}` of object `{name}` is not a model format this reads"),
+                "give a .obj, .gltf, .glb, .ply or .stl file",
+            ));
+        };
         if resolved.is_dir() {
             return Err(self.at(
                 &fp,
                 format!("mesh file `{shown}` of object `{name}` is a directory"),
-                "give the path of a Wavefront .obj file",
+                "give the path of a .obj, .gltf, .glb, .ply or .stl file",
             ));
         }
         let bytes = std::fs::read(&resolved).map_err(|e| {
@@ -1120,184 +1135,136 @@ impl<'a> Cx<'a> {
                 hint,
             )
         })?;
-        let malformed = |detail: String, line: Option<usize>| {
-            let at = line.map(|l| format!(", line {l}")).unwrap_or_default();
-            self.at(
-                &fp,
-                format!("mesh file `{shown}`{at} (object `{name}`): {detail}"),
-                "the file must be a Wavefront OBJ: `v x y z` vertex lines and `f i j k …` face \
-                 lines with 1-based vertex indices (negative: counted back from the last vertex)",
-            )
-        };
-        let text = String::from_utf8(bytes).map_err(|e| {
-            malformed(
-                format!(
-                    "not UTF-8 text (invalid byte at offset {})",
-                    e.utf8_error().valid_up_to()
-                ),
-                None,
-            )
+        let folder = resolved.parent().unwrap_or(Path::new("."));
+        let model = model::read_model_bytes(&bytes, format, &resolved, folder).map_err(|e| {
+            let detail = match e {
+                crate::Error::Io { message, .. } => message,
+                other => other.to_string(),
+            };
+            let hint = match format {
+                ModelFormat::Obj => {
+                    "the file must be a Wavefront OBJ: `v x y z` vertex lines and `f i j k …` face lines \
+                     with 1-based vertex indices (negative: counted back from the last vertex)"
+                }
+                ModelFormat::Gltf | ModelFormat::Glb => {
+                    "the file must be glTF 2.0 with triangle meshes; check it with the Khronos glTF validator"
+                }
+                ModelFormat::Ply => {
+                    "the file must be a PLY with `vertex` (x, y, z) and `face` (vertex_indices) elements"
+                }
+                ModelFormat::Stl => "the file must be an ASCII or binary STL",
+            };
+            self.at(&fp, format!("mesh file `{shown}` (object `{name}`): {detail}"), hint)
         })?;
-
-        #[allow(clippy::needless_update)] // more fields exist with some tobj features
-        let options = tobj::LoadOptions {
-            triangulate: true,
-            // indices into the positions alone, so that faces sharing a `v` share the vertex
-            // whatever their normals and texture coordinates
-            single_index: false,
-            ignore_points: true,
-            ignore_lines: true,
-            ..Default::default()
-        };
-        let mut reader = LineCounter::new(text.as_bytes());
-        let models = match tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed)) {
-            Ok((models, _materials)) => models,
-            Err(e) => {
-                let line = match e {
-                    tobj::LoadError::FaceVertexOutOfBounds
-                    | tobj::LoadError::FaceTexCoordOutOfBounds
-                    | tobj::LoadError::FaceNormalOutOfBounds
-                    | tobj::LoadError::FaceColorOutOfBounds => out_of_bounds_line(&text),
-                    _ => Some(reader.line()),
-                };
-                return Err(malformed(e.to_string(), line));
-            }
-        };
-
+        // all parts in one mesh; `split_meshes` splits them into objects when there are several
         let mut positions: Vec<DVec3> = Vec::new();
         let mut triangles: Vec<[u32; 3]> = Vec::new();
-        for model in &models {
-            let m = &model.mesh;
-            let offset = positions.len();
-            let count = m.positions.len() / 3;
-            positions.extend(
-                m.positions
-                    .chunks_exact(3)
-                    .map(|p| DVec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))),
-            );
-            for t in m.indices.chunks_exact(3) {
-                if t.iter().any(|&i| i as usize >= count) {
-                    return Err(malformed("a face refers to a missing vertex".to_string(), None));
-                }
-                let tri = [offset + t[0] as usize, offset + t[1] as usize, offset + t[2] as usize];
-                let tri = tri.map(u32::try_from);
-                match tri {
-                    [Ok(a), Ok(b), Ok(c)] => triangles.push([a, b, c]),
-                    _ => return Err(malformed("too many vertices (more than 2³² − 1)".to_string(), None)),
-                }
-            }
+        for part in &model.parts {
+            let Ok(offset) = u32::try_from(positions.len()) else {
+                return Err(self.at(
+                    &fp,
+                    format!("mesh file `{shown}` (object `{name}`) has more than 2³² − 1 vertices"),
+                    "split the model into several files",
+                ));
+            };
+            positions.extend_from_slice(&part.mesh.positions);
+            triangles.extend(part.mesh.triangles.iter().map(|t| t.map(|k| k + offset)));
         }
-        if let Some(k) = positions.iter().position(|p| !p.is_finite()) {
-            return Err(malformed(
-                format!("vertex {} is not a finite point: {}", k + 1, show_vec(positions[k])),
-                None,
-            ));
-        }
-        if triangles.is_empty() {
-            return Err(self.at(
-                &fp,
-                format!("mesh file `{shown}` (object `{name}`) contains no triangles"),
-                "an OBJ mesh needs `f` lines with 3 or more vertex indices each",
-            ));
-        }
+        self.models.borrow_mut().push((index, model));
         Ok(Shape::Mesh {
             source: resolved,
             positions,
             triangles,
         })
     }
-}
 
-// ---------------------------------------------------------------------------------------------
-// OBJ helpers
-
-/// A `BufRead` over bytes that counts the lines consumed, so the line of a tobj error is known
-/// (tobj reads line by line and stops at the first bad one).
-struct LineCounter<'b> {
-    data: &'b [u8],
-    pos: usize,
-    newlines: usize,
-}
-
-impl<'b> LineCounter<'b> {
-    fn new(data: &'b [u8]) -> Self {
-        Self {
-            data,
-            pos: 0,
-            newlines: 0,
+    /// Splits each mesh object whose file has several parts into one object per part
+    /// (`<name>/<part>`), and gives parts the file's materials where `materials = "file"`.
+    fn split_meshes(
+        &self,
+        f: &SceneFile,
+        objects: &mut Vec<Object>,
+        materials: &mut Vec<Material>,
+        bands: &mut usize,
+    ) -> Result<(), SceneError> {
+        let models = self.models.take();
+        if models.is_empty() {
+            return Ok(());
         }
-    }
-
-    /// 1-based number of the line read last.
-    fn line(&self) -> usize {
-        if self.pos > 0 && self.data[self.pos - 1] == b'\n' {
-            self.newlines
-        } else {
-            self.newlines + 1
+        let mut by_index: Vec<Option<Model>> = vec![None; objects.len()];
+        for (i, m) in models {
+            by_index[i] = Some(m);
         }
-    }
-}
-
-impl Read for LineCounter<'_> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = buf.len().min(self.data.len() - self.pos);
-        buf[..n].copy_from_slice(&self.data[self.pos..self.pos + n]);
-        self.consume(n);
-        Ok(n)
-    }
-}
-
-impl BufRead for LineCounter<'_> {
-    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
-        Ok(&self.data[self.pos..])
-    }
-
-    fn consume(&mut self, amt: usize) {
-        let end = (self.pos + amt).min(self.data.len());
-        self.newlines += self.data[self.pos..end].iter().filter(|&&b| b == b'\n').count();
-        self.pos = end;
-    }
-}
-
-/// The 1-based line of the first face with an index past the vertices it can refer to.
-fn out_of_bounds_line(text: &str) -> Option<usize> {
-    let total = |prefix: &str| {
-        text.lines()
-            .filter(|l| l.split_whitespace().next() == Some(prefix))
-            .count()
-    };
-    let totals = [total("v"), total("vt"), total("vn")];
-    let mut seen = [0usize; 3];
-    for (n, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => seen[0] += 1,
-            Some("vt") => seen[1] += 1,
-            Some("vn") => seen[2] += 1,
-            Some("f") => {
-                for corner in words {
-                    for (k, part) in corner.split('/').enumerate().take(3) {
-                        if part.is_empty() {
-                            continue;
-                        }
-                        let Ok(i) = part.parse::<i64>() else {
-                            continue;
-                        };
-                        let bad = if i > 0 {
-                            i as u64 > totals[k] as u64
-                        } else {
-                            i == 0 || i.unsigned_abs() > seen[k] as u64
-                        };
-                        if bad {
-                            return Some(n + 1);
-                        }
+        let mut out = Vec::with_capacity(objects.len());
+        for (i, obj) in std::mem::take(objects).into_iter().enumerate() {
+            let (Some(model), Shape::Mesh { source, .. }) = (by_index[i].take(), &obj.shape) else {
+                out.push(obj);
+                continue;
+            };
+            let from_file = f.objects[i].materials == Some(MeshMaterials::File);
+            if model.parts.len() < 2 && !from_file {
+                out.push(obj);
+                continue;
+            }
+            // Step: the file's materials, appended to the scene's as `<object>/<material>`
+            let mut material_of = vec![None; model.materials.len()];
+            if from_file {
+                if *bands == 1 {
+                    // one value per band means the same in every band: widen to RGB exactly
+                    for m in materials.iter_mut() {
+                        m.reflectance = vec![m.reflectance[0]; 3];
+                        m.emission = vec![m.emission[0]; 3];
                     }
+                    *bands = 3;
+                }
+                if *bands != 3 {
+                    return Err(self.at(
+                        &path!["objects", i, "materials"],
+                        format!(
+                            "object `{}` takes RGB materials from its file, but the scene's materials have {} bands",
+                            obj.name, bands
+                        ),
+                        "file materials are RGB: give the scene's materials one value or three",
+                    ));
+                }
+                for (k, m) in model.materials.iter().enumerate() {
+                    let used = model.parts.iter().any(|p| p.material == Some(k));
+                    if !used {
+                        continue;
+                    }
+                    material_of[k] = Some(materials.len());
+                    let spread = |v: [f64; 3]| v.to_vec();
+                    materials.push(Material {
+                        name: format!("{}/{}", obj.name, m.name),
+                        reflectance: spread(m.reflectance),
+                        emission: spread(m.radiance.map(|l| l * std::f64::consts::PI)),
+                        two_sided: m.two_sided,
+                    });
                 }
             }
-            _ => {}
+            // Step: one object per part
+            let several = model.parts.len() > 1;
+            for part in &model.parts {
+                out.push(Object {
+                    name: if several {
+                        format!("{}/{}", obj.name, part.name)
+                    } else {
+                        obj.name.clone()
+                    },
+                    material: part.material.and_then(|k| material_of[k]).unwrap_or(obj.material),
+                    shape: Shape::Mesh {
+                        source: source.clone(),
+                        positions: part.mesh.positions.clone(),
+                        triangles: part.mesh.triangles.clone(),
+                    },
+                    transform: obj.transform,
+                    element_size: obj.element_size,
+                });
+            }
         }
+        *objects = out;
+        Ok(())
     }
-    None
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1490,23 +1457,5 @@ mod tests {
         from_schema.sort_unstable();
         ours.sort_unstable();
         assert_eq!(from_schema, ours);
-    }
-
-    #[test]
-    fn obj_line_counter() {
-        let mut r = LineCounter::new(b"a\nb\nc");
-        let mut s = String::new();
-        r.read_line(&mut s).unwrap();
-        assert_eq!(r.line(), 1);
-        s.clear();
-        r.read_line(&mut s).unwrap();
-        assert_eq!(r.line(), 2);
-        s.clear();
-        r.read_line(&mut s).unwrap();
-        assert_eq!(r.line(), 3);
-        assert_eq!(
-            out_of_bounds_line("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n"),
-            Some(5)
-        );
     }
 }

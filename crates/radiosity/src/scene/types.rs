@@ -209,7 +209,8 @@ pub enum ObjectType {
     Polygon,
     /// An axis-aligned box from `min` to `max` (before the transform) with six faces.
     Box,
-    /// A triangle mesh read from the Wavefront OBJ `file`.
+    /// A triangle mesh read from `file`: Wavefront OBJ (with its MTL), glTF 2.0 (.gltf, .glb),
+    /// PLY or STL, by extension.
     Mesh,
 }
 
@@ -240,7 +241,7 @@ impl ObjectType {
         match self {
             ObjectType::Polygon => &["vertices"],
             ObjectType::Box => &["min", "max", "inward"],
-            ObjectType::Mesh => &["file"],
+            ObjectType::Mesh => &["file", "materials"],
         }
     }
 }
@@ -249,11 +250,23 @@ impl ObjectType {
 pub const OBJECT_COMMON_KEYS: [&str; 5] = ["name", "type", "material", "transform", "element_size"];
 
 /// Keys that belong to one object type only.
-pub const OBJECT_SHAPE_KEYS: [&str; 5] = ["vertices", "min", "max", "inward", "file"];
+pub const OBJECT_SHAPE_KEYS: [&str; 6] = ["vertices", "min", "max", "inward", "file", "materials"];
+
+/// Where a mesh object's materials come from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshMaterials {
+    /// Every face gets the object's `material`.
+    #[default]
+    Scene,
+    /// Faces get the file's own materials (OBJ/MTL `Kd` and `Ke`; glTF base colour, emission
+    /// and `doubleSided`); faces without one, and PLY and STL files, get `material`.
+    File,
+}
 
 /// One object of the scene. `type` chooses the shape and which of the shape keys apply:
 /// `polygon` takes `vertices`; `box` takes `min`, `max` and optionally `inward`; `mesh` takes
-/// `file`. The other shape keys must be absent.
+/// `file` and optionally `materials`. The other shape keys must be absent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[schemars(extend("allOf" = [
@@ -261,14 +274,14 @@ pub const OBJECT_SHAPE_KEYS: [&str; 5] = ["vertices", "min", "max", "inward", "f
         "if": { "properties": { "type": { "const": "polygon" } } },
         "then": {
             "required": ["vertices"],
-            "properties": { "min": false, "max": false, "inward": false, "file": false }
+            "properties": { "min": false, "max": false, "inward": false, "file": false, "materials": false }
         }
     },
     {
         "if": { "properties": { "type": { "const": "box" } } },
         "then": {
             "required": ["min", "max"],
-            "properties": { "vertices": false, "file": false }
+            "properties": { "vertices": false, "file": false, "materials": false }
         }
     },
     {
@@ -316,12 +329,18 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "bool", extend("default" = false))]
     pub inward: Option<bool>,
-    /// `mesh` only (required): path of the Wavefront OBJ file, relative to the scene file's
-    /// folder. Its triangles face the side from which they run counter-clockwise; its
-    /// materials are ignored.
+    /// `mesh` only (required): path of the model file (.obj, .gltf, .glb, .ply, .stl), relative
+    /// to the scene file's folder. Its triangles face the side from which they run
+    /// counter-clockwise. A file with several parts (OBJ objects and groups, glTF nodes) gives
+    /// one object per part, named `<name>/<part>`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "String")]
     pub file: Option<String>,
+    /// `mesh` only: `scene` (every face gets `material`; the default) or `file` (faces take the
+    /// file's materials, `material` is the fallback).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "MeshMaterials", extend("default" = "scene"))]
+    pub materials: Option<MeshMaterials>,
 }
 
 /// How surfaces are cut into elements.
