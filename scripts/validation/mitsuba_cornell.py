@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Side-by-side check of our radiosity renderer against the Mitsuba 3 path tracer.
 
-Builds examples/cornell-box.toml in Mitsuba 3 (dict API, one mesh per polygon), renders a
+Exports examples/cornell-box.toml to Mitsuba 3 with `radiosity export-mitsuba` (scene.xml and
+PLY meshes, so the path tracer sees exactly the scene our program reads), renders a
 high-spp reference and a series of lower-spp images, runs `radiosity render` at several quality
 levels, and measures every image against the reference (mean relative error, RMSE) and its wall
 time. See docs/validation-mitsuba.md for the method and the results.
@@ -24,7 +25,6 @@ import platform
 import subprocess
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -92,74 +92,20 @@ def choose_variant(requested: str | None) -> str:
 # Scene
 
 
-def rgb3(v) -> list[float]:
-    if isinstance(v, (int, float)):
-        return [float(v)] * 3
-    return [float(x) for x in v]
+def export_scene(binary: Path, resolution: tuple[int, int]) -> Path:
+    """The Mitsuba 3 scene of examples/cornell-box.toml as `radiosity export-mitsuba` writes it
+    (scene.xml + binary PLY meshes under out/mitsuba-scene/); returns the XML's path."""
+    folder = OUT / "mitsuba-scene"
+    cmd = [str(binary), "export-mitsuba", str(SCENE), "-o", str(folder), "-q",
+           "--resolution", f"{resolution[0]}x{resolution[1]}"]
+    subprocess.run(cmd, check=True)
+    return folder / "scene.xml"
 
 
-def load_scene_toml(path: Path) -> dict:
-    with open(path, "rb") as f:
-        return tomllib.load(f)
-
-
-def make_mesh(name: str, vertices: list[list[float]], bsdf, emitter=None):
-    """A polygon as a triangle fan (v0, vi, vi+1): keeps the counter-clockwise winding, so the
-    face normal (v1 - v0) x (v2 - v0) points to the lit front, as in our scene format."""
-    n = len(vertices)
-    props = mi.Properties()
-    props["bsdf"] = bsdf
-    if emitter is not None:
-        props["emitter"] = emitter
-    mesh = mi.Mesh(name, n, n - 2, props=props, has_vertex_normals=False, has_vertex_texcoords=False)
-    params = mi.traverse(mesh)
-    params["vertex_positions"] = np.asarray(vertices, dtype=np.float32).ravel()
-    faces = []
-    for i in range(1, n - 1):
-        faces += [0, i, i + 1]
-    params["faces"] = np.asarray(faces, dtype=np.uint32)
-    params.update()
-    return mesh
-
-
-def build_scene(cfg: dict, resolution: tuple[int, int], max_depth: int, rr_depth: int, mirror_x: bool = False):
-    cam = cfg["camera"]
-    materials = cfg["materials"]
-    scene = {"type": "scene"}
-    scene["integrator"] = {"type": "path", "max_depth": max_depth, "rr_depth": rr_depth, "hide_emitters": False}
-    to_world = mi.ScalarTransform4f().look_at(origin=cam["eye"], target=cam["look_at"], up=cam["up"])
-    if mirror_x:
-        to_world = to_world @ mi.ScalarTransform4f().scale([-1, 1, 1])
-    scene["sensor"] = {
-        "type": "perspective",
-        "fov": float(cam["fov"]),
-        "fov_axis": "y",
-        "to_world": to_world,
-        "near_clip": 1.0,
-        "far_clip": 1.0e5,
-        "film": {
-            "type": "hdrfilm",
-            "width": resolution[0],
-            "height": resolution[1],
-            "pixel_format": "rgb",
-            "component_format": "float32",
-            "rfilter": {"type": "box"},
-        },
-        "sampler": {"type": "independent", "sample_count": 16},
-    }
-    for obj in cfg["objects"]:
-        if obj.get("type", "polygon") != "polygon":
-            raise SystemExit(f"object {obj['name']}: only polygons are supported here")
-        mat = materials[obj["material"]]
-        if mat.get("two_sided", False):
-            raise SystemExit(f"material {obj['material']}: two-sided materials are not mapped")
-        bsdf = mi.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": rgb3(mat["reflectance"])}})
-        emitter = None
-        if "radiance" in mat:
-            # Mitsuba's area emitter takes radiance (one-sided, front face only), as ours does.
-            emitter = mi.load_dict({"type": "area", "radiance": {"type": "rgb", "value": rgb3(mat["radiance"])}})
-        scene[obj["name"]] = make_mesh(obj["name"], obj["vertices"], bsdf, emitter)
-    return mi.load_dict(scene)
+def build_scene(xml: Path, max_depth: int, rr_depth: int):
+    """Loads the exported scene; its `$max_depth` and `$rr_depth` parameters are set here (the
+    sample count is given to every mi.render call)."""
+    return mi.load_file(str(xml), max_depth=str(max_depth), rr_depth=str(rr_depth))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -423,11 +369,11 @@ def main() -> None:
 
     res = tuple(int(x) for x in args.resolution.lower().split("x"))
     OUT.mkdir(parents=True, exist_ok=True)
-    cfg = load_scene_toml(SCENE)
+    xml = export_scene(args.binary, res)
     if args.jit_probe:
         t0 = time.perf_counter()
         choose_variant(args.variant)
-        sc = build_scene(cfg, res, args.max_depth, args.rr_depth)
+        sc = build_scene(xml, args.max_depth, args.rr_depth)
         t1 = time.perf_counter()
         mitsuba_render(sc, 16, args.pass_spp, seed0=7)
         t2 = time.perf_counter()
@@ -487,7 +433,7 @@ def main() -> None:
 
     # Scene construction and the first (JIT-compiling) render.
     t0 = time.perf_counter()
-    scene = build_scene(cfg, res, args.max_depth, args.rr_depth)
+    scene = build_scene(xml, args.max_depth, args.rr_depth)
     info["scene_build_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     mitsuba_render(scene, 16, args.pass_spp, seed0=10_000_000)
@@ -501,7 +447,7 @@ def main() -> None:
         mitsuba_render(scene, pass_spp, args.pass_spp, seed0=10_000_200 + pass_spp)
     scene_norr = None
     if args.no_rr_spp:
-        scene_norr = build_scene(cfg, res, args.max_depth, args.max_depth)
+        scene_norr = build_scene(xml, args.max_depth, args.max_depth)
         for pass_spp in sorted({16, min(args.no_rr_spp, args.pass_spp)}):
             mitsuba_render(scene_norr, pass_spp, args.pass_spp, seed0=10_000_500 + pass_spp)
     print(f"scene {info['scene_build_s']:.2f}s, first 16 spp {info['first_render_16spp_s']:.2f}s, "
