@@ -80,9 +80,18 @@ pub struct MeshArgs {
 /// `radiosity mesh`: the modeled geometry, triangulated, one group per object, no colours.
 pub fn run_mesh(a: &MeshArgs) -> Result<(), Error> {
     MeshFormat::from_path(&a.output)?;
-    let scene = load_input(a.scene.as_deref(), a.quiet)?;
-    let surfaces = radiosity::modeling::build(&scene)?;
-    let mesh = radiosity::bake::geometry(&scene, &surfaces);
+    let mesh = match a.scene.as_deref() {
+        // a model is converted as it is: its parts and vertex colours, no camera or light added
+        Some(p) if ModelFormat::from_path(p).is_some() => {
+            let model = radiosity::io::model::read_model(p)?;
+            radiosity::io::export::ExportMesh::of_model(&model)
+        }
+        path => {
+            let scene = load_input(path, a.quiet)?;
+            let surfaces = radiosity::modeling::build(&scene)?;
+            radiosity::bake::geometry(&scene, &surfaces)
+        }
+    };
     radiosity::io::export::write_mesh(&a.output, &mesh)?;
     if !a.quiet {
         eprintln!(

@@ -198,7 +198,7 @@ fn handmade_glb() -> Vec<u8> {
     }
     let png_offset = bin.len();
     bin.extend_from_slice(&png);
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -678,8 +678,8 @@ fn malformed_and_truncated_files_name_the_file_and_the_place() {
     let p = write(d.path(), "empty.obj", b"v 0 0 0\n");
     assert!(err_of(&p).contains("no triangles"));
     // a scene naming a broken model: the scene's line and column, and the model's place
-    let text = format!(
-        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\nresolution = [8, 8]\n[materials]\ng = {{ reflectance = 0.5 }}\n\
+    let text = String::from(
+        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\nresolution = [8, 8]\n[materials]\ng = { reflectance = 0.5 }\n\
          [[objects]]\ntype = \"mesh\"\nmaterial = \"g\"\nfile = \"index.glb\"\n"
     );
     let e = parse_str(&text, "s.toml", Some(d.path())).unwrap_err();

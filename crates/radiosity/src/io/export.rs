@@ -30,6 +30,26 @@ pub struct ExportMesh {
     pub groups: Vec<(String, Range<usize>)>,
 }
 
+impl ExportMesh {
+    /// An imported model as it is: one group per part, and its vertex colours when every part
+    /// has them.
+    pub fn of_model(model: &super::model::Model) -> ExportMesh {
+        let mut out = ExportMesh::default();
+        let all_colored = model.parts.iter().all(|p| p.colors.is_some());
+        let mut colors = Vec::new();
+        for part in &model.parts {
+            let start = out.mesh.triangles.len();
+            out.mesh.append(&part.mesh);
+            if let (true, Some(c)) = (all_colored, &part.colors) {
+                colors.extend_from_slice(c);
+            }
+            out.groups.push((part.name.clone(), start..out.mesh.triangles.len()));
+        }
+        out.colors = all_colored.then_some(colors);
+        out
+    }
+}
+
 /// Mesh output formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MeshFormat {

@@ -317,6 +317,33 @@ pub(crate) fn out_of_bounds_line(text: &str) -> Option<usize> {
     None
 }
 
+/// MTL colour lines (`Ka`, `Kd`, `Ks`, `Ke`) may give one value for all three channels (the MTL
+/// specification); tobj needs three (and panics on fewer), so one or two values are widened
+/// here, and a colour key with no value is an error naming its line.
+fn fill_colours(data: &[u8]) -> std::result::Result<Vec<u8>, String> {
+    let mut out = Vec::with_capacity(data.len() + 16);
+    for (n, line) in data.split_inclusive(|&b| b == b'\n').enumerate() {
+        let text = String::from_utf8_lossy(line);
+        let mut words = text.split_whitespace();
+        let key = words.next();
+        if let Some(k @ ("Ka" | "Kd" | "Ks" | "Ke")) = key {
+            let vals: Vec<&str> = words.collect();
+            let numeric = vals.iter().all(|w| w.parse::<f32>().is_ok());
+            if vals.is_empty() {
+                return Err(format!("line {}: `{k}` has no value", n + 1));
+            }
+            if numeric && vals.len() < 3 {
+                let first = vals[0];
+                let filled: Vec<&str> = (0..3).map(|i| vals.get(i).copied().unwrap_or(first)).collect();
+                out.extend_from_slice(format!("{k} {}\n", filled.join(" ")).as_bytes());
+                continue;
+            }
+        }
+        out.extend_from_slice(line);
+    }
+    Ok(out)
+}
+
 fn read_obj(bytes: &[u8], label: &Path, base: &Path) -> Result<Model> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         bad(
@@ -339,6 +366,10 @@ fn read_obj(bytes: &[u8], label: &Path, base: &Path) -> Result<Model> {
         let data = std::fs::read(&p).map_err(|e| {
             *mtl_error.borrow_mut() = Some(format!("material library {} cannot be read ({e})", p.display()));
             tobj::LoadError::OpenFileFailed
+        })?;
+        let data = fill_colours(&data).map_err(|m| {
+            *mtl_error.borrow_mut() = Some(format!("material library {}, {m}", p.display()));
+            tobj::LoadError::MaterialParseError
         })?;
         let mut r = LineCounter::new(&data);
         tobj::load_mtl_buf(&mut r).inspect_err(|e| {
@@ -422,10 +453,16 @@ fn read_obj(bytes: &[u8], label: &Path, base: &Path) -> Result<Model> {
 
 fn read_gltf(bytes: &[u8], label: &Path, base: &Path) -> Result<Model> {
     let err = |m: String| bad(label, m);
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(bytes).map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
+    // parse, check what the gltf crate's own validation indexes unchecked, then validate
+    let unchecked =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
+    precheck(unchecked.document.as_json()).map_err(|m| err(format!("not a valid glTF 2.0 file: {m}")))?;
+    let blob = unchecked.blob;
+    let document = gltf::Document::from_json(unchecked.document.into_json())
+        .map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
     let buffers =
         gltf::import_buffers(&document, Some(base), blob).map_err(|e| err(format!("cannot load its buffers: {e}")))?;
+    check_views(&document, &buffers).map_err(err)?;
 
     // Step: materials (texture means decoded once per image)
     let mut image_means: Vec<Option<Option<[f64; 3]>>> = vec![None; document.images().len()];
@@ -579,6 +616,45 @@ fn read_primitive(
             ));
         }
     }
+    use gltf::accessor::{DataType, Dimensions};
+    let kind = |a: &gltf::Accessor| (a.data_type(), a.dimensions());
+    match prim.get(&gltf::Semantic::Positions) {
+        Some(a) if kind(&a) == (DataType::F32, Dimensions::Vec3) => check_accessor(&a)?,
+        Some(a) => return Err(format!("POSITION (accessor {}) is not float VEC3", a.index())),
+        None => return Err("no POSITION attribute".into()),
+    }
+    if let Some(a) = prim.indices() {
+        if !matches!(
+            kind(&a),
+            (DataType::U8 | DataType::U16 | DataType::U32, Dimensions::Scalar)
+        ) {
+            return Err(format!(
+                "indices (accessor {}) are not unsigned integer scalars",
+                a.index()
+            ));
+        }
+        check_accessor(&a)?;
+    }
+    let colors_ok = match prim.get(&gltf::Semantic::Colors(0)) {
+        Some(a) => {
+            let ok = matches!(
+                kind(&a),
+                (
+                    DataType::U8 | DataType::U16 | DataType::F32,
+                    Dimensions::Vec3 | Dimensions::Vec4
+                )
+            );
+            if !ok {
+                return Err(format!(
+                    "COLOR_0 (accessor {}) is not VEC3 or VEC4 of float, u8 or u16",
+                    a.index()
+                ));
+            }
+            check_accessor(&a)?;
+            true
+        }
+        None => false,
+    };
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let Some(pos) = reader.read_positions() else {
         return Err("no POSITION attribute, or its accessor runs past its buffer".into());
@@ -617,7 +693,7 @@ fn read_primitive(
             t.swap(1, 2);
         }
     }
-    let colors = match reader.read_colors(0) {
+    let colors = match reader.read_colors(0).filter(|_| colors_ok) {
         Some(c) => {
             let c: Vec<[f32; 3]> = c.into_rgb_f32().collect();
             if c.len() != positions.len() {
@@ -632,6 +708,75 @@ fn read_primitive(
         None => None,
     };
     Ok(Some((TriMesh::new(positions, triangles), colors)))
+}
+
+/// What the gltf crate's validation indexes without checking: the accessors named by mesh
+/// primitives.
+fn precheck(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    let n = root.accessors.len();
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let mut indices = prim
+                .attributes
+                .values()
+                .map(|i| i.value())
+                .chain(prim.indices.map(|i| i.value()));
+            if let Some(k) = indices.find(|&k| k >= n) {
+                return Err(format!(
+                    "mesh {mi}, primitive {pi} names accessor {k}, but there are {n} accessors"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every buffer view lies inside its buffer (the gltf crate slices image views unchecked).
+fn check_views(document: &gltf::Document, buffers: &[gltf::buffer::Data]) -> std::result::Result<(), String> {
+    for v in document.views() {
+        let len = buffers.get(v.buffer().index()).map_or(0, |b| b.0.len());
+        let end = v.offset().checked_add(v.length());
+        if end.is_none_or(|e| e > len) {
+            return Err(format!(
+                "buffer view {} ({} bytes from byte {}) runs past the end of buffer {} ({len} bytes)",
+                v.index(),
+                v.length(),
+                v.offset(),
+                v.buffer().index()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An accessor's elements lie inside its buffer view.
+fn check_accessor(a: &gltf::Accessor) -> std::result::Result<(), String> {
+    if a.sparse().is_some() {
+        return Err(format!("accessor {} is sparse, which is not supported", a.index()));
+    }
+    let Some(view) = a.view() else {
+        return Ok(());
+    };
+    let elem = a.size();
+    let stride = view.stride().unwrap_or(elem).max(elem);
+    let need = match a.count() {
+        0 => Some(0),
+        n => (n - 1)
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(elem))
+            .and_then(|x| x.checked_add(a.offset())),
+    };
+    if need.is_none_or(|n| n > view.length()) {
+        return Err(format!(
+            "accessor {} ({} elements of {elem} bytes from byte {}) runs past its buffer view {} ({} bytes)",
+            a.index(),
+            a.count(),
+            a.offset(),
+            view.index(),
+            view.length()
+        ));
+    }
+    Ok(())
 }
 
 /// Mean linear RGB of an image (8- and 16-bit channels are sRGB-decoded; float ones are linear).

@@ -1,0 +1,154 @@
+//! End-to-end tests of the format commands: `render model.glb` (framed and lit, and said so),
+//! `render --export` and `bake`, `mesh`, `export-mitsuba` and `compare`, and their bad inputs.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_radiosity"))
+}
+
+fn run(args: &[&str], dir: &Path) -> Output {
+    bin().args(args).current_dir(dir).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+const CUBE_OBJ: &str = "o cube\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n\
+    f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n";
+
+#[test]
+fn render_a_model_frames_it_lights_it_and_says_so() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("cube.obj"), CUBE_OBJ).unwrap();
+    let o = run(
+        &[
+            "render",
+            "cube.obj",
+            "-o",
+            "cube.png",
+            "--resolution",
+            "32x24",
+            "--export",
+            "cube.glb",
+        ],
+        d.path(),
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("no camera") && err.contains("head light"), "{err}");
+    assert!(d.path().join("cube.png").exists());
+    // the baked GLB reads back with the cube's part and lit vertex colours
+    let m = radiosity::io::model::read_model(&d.path().join("cube.glb")).unwrap();
+    assert!(m.parts.iter().any(|p| p.name == "cube"));
+    let lit = m
+        .parts
+        .iter()
+        .filter(|p| p.name == "cube")
+        .flat_map(|p| p.colors.clone().unwrap())
+        .any(|c| c[0] > 0.05);
+    assert!(lit);
+}
+
+#[test]
+fn bake_writes_every_export_format() {
+    let d = tempfile::tempdir().unwrap();
+    let o = run(
+        &[
+            "bake",
+            "-o",
+            "cb.glb",
+            "--export",
+            "cb.ply",
+            "--export",
+            "cb.obj",
+            "--export",
+            "cb.csv",
+            "--export",
+            "cb.npy",
+            "--element-size",
+            "80",
+            "-q",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["cb.glb", "cb.ply", "cb.obj", "cb.csv", "cb.npy"] {
+        assert!(d.path().join(f).exists(), "{f}");
+    }
+    // no image was asked for, none was written
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 5);
+}
+
+#[test]
+fn mesh_and_mitsuba_export_and_compare() {
+    let d = tempfile::tempdir().unwrap();
+    let o = run(&["mesh", "-o", "cb.stl", "-q"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["mesh", "cb.stl", "-o", "cb.ply", "-q"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(
+        &["export-mitsuba", "-o", "mts", "--resolution", "64x64", "-q"],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(d.path().join("mts/scene.xml")).unwrap();
+    assert!(xml.contains("<integer name=\"width\" value=\"64\"/>"));
+    // an image against itself: no error; against a brighter copy: RMSE > 0
+    let o = run(
+        &[
+            "render",
+            "-o",
+            "a.pfm",
+            "--resolution",
+            "16x16",
+            "--element-size",
+            "120",
+            "-q",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["compare", "a.pfm", "a.pfm", "--json"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["all"]["rmse"], 0.0);
+    assert_eq!(v["pixels"], 256);
+    let o = run(&["compare", "a.pfm", "a.pfm", "--mask", "a.pfm"], d.path());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("MRE") && out.contains("all"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bad_format_inputs_fail_cleanly() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("broken.glb"), b"glTF\x02\0\0\0garbage").unwrap();
+    for (args, needle) in [
+        (vec!["render", "broken.glb", "-o", "x.png"], "broken.glb"),
+        (
+            vec!["render", "-o", "x.png", "--export", "x.docx"],
+            "cannot tell what to export",
+        ),
+        (vec!["render"], "no output"),
+        (vec!["bake"], "bake needs an output"),
+        (vec!["mesh", "-o", "x.fbx"], "cannot tell the mesh format"),
+        (vec!["compare", "nothere.pfm", "x.pfm"], "nothere.pfm"),
+        (vec!["mesh", "missing.ply", "-o", "x.glb"], "missing.ply"),
+    ] {
+        let o = run(&args, d.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    // nothing was written
+    let names: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+}
