@@ -40,7 +40,7 @@ enum Command {
     /// Image error metrics of an image against a reference (RMSE, mean relative error, per
     /// channel, optional mask).
     Compare(formats::CompareArgs),
-    /// View factors between the faces of a mesh (OBJ, STL, PLY) or the polygons of a scene.
+    /// View factors between the faces of a mesh (OBJ, STL, PLY, glTF) or the polygons of a scene.
     Viewfactors(ViewFactorArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
     Converge(ConvergeArgs),
@@ -85,7 +85,7 @@ enum FormFactorArg {
 
 #[derive(clap::Args)]
 struct ViewFactorArgs {
-    /// A mesh (.obj, .stl, .ply) or a scene (.toml).
+    /// A mesh (.obj, .stl, .ply, .gltf, .glb) or a scene (.toml).
     input: PathBuf,
     /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
     #[arg(short, long)]

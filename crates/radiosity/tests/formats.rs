@@ -708,3 +708,14 @@ fn scene_mesh_shapes_are_whole_files_when_they_have_one_part() {
     };
     assert_eq!(triangles.len(), 12);
 }
+
+#[test]
+fn view_factor_meshes_read_gltf_nodes_as_groups() {
+    let d = tmp();
+    let p = d.path().join("cube.glb");
+    write_mesh(&p, &colored_cube()).unwrap();
+    let m = radiosity::io::mesh::read_mesh(&p).unwrap();
+    assert_eq!(m.faces.len(), 12);
+    assert_eq!(m.groups, ["left half", "right"]);
+    assert_eq!(m.face_group.iter().filter(|&&g| g == 1).count(), 6);
+}

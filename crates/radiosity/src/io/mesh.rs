@@ -1,5 +1,6 @@
 //! Reading polygon meshes: Wavefront OBJ (tobj, groups and objects as named surfaces), STL
-//! (stl_io, ASCII or binary) and PLY (ply-rs-bw, ASCII or binary). Every face keeps its polygon
+//! (stl_io, ASCII or binary), PLY (ply-rs-bw, ASCII or binary) and glTF/GLB (through
+//! [`super::model`], nodes as named surfaces). Every face keeps its polygon
 //! (no triangulation here) and the index of its named group.
 
 use crate::error::{Error, Result};
@@ -43,10 +44,26 @@ pub fn read_mesh(path: &Path) -> Result<MeshData> {
         Some("obj") => read_obj(path)?,
         Some("stl") => read_stl(path)?,
         Some("ply") => read_ply(path)?,
+        Some("gltf" | "glb") => {
+            // glTF through the model reader: its parts (nodes) are the groups, in world space
+            let model = super::model::read_model(path)?;
+            let mut out = MeshData::default();
+            for part in &model.parts {
+                let base = out.positions.len() as u32;
+                let g = out.groups.len() as u32;
+                out.groups.push(part.name.clone());
+                out.positions.extend_from_slice(&part.mesh.positions);
+                for t in &part.mesh.triangles {
+                    out.faces.push(t.iter().map(|&k| k + base).collect());
+                    out.face_group.push(g);
+                }
+            }
+            out
+        }
         _ => {
             return Err(Error::Invalid {
                 message: format!("cannot tell the mesh format of '{}'", path.display()),
-                hint: "give a .obj, .stl or .ply file, or a .toml scene".into(),
+                hint: "give a .obj, .stl, .ply, .gltf or .glb file, or a .toml scene".into(),
             })
         }
     };
