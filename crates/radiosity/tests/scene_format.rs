@@ -192,9 +192,20 @@ fn documented_example_loads() {
         .expect("docs/scene-format.md starts with a TOML example");
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("plant.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let chair = radiosity::io::export::ExportMesh {
+        mesh: radiosity::modeling::trimesh::TriMesh::new(
+            vec![v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)],
+            vec![[0, 1, 2]],
+        ),
+        colors: None,
+        groups: vec![("seat".into(), 0..1)],
+    };
+    radiosity::io::export::write_mesh(&dir.path().join("chair.glb"), &chair).unwrap();
     let s = parse_str(example, "example.toml", Some(dir.path())).unwrap();
     let names: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
-    assert_eq!(names, ["room", "lamp", "box2", "plant"]);
+    assert_eq!(names, ["room", "lamp", "box2", "plant", "chair"]);
+    // the chair takes the file's (default, white) material
+    assert_eq!(s.materials[s.objects[4].material].name, "chair/default");
     assert_eq!(s.bands, 3);
 }
 
