@@ -212,7 +212,8 @@ pub enum ObjectType {
     Polygon,
     /// An axis-aligned box from `min` to `max` (before the transform) with six faces.
     Box,
-    /// A triangle mesh read from the Wavefront OBJ `file`.
+    /// A triangle mesh read from `file`: Wavefront OBJ (with its MTL), glTF 2.0 (.gltf, .glb),
+    /// PLY or STL, by extension.
     Mesh,
     // --- modeling kit, part A (docs/modeling.md): generated triangle meshes -----------------
     /// A sphere of `radius` about the origin (UV sphere, poles on z; `icosphere = true` for an
@@ -310,7 +311,7 @@ impl ObjectType {
         match self {
             ObjectType::Polygon => &["vertices"],
             ObjectType::Box => &["min", "max", "inward"],
-            ObjectType::Mesh => &["file"],
+            ObjectType::Mesh => &["file", "materials"],
             ObjectType::Sphere => &["radius", "icosphere", "tolerance", "angle_tolerance", "segments"],
             ObjectType::Torus => &[
                 "major_radius",
@@ -380,12 +381,14 @@ impl ObjectType {
 pub const OBJECT_COMMON_KEYS: [&str; 5] = ["name", "type", "material", "transform", "element_size"];
 
 /// Keys that belong to some object types only.
-pub const OBJECT_SHAPE_KEYS: [&str; 28] = [
+pub const OBJECT_SHAPE_KEYS: [&str; 29] = [
     "vertices",
     "min",
     "max",
     "inward",
     "file",
+    // formats (issue 6)
+    "materials",
     // modeling kit, part A
     "radius",
     "major_radius",
@@ -431,6 +434,18 @@ fn object_type_rules(schema: &mut schemars::Schema) {
         })
         .collect();
     schema.insert("allOf".into(), serde_json::Value::Array(rules));
+}
+
+/// Where a mesh object's materials come from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshMaterials {
+    /// Every face gets the object's `material`.
+    #[default]
+    Scene,
+    /// Faces get the file's own materials (OBJ/MTL `Kd` and `Ke`; glTF base colour, emission
+    /// and `doubleSided`); faces without one, and PLY and STL files, get `material`.
+    File,
 }
 
 /// One object of the scene. `type` chooses the shape and which of the shape keys apply:
@@ -479,12 +494,18 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "bool", extend("default" = false))]
     pub inward: Option<bool>,
-    /// `mesh` (required): path of the Wavefront OBJ file, relative to the scene file's
-    /// folder. Its triangles face the side from which they run counter-clockwise; its
-    /// materials are ignored. `heightfield`: a CSV grid of heights or a greyscale PNG.
+    /// `mesh` only (required): path of the model file (.obj, .gltf, .glb, .ply, .stl), relative
+    /// to the scene file's folder. Its triangles face the side from which they run
+    /// counter-clockwise. A file with several parts (OBJ objects and groups, glTF nodes) gives
+    /// one object per part, named `<name>/<part>`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "String")]
     pub file: Option<String>,
+    /// `mesh` only: `scene` (every face gets `material`; the default) or `file` (faces take the
+    /// file's materials, `material` is the fallback).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "MeshMaterials", extend("default" = "scene"))]
+    pub materials: Option<MeshMaterials>,
 
     // --- modeling kit, part A (docs/modeling.md) ------------------------------------------
     /// `sphere`, `cylinder`, `cone`, `disk`: the radius (of the base, for a cone).
@@ -597,6 +618,7 @@ impl ObjectFile {
             self.max.is_some(),
             self.inward.is_some(),
             self.file.is_some(),
+            self.materials.is_some(),
             self.radius.is_some(),
             self.major_radius.is_some(),
             self.minor_radius.is_some(),
