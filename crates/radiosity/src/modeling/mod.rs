@@ -1,14 +1,21 @@
 //! Modeling: evaluates every object of a [`Scene`] into planar, oriented [`Surface`]s in world
-//! space. Later issues add curves, parametric, implicit and swept surfaces and CSG here; each
-//! of them ends as the same flat list of planar polygons.
+//! space. Implicit surfaces ([`implicit`]) and CSG ([`csg`]) become closed triangle meshes
+//! ([`object_trimesh`]) and then one surface per triangle; every shape ends as the same flat
+//! list of planar polygons.
 
+pub mod csg;
+pub mod implicit;
 pub mod primitives;
 pub mod trimesh;
 
 use crate::error::{Error, Result};
-use crate::geometry::polygon::{bounding_diagonal, is_planar, planarity_deviation, polygon_area, unit_normal};
-use crate::scene::{Scene, Shape};
+use crate::geometry::polygon::{
+    bounding_diagonal, is_planar, planarity_deviation, polygon_area, triangulate, unit_normal,
+};
+use crate::scene::{Object, Scene, Shape};
 use glam::{DAffine3, DVec3};
+use implicit::Detail;
+use trimesh::TriMesh;
 
 /// A planar polygon with one material, seen from its front (vertices counter-clockwise about
 /// `normal`). A two-sided input polygon gives two surfaces that share one `geometry` id.
@@ -77,6 +84,12 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
                     polys.push((oi, place(&tri)));
                 }
             }
+            Shape::Implicit { .. } | Shape::Csg { .. } => {
+                let mesh = shape_trimesh(obj)?;
+                for t in 0..mesh.triangles.len() {
+                    polys.push((oi, place(&mesh.corners(t))));
+                }
+            }
         }
     }
 
@@ -94,7 +107,10 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         let obj = &scene.objects[oi];
         let Some(normal) = unit_normal(&poly) else {
             // zero-area faces of meshes carry no light; polygons were checked by the loader
-            if matches!(obj.shape, Shape::Mesh { .. }) {
+            if matches!(
+                obj.shape,
+                Shape::Mesh { .. } | Shape::Implicit { .. } | Shape::Csg { .. }
+            ) {
                 continue;
             }
             return Err(Error::Object {
@@ -144,6 +160,93 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         }
     }
     Ok(out)
+}
+
+/// The closed triangle mesh of object `index` of the scene, in world space (its transform
+/// applied): a box as 12 triangles on 8 shared corners, a mesh as read, an implicit surface
+/// meshed by marching cubes, a csg evaluated recursively. A polygon gives its triangulation
+/// (open). Triangles face outward (the front of every surface).
+pub fn object_trimesh(scene: &Scene, index: usize) -> Result<TriMesh> {
+    let obj = scene.objects.get(index).ok_or_else(|| Error::Object {
+        object: format!("#{index}"),
+        message: format!("the scene has {} objects, no object {index}", scene.objects.len()),
+        hint: "objects are counted from 0".into(),
+    })?;
+    let mut mesh = shape_trimesh(obj)?;
+    mesh.transform(&obj.transform);
+    Ok(mesh)
+}
+
+/// The triangle mesh of an object's shape in its own space (before its transform).
+fn shape_trimesh(obj: &Object) -> Result<TriMesh> {
+    let object_error = |message: String, hint: &str| Error::Object {
+        object: obj.name.clone(),
+        message,
+        hint: hint.to_string(),
+    };
+    match &obj.shape {
+        Shape::Polygon { vertices } => {
+            let tris = triangulate(vertices).ok_or_else(|| {
+                object_error(
+                    "the polygon cannot be triangulated".into(),
+                    "check that its edges do not cross",
+                )
+            })?;
+            let triangles = tris.iter().map(|t| t.map(|k| k as u32)).collect();
+            Ok(TriMesh::new(vertices.clone(), triangles))
+        }
+        Shape::Box { min, max, inward } => {
+            let mut mesh = TriMesh::default();
+            for face in box_faces(*min, *max, *inward) {
+                let base = mesh.positions.len() as u32;
+                mesh.positions.extend(face);
+                mesh.triangles
+                    .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
+            }
+            mesh.weld((*max - *min).min_element() * 1e-9);
+            Ok(mesh)
+        }
+        Shape::Mesh {
+            positions, triangles, ..
+        } => {
+            let n = positions.len() as u32;
+            if let Some(t) = triangles.iter().find(|t| t.iter().any(|&k| k >= n)) {
+                return Err(object_error(
+                    format!("triangle {t:?} refers to a vertex that does not exist"),
+                    "check the mesh file's face indices",
+                ));
+            }
+            Ok(TriMesh::new(positions.clone(), triangles.clone()))
+        }
+        Shape::Implicit { field, lo, hi, detail } => {
+            let f = |p: DVec3| field.value(p);
+            implicit::mesh_to_detail(&f, *lo, *hi, *detail)
+                .map(|(mesh, _)| mesh)
+                .map_err(|(reached, n)| {
+                    let Detail::Tolerance(t) = detail else {
+                        unreachable!("a fixed resolution always meshes")
+                    };
+                    object_error(
+                        format!(
+                            "the implicit surface cannot be meshed to the tolerance {t}: at the largest grid ({n} \
+                             cells along the longest side) the mesh is still {reached:.3e} from the surface"
+                        ),
+                        "give a larger `tolerance`, smaller `bounds`, or a `resolution`",
+                    )
+                })
+        }
+        Shape::Csg { operation, operands } => {
+            let meshes = operands
+                .iter()
+                .map(|op| {
+                    let mut m = shape_trimesh(op)?;
+                    m.transform(&op.transform);
+                    Ok((op.name.as_str(), m))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            csg::boolean(*operation, &meshes)
+        }
+    }
 }
 
 /// The six faces of an axis-aligned box, counter-clockwise seen from outside (or inside).

@@ -26,6 +26,8 @@ use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
+mod solids;
+
 /// Where users are sent for the meaning of every key.
 const DOCS: &str = "docs/scene-format.md";
 
@@ -867,31 +869,53 @@ impl<'a> Cx<'a> {
 
     fn object(&self, index: usize, o: &ObjectFile, materials: &[&str]) -> Result<Object, SceneError> {
         let base = path!["objects", index];
-        let kind = o.kind.as_str();
-        let name = o.name.clone().unwrap_or_else(|| format!("{kind}{index}"));
+        let name = o.name.clone().unwrap_or_else(|| format!("{}{index}", o.kind.as_str()));
+        self.object_at(&base, name, o, materials, None)
+    }
 
-        let material = match materials.iter().position(|m| *m == o.material) {
-            Some(k) => k,
-            None => {
-                let list = materials
-                    .iter()
-                    .map(|m| format!("`{m}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                let hint = match closest(&o.material, materials.iter().copied()) {
-                    Some(c) => format!("did you mean `{c}`? The materials defined are {list}"),
-                    None if materials.is_empty() => "no materials are defined: add a \
-                        `[materials]` table, e.g. `white = { reflectance = 0.7 }`"
-                        .to_string(),
-                    None => format!("the materials defined are {list}"),
-                };
-                return Err(self.at(
+    /// An object at `base`: a top-level one (`parent` None) or an operand of the csg object
+    /// `parent` = (name, material).
+    fn object_at(
+        &self,
+        base: &[Seg],
+        name: String,
+        o: &ObjectFile,
+        materials: &[&str],
+        parent: Option<(&str, usize)>,
+    ) -> Result<Object, SceneError> {
+        let base = base.to_vec();
+        let kind = o.kind.as_str();
+
+        let material = match (&o.material, parent) {
+            (Some(_), Some((csg, _))) => {
+                return Err(self.at_key(
                     &join(&base, path!["material"]),
-                    format!("object `{name}` uses the unknown material `{}`", o.material),
-                    hint,
-                ));
+                    format!("operand `{name}` of csg `{csg}` names a material"),
+                    "the operands of a csg take the material of the csg object: remove `material` \
+                     here and set it on the csg",
+                ))
             }
+            (None, Some((_, m))) => m,
+            (None, None) => {
+                return Err(self.at(
+                    &base,
+                    format!("missing required key `material` in {}", place(&base)),
+                    format!(
+                        "add `material = {}` to {}; see {DOCS}",
+                        example("material").unwrap_or("…"),
+                        place(&base)
+                    ),
+                ))
+            }
+            (Some(wanted), None) => self.material_index(&base, &name, wanted, materials)?,
         };
+        if let (Some(_), Some((csg, _))) = (o.element_size, parent) {
+            return Err(self.at_key(
+                &join(&base, path!["element_size"]),
+                format!("operand `{name}` of csg `{csg}` sets `element_size`"),
+                "the result of a csg is meshed as one object: set `element_size` on the csg",
+            ));
+        }
 
         // Shape keys that belong to another type, then the required ones.
         let present = [
@@ -900,6 +924,18 @@ impl<'a> Cx<'a> {
             ("max", o.max.is_some()),
             ("inward", o.inward.is_some()),
             ("file", o.file.is_some()),
+            ("shape", o.shape.is_some()),
+            ("center", o.center.is_some()),
+            ("radius", o.radius.is_some()),
+            ("minor_radius", o.minor_radius.is_some()),
+            ("axis", o.axis.is_some()),
+            ("parts", o.parts.is_some()),
+            ("blend_radius", o.blend_radius.is_some()),
+            ("bounds", o.bounds.is_some()),
+            ("resolution", o.resolution.is_some()),
+            ("tolerance", o.tolerance.is_some()),
+            ("operation", o.operation.is_some()),
+            ("objects", o.objects.is_some()),
         ];
         for (key, is_present) in present {
             if is_present && !o.kind.shape_keys().contains(&key) {
@@ -964,6 +1000,8 @@ impl<'a> Cx<'a> {
                 }
             }
             ObjectType::Mesh => self.mesh(&base, &name, o.file.as_deref().unwrap_or_default())?,
+            ObjectType::Implicit => self.implicit(&base, &name, o)?,
+            ObjectType::Csg => self.csg(&base, &name, o, materials, material)?,
         };
 
         let transform = self.transform(&base, &name, o.transform.as_ref())?;
@@ -978,6 +1016,31 @@ impl<'a> Cx<'a> {
             transform,
             element_size,
         })
+    }
+
+    fn material_index(&self, base: &[Seg], name: &str, wanted: &str, materials: &[&str]) -> Result<usize, SceneError> {
+        match materials.iter().position(|m| *m == wanted) {
+            Some(k) => Ok(k),
+            None => {
+                let list = materials
+                    .iter()
+                    .map(|m| format!("`{m}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let hint = match closest(wanted, materials.iter().copied()) {
+                    Some(c) => format!("did you mean `{c}`? The materials defined are {list}"),
+                    None if materials.is_empty() => "no materials are defined: add a \
+                        `[materials]` table, e.g. `white = { reflectance = 0.7 }`"
+                        .to_string(),
+                    None => format!("the materials defined are {list}"),
+                };
+                Err(self.at(
+                    &join(base, path!["material"]),
+                    format!("object `{name}` uses the unknown material `{wanted}`"),
+                    hint,
+                ))
+            }
+        }
     }
 
     fn polygon(&self, base: &[Seg], name: &str, vertices: &[[f64; 3]]) -> Result<Shape, SceneError> {

@@ -46,6 +46,19 @@ pub enum Shape {
         positions: Vec<DVec3>,
         triangles: Vec<[u32; 3]>,
     },
+    /// Implicit surface: the zero set of a built-in field, meshed over the box `lo`–`hi`.
+    Implicit {
+        field: crate::modeling::implicit::Field,
+        lo: DVec3,
+        hi: DVec3,
+        detail: crate::modeling::implicit::Detail,
+    },
+    /// Constructive solid geometry of closed solids, each placed by its own transform in this
+    /// object's space (their materials are this object's).
+    Csg {
+        operation: crate::modeling::csg::Operation,
+        operands: Vec<Object>,
+    },
 }
 
 /// A validated object.

@@ -211,11 +211,22 @@ pub enum ObjectType {
     Box,
     /// A triangle mesh read from the Wavefront OBJ `file`.
     Mesh,
+    /// An implicit surface f(x, y, z) = 0 of a built-in `shape`, meshed by marching cubes over
+    /// `bounds` at a `resolution` or to a `tolerance`.
+    Implicit,
+    /// Constructive solid geometry: the `operation` applied to the closed solids `objects`.
+    Csg,
 }
 
 impl ObjectType {
     /// Every object type, in the order of the documentation.
-    pub const ALL: [ObjectType; 3] = [ObjectType::Polygon, ObjectType::Box, ObjectType::Mesh];
+    pub const ALL: [ObjectType; 5] = [
+        ObjectType::Polygon,
+        ObjectType::Box,
+        ObjectType::Mesh,
+        ObjectType::Implicit,
+        ObjectType::Csg,
+    ];
 
     /// The name used for `type` in scene files.
     pub fn as_str(self) -> &'static str {
@@ -223,6 +234,8 @@ impl ObjectType {
             ObjectType::Polygon => "polygon",
             ObjectType::Box => "box",
             ObjectType::Mesh => "mesh",
+            ObjectType::Implicit => "implicit",
+            ObjectType::Csg => "csg",
         }
     }
 
@@ -232,6 +245,8 @@ impl ObjectType {
             ObjectType::Polygon => &["vertices"],
             ObjectType::Box => &["min", "max"],
             ObjectType::Mesh => &["file"],
+            ObjectType::Implicit => &["shape"],
+            ObjectType::Csg => &["operation", "objects"],
         }
     }
 
@@ -241,6 +256,19 @@ impl ObjectType {
             ObjectType::Polygon => &["vertices"],
             ObjectType::Box => &["min", "max", "inward"],
             ObjectType::Mesh => &["file"],
+            ObjectType::Implicit => &[
+                "shape",
+                "center",
+                "radius",
+                "minor_radius",
+                "axis",
+                "parts",
+                "blend_radius",
+                "bounds",
+                "resolution",
+                "tolerance",
+            ],
+            ObjectType::Csg => &["operation", "objects"],
         }
     }
 }
@@ -249,11 +277,93 @@ impl ObjectType {
 pub const OBJECT_COMMON_KEYS: [&str; 5] = ["name", "type", "material", "transform", "element_size"];
 
 /// Keys that belong to one object type only.
-pub const OBJECT_SHAPE_KEYS: [&str; 5] = ["vertices", "min", "max", "inward", "file"];
+pub const OBJECT_SHAPE_KEYS: [&str; 17] = [
+    "vertices",
+    "min",
+    "max",
+    "inward",
+    "file",
+    // implicit
+    "shape",
+    "center",
+    "radius",
+    "minor_radius",
+    "axis",
+    "parts",
+    "blend_radius",
+    "bounds",
+    "resolution",
+    "tolerance",
+    // csg
+    "operation",
+    "objects",
+];
+
+/// The built-in shapes of an `implicit` object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum ImplicitShape {
+    /// The sphere of `radius` about `center`.
+    Sphere,
+    /// The torus about `axis` through `center`: ring radius `radius`, tube radius `minor_radius`.
+    Torus,
+    /// The smooth union of the `parts` (signed distances joined by a polynomial smooth minimum
+    /// of `blend_radius`).
+    Blend,
+    /// Metaballs: the `parts` as soft objects (Wyvill); an isolated part keeps its own size,
+    /// parts closer than about twice their size flow together.
+    Metaballs,
+}
+
+/// The shape of one part of a `blend` or `metaballs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum PartShape {
+    /// A sphere: `center`, `radius`.
+    Sphere,
+    /// A torus: `center`, `radius` (of the ring), `minor_radius` (of the tube), `axis`.
+    Torus,
+}
+
+/// One part of a `blend` or `metaballs` implicit object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImplicitPartFile {
+    /// `sphere` or `torus`.
+    pub shape: PartShape,
+    /// Centre; the origin if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub center: Option<[f64; 3]>,
+    /// Sphere radius, or the radius of a torus's ring (> 0).
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub radius: f64,
+    /// Torus only (required): radius of the tube, > 0 and less than `radius`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub minor_radius: Option<f64>,
+    /// Torus only: direction of its axis; +y if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub axis: Option<[f64; 3]>,
+}
+
+/// A CSG operation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum CsgOperation {
+    /// Everything inside any operand.
+    Union,
+    /// Inside the first operand and outside all the others.
+    Difference,
+    /// Inside every operand.
+    Intersection,
+}
 
 /// One object of the scene. `type` chooses the shape and which of the shape keys apply:
 /// `polygon` takes `vertices`; `box` takes `min`, `max` and optionally `inward`; `mesh` takes
-/// `file`. The other shape keys must be absent.
+/// `file`; `implicit` takes `shape` and its parameters; `csg` takes `operation` and `objects`.
+/// The other shape keys must be absent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[schemars(extend("allOf" = [
@@ -261,21 +371,58 @@ pub const OBJECT_SHAPE_KEYS: [&str; 5] = ["vertices", "min", "max", "inward", "f
         "if": { "properties": { "type": { "const": "polygon" } } },
         "then": {
             "required": ["vertices"],
-            "properties": { "min": false, "max": false, "inward": false, "file": false }
+            "properties": {
+                "min": false, "max": false, "inward": false, "file": false,
+                "shape": false, "center": false, "radius": false, "minor_radius": false, "axis": false,
+                "parts": false, "blend_radius": false, "bounds": false, "resolution": false,
+                "tolerance": false, "operation": false, "objects": false
+            }
         }
     },
     {
         "if": { "properties": { "type": { "const": "box" } } },
         "then": {
             "required": ["min", "max"],
-            "properties": { "vertices": false, "file": false }
+            "properties": {
+                "vertices": false, "file": false,
+                "shape": false, "center": false, "radius": false, "minor_radius": false, "axis": false,
+                "parts": false, "blend_radius": false, "bounds": false, "resolution": false,
+                "tolerance": false, "operation": false, "objects": false
+            }
         }
     },
     {
         "if": { "properties": { "type": { "const": "mesh" } } },
         "then": {
             "required": ["file"],
-            "properties": { "vertices": false, "min": false, "max": false, "inward": false }
+            "properties": {
+                "vertices": false, "min": false, "max": false, "inward": false,
+                "shape": false, "center": false, "radius": false, "minor_radius": false, "axis": false,
+                "parts": false, "blend_radius": false, "bounds": false, "resolution": false,
+                "tolerance": false, "operation": false, "objects": false
+            }
+        }
+    },
+    {
+        "if": { "properties": { "type": { "const": "implicit" } } },
+        "then": {
+            "required": ["shape"],
+            "properties": {
+                "vertices": false, "min": false, "max": false, "inward": false, "file": false,
+                "operation": false, "objects": false
+            }
+        }
+    },
+    {
+        "if": { "properties": { "type": { "const": "csg" } } },
+        "then": {
+            "required": ["operation", "objects"],
+            "properties": {
+                "vertices": false, "min": false, "max": false, "inward": false, "file": false,
+                "shape": false, "center": false, "radius": false, "minor_radius": false, "axis": false,
+                "parts": false, "blend_radius": false, "bounds": false, "resolution": false,
+                "tolerance": false
+            }
         }
     }
 ]))]
@@ -285,11 +432,14 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "String")]
     pub name: Option<String>,
-    /// The kind of shape: `polygon`, `box` or `mesh`.
+    /// The kind of shape: `polygon`, `box`, `mesh`, `implicit` or `csg`.
     #[serde(rename = "type")]
     pub kind: ObjectType,
-    /// Name of a material in `[materials]`.
-    pub material: String,
+    /// Name of a material in `[materials]`. Required, except for the operands of a `csg`, which
+    /// take the material of the `csg` object.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "String")]
+    pub material: Option<String>,
     /// Optional placement: scale, then rotate, then translate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "TransformFile")]
@@ -322,6 +472,64 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "String")]
     pub file: Option<String>,
+
+    // --- implicit (issue 5, part B) ---
+    /// `implicit` only (required): `sphere`, `torus`, `blend` or `metaballs`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "ImplicitShape")]
+    pub shape: Option<ImplicitShape>,
+    /// `implicit` sphere or torus: the centre; the origin if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub center: Option<[f64; 3]>,
+    /// `implicit` sphere or torus (required): the sphere's radius, or the radius of the torus's
+    /// ring (from the axis to the middle of the tube).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub radius: Option<f64>,
+    /// `implicit` torus (required): radius of the tube, less than `radius`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub minor_radius: Option<f64>,
+    /// `implicit` torus: direction of its axis; +y if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub axis: Option<[f64; 3]>,
+    /// `implicit` blend or metaballs (required): the parts, at least one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Vec<ImplicitPartFile>", extend("minItems" = 1))]
+    pub parts: Option<Vec<ImplicitPartFile>>,
+    /// `implicit` blend (required): how far apart parts start to flow together (> 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub blend_radius: Option<f64>,
+    /// `implicit`: the box meshed, `[[x, y, z], [x, y, z]]` (lowest, highest corner); the shape's
+    /// own bounds grown by 5% if omitted. A surface that leaves the box is capped at its faces.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[[f64; 3]; 2]")]
+    pub bounds: Option<[[f64; 3]; 2]>,
+    /// `implicit`: grid cells along the longest side of `bounds`, 2 to 1024; give this or
+    /// `tolerance`; 64 if neither.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("minimum" = 2, "maximum" = 1024))]
+    pub resolution: Option<u32>,
+    /// `implicit`: largest distance of the mesh from the true surface (scene units, > 0); the grid
+    /// is refined until it holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub tolerance: Option<f64>,
+
+    // --- csg (issue 5, part B) ---
+    /// `csg` only (required): `union`, `difference` (the first operand minus all others) or
+    /// `intersection`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "CsgOperation")]
+    pub operation: Option<CsgOperation>,
+    /// `csg` only (required): the operands, closed solids written as inline object tables
+    /// (any type but `polygon`, each with its own `transform`, no `material`); nestable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Vec<ObjectFile>", extend("minItems" = 1))]
+    pub objects: Option<Vec<ObjectFile>>,
 }
 
 /// How surfaces are cut into elements.
