@@ -259,21 +259,22 @@ pub fn mesh_function(f: &(dyn Fn(DVec3) -> f64 + Sync), lo: DVec3, hi: DVec3, re
 }
 
 /// Meshes `f` over the box to a [`Detail`]: a fixed resolution, or a tolerance reached by
-/// refining the grid (at most [`MAX_RESOLUTION`] cells along the longest side). Returns the mesh
-/// and the resolution used; `Err` gives the distance reached at the largest resolution when a
-/// tolerance could not be met.
+/// refining the grid (at most `max_resolution` cells along the longest side; scenes use
+/// [`MAX_RESOLUTION`]). Returns the mesh and the resolution used; `Err` gives the distance
+/// reached at the largest resolution when a tolerance could not be met.
 pub fn mesh_to_detail(
     f: &(dyn Fn(DVec3) -> f64 + Sync),
     lo: DVec3,
     hi: DVec3,
     detail: Detail,
+    max_resolution: u32,
 ) -> Result<(TriMesh, u32), (f64, u32)> {
     let tolerance = match detail {
         Detail::Resolution(n) => return Ok((mesh_function(f, lo, hi, n), n)),
         Detail::Tolerance(t) => t,
     };
     // Step: mesh coarse, measure, refine by the O(h²) error model until the tolerance holds
-    let mut n: u32 = 24;
+    let mut n: u32 = 24.min(max_resolution);
     loop {
         let mesh = mesh_function(f, lo, hi, n);
         let grid = Grid::over(lo, hi, n);
@@ -281,11 +282,11 @@ pub fn mesh_to_detail(
         if err <= tolerance {
             return Ok((mesh, n));
         }
-        if n >= MAX_RESOLUTION {
+        if n >= max_resolution {
             return Err((err, n));
         }
         let factor = (1.15 * (err / tolerance).sqrt()).clamp(1.25, 4.0);
-        n = ((f64::from(n) * factor).ceil() as u32).min(MAX_RESOLUTION);
+        n = ((f64::from(n) * factor).ceil() as u32).min(max_resolution);
     }
 }
 

@@ -220,7 +220,7 @@ fn shape_trimesh(obj: &Object) -> Result<TriMesh> {
         }
         Shape::Implicit { field, lo, hi, detail } => {
             let f = |p: DVec3| field.value(p);
-            implicit::mesh_to_detail(&f, *lo, *hi, *detail)
+            implicit::mesh_to_detail(&f, *lo, *hi, *detail, implicit::MAX_RESOLUTION)
                 .map(|(mesh, _)| mesh)
                 .map_err(|(reached, n)| {
                     let Detail::Tolerance(t) = detail else {
