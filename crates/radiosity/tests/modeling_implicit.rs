@@ -1,5 +1,7 @@
 //! Implicit surfaces by marching cubes: closed, outward, measured against closed forms.
 
+#![allow(clippy::result_large_err)] // SceneError carries the source text by design
+
 use glam::DVec3;
 use radiosity::modeling::implicit::{mesh_function, mesh_samples, Field, Grid, Primitive};
 use std::f64::consts::PI;
