@@ -103,6 +103,7 @@ def main():
             f"{b['s']:.3f} s ({b['triangles']:,} tri, V {b['volume']:.5f}) | {b['s'] / a['s']:.2f}× |"
         )
 
+    print(f"of our CSG times, checking both inputs (weld, closedness, volume) takes {mine['input_checks_s']:.3f} s")
     print(f"load average {load:.1f} at the start, {os.getloadavg()[0]:.1f} at the end; medians of {runs} runs; threads {r['threads']}")
     print("| measured | radiosity | peer (scikit-image / manifold3d) | peer time ÷ ours |")
     print("|---|---|---|---|")

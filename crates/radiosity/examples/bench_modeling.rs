@@ -112,6 +112,11 @@ fn csg(dir: &Path, runs: usize) {
         a.triangles.len(),
         b.triangles.len()
     )];
+    let (check, _) = time(runs, || {
+        radiosity::modeling::csg::check_solid("a", &a).expect("closed");
+        radiosity::modeling::csg::check_solid("b", &b).expect("closed")
+    });
+    fields.push(format!("\"input_checks_s\": {check:.4}"));
     for op in [Operation::Union, Operation::Difference, Operation::Intersection] {
         let operands = [("a", a.clone()), ("b", b.clone())];
         let (s, m) = time(runs, || boolean(op, &operands).expect("csg"));

@@ -302,7 +302,10 @@ fn the_example_scene_models_closed_solids() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/implicit-csg.toml");
     let scene = radiosity::scene::load(&path).unwrap();
     for (i, obj) in scene.objects.iter().enumerate() {
-        if matches!(obj.shape, radiosity::scene::Shape::Implicit { .. } | radiosity::scene::Shape::Csg { .. }) {
+        if matches!(
+            obj.shape,
+            radiosity::scene::Shape::Implicit { .. } | radiosity::scene::Shape::Csg { .. }
+        ) {
             let m = object_trimesh(&scene, i).unwrap();
             assert_eq!(m.check_closed(), Ok(()), "{}", obj.name);
             assert!(m.volume() > 0.0, "{}", obj.name);
@@ -310,6 +313,14 @@ fn the_example_scene_models_closed_solids() {
     }
     let drilled = object_trimesh(&scene, 2).unwrap();
     // the block (0.512 m³) less a bite and a tunnel
-    assert!(drilled.volume() < 0.512 && drilled.volume() > 0.3, "{}", drilled.volume());
-    assert_eq!(drilled.euler_characteristic(), 0, "the tunnel makes the block a genus-1 solid");
+    assert!(
+        drilled.volume() < 0.512 && drilled.volume() > 0.3,
+        "{}",
+        drilled.volume()
+    );
+    assert_eq!(
+        drilled.euler_characteristic(),
+        0,
+        "the tunnel makes the block a genus-1 solid"
+    );
 }

@@ -14,6 +14,8 @@ use crate::error::{Error, Result};
 use glam::DVec3;
 use manifold_rust::manifold::Manifold;
 use manifold_rust::types::{MeshGLP, OpType};
+use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// A CSG operation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -40,7 +42,12 @@ impl Operation {
 /// Checks that `mesh` is a solid CSG can use, naming `object` when it is not. Vertices closer
 /// than 1e-9 of the mesh's size are merged first (so a triangle soup of a closed surface, as
 /// STL files are, passes).
-pub fn check_solid(object: &str, mesh: &TriMesh) -> Result<TriMesh> {
+/// Returns the mesh itself when it is already a solid, the welded copy otherwise.
+pub fn check_solid<'m>(object: &str, mesh: &'m TriMesh) -> Result<Cow<'m, TriMesh>> {
+    // the common case, a closed mesh with shared vertices, needs no copy nor weld
+    if is_closed(mesh) && mesh.positions.iter().all(|p| p.is_finite()) && mesh.volume() > 0.0 {
+        return Ok(Cow::Borrowed(mesh));
+    }
     let mut m = mesh.clone();
     let Some((lo, hi)) = m.bounds() else {
         return Err(Error::Object {
@@ -77,7 +84,27 @@ pub fn check_solid(object: &str, mesh: &TriMesh) -> Result<TriMesh> {
                 .into(),
         });
     }
-    Ok(m)
+    Ok(Cow::Owned(m))
+}
+
+/// Whether every directed edge occurs once and its reverse once (what
+/// [`TriMesh::check_closed`] checks, by sorting instead of hashing: a fast yes, and `false` sends
+/// the caller to the slower check that says what is wrong).
+fn is_closed(mesh: &TriMesh) -> bool {
+    let n = mesh.positions.len() as u64;
+    let mut edges: Vec<u64> = mesh
+        .triangles
+        .par_iter()
+        .flat_map_iter(|t| (0..3).map(move |k| (u64::from(t[k]) << 32) | u64::from(t[(k + 1) % 3])))
+        .collect();
+    if edges.par_iter().any(|&e| e >> 32 >= n || e & 0xffff_ffff >= n) {
+        return false;
+    }
+    edges.par_sort_unstable();
+    edges.windows(2).all(|w| w[0] != w[1])
+        && edges
+            .par_iter()
+            .all(|&e| edges.binary_search(&((e << 32) | (e >> 32))).is_ok())
 }
 
 fn to_manifold(object: &str, mesh: &TriMesh) -> Result<Manifold> {
