@@ -104,7 +104,7 @@ fn is_closed(mesh: &TriMesh) -> bool {
     edges.windows(2).all(|w| w[0] != w[1])
         && edges
             .par_iter()
-            .all(|&e| edges.binary_search(&((e << 32) | (e >> 32))).is_ok())
+            .all(|&e| edges.binary_search(&e.rotate_right(32)).is_ok())
 }
 
 fn to_manifold(object: &str, mesh: &TriMesh) -> Result<Manifold> {
