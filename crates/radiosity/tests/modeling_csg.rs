@@ -324,3 +324,67 @@ fn the_example_scene_models_closed_solids() {
         "the tunnel makes the block a genus-1 solid"
     );
 }
+
+/// The largest implicit resolution in a shape (recursively through csg operands).
+fn max_resolution(shape: &radiosity::scene::Shape) -> u32 {
+    use radiosity::modeling::implicit::Detail;
+    use radiosity::scene::Shape;
+    match shape {
+        Shape::Implicit { detail, .. } => match detail {
+            Detail::Resolution(n) => *n,
+            Detail::Tolerance(_) => u32::MAX,
+        },
+        Shape::Csg { operands, .. } => operands.iter().map(|o| max_resolution(&o.shape)).max().unwrap_or(0),
+        _ => 0,
+    }
+}
+
+#[test]
+fn corrupted_modeling_scenes_never_panic() {
+    use radiosity::geometry::sampling::Rng;
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+    let text = include_str!("../../../examples/implicit-csg.toml");
+    let mut rng = Rng::keyed(&[2026, 5]);
+    let (mut errors, mut built) = (0, 0);
+    for _ in 0..1000 {
+        // one to three byte edits: replaced, deleted or duplicated
+        let mut t = text.as_bytes().to_vec();
+        let alphabet = b"[]{}=,.\"#\n 0123456789-+e_";
+        for _ in 0..1 + rng.below(3) {
+            let at = rng.below(t.len());
+            match rng.below(3) {
+                0 => t[at] = alphabet[rng.below(alphabet.len())],
+                1 => {
+                    t.remove(at);
+                }
+                _ => {
+                    let end = (at + 1 + rng.below(12)).min(t.len());
+                    let piece = t[at..end].to_vec();
+                    t.splice(at..at, piece);
+                }
+            }
+        }
+        let mutated = String::from_utf8_lossy(&t).to_string();
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            let scene = parse_str(&mutated, "fuzz.toml", None).map_err(Box::new)?;
+            // build the cheap ones: meshing and CSG must give a mesh or an error, never a panic
+            if scene.objects.iter().all(|o| max_resolution(&o.shape) <= 24) {
+                for i in 0..scene.objects.len() {
+                    if let Ok(m) = object_trimesh(&scene, i) {
+                        if matches!(scene.objects[i].shape, radiosity::scene::Shape::Csg { .. }) {
+                            assert_eq!(m.check_closed(), Ok(()), "object {i}");
+                        }
+                    }
+                }
+                return Ok(true);
+            }
+            Ok::<_, Box<radiosity::SceneError>>(false)
+        }));
+        match r {
+            Err(_) => panic!("panicked on:\n{mutated}"),
+            Ok(Err(_)) => errors += 1,
+            Ok(Ok(b)) => built += usize::from(b),
+        }
+    }
+    assert!(errors > 300 && built > 60, "errors {errors}, built {built}");
+}

@@ -1472,6 +1472,15 @@ fn example(key: &str) -> Option<&'static str> {
         "exposure" => "0.0",
         "tone_mapping" => "\"clamp\"",
         "gather_rays" => "16",
+        "shape" => "\"sphere\"",
+        "center" => "[0, 0, 0]",
+        "radius" => "1",
+        "minor_radius" => "0.25",
+        "parts" => "[{ shape = \"sphere\", radius = 0.5 }, { shape = \"sphere\", center = [0.8, 0, 0], radius = 0.4 }]",
+        "blend_radius" => "0.2",
+        "bounds" => "[[-1, -1, -1], [1, 1, 1]]",
+        "operation" => "\"difference\"",
+        "objects" => "[{ type = \"box\", min = [0, 0, 0], max = [1, 1, 1] }, { type = \"implicit\", shape = \"sphere\", center = [1, 1, 1], radius = 0.5 }]",
         _ => return None,
     })
 }
