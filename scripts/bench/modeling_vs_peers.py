@@ -41,12 +41,15 @@ def skimage_sphere(points, runs):
     from skimage.measure import marching_cubes
 
     # the same grid as the Rust side: |p| − 0.75 at points³ samples of [−1, 1]³, float64
-    x = np.linspace(-1.0, 1.0, points)
-    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
-    vol = np.sqrt(X * X + Y * Y + Z * Z) - 0.75
+    def sample():
+        x = np.linspace(-1.0, 1.0, points)
+        X, Y, Z = np.meshgrid(x, x, x, indexing="ij", sparse=True)
+        return np.sqrt(X * X + Y * Y + Z * Z) - 0.75
+
+    sample_t, vol = median_time(runs, sample)
     h = 2.0 / (points - 1)
     t, (verts, faces, _, _) = median_time(runs, lambda: marching_cubes(vol, level=0.0, spacing=(h, h, h)))
-    return t, len(faces), len(verts)
+    return t, len(faces), len(verts), sample_t
 
 
 def manifold3d_csg(folder, runs):
@@ -80,14 +83,15 @@ def main():
 
     # implicit meshing
     points = 360
-    sk_t, sk_tris, _ = skimage_sphere(points, runs)
+    sk_t, sk_tris, _, sk_sample = skimage_sphere(points, runs)
     r = ours("implicit", points, runs)
     rows.append(
         f"| marching cubes, {points}³ grid (meshing only) | {r['mesh_samples_s']:.3f} s ({r['triangles']:,} tri) | "
         f"{sk_t:.3f} s ({sk_tris:,} tri) | {sk_t / r['mesh_samples_s']:.2f}× |"
     )
     rows.append(
-        f"| … sampling the field too (ours) | {r['mesh_function_s']:.3f} s | — | — |"
+        f"| … sampling the field too (ours: a `dyn Fn` per point; numpy: vectorized) | {r['mesh_function_s']:.3f} s | "
+        f"{sk_t + sk_sample:.3f} s | {(sk_t + sk_sample) / r['mesh_function_s']:.2f}× |"
     )
 
     # CSG
