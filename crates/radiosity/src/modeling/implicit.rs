@@ -23,6 +23,10 @@
 //!   its own layers, and the crossing points on the layer shared by two slabs, which both compute
 //!   identically, are kept once. The slabs do not depend on the thread count, so neither does
 //!   the mesh: it is the same, vertex for vertex, on any number of threads.
+//! - Signs are packed 64 to a word, so sign-changing edges and the cells that are neither all
+//!   inside nor all outside are found a word at a time; the cost is the crossings plus n³/64.
+//! - A tolerance is met by refining the grid until the first-order distance |f| / |∇f| of every
+//!   triangle centroid from the surface is within it ([`mesh_to_detail`]).
 
 use super::trimesh::TriMesh;
 use glam::DVec3;
@@ -33,7 +37,8 @@ use std::sync::OnceLock;
 const SLAB: usize = 16;
 /// Crossing points stay this fraction of an edge away from its ends.
 const END_GAP: f64 = 1e-3;
-/// Largest grid (cells along the longest side) that a tolerance may ask for.
+/// Largest grid (cells along the longest side) of a scene's `resolution`, and the most that a
+/// scene's `tolerance` may refine to.
 pub const MAX_RESOLUTION: u32 = 1024;
 
 // ---------------------------------------------------------------------------------------------
@@ -322,6 +327,9 @@ pub fn surface_distance(f: &(dyn Fn(DVec3) -> f64 + Sync), mesh: &TriMesh, grid:
 /// Meshes a sampled grid: `values[i + (nx + 1)·(j + (ny + 1)·k)]` is the field at point
 /// (i, j, k) of `grid`. The box faces are not forced outside: give a grid whose faces are
 /// outside (f ≥ 0) for a closed mesh.
+///
+/// # Panics
+/// When `values` does not hold one value per grid point.
 pub fn mesh_samples(grid: &Grid, values: &[f64]) -> TriMesh {
     let n = grid.layer_len();
     assert_eq!(values.len(), n * (grid.cells[2] + 1), "one value per grid point");
