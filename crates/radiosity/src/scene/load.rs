@@ -31,6 +31,8 @@ use std::path::{Path, PathBuf};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
+mod solids;
+
 /// Where users are sent for the meaning of every key.
 const DOCS: &str = "docs/scene-format.md";
 
@@ -924,31 +926,55 @@ impl<'a> Cx<'a> {
         meshing: &MeshingFile,
     ) -> Result<Object, SceneError> {
         let base = path!["objects", index];
-        let kind = o.kind.as_str();
-        let name = o.name.clone().unwrap_or_else(|| format!("{kind}{index}"));
+        let name = o.name.clone().unwrap_or_else(|| format!("{}{index}", o.kind.as_str()));
+        self.object_at(&base, name, o, materials, None, Some(index), meshing)
+    }
 
-        let material = match materials.iter().position(|m| *m == o.material) {
-            Some(k) => k,
-            None => {
-                let list = materials
-                    .iter()
-                    .map(|m| format!("`{m}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                let hint = match closest(&o.material, materials.iter().copied()) {
-                    Some(c) => format!("did you mean `{c}`? The materials defined are {list}"),
-                    None if materials.is_empty() => "no materials are defined: add a \
-                        `[materials]` table, e.g. `white = { reflectance = 0.7 }`"
-                        .to_string(),
-                    None => format!("the materials defined are {list}"),
-                };
-                return Err(self.at(
+    /// An object at `base`: a top-level one (`parent` None) or an operand of the csg object
+    /// `parent` = (name, material).
+    fn object_at(
+        &self,
+        base: &[Seg],
+        name: String,
+        o: &ObjectFile,
+        materials: &[&str],
+        parent: Option<(&str, usize)>,
+        index: Option<usize>,
+        meshing: &MeshingFile,
+    ) -> Result<Object, SceneError> {
+        let base = base.to_vec();
+        let kind = o.kind.as_str();
+
+        let material = match (&o.material, parent) {
+            (Some(_), Some((csg, _))) => {
+                return Err(self.at_key(
                     &join(&base, path!["material"]),
-                    format!("object `{name}` uses the unknown material `{}`", o.material),
-                    hint,
-                ));
+                    format!("operand `{name}` of csg `{csg}` names a material"),
+                    "the operands of a csg take the material of the csg object: remove `material` \
+                     here and set it on the csg",
+                ))
             }
+            (None, Some((_, m))) => m,
+            (None, None) => {
+                return Err(self.at(
+                    &base,
+                    format!("missing required key `material` in {}", place(&base)),
+                    format!(
+                        "add `material = {}` to {}; see {DOCS}",
+                        example("material").unwrap_or("…"),
+                        place(&base)
+                    ),
+                ))
+            }
+            (Some(wanted), None) => self.material_index(&base, &name, wanted, materials)?,
         };
+        if let (Some(_), Some((csg, _))) = (o.element_size, parent) {
+            return Err(self.at_key(
+                &join(&base, path!["element_size"]),
+                format!("operand `{name}` of csg `{csg}` sets `element_size`"),
+                "the result of a csg is meshed as one object: set `element_size` on the csg",
+            ));
+        }
 
         // Shape keys that belong to another type, then the required ones.
         let present = o.present_shape_keys();
@@ -1015,6 +1041,8 @@ impl<'a> Cx<'a> {
                 }
             }
             ObjectType::Mesh => self.mesh(index, &base, &name, o.file.as_deref().unwrap_or_default())?,
+            ObjectType::Implicit => self.implicit(&base, &name, o)?,
+            ObjectType::Csg => self.csg(&base, &name, o, materials, material, meshing)?,
             _ => self.generator(&base, &name, o, meshing)?,
         };
 
@@ -1030,6 +1058,31 @@ impl<'a> Cx<'a> {
             transform,
             element_size,
         })
+    }
+
+    fn material_index(&self, base: &[Seg], name: &str, wanted: &str, materials: &[&str]) -> Result<usize, SceneError> {
+        match materials.iter().position(|m| *m == wanted) {
+            Some(k) => Ok(k),
+            None => {
+                let list = materials
+                    .iter()
+                    .map(|m| format!("`{m}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let hint = match closest(wanted, materials.iter().copied()) {
+                    Some(c) => format!("did you mean `{c}`? The materials defined are {list}"),
+                    None if materials.is_empty() => "no materials are defined: add a \
+                        `[materials]` table, e.g. `white = { reflectance = 0.7 }`"
+                        .to_string(),
+                    None => format!("the materials defined are {list}"),
+                };
+                Err(self.at(
+                    &join(base, path!["material"]),
+                    format!("object `{name}` uses the unknown material `{wanted}`"),
+                    hint,
+                ))
+            }
+        }
     }
 
     fn polygon(&self, base: &[Seg], name: &str, vertices: &[[f64; 3]]) -> Result<Shape, SceneError> {
@@ -1139,7 +1192,9 @@ impl<'a> Cx<'a> {
         Ok(DAffine3::from_scale_rotation_translation(scale, rotation, translation))
     }
 
-    fn mesh(&self, index: usize, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
+    /// A mesh object's shape; `index` is the top-level object's (None for a csg operand, which is
+    /// never split into parts).
+    fn mesh(&self, index: Option<usize>, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
         let fp = join(base, path!["file"]);
         let rel = Path::new(file);
         let resolved: PathBuf = match self.base_dir {
@@ -1214,7 +1269,9 @@ impl<'a> Cx<'a> {
             positions.extend_from_slice(&part.mesh.positions);
             triangles.extend(part.mesh.triangles.iter().map(|t| t.map(|k| k + offset)));
         }
-        self.models.borrow_mut().push((index, model));
+        if let Some(index) = index {
+            self.models.borrow_mut().push((index, model));
+        }
         Ok(Shape::Mesh {
             source: resolved,
             positions,
@@ -1420,6 +1477,13 @@ fn example(key: &str) -> Option<&'static str> {
         "exposure" => "0.0",
         "tone_mapping" => "\"clamp\"",
         "gather_rays" => "16",
+        "shape" => "\"sphere\"",
+        "center" => "[0, 0, 0]",
+        "parts" => "[{ shape = \"sphere\", radius = 0.5 }, { shape = \"sphere\", center = [0.8, 0, 0], radius = 0.4 }]",
+        "blend_radius" => "0.2",
+        "bounds" => "[[-1, -1, -1], [1, 1, 1]]",
+        "operation" => "\"difference\"",
+        "objects" => "[{ type = \"box\", min = [0, 0, 0], max = [1, 1, 1] }, { type = \"implicit\", shape = \"sphere\", center = [1, 1, 1], radius = 0.5 }]",
         _ => return generators::example(key),
     })
 }

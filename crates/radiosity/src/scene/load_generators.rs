@@ -782,7 +782,9 @@ impl Cx<'_> {
                 apex: DVec3::from_array(o.apex.unwrap_or_default()),
                 caps: o.caps,
             },
-            ObjectType::Polygon | ObjectType::Box | ObjectType::Mesh => unreachable!("not a generated type"),
+            ObjectType::Polygon | ObjectType::Box | ObjectType::Mesh | ObjectType::Implicit | ObjectType::Csg => {
+                unreachable!("not a generated type")
+            }
         };
         Ok(Shape::Generated { generator, tolerance })
     }

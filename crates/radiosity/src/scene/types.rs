@@ -241,11 +241,16 @@ pub enum ObjectType {
     Sweep,
     /// The cone over a planar `profile` with its tip at `apex`.
     GeneralizedCone,
+    /// An implicit surface f(x, y, z) = 0 of a built-in `shape`, meshed by marching cubes over
+    /// `bounds` at a `resolution` or to a `tolerance`.
+    Implicit,
+    /// Constructive solid geometry: the `operation` applied to the closed solids `objects`.
+    Csg,
 }
 
 impl ObjectType {
     /// Every object type, in the order of the documentation.
-    pub const ALL: [ObjectType; 14] = [
+    pub const ALL: [ObjectType; 16] = [
         ObjectType::Polygon,
         ObjectType::Box,
         ObjectType::Mesh,
@@ -260,6 +265,8 @@ impl ObjectType {
         ObjectType::Revolve,
         ObjectType::Sweep,
         ObjectType::GeneralizedCone,
+        ObjectType::Implicit,
+        ObjectType::Csg,
     ];
 
     /// The name used for `type` in scene files.
@@ -279,6 +286,8 @@ impl ObjectType {
             ObjectType::Revolve => "revolve",
             ObjectType::Sweep => "sweep",
             ObjectType::GeneralizedCone => "generalized-cone",
+            ObjectType::Implicit => "implicit",
+            ObjectType::Csg => "csg",
         }
     }
 
@@ -303,6 +312,8 @@ impl ObjectType {
             ObjectType::Revolve => &["profile"],
             ObjectType::Sweep => &["profile", "path"],
             ObjectType::GeneralizedCone => &["profile", "apex"],
+            ObjectType::Implicit => &["shape"],
+            ObjectType::Csg => &["operation", "objects"],
         }
     }
 
@@ -373,6 +384,19 @@ impl ObjectType {
                 "segments",
             ],
             ObjectType::GeneralizedCone => &["profile", "apex", "caps", "tolerance", "angle_tolerance", "segments"],
+            ObjectType::Implicit => &[
+                "shape",
+                "center",
+                "radius",
+                "minor_radius",
+                "axis",
+                "parts",
+                "blend_radius",
+                "bounds",
+                "resolution",
+                "tolerance",
+            ],
+            ObjectType::Csg => &["operation", "objects"],
         }
     }
 }
@@ -381,7 +405,7 @@ impl ObjectType {
 pub const OBJECT_COMMON_KEYS: [&str; 5] = ["name", "type", "material", "transform", "element_size"];
 
 /// Keys that belong to some object types only.
-pub const OBJECT_SHAPE_KEYS: [&str; 29] = [
+pub const OBJECT_SHAPE_KEYS: [&str; 38] = [
     "vertices",
     "min",
     "max",
@@ -413,6 +437,16 @@ pub const OBJECT_SHAPE_KEYS: [&str; 29] = [
     "tolerance",
     "angle_tolerance",
     "segments",
+    // implicit and csg (modeling kit, part B); `radius`, `minor_radius` and `tolerance` are shared
+    "shape",
+    "center",
+    "axis",
+    "parts",
+    "blend_radius",
+    "bounds",
+    "resolution",
+    "operation",
+    "objects",
 ];
 
 /// The object schema's per-type rules, generated from [`ObjectType::shape_keys`] and
@@ -448,6 +482,67 @@ pub enum MeshMaterials {
     File,
 }
 
+/// The built-in shapes of an `implicit` object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum ImplicitShape {
+    /// The sphere of `radius` about `center`.
+    Sphere,
+    /// The torus about `axis` through `center`: ring radius `radius`, tube radius `minor_radius`.
+    Torus,
+    /// The smooth union of the `parts` (signed distances joined by a polynomial smooth minimum
+    /// of `blend_radius`).
+    Blend,
+    /// Metaballs: the `parts` as soft objects (Wyvill); an isolated part keeps its own size,
+    /// parts closer than about twice their size flow together.
+    Metaballs,
+}
+
+/// The shape of one part of a `blend` or `metaballs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum PartShape {
+    /// A sphere: `center`, `radius`.
+    Sphere,
+    /// A torus: `center`, `radius` (of the ring), `minor_radius` (of the tube), `axis`.
+    Torus,
+}
+
+/// One part of a `blend` or `metaballs` implicit object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImplicitPartFile {
+    /// `sphere` or `torus`.
+    pub shape: PartShape,
+    /// Centre; the origin if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub center: Option<[f64; 3]>,
+    /// Sphere radius, or the radius of a torus's ring (> 0).
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub radius: f64,
+    /// Torus only (required): radius of the tube, > 0 and less than `radius`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub minor_radius: Option<f64>,
+    /// Torus only: direction of its axis; +y if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub axis: Option<[f64; 3]>,
+}
+
+/// A CSG operation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum CsgOperation {
+    /// Everything inside any operand.
+    Union,
+    /// Inside the first operand and outside all the others.
+    Difference,
+    /// Inside every operand.
+    Intersection,
+}
+
 /// One object of the scene. `type` chooses the shape and which of the shape keys apply:
 /// `polygon` takes `vertices`; `box` takes `min`, `max` and optionally `inward`; `mesh` takes
 /// `file`; the generated shapes take the keys listed in docs/modeling.md. The other shape keys
@@ -461,13 +556,16 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "String")]
     pub name: Option<String>,
-    /// The kind of shape: `polygon`, `box`, `mesh`, or a generated shape (`sphere`, `torus`,
+    /// The kind of shape: `polygon`, `box`, `mesh`, a generated shape (`sphere`, `torus`,
     /// `cylinder`, `cone`, `disk`, `parametric`, `heightfield`, `extrude`, `revolve`, `sweep`,
-    /// `generalized-cone`).
+    /// `generalized-cone`), `implicit` or `csg`.
     #[serde(rename = "type")]
     pub kind: ObjectType,
-    /// Name of a material in `[materials]`.
-    pub material: String,
+    /// Name of a material in `[materials]`. Required, except for the operands of a `csg`, which
+    /// take the material of the `csg` object.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "String")]
+    pub material: Option<String>,
     /// Optional placement: scale, then rotate, then translate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "TransformFile")]
@@ -607,6 +705,50 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "Segments")]
     pub segments: Option<Segments>,
+
+    // --- implicit (issue 5, part B) ---
+    /// `implicit` only (required): `sphere`, `torus`, `blend` or `metaballs`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "ImplicitShape")]
+    pub shape: Option<ImplicitShape>,
+    /// `implicit` sphere or torus: the centre; the origin if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub center: Option<[f64; 3]>,
+    /// `implicit` sphere or torus (required): the sphere's radius, or the radius of the torus's
+    /// `implicit` torus: direction of its axis; +y if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[f64; 3]")]
+    pub axis: Option<[f64; 3]>,
+    /// `implicit` blend or metaballs (required): the parts, at least one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Vec<ImplicitPartFile>", extend("minItems" = 1))]
+    pub parts: Option<Vec<ImplicitPartFile>>,
+    /// `implicit` blend (required): how far apart parts start to flow together (> 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
+    pub blend_radius: Option<f64>,
+    /// `implicit`: the box meshed, `[[x, y, z], [x, y, z]]` (lowest, highest corner); the shape's
+    /// own bounds grown by 5% if omitted. A surface that leaves the box is capped at its faces.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "[[f64; 3]; 2]")]
+    pub bounds: Option<[[f64; 3]; 2]>,
+    /// `implicit`: grid cells along the longest side of `bounds`, 2 to 1024; give this or
+    /// `tolerance`; 64 if neither.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("minimum" = 2, "maximum" = 1024))]
+    pub resolution: Option<u32>,
+    /// `implicit`: largest distance of the mesh from the true surface (scene units, > 0); the grid
+    /// `csg` only (required): `union`, `difference` (the first operand minus all others) or
+    /// `intersection`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "CsgOperation")]
+    pub operation: Option<CsgOperation>,
+    /// `csg` only (required): the operands, closed solids written as inline object tables
+    /// (any type but `polygon`, each with its own `transform`, no `material`); nestable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Vec<ObjectFile>", extend("minItems" = 1))]
+    pub objects: Option<Vec<ObjectFile>>,
 }
 
 impl ObjectFile {
@@ -642,6 +784,15 @@ impl ObjectFile {
             self.tolerance.is_some(),
             self.angle_tolerance.is_some(),
             self.segments.is_some(),
+            self.shape.is_some(),
+            self.center.is_some(),
+            self.axis.is_some(),
+            self.parts.is_some(),
+            self.blend_radius.is_some(),
+            self.bounds.is_some(),
+            self.resolution.is_some(),
+            self.operation.is_some(),
+            self.objects.is_some(),
         ];
         OBJECT_SHAPE_KEYS
             .iter()
