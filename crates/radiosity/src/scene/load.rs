@@ -80,6 +80,24 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// Parses and validates scene text. `file_label` names the text in errors; `base_dir` is the
 /// folder that relative mesh paths are resolved against (the current directory if `None`).
 pub fn parse_str(text: &str, file_label: &str, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
+    // Nested objects (csg operands) deserialize recursively through a large object type: parse on
+    // a thread with a stack of its own so that deep nesting works from any caller's thread
+    // (test and worker threads get 2 MiB).
+    std::thread::scope(|s| {
+        std::thread::Builder::new()
+            .name("scene-parser".into())
+            .stack_size(PARSER_STACK)
+            .spawn_scoped(s, || parse_on_this_thread(text, file_label, base_dir))
+            .map(|h| h.join())
+    })
+    .unwrap_or_else(|_| Ok(parse_on_this_thread(text, file_label, base_dir)))
+    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+}
+
+/// Stack of the parser's thread.
+const PARSER_STACK: usize = 64 << 20;
+
+fn parse_on_this_thread(text: &str, file_label: &str, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
     let doc = DeTable::parse(text).map_err(|e| syntax_error(text, file_label, &e))?;
     let cx = Cx {
         text,
