@@ -728,6 +728,24 @@ fn precheck(root: &gltf::json::Root) -> std::result::Result<(), String> {
             }
         }
     }
+    // gltf unwraps the MIME type of an image stored in a buffer view
+    for (ii, img) in root.images.iter().enumerate() {
+        if img.buffer_view.is_some() && img.mime_type.is_none() {
+            return Err(format!("image {ii} is stored in a buffer view but has no mimeType"));
+        }
+        if let Some(v) = img.buffer_view {
+            if v.value() >= root.buffer_views.len() {
+                return Err(format!(
+                    "image {ii} names buffer view {}, but there are {}",
+                    v.value(),
+                    root.buffer_views.len()
+                ));
+            }
+        }
+        if img.buffer_view.is_none() && img.uri.is_none() {
+            return Err(format!("image {ii} has neither a uri nor a bufferView"));
+        }
+    }
     Ok(())
 }
 
@@ -758,6 +776,16 @@ fn check_accessor(a: &gltf::Accessor) -> std::result::Result<(), String> {
         return Ok(());
     };
     let elem = a.size();
+    if let Some(s) = view.stride() {
+        // gltf reads each element from `stride` bytes and asserts they hold one element
+        if s < elem {
+            return Err(format!(
+                "accessor {} has elements of {elem} bytes but its buffer view {} has a byteStride of {s}",
+                a.index(),
+                view.index()
+            ));
+        }
+    }
     let stride = view.stride().unwrap_or(elem).max(elem);
     let need = match a.count() {
         0 => Some(0),
