@@ -49,6 +49,27 @@ enum Command {
         #[command(subcommand)]
         kind: GenerateKind,
     },
+    /// Fit a least-squares B-spline to measured points (a CSV of x, y or x, y, z per line) and
+    /// report how well it fits (RMS and largest distance); optionally write the curve.
+    Fit {
+        /// The points, one per line.
+        points: PathBuf,
+        /// Number of control points (else the fewest that meet --smoothing).
+        #[arg(long)]
+        control_points: Option<usize>,
+        /// Largest sum of squared distances, when --control-points is not given.
+        #[arg(long)]
+        smoothing: Option<f64>,
+        /// Degree of the spline.
+        #[arg(long, default_value_t = 3)]
+        degree: usize,
+        /// Fit a closed curve (the points go once around).
+        #[arg(long)]
+        closed: bool,
+        /// Write the control points and 200 points of the fitted curve here (CSV).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Print the JSON Schema of the scene format (or write it to a file).
     Schema {
         /// Write here instead of standard output.
@@ -350,6 +371,20 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Fit {
+            points,
+            control_points,
+            smoothing,
+            degree,
+            closed,
+            output,
+        } => match run_fit(&points, control_points, smoothing, degree, closed, output.as_deref()) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                print_error(&e);
+                ExitCode::FAILURE
+            }
+        },
         Command::Schema { output } => {
             let schema = radiosity::scene::json_schema();
             match output {
@@ -578,6 +613,60 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
     }
     if !args.quiet {
         report::summary(&scene, &solved, args, started.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+fn run_fit(
+    path: &std::path::Path,
+    control_points: Option<usize>,
+    smoothing: Option<f64>,
+    degree: usize,
+    closed: bool,
+    output: Option<&std::path::Path>,
+) -> Result<(), Error> {
+    use radiosity::modeling::fit::{fit_bspline, read_points_csv, FitOptions};
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        message: format!("cannot read the points: {e}"),
+        source: Some(e),
+    })?;
+    let points = read_points_csv(&text).map_err(|(line, message)| Error::Invalid {
+        message: format!("{}:{line}: {message}", path.display()),
+        hint: "one point per line: x, y or x, y, z".into(),
+    })?;
+    let options = FitOptions {
+        degree,
+        control_points,
+        smoothing,
+        closed,
+    };
+    let fit = fit_bspline(&points, &options).map_err(|message| Error::Invalid {
+        message: format!("{}: {message}", path.display()),
+        hint: "use fewer control points or a lower degree, or give more points".into(),
+    })?;
+    eprintln!(
+        "fitted a degree-{degree} B-spline with {} control points to {} points: RMS distance {:.6e}, largest {:.6e}",
+        fit.control_points,
+        points.len(),
+        fit.rms,
+        fit.max
+    );
+    if let Some(out) = output {
+        radiosity::io::write_atomic(out, |w| {
+            writeln!(w, "# control points")?;
+            for p in &fit.curve.points {
+                writeln!(w, "{},{},{}", p.x, p.y, p.z)?;
+            }
+            writeln!(w, "# curve")?;
+            let (a, b) = fit.curve.domain();
+            for k in 0..200 {
+                let p = fit.curve.point(a + (b - a) * k as f64 / 199.0);
+                writeln!(w, "{},{},{}", p.x, p.y, p.z)?;
+            }
+            Ok(())
+        })?;
+        eprintln!("wrote {}", out.display());
     }
     Ok(())
 }

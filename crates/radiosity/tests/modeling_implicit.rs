@@ -404,8 +404,59 @@ fn scene_implicit_errors_point_at_the_value() {
     let e = scene("[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\nradius = 1\n")
         .unwrap_err();
     assert!(e.message.contains("`radius` is not a key of a box object"), "{e}");
-    assert!(e.hint.as_deref().unwrap().contains("type = \"implicit\""), "{e}");
+    let hint = e.hint.as_deref().unwrap();
+    assert!(hint.contains("`radius` belongs to type = ") && hint.contains("\"implicit\""), "{e}");
     let e =
         scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"sphear\"\nradius = 1\n").unwrap_err();
     assert!(e.hint.as_deref().unwrap().contains("did you mean `sphere`"), "{e}");
+}
+
+/// A user expression meshes like the built-in shape it describes, and its errors point into the
+/// expression.
+#[test]
+fn scene_expression_implicit_matches_the_closed_form() {
+    use radiosity::modeling::object_trimesh;
+    let s = scene(
+        r#"
+[[objects]]
+type = "implicit"
+material = "white"
+shape = "expression"
+f = "x^2 + y^2 + z^2 - 0.81"
+bounds = [[-1, -1, -1], [1, 1, 1]]
+resolution = 96
+
+[[objects]]
+type = "implicit"
+material = "white"
+shape = "expression"
+f = "(sqrt(x^2 + y^2) - 1)^2 + z^2 - 0.0625"
+bounds = [[-1.5, -1.5, -0.5], [1.5, 1.5, 0.5]]
+resolution = 120
+"#,
+    )
+    .unwrap();
+    let ball = object_trimesh(&s, 0).unwrap();
+    assert_eq!(ball.check_closed(), Ok(()));
+    assert_eq!(ball.euler_characteristic(), 2);
+    let r: f64 = 0.9;
+    assert!((ball.volume() / (4.0 / 3.0 * PI * r.powi(3)) - 1.0).abs() < 3e-3, "{}", ball.volume());
+    assert!((ball.area() / (4.0 * PI * r * r) - 1.0).abs() < 3e-3, "{}", ball.area());
+    let ring = object_trimesh(&s, 1).unwrap();
+    assert_eq!(ring.check_closed(), Ok(()));
+    assert_eq!(ring.euler_characteristic(), 0);
+    let (big, small) = (1.0, 0.25);
+    assert!((ring.volume() / (2.0 * PI * PI * big * small * small) - 1.0).abs() < 1e-2, "{}", ring.volume());
+
+    // a bad expression is reported at its character; a missing `f` or `bounds` by name
+    let objects = "[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nf = \"x^2 + q\"\nbounds = [[-1, -1, -1], [1, 1, 1]]\n";
+    let e = scene(objects).unwrap_err();
+    assert_eq!((e.line, e.column), pos(&format!("{HEAD}{objects}"), "q\""), "{e}");
+    let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nbounds = [[-1, -1, -1], [1, 1, 1]]\n").unwrap_err();
+    assert!(e.message.contains("has no `f`"), "{e}");
+    let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nf = \"x\"\n").unwrap_err();
+    assert!(e.message.contains("has no `bounds`"), "{e}");
+    let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"sphere\"\nradius = 1\nf = \"x\"\n")
+        .unwrap_err();
+    assert!(e.message.contains("`f` is not used by a sphere"), "{e}");
 }

@@ -116,6 +116,8 @@ pub enum Field {
     /// the surface is where the sum equals [`METABALL_THRESHOLD`] = (3/4)³, so that an isolated
     /// part keeps its own size and parts closer than about twice their size flow together.
     Metaballs { parts: Vec<Primitive> },
+    /// A user expression f(x, y, z), negative inside; where it is undefined (NaN), outside.
+    Expression(crate::modeling::expr::Expr),
 }
 
 /// The metaball field's iso-value: a part's contribution at half its influence radius.
@@ -137,6 +139,14 @@ impl Field {
     pub fn value(&self, p: DVec3) -> f64 {
         match self {
             Field::Primitive(s) => s.distance(p),
+            Field::Expression(e) => {
+                let v = e.eval(&[p.x, p.y, p.z]);
+                if v.is_nan() {
+                    1.0
+                } else {
+                    v
+                }
+            }
             Field::Blend { parts, radius } => {
                 let mut d = f64::INFINITY;
                 for (i, s) in parts.iter().enumerate() {
@@ -163,7 +173,8 @@ impl Field {
         }
     }
 
-    /// Axis-aligned bounds that contain the solid.
+    /// Axis-aligned bounds that contain the solid (an expression has none of its own: the unit
+    /// cube about the origin; the scene loader requires `bounds` for it).
     pub fn bounds(&self) -> (DVec3, DVec3) {
         let union = |parts: &[Primitive], grow: f64| {
             parts
@@ -175,6 +186,7 @@ impl Field {
         };
         match self {
             Field::Primitive(s) => s.bounds(),
+            Field::Expression(_) => (DVec3::splat(-1.0), DVec3::splat(1.0)),
             // the smooth minimum lowers the field by at most k/4
             Field::Blend { parts, radius } => union(parts, radius * 0.25),
             // nothing lies beyond the parts' influence radii (twice their size)

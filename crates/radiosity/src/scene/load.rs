@@ -1496,6 +1496,7 @@ fn example(key: &str) -> Option<&'static str> {
         "tone_mapping" => "\"clamp\"",
         "gather_rays" => "16",
         "shape" => "\"sphere\"",
+        "f" => "\"x^2 + y^2 + z^2 - 1\"",
         "center" => "[0, 0, 0]",
         "parts" => "[{ shape = \"sphere\", radius = 0.5 }, { shape = \"sphere\", center = [0.8, 0, 0], radius = 0.4 }]",
         "blend_radius" => "0.2",

@@ -129,7 +129,7 @@ fn curve_keys_present(c: &CurveFile) -> Vec<&'static str> {
 
 impl Cx<'_> {
     /// An expression in `vars` at `path`; a bad one is reported at its character in the file.
-    fn expression(&self, path: &[Seg], text: &str, vars: &[&str], owner: &str) -> Result<Expr, SceneError> {
+    pub(super) fn expression(&self, path: &[Seg], text: &str, vars: &[&str], owner: &str) -> Result<Expr, SceneError> {
         Expr::compile(text, vars).map_err(|e| {
             let loc = self.locate(path);
             let raw = self.text.get(loc.span.clone()).unwrap_or("");

@@ -395,6 +395,7 @@ impl ObjectType {
                 "bounds",
                 "resolution",
                 "tolerance",
+                "f",
             ],
             ObjectType::Csg => &["operation", "objects"],
         }
@@ -405,7 +406,7 @@ impl ObjectType {
 pub const OBJECT_COMMON_KEYS: [&str; 5] = ["name", "type", "material", "transform", "element_size"];
 
 /// Keys that belong to some object types only.
-pub const OBJECT_SHAPE_KEYS: [&str; 38] = [
+pub const OBJECT_SHAPE_KEYS: [&str; 39] = [
     "vertices",
     "min",
     "max",
@@ -447,6 +448,7 @@ pub const OBJECT_SHAPE_KEYS: [&str; 38] = [
     "resolution",
     "operation",
     "objects",
+    "f",
 ];
 
 /// The object schema's per-type rules, generated from [`ObjectType::shape_keys`] and
@@ -496,6 +498,9 @@ pub enum ImplicitShape {
     /// Metaballs: the `parts` as soft objects (Wyvill); an isolated part keeps its own size,
     /// parts closer than about twice their size flow together.
     Metaballs,
+    /// The zero set of the expression `f` in x, y, z (inside where it is negative), meshed over
+    /// `bounds` (required).
+    Expression,
 }
 
 /// The shape of one part of a `blend` or `metaballs`.
@@ -749,6 +754,11 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "Vec<ObjectFile>", extend("minItems" = 1))]
     pub objects: Option<Vec<ObjectFile>>,
+    /// `implicit` with `shape = "expression"` (required): f(x, y, z), an expression whose zero set
+    /// is the surface, negative inside (e.g. `"x^2 + y^2 + z^2 - 1"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "String")]
+    pub f: Option<String>,
 }
 
 impl ObjectFile {
@@ -793,6 +803,7 @@ impl ObjectFile {
             self.resolution.is_some(),
             self.operation.is_some(),
             self.objects.is_some(),
+            self.f.is_some(),
         ];
         OBJECT_SHAPE_KEYS
             .iter()

@@ -131,7 +131,11 @@ impl Cx<'_> {
                     base,
                     name,
                     what,
-                    &[("parts", o.parts.is_some()), ("blend_radius", o.blend_radius.is_some())],
+                    &[
+                        ("parts", o.parts.is_some()),
+                        ("blend_radius", o.blend_radius.is_some()),
+                        ("f", o.f.is_some()),
+                    ],
                 )?;
                 let radius = need_radius()?;
                 if shape == ImplicitShape::Sphere {
@@ -146,6 +150,30 @@ impl Cx<'_> {
                     Field::Primitive(self.torus(base, name, center, radius, o.minor_radius, o.axis)?)
                 }
             }
+            ImplicitShape::Expression => {
+                self.unused_keys(
+                    base,
+                    name,
+                    "an expression",
+                    &[
+                        ("center", o.center.is_some()),
+                        ("radius", o.radius.is_some()),
+                        ("minor_radius", o.minor_radius.is_some()),
+                        ("axis", o.axis.is_some()),
+                        ("parts", o.parts.is_some()),
+                        ("blend_radius", o.blend_radius.is_some()),
+                    ],
+                )?;
+                let Some(text) = o.f.as_deref() else {
+                    return Err(self.at(
+                        base,
+                        format!("implicit `{name}` (an expression) has no `f`"),
+                        "give f(x, y, z), negative inside, e.g. `f = \"x^2 + y^2 + z^2 - 1\"`",
+                    ));
+                };
+                let expr = self.expression(&join(base, [Seg::from("f")]), text, &["x", "y", "z"], name)?;
+                Field::Expression(expr)
+            }
             ImplicitShape::Blend | ImplicitShape::Metaballs => {
                 let blend = shape == ImplicitShape::Blend;
                 let what = if blend { "a blend" } else { "metaballs" };
@@ -159,6 +187,7 @@ impl Cx<'_> {
                         ("minor_radius", o.minor_radius.is_some()),
                         ("axis", o.axis.is_some()),
                         ("blend_radius", !blend && o.blend_radius.is_some()),
+                        ("f", o.f.is_some()),
                     ],
                 )?;
                 let pp = join(base, [Seg::from("parts")]);
@@ -197,6 +226,13 @@ impl Cx<'_> {
             }
         };
 
+        if let (Field::Expression(_), None) = (&field, o.bounds) {
+            return Err(self.at(
+                base,
+                format!("implicit `{name}` (an expression) has no `bounds`"),
+                "an expression has no extent of its own: give the box to mesh, e.g. `bounds = [[-1, -1, -1], [1, 1, 1]]`",
+            ));
+        }
         // Step: the box and the sampling density
         let (lo, hi) = match o.bounds {
             Some([a, b]) => {
