@@ -405,7 +405,10 @@ fn scene_implicit_errors_point_at_the_value() {
         .unwrap_err();
     assert!(e.message.contains("`radius` is not a key of a box object"), "{e}");
     let hint = e.hint.as_deref().unwrap();
-    assert!(hint.contains("`radius` belongs to type = ") && hint.contains("\"implicit\""), "{e}");
+    assert!(
+        hint.contains("`radius` belongs to type = ") && hint.contains("\"implicit\""),
+        "{e}"
+    );
     let e =
         scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"sphear\"\nradius = 1\n").unwrap_err();
     assert!(e.hint.as_deref().unwrap().contains("did you mean `sphere`"), "{e}");
@@ -440,13 +443,21 @@ resolution = 120
     assert_eq!(ball.check_closed(), Ok(()));
     assert_eq!(ball.euler_characteristic(), 2);
     let r: f64 = 0.9;
-    assert!((ball.volume() / (4.0 / 3.0 * PI * r.powi(3)) - 1.0).abs() < 3e-3, "{}", ball.volume());
+    assert!(
+        (ball.volume() / (4.0 / 3.0 * PI * r.powi(3)) - 1.0).abs() < 3e-3,
+        "{}",
+        ball.volume()
+    );
     assert!((ball.area() / (4.0 * PI * r * r) - 1.0).abs() < 3e-3, "{}", ball.area());
     let ring = object_trimesh(&s, 1).unwrap();
     assert_eq!(ring.check_closed(), Ok(()));
     assert_eq!(ring.euler_characteristic(), 0);
     let (big, small) = (1.0, 0.25);
-    assert!((ring.volume() / (2.0 * PI * PI * big * small * small) - 1.0).abs() < 1e-2, "{}", ring.volume());
+    assert!(
+        (ring.volume() / (2.0 * PI * PI * big * small * small) - 1.0).abs() < 1e-2,
+        "{}",
+        ring.volume()
+    );
 
     // a bad expression is reported at its character; a missing `f` or `bounds` by name
     let objects = "[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nf = \"x^2 + q\"\nbounds = [[-1, -1, -1], [1, 1, 1]]\n";
@@ -454,9 +465,11 @@ resolution = 120
     assert_eq!((e.line, e.column), pos(&format!("{HEAD}{objects}"), "q\""), "{e}");
     let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nbounds = [[-1, -1, -1], [1, 1, 1]]\n").unwrap_err();
     assert!(e.message.contains("has no `f`"), "{e}");
-    let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nf = \"x\"\n").unwrap_err();
-    assert!(e.message.contains("has no `bounds`"), "{e}");
-    let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"sphere\"\nradius = 1\nf = \"x\"\n")
+    let e = scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"expression\"\nf = \"x\"\n")
         .unwrap_err();
+    assert!(e.message.contains("has no `bounds`"), "{e}");
+    let e =
+        scene("[[objects]]\ntype = \"implicit\"\nmaterial = \"white\"\nshape = \"sphere\"\nradius = 1\nf = \"x\"\n")
+            .unwrap_err();
     assert!(e.message.contains("`f` is not used by a sphere"), "{e}");
 }
