@@ -117,7 +117,7 @@ pub enum Field {
     /// part keeps its own size and parts closer than about twice their size flow together.
     Metaballs { parts: Vec<Primitive> },
     /// A user expression f(x, y, z), negative inside; where it is undefined (NaN), outside.
-    Expression(crate::modeling::expr::Expr),
+    Expression(Box<crate::modeling::expr::Expr>),
 }
 
 /// The metaball field's iso-value: a part's contribution at half its influence radius.

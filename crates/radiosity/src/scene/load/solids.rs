@@ -172,7 +172,7 @@ impl Cx<'_> {
                     ));
                 };
                 let expr = self.expression(&join(base, [Seg::from("f")]), text, &["x", "y", "z"], name)?;
-                Field::Expression(expr)
+                Field::Expression(Box::new(expr))
             }
             ImplicitShape::Blend | ImplicitShape::Metaballs => {
                 let blend = shape == ImplicitShape::Blend;
