@@ -71,6 +71,8 @@ def test_builder_errors_name_the_key_and_leave_the_scene_unchanged(room):
     with pytest.raises(radiosity.SceneError, match="reflectance 1.5 of material `hot` is outside"):
         room.add_material("hot", reflectance=1.5)
     with pytest.raises(radiosity.SceneError, match="unknown value"):
+        room.add_object("spheroid", "glow")
+    with pytest.raises(radiosity.SceneError, match="has no `radius`"):
         room.add_object("sphere", "glow")
     with pytest.raises(radiosity.SceneError, match="has zero area"):
         room.add_polygon([[0, 0, 0], [1, 0, 0], [2, 0, 0]], "glow")

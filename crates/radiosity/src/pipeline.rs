@@ -174,7 +174,8 @@ pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
     let surfaces = modeling::build(scene)?;
     let modeling = t.elapsed().as_secs_f64();
     let choice = choose(scene, &surfaces);
-    if scene.solver.method == SolverMethod::Auto {
+    // a note only when `auto` leaves the dense default (front ends print the choice themselves)
+    if scene.solver.method == SolverMethod::Auto && choice.method == SolverMethod::Hierarchical {
         progress.message(&format!("solver: {} ({})", choice.method.as_str(), choice.reason));
     }
     if choice.method == SolverMethod::Hierarchical {
