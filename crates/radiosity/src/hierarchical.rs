@@ -894,22 +894,7 @@ fn aggregate_splits(
     const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
     let n = tree.nodes.len();
     let bands = tree.bands;
-    let mut count = vec![0u32; n + 1];
-    for &(p, q, _) in links {
-        count[p as usize + 1] += 1;
-        count[q as usize + 1] += 1;
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut other = vec![(0u32, 0f32); count[n] as usize];
-    for (&(p, q, _), &v) in links.iter().zip(link_vis) {
-        other[fill[p as usize] as usize] = (q, v);
-        fill[p as usize] += 1;
-        other[fill[q as usize] as usize] = (p, v);
-        fill[q as usize] += 1;
-    }
+    let (count, other) = both_ends(n, links, |_, source, _, vis| (source, vis), |k| link_vis[k]);
     let bmax = |i: u32| {
         b[i as usize * bands..(i as usize + 1) * bands]
             .iter()
@@ -947,6 +932,35 @@ fn aggregate_splits(
         .collect();
     out.sort_unstable();
     out
+}
+
+/// Both directions of every link grouped by receiver (compressed rows): `count[i]..count[i + 1]`
+/// are the entries of node i, each made by `entry(receiver, source, coupling, extra(link))`.
+fn both_ends(
+    n: usize,
+    links: &[(u32, u32, f32)],
+    entry: impl Fn(u32, u32, f32, f32) -> (u32, f32),
+    extra: impl Fn(usize) -> f32,
+) -> (Vec<u32>, Vec<(u32, f32)>) {
+    let mut count = vec![0u32; n + 1];
+    for &(p, q, _) in links {
+        count[p as usize + 1] += 1;
+        count[q as usize + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut out = vec![(0u32, 0f32); count[n] as usize];
+    for (k, &(p, q, g)) in links.iter().enumerate() {
+        let x = extra(k);
+        let (a, b) = (entry(p, q, g, x), entry(q, p, g, x));
+        out[fill[p as usize] as usize] = a;
+        fill[p as usize] += 1;
+        out[fill[q as usize] as usize] = b;
+        fill[q as usize] += 1;
+    }
+    (count, out)
 }
 
 fn collect_leaves(tree: &Tree, n: u32, out: &mut Vec<u32>) {
@@ -1009,32 +1023,19 @@ fn gather_solve(
     let bands = tree.bands;
     let n = tree.nodes.len();
     // Step: both directions of every link, grouped by receiver (CSR)
-    let mut count = vec![0u32; n + 1];
-    for &(p, q, _) in links {
-        count[p as usize + 1] += 1;
-        count[q as usize + 1] += 1;
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut src = vec![0u32; count[n] as usize];
-    let mut fac = vec![0f32; count[n] as usize];
-    for &(p, q, g) in links {
-        // gathering factors per unit of exposed area (rays from buried points were blocked)
-        let ap = tree.nodes[p as usize].area * tree.exposed[p as usize];
-        let aq = tree.nodes[q as usize].area * tree.exposed[q as usize];
-        let k = fill[p as usize] as usize;
-        src[k] = q;
-        // a wholly buried end receives nothing
-        fac[k] = if ap > 0.0 { (g as f64 / ap) as f32 } else { 0.0 };
-        fill[p as usize] += 1;
-        let k = fill[q as usize] as usize;
-        src[k] = p;
-        fac[k] = if aq > 0.0 { (g as f64 / aq) as f32 } else { 0.0 };
-        fill[q as usize] += 1;
-    }
-    drop(fill);
+    // gathering factors per unit of exposed area (rays from buried points were blocked); a
+    // wholly buried end receives nothing
+    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
+    let (count, entries) = both_ends(
+        n,
+        links,
+        |receiver, source, g, _| {
+            let a = exposed_area(receiver);
+            (source, if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 })
+        },
+        |_| 0.0,
+    );
+    let (src, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     let roots: Vec<u32> = (0..n as u32).filter(|&i| tree.nodes[i as usize].depth == 0).collect();
