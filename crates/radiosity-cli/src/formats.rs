@@ -14,11 +14,7 @@ pub fn load_input(path: Option<&Path>, quiet: bool) -> Result<Scene, Error> {
     let Some(p) = path else {
         return Ok(radiosity::scene::cornell_box());
     };
-    if ModelFormat::from_path(p).is_none() {
-        return Ok(radiosity::scene::load(p)?);
-    }
-    let model = radiosity::io::model::read_model(p)?;
-    let (scene, notes) = radiosity::io::model::scene_from_model(&model, p)?;
+    let (scene, notes) = radiosity::io::model::load_scene_or_model(p)?;
     if !quiet {
         for n in notes {
             eprintln!("radiosity: {}: {n}", p.display());

@@ -70,12 +70,36 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Serve a live viewer of a scene in the browser: the solution converging, materials to
+    /// edit, a profile surface to fit, the scene file watched (docs/viewer.md).
+    Serve(ServeArgs),
     /// Print the JSON Schema of the scene format (or write it to a file).
     Schema {
         /// Write here instead of standard output.
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+}
+
+#[derive(clap::Args)]
+struct ServeArgs {
+    /// The scene file (.toml) or a model (.obj, .gltf, .glb, .ply, .stl).
+    scene: PathBuf,
+    /// Address to listen on (loopback unless --open-to-network).
+    #[arg(long, default_value = "127.0.0.1")]
+    host: std::net::IpAddr,
+    /// Port (0: any free port; the URL printed names it).
+    #[arg(long, default_value_t = 8080)]
+    port: u16,
+    /// Shooting stops when the unshot power is this fraction of the emitted power.
+    #[arg(long, default_value_t = 1e-5)]
+    tolerance: f64,
+    /// Do not reload the scene when its file changes.
+    #[arg(long)]
+    no_watch: bool,
+    /// Allow a non-loopback --host (the viewer has no authentication).
+    #[arg(long)]
+    open_to_network: bool,
 }
 
 #[derive(Subcommand)]
@@ -385,6 +409,13 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::Serve(args) => match serve(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                print_error(&e);
+                ExitCode::FAILURE
+            }
+        },
         Command::Schema { output } => {
             let schema = radiosity::scene::json_schema();
             match output {
@@ -669,4 +700,27 @@ fn run_fit(
         eprintln!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// `radiosity serve`: prints the URL, then serves until Ctrl-C.
+fn serve(args: &ServeArgs) -> Result<(), Error> {
+    let mut server = radiosity_web::start(radiosity_web::Options {
+        scene: args.scene.clone(),
+        host: args.host,
+        port: args.port,
+        tolerance: args.tolerance,
+        watch: !args.no_watch,
+        open_to_network: args.open_to_network,
+    })?;
+    for n in &server.notes {
+        eprintln!("radiosity: {n}");
+    }
+    let stopper = server.stopper();
+    // a second Ctrl-C handler cannot be set: serve is the only command of the process
+    let _ = ctrlc::set_handler(move || stopper.stop());
+    println!("radiosity: serving {} at {}", args.scene.display(), server.url());
+    println!("radiosity: press Ctrl-C to stop");
+    use std::io::Write as _;
+    let _ = std::io::stdout().flush();
+    server.wait()
 }

@@ -4,7 +4,7 @@
 
 use crate::geometry::polygon::triangulate;
 use crate::io::export::{ElementTable, ExportMesh};
-use crate::mesh::vertex_values;
+use crate::mesh::{vertex_values, Elements};
 use crate::modeling::trimesh::TriMesh;
 use crate::modeling::Surfaces;
 use crate::pipeline::Solved;
@@ -58,69 +58,126 @@ pub fn geometry(scene: &Scene, surfaces: &Surfaces) -> ExportMesh {
     out
 }
 
-/// Display radiance per element vertex (B/π interpolated as the renderer does), per band.
-fn vertex_radiance(solved: &Solved) -> Vec<f64> {
-    let el = &solved.elements;
-    let display = solved.solution.display_radiosity(el);
-    vertex_values(el, &display, &solved.form_factors.exposed)
-        .into_iter()
-        .map(|b| b / std::f64::consts::PI)
-        .collect()
+/// The element mesh as triangles for display: every element (both sides of a two-sided polygon,
+/// each with its own light) as one or two triangles, vertices shared within a surface, surfaces in
+/// object order (one group per object), and each element's edges once.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ElementMesh {
+    pub mesh: TriMesh,
+    /// The element-mesh vertex ([`Elements::vertices`]) each output vertex copies.
+    pub source: Vec<u32>,
+    /// Element edges as output vertex pairs (each edge once per surface).
+    pub edges: Vec<[u32; 2]>,
+    pub groups: Vec<(String, std::ops::Range<usize>)>,
 }
 
-/// The solved light as vertex colours on the element mesh: every element (both sides of a
-/// two-sided polygon, each with its own light) as one or two triangles, vertices shared within a
-/// surface, one group per object. Colours are what the image shows: radiance B/π interpolated
-/// to the vertices, times 2^exposure, tone-mapped to linear [0, 1] (grey for one band).
-pub fn baked(scene: &Scene, solved: &Solved, exposure: f64, tone: ToneMapping) -> ExportMesh {
-    let el = &solved.elements;
-    let bands = el.bands;
-    let radiance = vertex_radiance(solved);
-    let scale = 2f64.powf(exposure);
-    let color = |v: usize| -> [f32; 3] {
-        let at = |b: usize| tone_map((radiance[v * bands + b.min(bands - 1)] * scale) as f32, tone);
-        if bands >= 3 {
-            [at(0), at(1), at(2)]
-        } else {
-            [at(0); 3]
-        }
-    };
-    let mut out = ExportMesh {
-        colors: Some(Vec::new()),
-        ..Default::default()
-    };
-    let mut colors = Vec::new();
+/// Lays out the elements of `surfaces` as an [`ElementMesh`].
+pub fn element_mesh(scene: &Scene, surfaces: &Surfaces, el: &Elements) -> ElementMesh {
+    let mut out = ExportMesh::default();
+    let mut source = Vec::new();
+    let mut edges = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     let mut remap = vec![u32::MAX; el.vertices.len()];
     let mut current: Option<usize> = None;
     let mut start = 0;
-    for s in by_object(&solved.surfaces) {
-        let object = solved.surfaces.surfaces[s].object;
+    for s in by_object(surfaces) {
+        let object = surfaces.surfaces[s].object;
         if current != Some(object) {
             close_group(&mut out, scene, current, start);
             current = Some(object);
             start = out.mesh.triangles.len();
         }
         let range = el.surface_start[s] as usize..el.surface_start[s + 1] as usize;
-        let mut vertex = |v: u32, mesh: &mut TriMesh| -> u32 {
-            if remap[v as usize] == u32::MAX {
-                remap[v as usize] = mesh.positions.len() as u32;
-                mesh.positions.push(el.vertices[v as usize]);
-                colors.push(color(v as usize));
-            }
-            remap[v as usize]
-        };
         for i in range {
             let c = el.corners[i];
-            let k: Vec<u32> = c.iter().map(|&v| vertex(v, &mut out.mesh)).collect();
+            let corners = if el.is_triangle(i) { 3 } else { 4 };
+            let mut k = [0u32; 4];
+            for (slot, &v) in k.iter_mut().zip(&c[..corners]) {
+                if remap[v as usize] == u32::MAX {
+                    remap[v as usize] = out.mesh.positions.len() as u32;
+                    out.mesh.positions.push(el.vertices[v as usize]);
+                    source.push(v);
+                }
+                *slot = remap[v as usize];
+            }
             out.mesh.triangles.push([k[0], k[1], k[2]]);
-            if !el.is_triangle(i) {
+            if corners == 4 {
                 out.mesh.triangles.push([k[0], k[2], k[3]]);
+            }
+            for e in 0..corners {
+                let (a, b) = (k[e], k[(e + 1) % corners]);
+                if seen.insert((a.min(b), a.max(b))) {
+                    edges.push([a, b]);
+                }
             }
         }
     }
     close_group(&mut out, scene, current, start);
-    out.colors = Some(colors);
-    out
+    ElementMesh {
+        mesh: out.mesh,
+        source,
+        edges,
+        groups: out.groups,
+    }
+}
+
+/// Display radiance per element vertex: `display` (B per element and band) interpolated to the
+/// vertices as the renderer does, over π.
+pub fn vertex_radiance(el: &Elements, exposed: &[f64], display: &[f64]) -> Vec<f64> {
+    vertex_values(el, display, exposed)
+        .into_iter()
+        .map(|b| b / std::f64::consts::PI)
+        .collect()
+}
+
+/// The solved light as vertex colours on the element mesh ([`element_mesh`]). Colours are what
+/// the image shows: radiance B/π interpolated to the vertices, times 2^exposure, tone-mapped to
+/// linear [0, 1] (grey for one band).
+pub fn baked(scene: &Scene, solved: &Solved, exposure: f64, tone: ToneMapping) -> ExportMesh {
+    let display = solved.solution.display_radiosity(&solved.elements);
+    baked_values(
+        scene,
+        &solved.surfaces,
+        &solved.elements,
+        &solved.form_factors.exposed,
+        &display,
+        exposure,
+        tone,
+    )
+}
+
+/// [`baked`] of any display values (B per element and band), say an intermediate solution.
+pub fn baked_values(
+    scene: &Scene,
+    surfaces: &Surfaces,
+    el: &Elements,
+    exposed: &[f64],
+    display: &[f64],
+    exposure: f64,
+    tone: ToneMapping,
+) -> ExportMesh {
+    let bands = el.bands;
+    let radiance = vertex_radiance(el, exposed, display);
+    let scale = 2f64.powf(exposure);
+    let layout = element_mesh(scene, surfaces, el);
+    let colors = layout
+        .source
+        .iter()
+        .map(|&v| {
+            let v = v as usize;
+            let at = |b: usize| tone_map((radiance[v * bands + b.min(bands - 1)] * scale) as f32, tone);
+            if bands >= 3 {
+                [at(0), at(1), at(2)]
+            } else {
+                [at(0); 3]
+            }
+        })
+        .collect();
+    ExportMesh {
+        mesh: layout.mesh,
+        colors: Some(colors),
+        groups: layout.groups,
+    }
 }
 
 /// Per-element data of a solved scene: object, area, normal, centroid and B per band (the

@@ -455,3 +455,74 @@ fn every_method_closes_the_cube_and_passes_the_furnace() {
         assert!(recip < recip_tol, "{method:?}: reciprocity off by {recip}");
     }
 }
+
+/// A warm start (the viewer's re-solve after a material edit) ends where a cold solve of the
+/// edited scene ends, for every iterative solver, whether the edit adds light or takes it away
+/// (shooting then shoots a negative residual); and a start at the solution stops at once.
+#[test]
+fn warm_starts_converge_to_the_edited_scene_for_every_iterative_solver() {
+    let s = cornell();
+    let (surfaces, el, ff) = prepare(&s);
+    let direct = |el: &Elements| {
+        let settings = SolverSettings {
+            method: SolverMethod::Direct,
+            ..Default::default()
+        };
+        solve::solve(el, &ff, &settings, &Silent).unwrap().radiosity
+    };
+    let before = direct(&el);
+    let edit = |light: f64, red: f64| {
+        let mut e = s.clone();
+        for m in &mut e.materials {
+            if m.name == "light" {
+                m.emission.iter_mut().for_each(|x| *x *= light);
+            }
+            if m.name == "red" {
+                m.reflectance[0] = red;
+            }
+        }
+        mesh::discretize(&e, &surfaces).unwrap()
+    };
+    for (light, red) in [(2.0, 0.63), (0.5, 0.63), (1.0, 0.1), (0.0, 0.63)] {
+        let el2 = edit(light, red);
+        let want = direct(&el2);
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1.0);
+        for method in [SolverMethod::Jacobi, SolverMethod::GaussSeidel, SolverMethod::Shooting] {
+            let settings = SolverSettings {
+                method,
+                tolerance: 1e-8,
+                ..Default::default()
+            };
+            let warm = solve::solve_from(&el2, &ff, &settings, Some(&before), &Silent, &mut solve::NoObserver).unwrap();
+            assert!(warm.converged, "{method:?} light ×{light} red {red}");
+            let worst = warm
+                .display_radiosity(&el2)
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (a - b).abs() / scale)
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-5, "{method:?} light ×{light} red {red}: worst {worst}");
+        }
+    }
+    // from the solution itself: nothing to do
+    for method in [SolverMethod::GaussSeidel, SolverMethod::Shooting] {
+        let settings = SolverSettings {
+            method,
+            tolerance: 1e-6,
+            ..Default::default()
+        };
+        let again = solve::solve_from(&el, &ff, &settings, Some(&before), &Silent, &mut solve::NoObserver).unwrap();
+        assert!(again.iterations <= 1, "{method:?}: {} iterations", again.iterations);
+    }
+    // a start of the wrong size is refused
+    let e = solve::solve_from(
+        &el,
+        &ff,
+        &SolverSettings::default(),
+        Some(&before[..3]),
+        &Silent,
+        &mut solve::NoObserver,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("initial solution"), "{e}");
+}

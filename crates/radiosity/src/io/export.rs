@@ -222,7 +222,8 @@ pub fn glb_container(json: &[u8], bin: &[u8]) -> Vec<u8> {
     out
 }
 
-fn glb_bytes(m: &ExportMesh) -> Vec<u8> {
+/// A mesh as a binary glTF (GLB) file in memory: what [`write_mesh`] writes for `.glb`.
+pub fn glb_bytes(m: &ExportMesh) -> Vec<u8> {
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();

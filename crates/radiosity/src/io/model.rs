@@ -983,6 +983,16 @@ fn read_stl(bytes: &[u8], label: &Path) -> Result<Model> {
 /// diffuse grey.
 pub const DEFAULT_REFLECTANCE: f64 = 0.8;
 
+/// A scene file (.toml) or a model file (.obj, .gltf, .glb, .ply, .stl: made a scene by
+/// [`scene_from_model`]), with the notes of what was added to a model.
+pub fn load_scene_or_model(path: &Path) -> Result<(crate::scene::Scene, Vec<String>)> {
+    if ModelFormat::from_path(path).is_none() {
+        return Ok((crate::scene::load(path)?, Vec::new()));
+    }
+    let model = read_model(path)?;
+    scene_from_model(&model, path)
+}
+
 /// A scene made of a model alone, for `radiosity render model.glb`: one object per part, the
 /// file's materials, the file's camera or one that frames the model, and a head light if nothing
 /// emits. Returns the scene and what was added, to tell the user.

@@ -75,6 +75,9 @@ pub trait Observer {
     }
     /// The current display values (B, plus ρ·ambient for shooting) per element and band.
     fn observe(&mut self, _iteration: u64, _elapsed: f64, _display: &[f64]) {}
+    /// The convergence measure after every iteration (shooting: unshot over emitted power;
+    /// gathering: the residual of the sweep), before [`Observer::wants`] is asked.
+    fn measure(&mut self, _iteration: u64, _value: f64) {}
 }
 
 /// Observes nothing.
@@ -96,14 +99,46 @@ pub fn solve_observed(
     progress: &dyn Progress,
     observer: &mut dyn Observer,
 ) -> Result<Solution> {
+    solve_from(el, ff, settings, None, progress, observer)
+}
+
+/// Solves starting from `initial` (B per element and band, say the solution before a material
+/// changed) instead of B = E: gathering sweeps from it, shooting shoots its residual
+/// E + ρFB − B (which may be negative where light was taken away), so a small edit converges in
+/// a few iterations and intermediate solutions stay close to the old one. The direct solve
+/// ignores `initial`.
+pub fn solve_from(
+    el: &Elements,
+    ff: &FormFactors,
+    settings: &SolverSettings,
+    initial: Option<&[f64]>,
+    progress: &dyn Progress,
+    observer: &mut dyn Observer,
+) -> Result<Solution> {
+    if let Some(b) = initial {
+        if b.len() != el.len() * el.bands || b.iter().any(|x| !x.is_finite()) {
+            return Err(Error::Invalid {
+                message: format!(
+                    "the initial solution has {} finite values, the scene needs {} ({} elements × {} bands)",
+                    b.len(),
+                    el.len() * el.bands,
+                    el.len(),
+                    el.bands
+                ),
+                hint: "start from a solution of the same meshed scene".into(),
+            });
+        }
+    }
     let started = Instant::now();
     let mut sol = match settings.method {
         SolverMethod::Direct => direct(el, ff, settings, progress, started)?,
-        SolverMethod::Jacobi => gather(el, ff, settings, false, progress, started, observer)?,
+        SolverMethod::Jacobi => gather(el, ff, settings, false, initial, progress, started, observer)?,
         // over a dense matrix, `auto` is Gauss–Seidel (pipeline::solve_scene picks hierarchical
         // radiosity for large scenes before any matrix is made)
-        SolverMethod::GaussSeidel | SolverMethod::Auto => gather(el, ff, settings, true, progress, started, observer)?,
-        SolverMethod::Shooting => shooting(el, ff, settings, progress, started, observer)?,
+        SolverMethod::GaussSeidel | SolverMethod::Auto => {
+            gather(el, ff, settings, true, initial, progress, started, observer)?
+        }
+        SolverMethod::Shooting => shooting(el, ff, settings, initial, progress, started, observer)?,
         SolverMethod::Hierarchical => {
             return Err(Error::Solver {
                 message: "hierarchical radiosity does not solve over a dense form-factor matrix".into(),
@@ -180,6 +215,7 @@ fn gather(
     ff: &FormFactors,
     settings: &SolverSettings,
     in_place: bool,
+    initial: Option<&[f64]>,
     progress: &dyn Progress,
     started: Instant,
     observer: &mut dyn Observer,
@@ -187,7 +223,7 @@ fn gather(
     let bands = el.bands;
     let n = el.len();
     let cap = settings.max_iterations.unwrap_or(10_000);
-    let mut b = el.emission.clone();
+    let mut b = initial.map_or_else(|| el.emission.clone(), <[f64]>::to_vec);
     let mut next = b.clone();
     let mut history = Vec::new();
     let mut converged = false;
@@ -246,6 +282,7 @@ fn gather(
         });
         progress.advance(1);
         let elapsed = started.elapsed().as_secs_f64();
+        observer.measure(iterations, residual);
         if observer.wants(iterations, elapsed) {
             observer.observe(iterations, elapsed, &b);
         }
@@ -277,6 +314,7 @@ fn shooting(
     el: &Elements,
     ff: &FormFactors,
     settings: &SolverSettings,
+    initial: Option<&[f64]>,
     progress: &dyn Progress,
     started: Instant,
     observer: &mut dyn Observer,
@@ -284,21 +322,48 @@ fn shooting(
     let bands = el.bands;
     let n = el.len();
     let cap = settings.max_iterations.unwrap_or(1000 * n as u64 + 1000);
-    let mut b = el.emission.clone();
-    let mut unshot = el.emission.clone();
+    let (mut b, mut unshot) = match initial {
+        None => (el.emission.clone(), el.emission.clone()),
+        Some(b0) => {
+            // shoot the residual r of the start: B₀ + (I − ρF)⁻¹ r = (I − ρF)⁻¹ E. As in a cold
+            // start (B = E, unshot = E), B holds what was received, unshot what is not yet
+            // passed on: B = B₀ + r, unshot = r.
+            let mut r = vec![0.0; n * bands];
+            let mut g = vec![0.0; bands];
+            for i in 0..n {
+                gather_row(ff, i, b0, bands, &mut g);
+                for k in 0..bands {
+                    let at = i * bands + k;
+                    r[at] = el.emission[at] + el.reflectance[at] * g[k] - b0[at];
+                }
+            }
+            (b0.iter().zip(&r).map(|(b, r)| b + r).collect(), r)
+        }
+    };
     for i in 0..n {
         if ff.area[i] <= 0.0 {
             unshot[i * bands..(i + 1) * bands].iter_mut().for_each(|x| *x = 0.0);
         }
     }
-    let emitted = emitted_power(el, ff).max(1e-300);
+    // the convergence measure is unshot over emitted power; a warm start with the light turned
+    // off measures against the power of the start instead
+    let start_power: f64 = (0..n)
+        .map(|i| ff.area[i] * (0..bands).map(|k| b[i * bands + k].abs()).sum::<f64>())
+        .sum();
+    let emitted = if initial.is_some() {
+        emitted_power(el, ff).max(1e-9 * start_power)
+    } else {
+        emitted_power(el, ff)
+    }
+    .max(1e-300);
     let total_area: f64 = ff.area.iter().sum::<f64>().max(1e-300);
     // area-weighted mean reflectance per band, for the ambient term
     let mean_rho: Vec<f64> = (0..bands)
         .map(|k| (0..n).map(|i| ff.area[i] * el.reflectance[i * bands + k]).sum::<f64>() / total_area)
         .collect();
+    // power to shoot: |unshot| (a warm start's residual can be negative)
     let mut power: Vec<f64> = (0..n)
-        .map(|i| ff.area[i] * (0..bands).map(|k| unshot[i * bands + k]).sum::<f64>())
+        .map(|i| ff.area[i] * (0..bands).map(|k| unshot[i * bands + k].abs()).sum::<f64>())
         .collect();
     let mut history = Vec::new();
     let mut iterations = 0;
@@ -315,6 +380,7 @@ fn shooting(
             .fold((0, -1.0), |acc, (i, &p)| if p > acc.1 { (i, p) } else { acc });
         let total_unshot: f64 = power.iter().sum();
         let ratio = total_unshot / emitted;
+        observer.measure(iterations, ratio);
         if iterations % report_every == 0 || ratio < settings.tolerance || iterations >= cap {
             history.push(IterationRecord {
                 iteration: iterations,
@@ -357,7 +423,7 @@ fn shooting(
                 let d = el.reflectance[j * bands + k] * fji * shot[k];
                 b[j * bands + k] += d;
                 unshot[j * bands + k] += d;
-                p += unshot[j * bands + k];
+                p += unshot[j * bands + k].abs();
             }
             power[j] = p * ff.area[j];
         }
