@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: the Rust workspace, then the Python package built and
-# installed into a virtual environment (target/python-venv, git-ignored) and tested with pytest.
-#   RADIOSITY_SKIP_RUST=1 bash scripts/test.sh    # only the Python part
+# installed into a virtual environment (target/python-venv, git-ignored) and tested with pytest,
+# then the browser viewer end to end in headless Chromium (web/tests/e2e.mjs).
+#   RADIOSITY_SKIP_RUST=1 bash scripts/test.sh    # without the Rust tests
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,3 +29,25 @@ export PATH="$PWD/$VENV/bin:$PATH"
 
 echo "== pytest tests/python"
 "$VENV/bin/python" -m pytest -q tests/python
+
+echo "== viewer end to end in headless Chromium (web/tests/e2e.mjs)"
+if ! command -v node >/dev/null 2>&1; then
+  echo "node is missing: the viewer needs Node.js 20 or newer (https://nodejs.org)" >&2
+  exit 1
+fi
+CHROMIUM="${CHROMIUM:-$(command -v chromium || command -v chromium-browser || true)}"
+if [ -z "$CHROMIUM" ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "installing Debian's chromium for the browser test"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+    CHROMIUM=/usr/bin/chromium
+  else
+    echo "chromium is missing: install it (Debian: apt-get install chromium) or set CHROMIUM=/path/to/chrome" >&2
+    exit 1
+  fi
+fi
+export CHROMIUM
+# the binary embeds the page built from web/ (build.rs runs npm ci and vite)
+cargo build --release -p radiosity-cli
+(cd web && { [ -d node_modules ] || npm ci --no-audit --no-fund --loglevel=error; })
+node web/tests/e2e.mjs
