@@ -104,6 +104,12 @@ pub fn fit(spec: &ProfileSpec) -> Result<Fitted, (String, String)> {
         closed,
     };
     let mut f = fit_bspline(&pts, &options).map_err(|m| (m, "move the points apart or add points".to_string()))?;
+    if spec.kind != Kind::Extrusion {
+        // nor below the floor (y = 0), by the same argument
+        for c in &mut f.curve.points {
+            c.y = c.y.max(0.0);
+        }
+    }
     if spec.kind == Kind::Revolution {
         // a least-squares curve can swing past the axis; a B-spline lies in the hull of its
         // control points, so none of them past the axis keeps the whole curve on its side, and
@@ -175,6 +181,17 @@ pub fn add_to_scene(scene: &mut Scene, spec: &ProfileSpec) -> Result<(), Error> 
             caps: Some(true),
         },
     };
+    // fixed, modest segment counts: the surface is re-lit on every edit, and its elements add
+    // to the dense form factors (a revolution: 16 × 24 quads, about 770 triangles)
+    let segments = match spec.kind {
+        Kind::Revolution => [16, 24],
+        Kind::Extrusion => [32, 2],
+        Kind::Sweep => [12, 32],
+    };
+    // an open surface of revolution (ends off the axis) shows its inside
+    let on_axis = |p: &[f64; 2]| p[0] == 0.0;
+    let two_sided =
+        spec.kind == Kind::Revolution && !(on_axis(&spec.points[0]) && on_axis(&spec.points[spec.points.len() - 1]));
     let material = match scene.materials.iter().position(|m| m.name == NAME) {
         Some(m) => m,
         None => {
@@ -182,8 +199,7 @@ pub fn add_to_scene(scene: &mut Scene, spec: &ProfileSpec) -> Result<(), Error> 
                 name: NAME.into(),
                 reflectance: vec![0.7; scene.bands],
                 emission: vec![0.0; scene.bands],
-                // an open surface of revolution shows its inside
-                two_sided: spec.kind == Kind::Revolution,
+                two_sided,
             });
             scene.materials.len() - 1
         }
@@ -196,7 +212,10 @@ pub fn add_to_scene(scene: &mut Scene, spec: &ProfileSpec) -> Result<(), Error> 
         material,
         shape: Shape::Generated {
             generator,
-            tolerance: Tolerance::default(),
+            tolerance: Tolerance {
+                segments: Some(segments),
+                ..Tolerance::default()
+            },
         },
         transform: DAffine3::from_rotation_translation(rotation, placement.base),
         element_size: None,
@@ -213,9 +232,10 @@ pub struct Placement {
     pub size: f64,
 }
 
-/// A spot on the floor with room around it: over a grid of the scene's footprint, rays down
-/// find the floor, and rays out along it at three heights measure the room; the spot with the
-/// most room on the lowest floor wins. The panel's unit is 90% of that room (the widest
+/// A spot on the floor with room around it, in sight of the camera: over a grid of the scene's
+/// footprint, rays down find the floor, rays out along it at three heights measure the room,
+/// and two rays from the camera tell whether it is seen; on the lowest floor, a spot in sight
+/// beats one out of sight, then the most room wins. The panel's unit is 90% of that room (the widest
 /// revolution fits), at most 45% of the scene's height.
 pub fn place(scene: &Scene) -> Result<Placement, Error> {
     let surfaces = radiosity::modeling::build(scene)?;
@@ -234,7 +254,7 @@ pub fn place(scene: &Scene) -> Result<Placement, Error> {
     let lo_up = lo.dot(up).min(hi.dot(up));
     let centre = (lo + hi) * 0.5;
     let (ea, eb) = ((hi - lo).dot(a).abs(), (hi - lo).dot(b).abs());
-    let mut best: Option<(f64, f64, DVec3)> = None; // (floor height, room, point)
+    let mut best: Option<(f64, bool, f64, DVec3)> = None; // (floor height, seen, room, point)
     let grid = 12;
     for i in 0..grid {
         for j in 0..grid {
@@ -262,20 +282,27 @@ pub fn place(scene: &Scene) -> Result<Placement, Error> {
                     room = room.min(h.t);
                 }
             }
+            // seen from the camera (its foot and a point a fifth of the scene's height up)
+            let eye = scene.camera.eye;
+            let seen = [0.02, 0.2].iter().all(|h| {
+                let p = floor + up * (h * height);
+                let d = p - eye;
+                !bvh.occluded(eye, d, 1e-9, 1.0 - 1e-6, &[])
+            });
             let f = floor.dot(up);
             let better = match best {
                 None => true,
-                Some((bf, br, _)) => {
+                Some((bf, bs, br, _)) => {
                     let tol = 0.02 * height;
-                    f < bf - tol || ((f - bf).abs() <= tol && room > br)
+                    f < bf - tol || ((f - bf).abs() <= tol && (seen, room) > (bs, br))
                 }
             };
             if better {
-                best = Some((f, room, floor));
+                best = Some((f, seen, room, floor));
             }
         }
     }
-    let Some((_, room, base)) = best else {
+    let Some((_, _, room, base)) = best else {
         return Err(Error::Invalid {
             message: "the scene has no floor to stand the profile's surface on".into(),
             hint: "the surface stands on the lowest surface below the scene's middle, seen along camera.up".into(),
@@ -328,7 +355,7 @@ mod tests {
         // on the axis where the points are, never past it
         assert_eq!(f.curve[0][0], 0.0);
         assert_eq!(f.curve[199][0], 0.0);
-        assert!(f.curve.iter().all(|p| p[0] >= 0.0));
+        assert!(f.curve.iter().all(|p| p[0] >= 0.0 && p[1] >= 0.0));
     }
 
     #[test]

@@ -359,6 +359,10 @@ impl Worker {
     /// The scene with the material edits and the profile surface.
     fn edited(&self) -> Result<Scene, Error> {
         let mut scene = self.base.clone();
+        // the profile first: its material can be edited too
+        if let Some(spec) = &self.profile {
+            profile::add_to_scene(&mut scene, spec)?;
+        }
         for (name, (rho, e)) in &self.edits {
             if let Some(m) = scene.materials.iter_mut().find(|m| &m.name == name) {
                 if let Some(r) = rho {
@@ -368,9 +372,6 @@ impl Worker {
                     m.emission = e.clone();
                 }
             }
-        }
-        if let Some(spec) = &self.profile {
-            profile::add_to_scene(&mut scene, spec)?;
         }
         Ok(scene)
     }

@@ -84,8 +84,13 @@ impl Drop for Fixture {
 /// Sends raw bytes and returns (status, headers + body as text). Status 0: the connection was
 /// closed without an answer.
 fn raw(addr: SocketAddr, request: &[u8]) -> (u16, String) {
+    raw_within(addr, request, Duration::from_secs(20))
+}
+
+/// [`raw`] that gives up reading after `wait` (for requests the server may leave hanging).
+fn raw_within(addr: SocketAddr, request: &[u8], wait: Duration) -> (u16, String) {
     let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    s.set_read_timeout(Some(wait)).unwrap();
     let _ = s.write_all(request);
     let mut out = Vec::new();
     let _ = s.read_to_end(&mut out);
@@ -339,12 +344,13 @@ fn bad_requests_are_refused_and_the_server_goes_on() {
         .as_bytes(),
     );
     assert_eq!(s, 403);
-    let (s, _) = raw(
+    let (s, _) = raw_within(
         a,
         format!(
             "GET /api/live HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nOrigin: http://attacker.example\r\nConnection: Upgrade\r\nUpgrade: websocket\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n"
         )
         .as_bytes(),
+        Duration::from_secs(3),
     );
     assert_eq!(s, 403);
     // malformed and wrong bodies
@@ -417,7 +423,15 @@ fn bad_requests_are_refused_and_the_server_goes_on() {
     assert_eq!(s, 415);
     // over the body limit
     let big = format!(r#"{{"name": "{}", "reflectance": 0.5}}"#, "x".repeat(2 << 20));
-    let (s, _) = post(a, "/api/material", &big);
+    let (s, _) = raw_within(
+        a,
+        format!(
+            "POST /api/material HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{big}",
+            big.len()
+        )
+        .as_bytes(),
+        Duration::from_secs(3),
+    );
     assert!(s == 413 || s == 0, "status {s}");
     // wrong method, garbage, a request line that never ends
     let (s, _) = raw(
@@ -425,9 +439,17 @@ fn bad_requests_are_refused_and_the_server_goes_on() {
         format!("PUT /index.html HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n").as_bytes(),
     );
     assert_eq!(s, 405);
-    let (s, _) = raw(a, b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03garbage\r\n\r\n");
+    let (s, _) = raw_within(
+        a,
+        b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03garbage\r\n\r\n",
+        Duration::from_secs(3),
+    );
     assert!(s == 400 || s == 0, "status {s}");
-    let (s, _) = raw(a, format!("GET /{} HTTP/1.1\r\n", "a".repeat(100_000)).as_bytes());
+    let (s, _) = raw_within(
+        a,
+        format!("GET /{} HTTP/1.1\r\n", "a".repeat(100_000)).as_bytes(),
+        Duration::from_secs(3),
+    );
     assert!(s == 400 || s == 414 || s == 431 || s == 0, "status {s}");
     // and it still answers
     assert_eq!(get(a, "/api/scene").0, 200);
