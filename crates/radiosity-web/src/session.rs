@@ -139,6 +139,8 @@ struct Worker {
     rebuild: bool,
     resolve: bool,
     rematerial: bool,
+    /// A reload asked for, with its generation.
+    reload: Option<u64>,
 }
 
 /// Starts the worker on a scene that has already been loaded and checked.
@@ -170,6 +172,7 @@ pub fn start(scene: Scene, options: SessionOptions) -> (Arc<Shared>, std::thread
         rebuild: true,
         resolve: true,
         rematerial: false,
+        reload: None,
     };
     worker.publish_info();
     let handle = std::thread::Builder::new()
@@ -212,6 +215,14 @@ impl Progress for Status<'_> {
         if s.3.elapsed().as_secs_f64() > 0.25 && s.1 > 0 && !s.0.starts_with("solve") {
             s.3 = Instant::now();
             let text = format!("{} {:.0}%", s.0, 100.0 * s.2 as f64 / s.1 as f64);
+            drop(s);
+            self.say(&text);
+        }
+    }
+    fn finish(&self) {
+        let s = self.stage.lock().expect("status lock");
+        if !s.0.is_empty() && !s.0.starts_with("solve") {
+            let text = format!("{} done", s.0);
             drop(s);
             self.say(&text);
         }
@@ -288,7 +299,7 @@ impl Worker {
             }
             // take every edit that is already queued (after a file change, a moment for the
             // editor to finish writing)
-            let mut reload = false;
+            let mut reload = self.reload.is_some();
             loop {
                 match rx.try_recv() {
                     Ok(c) => {
@@ -302,12 +313,24 @@ impl Worker {
                 }
             }
             if reload {
-                std::thread::sleep(Duration::from_millis(100));
-                while let Ok(c) = rx.try_recv() {
-                    if !self.take(c) {
-                        return;
+                // an editor's save is several events (truncate, write, rename): wait until the
+                // file has been quiet for 150 ms
+                loop {
+                    std::thread::sleep(Duration::from_millis(150));
+                    let mut more = false;
+                    while let Ok(c) = rx.try_recv() {
+                        more = true;
+                        if !self.take(c) {
+                            return;
+                        }
+                    }
+                    if !more {
+                        break;
                     }
                 }
+            }
+            if let Some(generation) = self.reload.take() {
+                self.read_scene(generation);
             }
             self.shared.interrupt.store(false, Ordering::SeqCst);
             self.work();
@@ -338,22 +361,26 @@ impl Worker {
                 self.target_generation = self.target_generation.max(generation);
                 self.rebuild = true;
             }
-            Command::Reload { generation } => match radiosity::io::model::load_scene_or_model(&self.options.path) {
-                Ok((scene, _notes)) => {
-                    self.base = scene;
-                    self.edits.clear();
-                    self.error = None;
-                    self.target_generation = self.target_generation.max(generation);
-                    self.rebuild = true;
-                    self.shared
-                        .publish(serde_json::json!({"type": "status", "text": "scene file reloaded"}).to_string());
-                }
-                Err(e) => {
-                    self.fail(&e);
-                }
-            },
+            // read once the editor is done writing (see `run`)
+            Command::Reload { generation } => self.reload = Some(self.reload.unwrap_or(0).max(generation)),
         }
         true
+    }
+
+    /// Reads the scene file again; a file that does not load leaves the last good scene.
+    fn read_scene(&mut self, generation: u64) {
+        match radiosity::io::model::load_scene_or_model(&self.options.path) {
+            Ok((scene, _notes)) => {
+                self.base = scene;
+                self.edits.clear();
+                self.error = None;
+                self.target_generation = self.target_generation.max(generation);
+                self.rebuild = true;
+                self.shared
+                    .publish(serde_json::json!({"type": "status", "text": "scene file reloaded"}).to_string());
+            }
+            Err(e) => self.fail(&e),
+        }
     }
 
     /// The scene with the material edits and the profile surface.
