@@ -87,6 +87,7 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
         (SolverMethod::Direct, 1.0),
     ];
     runs.extend(a.relaxation.iter().map(|&w| (SolverMethod::GaussSeidel, w)));
+    runs.extend(a.relaxation.iter().map(|&w| (SolverMethod::Shooting, w)));
     let mut series = Vec::new();
     for (method, omega) in runs {
         let mut settings = scene.solver.clone();
@@ -118,10 +119,10 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
             rec.points.push((1.0, sol.seconds, r0));
             rec.points.push((1.0, sol.seconds, r.max(1e-300)));
         }
-        let name = if omega == 1.0 {
-            format!("{method:?}").to_lowercase()
-        } else {
-            format!("sor-{omega}")
+        let name = match (omega == 1.0, method) {
+            (true, _) => format!("{method:?}").to_lowercase(),
+            (false, SolverMethod::Shooting) => format!("shooting-{omega}"),
+            (false, _) => format!("sor-{omega}"),
         };
         if !a.quiet {
             eprintln!(

@@ -214,7 +214,7 @@ struct ConvergeArgs {
     /// Stop each solver at this residual.
     #[arg(long, default_value_t = 1e-8)]
     tolerance: f64,
-    /// Also run Gauss–Seidel over-relaxed by these factors, e.g. `--relaxation 1.1,1.2,1.3`.
+    /// Also run Gauss–Seidel and shooting over-relaxed by these factors, e.g. `--relaxation 1.1,1.2,1.3`.
     #[arg(long, value_delimiter = ',')]
     relaxation: Vec<f64>,
     /// Largest element edge (overrides the scene's meshing).

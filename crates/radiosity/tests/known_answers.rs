@@ -247,6 +247,7 @@ fn four_solvers_agree_on_the_cornell_box() {
         (SolverMethod::GaussSeidel, 1.0),
         (SolverMethod::GaussSeidel, 1.2),
         (SolverMethod::Shooting, 1.0),
+        (SolverMethod::Shooting, 1.2),
     ] {
         let settings = SolverSettings {
             method,

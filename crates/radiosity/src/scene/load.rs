@@ -635,7 +635,7 @@ impl<'a> Cx<'a> {
                 return Err(self.at(
                     &path!["solver", "relaxation"],
                     format!("solver `relaxation` = {w} is outside (0, 2)"),
-                    "over-relaxation converges only for 0 < ω < 2; 1 is plain Gauss–Seidel, 1.1–1.3 is often faster",
+                    "over-relaxation converges only for 0 < ω < 2; 1 is the plain method, 1.1–1.3 is often faster",
                 ));
             }
         }

@@ -124,7 +124,8 @@ pub struct SolverSettings {
     /// `None`: the method's own default cap.
     pub max_iterations: Option<u64>,
     pub memory_budget_mib: u64,
-    /// Gauss–Seidel over-relaxation factor ω in (0, 2); 1 is plain Gauss–Seidel.
+    /// Over-relaxation factor ω in (0, 2) of Gauss–Seidel and shooting; 1 is the plain method
+    /// (Jacobi ignores it).
     pub relaxation: f64,
 }
 

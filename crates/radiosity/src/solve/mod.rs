@@ -370,6 +370,7 @@ fn shooting(
     let mut converged = false;
     let report_every = (n as u64 / 4).max(1);
     let mut cancelled = false;
+    let omega = settings.relaxation;
     progress.start("solve (shooting)", cap);
     let mut shot = vec![0.0; bands];
     loop {
@@ -400,12 +401,18 @@ fn shooting(
         if iterations >= cap {
             break;
         }
-        // Step: shoot its unshot radiosity to every element: ΔB_j += ρ_j F_ji ΔB_i
+        // Step: shoot ω times its unshot radiosity to every element: ΔB_j += ρ_j F_ji ω ΔB_i.
+        // Over-relaxed (ω > 1) it shoots ahead light it will receive later and keeps the
+        // excess as negative unshot (Southwell relaxation with over-relaxation: Gortler, Cohen &
+        // Slusallek 1994; Feda & Purgathofer 1992); ω = 1 is plain progressive refinement.
+        let mut left = 0.0;
         for k in 0..bands {
-            shot[k] = unshot[imax * bands + k];
-            unshot[imax * bands + k] = 0.0;
+            let u = unshot[imax * bands + k];
+            shot[k] = omega * u;
+            unshot[imax * bands + k] = (1.0 - omega) * u;
+            left += unshot[imax * bands + k].abs();
         }
-        power[imax] = 0.0;
+        power[imax] = left * ff.area[imax];
         let row = &ff.coupling[imax * n..(imax + 1) * n];
         for j in 0..n {
             // F_ji = G_ji / A_j; G is symmetric for the pair methods, so its row serves
