@@ -270,6 +270,10 @@ struct RenderArgs {
     /// Largest element edge (overrides meshing.element_size for every object).
     #[arg(long)]
     element_size: Option<f64>,
+    /// Rounds of adaptive subdivision at shadow edges for the dense solvers (overrides
+    /// meshing.adaptive_levels; 0 turns it off).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=6))]
+    adaptive: Option<u32>,
     /// Image mode (overrides render.mode).
     #[arg(long, value_enum)]
     mode: Option<ModeArg>,
@@ -464,6 +468,9 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
         for o in &mut scene.objects {
             o.element_size = None;
         }
+    }
+    if let Some(l) = a.adaptive {
+        scene.adaptive.levels = l;
     }
     if let Some(m) = a.mode {
         scene.render.mode = match m {

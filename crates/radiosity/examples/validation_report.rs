@@ -87,6 +87,7 @@ fn main() {
         },
         solver: SolverSettings::default(),
         hierarchical: Default::default(),
+        adaptive: Default::default(),
         render: RenderSettings::default(),
     };
     println!(

@@ -114,7 +114,10 @@ pub fn prepare_surfaces(scene: &Scene, surfaces: Surfaces, modeling: f64, progre
     })
 }
 
-/// Solves a prepared scene, handing intermediate solutions to `observer`.
+/// Solves a prepared scene, handing intermediate solutions to `observer`; with
+/// `scene.adaptive.levels` above 0, then refines the mesh where the radiosity changes fast and
+/// solves again from the previous solution, level by level (the observer sees the first solve
+/// only: its elements are the prepared ones).
 pub fn solve_prepared(
     scene: &Scene,
     p: Prepared,
@@ -123,12 +126,70 @@ pub fn solve_prepared(
 ) -> Result<Solved> {
     let mut timings = p.timings;
     let t = Instant::now();
-    let solution = solve::solve_observed(&p.elements, &p.form_factors, &scene.solver, progress, observer)?;
+    let mut solution = solve::solve_observed(&p.elements, &p.form_factors, &scene.solver, progress, observer)?;
     timings.solve = t.elapsed().as_secs_f64();
+    let (mut elements, mut form_factors) = (p.elements, p.form_factors);
+    for level in 1..=scene.adaptive.levels {
+        if solution.cancelled {
+            break;
+        }
+        // Step: mark where the solved radiosity changes fast
+        let display = solution.display_radiosity(&elements);
+        let marked = mesh::adaptive::mark(&elements, &form_factors.exposed, &display, scene.adaptive.threshold);
+        let count = marked.iter().filter(|m| **m).count();
+        if count == 0 {
+            break;
+        }
+        let n = elements.len() + 3 * count;
+        let mib = (n as f64).powi(2) * 4.0 / 1048576.0;
+        if mib > scene.solver.memory_budget_mib as f64 {
+            progress.message(&format!(
+                "adaptive subdivision stops before level {level}: {n} elements would need a {mib:.0} MiB                  form-factor matrix (solver.memory_budget_mib = {})",
+                scene.solver.memory_budget_mib
+            ));
+            break;
+        }
+        // Step: cut them in four, mesh, form factors, and solve from the parents' radiosity
+        let t = Instant::now();
+        let (cells, parent) = mesh::adaptive::refine(&elements, &marked);
+        let refined = mesh::from_cells(scene, &p.surfaces, &cells)?;
+        timings.meshing += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let ff = formfactor::compute(
+            &refined,
+            &p.surfaces,
+            &scene.form_factors,
+            scene.solver.memory_budget_mib,
+            progress,
+        )?;
+        timings.form_factors += t.elapsed().as_secs_f64();
+        let bands = refined.bands;
+        let start: Vec<f64> = parent
+            .iter()
+            .flat_map(|&i| solution.radiosity[i * bands..(i + 1) * bands].iter().copied())
+            .collect();
+        let t = Instant::now();
+        solution = solve::solve_from(
+            &refined,
+            &ff,
+            &scene.solver,
+            Some(&start),
+            progress,
+            &mut solve::NoObserver,
+        )?;
+        timings.solve += t.elapsed().as_secs_f64();
+        progress.message(&format!(
+            "adaptive level {level}: cut {count} of {} elements, now {}",
+            elements.len(),
+            refined.len()
+        ));
+        elements = refined;
+        form_factors = ff;
+    }
     Ok(Solved {
         surfaces: p.surfaces,
-        elements: p.elements,
-        form_factors: p.form_factors,
+        elements,
+        form_factors,
         solution,
         timings,
         hierarchy: None,

@@ -48,6 +48,7 @@ fn scene(materials: Vec<Material>, objects: Vec<Object>, element_size: f64, meth
             ..Default::default()
         },
         hierarchical: Default::default(),
+        adaptive: Default::default(),
         render: RenderSettings::default(),
     }
 }

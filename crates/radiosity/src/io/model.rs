@@ -1148,6 +1148,7 @@ pub fn scene_from_model(model: &Model, source: &Path) -> Result<(crate::scene::S
             form_factors: Default::default(),
             solver: Default::default(),
             hierarchical: Default::default(),
+            adaptive: Default::default(),
             render: Default::default(),
         },
         notes,

@@ -8,6 +8,8 @@
 //! bilinear parameterisation P(s, t) over the unit square (for a triangle: Duffy's collapsed
 //! square).
 
+pub mod adaptive;
+
 use crate::error::{Error, Result};
 use crate::geometry::polygon::{is_convex, polygon_area, triangulate};
 use crate::modeling::Surfaces;

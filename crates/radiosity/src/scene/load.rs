@@ -18,7 +18,9 @@ use super::types::{
     Bands, CameraFile, MaterialFile, MeshMaterials, MeshingFile, ObjectFile, ObjectType, Scale, SceneFile,
     TransformFile,
 };
-use super::{Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings};
+use super::{
+    AdaptiveSettings, Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings,
+};
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
 use crate::hierarchical::HierarchicalSettings;
@@ -683,6 +685,32 @@ impl<'a> Cx<'a> {
                 .map_or(defaults.refinements, |v| v as u32),
         };
 
+        let defaults = AdaptiveSettings::default();
+        let adaptive = AdaptiveSettings {
+            levels: match f.meshing.adaptive_levels {
+                Some(l) if l > 6 => {
+                    return Err(self.at(
+                        &path!["meshing", "adaptive_levels"],
+                        format!("`meshing.adaptive_levels` = {l} is more than 6"),
+                        "each level can quadruple the marked elements; 1–3 is usual",
+                    ))
+                }
+                Some(l) => l,
+                None => defaults.levels,
+            },
+            threshold: match f.meshing.adaptive_threshold {
+                Some(t) if !(t > 0.0 && t.is_finite()) => {
+                    return Err(self.at(
+                        &path!["meshing", "adaptive_threshold"],
+                        format!("`meshing.adaptive_threshold` must be a positive number, not {t}"),
+                        "the relative change across an element that gets it cut, e.g. 0.1 (the default)",
+                    ))
+                }
+                Some(t) => t,
+                None => defaults.threshold,
+            },
+        };
+
         let defaults = RenderSettings::default();
         let r = &f.render;
         let render = RenderSettings {
@@ -714,6 +742,7 @@ impl<'a> Cx<'a> {
             form_factors,
             solver,
             hierarchical,
+            adaptive,
             render,
         })
     }

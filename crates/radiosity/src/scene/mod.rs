@@ -176,7 +176,30 @@ pub struct Scene {
     pub form_factors: FormFactorSettings,
     pub solver: SolverSettings,
     pub hierarchical: crate::hierarchical::HierarchicalSettings,
+    /// Adaptive subdivision for the dense solvers.
+    pub adaptive: AdaptiveSettings,
     pub render: RenderSettings,
+}
+
+/// Adaptive subdivision of the mesh where the solved radiosity changes fast (shadow edges), for
+/// the dense solvers: after a solve, every element whose corners differ from its own value by
+/// more than `threshold` (relative to the larger of its value and the scene's mean, reflected
+/// light only) is cut in four, and the scene is solved again from the previous solution, up to
+/// `levels` times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Rounds of subdivision; 0 (the default) turns it off.
+    pub levels: u32,
+    pub threshold: f64,
+}
+
+impl Default for AdaptiveSettings {
+    fn default() -> Self {
+        AdaptiveSettings {
+            levels: 0,
+            threshold: 0.1,
+        }
+    }
 }
 
 impl Scene {
@@ -217,6 +240,7 @@ impl Scene {
             form_factors,
             solver: SolverSettings::default(),
             hierarchical: Default::default(),
+            adaptive: Default::default(),
             render: RenderSettings::default(),
         }
     }

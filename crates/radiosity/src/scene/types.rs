@@ -1006,6 +1006,17 @@ pub struct MeshingFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "f64", extend("exclusiveMinimum" = 0, "maximum" = 180, "default" = 15))]
     pub angle_tolerance: Option<f64>,
+    /// Dense solvers: rounds of adaptive subdivision where the solved radiosity changes fast
+    /// (shadow edges), each cutting the marked elements in four and solving again; 0 (the
+    /// default) is off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("minimum" = 0, "maximum" = 6, "default" = 0))]
+    pub adaptive_levels: Option<u32>,
+    /// Dense solvers: an element is cut when a corner's radiosity differs from its own by more
+    /// than this fraction of the larger of its value and the scene's mean; 0.1 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0, "default" = 0.1))]
+    pub adaptive_threshold: Option<f64>,
 }
 
 /// Form-factor method.

@@ -83,6 +83,7 @@ pub fn partitioned_room(element_size: f64, settings: FormFactorSettings) -> Scen
         form_factors: settings,
         solver: Default::default(),
         hierarchical: Default::default(),
+        adaptive: Default::default(),
         render: Default::default(),
     }
 }
