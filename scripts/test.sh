@@ -47,7 +47,9 @@ if [ -z "$CHROMIUM" ]; then
   fi
 fi
 export CHROMIUM
-# the binary embeds the page built from web/ (build.rs runs npm ci and vite)
-cargo build --release -p radiosity-cli
+# the binary embeds the page built from web/ (build.rs runs npm ci and vite); the same command
+# and features as the Rust tests above, so this builds nothing when they ran (a plain `cargo
+# build -p radiosity-cli` would unify other features and rebuild half the dependencies)
+cargo test --release --workspace --no-run
 (cd web && { [ -d node_modules ] || npm ci --no-audit --no-fund --loglevel=error; })
 node web/tests/e2e.mjs
