@@ -374,7 +374,8 @@ impl Scene {
         self.add_object_kw(py, "mesh", material, &kw)
     }
 
-    /// Keys of `[meshing]` (`element_size`); `None` removes a key (its default applies).
+    /// Keys of `[meshing]` (`element_size`, `tolerance`, `adaptive_levels`, `adaptive_threshold`, ...);
+    /// `None` removes a key (its default applies).
     #[pyo3(signature = (**kw))]
     fn set_meshing(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
         self.section_update(py, "meshing", kw)
