@@ -196,3 +196,37 @@ material = "m"
     let interpolated_on_big_edge = 0.5 * (v[a as usize] + v[b as usize]);
     assert!((v[h as usize] - interpolated_on_big_edge).abs() < 1e-12);
 }
+
+/// The links grow more slowly than n·log n across three sizes of the generated office (2, 4 and
+/// 8 rooms at 1 m elements): once every room sees its neighbours through the doors, a room more
+/// adds links in proportion. (Measured at 0.8 m: 221.6, 217.4 and 229.9 links per leaf for
+/// 2,331, 4,662 and 9,821 leaves; at 0.25 m, 560 and 575 for 22,868 and 109,098 leaves.)
+#[test]
+fn links_grow_more_slowly_than_n_log_n() {
+    let mut sizes = Vec::new();
+    for rooms in [2, 4, 8] {
+        let text = radiosity::generate::office(rooms, 1.0, 0).unwrap();
+        let mut s = scene::parse_str(&text, "office.toml", None).unwrap();
+        s.solver.method = SolverMethod::Hierarchical;
+        let solved = pipeline::solve_scene(&s, &Silent).unwrap();
+        let h = solved.hierarchy.unwrap();
+        eprintln!(
+            "{rooms} rooms: {} leaves, {} links, {:.1} per leaf",
+            h.leaves,
+            h.links,
+            h.links as f64 / h.leaves as f64
+        );
+        sizes.push((h.leaves as f64, h.links as f64));
+    }
+    let nlogn = |n: f64| n * n.ln();
+    for w in sizes.windows(2) {
+        let ((n0, l0), (n1, l1)) = (w[0], w[1]);
+        assert!(n1 > 1.5 * n0, "the office did not grow: {n0} → {n1} leaves");
+        assert!(
+            l1 / l0 < nlogn(n1) / nlogn(n0),
+            "links grew {:.3}× for {:.3}× the n·log n",
+            l1 / l0,
+            nlogn(n1) / nlogn(n0)
+        );
+    }
+}
