@@ -31,6 +31,7 @@ use crate::mesh::{bilinear, Elements};
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::{FormFactorMethod, FormFactorSettings};
+use analytic::LANES;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -45,6 +46,32 @@ const SINGLE_POINT_DISTANCE: f64 = 12.0;
 /// Gauss–Legendre points per direction for touching pairs of tables (fewer lets the worst factor of
 /// an icosphere interior exceed 1e-4: 12 gives 1.5e-4, 10 gives 3e-4).
 const TOUCHING_POINTS: usize = 16;
+/// Points per direction of the graded rule that tables use for touching pairs (sharing a vertex,
+/// the gap to the source clamped to a tenth of the receiver's size): Gauss–Legendre in u mapped
+/// by the quintic smoothstep s = u³(10 − 15u + 6u²), which crowds the points towards all four
+/// sides of the parameter square, i.e. every edge of the receiver, where the point-to-polygon
+/// factor of a neighbour has its d ln d singularity (a shared edge or vertex). Measured against
+/// the exact double contour on the 7,650 touching pairs of a 1,280-face icosphere interior:
+/// 12 points (144 evaluations) give at most 6.5e-6 relative, plain Gauss–Legendre 16 × 16 (256)
+/// 5.0e-5; graded 10 gives 2.7e-5 but 9.8e-4 on close parallel squares (which no longer take
+/// this rule: they share no vertex), graded 8 gives 1.5e-4. On the hinged squares and triangles
+/// of tests/viewfactor_enclosures.rs graded 12 is at most 1.7e-5 (plain 16: 5.1e-5).
+const GRADED_POINTS: usize = 12;
+
+/// The graded rule of [`GRADED_POINTS`] points on [0, 1] (nodes, weights with the map's Jacobian).
+fn graded_unit() -> &'static [(f64, f64)] {
+    use std::sync::OnceLock;
+    static TABLE: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        gauss_legendre_unit(GRADED_POINTS)
+            .iter()
+            .map(|&(u, w)| {
+                let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+                (s, w * 30.0 * u * u * (1.0 - u) * (1.0 - u))
+            })
+            .collect()
+    })
+}
 
 /// Resolution of the burial mask of an element, per parameter direction.
 pub(crate) const MASK: usize = 6;
@@ -751,22 +778,66 @@ impl Context<'_> {
         } else {
             ((QUADRATURE_SCALE * self.diam[r] / dist).ceil() as usize).clamp(2, 16)
         };
+        // pairs of tables that share a vertex (the gap clamped): the graded rule, GRADED_POINTS
+        let touching = q > 1.0 && centre - self.radius[s] < 0.1 * self.diam[r] && {
+            let tol2 = (1e-9 * self.diam[r]).powi(2);
+            let (pr, ps) = (&self.polys[r], &self.polys[s]);
+            pr.iter().any(|a| ps.iter().any(|b| (*a - *b).length_squared() <= tol2))
+        };
+        let nodes = if touching {
+            graded_unit()
+        } else {
+            gauss_legendre_unit(m)
+        };
         let (qr, nr, ns) = (&self.quads[r], el.normal[r], el.normal[s]);
+        let (poly, mask) = (&self.polys[s][..], &self.masks[r]);
         let mut fsum = 0.0;
         let mut wsum = 0.0;
-        {
-            // Step: Gauss–Legendre on the bilinear map (for a triangle: Duffy's collapsed square)
-            let nodes = gauss_legendre_unit(m);
-            for &(st, ws) in nodes {
-                for &(tt, wt) in nodes {
-                    let (x, jac) = bilinear(qr, st, tt);
-                    let w = ws * wt * jac;
-                    wsum += w;
-                    if !buried(&self.masks[r], st, tt) {
-                        fsum += w * analytic::point_to_polygon(x, nr, &self.polys[s], ns);
+        // Step: Gauss–Legendre on the bilinear map (for a triangle: Duffy's collapsed square),
+        // LANES points at a time through the batched kernel, summed in the same order
+        let mut xs = [DVec3::ZERO; LANES];
+        let mut ws = [0.0; LANES];
+        let mut live = [false; LANES];
+        let mut k = 0;
+        let mut flush = |xs: &mut [DVec3; LANES], ws: &[f64; LANES], live: &[bool; LANES], k: usize| {
+            if !live[..k].iter().any(|&b| b) {
+                return;
+            }
+            if k <= 2 {
+                for l in 0..k {
+                    if live[l] {
+                        fsum += ws[l] * analytic::point_to_polygon(xs[l], nr, poly, ns);
                     }
                 }
+                return;
             }
+            for l in k..LANES {
+                xs[l] = xs[0];
+            }
+            let f = analytic::point_to_polygon_4(xs, nr, poly, ns);
+            for l in 0..k {
+                if live[l] {
+                    fsum += ws[l] * f[l];
+                }
+            }
+        };
+        for &(st, ws_) in nodes {
+            for &(tt, wt) in nodes {
+                let (x, jac) = bilinear(qr, st, tt);
+                let w = ws_ * wt * jac;
+                wsum += w;
+                xs[k] = x;
+                ws[k] = w;
+                live[k] = !buried(mask, st, tt);
+                k += 1;
+                if k == LANES {
+                    flush(&mut xs, &ws, &live, k);
+                    k = 0;
+                }
+            }
+        }
+        if k > 0 {
+            flush(&mut xs, &ws, &live, k);
         }
         if wsum <= 0.0 || fsum <= 0.0 {
             return 0.0;
