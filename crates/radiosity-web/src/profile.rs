@@ -211,7 +211,7 @@ pub fn add_to_scene(scene: &mut Scene, spec: &ProfileSpec) -> Result<(), Error> 
         name: NAME.into(),
         material,
         shape: Shape::Generated {
-            generator,
+            generator: Box::new(generator),
             tolerance: Tolerance {
                 segments: Some(segments),
                 ..Tolerance::default()

@@ -162,10 +162,7 @@ path = { type = "twisted-cubic" }
     assert_eq!(s.objects.len(), 19);
     assert!(matches!(
         &s.objects[0].shape,
-        Shape::Generated {
-            generator: Generator::Sphere { .. },
-            ..
-        }
+        Shape::Generated { generator, .. } if matches!(**generator, Generator::Sphere { .. })
     ));
     let surfaces = radiosity::modeling::build(&s).unwrap();
     for (k, obj) in s.objects.iter().enumerate() {

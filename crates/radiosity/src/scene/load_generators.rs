@@ -786,6 +786,9 @@ impl Cx<'_> {
                 unreachable!("not a generated type")
             }
         };
-        Ok(Shape::Generated { generator, tolerance })
+        Ok(Shape::Generated {
+            generator: Box::new(generator),
+            tolerance,
+        })
     }
 }

@@ -35,7 +35,6 @@ pub struct Material {
 
 /// A validated shape, in object space (before the object's transform).
 #[derive(Debug, Clone, PartialEq)]
-#[allow(clippy::large_enum_variant)] // one per object, never stored in bulk
 pub enum Shape {
     /// Planar polygon, counter-clockwise seen from its front; at least 3 vertices, non-zero area.
     Polygon { vertices: Vec<DVec3> },
@@ -47,9 +46,11 @@ pub enum Shape {
         positions: Vec<DVec3>,
         triangles: Vec<[u32; 3]>,
     },
-    /// A shape of the modeling kit (docs/modeling.md), tessellated by `modeling::build`.
+    /// A shape of the modeling kit (docs/modeling.md), tessellated by `modeling::build`. Boxed:
+    /// a generator holds compiled expressions (about 116 KiB inline), and every object of a
+    /// scene would otherwise be that large (a 5,120-face view-factor mesh is 5,120 objects).
     Generated {
-        generator: crate::modeling::generator::Generator,
+        generator: Box<crate::modeling::generator::Generator>,
         tolerance: crate::modeling::tessellate::Tolerance,
     },
     /// Implicit surface: the zero set of a built-in field, meshed over the box `lo`–`hi`.
