@@ -301,15 +301,23 @@ async fn profile_delete(State(app): State<App>) -> Response {
 #[derive(Deserialize)]
 struct BakeQuery {
     exposure: Option<f64>,
-    tone: Option<String>,
+    /// The scene format's names: clamp, reinhard, aces.
+    tone: Option<ToneMapping>,
 }
 
 async fn baked(
     State(app): State<App>,
     q: Result<Query<BakeQuery>, axum::extract::rejection::QueryRejection>,
 ) -> Response {
-    let Ok(Query(q)) = q else {
-        return error(StatusCode::BAD_REQUEST, "bad query", "use ?exposure=0&tone=clamp");
+    let q = match q {
+        Ok(Query(q)) => q,
+        Err(e) => {
+            return error(
+                StatusCode::BAD_REQUEST,
+                e.body_text(),
+                "use ?exposure=0&tone=clamp (tone: clamp, reinhard or aces)",
+            )
+        }
     };
     let exposure = q.exposure.unwrap_or(0.0);
     if !exposure.is_finite() || exposure.abs() > 64.0 {
@@ -319,18 +327,7 @@ async fn baked(
             "stops from -64 to 64",
         );
     }
-    let tone = match q.tone.as_deref().unwrap_or("clamp") {
-        "clamp" => ToneMapping::Clamp,
-        "reinhard" => ToneMapping::Reinhard,
-        "aces" => ToneMapping::Aces,
-        t => {
-            return error(
-                StatusCode::BAD_REQUEST,
-                format!("tone mapping '{t}'"),
-                "clamp, reinhard or aces",
-            )
-        }
-    };
+    let tone = q.tone.unwrap_or_default();
     let Some(snap) = app.shared.snapshot.lock().expect("snapshot lock").clone() else {
         return error(
             StatusCode::SERVICE_UNAVAILABLE,

@@ -142,11 +142,11 @@ pub fn fit(spec: &ProfileSpec) -> Result<Fitted, (String, String)> {
 /// Name of the profile's object and material in the scene.
 pub const NAME: &str = "profile";
 
-/// Adds the profile's surface (and a white material for it) to `scene`.
-pub fn add_to_scene(scene: &mut Scene, spec: &ProfileSpec) -> Result<(), Error> {
+/// Adds the profile's surface (and a white material for it) to `scene`, standing where
+/// `placement` ([`place`] of the scene without it) says.
+pub fn add_to_scene(scene: &mut Scene, spec: &ProfileSpec, placement: &Placement) -> Result<(), Error> {
     let fitted = fit(spec).map_err(|(message, hint)| Error::Invalid { message, hint })?;
     let spline = fitted.spline.expect("a fit has its spline");
-    let placement = place(scene)?;
     let s = placement.size;
     // the spline in object units (panel × size), in the object's xy plane
     let scaled = |spline: &BSpline, f: &dyn Fn(DVec3) -> DVec3| BSpline {
@@ -397,7 +397,7 @@ mod tests {
             } else {
                 vase()
             };
-            add_to_scene(&mut s, &check(kind, &pts).unwrap()).unwrap();
+            add_to_scene(&mut s, &check(kind, &pts).unwrap(), &p).unwrap();
             let surfaces = radiosity::modeling::build(&s).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
             assert!(surfaces.surfaces.len() > scene.objects.len() + 10, "{kind:?}");
         }

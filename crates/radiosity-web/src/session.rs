@@ -141,6 +141,8 @@ struct Worker {
     rematerial: bool,
     /// A reload asked for, with its generation.
     reload: Option<u64>,
+    /// Where the profile surface stands in `base`, once asked for.
+    placement: Option<profile::Placement>,
 }
 
 /// Starts the worker on a scene that has already been loaded and checked.
@@ -173,6 +175,7 @@ pub fn start(scene: Scene, options: SessionOptions) -> (Arc<Shared>, std::thread
         resolve: true,
         rematerial: false,
         reload: None,
+        placement: None,
     };
     worker.publish_info();
     let handle = std::thread::Builder::new()
@@ -372,6 +375,7 @@ impl Worker {
         match radiosity::io::model::load_scene_or_model(&self.options.path) {
             Ok((scene, _notes)) => {
                 self.base = scene;
+                self.placement = None;
                 self.edits.clear();
                 self.error = None;
                 self.target_generation = self.target_generation.max(generation);
@@ -384,11 +388,16 @@ impl Worker {
     }
 
     /// The scene with the material edits and the profile surface.
-    fn edited(&self) -> Result<Scene, Error> {
+    fn edited(&mut self) -> Result<Scene, Error> {
         let mut scene = self.base.clone();
         // the profile first: its material can be edited too
         if let Some(spec) = &self.profile {
-            profile::add_to_scene(&mut scene, spec)?;
+            // where it stands depends on the file's scene only: found once per load
+            let placement = match self.placement {
+                Some(p) => p,
+                None => *self.placement.insert(profile::place(&self.base)?),
+            };
+            profile::add_to_scene(&mut scene, spec, &placement)?;
         }
         for (name, (rho, e)) in &self.edits {
             if let Some(m) = scene.materials.iter_mut().find(|m| &m.name == name) {
@@ -595,7 +604,7 @@ impl Worker {
                 "eye": c.eye.to_array(), "look_at": c.look_at.to_array(), "up": c.up.to_array(),
                 "fov_y_deg": c.fov_y_deg, "width": c.width, "height": c.height,
             },
-            "render": { "exposure": scene.render.exposure, "tone_mapping": tone_name(scene.render.tone_mapping) },
+            "render": { "exposure": scene.render.exposure, "tone_mapping": scene.render.tone_mapping },
             "materials": scene.materials.iter().map(|m| serde_json::json!({
                 "name": m.name, "reflectance": m.reflectance, "emission": m.emission,
             })).collect::<Vec<_>>(),
@@ -609,15 +618,6 @@ impl Worker {
             materials: scene.materials.iter().map(|m| m.name.clone()).collect(),
             bands: scene.bands,
         };
-    }
-}
-
-fn tone_name(t: radiosity::scene::ToneMapping) -> &'static str {
-    use radiosity::scene::ToneMapping;
-    match t {
-        ToneMapping::Clamp => "clamp",
-        ToneMapping::Reinhard => "reinhard",
-        ToneMapping::Aces => "aces",
     }
 }
 

@@ -58,14 +58,15 @@ pub fn split(c: &Cell) -> [Cell; 4] {
 pub fn mark(el: &Elements, exposed: &[f64], display: &[f64], threshold: f64) -> Vec<bool> {
     let bands = el.bands;
     let n = el.len();
-    let reflected: Vec<f64> = (0..n)
-        .map(|i| {
-            (0..bands)
-                .map(|k| (display[i * bands + k] - el.emission[i * bands + k]).max(0.0))
-                .sum::<f64>()
-                / bands as f64
-        })
+    // reflected radiosity per element and band, then its mean over the bands (interpolation to
+    // the vertices is linear, so the vertex means follow from the per-band vertex values)
+    let per_band: Vec<f64> = display
+        .iter()
+        .zip(&el.emission)
+        .map(|(b, e)| (b - e).max(0.0))
         .collect();
+    let band_mean = |v: &[f64], i: usize| v[i * bands..(i + 1) * bands].iter().sum::<f64>() / bands as f64;
+    let reflected: Vec<f64> = (0..n).map(|i| band_mean(&per_band, i)).collect();
     let (mut sum, mut area) = (0.0, 0.0);
     for i in 0..n {
         let a = el.area[i] * exposed[i];
@@ -73,7 +74,8 @@ pub fn mark(el: &Elements, exposed: &[f64], display: &[f64], threshold: f64) -> 
         area += a;
     }
     let mean = if area > 0.0 { sum / area } else { 0.0 };
-    let vertex = vertex_values(&Elements { bands: 1, ..el.clone() }, &reflected, exposed);
+    let at_vertices = vertex_values(el, &per_band, exposed);
+    let vertex: Vec<f64> = (0..el.vertices.len()).map(|v| band_mean(&at_vertices, v)).collect();
     (0..n)
         .map(|i| {
             if exposed[i] <= 0.0 {
