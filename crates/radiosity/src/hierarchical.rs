@@ -18,7 +18,7 @@
 //! renderer and the exporters treat a hierarchical solution like any other.
 
 use crate::error::{Error, Result};
-use crate::formfactor::analytic::point_to_polygon;
+use crate::formfactor::analytic::{point_to_polygon, point_to_polygon_4};
 use crate::formfactor::{burial_mask, scene_triangles, MASK};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::polygon::{area_centroid, polygon_area, unit_normal};
@@ -45,8 +45,23 @@ const MAX_DEPTH: u8 = 24;
 const MAX_BANDS: usize = 16;
 /// How much more finely partly visible links are refined.
 const PARTIAL_BOOST: f64 = 4.0;
+/// Rays per side of the visibility probe of a pair that the oracle splits anyway (it only has to
+/// tell a wholly hidden pair, which is dropped with its subtree, from one that is not).
+const PROBE: usize = 2;
+/// Share of the allowance that the links a flagged node keeps may spend (see [`aggregate_pushes`]).
+const KEEP_SHARE: f64 = 0.25;
+/// Fewest rays per side of the second look at a pair that looks wholly hidden, where the pair
+/// is one the oracle splits or one that a shadow could make it refine.
+const RELOOK: usize = 8;
 /// Darkest radiosity, relative to the scene mean, that errors are measured against.
 const DARK_FLOOR: f64 = 0.1;
+/// A node is "far" from a point when its size is below this fraction of their distance; the
+/// oracle then uses the differential (point-to-point) factor, within about 1% of the contour
+/// integral at this ratio (the relative error falls as (size / distance)²).
+const FAR_RATIO: f64 = 0.25;
+/// The five points at which the oracles sample how light falls over a node: near its corners
+/// (the first four, evaluated together) and its centre.
+const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
 
 /// Hierarchical radiosity settings with defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,7 +84,7 @@ impl Default for HierarchicalSettings {
             tolerance: 0.05,
             root_size: None,
             visibility_rays: 16,
-            refinements: 3,
+            refinements: 2,
         }
     }
 }
@@ -176,6 +191,32 @@ impl Node {
     #[inline]
     fn point(&self, s: f64, t: f64) -> (DVec3, f64) {
         bilinear(&self.quad, s, t)
+    }
+
+    /// Whether this node is far from `x` in the sense of [`FAR_RATIO`].
+    #[inline]
+    fn is_far_from(&self, x: DVec3) -> bool {
+        self.size * self.size < FAR_RATIO * FAR_RATIO * (self.centroid - x).length_squared()
+    }
+
+    /// The differential factor from the point x (normal nx) toward this node, its area taken as
+    /// concentrated at its centroid.
+    #[inline]
+    fn differential_from(&self, x: DVec3, nx: DVec3) -> f64 {
+        let d = self.centroid - x;
+        let r2 = d.length_squared();
+        self.area * nx.dot(d).max(0.0) * (-self.normal.dot(d)).max(0.0) / (std::f64::consts::PI * r2 * r2).max(1e-300)
+    }
+
+    /// The factor toward `s` at the five points [`AT`] of this node.
+    fn factors_toward(&self, s: &Node) -> [f64; 5] {
+        let xs: [DVec3; 5] = AT.map(|(u, v)| self.point(u, v).0);
+        if xs.iter().all(|&x| s.is_far_from(x)) {
+            return xs.map(|x| s.differential_from(x, self.normal));
+        }
+        let four = point_to_polygon_4(&[xs[0], xs[1], xs[2], xs[3]], self.normal, s.polygon(), s.normal);
+        let centre = point_to_polygon(xs[4], self.normal, s.polygon(), s.normal);
+        [four[0], four[1], four[2], four[3], centre]
     }
 }
 
@@ -298,11 +339,24 @@ impl Refiner<'_> {
             self.tree.roots[q.root as usize].geometry,
         ];
         let mut rng = Rng::keyed(&[self.seed, 0x4852, pi as u64, qi as u64, g as u64]);
-        let mut perm: Vec<usize> = (0..g * g).collect();
-        rng.shuffle(&mut perm);
+        // the permutation lives on the stack for up to 16 × 16 rays
+        let mut small = [0u32; 256];
+        let mut large = Vec::new();
+        let perm: &mut [u32] = if g * g <= small.len() {
+            &mut small[..g * g]
+        } else {
+            large.resize(g * g, 0);
+            &mut large
+        };
+        for (k, v) in perm.iter_mut().enumerate() {
+            *v = k as u32;
+        }
+        rng.shuffle(perm);
+        let perm = &*perm;
         let (mut wv, mut wt) = (0.0, 0.0);
         let mut cast = 0;
         for (k, &pk) in perm.iter().enumerate() {
+            let pk = pk as usize;
             let (xp, jp) = p.point(
                 ((k % g) as f64 + rng.next_f64()) / g as f64,
                 ((k / g) as f64 + rng.next_f64()) / g as f64,
@@ -354,7 +408,24 @@ impl Refiner<'_> {
         } else {
             1
         };
+        if m == 1 {
+            // the one-point rule: the centre of the unit square, weight 1
+            let (x, jac) = r.point(0.5, 0.5);
+            return jac * point_to_polygon(x, r.normal, s.polygon(), s.normal);
+        }
         let mut sum = 0.0;
+        if m == 2 {
+            let g = gauss_legendre_unit(2);
+            let pts = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(a, b)| {
+                let (x, jac) = r.point(g[a].0, g[b].0);
+                (x, g[a].1 * g[b].1 * jac)
+            });
+            let f = point_to_polygon_4(&pts.map(|(x, _)| x), r.normal, s.polygon(), s.normal);
+            for (k, (_, w)) in pts.iter().enumerate() {
+                sum += w * f[k];
+            }
+            return sum;
+        }
         for &(st, ws) in gauss_legendre_unit(m) {
             for &(tt, wt) in gauss_legendre_unit(m) {
                 let (x, jac) = r.point(st, tt);
@@ -368,10 +439,8 @@ impl Refiner<'_> {
     /// (near its corners, and its centre) toward `s`, and their mean: how unevenly light from s
     /// falls on r.
     fn spread(r: &Node, s: &Node) -> (f64, f64) {
-        const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
         let (mut lo, mut hi, mut sum) = (f64::INFINITY, 0.0f64, 0.0);
-        for (u, v) in AT {
-            let f = point_to_polygon(r.point(u, v).0, r.normal, s.polygon(), s.normal);
+        for f in r.factors_toward(s) {
             lo = lo.min(f);
             hi = hi.max(f);
             sum += f;
@@ -402,24 +471,59 @@ impl Refiner<'_> {
         spread
     }
 
-    /// Oracle: the error of gathering along the link (p, q) at the level of p and q, at each end.
-    /// At the receiver p, light from q falls unevenly (the spread of F over p, or all of F when q
-    /// is partly hidden), and q's radiosity varies over its children.
-    fn link_errors(&self, pi: u32, qi: u32, vis: f64) -> (f64, f64) {
+    /// Oracle terms of the link (p, q) at the level of p and q: at the receiver p, light from q
+    /// falls unevenly (the most the link brings to any point of p, with the spread of F over
+    /// p), and q's radiosity varies over its children; likewise at q. See [`Self::errors`].
+    fn link_terms(&self, pi: u32, qi: u32) -> LinkTerms {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
-        // the BF oracle: the most light the link brings to any point of either end; a partly
-        // hidden source (a shadow boundary crosses the pair) is refined further
-        let boost = if vis < 1.0 { PARTIAL_BOOST } else { 1.0 };
         let (sp, fp) = Self::spread(p, q);
         let (sq, fq) = Self::spread(q, p);
         let (bp, bq) = (self.bmax(pi), self.bmax(qi));
         let (rp, rq) = (self.rho_max[p.root as usize], self.rho_max[q.root as usize]);
-        let at_p = boost * rp * bq * (fp + 0.5 * sp);
-        let at_q = boost * rq * bp * (fq + 0.5 * sq);
-        // source-side: radiosity of q varies over q (known once q has children)
-        let from_q = rp * fp * self.b_spread(q);
-        let from_p = rq * fq * self.b_spread(p);
-        (at_p.max(from_p), at_q.max(from_q))
+        LinkTerms {
+            at_p: rp * bq * (fp + 0.5 * sp),
+            at_q: rq * bp * (fq + 0.5 * sq),
+            // source side: radiosity of q varies over q (known once q has children)
+            from_q: rp * fp * self.b_spread(q),
+            from_p: rq * fq * self.b_spread(p),
+        }
+    }
+
+    /// The end to split for a link with visible fraction `vis`, or `None` to link: errors
+    /// relative to each receiver's own radiosity (dark surfaces need absolute accuracy to match
+    /// relatively), never tighter than a tenth of the scene's mean; a partly hidden source (a
+    /// shadow boundary crosses the pair) is refined further.
+    fn choose(&self, pi: u32, qi: u32, t: &LinkTerms, vis: f64) -> Option<u32> {
+        self.choose_with(pi, qi, t, if vis < 1.0 { PARTIAL_BOOST } else { 1.0 })
+            .0
+    }
+
+    /// [`Self::choose`] with the boost given, and the larger relative error of the two ends.
+    fn choose_with(&self, pi: u32, qi: u32, t: &LinkTerms, boost: f64) -> (Option<u32>, f64) {
+        let ep = (boost * t.at_p).max(t.from_q) / self.scale(pi);
+        let eq = (boost * t.at_q).max(t.from_p) / self.scale(qi);
+        let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
+        let (sp, sq) = (self.can_split(p), self.can_split(q));
+        let split = if ep.max(eq) <= self.threshold || (!sp && !sq) {
+            None
+        } else if (eq > ep && sq) || !sp {
+            Some(qi)
+        } else {
+            Some(pi)
+        };
+        (split, ep.max(eq))
+    }
+
+    /// The visible fraction of the pair by `first`² rays; before the pair is given up as wholly
+    /// hidden, a second look with `again`² rays (a partly hidden pair that the first look missed
+    /// would otherwise lose its light).
+    fn seen(&self, pi: u32, qi: u32, first: usize, again: usize) -> f64 {
+        let v = self.visibility(pi, qi, first);
+        if v > 0.0 {
+            v
+        } else {
+            self.visibility(pi, qi, again)
+        }
     }
 
     fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>) -> Decision {
@@ -430,53 +534,66 @@ impl Refiner<'_> {
         if buried(pi, p) || buried(qi, q) || !self.facing(p, q) {
             return Decision::Drop;
         }
-        // Step: visibility (wholly occluded pairs are neither linked nor refined)
-        let vis = match cached {
-            Some((_, v)) => v as f64,
-            None => {
-                let g = if p.depth == 0 && q.depth == 0 {
-                    self.root_rays
-                } else {
-                    self.rays
-                };
-                let v = self.visibility(pi, qi, g);
-                if v <= 0.0 {
-                    // before dropping the pair as hidden, look again with four times the rays
-                    self.visibility(pi, qi, 2 * g)
-                } else {
-                    v
-                }
-            }
+        let terms = self.link_terms(pi, qi);
+        if let Some((g, v)) = cached {
+            return match self.choose(pi, qi, &terms, v as f64) {
+                Some(n) => Decision::Split(n),
+                None => Decision::Link(g, v),
+            };
+        }
+        let g = if p.depth == 0 && q.depth == 0 {
+            self.root_rays
+        } else {
+            self.rays
         };
+        // Step: a pair the oracle splits even if wholly visible needs its visibility only to be
+        // dropped when wholly hidden (then neither linked nor refined): a few rays settle it
+        let (split, error) = self.choose_with(pi, qi, &terms, 1.0);
+        if let Some(n) = split {
+            return if self.seen(pi, qi, PROBE, (2 * g).max(RELOOK)) > 0.0 {
+                Decision::Split(n)
+            } else {
+                Decision::Drop
+            };
+        }
+        // Step: a pair to link: its visible fraction, and a finer look where it is partly hidden.
+        // Only a pair whose error a shadow would push over the threshold (and that can still be
+        // split) needs the full count of rays, to tell partly from wholly visible; the others
+        // need the visible fraction only for the light they carry, and a quarter of the rays
+        // keeps its noise under an eighth of the threshold.
+        // Likewise for the second look: a pair wrongly dropped as hidden loses on average at
+        // most 1/(e·N) of its light after N rays that all missed (the worst visible fraction is
+        // 1/N), so the pairs that carry the most light get the most rays.
+        let shadow_matters = error * PARTIAL_BOOST > self.threshold && (self.can_split(p) || self.can_split(q));
+        let (first, again) = if shadow_matters {
+            (g, (2 * g).max(RELOOK))
+        } else {
+            (g.div_ceil(2), g)
+        };
+        let vis = self.seen(pi, qi, first, again);
         if vis <= 0.0 {
             return Decision::Drop;
         }
-        // Step: oracle; split the end whose error is larger, if it can be split
-        let (ep, eq) = self.link_errors(pi, qi, vis);
-        let (sp, sq) = (self.can_split(p), self.can_split(q));
-        // errors relative to each receiver's own radiosity (dark surfaces need absolute accuracy
-        // to match relatively), but never tighter than a tenth of the scene's mean
-        let (ep, eq) = (ep / self.scale(pi), eq / self.scale(qi));
-        let split = if ep.max(eq) <= self.threshold || (!sp && !sq) {
-            None
-        } else if (eq > ep && sq) || !sp {
-            Some(qi)
-        } else {
-            Some(pi)
-        };
-        match (split, cached) {
-            (Some(n), _) => Decision::Split(n),
-            (None, Some((g, v))) => Decision::Link(g, v),
-            (None, None) => {
-                let c = Self::coupling(p, q) * vis;
-                if c > 0.0 {
-                    Decision::Link(c as f32, vis as f32)
-                } else {
-                    Decision::Drop
-                }
+        if vis < 1.0 {
+            if let Some(n) = self.choose(pi, qi, &terms, vis) {
+                return Decision::Split(n);
             }
         }
+        let c = Self::coupling(p, q) * vis;
+        if c > 0.0 {
+            Decision::Link(c as f32, vis as f32)
+        } else {
+            Decision::Drop
+        }
     }
+}
+
+/// The oracle's terms for one link (see [`Refiner::link_terms`]).
+struct LinkTerms {
+    at_p: f64,
+    at_q: f64,
+    from_p: f64,
+    from_q: f64,
 }
 
 /// Solves the scene by hierarchical radiosity over the given surfaces.
@@ -589,15 +706,20 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
         .map(|r| r.reflectance.iter().cloned().fold(0.0, f64::max))
         .collect();
 
-    // Step: candidate root pairs (facing each other)
+    // Step: candidate root pairs (facing each other, in groups that may see each other)
+    progress.start("root visibility", nroots as u64);
+    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], scene.form_factors.seed, progress);
+    progress.finish();
+    rays_total += pvs.rays;
     let mut frontier: Vec<Candidate> = (0..nroots as u32)
         .into_par_iter()
         .flat_map_iter(|p| {
             let nodes = &tree.nodes;
             let roots = &tree.roots;
+            let pvs = &pvs;
             (p + 1..nroots as u32).filter_map(move |q| {
                 let (a, b) = (&nodes[p as usize], &nodes[q as usize]);
-                if roots[a.root as usize].geometry == roots[b.root as usize].geometry {
+                if roots[a.root as usize].geometry == roots[b.root as usize].geometry || !pvs.may_see(p, q) {
                     return None;
                 }
                 let eps = 1e-9 * (a.size + b.size);
@@ -608,10 +730,15 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
         })
         .collect();
 
-    // node radiosity: start from emission
+    // node radiosity for the first pass's oracle: emission plus the light a surface would
+    // reflect in a uniformly lit scene (irradiance b_ref), so that reflectors are refined from
+    // the first pass on and the later passes only correct the estimate
     let mut b = vec![0.0; tree.nodes.len() * bands];
     for (i, n) in tree.nodes.iter().enumerate() {
-        b[i * bands..(i + 1) * bands].copy_from_slice(&tree.roots[n.root as usize].emission);
+        let r = &tree.roots[n.root as usize];
+        for k in 0..bands {
+            b[i * bands + k] = r.emission[k] + r.reflectance[k] * b_ref;
+        }
     }
     let mut links: Vec<(u32, u32, f32)> = Vec::new();
     let mut link_vis: Vec<f32> = Vec::new();
@@ -705,7 +832,7 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
             // Step: aggregate oracle — the light of all a node's links together must fall evenly on it
             // (many small links that each pass the oracle can together vary strongly, as at a
             // concave corner); nodes where it does not are split and their links re-examined
-            let split = aggregate_splits(&tree, &b, &links, &link_vis, &rho_max, threshold, hs.tolerance);
+            let (split, pushes) = aggregate_pushes(&tree, &b, &links, &link_vis, &rho_max, threshold, hs.tolerance);
             if split.is_empty() {
                 break;
             }
@@ -723,21 +850,20 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
                 eps,
                 &mut rays_total,
             );
-            let mut is_split = vec![false; tree.nodes.len()];
-            for &n in &split {
-                is_split[n as usize] = true;
-            }
             let mut kept = Vec::with_capacity(links.len());
             let mut kept_vis = Vec::with_capacity(links.len());
-            for (&(p, q, g), &v) in links.iter().zip(&link_vis) {
-                let n = if is_split[p as usize] {
-                    p
-                } else if is_split[q as usize] {
-                    q
-                } else {
-                    kept.push((p, q, g));
-                    kept_vis.push(v);
-                    continue;
+            let mut next_push = pushes.iter().peekable();
+            for (k, (&(p, q, g), &v)) in links.iter().zip(&link_vis).enumerate() {
+                let n = match next_push.peek() {
+                    Some(&&(pk, n)) if pk as usize == k => {
+                        next_push.next();
+                        n
+                    }
+                    _ => {
+                        kept.push((p, q, g));
+                        kept_vis.push(v);
+                        continue;
+                    }
                 };
                 let first = tree.nodes[n as usize].first_child;
                 for c in first..first + 4 {
@@ -835,6 +961,141 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
     })
 }
 
+/// Which groups of nearby roots may see each other: a potentially visible set found by rays, so
+/// that the candidate root pairs of a building of closed rooms grow with the rooms and their
+/// neighbours rather than with the square of the number of roots.
+///
+/// Roots are ordered along a Morton curve of their centroids and cut into groups of
+/// [`GROUP`]; from every root [`PVS_RAYS`] cosine-distributed rays (stratified over the root
+/// and over directions) find the first root they hit, and a hit marks the two groups as
+/// possibly visible to each other (both ways). Root pairs in unmarked groups are never examined.
+/// A pair of groups is missed only when none of the 2 × `GROUP` × `PVS_RAYS` rays between them
+/// finds the other, which takes a form factor between the groups of order 1 / (`GROUP` ×
+/// `PVS_RAYS`) or less; its light is then lost. Scenes where every root sees thousands of others
+/// (a large open hall) gain nothing and lose nothing but the rays.
+struct GroupVisibility {
+    group: Vec<u32>,
+    groups: usize,
+    /// groups × groups bits.
+    bits: Vec<u64>,
+    rays: u64,
+}
+
+/// Roots per group of the potentially visible set.
+const GROUP: usize = 32;
+/// Rays from each root for the potentially visible set.
+const PVS_RAYS: usize = 64;
+
+impl GroupVisibility {
+    fn discover(roots: &[Node], seed: u64, progress: &dyn Progress) -> GroupVisibility {
+        let n = roots.len();
+        // Step: groups along a Morton curve of the centroids
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for r in roots {
+            lo = lo.min(r.centroid);
+            hi = hi.max(r.centroid);
+        }
+        let extent = (hi - lo).max_element().max(1e-300);
+        let spread = |x: u64| {
+            // 21 bits → every third bit of 63
+            let mut x = x & 0x1f_ffff;
+            x = (x | x << 32) & 0x1f_0000_0000_ffff;
+            x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+            x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+            x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+            (x | x << 2) & 0x1249_2492_4924_9249
+        };
+        let mut order: Vec<(u64, u32)> = roots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let c = (r.centroid - lo) / extent * 2_097_151.0;
+                let key = spread(c.x as u64) | spread(c.y as u64) << 1 | spread(c.z as u64) << 2;
+                (key, i as u32)
+            })
+            .collect();
+        order.sort_unstable();
+        let mut group = vec![0u32; n];
+        for (k, &(_, i)) in order.iter().enumerate() {
+            group[i as usize] = (k / GROUP) as u32;
+        }
+        let groups = n.div_ceil(GROUP).max(1);
+        let words = (groups * groups).div_ceil(64);
+        let mut bits = vec![0u64; words];
+        let set = |bits: &mut [u64], a: u32, b: u32| {
+            let k = a as usize * groups + b as usize;
+            bits[k / 64] |= 1 << (k % 64);
+        };
+        for g in 0..groups as u32 {
+            set(&mut bits, g, g);
+        }
+        if groups == 1 {
+            return GroupVisibility {
+                group,
+                groups,
+                bits,
+                rays: 0,
+            };
+        }
+        // Step: rays from every root against the roots themselves (each tagged by its index)
+        let mut tris = Vec::with_capacity(2 * n);
+        let mut tags = Vec::with_capacity(2 * n);
+        for (i, r) in roots.iter().enumerate() {
+            let q = &r.quad;
+            tris.push([q[0], q[1], q[2]]);
+            tags.push(i as u32);
+            if !r.triangle {
+                tris.push([q[0], q[2], q[3]]);
+                tags.push(i as u32);
+            }
+        }
+        let bvh = Bvh::build(&tris, &tags);
+        let side = crate::geometry::sampling::grid_side(PVS_RAYS as u32) as usize;
+        let hits: Vec<Vec<u32>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let r = &roots[i];
+                let (u, v) = crate::geometry::polygon::plane_basis(r.normal);
+                let mut rng = Rng::keyed(&[seed, 0x5056_5321, i as u64]);
+                let mut seen = Vec::new();
+                for k in 0..side * side {
+                    let (x, _) = r.point(
+                        ((k % side) as f64 + rng.next_f64()) / side as f64,
+                        ((k / side) as f64 + rng.next_f64()) / side as f64,
+                    );
+                    let l = crate::geometry::sampling::sample_cosine_hemisphere(rng.next_f64(), rng.next_f64());
+                    let d = u * l.x + v * l.y + r.normal * l.z;
+                    let eps = 1e-9 * r.size.max(1e-300);
+                    if let Some(h) = bvh.closest_hit(x, d, eps, f64::INFINITY, &[i as u32]) {
+                        seen.push(bvh.tag(h.prim));
+                    }
+                }
+                progress.advance(1);
+                seen
+            })
+            .collect();
+        let rays = (n * side * side) as u64;
+        for (i, seen) in hits.iter().enumerate() {
+            for &j in seen {
+                let (a, b) = (group[i], group[j as usize]);
+                set(&mut bits, a, b);
+                set(&mut bits, b, a);
+            }
+        }
+        GroupVisibility {
+            group,
+            groups,
+            bits,
+            rays,
+        }
+    }
+
+    fn may_see(&self, p: u32, q: u32) -> bool {
+        let k = self.group[p as usize] as usize * self.groups + self.group[q as usize] as usize;
+        self.bits[k / 64] & (1 << (k % 64)) != 0
+    }
+}
+
 /// Exposure and oracle radiosity of the nodes made since `before` (children of `split`).
 #[allow(clippy::too_many_arguments)]
 fn grow_node_data(
@@ -880,9 +1141,19 @@ fn grow_node_data(
     }
 }
 
-/// Nodes whose links together bring light that varies over them by more than the threshold:
-/// the spread over 5 points of Σ_links ρ B_source F(point → source) × visibility.
-fn aggregate_splits(
+/// Nodes whose links together bring light that varies over them by more than the threshold
+/// (the spread over 5 points of Σ_links ρ B_source F(point → source) × visibility), and which of
+/// their links to hand down to their children.
+///
+/// Only the links that make the light uneven need the finer level: the links of a flagged node
+/// are taken by their own spread, smallest first, and those whose spreads sum to at most [`KEEP_SHARE`]
+/// of the allowance stay (the spread of a sum is at most the sum of the spreads, so what stays
+/// cannot flag the node again); the rest are pushed to the children. A far source, whose light
+/// falls evenly, keeps its one link instead of becoming four.
+///
+/// Returns the nodes to split and, sorted by link, `(link, node)`: link `link` is to be replaced
+/// by links from the children of `node` (one of its ends).
+fn aggregate_pushes(
     tree: &Tree,
     b: &[f64],
     links: &[(u32, u32, f32)],
@@ -890,48 +1161,101 @@ fn aggregate_splits(
     rho_max: &[f64],
     threshold: f64,
     tolerance: f64,
-) -> Vec<u32> {
-    const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
+) -> (Vec<u32>, Vec<(u32, u32)>) {
     let n = tree.nodes.len();
     let bands = tree.bands;
-    let (count, other) = both_ends(n, links, |_, source, _, vis| (source, vis), |k| link_vis[k]);
+    // link indices grouped by either end (compressed rows)
+    let mut count = vec![0u32; n + 1];
+    for &(p, q, _) in links {
+        count[p as usize + 1] += 1;
+        count[q as usize + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut by_node = vec![0u32; count[n] as usize];
+    for (k, &(p, q, _)) in links.iter().enumerate() {
+        by_node[fill[p as usize] as usize] = k as u32;
+        fill[p as usize] += 1;
+        by_node[fill[q as usize] as usize] = k as u32;
+        fill[q as usize] += 1;
+    }
+    drop(fill);
     let bmax = |i: u32| {
         b[i as usize * bands..(i as usize + 1) * bands]
             .iter()
             .fold(0.0f64, |m, &x| m.max(x))
     };
     let b_ref = threshold / tolerance;
-    let mut out: Vec<u32> = (0..n as u32)
+    let flagged: Vec<(u32, Vec<u32>)> = (0..n as u32)
         .into_par_iter()
-        .filter(|&i| {
+        .filter_map(|i| {
             let node = &tree.nodes[i as usize];
             let (lo, hi) = (count[i as usize] as usize, count[i as usize + 1] as usize);
             if hi - lo < 2
                 || node.depth >= MAX_DEPTH
                 || node.size <= tree.roots[node.root as usize].min_size * (1.0 + 1e-9)
             {
-                return false;
+                return None;
             }
             let mut sums = [0.0; 5];
-            for &(y, v) in &other[lo..hi] {
-                let src = &tree.nodes[y as usize];
-                let w = bmax(y) * v as f64;
+            let mut own: Vec<(f64, u32)> = Vec::with_capacity(hi - lo);
+            for &k in &by_node[lo..hi] {
+                let (p, q, _) = links[k as usize];
+                let y = if p == i { q } else { p };
+                let w = bmax(y) * link_vis[k as usize] as f64;
                 if w <= 0.0 {
                     continue;
                 }
-                for (k, &(u, t)) in AT.iter().enumerate() {
-                    sums[k] += w * point_to_polygon(node.point(u, t).0, node.normal, src.polygon(), src.normal);
+                let f = node.factors_toward(&tree.nodes[y as usize]);
+                let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
+                for (s, x) in sums.iter_mut().zip(f) {
+                    *s += w * x;
+                    mn = mn.min(x);
+                    mx = mx.max(x);
                 }
+                own.push((w * (mx - mn), k));
             }
             let (mn, mx) = sums
                 .iter()
                 .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
             let scale = (bmax(i) / b_ref).clamp(DARK_FLOOR, 1.0);
-            rho_max[node.root as usize] * (mx - mn) > threshold * scale
+            let rho = rho_max[node.root as usize];
+            let allowance = threshold * scale;
+            if rho * (mx - mn) <= allowance {
+                return None;
+            }
+            // keep the evenest links while their spreads sum to a share of the allowance
+            own.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut kept = 0.0;
+            let mut cut = own.len();
+            for (j, &(sp, _)) in own.iter().enumerate() {
+                if rho * (kept + sp) > KEEP_SHARE * allowance {
+                    cut = j;
+                    break;
+                }
+                kept += sp;
+            }
+            let pushed: Vec<u32> = own[cut..].iter().map(|&(_, k)| k).collect();
+            (!pushed.is_empty()).then_some((i, pushed))
         })
         .collect();
-    out.sort_unstable();
-    out
+    // a link flagged at both ends goes down at the first (by node index); the other end looks
+    // again in the next round
+    let mut pushes: Vec<(u32, u32)> = Vec::new();
+    let mut taken = std::collections::HashSet::new();
+    let mut split = Vec::with_capacity(flagged.len());
+    for (i, ks) in &flagged {
+        split.push(*i);
+        for &k in ks {
+            if taken.insert(k) {
+                pushes.push((k, *i));
+            }
+        }
+    }
+    pushes.sort_unstable();
+    (split, pushes)
 }
 
 /// Both directions of every link grouped by receiver (compressed rows): `count[i]..count[i + 1]`
