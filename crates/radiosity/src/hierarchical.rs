@@ -55,10 +55,11 @@ const KEEP_SHARE: f64 = 0.25;
 const RELOOK: usize = 8;
 /// Darkest radiosity, relative to the scene mean, that errors are measured against.
 const DARK_FLOOR: f64 = 0.1;
-/// A node is "far" from a point when its size is below this fraction of their distance; the
-/// oracle then uses the differential (point-to-point) factor, within about 1% of the contour
-/// integral at this ratio (the relative error falls as (size / distance)²).
-const FAR_RATIO: f64 = 0.25;
+/// A node is "far" from another when its size is below this fraction of their distance; the
+/// oracle (never the coupling a link carries) then uses the differential (point-to-point)
+/// factor, within a few per cent of the contour integral at this ratio (the relative error
+/// falls as (size / distance)²), which is all an estimate that decides where to refine needs.
+const FAR_RATIO: f64 = 0.4;
 /// The five points at which the oracles sample how light falls over a node: near its corners
 /// (the first four, evaluated together) and its centre.
 const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
@@ -193,10 +194,12 @@ impl Node {
         bilinear(&self.quad, s, t)
     }
 
-    /// Whether this node is far from `x` in the sense of [`FAR_RATIO`].
+    /// Whether this node is far from every point of `r` in the sense of [`FAR_RATIO`] (no point
+    /// of r is farther than r.size from r's centroid).
     #[inline]
-    fn is_far_from(&self, x: DVec3) -> bool {
-        self.size * self.size < FAR_RATIO * FAR_RATIO * (self.centroid - x).length_squared()
+    fn is_far_from_node(&self, r: &Node) -> bool {
+        let d = (self.centroid - r.centroid).length() - r.size;
+        d > 0.0 && self.size < FAR_RATIO * d
     }
 
     /// The differential factor from the point x (normal nx) toward this node, its area taken as
@@ -211,7 +214,7 @@ impl Node {
     /// The factor toward `s` at the five points [`AT`] of this node.
     fn factors_toward(&self, s: &Node) -> [f64; 5] {
         let xs: [DVec3; 5] = AT.map(|(u, v)| self.point(u, v).0);
-        if xs.iter().all(|&x| s.is_far_from(x)) {
+        if s.is_far_from_node(self) {
             return xs.map(|x| s.differential_from(x, self.normal));
         }
         let four = point_to_polygon_4(&[xs[0], xs[1], xs[2], xs[3]], self.normal, s.polygon(), s.normal);
@@ -413,24 +416,27 @@ impl Refiner<'_> {
             let (x, jac) = r.point(0.5, 0.5);
             return jac * point_to_polygon(x, r.normal, s.polygon(), s.normal);
         }
-        let mut sum = 0.0;
-        if m == 2 {
-            let g = gauss_legendre_unit(2);
-            let pts = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(a, b)| {
-                let (x, jac) = r.point(g[a].0, g[b].0);
-                (x, g[a].1 * g[b].1 * jac)
-            });
-            let f = point_to_polygon_4(&pts.map(|(x, _)| x), r.normal, s.polygon(), s.normal);
-            for (k, (_, w)) in pts.iter().enumerate() {
-                sum += w * f[k];
-            }
-            return sum;
+        // the m × m points, four at a time through the 4-lane kernel (bit for bit the single one)
+        let g = gauss_legendre_unit(m);
+        let mut pts = [(DVec3::ZERO, 0.0); 25];
+        let count = m * m;
+        for (k, pt) in pts.iter_mut().enumerate().take(count) {
+            let (a, c) = (g[k % m], g[k / m]);
+            let (x, jac) = r.point(a.0, c.0);
+            *pt = (x, a.1 * c.1 * jac);
         }
-        for &(st, ws) in gauss_legendre_unit(m) {
-            for &(tt, wt) in gauss_legendre_unit(m) {
-                let (x, jac) = r.point(st, tt);
-                sum += ws * wt * jac * point_to_polygon(x, r.normal, s.polygon(), s.normal);
+        let mut sum = 0.0;
+        let mut k = 0;
+        while k + 4 <= count {
+            let xs = [pts[k].0, pts[k + 1].0, pts[k + 2].0, pts[k + 3].0];
+            let f = point_to_polygon_4(&xs, r.normal, s.polygon(), s.normal);
+            for l in 0..4 {
+                sum += pts[k + l].1 * f[l];
             }
+            k += 4;
+        }
+        for &(x, w) in &pts[k..count] {
+            sum += w * point_to_polygon(x, r.normal, s.polygon(), s.normal);
         }
         sum
     }
@@ -550,7 +556,7 @@ impl Refiner<'_> {
         // dropped when wholly hidden (then neither linked nor refined): a few rays settle it
         let (split, error) = self.choose_with(pi, qi, &terms, 1.0);
         if let Some(n) = split {
-            return if self.seen(pi, qi, PROBE, (2 * g).max(RELOOK)) > 0.0 {
+            return if self.seen(pi, qi, PROBE, g.max(RELOOK)) > 0.0 {
                 Decision::Split(n)
             } else {
                 Decision::Drop
@@ -876,11 +882,13 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
         progress.finish();
         stats.refine_seconds += t_refine.elapsed().as_secs_f64();
         progress.message(&format!(
-            "hierarchical pass {}: {} nodes, {} links ({} rounds)",
+            "hierarchical pass {}: {} nodes, {} links ({} rounds, {} pairs examined so far, {:.1} s)",
             pass + 1,
             tree.nodes.len(),
             links.len(),
-            rounds
+            rounds,
+            stats.pairs,
+            t_refine.elapsed().as_secs_f64()
         ));
 
         tree.pull_exposure();
