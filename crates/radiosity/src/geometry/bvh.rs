@@ -158,6 +158,9 @@ pub struct Bvh {
     tags: Vec<u32>,
     /// Position of every input triangle in `tris`, or `EMPTY` for a degenerate one.
     slot_of: Vec<u32>,
+    /// Small scenes (at most `FLAT_MAX` valid triangles): the triangles of `tris`, four at a
+    /// time, for the flat any-hit path; empty for larger scenes.
+    flat: Vec<Tri4>,
 }
 
 impl std::fmt::Debug for Bvh {
@@ -271,6 +274,26 @@ struct Tri {
     v: [[f64; 3]; 3],
     tag: u32,
     prim: u32,
+}
+
+/// Scenes of at most this many valid triangles answer `occluded` with the flat path: every
+/// triangle box is slab-tested, four at a time, and the triangles of each group whose boxes
+/// the ray hits are tested together, instead of walking the tree.
+const FLAT_MAX: usize = 64;
+
+/// Four triangles of a small scene, as structures of arrays, for the flat any-hit path.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Tri4 {
+    /// `b[side][axis][lane]`: each triangle's padded, outward-rounded f32 box (the box it has
+    /// in the tree), side 0 = min, 1 = max.
+    b: [[[f32; 4]; 3]; 2],
+    /// `v[vertex][axis][lane]`: the f64 vertices.
+    v: [[[f64; 4]; 3]; 3],
+    /// Tags of the four triangles.
+    tag: [u32; 4],
+    /// Bit `l` set when lane `l` holds a triangle (the last group may be partly empty).
+    used: u32,
 }
 
 /// `a < b ? a : b` (one instruction; the inputs of the build are never NaN).
@@ -874,6 +897,34 @@ fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
     }
 }
 
+/// `tris` (in leaf order, with their boxes in `prims`) as groups of four for the flat path.
+/// Unused lanes have an empty box and all-zero (degenerate) vertices.
+fn flat_groups(tris: &[Tri], prims: &[PrimRef]) -> Vec<Tri4> {
+    tris.chunks(4)
+        .zip(prims.chunks(4))
+        .map(|(t, p)| {
+            let mut g = Tri4 {
+                b: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+                v: [[[0.0; 4]; 3]; 3],
+                tag: [NO_TAG; 4],
+                used: 0,
+            };
+            for (l, (t, p)) in t.iter().zip(p).enumerate() {
+                for a in 0..3 {
+                    g.b[0][a][l] = p.b.lo[a];
+                    g.b[1][a][l] = p.b.hi[a];
+                    for vi in 0..3 {
+                        g.v[vi][a][l] = t.v[vi][a];
+                    }
+                }
+                g.tag[l] = t.tag;
+                g.used |= 1 << l;
+            }
+            g
+        })
+        .collect()
+}
+
 // ---------------------------------------------------------------------------------------------
 // Traversal
 // ---------------------------------------------------------------------------------------------
@@ -1069,6 +1120,129 @@ impl Prepared {
         let inv = 1.0 / det;
         Some((t, e1 * inv, e2 * inv))
     }
+
+    /// Slab test of the four f32 boxes of `g` against [t_min, t_max] (the arithmetic of
+    /// [`Prepared::slab4`] on unquantized boxes): one bit per hit box.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn slab_boxes(&self, g: &Tri4, t_max: f32) -> u32 {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE is part of the x86_64 baseline; the loads read `[f32; 4]` arrays through
+        // valid references.
+        #[allow(unused_unsafe)]
+        unsafe {
+            let mut tn = _mm_set1_ps(self.t_min32);
+            let mut tf = _mm_set1_ps(t_max);
+            for a in 0..3 {
+                let near = _mm_loadu_ps(g.b[self.neg[a]][a].as_ptr());
+                let far = _mm_loadu_ps(g.b[1 - self.neg[a]][a].as_ptr());
+                let inv = _mm_loadu_ps(self.inv[a].as_ptr());
+                let t0 = _mm_mul_ps(_mm_sub_ps(near, _mm_loadu_ps(self.o_near[a].as_ptr())), inv);
+                let t1 = _mm_mul_ps(_mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())), inv);
+                tn = _mm_max_ps(t0, tn);
+                tf = _mm_min_ps(t1, tf);
+            }
+            let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), tf);
+            let tf = _mm_add_ps(tf, _mm_mul_ps(abs, _mm_set1_ps(ROBUST)));
+            _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32 & g.used
+        }
+    }
+
+    /// Portable version of the x86_64 box test above (same arithmetic, same results).
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    fn slab_boxes(&self, g: &Tri4, t_max: f32) -> u32 {
+        let mut tn = [self.t_min32; 4];
+        let mut tf = [t_max; 4];
+        for a in 0..3 {
+            let (near, far) = (&g.b[self.neg[a]][a], &g.b[1 - self.neg[a]][a]);
+            for l in 0..4 {
+                let t0 = (near[l] - self.o_near[a][l]) * self.inv[a][l];
+                let t1 = (far[l] - self.o_far[a][l]) * self.inv[a][l];
+                tn[l] = if t0 > tn[l] { t0 } else { tn[l] };
+                tf[l] = if t1 < tf[l] { t1 } else { tf[l] };
+            }
+        }
+        let mut mask = 0;
+        for l in 0..4 {
+            let tf = tf[l] + tf[l].abs() * ROBUST;
+            mask |= ((tn[l] <= tf) as u32) << l;
+        }
+        mask & g.used
+    }
+
+    /// [`Prepared::triangle`]'s accept/reject decision for the four triangles of `g` at once
+    /// (two SSE2 lanes at a time; the same IEEE operations in the same order, so the same
+    /// answers): one bit per accepted lane (unused lanes are degenerate and never accepted).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn triangles4(&self, g: &Tri4, t_max: f64) -> u32 {
+        use std::arch::x86_64::*;
+        let [kx, ky, kz] = self.k;
+        // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two f64 of `[f64; 4]`
+        // arrays (at offsets 0 and 2) through valid references.
+        #[allow(unused_unsafe)]
+        unsafe {
+            let (ox, oy, oz) = (
+                _mm_set1_pd(self.o[kx]),
+                _mm_set1_pd(self.o[ky]),
+                _mm_set1_pd(self.o[kz]),
+            );
+            let (sx, sy) = (_mm_set1_pd(self.sx), _mm_set1_pd(self.sy));
+            let zero = _mm_setzero_pd();
+            let dz = _mm_set1_pd(self.d[kz]);
+            let (tmin, tmax) = (_mm_set1_pd(self.t_min), _mm_set1_pd(t_max));
+            let mut mask = 0u32;
+            for h in 0..2 {
+                let p = |vi: usize| {
+                    let v = &g.v[vi];
+                    let z = _mm_sub_pd(_mm_loadu_pd(v[kz].as_ptr().add(2 * h)), oz);
+                    let x = _mm_sub_pd(
+                        _mm_sub_pd(_mm_loadu_pd(v[kx].as_ptr().add(2 * h)), ox),
+                        _mm_mul_pd(sx, z),
+                    );
+                    let y = _mm_sub_pd(
+                        _mm_sub_pd(_mm_loadu_pd(v[ky].as_ptr().add(2 * h)), oy),
+                        _mm_mul_pd(sy, z),
+                    );
+                    (x, y, z)
+                };
+                let (ax, ay, az) = p(0);
+                let (bx, by, bz) = p(1);
+                let (cx, cy, cz) = p(2);
+                let e0 = _mm_sub_pd(_mm_mul_pd(cx, by), _mm_mul_pd(cy, bx));
+                let e1 = _mm_sub_pd(_mm_mul_pd(ax, cy), _mm_mul_pd(ay, cx));
+                let e2 = _mm_sub_pd(_mm_mul_pd(bx, ay), _mm_mul_pd(by, ax));
+                let neg = _mm_or_pd(
+                    _mm_or_pd(_mm_cmplt_pd(e0, zero), _mm_cmplt_pd(e1, zero)),
+                    _mm_cmplt_pd(e2, zero),
+                );
+                let pos = _mm_or_pd(
+                    _mm_or_pd(_mm_cmpgt_pd(e0, zero), _mm_cmpgt_pd(e1, zero)),
+                    _mm_cmpgt_pd(e2, zero),
+                );
+                let det = _mm_add_pd(_mm_add_pd(e0, e1), e2);
+                let num = _mm_add_pd(_mm_add_pd(_mm_mul_pd(e0, az), _mm_mul_pd(e1, bz)), _mm_mul_pd(e2, cz));
+                let t = _mm_div_pd(num, _mm_mul_pd(det, dz));
+                let inside = _mm_and_pd(_mm_cmpgt_pd(t, tmin), _mm_cmplt_pd(t, tmax));
+                let reject = _mm_or_pd(_mm_and_pd(neg, pos), _mm_cmpeq_pd(det, zero));
+                mask |= (_mm_movemask_pd(_mm_andnot_pd(reject, inside)) as u32) << (2 * h);
+            }
+            mask
+        }
+    }
+
+    /// Portable version of the x86_64 test above: [`Prepared::triangle`] lane by lane.
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    fn triangles4(&self, g: &Tri4, t_max: f64) -> u32 {
+        let mut mask = 0;
+        for l in 0..4 {
+            let tri = std::array::from_fn(|vi| std::array::from_fn(|a| g.v[vi][a][l]));
+            mask |= (self.triangle(&tri, t_max).is_some() as u32) << l;
+        }
+        mask
+    }
 }
 
 impl Bvh {
@@ -1153,11 +1327,19 @@ impl Bvh {
         for (s, p) in prims.iter().enumerate() {
             slot_of[p.idx as usize] = s as u32;
         }
+
+        // Step 5: for small scenes, the same triangles and boxes four at a time.
+        let flat = if tris.len() <= FLAT_MAX {
+            flat_groups(&tris, &prims)
+        } else {
+            Vec::new()
+        };
         Bvh {
             nodes,
             tris,
             tags: tags.to_vec(),
             slot_of,
+            flat,
         }
     }
 
@@ -1344,6 +1526,38 @@ impl Bvh {
     }
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        if self.flat.is_empty() {
+            self.occluded_tree(ray, ignore)
+        } else {
+            self.occluded_flat(ray, ignore)
+        }
+    }
+
+    /// Any-hit for small scenes: every group's boxes, then the group's triangles where a box is
+    /// hit. Same answers as the tree (the same boxes, the same triangle test).
+    #[inline(always)]
+    fn occluded_flat(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        for g in &self.flat {
+            let boxes = ray.slab_boxes(g, ray.t_max32);
+            if boxes == 0 {
+                continue;
+            }
+            let mut hit = boxes & ray.triangles4(g, ray.t_max);
+            if hit != 0 && !ignore.is_empty() {
+                for l in 0..4 {
+                    if ignore.contains(&g.tag[l]) {
+                        hit &= !(1 << l);
+                    }
+                }
+            }
+            if hit != 0 {
+                return true;
+            }
+        }
+        false
+    }
+
+    fn occluded_tree(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
@@ -1405,6 +1619,16 @@ impl Bvh {
     fn occluded_stream(&self, rays: &[Ray], out: &mut [bool]) {
         if self.nodes.is_empty() {
             out.fill(false);
+            return;
+        }
+        if !self.flat.is_empty() {
+            // Small scenes live in L1: there are no cache misses to overlap.
+            for (r, o) in rays.iter().zip(out.iter_mut()) {
+                *o = match Prepared::new(r.origin, r.dir, r.t_min, r.t_max) {
+                    Some(p) => self.occluded_flat(&p, r.ignored()),
+                    None => false,
+                };
+            }
             return;
         }
         let Some(dummy) = Prepared::new(DVec3::ZERO, DVec3::X, 0.0, 1.0) else {
@@ -1535,4 +1759,159 @@ struct Lane {
     sp: usize,
     active: bool,
     stack: [u32; STACK_SIZE],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::sampling::Rng;
+
+    fn vec(rng: &mut Rng, lo: f64, hi: f64) -> DVec3 {
+        DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * (hi - lo) + DVec3::splat(lo)
+    }
+
+    /// The closed unit cube (12 triangles, one tag per face) and a 3×3 grid of quads split
+    /// along alternating diagonals at z = 0.5 inside it (18 triangles): shared edges and
+    /// vertices everywhere.
+    fn cube_and_grid() -> (Vec<[DVec3; 3]>, Vec<u32>) {
+        let mut tris = Vec::new();
+        let mut tags = Vec::new();
+        let c = |i: usize| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
+        let faces = [
+            [0, 1, 3, 2],
+            [4, 6, 7, 5],
+            [0, 4, 5, 1],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 5, 7, 3],
+        ];
+        for (f, q) in faces.iter().enumerate() {
+            tris.push([c(q[0]), c(q[1]), c(q[2])]);
+            tris.push([c(q[0]), c(q[2]), c(q[3])]);
+            tags.extend([f as u32; 2]);
+        }
+        let g = |i: usize, j: usize| DVec3::new(0.2 + 0.2 * i as f64, 0.2 + 0.2 * j as f64, 0.5);
+        for i in 0..3 {
+            for j in 0..3 {
+                let (a, b, cc, d) = (g(i, j), g(i + 1, j), g(i + 1, j + 1), g(i, j + 1));
+                if (i + j) % 2 == 0 {
+                    tris.extend([[a, b, cc], [a, cc, d]]);
+                } else {
+                    tris.extend([[a, b, d], [b, cc, d]]);
+                }
+                tags.extend([6 + (i * 3 + j) as u32; 2]);
+            }
+        }
+        (tris, tags)
+    }
+
+    /// Every vertex and every edge midpoint of `tris`.
+    fn targets(tris: &[[DVec3; 3]]) -> Vec<DVec3> {
+        let mut t = Vec::new();
+        for tri in tris {
+            for k in 0..3 {
+                t.push(tri[k]);
+                t.push((tri[k] + tri[(k + 1) % 3]) * 0.5);
+            }
+        }
+        t
+    }
+
+    /// The flat path agrees ray by ray with the tree walk (and the batch with single rays) on
+    /// random rays, rays through shared edges and vertices, axis-parallel rays and ignore tags.
+    fn check_flat_matches_tree(tris: &[[DVec3; 3]], tags: &[u32], seed: u64) -> usize {
+        let bvh = Bvh::build(tris, tags);
+        assert!(!bvh.flat.is_empty() || bvh.tris.is_empty());
+        let mut rng = Rng::keyed(&[0xF1A7, seed]);
+        let pts = targets(tris);
+        let ntags = tags.iter().copied().max().unwrap_or(0) as usize + 1;
+        let mut rays = Vec::new();
+        for r in 0..20_000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let (d, t_max) = match r % 4 {
+                0 => (pts[rng.below(pts.len())] - o, f64::INFINITY),
+                1 => (pts[rng.below(pts.len())] - o, 1.0 + (r % 3) as f64 * 1e-12 - 1e-12),
+                2 => {
+                    let a = [DVec3::X, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_X][r % 8 / 2];
+                    (a * (1 + r % 3) as f64, f64::INFINITY)
+                }
+                _ => (vec(&mut rng, -1.0, 1.0), 2.0),
+            };
+            let ignore = match r % 5 {
+                0 => [rng.below(ntags) as u32, NO_TAG],
+                1 => [rng.below(ntags) as u32, rng.below(ntags) as u32],
+                _ => [NO_TAG; 2],
+            };
+            rays.push(Ray {
+                ignore,
+                ..Ray::new(o, d, 0.0, t_max)
+            });
+        }
+        let mut batch = vec![false; rays.len()];
+        bvh.occluded_batch(&rays, &mut batch);
+        let mut hits = 0;
+        for (i, r) in rays.iter().enumerate() {
+            let want =
+                Prepared::new(r.origin, r.dir, r.t_min, r.t_max).is_some_and(|p| bvh.occluded_tree(&p, r.ignored()));
+            let got = bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
+            assert_eq!(got, want, "ray {i}: {r:?}");
+            assert_eq!(batch[i], want, "batch ray {i}: {r:?}");
+            assert_eq!(
+                got,
+                bvh.closest_hit(r.origin, r.dir, r.t_min, r.t_max, r.ignored())
+                    .is_some()
+            );
+            hits += got as usize;
+        }
+        hits
+    }
+
+    #[test]
+    fn flat_path_matches_tree_on_shared_edges() {
+        let (tris, tags) = cube_and_grid();
+        let hits = check_flat_matches_tree(&tris, &tags, 1);
+        assert!(hits > 5000, "{hits} hits: test too weak");
+    }
+
+    #[test]
+    fn flat_path_matches_tree_on_soups() {
+        let mut rng = Rng::keyed(&[0xF1A7, 99]);
+        for n in [1usize, 2, 3, 4, 5, 7, 17, 33, FLAT_MAX - 1, FLAT_MAX] {
+            let mut tris: Vec<[DVec3; 3]> = (0..n)
+                .map(|_| {
+                    let c = vec(&mut rng, 0.0, 1.0);
+                    [0; 3].map(|_| c + vec(&mut rng, -0.3, 0.3))
+                })
+                .collect();
+            // A degenerate triangle and a shared edge, so that some lanes are invalid.
+            if n > 3 {
+                tris[0] = [tris[1][0], tris[1][1], tris[1][0] * 2.0 - tris[1][1]];
+                tris[2][0] = tris[3][0];
+                tris[2][1] = tris[3][1];
+            }
+            let tags: Vec<u32> = (0..n as u32).map(|i| i % 7).collect();
+            let hits = check_flat_matches_tree(&tris, &tags, n as u64);
+            assert!(hits > 100, "n = {n}: {hits} hits");
+        }
+    }
+
+    #[test]
+    fn rays_from_inside_the_closed_cube_never_escape() {
+        // Rays from inside aimed exactly at the cube's vertices and edge midpoints, the inner
+        // grid ignored: the closed cube must stop every one of them, on the flat path as on
+        // the tree.
+        let (tris, tags) = cube_and_grid();
+        let bvh = Bvh::build(&tris, &tags);
+        assert!(!bvh.flat.is_empty());
+        let grid: Vec<u32> = (6..15).collect();
+        let mut rng = Rng::keyed(&[0xC0BE]);
+        let pts = targets(&tris[..12]);
+        for i in 0..20_000 {
+            let o = vec(&mut rng, 0.01, 0.99);
+            let d = pts[i % pts.len()] - o;
+            let ray = Prepared::new(o, d, 0.0, 1.0 + 1e-9).unwrap();
+            assert!(bvh.occluded_flat(&ray, &grid), "flat: {o} {d}");
+            assert!(bvh.occluded_tree(&ray, &grid), "tree: {o} {d}");
+        }
+    }
 }
