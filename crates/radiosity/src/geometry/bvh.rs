@@ -158,9 +158,9 @@ pub struct Bvh {
     tags: Vec<u32>,
     /// Position of every input triangle in `tris`, or `EMPTY` for a degenerate one.
     slot_of: Vec<u32>,
-    /// Small scenes (at most `FLAT_MAX` valid triangles): the triangles of `tris`, four at a
-    /// time, for the flat any-hit path; empty for larger scenes.
-    flat: Vec<Tri4>,
+    /// Small scenes (at most `FLAT_MAX` valid triangles): the triangles of `tris` for the flat
+    /// any-hit path; empty for larger scenes.
+    flat: Flat,
 }
 
 impl std::fmt::Debug for Bvh {
@@ -279,7 +279,16 @@ struct Tri {
 /// Scenes of at most this many valid triangles answer `occluded` with the flat path: every
 /// triangle box is slab-tested, four at a time, and the triangles of each group whose boxes
 /// the ray hits are tested together, instead of walking the tree.
-const FLAT_MAX: usize = 64;
+const FLAT_MAX: usize = 4 * 16;
+
+/// Four f32 boxes, `[side][axis][box]`, side 0 = min, 1 = max.
+type Boxes4 = [[[f32; 4]; 3]; 2];
+
+/// The flat any-hit path's data: the triangles four at a time.
+#[derive(Clone, Debug, Default)]
+struct Flat {
+    groups: Vec<Tri4>,
+}
 
 /// Four triangles of a small scene, as structures of arrays, for the flat any-hit path.
 #[derive(Clone, Copy, Debug)]
@@ -287,7 +296,7 @@ const FLAT_MAX: usize = 64;
 struct Tri4 {
     /// `b[side][axis][lane]`: each triangle's padded, outward-rounded f32 box (the box it has
     /// in the tree), side 0 = min, 1 = max.
-    b: [[[f32; 4]; 3]; 2],
+    b: Boxes4,
     /// `v[vertex][axis][lane]`: the f64 vertices.
     v: [[[f64; 4]; 3]; 3],
     /// Tags of the four triangles.
@@ -371,37 +380,75 @@ impl PrimRef {
     }
 }
 
-/// Largest f32 not above `x`.
+/// Largest f32 not above `x` (x itself when `x as f32` is infinite). Branch-free: rounding a
+/// ray's f64 origin goes either way at random, which a branch would mispredict.
+#[inline(always)]
 fn f32_down(x: f64) -> f32 {
     let f = x as f32;
-    if (f as f64) > x {
-        next_toward_neg_inf(f)
-    } else {
-        f
-    }
+    // One step toward −∞ when the rounding went up: −1 on the bits of a positive f, +1 on those
+    // of a negative one. (f = +0 never needs it: +0 > x would make x negative, and a negative x
+    // rounds to −0.)
+    let step = ((f as f64) > x && f.is_finite()) as u32;
+    let b = f.to_bits();
+    let delta = ((b >> 31) << 1).wrapping_sub(1);
+    f32::from_bits(b.wrapping_add(delta & step.wrapping_neg()))
 }
 
-/// Smallest f32 not below `x`.
+/// Smallest f32 not below `x` (x itself when `x as f32` is infinite); branch-free as
+/// [`f32_down`].
+#[inline(always)]
 fn f32_up(x: f64) -> f32 {
     let f = x as f32;
-    if (f as f64) < x {
-        -next_toward_neg_inf(-f)
-    } else {
-        f
+    // One step toward +∞ when the rounding went down: +1 on the bits of a non-negative f (+0
+    // becomes the smallest subnormal), −1 on those of a negative one (f = −0 never needs it).
+    let step = ((f as f64) < x && f.is_finite()) as u32;
+    let b = f.to_bits();
+    let delta = 1u32.wrapping_sub((b >> 31) << 1);
+    f32::from_bits(b.wrapping_add(delta & step.wrapping_neg()))
+}
+
+/// `(o.map(f32_down), o.map(f32_up))`, the three coordinates at once (SSE2 on x86_64; same
+/// results): part of every ray's set-up.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn round_out3(o: &[f64; 3]) -> ([f32; 3], [f32; 3]) {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two and one f64 of `o` and
+    // the stores write `[f32; 4]` arrays, all through valid references.
+    #[allow(unused_unsafe)]
+    unsafe {
+        let (lo, hi) = (_mm_loadu_pd(o.as_ptr()), _mm_load_sd(o.as_ptr().add(2)));
+        // Round to nearest, back to f64, and compare: which lanes went up, which down.
+        let f = _mm_movelh_ps(_mm_cvtpd_ps(lo), _mm_cvtpd_ps(hi));
+        let (back_lo, back_hi) = (_mm_cvtps_pd(f), _mm_cvtps_pd(_mm_movehl_ps(f, f)));
+        let pack = |a: __m128d, b: __m128d| {
+            _mm_castps_si128(_mm_shuffle_ps(_mm_castpd_ps(a), _mm_castpd_ps(b), 0b10_00_10_00))
+        };
+        let went_up = pack(_mm_cmpgt_pd(back_lo, lo), _mm_cmpgt_pd(back_hi, hi));
+        let went_down = pack(_mm_cmplt_pd(back_lo, lo), _mm_cmplt_pd(back_hi, hi));
+        // As in f32_down / f32_up: ±1 on the bits, never on an infinite f.
+        let bits = _mm_castps_si128(f);
+        let one = _mm_set1_epi32(1);
+        let finite = _mm_cmplt_epi32(
+            _mm_and_si128(bits, _mm_set1_epi32(0x7fff_ffff)),
+            _mm_set1_epi32(0x7f80_0000),
+        );
+        let neg2 = _mm_slli_epi32(_mm_srli_epi32(bits, 31), 1);
+        let (d_down, d_up) = (_mm_sub_epi32(neg2, one), _mm_sub_epi32(one, neg2));
+        let down = _mm_add_epi32(bits, _mm_and_si128(d_down, _mm_and_si128(went_up, finite)));
+        let up = _mm_add_epi32(bits, _mm_and_si128(d_up, _mm_and_si128(went_down, finite)));
+        let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
+        _mm_storeu_ps(a.as_mut_ptr(), _mm_castsi128_ps(down));
+        _mm_storeu_ps(b.as_mut_ptr(), _mm_castsi128_ps(up));
+        ([a[0], a[1], a[2]], [b[0], b[1], b[2]])
     }
 }
 
-/// The next f32 toward −∞ (±∞ are returned as they are).
-fn next_toward_neg_inf(f: f32) -> f32 {
-    if f.is_infinite() {
-        f
-    } else if f == 0.0 {
-        -f32::from_bits(1)
-    } else if f > 0.0 {
-        f32::from_bits(f.to_bits() - 1)
-    } else {
-        f32::from_bits(f.to_bits() + 1)
-    }
+/// Portable version of the x86_64 rounding above.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn round_out3(o: &[f64; 3]) -> ([f32; 3], [f32; 3]) {
+    (o.map(f32_down), o.map(f32_up))
 }
 
 /// Whether a triangle can be hit at all: coordinates below `MAX_COORD` in magnitude (so not NaN
@@ -899,8 +946,9 @@ fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
 
 /// `tris` (in leaf order, with their boxes in `prims`) as groups of four for the flat path.
 /// Unused lanes have an empty box and all-zero (degenerate) vertices.
-fn flat_groups(tris: &[Tri], prims: &[PrimRef]) -> Vec<Tri4> {
-    tris.chunks(4)
+fn flat_groups(tris: &[Tri], prims: &[PrimRef]) -> Flat {
+    let groups = tris
+        .chunks(4)
         .zip(prims.chunks(4))
         .map(|(t, p)| {
             let mut g = Tri4 {
@@ -922,7 +970,8 @@ fn flat_groups(tris: &[Tri], prims: &[PrimRef]) -> Vec<Tri4> {
             }
             g
         })
-        .collect()
+        .collect();
+    Flat { groups }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -953,8 +1002,11 @@ struct Prepared {
     /// `t_max`, clamped to `f64::MAX` so that boxes at infinite distance are missed.
     t_max: f64,
     /// `t_min` rounded down and `t_max` rounded up to f32, for the slab test.
-    t_min32: f32,
+    /// (Repeated 4 times, and stored whole: loading a 16-byte splat from separately stored
+    /// 4-byte fields would stall store-to-load forwarding.)
+    t_min32: [f32; 4],
     t_max32: f32,
+    t_max32x4: [f32; 4],
 }
 
 impl Prepared {
@@ -987,7 +1039,7 @@ impl Prepared {
         let neg: [usize; 3] = std::array::from_fn(|a| d[a].is_sign_negative() as usize);
         // Positive direction: near = (lo − o)/d wants o rounded up, far = (hi − o)/d down;
         // negative direction: the other way round.
-        let (up, down) = (o.map(f32_up), o.map(f32_down));
+        let (down, up) = round_out3(&o);
         Some(Prepared {
             o,
             d,
@@ -1001,8 +1053,9 @@ impl Prepared {
             sy: d[ky] / d[kz],
             t_min,
             t_max,
-            t_min32: f32_down(t_min),
+            t_min32: [f32_down(t_min); 4],
             t_max32: f32_up(t_max),
+            t_max32x4: [f32_up(t_max); 4],
         })
     }
 
@@ -1015,7 +1068,7 @@ impl Prepared {
     /// distance leaves the interval as it was.)
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
+    fn slab4(&self, n: &Node, t_max: [f32; 4]) -> (u32, [f32; 4]) {
         use std::arch::x86_64::*;
         // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read `[f32; 4]`
         // arrays and the store writes one, all through valid references.
@@ -1026,8 +1079,8 @@ impl Prepared {
                 let v = _mm_cvtsi32_si128(i32::from_le_bytes(q));
                 _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(v, zero), zero))
             };
-            let mut tn = _mm_set1_ps(self.t_min32);
-            let mut tf = _mm_set1_ps(t_max);
+            let mut tn = _mm_loadu_ps(self.t_min32.as_ptr());
+            let mut tf = _mm_loadu_ps(t_max.as_ptr());
             for a in 0..3 {
                 let origin = _mm_set1_ps(n.origin[a]);
                 let scale = _mm_set1_ps(quantum(n.exp[a]));
@@ -1058,9 +1111,9 @@ impl Prepared {
     /// Portable version of the x86_64 slab test above (same arithmetic, same results).
     #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
-    fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
-        let mut tn = [self.t_min32; 4];
-        let mut tf = [t_max; 4];
+    fn slab4(&self, n: &Node, t_max: [f32; 4]) -> (u32, [f32; 4]) {
+        let mut tn = self.t_min32;
+        let mut tf = t_max;
         for a in 0..3 {
             let (origin, scale) = (n.origin[a], quantum(n.exp[a]));
             let near = &n.q[self.neg[a]][a];
@@ -1121,21 +1174,21 @@ impl Prepared {
         Some((t, e1 * inv, e2 * inv))
     }
 
-    /// Slab test of the four f32 boxes of `g` against [t_min, t_max] (the arithmetic of
-    /// [`Prepared::slab4`] on unquantized boxes): one bit per hit box.
+    /// Slab test of four f32 boxes against [t_min, t_max] (the arithmetic of
+    /// [`Prepared::slab4`] on unquantized boxes): one bit per hit box (empty boxes are missed).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn slab_boxes(&self, g: &Tri4, t_max: f32) -> u32 {
+    fn slab_boxes(&self, b: &Boxes4, t_max: [f32; 4]) -> u32 {
         use std::arch::x86_64::*;
         // SAFETY: SSE is part of the x86_64 baseline; the loads read `[f32; 4]` arrays through
         // valid references.
         #[allow(unused_unsafe)]
         unsafe {
-            let mut tn = _mm_set1_ps(self.t_min32);
-            let mut tf = _mm_set1_ps(t_max);
+            let mut tn = _mm_loadu_ps(self.t_min32.as_ptr());
+            let mut tf = _mm_loadu_ps(t_max.as_ptr());
             for a in 0..3 {
-                let near = _mm_loadu_ps(g.b[self.neg[a]][a].as_ptr());
-                let far = _mm_loadu_ps(g.b[1 - self.neg[a]][a].as_ptr());
+                let near = _mm_loadu_ps(b[self.neg[a]][a].as_ptr());
+                let far = _mm_loadu_ps(b[1 - self.neg[a]][a].as_ptr());
                 let inv = _mm_loadu_ps(self.inv[a].as_ptr());
                 let t0 = _mm_mul_ps(_mm_sub_ps(near, _mm_loadu_ps(self.o_near[a].as_ptr())), inv);
                 let t1 = _mm_mul_ps(_mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())), inv);
@@ -1144,18 +1197,18 @@ impl Prepared {
             }
             let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), tf);
             let tf = _mm_add_ps(tf, _mm_mul_ps(abs, _mm_set1_ps(ROBUST)));
-            _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32 & g.used
+            _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32
         }
     }
 
     /// Portable version of the x86_64 box test above (same arithmetic, same results).
     #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
-    fn slab_boxes(&self, g: &Tri4, t_max: f32) -> u32 {
-        let mut tn = [self.t_min32; 4];
-        let mut tf = [t_max; 4];
+    fn slab_boxes(&self, b: &Boxes4, t_max: [f32; 4]) -> u32 {
+        let mut tn = self.t_min32;
+        let mut tf = t_max;
         for a in 0..3 {
-            let (near, far) = (&g.b[self.neg[a]][a], &g.b[1 - self.neg[a]][a]);
+            let (near, far) = (&b[self.neg[a]][a], &b[1 - self.neg[a]][a]);
             for l in 0..4 {
                 let t0 = (near[l] - self.o_near[a][l]) * self.inv[a][l];
                 let t1 = (far[l] - self.o_far[a][l]) * self.inv[a][l];
@@ -1168,7 +1221,7 @@ impl Prepared {
             let tf = tf[l] + tf[l].abs() * ROBUST;
             mask |= ((tn[l] <= tf) as u32) << l;
         }
-        mask & g.used
+        mask
     }
 
     /// [`Prepared::triangle`]'s accept/reject decision for the four triangles of `g` at once
@@ -1192,8 +1245,9 @@ impl Prepared {
             let zero = _mm_setzero_pd();
             let dz = _mm_set1_pd(self.d[kz]);
             let (tmin, tmax) = (_mm_set1_pd(self.t_min), _mm_set1_pd(t_max));
-            let mut mask = 0u32;
-            for h in 0..2 {
+            // Step 1: per half, the sheared vertices and the edge functions; most triangles
+            // whose box is hit fail the edge test, so the division comes only after it.
+            let half = |h: usize| {
                 let p = |vi: usize| {
                     let v = &g.v[vi];
                     let z = _mm_sub_pd(_mm_loadu_pd(v[kz].as_ptr().add(2 * h)), oz);
@@ -1221,14 +1275,23 @@ impl Prepared {
                     _mm_or_pd(_mm_cmpgt_pd(e0, zero), _mm_cmpgt_pd(e1, zero)),
                     _mm_cmpgt_pd(e2, zero),
                 );
+                ([e0, e1, e2], [az, bz, cz], _mm_and_pd(neg, pos))
+            };
+            let (e_lo, z_lo, out_lo) = half(0);
+            let (e_hi, z_hi, out_hi) = half(1);
+            if _mm_movemask_pd(out_lo) & _mm_movemask_pd(out_hi) == 3 {
+                return 0;
+            }
+            // Step 2: the determinant and the distance, for both halves.
+            let finish = |[e0, e1, e2]: [__m128d; 3], [az, bz, cz]: [__m128d; 3], out: __m128d| {
                 let det = _mm_add_pd(_mm_add_pd(e0, e1), e2);
                 let num = _mm_add_pd(_mm_add_pd(_mm_mul_pd(e0, az), _mm_mul_pd(e1, bz)), _mm_mul_pd(e2, cz));
                 let t = _mm_div_pd(num, _mm_mul_pd(det, dz));
                 let inside = _mm_and_pd(_mm_cmpgt_pd(t, tmin), _mm_cmplt_pd(t, tmax));
-                let reject = _mm_or_pd(_mm_and_pd(neg, pos), _mm_cmpeq_pd(det, zero));
-                mask |= (_mm_movemask_pd(_mm_andnot_pd(reject, inside)) as u32) << (2 * h);
-            }
-            mask
+                let reject = _mm_or_pd(out, _mm_cmpeq_pd(det, zero));
+                _mm_movemask_pd(_mm_andnot_pd(reject, inside)) as u32
+            };
+            finish(e_lo, z_lo, out_lo) | finish(e_hi, z_hi, out_hi) << 2
         }
     }
 
@@ -1332,7 +1395,7 @@ impl Bvh {
         let flat = if tris.len() <= FLAT_MAX {
             flat_groups(&tris, &prims)
         } else {
-            Vec::new()
+            Flat::default()
         };
         Bvh {
             nodes,
@@ -1455,7 +1518,7 @@ impl Bvh {
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
-            let (mask, tn) = ray.slab4(node, best_t32);
+            let (mask, tn) = ray.slab4(node, [best_t32; 4]);
             if mask != 0 {
                 let order = ray.order(node);
                 // Step 1: intersect the hit leaves at once, near first (prefetching them all).
@@ -1526,7 +1589,7 @@ impl Bvh {
     }
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
-        if self.flat.is_empty() {
+        if self.flat.groups.is_empty() {
             self.occluded_tree(ray, ignore)
         } else {
             self.occluded_flat(ray, ignore)
@@ -1537,12 +1600,17 @@ impl Bvh {
     /// hit. Same answers as the tree (the same boxes, the same triangle test).
     #[inline(always)]
     fn occluded_flat(&self, ray: &Prepared, ignore: &[u32]) -> bool {
-        for g in &self.flat {
-            let boxes = ray.slab_boxes(g, ray.t_max32);
-            if boxes == 0 {
-                continue;
-            }
-            let mut hit = boxes & ray.triangles4(g, ray.t_max);
+        // Step 1: all the triangle boxes, branch-free (at most 16 groups: 4 bits each).
+        let mut boxes = 0u64;
+        for (i, g) in self.flat.groups.iter().enumerate() {
+            boxes |= ((ray.slab_boxes(&g.b, ray.t_max32x4) & g.used) as u64) << (4 * i);
+        }
+        // Step 2: the triangles of the groups with a box hit.
+        while boxes != 0 {
+            let i = boxes.trailing_zeros() as usize / 4;
+            let g = &self.flat.groups[i];
+            let mut hit = (boxes >> (4 * i)) as u32 & 0xF & ray.triangles4(g, ray.t_max);
+            boxes &= !(0xF << (4 * i));
             if hit != 0 && !ignore.is_empty() {
                 for l in 0..4 {
                     if ignore.contains(&g.tag[l]) {
@@ -1566,7 +1634,7 @@ impl Bvh {
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
-            let (mask, _) = ray.slab4(node, ray.t_max32);
+            let (mask, _) = ray.slab4(node, ray.t_max32x4);
             if mask != 0 {
                 let order = ray.order(node);
                 // Step 1: any accepted triangle in a hit leaf ends the query.
@@ -1621,7 +1689,7 @@ impl Bvh {
             out.fill(false);
             return;
         }
-        if !self.flat.is_empty() {
+        if !self.flat.groups.is_empty() {
             // Small scenes live in L1: there are no cache misses to overlap.
             for (r, o) in rays.iter().zip(out.iter_mut()) {
                 *o = match Prepared::new(r.origin, r.dir, r.t_min, r.t_max) {
@@ -1666,7 +1734,7 @@ impl Bvh {
                         .any(|t| !ignore.contains(&t.tag) && lane.ray.triangle(&t.v, lane.ray.t_max).is_some())
                 } else {
                     let node = &self.nodes[item as usize];
-                    let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32);
+                    let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32x4);
                     if mask != 0 {
                         let order = lane.ray.order(node);
                         let leaves = node.leaves as u32;
@@ -1821,7 +1889,7 @@ mod tests {
     /// random rays, rays through shared edges and vertices, axis-parallel rays and ignore tags.
     fn check_flat_matches_tree(tris: &[[DVec3; 3]], tags: &[u32], seed: u64) -> usize {
         let bvh = Bvh::build(tris, tags);
-        assert!(!bvh.flat.is_empty() || bvh.tris.is_empty());
+        assert!(!bvh.flat.groups.is_empty() || bvh.tris.is_empty());
         let mut rng = Rng::keyed(&[0xF1A7, seed]);
         let pts = targets(tris);
         let ntags = tags.iter().copied().max().unwrap_or(0) as usize + 1;
@@ -1866,6 +1934,72 @@ mod tests {
         hits
     }
 
+    /// The previous, branching directed roundings.
+    fn f32_down_ref(x: f64) -> f32 {
+        let f = x as f32;
+        if (f as f64) > x && f.is_finite() {
+            if f > 0.0 {
+                f32::from_bits(f.to_bits() - 1)
+            } else {
+                f32::from_bits(f.to_bits() + 1)
+            }
+        } else {
+            f
+        }
+    }
+
+    fn f32_up_ref(x: f64) -> f32 {
+        -f32_down_ref(-x)
+    }
+
+    #[test]
+    fn directed_roundings_match_reference() {
+        let mut rng = Rng::keyed(&[0x0F32]);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-50,
+            -1e-50,
+            1e-40,
+            -1e-40,
+            f32::MAX as f64,
+            -(f32::MAX as f64),
+            f32::MAX as f64 * (1.0 + 1e-12),
+            -(f32::MAX as f64) * (1.0 + 1e-12),
+            1e39,
+            -1e39,
+            f64::MAX,
+            -f64::MAX,
+            f32::MIN_POSITIVE as f64,
+            f32::from_bits(1) as f64,
+            f32::from_bits(1) as f64 * 0.5,
+            f32::from_bits(1) as f64 * 1.5,
+            1.0,
+            1.0 + 1e-12,
+            1.0 - 1e-12,
+        ];
+        for _ in 0..100_000 {
+            let e = (rng.next_f64() * 300.0 - 150.0).exp2();
+            let s = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+            xs.push(s * e * (1.0 + rng.next_f64()));
+            xs.push(s * (f32::from_bits(rng.next_u64() as u32 & 0x7f7f_ffff) as f64));
+        }
+        for c in xs.chunks(3) {
+            let o = [c[0], c[c.len().min(2) - 1], c[c.len() - 1]];
+            let (down, up) = round_out3(&o);
+            for a in 0..3 {
+                let x = o[a];
+                assert_eq!(f32_down(x).to_bits(), f32_down_ref(x).to_bits(), "down {x:e}");
+                assert_eq!(f32_up(x).to_bits(), f32_up_ref(x).to_bits(), "up {x:e}");
+                assert_eq!(down[a].to_bits(), f32_down_ref(x).to_bits(), "round_out3 down {x:e}");
+                assert_eq!(up[a].to_bits(), f32_up_ref(x).to_bits(), "round_out3 up {x:e}");
+                if x.abs() <= f32::MAX as f64 {
+                    assert!((down[a] as f64) <= x && (up[a] as f64) >= x, "{x:e}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn flat_path_matches_tree_on_shared_edges() {
         let (tris, tags) = cube_and_grid();
@@ -1902,7 +2036,7 @@ mod tests {
         // the tree.
         let (tris, tags) = cube_and_grid();
         let bvh = Bvh::build(&tris, &tags);
-        assert!(!bvh.flat.is_empty());
+        assert!(!bvh.flat.groups.is_empty());
         let grid: Vec<u32> = (6..15).collect();
         let mut rng = Rng::keyed(&[0xC0BE]);
         let pts = targets(&tris[..12]);
