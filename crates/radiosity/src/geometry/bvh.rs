@@ -58,6 +58,30 @@
 //!   first accepted triangle. `occluded_batch` additionally interleaves 16 rays per thread, one
 //!   traversal step each in turn, so that the cache misses of different rays overlap (a single
 //!   incoherent ray on a large scene is a chain of dependent misses).
+//! * Small scenes (at most `FLAT_MAX` = 64 valid triangles) answer any-hit queries, single and
+//!   batch, without the tree: the triangles are also stored four to a group as structures of
+//!   arrays, each with its own f32 box (the padded, outward-rounded box the build gives it, so
+//!   the culling argument above holds unchanged and is tighter than the quantized slot boxes).
+//!   All the boxes are slab-tested first, four per SSE test and with no branch per group, then
+//!   the groups with a box hit run the watertight test on their four triangles at once (SSE2,
+//!   two lanes at a time, the same IEEE operations in the same order as the scalar test, so the
+//!   same decisions); the division for t comes only after one of the four passes the edge test.
+//!   On a scene this small nothing misses the cache and the cost per ray is fixed work: on the
+//!   32-triangle Cornell box the tree walk spent it on quantized-box decoding, a stack and
+//!   unpredictable branches, and the interleaved batch on lane bookkeeping that hides no misses
+//!   there, so the batch query runs the same flat path ray after ray. `closest_hit` keeps the
+//!   tree walk (its tie-breaking follows the tree order). The flat path is checked ray by ray
+//!   against the tree walk, including rays aimed exactly at shared vertices and edges.
+//! * Ray set-up rounds the origin to f32 in both directions for all three coordinates at once
+//!   (SSE2) and without branches: for an f64 origin each rounding goes either way at random,
+//!   which a branch mispredicts. The results are those of the scalar roundings, bit for bit.
+//!   Splatted set-up values are stored as whole 16-byte vectors, so that loading them does not
+//!   stall store-to-load forwarding.
+//! * Large scenes are unchanged by the above except for that set-up. Tried and dropped, since
+//!   they measured no faster on the 1.3M-triangle icosphere: f32 triangle storage when every
+//!   coordinate is exactly an f32 (half the bytes; slower, as the widening costs more than the
+//!   cache lines saved), a single-ray walk that pops and tests two nodes at once so that their
+//!   misses overlap, and 8 or 32 lanes instead of 16 in the batch.
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
