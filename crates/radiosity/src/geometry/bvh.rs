@@ -81,7 +81,8 @@
 //!   they measured no faster on the 1.3M-triangle icosphere: f32 triangle storage when every
 //!   coordinate is exactly an f32 (half the bytes; slower, as the widening costs more than the
 //!   cache lines saved), a single-ray walk that pops and tests two nodes at once so that their
-//!   misses overlap, and 8 or 32 lanes instead of 16 in the batch.
+//!   misses overlap, 8 or 32 lanes instead of 16 in the batch, and the batch's leaf triangles
+//!   gathered two by two into SSE2 registers for the four-at-once test (within noise).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
