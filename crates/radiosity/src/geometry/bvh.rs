@@ -58,6 +58,31 @@
 //!   first accepted triangle. `occluded_batch` additionally interleaves 16 rays per thread, one
 //!   traversal step each in turn, so that the cache misses of different rays overlap (a single
 //!   incoherent ray on a large scene is a chain of dependent misses).
+//! * Small scenes (at most `FLAT_MAX` = 64 valid triangles) answer any-hit queries, single and
+//!   batch, without the tree: the triangles are also stored four to a group as structures of
+//!   arrays, each with its own f32 box (the padded, outward-rounded box the build gives it, so
+//!   the culling argument above holds unchanged and is tighter than the quantized slot boxes).
+//!   All the boxes are slab-tested first, four per SSE test and with no branch per group, then
+//!   the groups with a box hit run the watertight test on their four triangles at once (SSE2,
+//!   two lanes at a time, the same IEEE operations in the same order as the scalar test, so the
+//!   same decisions); the division for t comes only after one of the four passes the edge test.
+//!   On a scene this small nothing misses the cache and the cost per ray is fixed work: on the
+//!   32-triangle Cornell box the tree walk spent it on quantized-box decoding, a stack and
+//!   unpredictable branches, and the interleaved batch on lane bookkeeping that hides no misses
+//!   there, so the batch query runs the same flat path ray after ray. `closest_hit` keeps the
+//!   tree walk (its tie-breaking follows the tree order). The flat path is checked ray by ray
+//!   against the tree walk, including rays aimed exactly at shared vertices and edges.
+//! * Ray set-up rounds the origin to f32 in both directions for all three coordinates at once
+//!   (SSE2) and without branches: for an f64 origin each rounding goes either way at random,
+//!   which a branch mispredicts. The results are those of the scalar roundings, bit for bit.
+//!   Splatted set-up values are stored as whole 16-byte vectors, so that loading them does not
+//!   stall store-to-load forwarding.
+//! * Large scenes are unchanged by the above except for that set-up. Tried and dropped, since
+//!   they measured no faster on the 1.3M-triangle icosphere: f32 triangle storage when every
+//!   coordinate is exactly an f32 (half the bytes; slower, as the widening costs more than the
+//!   cache lines saved), a single-ray walk that pops and tests two nodes at once so that their
+//!   misses overlap, 8 or 32 lanes instead of 16 in the batch, and the batch's leaf triangles
+//!   gathered two by two into SSE2 registers for the four-at-once test (within noise).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
@@ -158,6 +183,9 @@ pub struct Bvh {
     tags: Vec<u32>,
     /// Position of every input triangle in `tris`, or `EMPTY` for a degenerate one.
     slot_of: Vec<u32>,
+    /// Small scenes (at most `FLAT_MAX` valid triangles): the triangles of `tris` for the flat
+    /// any-hit path; empty for larger scenes.
+    flat: Flat,
 }
 
 impl std::fmt::Debug for Bvh {
@@ -273,6 +301,35 @@ struct Tri {
     prim: u32,
 }
 
+/// Scenes of at most this many valid triangles answer `occluded` with the flat path: every
+/// triangle box is slab-tested, four at a time, and the triangles of each group whose boxes
+/// the ray hits are tested together, instead of walking the tree.
+const FLAT_MAX: usize = 4 * 16;
+
+/// Four f32 boxes, `[side][axis][box]`, side 0 = min, 1 = max.
+type Boxes4 = [[[f32; 4]; 3]; 2];
+
+/// The flat any-hit path's data: the triangles four at a time.
+#[derive(Clone, Debug, Default)]
+struct Flat {
+    groups: Vec<Tri4>,
+}
+
+/// Four triangles of a small scene, as structures of arrays, for the flat any-hit path.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Tri4 {
+    /// `b[side][axis][lane]`: each triangle's padded, outward-rounded f32 box (the box it has
+    /// in the tree), side 0 = min, 1 = max.
+    b: Boxes4,
+    /// `v[vertex][axis][lane]`: the f64 vertices.
+    v: [[[f64; 4]; 3]; 3],
+    /// Tags of the four triangles.
+    tag: [u32; 4],
+    /// Bit `l` set when lane `l` holds a triangle (the last group may be partly empty).
+    used: u32,
+}
+
 /// `a < b ? a : b` (one instruction; the inputs of the build are never NaN).
 #[inline(always)]
 fn fmin(a: f32, b: f32) -> f32 {
@@ -348,37 +405,75 @@ impl PrimRef {
     }
 }
 
-/// Largest f32 not above `x`.
+/// Largest f32 not above `x` (x itself when `x as f32` is infinite). Branch-free: rounding a
+/// ray's f64 origin goes either way at random, which a branch would mispredict.
+#[inline(always)]
 fn f32_down(x: f64) -> f32 {
     let f = x as f32;
-    if (f as f64) > x {
-        next_toward_neg_inf(f)
-    } else {
-        f
-    }
+    // One step toward −∞ when the rounding went up: −1 on the bits of a positive f, +1 on those
+    // of a negative one. (f = +0 never needs it: +0 > x would make x negative, and a negative x
+    // rounds to −0.)
+    let step = ((f as f64) > x && f.is_finite()) as u32;
+    let b = f.to_bits();
+    let delta = ((b >> 31) << 1).wrapping_sub(1);
+    f32::from_bits(b.wrapping_add(delta & step.wrapping_neg()))
 }
 
-/// Smallest f32 not below `x`.
+/// Smallest f32 not below `x` (x itself when `x as f32` is infinite); branch-free as
+/// [`f32_down`].
+#[inline(always)]
 fn f32_up(x: f64) -> f32 {
     let f = x as f32;
-    if (f as f64) < x {
-        -next_toward_neg_inf(-f)
-    } else {
-        f
+    // One step toward +∞ when the rounding went down: +1 on the bits of a non-negative f (+0
+    // becomes the smallest subnormal), −1 on those of a negative one (f = −0 never needs it).
+    let step = ((f as f64) < x && f.is_finite()) as u32;
+    let b = f.to_bits();
+    let delta = 1u32.wrapping_sub((b >> 31) << 1);
+    f32::from_bits(b.wrapping_add(delta & step.wrapping_neg()))
+}
+
+/// `(o.map(f32_down), o.map(f32_up))`, the three coordinates at once (SSE2 on x86_64; same
+/// results): part of every ray's set-up.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn round_out3(o: &[f64; 3]) -> ([f32; 3], [f32; 3]) {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two and one f64 of `o` and
+    // the stores write `[f32; 4]` arrays, all through valid references.
+    #[allow(unused_unsafe)]
+    unsafe {
+        let (lo, hi) = (_mm_loadu_pd(o.as_ptr()), _mm_load_sd(o.as_ptr().add(2)));
+        // Round to nearest, back to f64, and compare: which lanes went up, which down.
+        let f = _mm_movelh_ps(_mm_cvtpd_ps(lo), _mm_cvtpd_ps(hi));
+        let (back_lo, back_hi) = (_mm_cvtps_pd(f), _mm_cvtps_pd(_mm_movehl_ps(f, f)));
+        let pack = |a: __m128d, b: __m128d| {
+            _mm_castps_si128(_mm_shuffle_ps(_mm_castpd_ps(a), _mm_castpd_ps(b), 0b10_00_10_00))
+        };
+        let went_up = pack(_mm_cmpgt_pd(back_lo, lo), _mm_cmpgt_pd(back_hi, hi));
+        let went_down = pack(_mm_cmplt_pd(back_lo, lo), _mm_cmplt_pd(back_hi, hi));
+        // As in f32_down / f32_up: ±1 on the bits, never on an infinite f.
+        let bits = _mm_castps_si128(f);
+        let one = _mm_set1_epi32(1);
+        let finite = _mm_cmplt_epi32(
+            _mm_and_si128(bits, _mm_set1_epi32(0x7fff_ffff)),
+            _mm_set1_epi32(0x7f80_0000),
+        );
+        let neg2 = _mm_slli_epi32(_mm_srli_epi32(bits, 31), 1);
+        let (d_down, d_up) = (_mm_sub_epi32(neg2, one), _mm_sub_epi32(one, neg2));
+        let down = _mm_add_epi32(bits, _mm_and_si128(d_down, _mm_and_si128(went_up, finite)));
+        let up = _mm_add_epi32(bits, _mm_and_si128(d_up, _mm_and_si128(went_down, finite)));
+        let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
+        _mm_storeu_ps(a.as_mut_ptr(), _mm_castsi128_ps(down));
+        _mm_storeu_ps(b.as_mut_ptr(), _mm_castsi128_ps(up));
+        ([a[0], a[1], a[2]], [b[0], b[1], b[2]])
     }
 }
 
-/// The next f32 toward −∞ (±∞ are returned as they are).
-fn next_toward_neg_inf(f: f32) -> f32 {
-    if f.is_infinite() {
-        f
-    } else if f == 0.0 {
-        -f32::from_bits(1)
-    } else if f > 0.0 {
-        f32::from_bits(f.to_bits() - 1)
-    } else {
-        f32::from_bits(f.to_bits() + 1)
-    }
+/// Portable version of the x86_64 rounding above.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn round_out3(o: &[f64; 3]) -> ([f32; 3], [f32; 3]) {
+    (o.map(f32_down), o.map(f32_up))
 }
 
 /// Whether a triangle can be hit at all: coordinates below `MAX_COORD` in magnitude (so not NaN
@@ -874,6 +969,36 @@ fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
     }
 }
 
+/// `tris` (in leaf order, with their boxes in `prims`) as groups of four for the flat path.
+/// Unused lanes have an empty box and all-zero (degenerate) vertices.
+fn flat_groups(tris: &[Tri], prims: &[PrimRef]) -> Flat {
+    let groups = tris
+        .chunks(4)
+        .zip(prims.chunks(4))
+        .map(|(t, p)| {
+            let mut g = Tri4 {
+                b: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+                v: [[[0.0; 4]; 3]; 3],
+                tag: [NO_TAG; 4],
+                used: 0,
+            };
+            for (l, (t, p)) in t.iter().zip(p).enumerate() {
+                for a in 0..3 {
+                    g.b[0][a][l] = p.b.lo[a];
+                    g.b[1][a][l] = p.b.hi[a];
+                    for vi in 0..3 {
+                        g.v[vi][a][l] = t.v[vi][a];
+                    }
+                }
+                g.tag[l] = t.tag;
+                g.used |= 1 << l;
+            }
+            g
+        })
+        .collect();
+    Flat { groups }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Traversal
 // ---------------------------------------------------------------------------------------------
@@ -902,8 +1027,11 @@ struct Prepared {
     /// `t_max`, clamped to `f64::MAX` so that boxes at infinite distance are missed.
     t_max: f64,
     /// `t_min` rounded down and `t_max` rounded up to f32, for the slab test.
-    t_min32: f32,
+    /// (Repeated 4 times, and stored whole: loading a 16-byte splat from separately stored
+    /// 4-byte fields would stall store-to-load forwarding.)
+    t_min32: [f32; 4],
     t_max32: f32,
+    t_max32x4: [f32; 4],
 }
 
 impl Prepared {
@@ -936,7 +1064,7 @@ impl Prepared {
         let neg: [usize; 3] = std::array::from_fn(|a| d[a].is_sign_negative() as usize);
         // Positive direction: near = (lo − o)/d wants o rounded up, far = (hi − o)/d down;
         // negative direction: the other way round.
-        let (up, down) = (o.map(f32_up), o.map(f32_down));
+        let (down, up) = round_out3(&o);
         Some(Prepared {
             o,
             d,
@@ -950,8 +1078,9 @@ impl Prepared {
             sy: d[ky] / d[kz],
             t_min,
             t_max,
-            t_min32: f32_down(t_min),
+            t_min32: [f32_down(t_min); 4],
             t_max32: f32_up(t_max),
+            t_max32x4: [f32_up(t_max); 4],
         })
     }
 
@@ -964,7 +1093,7 @@ impl Prepared {
     /// distance leaves the interval as it was.)
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
+    fn slab4(&self, n: &Node, t_max: [f32; 4]) -> (u32, [f32; 4]) {
         use std::arch::x86_64::*;
         // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read `[f32; 4]`
         // arrays and the store writes one, all through valid references.
@@ -975,8 +1104,8 @@ impl Prepared {
                 let v = _mm_cvtsi32_si128(i32::from_le_bytes(q));
                 _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(v, zero), zero))
             };
-            let mut tn = _mm_set1_ps(self.t_min32);
-            let mut tf = _mm_set1_ps(t_max);
+            let mut tn = _mm_loadu_ps(self.t_min32.as_ptr());
+            let mut tf = _mm_loadu_ps(t_max.as_ptr());
             for a in 0..3 {
                 let origin = _mm_set1_ps(n.origin[a]);
                 let scale = _mm_set1_ps(quantum(n.exp[a]));
@@ -1007,9 +1136,9 @@ impl Prepared {
     /// Portable version of the x86_64 slab test above (same arithmetic, same results).
     #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
-    fn slab4(&self, n: &Node, t_max: f32) -> (u32, [f32; 4]) {
-        let mut tn = [self.t_min32; 4];
-        let mut tf = [t_max; 4];
+    fn slab4(&self, n: &Node, t_max: [f32; 4]) -> (u32, [f32; 4]) {
+        let mut tn = self.t_min32;
+        let mut tf = t_max;
         for a in 0..3 {
             let (origin, scale) = (n.origin[a], quantum(n.exp[a]));
             let near = &n.q[self.neg[a]][a];
@@ -1068,6 +1197,139 @@ impl Prepared {
         }
         let inv = 1.0 / det;
         Some((t, e1 * inv, e2 * inv))
+    }
+
+    /// Slab test of four f32 boxes against [t_min, t_max] (the arithmetic of
+    /// [`Prepared::slab4`] on unquantized boxes): one bit per hit box (empty boxes are missed).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn slab_boxes(&self, b: &Boxes4, t_max: [f32; 4]) -> u32 {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE is part of the x86_64 baseline; the loads read `[f32; 4]` arrays through
+        // valid references.
+        #[allow(unused_unsafe)]
+        unsafe {
+            let mut tn = _mm_loadu_ps(self.t_min32.as_ptr());
+            let mut tf = _mm_loadu_ps(t_max.as_ptr());
+            for a in 0..3 {
+                let near = _mm_loadu_ps(b[self.neg[a]][a].as_ptr());
+                let far = _mm_loadu_ps(b[1 - self.neg[a]][a].as_ptr());
+                let inv = _mm_loadu_ps(self.inv[a].as_ptr());
+                let t0 = _mm_mul_ps(_mm_sub_ps(near, _mm_loadu_ps(self.o_near[a].as_ptr())), inv);
+                let t1 = _mm_mul_ps(_mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())), inv);
+                tn = _mm_max_ps(t0, tn);
+                tf = _mm_min_ps(t1, tf);
+            }
+            let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), tf);
+            let tf = _mm_add_ps(tf, _mm_mul_ps(abs, _mm_set1_ps(ROBUST)));
+            _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32
+        }
+    }
+
+    /// Portable version of the x86_64 box test above (same arithmetic, same results).
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    fn slab_boxes(&self, b: &Boxes4, t_max: [f32; 4]) -> u32 {
+        let mut tn = self.t_min32;
+        let mut tf = t_max;
+        for a in 0..3 {
+            let (near, far) = (&b[self.neg[a]][a], &b[1 - self.neg[a]][a]);
+            for l in 0..4 {
+                let t0 = (near[l] - self.o_near[a][l]) * self.inv[a][l];
+                let t1 = (far[l] - self.o_far[a][l]) * self.inv[a][l];
+                tn[l] = if t0 > tn[l] { t0 } else { tn[l] };
+                tf[l] = if t1 < tf[l] { t1 } else { tf[l] };
+            }
+        }
+        let mut mask = 0;
+        for l in 0..4 {
+            let tf = tf[l] + tf[l].abs() * ROBUST;
+            mask |= ((tn[l] <= tf) as u32) << l;
+        }
+        mask
+    }
+
+    /// [`Prepared::triangle`]'s accept/reject decision for the four triangles of `g` at once
+    /// (two SSE2 lanes at a time; the same IEEE operations in the same order, so the same
+    /// answers): one bit per accepted lane (unused lanes are degenerate and never accepted).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn triangles4(&self, g: &Tri4, t_max: f64) -> u32 {
+        use std::arch::x86_64::*;
+        let [kx, ky, kz] = self.k;
+        // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two f64 of `[f64; 4]`
+        // arrays (at offsets 0 and 2) through valid references.
+        #[allow(unused_unsafe)]
+        unsafe {
+            let (ox, oy, oz) = (
+                _mm_set1_pd(self.o[kx]),
+                _mm_set1_pd(self.o[ky]),
+                _mm_set1_pd(self.o[kz]),
+            );
+            let (sx, sy) = (_mm_set1_pd(self.sx), _mm_set1_pd(self.sy));
+            let zero = _mm_setzero_pd();
+            let dz = _mm_set1_pd(self.d[kz]);
+            let (tmin, tmax) = (_mm_set1_pd(self.t_min), _mm_set1_pd(t_max));
+            // Step 1: per half, the sheared vertices and the edge functions; most triangles
+            // whose box is hit fail the edge test, so the division comes only after it.
+            let half = |h: usize| {
+                let p = |vi: usize| {
+                    let v = &g.v[vi];
+                    let z = _mm_sub_pd(_mm_loadu_pd(v[kz].as_ptr().add(2 * h)), oz);
+                    let x = _mm_sub_pd(
+                        _mm_sub_pd(_mm_loadu_pd(v[kx].as_ptr().add(2 * h)), ox),
+                        _mm_mul_pd(sx, z),
+                    );
+                    let y = _mm_sub_pd(
+                        _mm_sub_pd(_mm_loadu_pd(v[ky].as_ptr().add(2 * h)), oy),
+                        _mm_mul_pd(sy, z),
+                    );
+                    (x, y, z)
+                };
+                let (ax, ay, az) = p(0);
+                let (bx, by, bz) = p(1);
+                let (cx, cy, cz) = p(2);
+                let e0 = _mm_sub_pd(_mm_mul_pd(cx, by), _mm_mul_pd(cy, bx));
+                let e1 = _mm_sub_pd(_mm_mul_pd(ax, cy), _mm_mul_pd(ay, cx));
+                let e2 = _mm_sub_pd(_mm_mul_pd(bx, ay), _mm_mul_pd(by, ax));
+                let neg = _mm_or_pd(
+                    _mm_or_pd(_mm_cmplt_pd(e0, zero), _mm_cmplt_pd(e1, zero)),
+                    _mm_cmplt_pd(e2, zero),
+                );
+                let pos = _mm_or_pd(
+                    _mm_or_pd(_mm_cmpgt_pd(e0, zero), _mm_cmpgt_pd(e1, zero)),
+                    _mm_cmpgt_pd(e2, zero),
+                );
+                ([e0, e1, e2], [az, bz, cz], _mm_and_pd(neg, pos))
+            };
+            let (e_lo, z_lo, out_lo) = half(0);
+            let (e_hi, z_hi, out_hi) = half(1);
+            if _mm_movemask_pd(out_lo) & _mm_movemask_pd(out_hi) == 3 {
+                return 0;
+            }
+            // Step 2: the determinant and the distance, for both halves.
+            let finish = |[e0, e1, e2]: [__m128d; 3], [az, bz, cz]: [__m128d; 3], out: __m128d| {
+                let det = _mm_add_pd(_mm_add_pd(e0, e1), e2);
+                let num = _mm_add_pd(_mm_add_pd(_mm_mul_pd(e0, az), _mm_mul_pd(e1, bz)), _mm_mul_pd(e2, cz));
+                let t = _mm_div_pd(num, _mm_mul_pd(det, dz));
+                let inside = _mm_and_pd(_mm_cmpgt_pd(t, tmin), _mm_cmplt_pd(t, tmax));
+                let reject = _mm_or_pd(out, _mm_cmpeq_pd(det, zero));
+                _mm_movemask_pd(_mm_andnot_pd(reject, inside)) as u32
+            };
+            finish(e_lo, z_lo, out_lo) | finish(e_hi, z_hi, out_hi) << 2
+        }
+    }
+
+    /// Portable version of the x86_64 test above: [`Prepared::triangle`] lane by lane.
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    fn triangles4(&self, g: &Tri4, t_max: f64) -> u32 {
+        let mut mask = 0;
+        for l in 0..4 {
+            let tri = std::array::from_fn(|vi| std::array::from_fn(|a| g.v[vi][a][l]));
+            mask |= (self.triangle(&tri, t_max).is_some() as u32) << l;
+        }
+        mask
     }
 }
 
@@ -1153,11 +1415,19 @@ impl Bvh {
         for (s, p) in prims.iter().enumerate() {
             slot_of[p.idx as usize] = s as u32;
         }
+
+        // Step 5: for small scenes, the same triangles and boxes four at a time.
+        let flat = if tris.len() <= FLAT_MAX {
+            flat_groups(&tris, &prims)
+        } else {
+            Flat::default()
+        };
         Bvh {
             nodes,
             tris,
             tags: tags.to_vec(),
             slot_of,
+            flat,
         }
     }
 
@@ -1273,7 +1543,7 @@ impl Bvh {
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
-            let (mask, tn) = ray.slab4(node, best_t32);
+            let (mask, tn) = ray.slab4(node, [best_t32; 4]);
             if mask != 0 {
                 let order = ray.order(node);
                 // Step 1: intersect the hit leaves at once, near first (prefetching them all).
@@ -1344,6 +1614,43 @@ impl Bvh {
     }
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        if self.flat.groups.is_empty() {
+            self.occluded_tree(ray, ignore)
+        } else {
+            self.occluded_flat(ray, ignore)
+        }
+    }
+
+    /// Any-hit for small scenes: every group's boxes, then the group's triangles where a box is
+    /// hit. Same answers as the tree (the same boxes, the same triangle test).
+    #[inline(always)]
+    fn occluded_flat(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        // Step 1: all the triangle boxes, branch-free (at most 16 groups: 4 bits each).
+        let mut boxes = 0u64;
+        for (i, g) in self.flat.groups.iter().enumerate() {
+            boxes |= ((ray.slab_boxes(&g.b, ray.t_max32x4) & g.used) as u64) << (4 * i);
+        }
+        // Step 2: the triangles of the groups with a box hit.
+        while boxes != 0 {
+            let i = boxes.trailing_zeros() as usize / 4;
+            let g = &self.flat.groups[i];
+            let mut hit = (boxes >> (4 * i)) as u32 & 0xF & ray.triangles4(g, ray.t_max);
+            boxes &= !(0xF << (4 * i));
+            if hit != 0 && !ignore.is_empty() {
+                for l in 0..4 {
+                    if ignore.contains(&g.tag[l]) {
+                        hit &= !(1 << l);
+                    }
+                }
+            }
+            if hit != 0 {
+                return true;
+            }
+        }
+        false
+    }
+
+    fn occluded_tree(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
@@ -1352,7 +1659,7 @@ impl Bvh {
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
-            let (mask, _) = ray.slab4(node, ray.t_max32);
+            let (mask, _) = ray.slab4(node, ray.t_max32x4);
             if mask != 0 {
                 let order = ray.order(node);
                 // Step 1: any accepted triangle in a hit leaf ends the query.
@@ -1407,6 +1714,16 @@ impl Bvh {
             out.fill(false);
             return;
         }
+        if !self.flat.groups.is_empty() {
+            // Small scenes live in L1: there are no cache misses to overlap.
+            for (r, o) in rays.iter().zip(out.iter_mut()) {
+                *o = match Prepared::new(r.origin, r.dir, r.t_min, r.t_max) {
+                    Some(p) => self.occluded_flat(&p, r.ignored()),
+                    None => false,
+                };
+            }
+            return;
+        }
         let Some(dummy) = Prepared::new(DVec3::ZERO, DVec3::X, 0.0, 1.0) else {
             unreachable!()
         };
@@ -1442,7 +1759,7 @@ impl Bvh {
                         .any(|t| !ignore.contains(&t.tag) && lane.ray.triangle(&t.v, lane.ray.t_max).is_some())
                 } else {
                     let node = &self.nodes[item as usize];
-                    let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32);
+                    let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32x4);
                     if mask != 0 {
                         let order = lane.ray.order(node);
                         let leaves = node.leaves as u32;
@@ -1535,4 +1852,225 @@ struct Lane {
     sp: usize,
     active: bool,
     stack: [u32; STACK_SIZE],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::sampling::Rng;
+
+    fn vec(rng: &mut Rng, lo: f64, hi: f64) -> DVec3 {
+        DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * (hi - lo) + DVec3::splat(lo)
+    }
+
+    /// The closed unit cube (12 triangles, one tag per face) and a 3×3 grid of quads split
+    /// along alternating diagonals at z = 0.5 inside it (18 triangles): shared edges and
+    /// vertices everywhere.
+    fn cube_and_grid() -> (Vec<[DVec3; 3]>, Vec<u32>) {
+        let mut tris = Vec::new();
+        let mut tags = Vec::new();
+        let c = |i: usize| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
+        let faces = [
+            [0, 1, 3, 2],
+            [4, 6, 7, 5],
+            [0, 4, 5, 1],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 5, 7, 3],
+        ];
+        for (f, q) in faces.iter().enumerate() {
+            tris.push([c(q[0]), c(q[1]), c(q[2])]);
+            tris.push([c(q[0]), c(q[2]), c(q[3])]);
+            tags.extend([f as u32; 2]);
+        }
+        let g = |i: usize, j: usize| DVec3::new(0.2 + 0.2 * i as f64, 0.2 + 0.2 * j as f64, 0.5);
+        for i in 0..3 {
+            for j in 0..3 {
+                let (a, b, cc, d) = (g(i, j), g(i + 1, j), g(i + 1, j + 1), g(i, j + 1));
+                if (i + j) % 2 == 0 {
+                    tris.extend([[a, b, cc], [a, cc, d]]);
+                } else {
+                    tris.extend([[a, b, d], [b, cc, d]]);
+                }
+                tags.extend([6 + (i * 3 + j) as u32; 2]);
+            }
+        }
+        (tris, tags)
+    }
+
+    /// Every vertex and every edge midpoint of `tris`.
+    fn targets(tris: &[[DVec3; 3]]) -> Vec<DVec3> {
+        let mut t = Vec::new();
+        for tri in tris {
+            for k in 0..3 {
+                t.push(tri[k]);
+                t.push((tri[k] + tri[(k + 1) % 3]) * 0.5);
+            }
+        }
+        t
+    }
+
+    /// The flat path agrees ray by ray with the tree walk (and the batch with single rays) on
+    /// random rays, rays through shared edges and vertices, axis-parallel rays and ignore tags.
+    fn check_flat_matches_tree(tris: &[[DVec3; 3]], tags: &[u32], seed: u64) -> usize {
+        let bvh = Bvh::build(tris, tags);
+        assert!(!bvh.flat.groups.is_empty() || bvh.tris.is_empty());
+        let mut rng = Rng::keyed(&[0xF1A7, seed]);
+        let pts = targets(tris);
+        let ntags = tags.iter().copied().max().unwrap_or(0) as usize + 1;
+        let mut rays = Vec::new();
+        for r in 0..20_000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let (d, t_max) = match r % 4 {
+                0 => (pts[rng.below(pts.len())] - o, f64::INFINITY),
+                1 => (pts[rng.below(pts.len())] - o, 1.0 + (r % 3) as f64 * 1e-12 - 1e-12),
+                2 => {
+                    let a = [DVec3::X, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_X][r % 8 / 2];
+                    (a * (1 + r % 3) as f64, f64::INFINITY)
+                }
+                _ => (vec(&mut rng, -1.0, 1.0), 2.0),
+            };
+            let ignore = match r % 5 {
+                0 => [rng.below(ntags) as u32, NO_TAG],
+                1 => [rng.below(ntags) as u32, rng.below(ntags) as u32],
+                _ => [NO_TAG; 2],
+            };
+            rays.push(Ray {
+                ignore,
+                ..Ray::new(o, d, 0.0, t_max)
+            });
+        }
+        let mut batch = vec![false; rays.len()];
+        bvh.occluded_batch(&rays, &mut batch);
+        let mut hits = 0;
+        for (i, r) in rays.iter().enumerate() {
+            let want =
+                Prepared::new(r.origin, r.dir, r.t_min, r.t_max).is_some_and(|p| bvh.occluded_tree(&p, r.ignored()));
+            let got = bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
+            assert_eq!(got, want, "ray {i}: {r:?}");
+            assert_eq!(batch[i], want, "batch ray {i}: {r:?}");
+            assert_eq!(
+                got,
+                bvh.closest_hit(r.origin, r.dir, r.t_min, r.t_max, r.ignored())
+                    .is_some()
+            );
+            hits += got as usize;
+        }
+        hits
+    }
+
+    /// The previous, branching directed roundings.
+    fn f32_down_ref(x: f64) -> f32 {
+        let f = x as f32;
+        if (f as f64) > x && f.is_finite() {
+            if f > 0.0 {
+                f32::from_bits(f.to_bits() - 1)
+            } else {
+                f32::from_bits(f.to_bits() + 1)
+            }
+        } else {
+            f
+        }
+    }
+
+    fn f32_up_ref(x: f64) -> f32 {
+        -f32_down_ref(-x)
+    }
+
+    #[test]
+    fn directed_roundings_match_reference() {
+        let mut rng = Rng::keyed(&[0x0F32]);
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-50,
+            -1e-50,
+            1e-40,
+            -1e-40,
+            f32::MAX as f64,
+            -(f32::MAX as f64),
+            f32::MAX as f64 * (1.0 + 1e-12),
+            -(f32::MAX as f64) * (1.0 + 1e-12),
+            1e39,
+            -1e39,
+            f64::MAX,
+            -f64::MAX,
+            f32::MIN_POSITIVE as f64,
+            f32::from_bits(1) as f64,
+            f32::from_bits(1) as f64 * 0.5,
+            f32::from_bits(1) as f64 * 1.5,
+            1.0,
+            1.0 + 1e-12,
+            1.0 - 1e-12,
+        ];
+        for _ in 0..100_000 {
+            let e = (rng.next_f64() * 300.0 - 150.0).exp2();
+            let s = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+            xs.push(s * e * (1.0 + rng.next_f64()));
+            xs.push(s * (f32::from_bits(rng.next_u64() as u32 & 0x7f7f_ffff) as f64));
+        }
+        for c in xs.chunks(3) {
+            let o = [c[0], c[c.len().min(2) - 1], c[c.len() - 1]];
+            let (down, up) = round_out3(&o);
+            for a in 0..3 {
+                let x = o[a];
+                assert_eq!(f32_down(x).to_bits(), f32_down_ref(x).to_bits(), "down {x:e}");
+                assert_eq!(f32_up(x).to_bits(), f32_up_ref(x).to_bits(), "up {x:e}");
+                assert_eq!(down[a].to_bits(), f32_down_ref(x).to_bits(), "round_out3 down {x:e}");
+                assert_eq!(up[a].to_bits(), f32_up_ref(x).to_bits(), "round_out3 up {x:e}");
+                if x.abs() <= f32::MAX as f64 {
+                    assert!((down[a] as f64) <= x && (up[a] as f64) >= x, "{x:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn flat_path_matches_tree_on_shared_edges() {
+        let (tris, tags) = cube_and_grid();
+        let hits = check_flat_matches_tree(&tris, &tags, 1);
+        assert!(hits > 5000, "{hits} hits: test too weak");
+    }
+
+    #[test]
+    fn flat_path_matches_tree_on_soups() {
+        let mut rng = Rng::keyed(&[0xF1A7, 99]);
+        for n in [1usize, 2, 3, 4, 5, 7, 17, 33, FLAT_MAX - 1, FLAT_MAX] {
+            let mut tris: Vec<[DVec3; 3]> = (0..n)
+                .map(|_| {
+                    let c = vec(&mut rng, 0.0, 1.0);
+                    [0; 3].map(|_| c + vec(&mut rng, -0.3, 0.3))
+                })
+                .collect();
+            // A degenerate triangle and a shared edge, so that some lanes are invalid.
+            if n > 3 {
+                tris[0] = [tris[1][0], tris[1][1], tris[1][0] * 2.0 - tris[1][1]];
+                tris[2][0] = tris[3][0];
+                tris[2][1] = tris[3][1];
+            }
+            let tags: Vec<u32> = (0..n as u32).map(|i| i % 7).collect();
+            let hits = check_flat_matches_tree(&tris, &tags, n as u64);
+            assert!(hits > 100, "n = {n}: {hits} hits");
+        }
+    }
+
+    #[test]
+    fn rays_from_inside_the_closed_cube_never_escape() {
+        // Rays from inside aimed exactly at the cube's vertices and edge midpoints, the inner
+        // grid ignored: the closed cube must stop every one of them, on the flat path as on
+        // the tree.
+        let (tris, tags) = cube_and_grid();
+        let bvh = Bvh::build(&tris, &tags);
+        assert!(!bvh.flat.groups.is_empty());
+        let grid: Vec<u32> = (6..15).collect();
+        let mut rng = Rng::keyed(&[0xC0BE]);
+        let pts = targets(&tris[..12]);
+        for i in 0..20_000 {
+            let o = vec(&mut rng, 0.01, 0.99);
+            let d = pts[i % pts.len()] - o;
+            let ray = Prepared::new(o, d, 0.0, 1.0 + 1e-9).unwrap();
+            assert!(bvh.occluded_flat(&ray, &grid), "flat: {o} {d}");
+            assert!(bvh.occluded_tree(&ray, &grid), "tree: {o} {d}");
+        }
+    }
 }
