@@ -13,6 +13,27 @@
 //! means), and refinement is repeated with the solved radiosity so that links from bright
 //! reflectors are refined too.
 //!
+//! What keeps it fast (each measured on the office scenes; docs/performance.md):
+//!
+//! * **Candidate roots by a potentially visible set.** Roots are grouped along a Morton curve;
+//!   rays from every root find which groups may see each other, and root pairs in groups that
+//!   do not are never examined ([`GroupVisibility`]), so a building of closed rooms has candidate
+//!   root pairs in proportion to its rooms, not to the square of its roots.
+//! * **Visibility only as fine as the decision.** The oracle is evaluated unoccluded first. A
+//!   pair it splits anyway needs to know only whether it is wholly hidden (then it is dropped
+//!   with its subtree): a probe of 4 rays. A pair to be linked gets the full `visibility_rays`
+//!   only where a shadow could push its error over the threshold (partly hidden pairs are refined
+//!   [`PARTIAL_BOOST`] times more finely); the others get a quarter as many. Before any pair is
+//!   dropped as hidden it is looked at again with more rays.
+//! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
+//!   with the differential factor; near ones with the contour integral at four points at once.
+//!   The couplings that links carry always use the contour integral.
+//! * **The aggregate oracle pushes down only what is uneven.** When all the links of a node
+//!   together bring light that varies over it too much, only the links with the largest spread
+//!   move to its children; far sources keep their one link instead of becoming four.
+//! * **A first pass from an estimate.** The first refinement uses emission plus the light a
+//!   surface would reflect under the scene's mean radiosity, so two passes do what three did.
+//!
 //! The leaves become [`Elements`] (with the hanging vertices of the quadtree listed, so that the
 //! display is continuous across T-junctions) and the solution a [`Solution`] over them: the
 //! renderer and the exporters treat a hierarchical solution like any other.
@@ -72,10 +93,13 @@ pub struct HierarchicalSettings {
     pub tolerance: f64,
     /// Largest root patch edge; `None`: 8 × the element size.
     pub root_size: Option<f64>,
-    /// Rays per link for visibility (rounded up to a square); root pairs get 4× as many, and a
-    /// pair that looks wholly hidden is looked at again with 4× as many before it is dropped.
+    /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
+    /// refine the link; other links get a quarter as many, root pairs 4× as many, pairs the
+    /// oracle splits anyway a probe of 4; a pair that looks wholly hidden is looked at again
+    /// (with at least 64 rays where it matters) before it is dropped.
     pub visibility_rays: u32,
-    /// Refinement passes (each followed by a solve); the first uses emission only.
+    /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
+    /// reflectance × the scene's mean radiosity.
     pub refinements: u32,
 }
 
@@ -616,7 +640,7 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
     if hs.visibility_rays == 0 {
         return Err(Error::Invalid {
             message: "hierarchical visibility rays must be at least 1".into(),
-            hint: "leave hierarchical.visibility_rays at its default (4)".into(),
+            hint: "leave hierarchical.visibility_rays at its default (16)".into(),
         });
     }
 
@@ -714,7 +738,7 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
 
     // Step: candidate root pairs (facing each other, in groups that may see each other)
     progress.start("root visibility", nroots as u64);
-    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], scene.form_factors.seed, progress);
+    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], GROUP, scene.form_factors.seed, progress);
     progress.finish();
     rays_total += pvs.rays;
     let mut frontier: Vec<Candidate> = (0..nroots as u32)
@@ -995,7 +1019,7 @@ const GROUP: usize = 32;
 const PVS_RAYS: usize = 64;
 
 impl GroupVisibility {
-    fn discover(roots: &[Node], seed: u64, progress: &dyn Progress) -> GroupVisibility {
+    fn discover(roots: &[Node], group_size: usize, seed: u64, progress: &dyn Progress) -> GroupVisibility {
         let n = roots.len();
         // Step: groups along a Morton curve of the centroids
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
@@ -1025,9 +1049,9 @@ impl GroupVisibility {
         order.sort_unstable();
         let mut group = vec![0u32; n];
         for (k, &(_, i)) in order.iter().enumerate() {
-            group[i as usize] = (k / GROUP) as u32;
+            group[i as usize] = (k / group_size) as u32;
         }
-        let groups = n.div_ceil(GROUP).max(1);
+        let groups = n.div_ceil(group_size).max(1);
         let words = (groups * groups).div_ceil(64);
         let mut bits = vec![0u64; words];
         let set = |bits: &mut [u64], a: u32, b: u32| {
@@ -1494,4 +1518,65 @@ fn push_pull(
         updates.push(((n as usize * bands + c) as u32, up[c]));
     }
     up
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+
+    /// The six faces of an axis-aligned cube of side 1 at `at`, facing inward.
+    fn cube(at: DVec3, first_root: u32) -> Vec<Node> {
+        let p = |x: f64, y: f64, z: f64| at + DVec3::new(x, y, z);
+        let faces = [
+            [p(0., 0., 0.), p(1., 0., 0.), p(1., 0., 1.), p(0., 0., 1.)],
+            [p(0., 1., 0.), p(0., 1., 1.), p(1., 1., 1.), p(1., 1., 0.)],
+            [p(0., 0., 0.), p(0., 0., 1.), p(0., 1., 1.), p(0., 1., 0.)],
+            [p(1., 0., 0.), p(1., 1., 0.), p(1., 1., 1.), p(1., 0., 1.)],
+            [p(0., 0., 0.), p(0., 1., 0.), p(1., 1., 0.), p(1., 0., 0.)],
+            [p(0., 0., 1.), p(1., 0., 1.), p(1., 1., 1.), p(0., 1., 1.)],
+        ];
+        let centre = at + DVec3::splat(0.5);
+        faces
+            .iter()
+            .enumerate()
+            .map(|(k, q)| {
+                let n = Node::new(*q, false, first_root + k as u32, 0, DVec3::Y);
+                if (centre - n.centroid).dot(n.normal) > 0.0 {
+                    n
+                } else {
+                    Node::new([q[3], q[2], q[1], q[0]], false, first_root + k as u32, 0, DVec3::Y)
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn closed_rooms_do_not_see_each_other_and_their_faces_see_each_other() {
+        let mut roots = cube(DVec3::ZERO, 0);
+        roots.extend(cube(DVec3::new(3.0, 0.0, 0.0), 6));
+        for n in &roots {
+            // inward: every face's normal points to its cube's centre
+            let centre = if n.centroid.x < 2.0 { 0.5 } else { 3.5 };
+            assert!((DVec3::new(centre, 0.5, 0.5) - n.centroid).dot(n.normal) > 0.0);
+        }
+        // one root per group: the set is exact at the level of roots
+        let pvs = GroupVisibility::discover(&roots, 1, 7, &Silent);
+        assert_eq!(pvs.rays, 12 * 64);
+        for p in 0..12u32 {
+            for q in 0..12u32 {
+                let same_room = (p < 6) == (q < 6);
+                // within a room every face sees the five others (form factor ≈ 0.2 each, 64 rays)
+                assert_eq!(pvs.may_see(p, q), same_room, "faces {p} and {q}");
+            }
+        }
+        // groups are symmetric and always see themselves
+        let pvs = GroupVisibility::discover(&roots, 4, 7, &Silent);
+        for p in 0..12u32 {
+            assert!(pvs.may_see(p, p));
+            for q in 0..12u32 {
+                assert_eq!(pvs.may_see(p, q), pvs.may_see(q, p));
+            }
+        }
+    }
 }

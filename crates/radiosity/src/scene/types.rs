@@ -1132,14 +1132,15 @@ pub struct HierarchicalFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
     pub root_size: Option<f64>,
-    /// Visibility rays per link, rounded up to a square; 4 if omitted (root pairs get 4× as many).
+    /// Visibility rays per link where a shadow could make the oracle refine it, rounded up to a
+    /// square; 16 if omitted (other links get a quarter as many, root pairs 4× as many).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 4, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
     pub visibility_rays: Option<u32>,
-    /// Refinement passes, each followed by a solve (the first refines by emission only, the
-    /// later ones by the solved radiosity); 3 if omitted.
+    /// Refinement passes, each followed by a solve (the first refines by an estimate of the
+    /// radiosity, the later ones by the solved radiosity); 2 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 3, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 2, "minimum" = 1))]
     pub refinements: Option<u32>,
 }
 
