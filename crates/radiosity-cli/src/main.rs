@@ -594,15 +594,18 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
     if scene.solver.method == SolverMethod::Auto && !args.quiet {
         eprintln!("solver: {} ({})", choice.method.as_str(), choice.reason);
     }
-    let mut snapshots = None;
+    let mut snapshots;
     let mut solved = if choice.method == SolverMethod::Hierarchical {
-        if args.snapshots.is_some() {
-            eprintln!(
-                "note: --snapshots is not available with the hierarchical solver (its elements change while it \
-                 refines); writing the final image only"
-            );
+        snapshots = match &args.snapshots {
+            Some(dir) => Some(report::Snapshots::for_surfaces(dir, args.every, &scene, &surfaces)?),
+            None => None,
+        };
+        match snapshots.as_mut() {
+            Some(obs) => {
+                radiosity::pipeline::solve_hierarchical_observed(&scene, surfaces, modeling, bars.as_ref(), obs)?
+            }
+            None => radiosity::pipeline::solve_hierarchical(&scene, surfaces, modeling, bars.as_ref())?,
         }
-        radiosity::pipeline::solve_hierarchical(&scene, surfaces, modeling, bars.as_ref())?
     } else {
         let prepared = radiosity::pipeline::prepare_surfaces(&scene, surfaces, modeling, bars.as_ref())?;
         snapshots = match &args.snapshots {

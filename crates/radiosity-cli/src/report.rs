@@ -203,6 +203,19 @@ impl<'a> Snapshots<'a> {
         scene: &'a Scene,
         p: &radiosity::pipeline::Prepared,
     ) -> Result<Self, Error> {
+        let mut s = Self::for_surfaces(dir, every, scene, &p.surfaces)?;
+        s.elements = p.elements.clone();
+        s.exposed = p.form_factors.exposed.clone();
+        Ok(s)
+    }
+
+    /// Snapshots of a solve that hands over its own elements with each solution (hierarchical).
+    pub fn for_surfaces(
+        dir: &std::path::Path,
+        every: super::Every,
+        scene: &'a Scene,
+        surfaces: &radiosity::modeling::Surfaces,
+    ) -> Result<Self, Error> {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.to_path_buf(),
             message: format!("cannot create the snapshot folder: {e}"),
@@ -212,13 +225,24 @@ impl<'a> Snapshots<'a> {
             dir: dir.to_path_buf(),
             every,
             scene,
-            surfaces: p.surfaces.clone(),
-            elements: p.elements.clone(),
-            exposed: p.form_factors.exposed.clone(),
+            surfaces: surfaces.clone(),
+            elements: radiosity::mesh::Elements::default(),
+            exposed: Vec::new(),
             last_time: 0.0,
             count: 0,
             failed: None,
         })
+    }
+
+    fn write(&mut self, elements: &radiosity::mesh::Elements, exposed: &[f64], display: &[f64]) {
+        let silent = radiosity::progress::Silent;
+        let image = radiosity::pipeline::render_values(self.scene, &self.surfaces, elements, exposed, display, &silent);
+        self.count += 1;
+        let s = &self.scene.render;
+        let result = image.and_then(|img| radiosity::io::write_image(&self.path(), &img, s.exposure, s.tone_mapping));
+        if let Err(e) = result {
+            self.failed = Some(e.to_string());
+        }
     }
 
     fn path(&self) -> std::path::PathBuf {
@@ -264,20 +288,19 @@ impl radiosity::solve::Observer for Snapshots<'_> {
     }
 
     fn observe(&mut self, _iteration: u64, _elapsed: f64, display: &[f64]) {
-        let silent = radiosity::progress::Silent;
-        let image = radiosity::pipeline::render_values(
-            self.scene,
-            &self.surfaces,
-            &self.elements,
-            &self.exposed,
-            display,
-            &silent,
-        );
-        self.count += 1;
-        let s = &self.scene.render;
-        let result = image.and_then(|img| radiosity::io::write_image(&self.path(), &img, s.exposure, s.tone_mapping));
-        if let Err(e) = result {
-            self.failed = Some(e.to_string());
-        }
+        let (elements, exposed) = (std::mem::take(&mut self.elements), std::mem::take(&mut self.exposed));
+        self.write(&elements, &exposed, display);
+        (self.elements, self.exposed) = (elements, exposed);
+    }
+
+    fn observe_mesh(
+        &mut self,
+        _iteration: u64,
+        _elapsed: f64,
+        elements: &radiosity::mesh::Elements,
+        exposed: &[f64],
+        display: &[f64],
+    ) {
+        self.write(elements, exposed, display);
     }
 }

@@ -325,7 +325,7 @@ fn snapshots_are_written_and_the_last_is_the_final_image() {
     std::fs::write(&scene, GOOD).unwrap();
     let out = d.path().join("final.png");
     let snaps = d.path().join("snaps");
-    for solver in ["jacobi", "shooting"] {
+    for solver in ["jacobi", "shooting", "hierarchical"] {
         let o = bin()
             .arg("render")
             .arg(&scene)
@@ -350,28 +350,34 @@ fn snapshots_are_written_and_the_last_is_the_final_image() {
 
 #[test]
 fn an_interrupted_solve_writes_the_solution_so_far_and_no_partial_file() {
-    let d = tmpdir();
-    let scene = d.path().join("scene.toml");
-    std::fs::write(&scene, GOOD).unwrap();
-    let out = d.path().join("stopped.png");
-    let o = bin()
-        .arg("render")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .args(["--solver", "jacobi"])
-        .env("RADIOSITY_STOP_AFTER_ITERATIONS", "2")
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert!(stderr(&o).contains("stopped after 2 iterations"), "{}", stderr(&o));
-    let bytes = std::fs::read(&out).unwrap();
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-    let left: Vec<_> = std::fs::read_dir(d.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(left.len(), 2, "only the scene and the image: {left:?}");
+    for solver in ["jacobi", "hierarchical"] {
+        let d = tmpdir();
+        let scene = d.path().join("scene.toml");
+        std::fs::write(&scene, GOOD).unwrap();
+        let out = d.path().join("stopped.png");
+        let o = bin()
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .args(["--solver", solver])
+            .env("RADIOSITY_STOP_AFTER_ITERATIONS", "2")
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(130), "{solver}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("stopped after 2 iterations"),
+            "{solver}: {}",
+            stderr(&o)
+        );
+        let bytes = std::fs::read(&out).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        let left: Vec<_> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left.len(), 2, "{solver}: only the scene and the image: {left:?}");
+    }
 }
 
 #[test]

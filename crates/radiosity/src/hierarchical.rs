@@ -56,6 +56,8 @@ use std::time::Instant;
 
 const NONE: u32 = u32::MAX;
 
+/// Called after every Jacobi sweep with (iteration, elapsed seconds, residual, tree, radiosity).
+type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
 /// A pair of nodes to examine, with the coupling and visibility of its link if it has one.
 type Candidate = (u32, u32, Option<(f32, f32)>);
 /// New values (index into the node × band array, value), largest change and largest value.
@@ -628,6 +630,17 @@ struct LinkTerms {
 
 /// Solves the scene by hierarchical radiosity over the given surfaces.
 pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Result<Hierarchical> {
+    solve_observed(scene, surfaces, progress, &mut crate::solve::NoObserver)
+}
+
+/// [`solve`], handing the solution over the current leaves to `observer` after the Jacobi sweeps
+/// it asks for ([`crate::solve::Observer::observe_mesh`]: the leaves change between passes).
+pub fn solve_observed(
+    scene: &Scene,
+    surfaces: &Surfaces,
+    progress: &dyn Progress,
+    observer: &mut dyn crate::solve::Observer,
+) -> Result<Hierarchical> {
     let started = Instant::now();
     let hs = &scene.hierarchical;
     let bands = scene.bands;
@@ -918,6 +931,15 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
         tree.pull_exposure();
         // Step: solve by Jacobi gathering with push-pull
         let t_solve = Instant::now();
+        let mut on_sweep = |iteration: u64, elapsed: f64, residual: f64, tree: &Tree, b: &[f64]| {
+            observer.measure(iteration, residual);
+            if observer.wants(iteration, elapsed) {
+                // a snapshot that cannot be meshed is skipped; the final result reports the error
+                if let Ok((elements, exposed, radiosity)) = leaf_solution(tree, &roots_el, scene, surfaces, b) {
+                    observer.observe_mesh(iteration, elapsed, &elements, &exposed, &radiosity);
+                }
+            }
+        };
         let out = gather_solve(
             &tree,
             &links,
@@ -927,6 +949,7 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
             started,
             iterations,
             &mut history,
+            &mut on_sweep,
         );
         iterations = out.0;
         converged = out.1;
@@ -946,29 +969,9 @@ pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Res
     }
 
     // Step: leaves → elements, exposure of possibly buried leaves
-    let mut leaves: Vec<u32> = Vec::new();
-    for r in 0..nroots as u32 {
-        collect_leaves(&tree, r, &mut leaves);
-    }
-    let cells: Vec<Cell> = leaves
-        .iter()
-        .map(|&l| {
-            let n = &tree.nodes[l as usize];
-            Cell {
-                surface: roots_el.surface[n.root as usize],
-                quad: n.quad,
-                triangle: n.triangle,
-            }
-        })
-        .collect();
-    let elements = mesh::from_cells(scene, surfaces, &cells)?;
-    let exposed: Vec<f64> = leaves.iter().map(|&l| tree.exposed[l as usize]).collect();
-    let mut radiosity = Vec::with_capacity(leaves.len() * bands);
-    for &l in &leaves {
-        radiosity.extend_from_slice(&b[l as usize * bands..(l as usize + 1) * bands]);
-    }
+    let (elements, exposed, radiosity) = leaf_solution(&tree, &roots_el, scene, surfaces, &b)?;
     stats.nodes = tree.nodes.len() as u64;
-    stats.leaves = leaves.len() as u64;
+    stats.leaves = elements.len() as u64;
     stats.links = links.len() as u64;
     stats.rays = rays_total;
     stats.bytes = (tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands)) as u64
@@ -1126,6 +1129,39 @@ impl GroupVisibility {
         let k = self.group[p as usize] as usize * self.groups + self.group[q as usize] as usize;
         self.bits[k / 64] & (1 << (k % 64)) != 0
     }
+}
+
+/// The leaves as elements, their exposed fractions and their radiosity (element × band).
+fn leaf_solution(
+    tree: &Tree,
+    roots_el: &Elements,
+    scene: &Scene,
+    surfaces: &Surfaces,
+    b: &[f64],
+) -> Result<(Elements, Vec<f64>, Vec<f64>)> {
+    let bands = tree.bands;
+    let mut leaves: Vec<u32> = Vec::new();
+    for r in 0..tree.roots.len() as u32 {
+        collect_leaves(tree, r, &mut leaves);
+    }
+    let cells: Vec<Cell> = leaves
+        .iter()
+        .map(|&l| {
+            let n = &tree.nodes[l as usize];
+            Cell {
+                surface: roots_el.surface[n.root as usize],
+                quad: n.quad,
+                triangle: n.triangle,
+            }
+        })
+        .collect();
+    let elements = mesh::from_cells(scene, surfaces, &cells)?;
+    let exposed: Vec<f64> = leaves.iter().map(|&l| tree.exposed[l as usize]).collect();
+    let mut radiosity = Vec::with_capacity(leaves.len() * bands);
+    for &l in &leaves {
+        radiosity.extend_from_slice(&b[l as usize * bands..(l as usize + 1) * bands]);
+    }
+    Ok((elements, exposed, radiosity))
 }
 
 /// Exposure and oracle radiosity of the nodes made since `before` (children of `split`).
@@ -1375,6 +1411,7 @@ fn gather_solve(
     started: Instant,
     mut iterations: u64,
     history: &mut Vec<IterationRecord>,
+    on_sweep: &mut OnSweep<'_>,
 ) -> (u64, bool, bool) {
     let bands = tree.bands;
     let n = tree.nodes.len();
@@ -1446,12 +1483,14 @@ fn gather_solve(
         iterations += 1;
         sweeps += 1;
         let residual = change / bmax.max(1e-300);
+        let elapsed = started.elapsed().as_secs_f64();
         history.push(IterationRecord {
             iteration: iterations,
-            elapsed: started.elapsed().as_secs_f64(),
+            elapsed,
             residual,
             unshot: residual,
         });
+        on_sweep(iterations, elapsed, residual, tree, b);
         progress.advance(1);
         if residual < tol {
             progress.finish();

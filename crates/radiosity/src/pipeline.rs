@@ -198,7 +198,19 @@ pub fn solve_prepared(
 
 /// Solves built surfaces by hierarchical radiosity.
 pub fn solve_hierarchical(scene: &Scene, surfaces: Surfaces, modeling: f64, progress: &dyn Progress) -> Result<Solved> {
-    let h = hierarchical::solve(scene, &surfaces, progress)?;
+    solve_hierarchical_observed(scene, surfaces, modeling, progress, &mut crate::solve::NoObserver)
+}
+
+/// [`solve_hierarchical`], handing intermediate solutions (over the leaves of the moment) to
+/// `observer` ([`crate::solve::Observer::observe_mesh`]).
+pub fn solve_hierarchical_observed(
+    scene: &Scene,
+    surfaces: Surfaces,
+    modeling: f64,
+    progress: &dyn Progress,
+    observer: &mut dyn crate::solve::Observer,
+) -> Result<Solved> {
+    let h = hierarchical::solve_observed(scene, &surfaces, progress, observer)?;
     let area: Vec<f64> = h.elements.area.iter().zip(&h.exposed).map(|(a, x)| a * x).collect();
     let stats = h.stats;
     Ok(Solved {

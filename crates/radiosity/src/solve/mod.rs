@@ -78,6 +78,18 @@ pub trait Observer {
     /// The convergence measure after every iteration (shooting: unshot over emitted power;
     /// gathering: the residual of the sweep), before [`Observer::wants`] is asked.
     fn measure(&mut self, _iteration: u64, _value: f64) {}
+    /// Hierarchical solves, whose elements change while they refine: the current solution over
+    /// the current leaves (elements, exposed fractions, radiosity per element and band), when
+    /// [`Observer::wants`] said yes.
+    fn observe_mesh(
+        &mut self,
+        _iteration: u64,
+        _elapsed: f64,
+        _elements: &crate::mesh::Elements,
+        _exposed: &[f64],
+        _display: &[f64],
+    ) {
+    }
 }
 
 /// Observes nothing.
