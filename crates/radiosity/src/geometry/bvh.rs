@@ -1498,7 +1498,7 @@ impl Bvh {
         assert_eq!(rays.len(), out.len(), "occluded_batch needs one output per ray");
         rays.par_chunks(STREAM_CHUNK)
             .zip(out.par_chunks_mut(STREAM_CHUNK))
-            .for_each(|(r, o)| self.occluded_stream(r, o));
+            .for_each(|(r, o)| self.occluded_stream_dispatch(r, o));
     }
 
     /// [`Bvh::closest_hit`] for each ray, in parallel on the current rayon pool
@@ -1615,6 +1615,11 @@ impl Bvh {
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.flat.groups.is_empty() {
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                // SAFETY: the CPU supports AVX2 (checked at run time).
+                return unsafe { self.occluded_tree_avx2(ray, ignore) };
+            }
             self.occluded_tree(ray, ignore)
         } else {
             self.occluded_flat(ray, ignore)
@@ -1650,6 +1655,32 @@ impl Bvh {
         false
     }
 
+    /// [`Bvh::occluded_tree`] compiled for AVX2 (the same IEEE operations, so the same answers;
+    /// only the instruction encoding and register allocation differ).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_tree_avx2(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        self.occluded_tree(ray, ignore)
+    }
+
+    /// [`Bvh::occluded_stream`] compiled for AVX2 where the CPU has it.
+    fn occluded_stream_dispatch(&self, rays: &[Ray], out: &mut [bool]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { self.occluded_stream_avx2(rays, out) };
+        }
+        self.occluded_stream(rays, out)
+    }
+
+    /// [`Bvh::occluded_stream`] compiled for AVX2 (same operations, same answers).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_stream_avx2(&self, rays: &[Ray], out: &mut [bool]) {
+        self.occluded_stream(rays, out)
+    }
+
+    #[inline(always)]
     fn occluded_tree(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.nodes.is_empty() {
             return false;
@@ -1709,6 +1740,7 @@ impl Bvh {
     /// misses of different rays overlap; leaves are pushed as stack items too, so that their
     /// triangles are prefetched a turn before they are tested. Results are those of
     /// [`Bvh::occluded`], ray by ray.
+    #[inline(always)]
     fn occluded_stream(&self, rays: &[Ray], out: &mut [bool]) {
         if self.nodes.is_empty() {
             out.fill(false);
@@ -1828,6 +1860,13 @@ impl Bvh {
         }
         false
     }
+}
+
+/// Whether the CPU has AVX2 (cached by the standard library after the first call).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn has_avx2() -> bool {
+    std::is_x86_feature_detected!("avx2")
 }
 
 /// Rays traced together by one thread in [`Bvh::occluded_batch`].
@@ -2052,6 +2091,85 @@ mod tests {
             let hits = check_flat_matches_tree(&tris, &tags, n as u64);
             assert!(hits > 100, "n = {n}: {hits} hits");
         }
+    }
+
+    /// A wavy 24×24 height field of quads (1152 triangles, shared edges and vertices
+    /// everywhere, so the tree is walked) plus a cloud of random triangles crossing it.
+    fn wavy_grid_and_soup(rng: &mut Rng) -> (Vec<[DVec3; 3]>, Vec<u32>) {
+        let n = 24;
+        let p = |i: usize, j: usize| {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            DVec3::new(x, y, 0.5 + 0.1 * (7.0 * x).sin() * (5.0 * y).cos())
+        };
+        let mut tris = Vec::new();
+        let mut tags = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+                tris.extend([[a, b, c], [a, c, d]]);
+                tags.extend([(i * n + j) as u32 % 50; 2]);
+            }
+        }
+        for k in 0..300 {
+            let c = vec(rng, 0.0, 1.0);
+            tris.push([0; 3].map(|_| c + vec(rng, -0.05, 0.05)));
+            tags.push(50 + k % 13);
+        }
+        (tris, tags)
+    }
+
+    /// On a scene too large for the flat path, the AVX2-compiled walks (single and batch)
+    /// agree ray by ray with the SSE2 ones and with a brute-force test of every triangle, on
+    /// random rays, rays aimed at shared vertices and edge midpoints, and ignore tags.
+    #[test]
+    fn tree_walks_match_brute_force() {
+        let mut rng = Rng::keyed(&[0xB7F0, 1]);
+        let (tris, tags) = wavy_grid_and_soup(&mut rng);
+        let bvh = Bvh::build(&tris, &tags);
+        assert!(bvh.flat.groups.is_empty());
+        let pts = targets(&tris);
+        let mut rays = Vec::new();
+        for r in 0..20_000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let (d, t_max) = match r % 3 {
+                0 => (pts[rng.below(pts.len())] - o, f64::INFINITY),
+                1 => (pts[rng.below(pts.len())] - o, 1.0),
+                _ => (vec(&mut rng, -1.0, 1.0), 2.0),
+            };
+            let ignore = match r % 4 {
+                0 => [rng.below(63) as u32, NO_TAG],
+                1 => [rng.below(63) as u32, rng.below(63) as u32],
+                _ => [NO_TAG; 2],
+            };
+            rays.push(Ray {
+                ignore,
+                ..Ray::new(o, d, 0.0, t_max)
+            });
+        }
+        let mut batch = vec![false; rays.len()];
+        bvh.occluded_batch(&rays, &mut batch);
+        let mut stream = vec![false; rays.len()];
+        bvh.occluded_stream(&rays, &mut stream);
+        let mut hits = 0;
+        for (i, r) in rays.iter().enumerate() {
+            let p = Prepared::new(r.origin, r.dir, r.t_min, r.t_max);
+            let brute = p.as_ref().is_some_and(|p| {
+                bvh.tris
+                    .iter()
+                    .any(|t| !r.ignored().contains(&t.tag) && p.triangle(&t.v, p.t_max).is_some())
+            });
+            let sse2 = p.as_ref().is_some_and(|p| bvh.occluded_tree(p, r.ignored()));
+            assert_eq!(sse2, brute, "ray {i}: {r:?}");
+            assert_eq!(
+                bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored()),
+                brute,
+                "ray {i}"
+            );
+            assert_eq!(batch[i], brute, "batch ray {i}: {r:?}");
+            assert_eq!(stream[i], brute, "stream ray {i}: {r:?}");
+            hits += brute as usize;
+        }
+        assert!(hits > 2000 && hits < 18_000, "{hits} hits");
     }
 
     #[test]
