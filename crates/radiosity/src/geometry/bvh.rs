@@ -77,8 +77,17 @@
 //!   which a branch mispredicts. The results are those of the scalar roundings, bit for bit.
 //!   Splatted set-up values are stored as whole 16-byte vectors, so that loading them does not
 //!   stall store-to-load forwarding.
-//! * Large scenes are unchanged by the above except for that set-up. Tried and dropped, since
-//!   they measured no faster on the 1.3M-triangle icosphere: f32 triangle storage when every
+//! * The any-hit queries (`occluded`, flat path and tree walk, and the batch, interleaved or
+//!   flat) are compiled a second time with AVX2 enabled and chosen at run time when the CPU
+//!   has it (`is_x86_feature_detected!`, cached). The source and the IEEE operations are the
+//!   same (Rust never contracts a multiply and an add into an FMA, and FMA is not enabled), so
+//!   the answers are the same bit for bit; the compiler gets the three-operand VEX encodings
+//!   and more registers. It measured 2–5% faster on the icosphere (batch and single ray).
+//! * Large scenes are otherwise unchanged by the above except for that set-up. Tried and
+//!   dropped, since they measured no faster on the 1.3M-triangle icosphere: larger leaves (SAH
+//!   traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide nodes, but the extra
+//!   scalar triangle tests cost more than the saved node visits, 0–8% slower in batch),
+//!   f32 triangle storage when every
 //!   coordinate is exactly an f32 (half the bytes; slower, as the widening costs more than the
 //!   cache lines saved), a single-ray walk that pops and tests two nodes at once so that their
 //!   misses overlap, 8 or 32 lanes instead of 16 in the batch, and the batch's leaf triangles
@@ -1614,12 +1623,18 @@ impl Bvh {
     }
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { self.occluded_any_avx2(ray, ignore) };
+        }
+        self.occluded_any(ray, ignore)
+    }
+
+    /// The flat path for small scenes, the tree walk for the others.
+    #[inline(always)]
+    fn occluded_any(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.flat.groups.is_empty() {
-            #[cfg(target_arch = "x86_64")]
-            if has_avx2() {
-                // SAFETY: the CPU supports AVX2 (checked at run time).
-                return unsafe { self.occluded_tree_avx2(ray, ignore) };
-            }
             self.occluded_tree(ray, ignore)
         } else {
             self.occluded_flat(ray, ignore)
@@ -1655,12 +1670,12 @@ impl Bvh {
         false
     }
 
-    /// [`Bvh::occluded_tree`] compiled for AVX2 (the same IEEE operations, so the same answers;
+    /// [`Bvh::occluded_any`] compiled for AVX2 (the same IEEE operations, so the same answers;
     /// only the instruction encoding and register allocation differ).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn occluded_tree_avx2(&self, ray: &Prepared, ignore: &[u32]) -> bool {
-        self.occluded_tree(ray, ignore)
+    unsafe fn occluded_any_avx2(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        self.occluded_any(ray, ignore)
     }
 
     /// [`Bvh::occluded_stream`] compiled for AVX2 where the CPU has it.
