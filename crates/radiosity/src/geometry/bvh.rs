@@ -82,16 +82,20 @@
 //!   has it (`is_x86_feature_detected!`, cached). The source and the IEEE operations are the
 //!   same (Rust never contracts a multiply and an add into an FMA, and FMA is not enabled), so
 //!   the answers are the same bit for bit; the compiler gets the three-operand VEX encodings
-//!   and more registers. It measured 2–5% faster on the icosphere (batch and single ray).
-//! * Large scenes are otherwise unchanged by the above except for that set-up. Tried and
-//!   dropped, since they measured no faster on the 1.3M-triangle icosphere: larger leaves (SAH
-//!   traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide nodes, but the extra
-//!   scalar triangle tests cost more than the saved node visits, 0–8% slower in batch),
-//!   f32 triangle storage when every
-//!   coordinate is exactly an f32 (half the bytes; slower, as the widening costs more than the
-//!   cache lines saved), a single-ray walk that pops and tests two nodes at once so that their
-//!   misses overlap, 8 or 32 lanes instead of 16 in the batch, and the batch's leaf triangles
-//!   gathered two by two into SSE2 registers for the four-at-once test (within noise).
+//!   (fewer register copies). On the icosphere it measured 2–5% faster, batch and single ray,
+//!   about what building the whole program with `-C target-cpu=native` gives; the Cornell box
+//!   batch went from 12.2 to 13.2 M rays/s per thread.
+//! * Apart from that set-up and the AVX2 build, large scenes are unchanged by the above.
+//!   Tried and dropped, since they measured no faster on the 1.3M-triangle icosphere: larger
+//!   leaves (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide nodes, but
+//!   the extra scalar triangle tests cost more than the saved node visits: 5–9% slower in
+//!   batch, single ray within noise), f32 triangle storage when every coordinate is exactly an
+//!   f32 (half the bytes; slower, as the widening costs more than the cache lines saved), a
+//!   single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or
+//!   32 lanes instead of 16 in the batch, and the batch's leaf triangles gathered two by two
+//!   into SSE2 registers for the four-at-once test (within noise). Not tried for lack of time:
+//!   8-wide nodes, and leaves of four triangles stored as structures of arrays and tested four
+//!   at once (the larger-leaf result suggests the latter needs the SoA test to pay off).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
