@@ -83,8 +83,9 @@
 //!   same (Rust never contracts a multiply and an add into an FMA, and FMA is not enabled), so
 //!   the answers are the same bit for bit; the compiler gets the three-operand VEX encodings
 //!   (fewer register copies). On the icosphere it measured 2–5% faster, batch and single ray,
-//!   about what building the whole program with `-C target-cpu=native` gives; the Cornell box
-//!   batch went from 12.2 to 13.2 M rays/s per thread.
+//!   about what building the whole program with `-C target-cpu=native` gives; on the Cornell
+//!   box the batch went from 12.4 to 13.2 M rays/s per thread, while the single-ray query lost
+//!   1.5–2.5% (cause not found).
 //! * Apart from that set-up and the AVX2 build, large scenes are unchanged by the above.
 //!   Tried and dropped, since they measured no faster on the 1.3M-triangle icosphere: larger
 //!   leaves (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide nodes, but
