@@ -77,12 +77,26 @@
 //!   which a branch mispredicts. The results are those of the scalar roundings, bit for bit.
 //!   Splatted set-up values are stored as whole 16-byte vectors, so that loading them does not
 //!   stall store-to-load forwarding.
-//! * Large scenes are unchanged by the above except for that set-up. Tried and dropped, since
-//!   they measured no faster on the 1.3M-triangle icosphere: f32 triangle storage when every
-//!   coordinate is exactly an f32 (half the bytes; slower, as the widening costs more than the
-//!   cache lines saved), a single-ray walk that pops and tests two nodes at once so that their
-//!   misses overlap, 8 or 32 lanes instead of 16 in the batch, and the batch's leaf triangles
-//!   gathered two by two into SSE2 registers for the four-at-once test (within noise).
+//! * The any-hit queries (`occluded`, flat path and tree walk, and the batch, interleaved or
+//!   flat) are compiled a second time with AVX2 enabled and chosen at run time when the CPU
+//!   has it (`is_x86_feature_detected!`, cached). The source and the IEEE operations are the
+//!   same (Rust never contracts a multiply and an add into an FMA, and FMA is not enabled), so
+//!   the answers are the same bit for bit; the compiler gets the three-operand VEX encodings
+//!   (fewer register copies). On the icosphere it measured 2–5% faster, batch and single ray,
+//!   about what building the whole program with `-C target-cpu=native` gives; on the Cornell
+//!   box the batch went from 12.4 to 13.2 M rays/s per thread, while the single-ray query lost
+//!   1.5–2.5% (cause not found).
+//! * Apart from that set-up and the AVX2 build, large scenes are unchanged by the above.
+//!   Tried and dropped, since they measured no faster on the 1.3M-triangle icosphere: larger
+//!   leaves (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide nodes, but
+//!   the extra scalar triangle tests cost more than the saved node visits: 5–9% slower in
+//!   batch, single ray within noise), f32 triangle storage when every coordinate is exactly an
+//!   f32 (half the bytes; slower, as the widening costs more than the cache lines saved), a
+//!   single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or
+//!   32 lanes instead of 16 in the batch, and the batch's leaf triangles gathered two by two
+//!   into SSE2 registers for the four-at-once test (within noise). Not tried for lack of time:
+//!   8-wide nodes, and leaves of four triangles stored as structures of arrays and tested four
+//!   at once (the larger-leaf result suggests the latter needs the SoA test to pay off).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
@@ -1498,7 +1512,7 @@ impl Bvh {
         assert_eq!(rays.len(), out.len(), "occluded_batch needs one output per ray");
         rays.par_chunks(STREAM_CHUNK)
             .zip(out.par_chunks_mut(STREAM_CHUNK))
-            .for_each(|(r, o)| self.occluded_stream(r, o));
+            .for_each(|(r, o)| self.occluded_stream_dispatch(r, o));
     }
 
     /// [`Bvh::closest_hit`] for each ray, in parallel on the current rayon pool
@@ -1614,6 +1628,17 @@ impl Bvh {
     }
 
     fn occluded_prepared(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { self.occluded_any_avx2(ray, ignore) };
+        }
+        self.occluded_any(ray, ignore)
+    }
+
+    /// The flat path for small scenes, the tree walk for the others.
+    #[inline(always)]
+    fn occluded_any(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.flat.groups.is_empty() {
             self.occluded_tree(ray, ignore)
         } else {
@@ -1650,6 +1675,32 @@ impl Bvh {
         false
     }
 
+    /// [`Bvh::occluded_any`] compiled for AVX2 (the same IEEE operations, so the same answers;
+    /// only the instruction encoding and register allocation differ).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_any_avx2(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+        self.occluded_any(ray, ignore)
+    }
+
+    /// [`Bvh::occluded_stream`] compiled for AVX2 where the CPU has it.
+    fn occluded_stream_dispatch(&self, rays: &[Ray], out: &mut [bool]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports AVX2 (checked at run time).
+            return unsafe { self.occluded_stream_avx2(rays, out) };
+        }
+        self.occluded_stream(rays, out)
+    }
+
+    /// [`Bvh::occluded_stream`] compiled for AVX2 (same operations, same answers).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_stream_avx2(&self, rays: &[Ray], out: &mut [bool]) {
+        self.occluded_stream(rays, out)
+    }
+
+    #[inline(always)]
     fn occluded_tree(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.nodes.is_empty() {
             return false;
@@ -1709,6 +1760,7 @@ impl Bvh {
     /// misses of different rays overlap; leaves are pushed as stack items too, so that their
     /// triangles are prefetched a turn before they are tested. Results are those of
     /// [`Bvh::occluded`], ray by ray.
+    #[inline(always)]
     fn occluded_stream(&self, rays: &[Ray], out: &mut [bool]) {
         if self.nodes.is_empty() {
             out.fill(false);
@@ -1828,6 +1880,13 @@ impl Bvh {
         }
         false
     }
+}
+
+/// Whether the CPU has AVX2 (cached by the standard library after the first call).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn has_avx2() -> bool {
+    std::is_x86_feature_detected!("avx2")
 }
 
 /// Rays traced together by one thread in [`Bvh::occluded_batch`].
@@ -2052,6 +2111,85 @@ mod tests {
             let hits = check_flat_matches_tree(&tris, &tags, n as u64);
             assert!(hits > 100, "n = {n}: {hits} hits");
         }
+    }
+
+    /// A wavy 24×24 height field of quads (1152 triangles, shared edges and vertices
+    /// everywhere, so the tree is walked) plus a cloud of random triangles crossing it.
+    fn wavy_grid_and_soup(rng: &mut Rng) -> (Vec<[DVec3; 3]>, Vec<u32>) {
+        let n = 24;
+        let p = |i: usize, j: usize| {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            DVec3::new(x, y, 0.5 + 0.1 * (7.0 * x).sin() * (5.0 * y).cos())
+        };
+        let mut tris = Vec::new();
+        let mut tags = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+                tris.extend([[a, b, c], [a, c, d]]);
+                tags.extend([(i * n + j) as u32 % 50; 2]);
+            }
+        }
+        for k in 0..300 {
+            let c = vec(rng, 0.0, 1.0);
+            tris.push([0; 3].map(|_| c + vec(rng, -0.05, 0.05)));
+            tags.push(50 + k % 13);
+        }
+        (tris, tags)
+    }
+
+    /// On a scene too large for the flat path, the AVX2-compiled walks (single and batch)
+    /// agree ray by ray with the SSE2 ones and with a brute-force test of every triangle, on
+    /// random rays, rays aimed at shared vertices and edge midpoints, and ignore tags.
+    #[test]
+    fn tree_walks_match_brute_force() {
+        let mut rng = Rng::keyed(&[0xB7F0, 1]);
+        let (tris, tags) = wavy_grid_and_soup(&mut rng);
+        let bvh = Bvh::build(&tris, &tags);
+        assert!(bvh.flat.groups.is_empty());
+        let pts = targets(&tris);
+        let mut rays = Vec::new();
+        for r in 0..20_000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let (d, t_max) = match r % 3 {
+                0 => (pts[rng.below(pts.len())] - o, f64::INFINITY),
+                1 => (pts[rng.below(pts.len())] - o, 1.0),
+                _ => (vec(&mut rng, -1.0, 1.0), 2.0),
+            };
+            let ignore = match r % 4 {
+                0 => [rng.below(63) as u32, NO_TAG],
+                1 => [rng.below(63) as u32, rng.below(63) as u32],
+                _ => [NO_TAG; 2],
+            };
+            rays.push(Ray {
+                ignore,
+                ..Ray::new(o, d, 0.0, t_max)
+            });
+        }
+        let mut batch = vec![false; rays.len()];
+        bvh.occluded_batch(&rays, &mut batch);
+        let mut stream = vec![false; rays.len()];
+        bvh.occluded_stream(&rays, &mut stream);
+        let mut hits = 0;
+        for (i, r) in rays.iter().enumerate() {
+            let p = Prepared::new(r.origin, r.dir, r.t_min, r.t_max);
+            let brute = p.as_ref().is_some_and(|p| {
+                bvh.tris
+                    .iter()
+                    .any(|t| !r.ignored().contains(&t.tag) && p.triangle(&t.v, p.t_max).is_some())
+            });
+            let sse2 = p.as_ref().is_some_and(|p| bvh.occluded_tree(p, r.ignored()));
+            assert_eq!(sse2, brute, "ray {i}: {r:?}");
+            assert_eq!(
+                bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored()),
+                brute,
+                "ray {i}"
+            );
+            assert_eq!(batch[i], brute, "batch ray {i}: {r:?}");
+            assert_eq!(stream[i], brute, "stream ray {i}: {r:?}");
+            hits += brute as usize;
+        }
+        assert!(hits > 2000 && hits < 18_000, "{hits} hits");
     }
 
     #[test]
