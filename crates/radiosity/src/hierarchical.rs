@@ -1233,23 +1233,7 @@ fn aggregate_pushes(
     let n = tree.nodes.len();
     let bands = tree.bands;
     // link indices grouped by either end (compressed rows)
-    let mut count = vec![0u32; n + 1];
-    for &(p, q, _) in links {
-        count[p as usize + 1] += 1;
-        count[q as usize + 1] += 1;
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut by_node = vec![0u32; count[n] as usize];
-    for (k, &(p, q, _)) in links.iter().enumerate() {
-        by_node[fill[p as usize] as usize] = k as u32;
-        fill[p as usize] += 1;
-        by_node[fill[q as usize] as usize] = k as u32;
-        fill[q as usize] += 1;
-    }
-    drop(fill);
+    let (count, by_node) = both_ends(n, links, |k, _, _, _| k as u32);
     let bmax = |i: u32| {
         b[i as usize * bands..(i as usize + 1) * bands]
             .iter()
@@ -1327,13 +1311,12 @@ fn aggregate_pushes(
 }
 
 /// Both directions of every link grouped by receiver (compressed rows): `count[i]..count[i + 1]`
-/// are the entries of node i, each made by `entry(receiver, source, coupling, extra(link))`.
-fn both_ends(
+/// are the entries of node i, each made by `entry(link index, receiver, source, coupling)`.
+fn both_ends<T: Copy + Default>(
     n: usize,
     links: &[(u32, u32, f32)],
-    entry: impl Fn(u32, u32, f32, f32) -> (u32, f32),
-    extra: impl Fn(usize) -> f32,
-) -> (Vec<u32>, Vec<(u32, f32)>) {
+    entry: impl Fn(usize, u32, u32, f32) -> T,
+) -> (Vec<u32>, Vec<T>) {
     let mut count = vec![0u32; n + 1];
     for &(p, q, _) in links {
         count[p as usize + 1] += 1;
@@ -1343,13 +1326,11 @@ fn both_ends(
         count[i + 1] += count[i];
     }
     let mut fill = count.clone();
-    let mut out = vec![(0u32, 0f32); count[n] as usize];
+    let mut out = vec![T::default(); count[n] as usize];
     for (k, &(p, q, g)) in links.iter().enumerate() {
-        let x = extra(k);
-        let (a, b) = (entry(p, q, g, x), entry(q, p, g, x));
-        out[fill[p as usize] as usize] = a;
+        out[fill[p as usize] as usize] = entry(k, p, q, g);
         fill[p as usize] += 1;
-        out[fill[q as usize] as usize] = b;
+        out[fill[q as usize] as usize] = entry(k, q, p, g);
         fill[q as usize] += 1;
     }
     (count, out)
@@ -1419,15 +1400,10 @@ fn gather_solve(
     // gathering factors per unit of exposed area (rays from buried points were blocked); a
     // wholly buried end receives nothing
     let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
-    let (count, entries) = both_ends(
-        n,
-        links,
-        |receiver, source, g, _| {
-            let a = exposed_area(receiver);
-            (source, if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 })
-        },
-        |_| 0.0,
-    );
+    let (count, entries) = both_ends(n, links, |_, receiver, source, g| {
+        let a = exposed_area(receiver);
+        (source, if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 })
+    });
     let (src, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
