@@ -102,12 +102,13 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
     );
     match &s.hierarchy {
         Some(h) => eprintln!(
-            "  links          {:>9.3}s   {} links, {} nodes ({} roots), {} rays, {:.0} MiB",
+            "  links          {:>9.3}s   {} links, {} nodes ({} roots), {} rays, {} shafts, {:.0} MiB",
             t.form_factors,
             h.links,
             h.nodes,
             h.roots,
             h.rays,
+            h.shafts,
             h.bytes as f64 / 1048576.0
         ),
         None => eprintln!(

@@ -44,6 +44,7 @@ use crate::formfactor::{burial_mask, scene_triangles, MASK};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::polygon::{area_centroid, polygon_area, unit_normal};
 use crate::geometry::sampling::{gauss_legendre_unit, Rng};
+use crate::geometry::shaft::Shaft;
 use crate::mesh::{self, bilinear, Cell, Elements};
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
@@ -58,8 +59,9 @@ const NONE: u32 = u32::MAX;
 
 /// Called after every Jacobi sweep with (iteration, elapsed seconds, residual, tree, radiosity).
 type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
-/// A pair of nodes to examine, with the coupling and visibility of its link if it has one.
-type Candidate = (u32, u32, Option<(f32, f32)>);
+/// A pair of nodes to examine, with the coupling and visibility of its link if it has one, and
+/// whether it is known to see itself wholly (an ancestor pair's shaft was empty).
+type Candidate = (u32, u32, Option<(f32, f32)>, bool);
 /// New values (index into the node × band array, value), largest change and largest value.
 type PushPullResult = (Vec<(u32, f64)>, f64, f64);
 /// Deepest subdivision below a root.
@@ -126,6 +128,9 @@ pub struct HierarchyStats {
     /// Candidate node pairs examined over all passes.
     pub pairs: u64,
     pub rays: u64,
+    /// Shafts tested for occluders (pairs with an empty shaft, and all pairs of their parts,
+    /// need no visibility rays).
+    pub shafts: u64,
     /// Bytes held by nodes and links at the end.
     pub bytes: u64,
     pub refine_seconds: f64,
@@ -265,10 +270,12 @@ struct Root {
 enum Decision {
     /// Cannot exchange light (facing away or wholly occluded).
     Drop,
-    /// Link with coupling G = A_p F_pq (visibility included) and the visible fraction.
-    Link(f32, f32),
-    /// Split this node (one of the pair) and examine its children with the other.
-    Split(u32),
+    /// Link with coupling G = A_p F_pq (visibility included) and the visible fraction; and
+    /// whether the pair is known to be wholly visible (its shaft, or an ancestor's, is empty).
+    Link(f32, f32, bool),
+    /// Split this node (one of the pair) and examine its children with the other (wholly
+    /// visible if the pair is known to be).
+    Split(u32, bool),
 }
 
 struct Tree {
@@ -330,6 +337,10 @@ struct Refiner<'a> {
     root_rays: usize,
     seed: u64,
     rays_cast: AtomicU64,
+    /// Shafts tested for occluders.
+    shafts: AtomicU64,
+    /// Distance within which something on a shaft's boundary counts as outside it.
+    eps: f64,
 }
 
 impl Refiner<'_> {
@@ -362,6 +373,17 @@ impl Refiner<'_> {
 
     /// Visible fraction of the pair by `g`×`g` stratified, shuffled point pairs, kernel weighted.
     fn visibility(&self, pi: u32, qi: u32, g: usize) -> f64 {
+        self.sample_visibility(pi, qi, g, false)
+    }
+
+    /// Whether any of the rays of [`Self::visibility`] (same points, same order) is unblocked,
+    /// stopping at the first that is: `visibility(pi, qi, g) > 0`, with fewer rays.
+    fn any_visible(&self, pi: u32, qi: u32, g: usize) -> bool {
+        self.sample_visibility(pi, qi, g, true) > 0.0
+    }
+
+    /// [`Self::visibility`]; with `first_only`, any positive value once a weighted ray is unblocked.
+    fn sample_visibility(&self, pi: u32, qi: u32, g: usize, first_only: bool) -> f64 {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         let ignore = [
             self.tree.roots[p.root as usize].geometry,
@@ -404,6 +426,9 @@ impl Refiner<'_> {
             wt += w;
             if !self.bvh.occluded(xp, d, 1e-9, 1.0 - 1e-9, &ignore) {
                 wv += w;
+                if first_only {
+                    break;
+                }
             }
         }
         self.rays_cast.fetch_add(cast, Ordering::Relaxed);
@@ -558,7 +583,34 @@ impl Refiner<'_> {
         }
     }
 
-    fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>) -> Decision {
+    /// `seen(pi, qi, first, again) > 0`, each look stopping at its first unblocked ray.
+    fn seen_at_all(&self, pi: u32, qi: u32, first: usize, again: usize) -> bool {
+        self.any_visible(pi, qi, first) || self.any_visible(pi, qi, again)
+    }
+
+    /// Whether the pair's shaft holds no occluder, so that it and all pairs of its parts see
+    /// themselves wholly (see [`Shaft`]); counted in `shafts`.
+    fn shaft_clear(&self, pi: u32, qi: u32) -> bool {
+        let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
+        let ignore = [
+            self.tree.roots[p.root as usize].geometry,
+            self.tree.roots[q.root as usize].geometry,
+        ];
+        let bounds = |n: &Node| {
+            let poly = n.polygon();
+            poly.iter()
+                .fold((poly[0], poly[0]), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+        };
+        let shaft = Shaft::between(bounds(p), bounds(q), self.eps);
+        self.shafts.fetch_add(1, Ordering::Relaxed);
+        !self.bvh.any_in_region(
+            &ignore,
+            |lo, hi| shaft.may_meet_box(lo, hi),
+            |v| shaft.may_meet_triangle(v),
+        )
+    }
+
+    fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>, clear: bool) -> Decision {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         // a node whose every burial point is buried is dropped only when it cannot be split (its
         // children may be partly exposed); rays from its buried part are blocked anyway
@@ -569,8 +621,8 @@ impl Refiner<'_> {
         let terms = self.link_terms(pi, qi);
         if let Some((g, v)) = cached {
             return match self.choose(pi, qi, &terms, v as f64) {
-                Some(n) => Decision::Split(n),
-                None => Decision::Link(g, v),
+                Some(n) => Decision::Split(n, clear),
+                None => Decision::Link(g, v, clear),
             };
         }
         let g = if p.depth == 0 && q.depth == 0 {
@@ -581,9 +633,11 @@ impl Refiner<'_> {
         // Step: a pair the oracle splits even if wholly visible needs its visibility only to be
         // dropped when wholly hidden (then neither linked nor refined): a few rays settle it
         let (split, error) = self.choose_with(pi, qi, &terms, 1.0);
+        // a pair known to be wholly visible needs no rays, nor do the pairs of its parts
+        let clear = clear || self.shaft_clear(pi, qi);
         if let Some(n) = split {
-            return if self.seen(pi, qi, PROBE, g.max(RELOOK)) > 0.0 {
-                Decision::Split(n)
+            return if clear || self.seen_at_all(pi, qi, PROBE, g.max(RELOOK)) {
+                Decision::Split(n, clear)
             } else {
                 Decision::Drop
             };
@@ -602,18 +656,18 @@ impl Refiner<'_> {
         } else {
             (g.div_ceil(2), g)
         };
-        let vis = self.seen(pi, qi, first, again);
+        let vis = if clear { 1.0 } else { self.seen(pi, qi, first, again) };
         if vis <= 0.0 {
             return Decision::Drop;
         }
         if vis < 1.0 {
             if let Some(n) = self.choose(pi, qi, &terms, vis) {
-                return Decision::Split(n);
+                return Decision::Split(n, false);
             }
         }
         let c = Self::coupling(p, q) * vis;
         if c > 0.0 {
-            Decision::Link(c as f32, vis as f32)
+            Decision::Link(c as f32, vis as f32, clear)
         } else {
             Decision::Drop
         }
@@ -768,7 +822,7 @@ pub fn solve_observed(
                 let eps = 1e-9 * (a.size + b.size);
                 (Refiner::any_in_front(b.polygon(), a.centroid, a.normal, eps)
                     && Refiner::any_in_front(a.polygon(), b.centroid, b.normal, eps))
-                .then_some((p, q, None))
+                .then_some((p, q, None, false))
             })
         })
         .collect();
@@ -785,6 +839,7 @@ pub fn solve_observed(
     }
     let mut links: Vec<(u32, u32, f32)> = Vec::new();
     let mut link_vis: Vec<f32> = Vec::new();
+    let mut link_clear: Vec<bool> = Vec::new();
     let mut stats = HierarchyStats {
         roots: nroots as u64,
         ..Default::default()
@@ -800,6 +855,9 @@ pub fn solve_observed(
         progress.start(&format!("refine links (pass {} of {passes})", pass + 1), 0);
         links.clear();
         link_vis.clear();
+        link_clear.clear();
+        // nodes whose links changed since the aggregate oracle last looked at them
+        let mut changed = vec![false; tree.nodes.len()];
         let mut rounds = 0;
         loop {
             while !frontier.is_empty() {
@@ -818,19 +876,22 @@ pub fn solve_observed(
                     root_rays: 2 * crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
                     seed: scene.form_factors.seed,
                     rays_cast: AtomicU64::new(0),
+                    shafts: AtomicU64::new(0),
+                    eps,
                 };
                 let decisions: Vec<Decision> = frontier
                     .par_iter()
-                    .map(|&(p, q, cached)| refiner.decide(p, q, cached))
+                    .map(|&(p, q, cached, clear)| refiner.decide(p, q, cached, clear))
                     .collect();
                 stats.pairs += frontier.len() as u64;
                 rays_total += refiner.rays_cast.into_inner();
+                stats.shafts += refiner.shafts.into_inner();
                 progress.advance(frontier.len() as u64);
                 // Step: split the chosen nodes in a fixed order (deterministic numbering)
                 let mut to_split: Vec<u32> = decisions
                     .iter()
                     .filter_map(|d| match d {
-                        Decision::Split(n) => Some(*n),
+                        Decision::Split(n, _) => Some(*n),
                         _ => None,
                     })
                     .collect();
@@ -851,31 +912,45 @@ pub fn solve_observed(
                     &mut rays_total,
                 );
                 let mut next = Vec::with_capacity(frontier.len() * 2);
-                for (&(p, q, _), d) in frontier.iter().zip(&decisions) {
+                for (&(p, q, _, _), d) in frontier.iter().zip(&decisions) {
                     match *d {
                         Decision::Drop => {}
-                        Decision::Link(g, v) => {
+                        Decision::Link(g, v, clear) => {
                             links.push((p, q, g));
                             link_vis.push(v);
+                            link_clear.push(clear);
+                            changed[p as usize] = true;
+                            changed[q as usize] = true;
                         }
-                        Decision::Split(n) => {
+                        Decision::Split(n, clear) => {
                             let first = tree.nodes[n as usize].first_child;
                             for c in first..first + 4 {
                                 if n == p {
-                                    next.push((c, q, None));
+                                    next.push((c, q, None, clear));
                                 } else {
-                                    next.push((p, c, None));
+                                    next.push((p, c, None, clear));
                                 }
                             }
                         }
                     }
                 }
                 frontier = next;
+                changed.resize(tree.nodes.len(), false);
             }
             // Step: aggregate oracle — the light of all a node's links together must fall evenly on it
             // (many small links that each pass the oracle can together vary strongly, as at a
             // concave corner); nodes where it does not are split and their links re-examined
-            let (split, pushes) = aggregate_pushes(&tree, &b, &links, &link_vis, &rho_max, threshold, hs.tolerance);
+            let (split, pushes) = aggregate_pushes(
+                &tree,
+                &b,
+                &links,
+                &link_vis,
+                &changed,
+                &rho_max,
+                threshold,
+                hs.tolerance,
+            );
+            changed.fill(false);
             if split.is_empty() {
                 break;
             }
@@ -895,8 +970,9 @@ pub fn solve_observed(
             );
             let mut kept = Vec::with_capacity(links.len());
             let mut kept_vis = Vec::with_capacity(links.len());
+            let mut kept_clear = Vec::with_capacity(links.len());
             let mut next_push = pushes.iter().peekable();
-            for (k, (&(p, q, g), &v)) in links.iter().zip(&link_vis).enumerate() {
+            for (k, ((&(p, q, g), &v), &clear)) in links.iter().zip(&link_vis).zip(&link_clear).enumerate() {
                 let n = match next_push.peek() {
                     Some(&&(pk, n)) if pk as usize == k => {
                         next_push.next();
@@ -905,16 +981,25 @@ pub fn solve_observed(
                     _ => {
                         kept.push((p, q, g));
                         kept_vis.push(v);
+                        kept_clear.push(clear);
                         continue;
                     }
                 };
+                changed[p as usize] = true;
+                changed[q as usize] = true;
                 let first = tree.nodes[n as usize].first_child;
                 for c in first..first + 4 {
-                    frontier.push(if n == p { (c, q, None) } else { (p, c, None) });
+                    frontier.push(if n == p {
+                        (c, q, None, clear)
+                    } else {
+                        (p, c, None, clear)
+                    });
                 }
             }
+            changed.resize(tree.nodes.len(), false);
             links = kept;
             link_vis = kept_vis;
+            link_clear = kept_clear;
         }
         progress.finish();
         stats.refine_seconds += t_refine.elapsed().as_secs_f64();
@@ -963,7 +1048,8 @@ pub fn solve_observed(
             frontier = links
                 .iter()
                 .zip(&link_vis)
-                .map(|(&(p, q, g), &v)| (p, q, Some((g, v))))
+                .zip(&link_clear)
+                .map(|((&(p, q, g), &v), &clear)| (p, q, Some((g, v)), clear))
                 .collect();
         }
     }
@@ -1219,13 +1305,19 @@ fn grow_node_data(
 /// cannot flag the node again); the rest are pushed to the children. A far source, whose light
 /// falls evenly, keeps its one link instead of becoming four.
 ///
+/// Only the nodes marked in `changed` are examined: within a pass the radiosity is fixed, so a
+/// node whose links have not changed since it was last examined (and not flagged) would give the
+/// same answer again.
+///
 /// Returns the nodes to split and, sorted by link, `(link, node)`: link `link` is to be replaced
 /// by links from the children of `node` (one of its ends).
+#[allow(clippy::too_many_arguments)]
 fn aggregate_pushes(
     tree: &Tree,
     b: &[f64],
     links: &[(u32, u32, f32)],
     link_vis: &[f32],
+    changed: &[bool],
     rho_max: &[f64],
     threshold: f64,
     tolerance: f64,
@@ -1245,7 +1337,8 @@ fn aggregate_pushes(
         .filter_map(|i| {
             let node = &tree.nodes[i as usize];
             let (lo, hi) = (count[i as usize] as usize, count[i as usize + 1] as usize);
-            if hi - lo < 2
+            if !changed[i as usize]
+                || hi - lo < 2
                 || node.depth >= MAX_DEPTH
                 || node.size <= tree.roots[node.root as usize].min_size * (1.0 + 1e-9)
             {

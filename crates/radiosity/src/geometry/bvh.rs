@@ -1515,6 +1515,55 @@ impl Bvh {
             .for_each(|(r, o)| self.occluded_stream_dispatch(r, o));
     }
 
+    /// Whether some triangle whose tag is not in `ignore` may lie in a region, as two
+    /// conservative tests tell: `may_box(min, max)` whether a subtree's box may meet it (false
+    /// only when no point of the box is in the region) and `may_tri(vertices)` whether a
+    /// triangle may. Returns at the first triangle `may_tri` accepts.
+    pub fn any_in_region(
+        &self,
+        ignore: &[u32],
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        may_tri: impl Fn(&[DVec3; 3]) -> bool,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let mut stack = [0u32; STACK_SIZE];
+        let mut sp = 0usize;
+        let mut ni = 0u32;
+        loop {
+            let n = &self.nodes[ni as usize];
+            let scale = n.exp.map(quantum);
+            for s in 0..4 {
+                if n.used & (1 << s) == 0 {
+                    continue;
+                }
+                let side = |k: usize, a: usize| dequant(n.origin[a], n.q[k][a][s], scale[a]) as f64;
+                let lo = DVec3::new(side(0, 0), side(0, 1), side(0, 2));
+                let hi = DVec3::new(side(1, 0), side(1, 1), side(1, 2));
+                if !may_box(lo, hi) {
+                    continue;
+                }
+                if n.leaves & (1 << s) != 0 {
+                    let start = n.child[s] as usize;
+                    for tri in &self.tris[start..start + n.count[s] as usize] {
+                        if !ignore.contains(&tri.tag) && may_tri(&tri.v.map(DVec3::from)) {
+                            return true;
+                        }
+                    }
+                } else {
+                    stack[sp] = n.child[s];
+                    sp += 1;
+                }
+            }
+            if sp == 0 {
+                return false;
+            }
+            sp -= 1;
+            ni = stack[sp];
+        }
+    }
+
     /// [`Bvh::closest_hit`] for each ray, in parallel on the current rayon pool
     /// (`out.len() == rays.len()`, else panics).
     pub fn closest_hit_batch(&self, rays: &[Ray], out: &mut [Option<Hit>]) {

@@ -3,5 +3,6 @@
 pub mod bvh;
 pub mod polygon;
 pub mod sampling;
+pub mod shaft;
 
 pub use bvh::{Bvh, Hit};
