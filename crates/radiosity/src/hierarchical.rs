@@ -78,6 +78,11 @@ const KEEP_SHARE: f64 = 0.25;
 /// Fewest rays per side of the second look at a pair that looks wholly hidden, where the pair
 /// is one the oracle splits or one that a shadow could make it refine.
 const RELOOK: usize = 8;
+/// Candidate pairs decided together (see the refinement loop).
+const DECIDE_BLOCK: usize = 1 << 18;
+/// Solver tolerance of the passes before the last (their solutions only steer the next pass's
+/// oracle; the last pass solves to the scene's tolerance).
+const EARLY_PASS_TOLERANCE: f64 = 1e-3;
 /// Darkest radiosity, relative to the scene mean, that errors are measured against.
 const DARK_FLOOR: f64 = 0.1;
 /// A node is "far" from another when its size is below this fraction of their distance; the
@@ -492,19 +497,6 @@ impl Refiner<'_> {
         sum
     }
 
-    /// The spread (largest minus smallest) of the point-to-polygon factor from points of `r`
-    /// (near its corners, and its centre) toward `s`, and their mean: how unevenly light from s
-    /// falls on r.
-    fn spread(r: &Node, s: &Node) -> (f64, f64) {
-        let (mut lo, mut hi, mut sum) = (f64::INFINITY, 0.0f64, 0.0);
-        for f in r.factors_toward(s) {
-            lo = lo.min(f);
-            hi = hi.max(f);
-            sum += f;
-        }
-        (hi - lo, sum / AT.len() as f64)
-    }
-
     /// Spread of radiosity over the children of `n` (0 for a leaf: not known yet).
     fn b_spread(&self, n: &Node) -> f64 {
         if n.first_child == NONE {
@@ -533,11 +525,13 @@ impl Refiner<'_> {
     /// p), and q's radiosity varies over its children; likewise at q. See [`Self::errors`].
     fn link_terms(&self, pi: u32, qi: u32) -> LinkTerms {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
-        let (sp, fp) = Self::spread(p, q);
-        let (sq, fq) = Self::spread(q, p);
+        let (at_p, at_q) = (p.factors_toward(q), q.factors_toward(p));
+        let (sp, fp) = spread_mean(&at_p);
+        let (sq, fq) = spread_mean(&at_q);
         let (bp, bq) = (self.bmax(pi), self.bmax(qi));
         let (rp, rq) = (self.rho_max[p.root as usize], self.rho_max[q.root as usize]);
         LinkTerms {
+            factors: [at_p, at_q],
             at_p: rp * bq * (fp + 0.5 * sp),
             at_q: rq * bp * (fq + 0.5 * sq),
             // source side: radiosity of q varies over q (known once q has children)
@@ -610,7 +604,21 @@ impl Refiner<'_> {
         )
     }
 
-    fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>, clear: bool) -> Decision {
+    /// What to do with the pair; for a link, also its [`EndFactors`] (zero otherwise).
+    fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>, clear: bool) -> (Decision, EndFactors) {
+        let mut factors = [[0.0f32; 5]; 2];
+        let d = self.decide_with(pi, qi, cached, clear, &mut factors);
+        (d, factors)
+    }
+
+    fn decide_with(
+        &self,
+        pi: u32,
+        qi: u32,
+        cached: Option<(f32, f32)>,
+        clear: bool,
+        factors: &mut EndFactors,
+    ) -> Decision {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         // a node whose every burial point is buried is dropped only when it cannot be split (its
         // children may be partly exposed); rays from its buried part are blocked anyway
@@ -619,6 +627,7 @@ impl Refiner<'_> {
             return Decision::Drop;
         }
         let terms = self.link_terms(pi, qi);
+        *factors = terms.factors.map(|f| f.map(|x| x as f32));
         if let Some((g, v)) = cached {
             return match self.choose(pi, qi, &terms, v as f64) {
                 Some(n) => Decision::Split(n, clear),
@@ -674,8 +683,26 @@ impl Refiner<'_> {
     }
 }
 
+/// The spread (largest minus smallest) of factors from the points [`AT`] of a node toward
+/// another, and their mean: how unevenly light from the other falls on the node.
+fn spread_mean(f: &[f64; 5]) -> (f64, f64) {
+    let (mut lo, mut hi, mut sum) = (f64::INFINITY, 0.0f64, 0.0);
+    for &x in f {
+        lo = lo.min(x);
+        hi = hi.max(x);
+        sum += x;
+    }
+    (hi - lo, sum / AT.len() as f64)
+}
+
+/// Factors from the points [`AT`] of each end of a link toward the other (`[at p, at q]`),
+/// in f32: what the aggregate oracle sums per node.
+type EndFactors = [[f32; 5]; 2];
+
 /// The oracle's terms for one link (see [`Refiner::link_terms`]).
 struct LinkTerms {
+    /// Factors at the points of p toward q, and at the points of q toward p.
+    factors: [[f64; 5]; 2],
     at_p: f64,
     at_q: f64,
     from_p: f64,
@@ -856,8 +883,11 @@ pub fn solve_observed(
         links.clear();
         link_vis.clear();
         link_clear.clear();
-        // nodes whose links changed since the aggregate oracle last looked at them
+        // nodes whose links changed since the aggregate oracle last looked at them; per node, the
+        // light of its links at its points [`AT`] (Σ B·vis·F: added as links are made, taken off
+        // as they are handed down)
         let mut changed = vec![false; tree.nodes.len()];
+        let mut sums = vec![[0.0f64; 5]; tree.nodes.len()];
         let mut rounds = 0;
         loop {
             while !frontier.is_empty() {
@@ -879,10 +909,22 @@ pub fn solve_observed(
                     shafts: AtomicU64::new(0),
                     eps,
                 };
-                let decisions: Vec<Decision> = frontier
-                    .par_iter()
-                    .map(|&(p, q, cached, clear)| refiner.decide(p, q, cached, clear))
-                    .collect();
+                // decided a block at a time, so that the factors of the new links, which go into
+                // their ends' sums for the aggregate oracle, are held for one block only
+                let mut decisions: Vec<Decision> = Vec::with_capacity(frontier.len());
+                for block in frontier.chunks(DECIDE_BLOCK) {
+                    let out: Vec<(Decision, EndFactors)> = block
+                        .par_iter()
+                        .map(|&(p, q, cached, clear)| refiner.decide(p, q, cached, clear))
+                        .collect();
+                    for (&(p, q, _, _), (d, f)) in block.iter().zip(&out) {
+                        if let Decision::Link(_, v, _) = *d {
+                            add_to_sums(&mut sums[p as usize], refiner.bmax(q) * v as f64, &f[0]);
+                            add_to_sums(&mut sums[q as usize], refiner.bmax(p) * v as f64, &f[1]);
+                        }
+                    }
+                    decisions.extend(out.into_iter().map(|(d, _)| d));
+                }
                 stats.pairs += frontier.len() as u64;
                 rays_total += refiner.rays_cast.into_inner();
                 stats.shafts += refiner.shafts.into_inner();
@@ -936,6 +978,7 @@ pub fn solve_observed(
                 }
                 frontier = next;
                 changed.resize(tree.nodes.len(), false);
+                sums.resize(tree.nodes.len(), [0.0; 5]);
             }
             // Step: aggregate oracle — the light of all a node's links together must fall evenly on it
             // (many small links that each pass the oracle can together vary strongly, as at a
@@ -946,11 +989,33 @@ pub fn solve_observed(
                 &links,
                 &link_vis,
                 &changed,
+                &sums,
                 &rho_max,
                 threshold,
                 hs.tolerance,
             );
             changed.fill(false);
+            // the links handed down no longer light their ends (the same f32 factors and weights
+            // that were added)
+            let taken: Vec<(u32, u32, EndFactors, f64, f64)> = pushes
+                .par_iter()
+                .map(|&(k, _)| {
+                    let (p, q, _) = links[k as usize];
+                    let (np, nq) = (&tree.nodes[p as usize], &tree.nodes[q as usize]);
+                    let f = [np.factors_toward(nq), nq.factors_toward(np)].map(|f| f.map(|x| x as f32));
+                    let v = link_vis[k as usize] as f64;
+                    let bmax = |i: u32| {
+                        b[i as usize * bands..(i as usize + 1) * bands]
+                            .iter()
+                            .fold(0.0f64, |m, &x| m.max(x))
+                    };
+                    (p, q, f, bmax(q) * v, bmax(p) * v)
+                })
+                .collect();
+            for (p, q, f, wp, wq) in taken {
+                add_to_sums(&mut sums[p as usize], -wp, &f[0]);
+                add_to_sums(&mut sums[q as usize], -wq, &f[1]);
+            }
             if split.is_empty() {
                 break;
             }
@@ -997,6 +1062,7 @@ pub fn solve_observed(
                 }
             }
             changed.resize(tree.nodes.len(), false);
+            sums.resize(tree.nodes.len(), [0.0; 5]);
             links = kept;
             link_vis = kept_vis;
             link_clear = kept_clear;
@@ -1025,11 +1091,17 @@ pub fn solve_observed(
                 }
             }
         };
+        // a pass before the last solves only for the next pass's oracle, which needs its
+        // radiosity to within about a per cent, not to the solver's tolerance
+        let mut settings = scene.solver.clone();
+        if pass + 1 < passes {
+            settings.tolerance = settings.tolerance.max(EARLY_PASS_TOLERANCE);
+        }
         let out = gather_solve(
             &tree,
             &links,
             &mut b,
-            &scene.solver,
+            &settings,
             progress,
             started,
             iterations,
@@ -1307,7 +1379,8 @@ fn grow_node_data(
 ///
 /// Only the nodes marked in `changed` are examined: within a pass the radiosity is fixed, so a
 /// node whose links have not changed since it was last examined (and not flagged) would give the
-/// same answer again.
+/// same answer again. The light at a node's points is `sums`, kept by the caller as links come
+/// and go.
 ///
 /// Returns the nodes to split and, sorted by link, `(link, node)`: link `link` is to be replaced
 /// by links from the children of `node` (one of its ends).
@@ -1318,6 +1391,7 @@ fn aggregate_pushes(
     links: &[(u32, u32, f32)],
     link_vis: &[f32],
     changed: &[bool],
+    sums: &[[f64; 5]],
     rho_max: &[f64],
     threshold: f64,
     tolerance: f64,
@@ -1336,42 +1410,44 @@ fn aggregate_pushes(
         .into_par_iter()
         .filter_map(|i| {
             let node = &tree.nodes[i as usize];
-            let (lo, hi) = (count[i as usize] as usize, count[i as usize + 1] as usize);
             if !changed[i as usize]
-                || hi - lo < 2
                 || node.depth >= MAX_DEPTH
                 || node.size <= tree.roots[node.root as usize].min_size * (1.0 + 1e-9)
             {
                 return None;
             }
-            let mut sums = [0.0; 5];
-            let mut own: Vec<(f64, u32)> = Vec::with_capacity(hi - lo);
-            for &k in &by_node[lo..hi] {
+            let own_links = &by_node[count[i as usize] as usize..count[i as usize + 1] as usize];
+            // the light of link k at the points of this node: its weight and factors
+            let light = |k: u32| {
                 let (p, q, _) = links[k as usize];
                 let y = if p == i { q } else { p };
                 let w = bmax(y) * link_vis[k as usize] as f64;
-                if w <= 0.0 {
-                    continue;
-                }
-                let f = node.factors_toward(&tree.nodes[y as usize]);
-                let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
-                for (s, x) in sums.iter_mut().zip(f) {
-                    *s += w * x;
-                    mn = mn.min(x);
-                    mx = mx.max(x);
-                }
-                own.push((w * (mx - mn), k));
-            }
-            let (mn, mx) = sums
+                (
+                    w,
+                    if w > 0.0 {
+                        node.factors_toward(&tree.nodes[y as usize])
+                    } else {
+                        [0.0; 5]
+                    },
+                )
+            };
+            let (mn, mx) = sums[i as usize]
                 .iter()
                 .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
             let scale = (bmax(i) / b_ref).clamp(DARK_FLOOR, 1.0);
             let rho = rho_max[node.root as usize];
             let allowance = threshold * scale;
-            if rho * (mx - mn) <= allowance {
+            if own_links.len() < 2 || rho * (mx - mn) <= allowance {
                 return None;
             }
             // keep the evenest links while their spreads sum to a share of the allowance
+            let mut own: Vec<(f64, u32)> = own_links
+                .iter()
+                .filter_map(|&k| {
+                    let (w, f) = light(k);
+                    (w > 0.0).then(|| (w * spread_mean(&f).0, k))
+                })
+                .collect();
             own.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let mut kept = 0.0;
             let mut cut = own.len();
@@ -1401,6 +1477,17 @@ fn aggregate_pushes(
     }
     pushes.sort_unstable();
     (split, pushes)
+}
+
+/// Adds a link's light at a node's points, `w` × its factors there, to the node's sums (takes
+/// it off for a negative `w`).
+#[inline]
+fn add_to_sums(sums: &mut [f64; 5], w: f64, f: &[f32; 5]) {
+    if w != 0.0 {
+        for (s, &x) in sums.iter_mut().zip(f) {
+            *s += w * x as f64;
+        }
+    }
 }
 
 /// Both directions of every link grouped by receiver (compressed rows): `count[i]..count[i + 1]`

@@ -257,6 +257,29 @@ mod tests {
         assert!((f - 0.138531605994893).abs() < 1e-12, "{f}");
     }
 
+    /// The four-lane kernel gives the scalar kernel's bits, for points in front of, behind and straddling the
+    /// polygon's plane.
+    #[test]
+    fn four_lanes_match_one_lane_bit_for_bit() {
+        use crate::geometry::sampling::Rng;
+        let mut rng = Rng::keyed(&[11, 4]);
+        let mut v = || DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 2.0 - 1.0;
+        for case in 0..5000 {
+            let (c, e1, e2) = (v(), v(), v());
+            let quad = [c, c + e1, c + e1 + e2, c + e2];
+            let poly: &[DVec3] = if case % 3 == 0 { &quad[..3] } else { &quad };
+            let pn = e1.cross(e2).normalize();
+            let n = v().normalize();
+            let xs = [c + pn + v(), c + pn * 0.1 + v() * 0.2, c - pn + v(), c + v()];
+            let one = xs.map(|x| point_to_polygon(x, n, poly, pn));
+            assert_eq!(
+                point_to_polygon_4(&xs, n, poly, pn).map(f64::to_bits),
+                one.map(f64::to_bits),
+                "case {case}"
+            );
+        }
+    }
+
     /// The polynomial atan2 against the standard library: within 1e-14 relative (and 1e-300
     /// absolute, for the exact zeros) over a million random vectors of random scales, and on
     /// the edge cases: zero vector, the axes, parallel and antiparallel vectors (y = 0), tiny
