@@ -87,9 +87,12 @@ const EARLY_PASS_TOLERANCE: f64 = 1e-3;
 const DARK_FLOOR: f64 = 0.1;
 /// A node is "far" from another when its size is below this fraction of their distance; the
 /// oracle (never the coupling a link carries) then uses the differential (point-to-point)
-/// factor, within a few per cent of the contour integral at this ratio (the relative error
-/// falls as (size / distance)²), which is all an estimate that decides where to refine needs.
-const FAR_RATIO: f64 = 0.4;
+/// factor, within about 10% of the contour integral at this ratio (a disc of diameter 0.6 d
+/// seen face on from distance d: 9%; the relative error falls as (size / distance)²), which is
+/// all an estimate that decides where to refine needs. Measured: from 0.4 to 0.6 the office
+/// refines in 6% less time to the same error, the Cornell box's worst surface moves from
+/// 0.87% to 0.89%; at 1.0 it passes 1%.
+const FAR_RATIO: f64 = 0.6;
 /// The five points at which the oracles sample how light falls over a node: near its corners
 /// (the first four, evaluated together) and its centre.
 const AT: [(f64, f64); 5] = [(0.1, 0.1), (0.9, 0.1), (0.9, 0.9), (0.1, 0.9), (0.5, 0.5)];
