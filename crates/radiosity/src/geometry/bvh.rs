@@ -31,10 +31,11 @@
 //! * Wald 2007 bins with one K and parallelises with a horizontal/vertical scheme. Here nodes of
 //!   more than 12 primitives use 32 bins, smaller ones an exact sweep over the sorted centroids;
 //!   large subtrees are built in parallel with `rayon::join` and very large nodes are binned with
-//!   a parallel map-reduce. Leaves hold at most 4 triangles (a node of ≤ 4 becomes a leaf when
-//!   the SAH says so, with `C_trav = C_isect = 1`). From binary depth 40 on, or when all
-//!   centroids coincide, the split is an object median, which bounds the depth, hence the
-//!   traversal stack, for any input.
+//!   a parallel map-reduce. Every node of at most 4 triangles becomes a leaf: a leaf's
+//!   triangles are tested four at once (below), so with a leaf cost of `C_isect·⌈n/4⌉` no split
+//!   of such a node is cheaper than the leaf. From binary depth 40 on, or when all centroids
+//!   coincide, the split is an object median, which bounds the depth, hence the traversal
+//!   stack, for any input.
 //! * Dammertz et al. store f32 child boxes; Ylitie et al. quantize 8-wide nodes for GPUs. Here a
 //!   4-wide node is one 64-byte cache line: the node box's f32 minimum, a power-of-two quantum
 //!   per axis and 8-bit child sides. The build checks, with the exact f32 arithmetic the
@@ -52,10 +53,21 @@
 //!   double precision for edge functions that evaluate to exactly zero is not needed (zero is
 //!   accepted, so a ray exactly through an edge hits both triangles); the distance takes one
 //!   division after the edge test has passed instead of the paper's division-free comparison.
+//! * Leaves are stored as structures of arrays: the f64 vertices of a leaf of `k` triangles are
+//!   nine runs of `k` values (vertex, axis), in leaf order, with the tags and input indices in
+//!   arrays of their own (read only on a hit or with an ignore list). The any-hit walks test a
+//!   leaf's triangles at once: two SSE2 lanes at a time, or all four in one AVX register in the
+//!   AVX2 builds, with the same IEEE operations in the same order as the scalar test (so the
+//!   same decisions); lanes past `k` load the next leaf's values and are masked off, and the
+//!   division for t comes only when a lane passes the edge test. 72 bytes of vertices per
+//!   triangle as before (no spare lanes), plus one byte giving each triangle its place in its
+//!   leaf. `closest_hit` runs the scalar test lane by lane.
 //! * Traversal is stack based and prefetches every node it pushes. `closest_hit` visits the near
 //!   slots first, skips popped nodes whose entry distance is beyond the best hit so far, and
-//!   intersects leaves as soon as their box is hit; `occluded` is any-hit and returns at the
-//!   first accepted triangle. `occluded_batch` additionally interleaves 16 rays per thread, one
+//!   intersects leaves as soon as their box is hit; among equally distant triangles it reports
+//!   the first found in that order (near-first slots, then the lanes of a leaf in order), which
+//!   is deterministic but depends on the tree shape (it changed with the leaves of up to four
+//!   on branch `bvh8`). `occluded` is any-hit and returns at the first accepted triangle. `occluded_batch` additionally interleaves 16 rays per thread, one
 //!   traversal step each in turn, so that the cache misses of different rays overlap (a single
 //!   incoherent ray on a large scene is a chain of dependent misses).
 //! * Small scenes (at most `FLAT_MAX` = 64 valid triangles) answer any-hit queries, single and
@@ -86,17 +98,22 @@
 //!   about what building the whole program with `-C target-cpu=native` gives; on the Cornell
 //!   box the batch went from 12.4 to 13.2 M rays/s per thread, while the single-ray query lost
 //!   1.5–2.5% (cause not found).
-//! * Apart from that set-up and the AVX2 build, large scenes are unchanged by the above.
-//!   Tried and dropped, since they measured no faster on the 1.3M-triangle icosphere: larger
-//!   leaves (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide nodes, but
-//!   the extra scalar triangle tests cost more than the saved node visits: 5–9% slower in
-//!   batch, single ray within noise), f32 triangle storage when every coordinate is exactly an
-//!   f32 (half the bytes; slower, as the widening costs more than the cache lines saved), a
-//!   single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or
+//! * Leaves of up to four as structures of arrays, tested at once (branch `bvh8`), measured on
+//!   the 1.3M-triangle icosphere against the scalar leaves of the same tree shape and of
+//!   the SAH leaves: every node of ≤ 4 a leaf gives 236k instead of 355k wide nodes and was
+//!   11–16% faster single ray and 4–6% in batch (A/B of the example binaries, alternating);
+//!   the SoA leaves alone on the old SAH tree (leaves of mostly 1–2) gave +8–11% single ray
+//!   and −2 to +2% batch. A first layout in blocks of two lanes padded to even sizes cost 16%
+//!   more memory and was slower in batch; it was replaced by the runs of exactly `k` values.
+//!   Tried and dropped before, since they measured no faster on the icosphere: larger leaves
+//!   with scalar tests (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide
+//!   nodes, but the extra scalar triangle tests cost more than the saved node visits: 5–9%
+//!   slower in batch, single ray within noise), f32 triangle storage when every coordinate is
+//!   exactly an f32 (half the bytes; slower, as the widening costs more than the cache lines
+//!   saved), a single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or
 //!   32 lanes instead of 16 in the batch, and the batch's leaf triangles gathered two by two
-//!   into SSE2 registers for the four-at-once test (within noise). Not tried for lack of time:
-//!   8-wide nodes, and leaves of four triangles stored as structures of arrays and tested four
-//!   at once (the larger-leaf result suggests the latter needs the SoA test to pay off).
+//!   into SSE2 registers for the four-at-once test (within noise; the SoA leaves above needed
+//!   no gather). Not tried for lack of time: 8-wide nodes (AVX2 slab test of eight boxes).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
@@ -191,12 +208,23 @@ impl Ray {
 pub struct Bvh {
     /// Flattened inner nodes, depth first; empty when no triangle is valid.
     nodes: Vec<Node>,
-    /// Valid triangles in leaf order.
-    tris: Vec<Tri>,
+    /// The f64 vertices of the valid triangles in leaf order, each leaf as a structure of
+    /// arrays: the leaf of the `k` triangles from position `f` on holds `verts[9f..9(f + k)]`,
+    /// vertex `i`, axis `a` of its triangle `l` at `9f + (3i + a)·k + l`. Followed by
+    /// `VERTS_PAD` zeros, so that the SIMD tests may load a few lanes past a leaf's end.
+    verts: Vec<f64>,
+    /// Tag and input index of every triangle in leaf order.
+    lane_tag: Vec<u32>,
+    lane_prim: Vec<u32>,
+    /// Number of valid triangles.
+    valid: usize,
     /// Tag of every input triangle, by input index.
     tags: Vec<u32>,
-    /// Position of every input triangle in `tris`, or `EMPTY` for a degenerate one.
+    /// Position of every input triangle in leaf order, or `EMPTY` for a degenerate one.
     slot_of: Vec<u32>,
+    /// Per triangle in leaf order, `l << 4 | k`: its lane `l` in its leaf of `k` (to find its
+    /// vertices in `verts`).
+    leaf_of: Vec<u8>,
     /// Small scenes (at most `FLAT_MAX` valid triangles): the triangles of `tris` for the flat
     /// any-hit path; empty for larger scenes.
     flat: Flat,
@@ -206,7 +234,7 @@ impl std::fmt::Debug for Bvh {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Bvh")
             .field("triangles", &self.tags.len())
-            .field("in_tree", &self.tris.len())
+            .field("in_tree", &self.valid)
             .field("nodes", &self.nodes.len())
             .finish()
     }
@@ -230,9 +258,6 @@ const PAR_SPLIT: usize = 4096;
 /// Nodes at least this large are binned in parallel, in chunks of `BIN_CHUNK`.
 const PAR_BIN: usize = 1 << 16;
 const BIN_CHUNK: usize = 1 << 14;
-/// SAH constants (MacDonald & Booth): one node visit vs one triangle test.
-const C_TRAV: f64 = 1.0;
-const C_ISECT: f64 = 1.0;
 /// Child index of an unused slot.
 const EMPTY: u32 = u32::MAX;
 /// Ize 2013: the far distance t is enlarged to t + |t|·ROBUST, with ROBUST ≥ 2γ₃ for f32
@@ -262,7 +287,7 @@ struct Node {
     used: u8,
     /// `q[side][axis][slot]`, side 0 = min, 1 = max.
     q: [[[u8; 4]; 3]; 2],
-    /// Inner slot: node index; leaf slot: first position in `tris`; unused: `EMPTY`.
+    /// Inner slot: node index; leaf slot: first position in leaf order; unused: `EMPTY`.
     child: [u32; 4],
     /// Triangles in a leaf slot; 0 for inner and unused slots.
     count: [u8; 4],
@@ -307,13 +332,8 @@ const ORDER: [[usize; 4]; 8] = {
     t
 };
 
-/// A valid triangle in leaf order with its tag and input index.
-#[derive(Clone, Copy, Debug)]
-struct Tri {
-    v: [[f64; 3]; 3],
-    tag: u32,
-    prim: u32,
-}
+/// Zeros after the last leaf of `Bvh::verts` (the SIMD leaf tests load at most 1 past a leaf).
+const VERTS_PAD: usize = 4;
 
 /// Scenes of at most this many valid triangles answer `occluded` with the flat path: every
 /// triangle box is slab-tested, four at a time, and the triangles of each group whose boxes
@@ -602,8 +622,6 @@ fn bin_seq(prims: &[PrimRef], binner: &Binner) -> Bins {
 struct Applied {
     mid: usize,
     axis: usize,
-    /// `A_L·N_L + A_R·N_R` (for the leaf-or-split decision).
-    cost: f64,
     /// Boxes and centroid boxes of the two children.
     boxes: [Aabb; 2],
     cboxes: [Aabb; 2],
@@ -659,7 +677,7 @@ fn binned_split(prims: &mut [PrimRef], cb: &Aabb) -> Option<Applied> {
             }
         }
     }
-    let (axis, bin, cost) = best?;
+    let (axis, bin, _) = best?;
 
     // Step 3: partition in place; child boxes are unions of bins, centroid boxes come along.
     let (mut i, mut j) = (0, n);
@@ -683,7 +701,6 @@ fn binned_split(prims: &mut [PrimRef], cb: &Aabb) -> Option<Applied> {
     Some(Applied {
         mid: i,
         axis,
-        cost,
         boxes,
         cboxes,
     })
@@ -746,7 +763,7 @@ fn sorted_split(prims: &mut [PrimRef]) -> Option<Applied> {
         }
     }
     // Step 3: reorder along the best axis.
-    let (axis, mid, cost) = best?;
+    let (axis, mid, _) = best?;
     let mut tmp = [prims[0]; SMALL];
     for (i, &k) in keys[axis][..n].iter().enumerate() {
         tmp[i] = prims[(k & 0xFFFF_FFFF) as usize];
@@ -756,7 +773,6 @@ fn sorted_split(prims: &mut [PrimRef]) -> Option<Applied> {
     Some(Applied {
         mid,
         axis,
-        cost,
         boxes: [l.0, r.0],
         cboxes: [l.1, r.1],
     })
@@ -776,7 +792,6 @@ fn median_split(prims: &mut [PrimRef], cb: &Aabb) -> Applied {
     Applied {
         mid,
         axis,
-        cost: f64::INFINITY,
         boxes: [l.0, r.0],
         cboxes: [l.1, r.1],
     }
@@ -800,13 +815,15 @@ fn bounds_of(prims: &[PrimRef]) -> (Aabb, Aabb) {
 }
 
 /// Builds the binary subtree over `prims`, which occupy slots `offset..` of the final order.
-fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth: u32) -> BuildNode {
+fn build_rec(prims: &mut [PrimRef], offset: u32, cb: &Aabb, depth: u32) -> BuildNode {
     let n = prims.len();
     let leaf = BuildNode::Leaf {
         first: offset,
         count: n as u32,
     };
-    if n == 1 {
+    // A leaf's triangles are tested four at once, so a leaf of up to four costs one test, as
+    // little as any split of it (SAH with a leaf cost of C_isect·⌈n/4⌉).
+    if n <= MAX_LEAF {
         return leaf;
     }
 
@@ -819,16 +836,6 @@ fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth
     } else {
         binned_split(prims, cb)
     };
-    if n <= MAX_LEAF {
-        let area = bounds.half_area();
-        let keep_leaf = match &split {
-            Some(s) if area > 0.0 => C_ISECT * n as f64 <= C_TRAV + C_ISECT * s.cost / area,
-            _ => true,
-        };
-        if keep_leaf {
-            return leaf;
-        }
-    }
     let Applied {
         mid,
         axis,
@@ -846,13 +853,13 @@ fn build_rec(prims: &mut [PrimRef], offset: u32, bounds: &Aabb, cb: &Aabb, depth
     let roff = offset + mid as u32;
     let (l, r) = if n >= PAR_SPLIT {
         rayon::join(
-            || build_rec(lp, offset, &boxes[0], &cboxes[0], depth + 1),
-            || build_rec(rp, roff, &boxes[1], &cboxes[1], depth + 1),
+            || build_rec(lp, offset, &cboxes[0], depth + 1),
+            || build_rec(rp, roff, &cboxes[1], depth + 1),
         )
     } else {
         (
-            build_rec(lp, offset, &boxes[0], &cboxes[0], depth + 1),
-            build_rec(rp, roff, &boxes[1], &cboxes[1], depth + 1),
+            build_rec(lp, offset, &cboxes[0], depth + 1),
+            build_rec(rp, roff, &cboxes[1], depth + 1),
         )
     };
     BuildNode::Inner {
@@ -886,7 +893,8 @@ impl<'a> Slot<'a> {
 
 /// Appends the wide node made of the binary inner node `node`'s grandchildren, then its inner
 /// descendants, depth first (so its first inner slot is the next node); returns its index.
-fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) -> u32 {
+/// `leaves` collects the `(first, count)` of every leaf.
+fn flatten(node: &BuildNode, nodes: &mut Vec<Node>, leaves: &mut Vec<(u32, u32)>) -> u32 {
     let BuildNode::Inner { axis, boxes, kids } = node else {
         unreachable!("flatten is called on inner nodes only")
     };
@@ -927,11 +935,12 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) -> u32 {
             Slot::Leaf { first, count, b } => {
                 out.child[s] = first;
                 out.count[s] = count as u8;
+                leaves.push((first, count));
                 out.leaves |= 1 << s;
                 Some(b)
             }
             Slot::Inner { node, b } => {
-                out.child[s] = flatten(node, nodes);
+                out.child[s] = flatten(node, nodes, leaves);
                 Some(b)
             }
         };
@@ -983,28 +992,28 @@ fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
     }
 }
 
-/// `tris` (in leaf order, with their boxes in `prims`) as groups of four for the flat path.
-/// Unused lanes have an empty box and all-zero (degenerate) vertices.
-fn flat_groups(tris: &[Tri], prims: &[PrimRef]) -> Flat {
-    let groups = tris
+/// The triangles of `prims` (with their boxes), in leaf order, as groups of four for the flat
+/// path. Unused lanes have an empty box and all-zero (degenerate) vertices.
+fn flat_groups(triangles: &[[DVec3; 3]], tags: &[u32], prims: &[PrimRef]) -> Flat {
+    let groups = prims
         .chunks(4)
-        .zip(prims.chunks(4))
-        .map(|(t, p)| {
+        .map(|p| {
             let mut g = Tri4 {
                 b: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
                 v: [[[0.0; 4]; 3]; 3],
                 tag: [NO_TAG; 4],
                 used: 0,
             };
-            for (l, (t, p)) in t.iter().zip(p).enumerate() {
+            for (l, p) in p.iter().enumerate() {
+                let t = &triangles[p.idx as usize];
                 for a in 0..3 {
                     g.b[0][a][l] = p.b.lo[a];
                     g.b[1][a][l] = p.b.hi[a];
                     for vi in 0..3 {
-                        g.v[vi][a][l] = t.v[vi][a];
+                        g.v[vi][a][l] = t[vi][a];
                     }
                 }
-                g.tag[l] = t.tag;
+                g.tag[l] = tags[p.idx as usize];
                 g.used |= 1 << l;
             }
             g
@@ -1334,6 +1343,153 @@ impl Prepared {
         }
     }
 
+    /// [`Prepared::triangle`]'s accept/reject decision for the `count` triangles (1..=4) of a
+    /// leaf, `v` its vertices (the leaf's part of `Bvh::verts` and at least one more value),
+    /// two SSE2 lanes at a time as in [`Prepared::triangles4`] (the same IEEE operations, so
+    /// the same answers): one bit per accepted triangle. Lanes past `count` load neighbouring
+    /// values and are masked off.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn triangles_leaf(&self, v: &[f64], count: u32, t_max: f64) -> u32 {
+        use std::arch::x86_64::*;
+        let [kx, ky, kz] = self.k;
+        let k = count as usize;
+        assert!(v.len() > 9 * k);
+        // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two f64 at offsets up
+        // to 8k + 2·h + 1 (h = 1 only for k ≥ 3), at most 9k, within `v` (checked above).
+        #[allow(unused_unsafe)]
+        unsafe {
+            let (ox, oy, oz) = (
+                _mm_set1_pd(self.o[kx]),
+                _mm_set1_pd(self.o[ky]),
+                _mm_set1_pd(self.o[kz]),
+            );
+            let (sx, sy) = (_mm_set1_pd(self.sx), _mm_set1_pd(self.sy));
+            let zero = _mm_setzero_pd();
+            // Step 1: per block, the sheared vertices and the edge functions.
+            let base = v.as_ptr();
+            let block = |h: usize| {
+                let p = |vi: usize| {
+                    let ld = |a: usize| _mm_loadu_pd(base.add((3 * vi + a) * k + 2 * h));
+                    let z = _mm_sub_pd(ld(kz), oz);
+                    let x = _mm_sub_pd(_mm_sub_pd(ld(kx), ox), _mm_mul_pd(sx, z));
+                    let y = _mm_sub_pd(_mm_sub_pd(ld(ky), oy), _mm_mul_pd(sy, z));
+                    (x, y, z)
+                };
+                let (ax, ay, az) = p(0);
+                let (bx, by, bz) = p(1);
+                let (cx, cy, cz) = p(2);
+                let e0 = _mm_sub_pd(_mm_mul_pd(cx, by), _mm_mul_pd(cy, bx));
+                let e1 = _mm_sub_pd(_mm_mul_pd(ax, cy), _mm_mul_pd(ay, cx));
+                let e2 = _mm_sub_pd(_mm_mul_pd(bx, ay), _mm_mul_pd(by, ax));
+                let neg = _mm_or_pd(
+                    _mm_or_pd(_mm_cmplt_pd(e0, zero), _mm_cmplt_pd(e1, zero)),
+                    _mm_cmplt_pd(e2, zero),
+                );
+                let pos = _mm_or_pd(
+                    _mm_or_pd(_mm_cmpgt_pd(e0, zero), _mm_cmpgt_pd(e1, zero)),
+                    _mm_cmpgt_pd(e2, zero),
+                );
+                ([e0, e1, e2], [az, bz, cz], _mm_and_pd(neg, pos))
+            };
+            // Step 2: the determinant and the distance, only when a lane passed the edges.
+            let finish = |[e0, e1, e2]: [__m128d; 3], [az, bz, cz]: [__m128d; 3], out: __m128d| {
+                let dz = _mm_set1_pd(self.d[kz]);
+                let (tmin, tmax) = (_mm_set1_pd(self.t_min), _mm_set1_pd(t_max));
+                let det = _mm_add_pd(_mm_add_pd(e0, e1), e2);
+                let num = _mm_add_pd(_mm_add_pd(_mm_mul_pd(e0, az), _mm_mul_pd(e1, bz)), _mm_mul_pd(e2, cz));
+                let t = _mm_div_pd(num, _mm_mul_pd(det, dz));
+                let inside = _mm_and_pd(_mm_cmpgt_pd(t, tmin), _mm_cmplt_pd(t, tmax));
+                let reject = _mm_or_pd(out, _mm_cmpeq_pd(det, zero));
+                _mm_movemask_pd(_mm_andnot_pd(reject, inside)) as u32
+            };
+            let valid = (1u32 << count) - 1;
+            let (e_lo, z_lo, out_lo) = block(0);
+            if k <= 2 {
+                if (_mm_movemask_pd(out_lo) as u32 | !valid) & 3 == 3 {
+                    return 0;
+                }
+                return finish(e_lo, z_lo, out_lo) & valid;
+            }
+            let (e_hi, z_hi, out_hi) = block(1);
+            let out = _mm_movemask_pd(out_lo) as u32 | (_mm_movemask_pd(out_hi) as u32) << 2;
+            if (out | !valid) & 0xF == 0xF {
+                return 0;
+            }
+            (finish(e_lo, z_lo, out_lo) | finish(e_hi, z_hi, out_hi) << 2) & valid
+        }
+    }
+
+    /// [`Prepared::triangles_leaf`] for a leaf of 3 or 4 triangles, four lanes at once in AVX
+    /// registers: the same IEEE operations lane by lane, so the same answers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn triangles_leaf4_avx2(&self, v: &[f64], count: u32, t_max: f64) -> u32 {
+        use std::arch::x86_64::*;
+        let [kx, ky, kz] = self.k;
+        let k = count as usize;
+        assert!((3..=4).contains(&k) && v.len() >= 8 * k + 4);
+        // SAFETY: the loads read four f64 at offsets up to 8k + 3, within `v` (checked above).
+        unsafe {
+            let (ox, oy, oz) = (
+                _mm256_set1_pd(self.o[kx]),
+                _mm256_set1_pd(self.o[ky]),
+                _mm256_set1_pd(self.o[kz]),
+            );
+            let (sx, sy) = (_mm256_set1_pd(self.sx), _mm256_set1_pd(self.sy));
+            let zero = _mm256_setzero_pd();
+            let base = v.as_ptr();
+            let ld = |vi: usize, a: usize| _mm256_loadu_pd(base.add((3 * vi + a) * k));
+            let p = |vi: usize| {
+                let z = _mm256_sub_pd(ld(vi, kz), oz);
+                let x = _mm256_sub_pd(_mm256_sub_pd(ld(vi, kx), ox), _mm256_mul_pd(sx, z));
+                let y = _mm256_sub_pd(_mm256_sub_pd(ld(vi, ky), oy), _mm256_mul_pd(sy, z));
+                (x, y, z)
+            };
+            let (ax, ay, az) = p(0);
+            let (bx, by, bz) = p(1);
+            let (cx, cy, cz) = p(2);
+            let e0 = _mm256_sub_pd(_mm256_mul_pd(cx, by), _mm256_mul_pd(cy, bx));
+            let e1 = _mm256_sub_pd(_mm256_mul_pd(ax, cy), _mm256_mul_pd(ay, cx));
+            let e2 = _mm256_sub_pd(_mm256_mul_pd(bx, ay), _mm256_mul_pd(by, ax));
+            let lt = |e| _mm256_cmp_pd::<_CMP_LT_OQ>(e, zero);
+            let gt = |e| _mm256_cmp_pd::<_CMP_GT_OQ>(e, zero);
+            let neg = _mm256_or_pd(_mm256_or_pd(lt(e0), lt(e1)), lt(e2));
+            let pos = _mm256_or_pd(_mm256_or_pd(gt(e0), gt(e1)), gt(e2));
+            let out = _mm256_and_pd(neg, pos);
+            let valid = (1u32 << count) - 1;
+            if (_mm256_movemask_pd(out) as u32 | !valid) & 0xF == 0xF {
+                return 0;
+            }
+            let det = _mm256_add_pd(_mm256_add_pd(e0, e1), e2);
+            let num = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(e0, az), _mm256_mul_pd(e1, bz)),
+                _mm256_mul_pd(e2, cz),
+            );
+            let t = _mm256_div_pd(num, _mm256_mul_pd(det, _mm256_set1_pd(self.d[kz])));
+            let inside = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_GT_OQ>(t, _mm256_set1_pd(self.t_min)),
+                _mm256_cmp_pd::<_CMP_LT_OQ>(t, _mm256_set1_pd(t_max)),
+            );
+            let reject = _mm256_or_pd(out, _mm256_cmp_pd::<_CMP_EQ_OQ>(det, zero));
+            _mm256_movemask_pd(_mm256_andnot_pd(reject, inside)) as u32 & valid
+        }
+    }
+
+    /// Portable version of the x86_64 test above: [`Prepared::triangle`] lane by lane.
+    #[cfg(not(target_arch = "x86_64"))]
+    #[inline(always)]
+    fn triangles_leaf(&self, v: &[f64], count: u32, t_max: f64) -> u32 {
+        let k = count as usize;
+        let mut mask = 0;
+        for l in 0..k {
+            let tri = std::array::from_fn(|vi| std::array::from_fn(|a| v[(3 * vi + a) * k + l]));
+            mask |= (self.triangle(&tri, t_max).is_some() as u32) << l;
+        }
+        mask
+    }
+
     /// Portable version of the x86_64 test above: [`Prepared::triangle`] lane by lane.
     #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
@@ -1393,9 +1549,10 @@ impl Bvh {
 
         // Step 3: build the binary tree and flatten it into wide nodes, depth first.
         let mut nodes = Vec::new();
+        let mut leaves = Vec::new();
         if !prims.is_empty() {
             let (bounds, cb) = bounds_of(&prims);
-            let root = build_rec(&mut prims, 0, &bounds, &cb, 0);
+            let root = build_rec(&mut prims, 0, &cb, 0);
             // A root leaf hangs under a node whose other child is empty (an unused slot).
             let root = match root {
                 leaf @ BuildNode::Leaf { .. } => {
@@ -1409,36 +1566,57 @@ impl Bvh {
                 inner => inner,
             };
             nodes.reserve(prims.len() / 3 + 1);
-            flatten(&root, &mut nodes);
+            leaves.reserve(prims.len() / 2 + 1);
+            flatten(&root, &mut nodes, &mut leaves);
         }
 
-        // Step 4: triangles in leaf order, and the input → slot map.
-        let tris: Vec<Tri> = prims
-            .par_iter()
-            .with_min_len(4096)
-            .map(|p| {
-                let t = &triangles[p.idx as usize];
-                Tri {
-                    v: [t[0].to_array(), t[1].to_array(), t[2].to_array()],
-                    tag: tags[p.idx as usize],
-                    prim: p.idx,
+        // Step 4: the triangles in leaf order, leaf by leaf as structures of arrays; tags,
+        // input indices and the input → position map.
+        let nv = prims.len();
+        let mut verts = vec![0.0f64; 9 * nv + VERTS_PAD];
+        let mut leaf_of = vec![0u8; nv];
+        {
+            leaves.sort_unstable();
+            let mut jobs = Vec::with_capacity(leaves.len());
+            let (mut v_rest, mut k_rest) = (&mut verts[..9 * nv], &mut leaf_of[..]);
+            for &(first, count) in &leaves {
+                let (v, vr) = v_rest.split_at_mut(9 * count as usize);
+                let (k, kr) = k_rest.split_at_mut(count as usize);
+                (v_rest, k_rest) = (vr, kr);
+                jobs.push((first as usize, count as usize, v, k));
+            }
+            jobs.par_iter_mut().with_min_len(1024).for_each(|(first, count, v, k)| {
+                for l in 0..*count {
+                    let tri = &triangles[prims[*first + l].idx as usize];
+                    for vi in 0..3 {
+                        for a in 0..3 {
+                            v[(3 * vi + a) * *count + l] = tri[vi][a];
+                        }
+                    }
+                    k[l] = (l << 4 | *count) as u8;
                 }
-            })
-            .collect();
+            });
+        }
+        let lane_prim: Vec<u32> = prims.iter().map(|p| p.idx).collect();
+        let lane_tag: Vec<u32> = prims.iter().map(|p| tags[p.idx as usize]).collect();
         let mut slot_of = vec![EMPTY; n];
         for (s, p) in prims.iter().enumerate() {
             slot_of[p.idx as usize] = s as u32;
         }
 
         // Step 5: for small scenes, the same triangles and boxes four at a time.
-        let flat = if tris.len() <= FLAT_MAX {
-            flat_groups(&tris, &prims)
+        let flat = if prims.len() <= FLAT_MAX {
+            flat_groups(triangles, tags, &prims)
         } else {
             Flat::default()
         };
         Bvh {
             nodes,
-            tris,
+            verts,
+            leaf_of,
+            lane_tag,
+            lane_prim,
+            valid: prims.len(),
             tags: tags.to_vec(),
             slot_of,
             flat,
@@ -1457,7 +1635,7 @@ impl Bvh {
 
     /// Number of (valid) triangles in the tree; the others can never be hit.
     pub fn triangle_count(&self) -> usize {
-        self.tris.len()
+        self.valid
     }
 
     /// Number of nodes (each holds the quantized boxes of up to four children).
@@ -1473,7 +1651,7 @@ impl Bvh {
     /// The vertices of input triangle `prim`, or `None` if it was degenerate and left out.
     pub fn triangle(&self, prim: u32) -> Option<[DVec3; 3]> {
         let s = *self.slot_of.get(prim as usize)?;
-        (s != EMPTY).then(|| self.tris[s as usize].v.map(DVec3::from_array))
+        (s != EMPTY).then(|| self.lane_tri(s).map(DVec3::from_array))
     }
 
     /// Conservative box around all valid triangles (`None` when there are none).
@@ -1533,15 +1711,26 @@ impl Bvh {
         prefetch(self.nodes.as_ptr().wrapping_add(i as usize));
     }
 
-    /// Prefetches the triangles of a leaf (its first and last line, and the one after the
-    /// first: all of a leaf of up to two triangles).
+    /// Prefetches the vertices of a leaf (every line of them, up to 5 for 288 bytes).
     #[inline(always)]
     fn prefetch_leaf(&self, first: u32, count: u8) {
-        let p = self.tris.as_ptr().wrapping_add(first as usize) as *const u8;
-        let bytes = count as usize * std::mem::size_of::<Tri>();
+        let p = self.verts.as_ptr().wrapping_add(9 * first as usize) as *const u8;
+        let last = 72 * count as usize - 1;
         prefetch(p);
-        prefetch(p.wrapping_add(64));
-        prefetch(p.wrapping_add(bytes - 1));
+        prefetch(p.wrapping_add(64.min(last)));
+        prefetch(p.wrapping_add(128.min(last)));
+        prefetch(p.wrapping_add(192.min(last)));
+        prefetch(p.wrapping_add(last));
+    }
+
+    /// The vertices of the triangle at position `lane` in leaf order.
+    #[inline(always)]
+    fn lane_tri(&self, lane: u32) -> [[f64; 3]; 3] {
+        let code = self.leaf_of[lane as usize] as usize;
+        let (l, k) = (code >> 4, code & 0xF);
+        let first = lane as usize - l;
+        let v = &self.verts[9 * first..9 * (first + k)];
+        std::array::from_fn(|vi| std::array::from_fn(|a| v[(3 * vi + a) * k + l]))
     }
 
     fn closest_prepared(&self, ray: &Prepared, ignore: &[u32]) -> Option<Hit> {
@@ -1572,16 +1761,18 @@ impl Bvh {
                         if leaf_hits & (1 << s) == 0 {
                             continue;
                         }
-                        let start = node.child[s] as usize;
-                        let end = start + node.count[s] as usize;
-                        for (i, tri) in self.tris[start..end].iter().enumerate() {
-                            if ignore.contains(&tri.tag) {
+                        let (first, k) = (node.child[s], node.count[s] as usize);
+                        let verts = &self.verts[9 * first as usize..9 * (first as usize + k)];
+                        for l in 0..k {
+                            let lane = first + l as u32;
+                            if ignore.contains(&self.lane_tag[lane as usize]) {
                                 continue;
                             }
-                            if let Some((t, u, v)) = ray.triangle(&tri.v, best_t) {
+                            let tri = std::array::from_fn(|vi| std::array::from_fn(|a| verts[(3 * vi + a) * k + l]));
+                            if let Some((t, u, v)) = ray.triangle(&tri, best_t) {
                                 best_t = t;
                                 best_t32 = f32_up(t);
-                                best = Some(((start + i) as u32, u, v));
+                                best = Some((lane, u, v));
                             }
                         }
                     }
@@ -1614,13 +1805,12 @@ impl Bvh {
         }
     }
 
-    fn make_hit(&self, slot: u32, t: f64, u: f64, v: f64, ray: &Prepared) -> Hit {
-        let tri = &self.tris[slot as usize];
-        let [a, b, c] = tri.v.map(DVec3::from_array);
+    fn make_hit(&self, lane: u32, t: f64, u: f64, v: f64, ray: &Prepared) -> Hit {
+        let [a, b, c] = self.lane_tri(lane).map(DVec3::from_array);
         let front = DVec3::from_array(ray.d).dot((b - a).cross(c - a)) < 0.0;
         Hit {
             t,
-            prim: tri.prim,
+            prim: self.lane_prim[lane as usize],
             u,
             v,
             front,
@@ -1633,14 +1823,14 @@ impl Bvh {
             // SAFETY: the CPU supports AVX2 (checked at run time).
             return unsafe { self.occluded_any_avx2(ray, ignore) };
         }
-        self.occluded_any(ray, ignore)
+        self.occluded_any::<false>(ray, ignore)
     }
 
     /// The flat path for small scenes, the tree walk for the others.
     #[inline(always)]
-    fn occluded_any(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+    fn occluded_any<const AVX: bool>(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.flat.groups.is_empty() {
-            self.occluded_tree(ray, ignore)
+            self.occluded_tree::<AVX>(ray, ignore)
         } else {
             self.occluded_flat(ray, ignore)
         }
@@ -1680,7 +1870,7 @@ impl Bvh {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn occluded_any_avx2(&self, ray: &Prepared, ignore: &[u32]) -> bool {
-        self.occluded_any(ray, ignore)
+        self.occluded_any::<true>(ray, ignore)
     }
 
     /// [`Bvh::occluded_stream`] compiled for AVX2 where the CPU has it.
@@ -1690,18 +1880,43 @@ impl Bvh {
             // SAFETY: the CPU supports AVX2 (checked at run time).
             return unsafe { self.occluded_stream_avx2(rays, out) };
         }
-        self.occluded_stream(rays, out)
+        self.occluded_stream::<false>(rays, out)
     }
 
     /// [`Bvh::occluded_stream`] compiled for AVX2 (same operations, same answers).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn occluded_stream_avx2(&self, rays: &[Ray], out: &mut [bool]) {
-        self.occluded_stream(rays, out)
+        self.occluded_stream::<true>(rays, out)
+    }
+
+    /// Whether the leaf of `count` triangles from block `first` on holds an accepted triangle
+    /// not ignored.
+    #[inline(always)]
+    fn leaf_occluded<const AVX: bool>(&self, ray: &Prepared, first: u32, count: u32, ignore: &[u32]) -> bool {
+        let v = &self.verts[9 * first as usize..];
+        #[cfg(target_arch = "x86_64")]
+        let mut hit = if AVX && count > 2 {
+            // SAFETY: `AVX` is true only in the AVX2 builds, which run only on CPUs with AVX2.
+            unsafe { ray.triangles_leaf4_avx2(v, count, ray.t_max) }
+        } else {
+            ray.triangles_leaf(v, count, ray.t_max)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let mut hit = ray.triangles_leaf(v, count, ray.t_max);
+        if hit != 0 && !ignore.is_empty() {
+            let tags = &self.lane_tag[first as usize..];
+            for l in 0..count as usize {
+                if ignore.contains(&tags[l]) {
+                    hit &= !(1 << l);
+                }
+            }
+        }
+        hit != 0
     }
 
     #[inline(always)]
-    fn occluded_tree(&self, ray: &Prepared, ignore: &[u32]) -> bool {
+    fn occluded_tree<const AVX: bool>(&self, ray: &Prepared, ignore: &[u32]) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
@@ -1725,11 +1940,8 @@ impl Bvh {
                         if leaf_hits & (1 << s) == 0 {
                             continue;
                         }
-                        let start = node.child[s] as usize;
-                        for tri in &self.tris[start..start + node.count[s] as usize] {
-                            if !ignore.contains(&tri.tag) && ray.triangle(&tri.v, ray.t_max).is_some() {
-                                return true;
-                            }
+                        if self.leaf_occluded::<AVX>(ray, node.child[s], node.count[s] as u32, ignore) {
+                            return true;
                         }
                     }
                 }
@@ -1761,7 +1973,7 @@ impl Bvh {
     /// triangles are prefetched a turn before they are tested. Results are those of
     /// [`Bvh::occluded`], ray by ray.
     #[inline(always)]
-    fn occluded_stream(&self, rays: &[Ray], out: &mut [bool]) {
+    fn occluded_stream<const AVX: bool>(&self, rays: &[Ray], out: &mut [bool]) {
         if self.nodes.is_empty() {
             out.fill(false);
             return;
@@ -1804,11 +2016,9 @@ impl Bvh {
                 let ignore = &ignore_buf[..lane.n_ignore];
                 let item = lane.item;
                 let hit = if item & LEAF_ITEM != 0 {
-                    let first = (item & LEAF_FIRST) as usize;
-                    let count = ((item >> LEAF_COUNT_SHIFT) & 3) as usize + 1;
-                    self.tris[first..first + count]
-                        .iter()
-                        .any(|t| !ignore.contains(&t.tag) && lane.ray.triangle(&t.v, lane.ray.t_max).is_some())
+                    let first = item & LEAF_FIRST;
+                    let count = ((item >> LEAF_COUNT_SHIFT) & 3) + 1;
+                    self.leaf_occluded::<AVX>(&lane.ray, first, count, ignore)
                 } else {
                     let node = &self.nodes[item as usize];
                     let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32x4);
@@ -1831,11 +2041,13 @@ impl Bvh {
                         for &s in order.iter().rev() {
                             let bit = (leaf >> s) & 1;
                             let (c, k) = (node.child[s], node.count[s] as u32);
-                            let p = self.tris.as_ptr().wrapping_add(c as usize) as *const u8;
-                            let end = p.wrapping_add((k as usize * std::mem::size_of::<Tri>()).max(1) - 1);
+                            let p = self.verts.as_ptr().wrapping_add(9 * c as usize) as *const u8;
+                            let last = (72 * k as usize).max(1) - 1;
                             prefetch(if bit != 0 { p } else { here });
                             prefetch(if bit != 0 { p.wrapping_add(64) } else { here });
-                            prefetch(if bit != 0 { end } else { here });
+                            prefetch(if bit != 0 { p.wrapping_add(128.min(last)) } else { here });
+                            prefetch(if bit != 0 { p.wrapping_add(192.min(last)) } else { here });
+                            prefetch(if bit != 0 { p.wrapping_add(last) } else { here });
                             lane.stack[lane.sp] =
                                 LEAF_ITEM | (k.wrapping_sub(1) & 3) << LEAF_COUNT_SHIFT | (c & LEAF_FIRST);
                             lane.sp += bit as usize;
@@ -1973,7 +2185,7 @@ mod tests {
     /// random rays, rays through shared edges and vertices, axis-parallel rays and ignore tags.
     fn check_flat_matches_tree(tris: &[[DVec3; 3]], tags: &[u32], seed: u64) -> usize {
         let bvh = Bvh::build(tris, tags);
-        assert!(!bvh.flat.groups.is_empty() || bvh.tris.is_empty());
+        assert!(!bvh.flat.groups.is_empty() || bvh.valid == 0);
         let mut rng = Rng::keyed(&[0xF1A7, seed]);
         let pts = targets(tris);
         let ntags = tags.iter().copied().max().unwrap_or(0) as usize + 1;
@@ -2003,8 +2215,8 @@ mod tests {
         bvh.occluded_batch(&rays, &mut batch);
         let mut hits = 0;
         for (i, r) in rays.iter().enumerate() {
-            let want =
-                Prepared::new(r.origin, r.dir, r.t_min, r.t_max).is_some_and(|p| bvh.occluded_tree(&p, r.ignored()));
+            let want = Prepared::new(r.origin, r.dir, r.t_min, r.t_max)
+                .is_some_and(|p| bvh.occluded_tree::<false>(&p, r.ignored()));
             let got = bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
             assert_eq!(got, want, "ray {i}: {r:?}");
             assert_eq!(batch[i], want, "batch ray {i}: {r:?}");
@@ -2169,16 +2381,24 @@ mod tests {
         let mut batch = vec![false; rays.len()];
         bvh.occluded_batch(&rays, &mut batch);
         let mut stream = vec![false; rays.len()];
-        bvh.occluded_stream(&rays, &mut stream);
+        bvh.occluded_stream::<false>(&rays, &mut stream);
+        let mut stream_avx = stream.clone();
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked).
+            unsafe { bvh.occluded_stream_avx2(&rays, &mut stream_avx) };
+        }
         let mut hits = 0;
         for (i, r) in rays.iter().enumerate() {
             let p = Prepared::new(r.origin, r.dir, r.t_min, r.t_max);
             let brute = p.as_ref().is_some_and(|p| {
-                bvh.tris
-                    .iter()
-                    .any(|t| !r.ignored().contains(&t.tag) && p.triangle(&t.v, p.t_max).is_some())
+                (0..bvh.lane_prim.len() as u32).any(|l| {
+                    bvh.lane_prim[l as usize] != EMPTY
+                        && !r.ignored().contains(&bvh.lane_tag[l as usize])
+                        && p.triangle(&bvh.lane_tri(l), p.t_max).is_some()
+                })
             });
-            let sse2 = p.as_ref().is_some_and(|p| bvh.occluded_tree(p, r.ignored()));
+            let sse2 = p.as_ref().is_some_and(|p| bvh.occluded_tree::<false>(p, r.ignored()));
             assert_eq!(sse2, brute, "ray {i}: {r:?}");
             assert_eq!(
                 bvh.occluded(r.origin, r.dir, r.t_min, r.t_max, r.ignored()),
@@ -2187,9 +2407,118 @@ mod tests {
             );
             assert_eq!(batch[i], brute, "batch ray {i}: {r:?}");
             assert_eq!(stream[i], brute, "stream ray {i}: {r:?}");
+            assert_eq!(stream_avx[i], brute, "avx2 stream ray {i}: {r:?}");
             hits += brute as usize;
         }
         assert!(hits > 2000 && hits < 18_000, "{hits} hits");
+    }
+
+    /// The leaf kernels (SSE2 two lanes at a time, AVX2 four at once) make the scalar test's
+    /// decision lane by lane, for every leaf of a tree scene (sizes 1 to 4, the last leaf
+    /// loading into the padding), on random rays and rays aimed at shared vertices and edges.
+    #[test]
+    fn leaf_tests_match_scalar_test() {
+        let mut rng = Rng::keyed(&[0xB7F0, 2]);
+        let (tris, tags) = wavy_grid_and_soup(&mut rng);
+        let bvh = Bvh::build(&tris, &tags);
+        assert!(bvh.flat.groups.is_empty());
+        // The leaves, from the nodes.
+        let mut leaves = Vec::new();
+        for n in &bvh.nodes {
+            for s in 0..4 {
+                if n.leaves & (1 << s) != 0 {
+                    leaves.push((n.child[s], n.count[s] as u32));
+                }
+            }
+        }
+        leaves.sort_unstable();
+        assert_eq!(leaves.iter().map(|l| l.1 as usize).sum::<usize>(), bvh.valid);
+        let sizes: Vec<usize> = (1..=4).map(|k| leaves.iter().filter(|l| l.1 == k).count()).collect();
+        assert!(sizes.iter().all(|&c| c > 0), "leaf sizes 1..=4: {sizes:?}");
+        let pts = targets(&tris);
+        let (mut checked, mut accepted) = (0usize, 0usize);
+        for r in 0..3000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let (d, t_max) = match r % 3 {
+                0 => (pts[rng.below(pts.len())] - o, f64::INFINITY),
+                1 => (pts[rng.below(pts.len())] - o, 1.0),
+                _ => (vec(&mut rng, -1.0, 1.0), 2.0),
+            };
+            let p = Prepared::new(o, d, 0.0, t_max).unwrap();
+            for &(first, k) in leaves.iter().skip(r % 7).step_by(7) {
+                let mut want = 0;
+                for l in 0..k {
+                    want |= (p.triangle(&bvh.lane_tri(first + l), p.t_max).is_some() as u32) << l;
+                }
+                let v = &bvh.verts[9 * first as usize..];
+                assert_eq!(p.triangles_leaf(v, k, p.t_max), want, "ray {r}, leaf {first}+{k}");
+                #[cfg(target_arch = "x86_64")]
+                if k > 2 && has_avx2() {
+                    // SAFETY: the CPU has AVX2 (checked).
+                    let got = unsafe { p.triangles_leaf4_avx2(v, k, p.t_max) };
+                    assert_eq!(got, want, "avx2: ray {r}, leaf {first}+{k}");
+                }
+                checked += 1;
+                accepted += want.count_ones() as usize;
+            }
+        }
+        assert!(accepted > 500, "{accepted} of {checked}: test too weak");
+        // Every triangle is found where `triangle()` says, in its leaf's lane.
+        for (i, t) in tris.iter().enumerate() {
+            if let Some(v) = bvh.triangle(i as u32) {
+                assert_eq!(&v, t);
+            }
+        }
+    }
+
+    /// `closest_hit` on a tree scene: the distance of the brute-force closest hit, a triangle at
+    /// that distance, and the same answer from the batch query.
+    #[test]
+    fn closest_hit_matches_brute_force() {
+        let mut rng = Rng::keyed(&[0xB7F0, 3]);
+        let (tris, tags) = wavy_grid_and_soup(&mut rng);
+        let bvh = Bvh::build(&tris, &tags);
+        let pts = targets(&tris);
+        let mut rays = Vec::new();
+        for r in 0..10_000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let (d, t_max) = match r % 3 {
+                0 => (pts[rng.below(pts.len())] - o, f64::INFINITY),
+                1 => (pts[rng.below(pts.len())] - o, 1.0),
+                _ => (vec(&mut rng, -1.0, 1.0), 2.0),
+            };
+            let ignore = match r % 4 {
+                0 => [rng.below(63) as u32, NO_TAG],
+                _ => [NO_TAG; 2],
+            };
+            rays.push(Ray {
+                ignore,
+                ..Ray::new(o, d, 0.0, t_max)
+            });
+        }
+        let mut batch = vec![None; rays.len()];
+        bvh.closest_hit_batch(&rays, &mut batch);
+        let mut hits = 0;
+        for (i, r) in rays.iter().enumerate() {
+            let p = Prepared::new(r.origin, r.dir, r.t_min, r.t_max).unwrap();
+            let brute = (0..bvh.valid as u32)
+                .filter(|&l| !r.ignored().contains(&bvh.lane_tag[l as usize]))
+                .filter_map(|l| p.triangle(&bvh.lane_tri(l), p.t_max).map(|h| (h.0, l)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let got = bvh.closest_hit(r.origin, r.dir, r.t_min, r.t_max, r.ignored());
+            assert_eq!(got, batch[i], "ray {i}");
+            match (got, brute) {
+                (None, None) => {}
+                (Some(h), Some((t, _))) => {
+                    assert_eq!(h.t, t, "ray {i}: {r:?}");
+                    let lane = bvh.slot_of[h.prim as usize];
+                    assert_eq!(p.triangle(&bvh.lane_tri(lane), p.t_max).map(|x| x.0), Some(t));
+                    hits += 1;
+                }
+                (g, w) => panic!("ray {i}: {g:?} vs brute {w:?}"),
+            }
+        }
+        assert!(hits > 2000, "{hits} hits");
     }
 
     #[test]
@@ -2208,7 +2537,7 @@ mod tests {
             let d = pts[i % pts.len()] - o;
             let ray = Prepared::new(o, d, 0.0, 1.0 + 1e-9).unwrap();
             assert!(bvh.occluded_flat(&ray, &grid), "flat: {o} {d}");
-            assert!(bvh.occluded_tree(&ray, &grid), "tree: {o} {d}");
+            assert!(bvh.occluded_tree::<false>(&ray, &grid), "tree: {o} {d}");
         }
     }
 }
