@@ -64,12 +64,13 @@
 //!   leaf. `closest_hit` runs the scalar test lane by lane.
 //! * Traversal is stack based and prefetches every node it pushes. `closest_hit` visits the near
 //!   slots first, skips popped nodes whose entry distance is beyond the best hit so far, and
-//!   intersects leaves as soon as their box is hit; among equally distant triangles it reports
-//!   the first found in that order (near-first slots, then the lanes of a leaf in order), which
-//!   is deterministic but depends on the tree shape (it changed with the leaves of up to four
-//!   on branch `bvh8`). `occluded` is any-hit and returns at the first accepted triangle. `occluded_batch` additionally interleaves 16 rays per thread, one
-//!   traversal step each in turn, so that the cache misses of different rays overlap (a single
-//!   incoherent ray on a large scene is a chain of dependent misses).
+//!   intersects leaves as soon as their box is hit; among equally distant triangles it reports the
+//!   first found in that order (near-first slots, then the lanes of a leaf in order), which is
+//!   deterministic but depends on the tree shape (it changed with the leaves of up to four on
+//!   branch `bvh8`). `occluded` is any-hit and returns at the first accepted triangle.
+//!   `occluded_batch` additionally interleaves 16 rays per thread, one traversal step each in turn,
+//!   so that the cache misses of different rays overlap (a single incoherent ray on a large scene
+//!   is a chain of dependent misses).
 //! * Small scenes (at most `FLAT_MAX` = 64 valid triangles) answer any-hit queries, single and
 //!   batch, without the tree: the triangles are also stored four to a group as structures of
 //!   arrays, each with its own f32 box (the padded, outward-rounded box the build gives it, so
@@ -98,22 +99,24 @@
 //!   about what building the whole program with `-C target-cpu=native` gives; on the Cornell
 //!   box the batch went from 12.4 to 13.2 M rays/s per thread, while the single-ray query lost
 //!   1.5–2.5% (cause not found).
-//! * Leaves of up to four as structures of arrays, tested at once (branch `bvh8`), measured on
-//!   the 1.3M-triangle icosphere against the scalar leaves of the same tree shape and of
-//!   the SAH leaves: every node of ≤ 4 a leaf gives 236k instead of 355k wide nodes and was
-//!   11–16% faster single ray and 4–6% in batch (A/B of the example binaries, alternating);
-//!   the SoA leaves alone on the old SAH tree (leaves of mostly 1–2) gave +8–11% single ray
-//!   and −2 to +2% batch. A first layout in blocks of two lanes padded to even sizes cost 16%
-//!   more memory and was slower in batch; it was replaced by the runs of exactly `k` values.
-//!   Tried and dropped before, since they measured no faster on the icosphere: larger leaves
-//!   with scalar tests (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide
-//!   nodes, but the extra scalar triangle tests cost more than the saved node visits: 5–9%
-//!   slower in batch, single ray within noise), f32 triangle storage when every coordinate is
-//!   exactly an f32 (half the bytes; slower, as the widening costs more than the cache lines
-//!   saved), a single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or
-//!   32 lanes instead of 16 in the batch, and the batch's leaf triangles gathered two by two
-//!   into SSE2 registers for the four-at-once test (within noise; the SoA leaves above needed
-//!   no gather). Not tried for lack of time: 8-wide nodes (AVX2 slab test of eight boxes).
+//! * Leaves of up to four as structures of arrays, tested at once (branch `bvh8`), measured on the
+//!   1.3M-triangle icosphere against the scalar leaves of the same tree shape and of the SAH
+//!   leaves: every node of ≤ 4 a leaf gives 236k instead of 355k wide nodes; in A/B runs of the
+//!   example binaries (alternating, medians, machine loaded) the single-ray query was 5–16% faster
+//!   and the batch −2 to +5% (within noise; +2–4% per CPU-second), the build 0–15% faster and the
+//!   memory 100 instead of 105 bytes per triangle; the SoA leaves alone on the old SAH tree (leaves
+//!   of mostly 1–2) gave +11–12% single ray and −2 to +2% batch. Answers are unchanged (the 3M
+//!   benchmark rays agree bit for bit). A first layout in blocks of two lanes padded to even sizes
+//!   cost 15% more memory and was slower in batch; it was replaced by the runs of exactly `k`
+//!   values. Tried and dropped before, since they measured no faster on the icosphere: larger
+//!   leaves with scalar tests (SAH traversal cost 2, 3 or 8 instead of 1: 236k instead of 355k wide
+//!   nodes, but the extra scalar triangle tests cost more than the saved node visits: 5–9% slower
+//!   in batch, single ray within noise), f32 triangle storage when every coordinate is exactly an
+//!   f32 (half the bytes; slower, as the widening costs more than the cache lines saved), a
+//!   single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or 32
+//!   lanes instead of 16 in the batch, and the batch's leaf triangles gathered two by two into SSE2
+//!   registers for the four-at-once test (within noise; the SoA leaves above needed no gather). Not
+//!   tried for lack of time: 8-wide nodes (AVX2 slab test of eight boxes).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
