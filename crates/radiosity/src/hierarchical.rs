@@ -1073,12 +1073,14 @@ pub fn solve_observed(
         progress.finish();
         stats.refine_seconds += t_refine.elapsed().as_secs_f64();
         progress.message(&format!(
-            "hierarchical pass {}: {} nodes, {} links ({} rounds, {} pairs examined so far, {:.1} s)",
+            "hierarchical pass {}: {} nodes, {} links ({} rounds; so far {} pairs examined, {} shafts, {} rays; {:.1} s)",
             pass + 1,
             tree.nodes.len(),
             links.len(),
             rounds,
             stats.pairs,
+            stats.shafts,
+            rays_total,
             t_refine.elapsed().as_secs_f64()
         ));
 
