@@ -25,12 +25,20 @@
 //!   only where a shadow could push its error over the threshold (partly hidden pairs are refined
 //!   [`PARTIAL_BOOST`] times more finely); the others get a quarter as many. Before any pair is
 //!   dropped as hidden it is looked at again with more rays.
+//! * **No rays where nothing can block.** Before casting rays for a pair, the shaft of the two
+//!   nodes' boxes ([`Shaft`], Haines & Wallace) is tested against the scene BVH; if it holds no
+//!   occluder the pair is wholly visible, and so is every pair of their parts (their shafts lie
+//!   inside), which then need neither rays nor shafts. Probes stop at their first unblocked ray.
 //! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
 //!   with the differential factor; near ones with the contour integral at four points at once.
 //!   The couplings that links carry always use the contour integral.
 //! * **The aggregate oracle pushes down only what is uneven.** When all the links of a node
 //!   together bring light that varies over it too much, only the links with the largest spread
-//!   move to its children; far sources keep their one link instead of becoming four.
+//!   move to its children; far sources keep their one link instead of becoming four. The light
+//!   of each node's links is summed as links are made and taken off as they move, and only
+//!   nodes whose links changed are looked at again.
+//! * **Early passes solve loosely.** A pass before the last solves to 1e-3 only: its solution
+//!   steers the next pass's oracle and is then refined.
 //! * **A first pass from an estimate.** The first refinement uses emission plus the light a
 //!   surface would reflect under the scene's mean radiosity, so two passes do what three did.
 //!
