@@ -28,7 +28,9 @@
 //! * **No rays where nothing can block.** Before casting rays for a pair, the shaft of the two
 //!   nodes' boxes ([`Shaft`], Haines & Wallace) is tested against the scene BVH; if it holds no
 //!   occluder the pair is wholly visible, and so is every pair of their parts (their shafts lie
-//!   inside), which then need neither rays nor shafts. Probes stop at their first unblocked ray.
+//!   inside), which then need neither rays nor shafts. With at most [`FEW_OCCLUDERS`] triangles
+//!   in the shaft, the pair's rays are tested against those alone (the same triangle test, so
+//!   the same answers) instead of walking the BVH. Probes stop at their first unblocked ray.
 //! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
 //!   with the differential factor; near ones with the contour integral at four points at once.
 //!   The couplings that links carry always use the contour integral.
@@ -281,6 +283,19 @@ struct Root {
     min_size: f64,
 }
 
+/// Triangles that rays of a pair test instead of the whole BVH (`None`: the BVH).
+type Among<'a> = Option<&'a [u32]>;
+
+/// Most occluders in a pair's shaft for its rays to test them alone instead of the BVH.
+const FEW_OCCLUDERS: usize = 12;
+
+/// What a pair's shaft holds.
+enum InShaft {
+    None,
+    Few,
+    Many,
+}
+
 /// What refinement decided for one candidate pair.
 #[derive(Debug, Clone, Copy)]
 enum Decision {
@@ -387,19 +402,30 @@ impl Refiner<'_> {
             && Self::any_in_front(p.polygon(), q.centroid, q.normal, eps)
     }
 
-    /// Visible fraction of the pair by `g`×`g` stratified, shuffled point pairs, kernel weighted.
-    fn visibility(&self, pi: u32, qi: u32, g: usize) -> f64 {
-        self.sample_visibility(pi, qi, g, false)
+    /// Visible fraction of the pair by `g`×`g` stratified, shuffled point pairs, kernel weighted;
+    /// rays are tested against the triangles `among` when given (every triangle that may meet
+    /// the pair's shaft), else against the whole BVH.
+    fn visibility(&self, pi: u32, qi: u32, g: usize, among: Among<'_>) -> f64 {
+        self.sample_visibility(pi, qi, g, false, among)
     }
 
     /// Whether any of the rays of [`Self::visibility`] (same points, same order) is unblocked,
     /// stopping at the first that is: `visibility(pi, qi, g) > 0`, with fewer rays.
-    fn any_visible(&self, pi: u32, qi: u32, g: usize) -> bool {
-        self.sample_visibility(pi, qi, g, true) > 0.0
+    fn any_visible(&self, pi: u32, qi: u32, g: usize, among: Among<'_>) -> bool {
+        self.sample_visibility(pi, qi, g, true, among) > 0.0
+    }
+
+    /// Whether the segment from `x` by `d` (t in (1e-9, 1 − 1e-9)) is blocked.
+    #[inline]
+    fn blocked(&self, x: DVec3, d: DVec3, ignore: &[u32; 2], among: Among<'_>) -> bool {
+        match among {
+            Some(list) => self.bvh.occluded_among(list, x, d, 1e-9, 1.0 - 1e-9),
+            None => self.bvh.occluded(x, d, 1e-9, 1.0 - 1e-9, ignore),
+        }
     }
 
     /// [`Self::visibility`]; with `first_only`, any positive value once a weighted ray is unblocked.
-    fn sample_visibility(&self, pi: u32, qi: u32, g: usize, first_only: bool) -> f64 {
+    fn sample_visibility(&self, pi: u32, qi: u32, g: usize, first_only: bool, among: Among<'_>) -> f64 {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         let ignore = [
             self.tree.roots[p.root as usize].geometry,
@@ -440,7 +466,7 @@ impl Refiner<'_> {
             }
             cast += 1;
             wt += w;
-            if !self.bvh.occluded(xp, d, 1e-9, 1.0 - 1e-9, &ignore) {
+            if !self.blocked(xp, d, &ignore, among) {
                 wv += w;
                 if first_only {
                     break;
@@ -454,7 +480,7 @@ impl Refiner<'_> {
             // no point pair faces: the pair is grazing; count it as seen if the centres are
             let d = q.centroid - p.centroid;
             self.rays_cast.fetch_add(1, Ordering::Relaxed);
-            if self.bvh.occluded(p.centroid, d, 1e-9, 1.0 - 1e-9, &ignore) {
+            if self.blocked(p.centroid, d, &ignore, among) {
                 0.0
             } else {
                 1.0
@@ -579,23 +605,24 @@ impl Refiner<'_> {
     /// The visible fraction of the pair by `first`² rays; before the pair is given up as wholly
     /// hidden, a second look with `again`² rays (a partly hidden pair that the first look missed
     /// would otherwise lose its light).
-    fn seen(&self, pi: u32, qi: u32, first: usize, again: usize) -> f64 {
-        let v = self.visibility(pi, qi, first);
+    fn seen(&self, pi: u32, qi: u32, first: usize, again: usize, among: Among<'_>) -> f64 {
+        let v = self.visibility(pi, qi, first, among);
         if v > 0.0 {
             v
         } else {
-            self.visibility(pi, qi, again)
+            self.visibility(pi, qi, again, among)
         }
     }
 
     /// `seen(pi, qi, first, again) > 0`, each look stopping at its first unblocked ray.
-    fn seen_at_all(&self, pi: u32, qi: u32, first: usize, again: usize) -> bool {
-        self.any_visible(pi, qi, first) || self.any_visible(pi, qi, again)
+    fn seen_at_all(&self, pi: u32, qi: u32, first: usize, again: usize, among: Among<'_>) -> bool {
+        self.any_visible(pi, qi, first, among) || self.any_visible(pi, qi, again, among)
     }
 
-    /// Whether the pair's shaft holds no occluder, so that it and all pairs of its parts see
-    /// themselves wholly (see [`Shaft`]); counted in `shafts`.
-    fn shaft_clear(&self, pi: u32, qi: u32) -> bool {
+    /// The occluders in the pair's shaft (see [`Shaft`]): none (the pair and all pairs of its
+    /// parts see themselves wholly), a few (listed in `out`, for rays to test alone), or more
+    /// than [`FEW_OCCLUDERS`]. Counted in `shafts`.
+    fn occluders(&self, pi: u32, qi: u32, out: &mut Vec<u32>) -> InShaft {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         let ignore = [
             self.tree.roots[p.root as usize].geometry,
@@ -608,11 +635,18 @@ impl Refiner<'_> {
         };
         let shaft = Shaft::between(bounds(p), bounds(q), self.eps);
         self.shafts.fetch_add(1, Ordering::Relaxed);
-        !self.bvh.any_in_region(
+        let few = self.bvh.region_triangles(
             &ignore,
             |lo, hi| shaft.may_meet_box(lo, hi),
             |v| shaft.may_meet_triangle(v),
-        )
+            FEW_OCCLUDERS,
+            out,
+        );
+        match (few, out.is_empty()) {
+            (true, true) => InShaft::None,
+            (true, false) => InShaft::Few,
+            (false, _) => InShaft::Many,
+        }
     }
 
     /// What to do with the pair; for a link, also its [`EndFactors`] (zero otherwise).
@@ -653,10 +687,20 @@ impl Refiner<'_> {
         // Step: a pair the oracle splits even if wholly visible needs its visibility only to be
         // dropped when wholly hidden (then neither linked nor refined): a few rays settle it
         let (split, error) = self.choose_with(pi, qi, &terms, 1.0);
-        // a pair known to be wholly visible needs no rays, nor do the pairs of its parts
-        let clear = clear || self.shaft_clear(pi, qi);
+        // a pair known to be wholly visible needs no rays, nor do the pairs of its parts; with a
+        // few occluders in its shaft, rays test only those
+        let mut list = Vec::new();
+        let (clear, among) = if clear {
+            (true, None)
+        } else {
+            match self.occluders(pi, qi, &mut list) {
+                InShaft::None => (true, None),
+                InShaft::Few => (false, Some(&list[..])),
+                InShaft::Many => (false, None),
+            }
+        };
         if let Some(n) = split {
-            return if clear || self.seen_at_all(pi, qi, PROBE, g.max(RELOOK)) {
+            return if clear || self.seen_at_all(pi, qi, PROBE, g.max(RELOOK), among) {
                 Decision::Split(n, clear)
             } else {
                 Decision::Drop
@@ -676,7 +720,11 @@ impl Refiner<'_> {
         } else {
             (g.div_ceil(2), g)
         };
-        let vis = if clear { 1.0 } else { self.seen(pi, qi, first, again) };
+        let vis = if clear {
+            1.0
+        } else {
+            self.seen(pi, qi, first, again, among)
+        };
         if vis <= 0.0 {
             return Decision::Drop;
         }

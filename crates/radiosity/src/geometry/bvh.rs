@@ -1706,6 +1706,49 @@ impl Bvh {
         may_box: impl Fn(DVec3, DVec3) -> bool,
         may_tri: impl Fn(&[DVec3; 3]) -> bool,
     ) -> bool {
+        self.walk_region(ignore, may_box, |_, v| may_tri(v))
+    }
+
+    /// The triangles of [`Bvh::any_in_region`], as handles for [`Bvh::occluded_among`], into
+    /// `out` (cleared first): true when there are at most `max`; false, with `out` holding
+    /// `max + 1` of them, when there are more.
+    pub fn region_triangles(
+        &self,
+        ignore: &[u32],
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        may_tri: impl Fn(&[DVec3; 3]) -> bool,
+        max: usize,
+        out: &mut Vec<u32>,
+    ) -> bool {
+        out.clear();
+        !self.walk_region(ignore, may_box, |lane, v| {
+            if may_tri(v) {
+                out.push(lane);
+            }
+            out.len() > max
+        })
+    }
+
+    /// Whether the segment t in (t_min, t_max) hits one of the triangles `among` (handles from
+    /// [`Bvh::region_triangles`]), by the test of [`Bvh::occluded`]: the same answer as
+    /// `occluded` whenever `among` holds every triangle the segment may hit.
+    pub fn occluded_among(&self, among: &[u32], origin: DVec3, dir: DVec3, t_min: f64, t_max: f64) -> bool {
+        match Prepared::new(origin, dir, t_min, t_max) {
+            Some(ray) => among
+                .iter()
+                .any(|&lane| ray.triangle(&self.lane_tri(lane), ray.t_max).is_some()),
+            None => false,
+        }
+    }
+
+    /// Walks the subtrees whose boxes `may_box` accepts and calls `visit(handle, vertices)` for
+    /// each of their triangles not tagged in `ignore`, until it returns true (then true).
+    fn walk_region(
+        &self,
+        ignore: &[u32],
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        mut visit: impl FnMut(u32, &[DVec3; 3]) -> bool,
+    ) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
@@ -1739,7 +1782,7 @@ impl Bvh {
                                 verts[(3 * vi + 2) * k + l],
                             )
                         });
-                        if may_tri(&v) {
+                        if visit((first + l) as u32, &v) {
                             return true;
                         }
                     }

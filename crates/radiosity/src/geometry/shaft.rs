@@ -221,6 +221,56 @@ mod tests {
         assert!(found > 50 && found < 350, "cases with a hit: {found}");
     }
 
+    /// Rays between two boxes, tested against only the triangles that may meet the boxes'
+    /// shaft, are blocked exactly when the whole BVH says so.
+    #[test]
+    fn rays_against_the_shaft_list_match_the_bvh() {
+        use crate::geometry::bvh::Bvh;
+        let mut rng = Rng::keyed(&[7, 3]);
+        let tris: Vec<[DVec3; 3]> = (0..4000)
+            .map(|_| {
+                let c = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 20.0 - 10.0;
+                let mut corner = || c + (DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) - 0.5) * 1.5;
+                [corner(), corner(), corner()]
+            })
+            .collect();
+        let tags: Vec<u32> = (0..tris.len() as u32).map(|i| i % 5).collect();
+        let bvh = Bvh::build(&tris, &tags);
+        let (mut listed, mut blocked, mut rays) = (0, 0, 0);
+        let mut list = Vec::new();
+        for case in 0..600 {
+            let flat = [None, Some(0), Some(1), Some(2)][case % 4];
+            let (a, b) = (random_box(&mut rng, flat), random_box(&mut rng, flat));
+            let shaft = Shaft::between(a, b, 1e-9);
+            let ignore = [case as u32 % 5];
+            if !bvh.region_triangles(
+                &ignore,
+                |lo, hi| shaft.may_meet_box(lo, hi),
+                |v| shaft.may_meet_triangle(v),
+                40,
+                &mut list,
+            ) {
+                continue;
+            }
+            listed += 1;
+            for _ in 0..50 {
+                let (x, y) = (point_in(&mut rng, a), point_in(&mut rng, b));
+                let full = bvh.occluded(x, y - x, 1e-9, 1.0 - 1e-9, &ignore);
+                assert_eq!(
+                    bvh.occluded_among(&list, x, y - x, 1e-9, 1.0 - 1e-9),
+                    full,
+                    "case {case}"
+                );
+                blocked += full as usize;
+                rays += 1;
+            }
+        }
+        assert!(
+            listed > 100 && blocked > rays / 20 && blocked < rays,
+            "{listed} shafts listed, {blocked} of {rays} rays blocked"
+        );
+    }
+
     /// Two unit squares facing each other across a gap: the walls around them lie on the shaft's
     /// boundary and do not count, a blocker between them does, and one beside them does not.
     #[test]
