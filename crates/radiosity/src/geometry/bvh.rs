@@ -252,10 +252,10 @@ const MAX_LEAF: usize = 4;
 /// Most bins per axis.
 const MAX_BINS: usize = 32;
 /// Binary depth from which splits are object medians (bounds the depth for any input: at most
-/// 40 + 31 binary levels, hence 36 wide levels and 3·36 + 1 stack entries).
+/// 40 + 31 binary levels, hence at most 71 wide levels and 7·71 + 8 stack entries).
 const MEDIAN_DEPTH: u32 = 40;
 /// Traversal stack size (see `MEDIAN_DEPTH`).
-const STACK_SIZE: usize = 128;
+const STACK_SIZE: usize = 512;
 /// Subtrees at least this large are built with `rayon::join`.
 const PAR_SPLIT: usize = 4096;
 /// Nodes at least this large are binned in parallel, in chunks of `BIN_CHUNK`.
@@ -271,12 +271,12 @@ const ROBUST: f32 = 16.0 * f32::EPSILON;
 /// Box padding relative to the largest coordinate magnitude in the scene.
 const PAD_REL: f64 = 1.0 / (1u64 << 36) as f64;
 
-/// Wide node: the boxes of up to four children, quantized to 8 bits per side and axis so that
-/// the node fills exactly one cache line.
+/// Wide node: the boxes of up to eight children, quantized to 8 bits per side and axis so that
+/// the node fills exactly two cache lines.
 ///
-/// The four slots are the grandchildren of one node of the binary SAH tree,
-/// `[left.left, left.right, right.left, right.right]`; a binary child that is a leaf takes the
-/// first slot of its pair and leaves the second unused. A slot's box side along axis `a` is
+/// The eight slots are the great-grandchildren of one node of the binary SAH tree, in binary
+/// order (`[lll, llr, lrl, lrr, rll, rlr, rrl, rrr]`); a binary descendant that is a leaf takes
+/// the first slot of its range and leaves the others unused. A slot's box side along axis `a` is
 /// `origin[a] + q·2^exp[a]`, evaluated in f32 exactly as in [`dequant`]; the build checks that
 /// this encloses the slot's f32 box, so quantization only ever enlarges boxes.
 #[derive(Clone, Copy, Debug)]
@@ -289,16 +289,20 @@ struct Node {
     /// Bit `s` set when slot `s` is used.
     used: u8,
     /// `q[side][axis][slot]`, side 0 = min, 1 = max.
-    q: [[[u8; 4]; 3]; 2],
+    q: [[[u8; 8]; 3]; 2],
     /// Inner slot: node index; leaf slot: first position in leaf order; unused: `EMPTY`.
-    child: [u32; 4],
+    child: [u32; 8],
+    /// Near-first visiting order of the slots for the direction octants `o` = 0..4 (bit `a`
+    /// set when the direction is negative along axis `a`): 3 bits per slot, the slot visited
+    /// `p`-th at bits `3p..3p + 3`. Octant `o` ≥ 4 visits in the reverse order of `7 − o`.
+    perm: [u32; 4],
     /// Triangles in a leaf slot; 0 for inner and unused slots.
-    count: [u8; 4],
-    /// Split axes of the binary levels: `[node, left child, right child]`.
-    axes: [u8; 3],
+    count: [u8; 8],
     /// Bit `s` set when slot `s` is a leaf.
     leaves: u8,
 }
+
+const _: () = assert!(std::mem::size_of::<Node>() == 128);
 
 /// The f32 with biased exponent `b` (1..=254) and zero mantissa: 2^(b − 127).
 #[inline(always)]
@@ -316,24 +320,16 @@ fn dequant(origin: f32, q: u8, scale: f32) -> f32 {
 /// overflow, so such triangles are left out like degenerate ones.
 const MAX_COORD: f64 = (1u128 << 100) as f64;
 
-/// Visiting order of the slots given, per bit, whether the direction is negative along
-/// `axes[0]` (bit 0), `axes[1]` (bit 1) and `axes[2]` (bit 2): near half first, and within each
-/// half the near slot first.
-const ORDER: [[usize; 4]; 8] = {
-    let mut t = [[0; 4]; 8];
-    let mut code = 0;
-    while code < 8 {
-        let pair0 = if code & 2 != 0 { [1, 0] } else { [0, 1] };
-        let pair1 = if code & 4 != 0 { [3, 2] } else { [2, 3] };
-        t[code] = if code & 1 != 0 {
-            [pair1[0], pair1[1], pair0[0], pair0[1]]
-        } else {
-            [pair0[0], pair0[1], pair1[0], pair1[1]]
-        };
-        code += 1;
+/// The slot bits of `mask` moved to their positions in `order`: bit `p` set when slot
+/// `order[p]` is set in `mask`.
+#[inline(always)]
+fn ordered(order: &[usize; 8], mask: u32) -> u32 {
+    let mut out = 0;
+    for (p, &s) in order.iter().enumerate() {
+        out |= ((mask >> s) & 1) << p;
     }
-    t
-};
+    out
+}
 
 /// Zeros after the last leaf of `Bvh::verts` (the SIMD leaf tests load at most 1 past a leaf).
 const VERTS_PAD: usize = 4;
@@ -894,46 +890,91 @@ impl<'a> Slot<'a> {
     }
 }
 
-/// Appends the wide node made of the binary inner node `node`'s grandchildren, then its inner
-/// descendants, depth first (so its first inner slot is the next node); returns its index.
-/// `leaves` collects the `(first, count)` of every leaf.
-fn flatten(node: &BuildNode, nodes: &mut Vec<Node>, leaves: &mut Vec<(u32, u32)>) -> u32 {
-    let BuildNode::Inner { axis, boxes, kids } = node else {
+/// Near-first visit, for direction octant `o`, of the binary subtree below `n` whose inner
+/// nodes are those of `opened`: appends the indices in `slots` of its leaves (the slots).
+fn visit_slots(
+    n: &BuildNode,
+    opened: &[*const BuildNode],
+    slots: &[(&BuildNode, Aabb)],
+    o: usize,
+    out: &mut Vec<usize>,
+) {
+    match n {
+        BuildNode::Inner { axis, kids, .. } if opened.contains(&(n as *const BuildNode)) => {
+            let near = (o >> axis) & 1;
+            visit_slots(&kids[near], opened, slots, o, out);
+            visit_slots(&kids[1 - near], opened, slots, o, out);
+        }
+        _ => out.push(
+            slots
+                .iter()
+                .position(|(m, _)| std::ptr::eq(*m, n))
+                .expect("every unopened node of the subtree is a slot"),
+        ),
+    }
+}
+
+/// Appends the wide node made of up to eight descendants of the binary inner node `node`, then
+/// its inner descendants, depth first (so its first inner slot is the next node); returns its
+/// index. `leaves` collects the `(first, count)` of every leaf.
+///
+/// Greedy collapse: starting from `node`'s two children, the inner slot of largest box area is
+/// replaced by its two children until there are eight slots or only leaves (the slots stay in
+/// binary left-to-right order). `depth` is the wide depth of this node (root 1); `max_depth`
+/// collects the largest (at most the binary depth: every wide level goes down at least one
+/// binary level).
+fn flatten(
+    node: &BuildNode,
+    nodes: &mut Vec<Node>,
+    leaves: &mut Vec<(u32, u32)>,
+    depth: usize,
+    max_depth: &mut usize,
+) -> u32 {
+    *max_depth = (*max_depth).max(depth);
+    let BuildNode::Inner { boxes, kids, .. } = node else {
         unreachable!("flatten is called on inner nodes only")
     };
-    // Step 1: collect the four slots and the three split axes.
-    let mut slots = [Slot::Unused; 4];
-    let mut axes = [*axis, 0, 0];
-    for c in 0..2 {
-        match &kids[c] {
-            BuildNode::Inner {
-                axis,
-                boxes: kb,
-                kids: kk,
-            } => {
-                slots[2 * c] = Slot::of(&kk[0], kb[0]);
-                slots[2 * c + 1] = Slot::of(&kk[1], kb[1]);
-                axes[1 + c] = *axis;
+    // Step 1: collect the slots, opening the binary nodes of largest area first.
+    let mut opened: Vec<*const BuildNode> = vec![node];
+    let mut slots: Vec<(&BuildNode, Aabb)> = vec![(&kids[0], boxes[0]), (&kids[1], boxes[1])];
+    while slots.len() < 8 {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, (n, b)) in slots.iter().enumerate() {
+            if matches!(n, BuildNode::Inner { .. }) && best.is_none_or(|(_, a)| b.half_area() > a) {
+                best = Some((i, b.half_area()));
             }
-            leaf => slots[2 * c] = Slot::of(leaf, boxes[c]),
         }
+        let Some((i, _)) = best else { break };
+        let BuildNode::Inner { boxes, kids, .. } = slots[i].0 else {
+            unreachable!()
+        };
+        opened.push(slots[i].0);
+        slots[i] = (&kids[0], boxes[0]);
+        slots.insert(i + 1, (&kids[1], boxes[1]));
     }
-    // Step 2: reserve this node, then flatten the inner slots in order.
+    // Step 2: the near-first orders of the slots for octants 0..4 (unused slots last).
+    let perm = std::array::from_fn(|o| {
+        let mut seq = Vec::with_capacity(8);
+        visit_slots(node, &opened, &slots, o, &mut seq);
+        seq.extend(slots.len()..8);
+        seq.iter().enumerate().map(|(p, &s)| (s as u32) << (3 * p)).sum::<u32>()
+    });
+    // Step 3: reserve this node, then flatten the inner slots in order.
     let idx = nodes.len();
     let mut out = Node {
         origin: [0.0; 3],
         exp: [0; 3],
         used: 0,
-        q: [[[0; 4]; 3]; 2],
-        child: [EMPTY; 4],
-        count: [0; 4],
-        axes,
+        q: [[[0; 8]; 3]; 2],
+        child: [EMPTY; 8],
+        perm,
+        count: [0; 8],
         leaves: 0,
     };
     nodes.push(out);
-    let mut boxes = [None; 4];
-    for (s, slot) in slots.iter().enumerate() {
-        boxes[s] = match *slot {
+    let mut boxes = [None; 8];
+    for (s, &(n, b)) in slots.iter().enumerate() {
+        boxes[s] = match Slot::of(n, b) {
             Slot::Unused => continue,
             Slot::Leaf { first, count, b } => {
                 out.child[s] = first;
@@ -943,20 +984,20 @@ fn flatten(node: &BuildNode, nodes: &mut Vec<Node>, leaves: &mut Vec<(u32, u32)>
                 Some(b)
             }
             Slot::Inner { node, b } => {
-                out.child[s] = flatten(node, nodes, leaves);
+                out.child[s] = flatten(node, nodes, leaves, depth + 1, max_depth);
                 Some(b)
             }
         };
         out.used |= 1 << s;
     }
-    // Step 3: quantize the slot boxes.
+    // Step 4: quantize the slot boxes.
     quantize(&mut out, &boxes);
     nodes[idx] = out;
     idx as u32
 }
 
 /// Sets `origin`, `exp` and `q` of `node` so that every used slot's decoded box encloses its box.
-fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 4]) {
+fn quantize(node: &mut Node, boxes: &[Option<Aabb>; 8]) {
     let union = boxes.iter().flatten().fold(Aabb::EMPTY, |acc, b| acc.union(b));
     for a in 0..3 {
         // Step 1: the smallest quantum 2^e with 255·2^e ≥ the extent (all exact in f64).
@@ -1034,13 +1075,13 @@ fn flat_groups(triangles: &[[DVec3; 3]], tags: &[u32], prims: &[PrimRef]) -> Fla
 struct Prepared {
     o: [f64; 3],
     d: [f64; 3],
-    /// Per axis (each repeated 4 times, for the 4 slots): the origin rounded to f32 toward the
+    /// Per axis (each repeated 8 times, for the 8 slots): the origin rounded to f32 toward the
     /// side that makes the near distance smaller and the far distance larger, so that the
     /// rounding is conservative.
-    o_near: [[f32; 4]; 3],
-    o_far: [[f32; 4]; 3],
-    /// 1/d in f32 (±∞ for a zero component), repeated 4 times.
-    inv: [[f32; 4]; 3],
+    o_near: [[f32; 8]; 3],
+    o_far: [[f32; 8]; 3],
+    /// 1/d in f32 (±∞ for a zero component), repeated 8 times.
+    inv: [[f32; 8]; 3],
     /// Per axis: 1 when the direction is negative (the near plane is the box maximum).
     neg: [usize; 3],
     /// Bit `a` set when the direction is negative along axis `a`.
@@ -1053,11 +1094,11 @@ struct Prepared {
     /// `t_max`, clamped to `f64::MAX` so that boxes at infinite distance are missed.
     t_max: f64,
     /// `t_min` rounded down and `t_max` rounded up to f32, for the slab test.
-    /// (Repeated 4 times, and stored whole: loading a 16-byte splat from separately stored
-    /// 4-byte fields would stall store-to-load forwarding.)
-    t_min32: [f32; 4],
+    /// (Repeated 8 times, and stored whole: loading a 16- or 32-byte splat from separately
+    /// stored 4-byte fields would stall store-to-load forwarding.)
+    t_min32: [f32; 8],
     t_max32: f32,
-    t_max32x4: [f32; 4],
+    t_max32x8: [f32; 8],
 }
 
 impl Prepared {
@@ -1094,9 +1135,9 @@ impl Prepared {
         Some(Prepared {
             o,
             d,
-            o_near: std::array::from_fn(|a| [if neg[a] == 0 { up[a] } else { down[a] }; 4]),
-            o_far: std::array::from_fn(|a| [if neg[a] == 0 { down[a] } else { up[a] }; 4]),
-            inv: inv.map(|i| [i; 4]),
+            o_near: std::array::from_fn(|a| [if neg[a] == 0 { up[a] } else { down[a] }; 8]),
+            o_far: std::array::from_fn(|a| [if neg[a] == 0 { down[a] } else { up[a] }; 8]),
+            inv: inv.map(|i| [i; 8]),
             neg,
             neg_bits: (neg[0] | neg[1] << 1 | neg[2] << 2) as u8,
             k: [kx, ky, kz],
@@ -1104,30 +1145,71 @@ impl Prepared {
             sy: d[ky] / d[kz],
             t_min,
             t_max,
-            t_min32: [f32_down(t_min); 4],
+            t_min32: [f32_down(t_min); 8],
             t_max32: f32_up(t_max),
-            t_max32x4: [f32_up(t_max); 4],
+            t_max32x8: [f32_up(t_max); 8],
         })
     }
 
-    /// Slab test of the four slots of `n` against [t_min, t_max] (f32): hit bits and entry
-    /// distances.
+    /// Slab test of the eight slots of `n` against [t_min, t_max] (f32): hit bits and entry
+    /// distances. With `AVX` (only in the AVX2 builds) the eight slots go through one AVX
+    /// register, else through two SSE halves; the operations are the same lane by lane.
     ///
     /// `(plane − o)·(1/d)` is NaN only when the origin lies exactly on a box plane parallel to
     /// the ray; since every box is padded, no triangle of the box touches such a plane, so
-    /// whatever NaN makes of the test is harmless. (Both versions below treat NaN alike: a NaN
+    /// whatever NaN makes of the test is harmless. (All versions below treat NaN alike: a NaN
     /// distance leaves the interval as it was.)
+    #[inline(always)]
+    fn slab8<const AVX: bool>(&self, n: &Node, t_max: &[f32; 8]) -> (u32, [f32; 8]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if AVX {
+                // SAFETY: `AVX` is true only in the AVX2 builds, which run only on CPUs with
+                // AVX2.
+                return unsafe { self.slab8_avx2(n, t_max) };
+            }
+            let mut out = [0.0f32; 8];
+            let mask = self.slab_half(n, t_max, 0, &mut out) | self.slab_half(n, t_max, 1, &mut out) << 4;
+            (mask & n.used as u32, out)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut tn = self.t_min32;
+            let mut tf = *t_max;
+            for a in 0..3 {
+                let (origin, scale) = (n.origin[a], quantum(n.exp[a]));
+                let near = &n.q[self.neg[a]][a];
+                let far = &n.q[1 - self.neg[a]][a];
+                for s in 0..8 {
+                    let t0 = (dequant(origin, near[s], scale) - self.o_near[a][s]) * self.inv[a][s];
+                    let t1 = (dequant(origin, far[s], scale) - self.o_far[a][s]) * self.inv[a][s];
+                    tn[s] = if t0 > tn[s] { t0 } else { tn[s] };
+                    tf[s] = if t1 < tf[s] { t1 } else { tf[s] };
+                }
+            }
+            let mut mask = 0;
+            for s in 0..8 {
+                let tf = tf[s] + tf[s].abs() * ROBUST;
+                mask |= ((tn[s] <= tf) as u32) << s;
+            }
+            (mask & n.used as u32, tn)
+        }
+    }
+
+    /// Slots `4h..4h + 4` of [`Prepared::slab8`] in SSE: hit bits (not masked by `used`), entry
+    /// distances into `out[4h..4h + 4]`.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn slab4(&self, n: &Node, t_max: [f32; 4]) -> (u32, [f32; 4]) {
+    fn slab_half(&self, n: &Node, t_max: &[f32; 8], h: usize, out: &mut [f32; 8]) -> u32 {
         use std::arch::x86_64::*;
-        // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read `[f32; 4]`
-        // arrays and the store writes one, all through valid references.
+        // SAFETY: SSE and SSE2 are part of the x86_64 baseline; the loads read the first four
+        // f32 of `[f32; 8]` arrays and the store writes four f32 at offset 4h ≤ 4 of one, all
+        // through valid references.
         #[allow(unused_unsafe)]
         unsafe {
             let zero = _mm_setzero_si128();
-            let widen = |q: [u8; 4]| {
-                let v = _mm_cvtsi32_si128(i32::from_le_bytes(q));
+            let widen = |q: &[u8; 8]| {
+                let v = _mm_cvtsi32_si128(i32::from_le_bytes([q[4 * h], q[4 * h + 1], q[4 * h + 2], q[4 * h + 3]]));
                 _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(v, zero), zero))
             };
             let mut tn = _mm_loadu_ps(self.t_min32.as_ptr());
@@ -1135,16 +1217,11 @@ impl Prepared {
             for a in 0..3 {
                 let origin = _mm_set1_ps(n.origin[a]);
                 let scale = _mm_set1_ps(quantum(n.exp[a]));
-                let near = _mm_add_ps(origin, _mm_mul_ps(widen(n.q[self.neg[a]][a]), scale));
-                let far = _mm_add_ps(origin, _mm_mul_ps(widen(n.q[1 - self.neg[a]][a]), scale));
-                let t0 = _mm_mul_ps(
-                    _mm_sub_ps(near, _mm_loadu_ps(self.o_near[a].as_ptr())),
-                    _mm_loadu_ps(self.inv[a].as_ptr()),
-                );
-                let t1 = _mm_mul_ps(
-                    _mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())),
-                    _mm_loadu_ps(self.inv[a].as_ptr()),
-                );
+                let near = _mm_add_ps(origin, _mm_mul_ps(widen(&n.q[self.neg[a]][a]), scale));
+                let far = _mm_add_ps(origin, _mm_mul_ps(widen(&n.q[1 - self.neg[a]][a]), scale));
+                let inv = _mm_loadu_ps(self.inv[a].as_ptr());
+                let t0 = _mm_mul_ps(_mm_sub_ps(near, _mm_loadu_ps(self.o_near[a].as_ptr())), inv);
+                let t1 = _mm_mul_ps(_mm_sub_ps(far, _mm_loadu_ps(self.o_far[a].as_ptr())), inv);
                 // maxps/minps return the second operand when either is NaN.
                 tn = _mm_max_ps(t0, tn);
                 tf = _mm_min_ps(t1, tf);
@@ -1152,43 +1229,57 @@ impl Prepared {
             // Ize 2013: tf + |tf|·ROBUST.
             let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), tf);
             let tf = _mm_add_ps(tf, _mm_mul_ps(abs, _mm_set1_ps(ROBUST)));
-            let mask = _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32;
-            let mut out = [0.0f32; 4];
-            _mm_storeu_ps(out.as_mut_ptr(), tn);
+            _mm_storeu_ps(out.as_mut_ptr().add(4 * h), tn);
+            _mm_movemask_ps(_mm_cmple_ps(tn, tf)) as u32
+        }
+    }
+
+    /// [`Prepared::slab8`] in one AVX register (the same IEEE operations lane by lane).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn slab8_avx2(&self, n: &Node, t_max: &[f32; 8]) -> (u32, [f32; 8]) {
+        use std::arch::x86_64::*;
+        // SAFETY: the loads read `[f32; 8]` arrays and 8 bytes of `[u8; 8]` arrays, the store
+        // writes one `[f32; 8]`, all through valid references.
+        unsafe {
+            let (q_near, q_far) = (&n.q[0], &n.q[1]);
+            let mut tn = _mm256_loadu_ps(self.t_min32.as_ptr());
+            let mut tf = _mm256_loadu_ps(t_max.as_ptr());
+            for a in 0..3 {
+                let (qn, qf) = if self.neg[a] == 0 {
+                    (&q_near[a], &q_far[a])
+                } else {
+                    (&q_far[a], &q_near[a])
+                };
+                let qn = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(qn.as_ptr() as *const __m128i)));
+                let qf = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(qf.as_ptr() as *const __m128i)));
+                let origin = _mm256_set1_ps(n.origin[a]);
+                let scale = _mm256_set1_ps(quantum(n.exp[a]));
+                let near = _mm256_add_ps(origin, _mm256_mul_ps(qn, scale));
+                let far = _mm256_add_ps(origin, _mm256_mul_ps(qf, scale));
+                let inv = _mm256_loadu_ps(self.inv[a].as_ptr());
+                let t0 = _mm256_mul_ps(_mm256_sub_ps(near, _mm256_loadu_ps(self.o_near[a].as_ptr())), inv);
+                let t1 = _mm256_mul_ps(_mm256_sub_ps(far, _mm256_loadu_ps(self.o_far[a].as_ptr())), inv);
+                // vmaxps/vminps return the second operand when either is NaN.
+                tn = _mm256_max_ps(t0, tn);
+                tf = _mm256_min_ps(t1, tf);
+            }
+            let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), tf);
+            let tf = _mm256_add_ps(tf, _mm256_mul_ps(abs, _mm256_set1_ps(ROBUST)));
+            let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+            let mut out = [0.0f32; 8];
+            _mm256_storeu_ps(out.as_mut_ptr(), tn);
             (mask & n.used as u32, out)
         }
     }
 
-    /// Portable version of the x86_64 slab test above (same arithmetic, same results).
-    #[cfg(not(target_arch = "x86_64"))]
-    #[inline(always)]
-    fn slab4(&self, n: &Node, t_max: [f32; 4]) -> (u32, [f32; 4]) {
-        let mut tn = self.t_min32;
-        let mut tf = t_max;
-        for a in 0..3 {
-            let (origin, scale) = (n.origin[a], quantum(n.exp[a]));
-            let near = &n.q[self.neg[a]][a];
-            let far = &n.q[1 - self.neg[a]][a];
-            for s in 0..4 {
-                let t0 = (dequant(origin, near[s], scale) - self.o_near[a][s]) * self.inv[a][s];
-                let t1 = (dequant(origin, far[s], scale) - self.o_far[a][s]) * self.inv[a][s];
-                tn[s] = if t0 > tn[s] { t0 } else { tn[s] };
-                tf[s] = if t1 < tf[s] { t1 } else { tf[s] };
-            }
-        }
-        let mut mask = 0;
-        for s in 0..4 {
-            let tf = tf[s] + tf[s].abs() * ROBUST;
-            mask |= ((tn[s] <= tf) as u32) << s;
-        }
-        (mask & n.used as u32, tn)
-    }
-
     /// The near-to-far visiting order of the slots of `n` for this ray's direction signs.
     #[inline(always)]
-    fn order(&self, n: &Node) -> &'static [usize; 4] {
-        let bit = |i: usize| ((self.neg_bits >> n.axes[i]) & 1) as usize;
-        &ORDER[bit(0) | bit(1) << 1 | bit(2) << 2]
+    fn order(&self, n: &Node) -> [usize; 8] {
+        let o = self.neg_bits as usize;
+        let (perm, flip) = if o < 4 { (n.perm[o], 0) } else { (n.perm[7 - o], 7) };
+        std::array::from_fn(|p| ((perm >> (3 * (p ^ flip))) & 7) as usize)
     }
 
     /// Watertight ray/triangle test (Woop, Benthin & Wald 2013) on (t_min, t_max):
@@ -1229,7 +1320,7 @@ impl Prepared {
     /// [`Prepared::slab4`] on unquantized boxes): one bit per hit box (empty boxes are missed).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn slab_boxes(&self, b: &Boxes4, t_max: [f32; 4]) -> u32 {
+    fn slab_boxes(&self, b: &Boxes4, t_max: &[f32; 8]) -> u32 {
         use std::arch::x86_64::*;
         // SAFETY: SSE is part of the x86_64 baseline; the loads read `[f32; 4]` arrays through
         // valid references.
@@ -1255,9 +1346,9 @@ impl Prepared {
     /// Portable version of the x86_64 box test above (same arithmetic, same results).
     #[cfg(not(target_arch = "x86_64"))]
     #[inline(always)]
-    fn slab_boxes(&self, b: &Boxes4, t_max: [f32; 4]) -> u32 {
-        let mut tn = self.t_min32;
-        let mut tf = t_max;
+    fn slab_boxes(&self, b: &Boxes4, t_max: &[f32; 8]) -> u32 {
+        let mut tn = [self.t_min32[0]; 4];
+        let mut tf = [t_max[0]; 4];
         for a in 0..3 {
             let (near, far) = (&b[self.neg[a]][a], &b[1 - self.neg[a]][a]);
             for l in 0..4 {
@@ -1570,7 +1661,10 @@ impl Bvh {
             };
             nodes.reserve(prims.len() / 3 + 1);
             leaves.reserve(prims.len() / 2 + 1);
-            flatten(&root, &mut nodes, &mut leaves);
+            // The traversal stacks take 7 entries per wide level and 8 at the last.
+            let mut depth = 0;
+            flatten(&root, &mut nodes, &mut leaves, 1, &mut depth);
+            assert!(7 * depth + 8 <= STACK_SIZE);
         }
 
         // Step 4: the triangles in leaf order, leaf by leaf as structures of arrays; tags,
@@ -1661,7 +1755,7 @@ impl Bvh {
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let n = self.nodes.first()?;
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for s in (0..4).filter(|s| n.used & (1 << s) != 0) {
+        for s in (0..8).filter(|s| n.used & (1 << s) != 0) {
             for a in 0..3 {
                 let scale = quantum(n.exp[a]);
                 lo[a] = lo[a].min(dequant(n.origin[a], n.q[0][a][s], scale) as f64);
@@ -1715,7 +1809,7 @@ impl Bvh {
         loop {
             let n = &self.nodes[ni as usize];
             let scale = n.exp.map(quantum);
-            for s in 0..4 {
+            for s in 0..8 {
                 if n.used & (1 << s) == 0 {
                     continue;
                 }
@@ -1768,10 +1862,12 @@ impl Bvh {
             });
     }
 
-    /// Prefetches node `i` (one cache line).
+    /// Prefetches node `i` (both its cache lines).
     #[inline(always)]
     fn prefetch_node(&self, i: u32) {
-        prefetch(self.nodes.as_ptr().wrapping_add(i as usize));
+        let p = self.nodes.as_ptr().wrapping_add(i as usize) as *const u8;
+        prefetch(p);
+        prefetch(p.wrapping_add(64));
     }
 
     /// Prefetches the vertices of a leaf (every line of them, up to 5 for 288 bytes).
@@ -1809,9 +1905,9 @@ impl Bvh {
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
-            let (mask, tn) = ray.slab4(node, [best_t32; 4]);
+            let (mask, tn) = ray.slab8::<false>(node, &[best_t32; 8]);
             if mask != 0 {
-                let order = ray.order(node);
+                let order = &ray.order(node);
                 // Step 1: intersect the hit leaves at once, near first (prefetching them all).
                 let leaf_hits = mask & node.leaves as u32;
                 if leaf_hits != 0 {
@@ -1906,7 +2002,7 @@ impl Bvh {
         // Step 1: all the triangle boxes, branch-free (at most 16 groups: 4 bits each).
         let mut boxes = 0u64;
         for (i, g) in self.flat.groups.iter().enumerate() {
-            boxes |= ((ray.slab_boxes(&g.b, ray.t_max32x4) & g.used) as u64) << (4 * i);
+            boxes |= ((ray.slab_boxes(&g.b, &ray.t_max32x8) & g.used) as u64) << (4 * i);
         }
         // Step 2: the triangles of the groups with a box hit.
         while boxes != 0 {
@@ -1988,9 +2084,9 @@ impl Bvh {
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
-            let (mask, _) = ray.slab4(node, ray.t_max32x4);
+            let (mask, _) = ray.slab8::<AVX>(node, &ray.t_max32x8);
             if mask != 0 {
-                let order = ray.order(node);
+                let order = &ray.order(node);
                 // Step 1: any accepted triangle in a hit leaf ends the query.
                 let leaf_hits = mask & node.leaves as u32;
                 if leaf_hits != 0 {
@@ -2008,16 +2104,16 @@ impl Bvh {
                         }
                     }
                 }
-                // Step 2: push the hit inner slots, far first (branch-free, as in the stream).
-                let inner_hits = mask & !(node.leaves as u32);
-                if inner_hits != 0 {
-                    for &s in order.iter().rev() {
-                        let bit = (inner_hits >> s) & 1;
-                        let c = node.child[s];
-                        self.prefetch_node(if bit != 0 { c } else { ni });
-                        stack[sp] = c;
-                        sp += bit as usize;
-                    }
+                // Step 2: push the hit inner slots, far first (only the hit ones, highest
+                // visiting position first).
+                let mut inner = ordered(order, mask & !(node.leaves as u32));
+                while inner != 0 {
+                    let pos = 31 - inner.leading_zeros();
+                    inner ^= 1 << pos;
+                    let c = node.child[order[pos as usize]];
+                    self.prefetch_node(c);
+                    stack[sp] = c;
+                    sp += 1;
                 }
             }
             // Step 3: pop.
@@ -2084,36 +2180,30 @@ impl Bvh {
                     self.leaf_occluded::<AVX>(&lane.ray, first, count, ignore)
                 } else {
                     let node = &self.nodes[item as usize];
-                    let (mask, _) = lane.ray.slab4(node, lane.ray.t_max32x4);
+                    let (mask, _) = lane.ray.slab8::<AVX>(node, &lane.ray.t_max32x8);
                     if mask != 0 {
-                        let order = lane.ray.order(node);
+                        let order = &lane.ray.order(node);
                         let leaves = node.leaves as u32;
-                        // Far first, so that the nearest pops first; leaves above nodes.
-                        // Branch-free: every slot is written, the stack grows only for hits,
-                        // and a missed slot prefetches the current node (already cached).
-                        let (inner, leaf) = (mask & !leaves, mask & leaves);
-                        let here = self.nodes.as_ptr().wrapping_add(item as usize) as *const u8;
-                        for &s in order.iter().rev() {
-                            let bit = (inner >> s) & 1;
-                            let c = node.child[s];
-                            let p = self.nodes.as_ptr().wrapping_add(c as usize) as *const u8;
-                            prefetch(if bit != 0 { p } else { here });
+                        // Far first, so that the nearest pops first; leaves above nodes. Only
+                        // the hit slots are visited (highest visiting position first).
+                        let (mut inner, mut leaf) = (ordered(order, mask & !leaves), ordered(order, mask & leaves));
+                        while inner != 0 {
+                            let pos = 31 - inner.leading_zeros();
+                            inner ^= 1 << pos;
+                            let c = node.child[order[pos as usize]];
+                            self.prefetch_node(c);
                             lane.stack[lane.sp] = c;
-                            lane.sp += bit as usize;
+                            lane.sp += 1;
                         }
-                        for &s in order.iter().rev() {
-                            let bit = (leaf >> s) & 1;
-                            let (c, k) = (node.child[s], node.count[s] as u32);
-                            let p = self.verts.as_ptr().wrapping_add(9 * c as usize) as *const u8;
-                            let last = (72 * k as usize).max(1) - 1;
-                            prefetch(if bit != 0 { p } else { here });
-                            prefetch(if bit != 0 { p.wrapping_add(64) } else { here });
-                            prefetch(if bit != 0 { p.wrapping_add(128.min(last)) } else { here });
-                            prefetch(if bit != 0 { p.wrapping_add(192.min(last)) } else { here });
-                            prefetch(if bit != 0 { p.wrapping_add(last) } else { here });
+                        while leaf != 0 {
+                            let pos = 31 - leaf.leading_zeros();
+                            leaf ^= 1 << pos;
+                            let s = order[pos as usize];
+                            let (c, k) = (node.child[s], node.count[s]);
+                            self.prefetch_leaf(c, k);
                             lane.stack[lane.sp] =
-                                LEAF_ITEM | (k.wrapping_sub(1) & 3) << LEAF_COUNT_SHIFT | (c & LEAF_FIRST);
-                            lane.sp += bit as usize;
+                                LEAF_ITEM | ((k as u32).wrapping_sub(1) & 3) << LEAF_COUNT_SHIFT | (c & LEAF_FIRST);
+                            lane.sp += 1;
                         }
                     }
                     false
@@ -2476,6 +2566,66 @@ mod tests {
         assert!(hits > 2000 && hits < 18_000, "{hits} hits");
     }
 
+    /// Every wide node's visiting orders are permutations of its slots with the used slots
+    /// first (octants 0..4), and the 8-wide slab test gives the same hit bits and entry
+    /// distances in its SSE halves, in AVX2 and in the scalar reference, on every node.
+    #[test]
+    fn wide_nodes_orders_and_slab_kernels_agree() {
+        let mut rng = Rng::keyed(&[0xB7F0, 4]);
+        let (tris, tags) = wavy_grid_and_soup(&mut rng);
+        let bvh = Bvh::build(&tris, &tags);
+        assert!(bvh.flat.groups.is_empty());
+        let mut full = 0;
+        for n in &bvh.nodes {
+            let used = n.used.count_ones() as usize;
+            assert!(used >= 2 || bvh.nodes.len() == 1);
+            assert_eq!(n.leaves & !n.used, 0);
+            full += (used == 8) as usize;
+            for o in 0..4 {
+                let seq: Vec<u32> = (0..8).map(|p| (n.perm[o] >> (3 * p)) & 7).collect();
+                let mut sorted = seq.clone();
+                sorted.sort_unstable();
+                assert_eq!(sorted, (0..8).collect::<Vec<_>>());
+                assert!(seq[..used].iter().all(|&s| n.used & (1 << s) != 0));
+            }
+        }
+        assert!(full > 0);
+        for _ in 0..2000 {
+            let o = vec(&mut rng, -0.5, 1.5);
+            let d = vec(&mut rng, -1.0, 1.0);
+            let Some(p) = Prepared::new(o, d, 0.0, 2.0) else {
+                continue;
+            };
+            for n in &bvh.nodes {
+                let sse = p.slab8::<false>(n, &p.t_max32x8);
+                // The scalar reference of the same arithmetic.
+                let mut tn = p.t_min32;
+                let mut tf = p.t_max32x8;
+                for a in 0..3 {
+                    let (origin, scale) = (n.origin[a], quantum(n.exp[a]));
+                    for s in 0..8 {
+                        let near = dequant(origin, n.q[p.neg[a]][a][s], scale);
+                        let far = dequant(origin, n.q[1 - p.neg[a]][a][s], scale);
+                        let t0 = (near - p.o_near[a][s]) * p.inv[a][s];
+                        let t1 = (far - p.o_far[a][s]) * p.inv[a][s];
+                        tn[s] = if t0 > tn[s] { t0 } else { tn[s] };
+                        tf[s] = if t1 < tf[s] { t1 } else { tf[s] };
+                    }
+                }
+                let mask = (0..8).fold(0, |m, s| m | ((tn[s] <= tf[s] + tf[s].abs() * ROBUST) as u32) << s);
+                assert_eq!(sse.0, mask & n.used as u32);
+                assert_eq!(sse.1.map(f32::to_bits), tn.map(f32::to_bits));
+                #[cfg(target_arch = "x86_64")]
+                if has_avx2() {
+                    // SAFETY: the CPU has AVX2 (checked).
+                    let avx = unsafe { p.slab8_avx2(n, &p.t_max32x8) };
+                    assert_eq!(avx.0, sse.0);
+                    assert_eq!(avx.1.map(f32::to_bits), sse.1.map(f32::to_bits));
+                }
+            }
+        }
+    }
+
     /// The leaf kernels (SSE2 two lanes at a time, AVX2 four at once) make the scalar test's
     /// decision lane by lane, for every leaf of a tree scene (sizes 1 to 4, the last leaf
     /// loading into the padding), on random rays and rays aimed at shared vertices and edges.
@@ -2488,7 +2638,7 @@ mod tests {
         // The leaves, from the nodes.
         let mut leaves = Vec::new();
         for n in &bvh.nodes {
-            for s in 0..4 {
+            for s in 0..8 {
                 if n.leaves & (1 << s) != 0 {
                     leaves.push((n.child[s], n.count[s] as u32));
                 }
