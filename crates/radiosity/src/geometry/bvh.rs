@@ -10,12 +10,13 @@
 //!   node's primitives are dropped into K equal-width bins along each axis of their *centroid*
 //!   bounds, the K−1 planes between bins are scored with two sweeps, and the primitives are
 //!   partitioned in place at the cheapest plane.
-//! * **Wide nodes**: the binary tree is collapsed into 4-wide nodes whose children are the
-//!   grandchildren of a binary node, traversed near-first by the signs of the ray direction along
-//!   the three binary split axes, as in Dammertz, Hanika & Keller, "Shallow bounding volume
-//!   hierarchies for fast SIMD ray tracing of incoherent rays", EGSR 2008. Child boxes are
-//!   quantized to 8 bits relative to the node's box, as in Ylitie, Karras & Laine, "Efficient
-//!   incoherent ray traversal on GPUs through compressed wide BVHs", HPG 2017.
+//! * **Wide nodes**: the binary tree is collapsed into 8-wide nodes, traversed near-first by the
+//!   signs of the ray direction along the binary split axes, as in Dammertz, Hanika & Keller,
+//!   "Shallow bounding volume hierarchies for fast SIMD ray tracing of incoherent rays", EGSR
+//!   2008. Child boxes are quantized to 8 bits relative to the node's box, and the children are
+//!   chosen by greedily opening the largest-area one, as in Ylitie, Karras & Laine, "Efficient
+//!   incoherent ray traversal on GPUs through compressed wide BVHs", HPG 2017 (which chooses them
+//!   by a cost-optimal dynamic program instead).
 //! * **Box test**: the slab test with the conservative far-distance enlargement of Ize, "Robust
 //!   BVH ray traversal", *Journal of Computer Graphics Techniques* 2(2), 2013, so that rounding
 //!   never culls a box that the exact ray touches, including rays that graze a box face.
@@ -36,16 +37,23 @@
 //!   of such a node is cheaper than the leaf. From binary depth 40 on, or when all centroids
 //!   coincide, the split is an object median, which bounds the depth, hence the traversal
 //!   stack, for any input.
-//! * Dammertz et al. store f32 child boxes; Ylitie et al. quantize 8-wide nodes for GPUs. Here a
-//!   4-wide node is one 64-byte cache line: the node box's f32 minimum, a power-of-two quantum
-//!   per axis and 8-bit child sides. The build checks, with the exact f32 arithmetic the
-//!   traversal uses, that every decoded child box encloses its f32 box. A binary child that is a
-//!   leaf fills one slot of its pair and leaves the other unused. Nodes are flattened depth
-//!   first: a node's first inner child directly follows it.
+//! * Dammertz et al. store f32 child boxes; Ylitie et al. quantize 8-wide nodes for GPUs. Here an
+//!   8-wide node is two 64-byte cache lines (the first holds everything the slab test reads):
+//!   the node box's f32 minimum, a power-of-two quantum per axis and 8-bit child sides, then the
+//!   children, leaf sizes and visiting orders. The build checks, with the exact f32 arithmetic
+//!   the traversal uses, that every decoded child box encloses its f32 box. The slots are made by
+//!   opening, from a binary node's two children on, the inner slot of largest box area until
+//!   there are eight or only leaves; for the visiting order, a near-first walk of those opened
+//!   binary nodes by the ray's direction signs, computed at build time for the 4 octants of
+//!   positive z and stored as 3-bit slot indices (a negative-z octant visits in the reverse
+//!   order of the opposite octant). Nodes are flattened depth first: a node's first inner child
+//!   directly follows it. The traversal stacks take 7 entries per wide level and 8 at the last;
+//!   since a wide level goes down at least one binary level, 512 entries cover any tree.
 //! * Boxes are rounded outward from the exact f64 bounds and padded by 2⁻³⁶ × the largest
 //!   coordinate magnitude of the scene; the padding absorbs the rounding of the f64 triangle test
 //!   (for rays starting within some 10⁴ scene radii), so that a triangle the test would accept is
-//!   never culled by its box. The slab test runs in f32, 4 slots at a time (SSE2 on x86_64): the
+//!   never culled by its box. The slab test runs in f32, all 8 slots in one AVX register in the
+//!   AVX2 builds, else in two SSE2 halves of 4 (the same operations lane by lane): the
 //!   ray origin is rounded to f32 toward the side that makes each near distance smaller and each
 //!   far distance larger, and instead of Ize's scaling of the far distance by `1 + 2γ₃` it is
 //!   enlarged by `|t|·16ε` (≥ 2γ₃, and conservative also for boxes at negative t).
@@ -62,12 +70,14 @@
 //!   division for t comes only when a lane passes the edge test. 72 bytes of vertices per
 //!   triangle as before (no spare lanes), plus one byte giving each triangle its place in its
 //!   leaf. `closest_hit` runs the scalar test lane by lane.
-//! * Traversal is stack based and prefetches every node it pushes. `closest_hit` visits the near
+//! * Traversal is stack based and prefetches every node it pushes (both lines) and every leaf;
+//!   the any-hit walks loop over the hit slots only (far first onto the stack, by their place in
+//!   the visiting order), not over all eight branch-free. `closest_hit` visits the near
 //!   slots first, skips popped nodes whose entry distance is beyond the best hit so far, and
 //!   intersects leaves as soon as their box is hit; among equally distant triangles it reports the
 //!   first found in that order (near-first slots, then the lanes of a leaf in order), which is
 //!   deterministic but depends on the tree shape (it changed with the leaves of up to four on
-//!   branch `bvh8`). `occluded` is any-hit and returns at the first accepted triangle.
+//!   branch `bvh8` and with the 8-wide nodes on `bvh9`). `occluded` is any-hit and returns at the first accepted triangle.
 //!   `occluded_batch` additionally interleaves 16 rays per thread, one traversal step each in turn,
 //!   so that the cache misses of different rays overlap (a single incoherent ray on a large scene
 //!   is a chain of dependent misses).
@@ -115,8 +125,17 @@
 //!   f32 (half the bytes; slower, as the widening costs more than the cache lines saved), a
 //!   single-ray walk that pops and tests two nodes at once so that their misses overlap, 8 or 32
 //!   lanes instead of 16 in the batch, and the batch's leaf triangles gathered two by two into SSE2
-//!   registers for the four-at-once test (within noise; the SoA leaves above needed no gather). Not
-//!   tried for lack of time: 8-wide nodes (AVX2 slab test of eight boxes).
+//!   registers for the four-at-once test (within noise; the SoA leaves above needed no gather).
+//! * 8-wide nodes (branch `bvh9`), measured on the icosphere against the 4-wide nodes of `bvh8`
+//!   (A/B runs of the example binaries, alternating, 3 rounds, medians, machine loaded): the
+//!   great-grandchildren of a binary node as the slots (fixed positions, order from the 7 split
+//!   axes) with the branch-free pushes over all 8 slots gave single ray +12–18% but batch −15 to
+//!   −20% (the branch-free loops issue up to 56 prefetches per node, most of them dummies);
+//!   with the greedy collapse and loops over the hit slots only, single ray +3–16% and batch
+//!   +5–13%, kept. The greedy collapse gives 186,807 nodes against 186,486 for the fixed one
+//!   (on this tree the bottom nodes, of subtrees with fewer than 8 leaves, dominate either way)
+//!   and 236,409 4-wide nodes; memory 107 instead of 100.5 bytes per triangle. Not tried for lack
+//!   of time: sorting the hit slots by entry distance, a cost-optimal collapse.
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
@@ -274,9 +293,8 @@ const PAD_REL: f64 = 1.0 / (1u64 << 36) as f64;
 /// Wide node: the boxes of up to eight children, quantized to 8 bits per side and axis so that
 /// the node fills exactly two cache lines.
 ///
-/// The eight slots are the great-grandchildren of one node of the binary SAH tree, in binary
-/// order (`[lll, llr, lrl, lrr, rll, rlr, rrl, rrr]`); a binary descendant that is a leaf takes
-/// the first slot of its range and leaves the others unused. A slot's box side along axis `a` is
+/// The slots are descendants of one node of the binary SAH tree (see [`flatten`]), in binary
+/// left-to-right order, the used ones first. A slot's box side along axis `a` is
 /// `origin[a] + q·2^exp[a]`, evaluated in f32 exactly as in [`dequant`]; the build checks that
 /// this encloses the slot's f32 box, so quantization only ever enlarges boxes.
 #[derive(Clone, Copy, Debug)]
