@@ -71,8 +71,8 @@
 //!   triangle as before (no spare lanes), plus one byte giving each triangle its place in its
 //!   leaf. `closest_hit` runs the scalar test lane by lane.
 //! * Traversal is stack based and prefetches every node it pushes (both lines) and every leaf;
-//!   the any-hit walks loop over the hit slots only (far first onto the stack, by their place in
-//!   the visiting order), not over all eight branch-free. `closest_hit` visits the near
+//!   the interleaved batch loops over the hit slots only (far first onto the stack, by their
+//!   place in the visiting order), the single-ray walks push over all eight slots branch-free. `closest_hit` visits the near
 //!   slots first, skips popped nodes whose entry distance is beyond the best hit so far, and
 //!   intersects leaves as soon as their box is hit; among equally distant triangles it reports the
 //!   first found in that order (near-first slots, then the lanes of a leaf in order), which is
@@ -132,7 +132,8 @@
 //!   axes) with the branch-free pushes over all 8 slots gave single ray +12–18% but batch −15 to
 //!   −20% (the branch-free loops issue up to 56 prefetches per node, most of them dummies);
 //!   with the greedy collapse and loops over the hit slots only, single ray +3–16% and batch
-//!   +5–13%, kept. The greedy collapse gives 186,807 nodes against 186,486 for the fixed one
+//!   +5–13%, kept; then the single-ray walk's pushes branch-free again (the batch keeping the
+//!   loops over the hit slots): single ray a further +9–14% (5 alternating rounds). The greedy collapse gives 186,807 nodes against 186,486 for the fixed one
 //!   (on this tree the bottom nodes, of subtrees with fewer than 8 leaves, dominate either way)
 //!   and 236,409 4-wide nodes; memory 107 instead of 100.5 bytes per triangle. Not tried for lack
 //!   of time: sorting the hit slots by entry distance, a cost-optimal collapse.
@@ -2122,16 +2123,16 @@ impl Bvh {
                         }
                     }
                 }
-                // Step 2: push the hit inner slots, far first (only the hit ones, highest
-                // visiting position first).
-                let mut inner = ordered(order, mask & !(node.leaves as u32));
-                while inner != 0 {
-                    let pos = 31 - inner.leading_zeros();
-                    inner ^= 1 << pos;
-                    let c = node.child[order[pos as usize]];
-                    self.prefetch_node(c);
-                    stack[sp] = c;
-                    sp += 1;
+                // Step 2: push the hit inner slots, far first (branch-free).
+                let inner_hits = mask & !(node.leaves as u32);
+                if inner_hits != 0 {
+                    for &s in order.iter().rev() {
+                        let bit = (inner_hits >> s) & 1;
+                        let c = node.child[s];
+                        self.prefetch_node(if bit != 0 { c } else { ni });
+                        stack[sp] = c;
+                        sp += bit as usize;
+                    }
                 }
             }
             // Step 3: pop.
