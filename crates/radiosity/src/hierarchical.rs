@@ -262,9 +262,17 @@ impl Node {
 
     /// The factor toward `s` at the five points [`AT`] of this node.
     fn factors_toward(&self, s: &Node) -> [f64; 5] {
-        let xs: [DVec3; 5] = AT.map(|(u, v)| self.point(u, v).0);
+        // plain loops: the compiler does not always inline array maps here (measured 6%)
+        let mut xs = [DVec3::ZERO; 5];
+        for (x, &(u, v)) in xs.iter_mut().zip(&AT) {
+            *x = self.point(u, v).0;
+        }
         if s.is_far_from_node(self) {
-            return xs.map(|x| s.differential_from(x, self.normal));
+            let mut f = [0.0; 5];
+            for (f, &x) in f.iter_mut().zip(&xs) {
+                *f = s.differential_from(x, self.normal);
+            }
+            return f;
         }
         let four = point_to_polygon_4(&[xs[0], xs[1], xs[2], xs[3]], self.normal, s.polygon(), s.normal);
         let centre = point_to_polygon(xs[4], self.normal, s.polygon(), s.normal);
@@ -672,7 +680,7 @@ impl Refiner<'_> {
             return Decision::Drop;
         }
         let terms = self.link_terms(pi, qi);
-        *factors = terms.factors.map(|f| f.map(|x| x as f32));
+        *factors = to_f32(&terms.factors);
         if let Some((g, v)) = cached {
             return match self.choose(pi, qi, &terms, v as f64) {
                 Some(n) => Decision::Split(n, clear),
@@ -1061,7 +1069,7 @@ pub fn solve_observed(
                 .map(|&(k, _)| {
                     let (p, q, _) = links[k as usize];
                     let (np, nq) = (&tree.nodes[p as usize], &tree.nodes[q as usize]);
-                    let f = [np.factors_toward(nq), nq.factors_toward(np)].map(|f| f.map(|x| x as f32));
+                    let f = to_f32(&[np.factors_toward(nq), nq.factors_toward(np)]);
                     let v = link_vis[k as usize] as f64;
                     let bmax = |i: u32| {
                         b[i as usize * bands..(i as usize + 1) * bands]
@@ -1538,6 +1546,18 @@ fn aggregate_pushes(
     }
     pushes.sort_unstable();
     (split, pushes)
+}
+
+/// A link's [`EndFactors`] from the factors in f64.
+#[inline]
+fn to_f32(f: &[[f64; 5]; 2]) -> EndFactors {
+    let mut out = [[0.0f32; 5]; 2];
+    for (o, f) in out.iter_mut().zip(f) {
+        for (o, &x) in o.iter_mut().zip(f) {
+            *o = x as f32;
+        }
+    }
+    out
 }
 
 /// Adds a link's light at a node's points, `w` × its factors there, to the node's sums (takes
