@@ -1385,81 +1385,19 @@ impl Prepared {
         mask
     }
 
-    /// [`Prepared::triangle`]'s accept/reject decision for the four triangles of `g` at once
-    /// (two SSE2 lanes at a time; the same IEEE operations in the same order, so the same
-    /// answers): one bit per accepted lane (unused lanes are degenerate and never accepted).
-    #[cfg(target_arch = "x86_64")]
+    /// [`Prepared::triangle`]'s accept/reject decision for the four triangles of `g` at once:
+    /// their vertices are laid out as those of a leaf of four, so this is
+    /// [`Prepared::triangles_leaf`] (one bit per accepted lane; unused lanes are degenerate and
+    /// never accepted).
     #[inline(always)]
     fn triangles4(&self, g: &Tri4, t_max: f64) -> u32 {
-        use std::arch::x86_64::*;
-        let [kx, ky, kz] = self.k;
-        // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two f64 of `[f64; 4]`
-        // arrays (at offsets 0 and 2) through valid references.
-        #[allow(unused_unsafe)]
-        unsafe {
-            let (ox, oy, oz) = (
-                _mm_set1_pd(self.o[kx]),
-                _mm_set1_pd(self.o[ky]),
-                _mm_set1_pd(self.o[kz]),
-            );
-            let (sx, sy) = (_mm_set1_pd(self.sx), _mm_set1_pd(self.sy));
-            let zero = _mm_setzero_pd();
-            let dz = _mm_set1_pd(self.d[kz]);
-            let (tmin, tmax) = (_mm_set1_pd(self.t_min), _mm_set1_pd(t_max));
-            // Step 1: per half, the sheared vertices and the edge functions; most triangles
-            // whose box is hit fail the edge test, so the division comes only after it.
-            let half = |h: usize| {
-                let p = |vi: usize| {
-                    let v = &g.v[vi];
-                    let z = _mm_sub_pd(_mm_loadu_pd(v[kz].as_ptr().add(2 * h)), oz);
-                    let x = _mm_sub_pd(
-                        _mm_sub_pd(_mm_loadu_pd(v[kx].as_ptr().add(2 * h)), ox),
-                        _mm_mul_pd(sx, z),
-                    );
-                    let y = _mm_sub_pd(
-                        _mm_sub_pd(_mm_loadu_pd(v[ky].as_ptr().add(2 * h)), oy),
-                        _mm_mul_pd(sy, z),
-                    );
-                    (x, y, z)
-                };
-                let (ax, ay, az) = p(0);
-                let (bx, by, bz) = p(1);
-                let (cx, cy, cz) = p(2);
-                let e0 = _mm_sub_pd(_mm_mul_pd(cx, by), _mm_mul_pd(cy, bx));
-                let e1 = _mm_sub_pd(_mm_mul_pd(ax, cy), _mm_mul_pd(ay, cx));
-                let e2 = _mm_sub_pd(_mm_mul_pd(bx, ay), _mm_mul_pd(by, ax));
-                let neg = _mm_or_pd(
-                    _mm_or_pd(_mm_cmplt_pd(e0, zero), _mm_cmplt_pd(e1, zero)),
-                    _mm_cmplt_pd(e2, zero),
-                );
-                let pos = _mm_or_pd(
-                    _mm_or_pd(_mm_cmpgt_pd(e0, zero), _mm_cmpgt_pd(e1, zero)),
-                    _mm_cmpgt_pd(e2, zero),
-                );
-                ([e0, e1, e2], [az, bz, cz], _mm_and_pd(neg, pos))
-            };
-            let (e_lo, z_lo, out_lo) = half(0);
-            let (e_hi, z_hi, out_hi) = half(1);
-            if _mm_movemask_pd(out_lo) & _mm_movemask_pd(out_hi) == 3 {
-                return 0;
-            }
-            // Step 2: the determinant and the distance, for both halves.
-            let finish = |[e0, e1, e2]: [__m128d; 3], [az, bz, cz]: [__m128d; 3], out: __m128d| {
-                let det = _mm_add_pd(_mm_add_pd(e0, e1), e2);
-                let num = _mm_add_pd(_mm_add_pd(_mm_mul_pd(e0, az), _mm_mul_pd(e1, bz)), _mm_mul_pd(e2, cz));
-                let t = _mm_div_pd(num, _mm_mul_pd(det, dz));
-                let inside = _mm_and_pd(_mm_cmpgt_pd(t, tmin), _mm_cmplt_pd(t, tmax));
-                let reject = _mm_or_pd(out, _mm_cmpeq_pd(det, zero));
-                _mm_movemask_pd(_mm_andnot_pd(reject, inside)) as u32
-            };
-            finish(e_lo, z_lo, out_lo) | finish(e_hi, z_hi, out_hi) << 2
-        }
+        self.triangles_leaf(g.v.as_flattened().as_flattened(), 4, t_max)
     }
 
     /// [`Prepared::triangle`]'s accept/reject decision for the `count` triangles (1..=4) of a
     /// leaf, `v` its vertices (the leaf's part of `Bvh::verts` and at least one more value),
-    /// two SSE2 lanes at a time as in [`Prepared::triangles4`] (the same IEEE operations, so
-    /// the same answers): one bit per accepted triangle. Lanes past `count` load neighbouring
+    /// two SSE2 lanes at a time (the scalar test's IEEE operations in the same order, so the
+    /// same answers): one bit per accepted triangle. Lanes past `count` load neighbouring
     /// values and are masked off.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
@@ -1467,9 +1405,9 @@ impl Prepared {
         use std::arch::x86_64::*;
         let [kx, ky, kz] = self.k;
         let k = count as usize;
-        assert!(v.len() > 9 * k);
+        assert!(v.len() >= 8 * k + if k >= 3 { 4 } else { 2 });
         // SAFETY: SSE2 is part of the x86_64 baseline; the loads read two f64 at offsets up
-        // to 8k + 2·h + 1 (h = 1 only for k ≥ 3), at most 9k, within `v` (checked above).
+        // to 8k + 2·h + 1 (h = 1 only for k ≥ 3), within `v` (checked above).
         #[allow(unused_unsafe)]
         unsafe {
             let (ox, oy, oz) = (
@@ -1598,18 +1536,6 @@ impl Prepared {
         let mut mask = 0;
         for l in 0..k {
             let tri = std::array::from_fn(|vi| std::array::from_fn(|a| v[(3 * vi + a) * k + l]));
-            mask |= (self.triangle(&tri, t_max).is_some() as u32) << l;
-        }
-        mask
-    }
-
-    /// Portable version of the x86_64 test above: [`Prepared::triangle`] lane by lane.
-    #[cfg(not(target_arch = "x86_64"))]
-    #[inline(always)]
-    fn triangles4(&self, g: &Tri4, t_max: f64) -> u32 {
-        let mut mask = 0;
-        for l in 0..4 {
-            let tri = std::array::from_fn(|vi| std::array::from_fn(|a| g.v[vi][a][l]));
             mask |= (self.triangle(&tri, t_max).is_some() as u32) << l;
         }
         mask
