@@ -384,10 +384,7 @@ struct Refiner<'a> {
 
 impl Refiner<'_> {
     fn bmax(&self, n: u32) -> f64 {
-        let k = self.tree.bands;
-        self.b[n as usize * k..(n as usize + 1) * k]
-            .iter()
-            .fold(0.0f64, |m, &x| m.max(x))
+        band_max(self.b, self.tree.bands, n)
     }
 
     /// The radiosity an error at node `n` is measured against.
@@ -1071,12 +1068,7 @@ pub fn solve_observed(
                     let (np, nq) = (&tree.nodes[p as usize], &tree.nodes[q as usize]);
                     let f = to_f32(&[np.factors_toward(nq), nq.factors_toward(np)]);
                     let v = link_vis[k as usize] as f64;
-                    let bmax = |i: u32| {
-                        b[i as usize * bands..(i as usize + 1) * bands]
-                            .iter()
-                            .fold(0.0f64, |m, &x| m.max(x))
-                    };
-                    (p, q, f, bmax(q) * v, bmax(p) * v)
+                    (p, q, f, band_max(&b, bands, q) * v, band_max(&b, bands, p) * v)
                 })
                 .collect();
             for (p, q, f, wp, wq) in taken {
@@ -1469,11 +1461,7 @@ fn aggregate_pushes(
     let bands = tree.bands;
     // link indices grouped by either end (compressed rows)
     let (count, by_node) = both_ends(n, links, |k, _, _, _| k as u32);
-    let bmax = |i: u32| {
-        b[i as usize * bands..(i as usize + 1) * bands]
-            .iter()
-            .fold(0.0f64, |m, &x| m.max(x))
-    };
+    let bmax = |i: u32| band_max(b, bands, i);
     let b_ref = threshold / tolerance;
     let flagged: Vec<(u32, Vec<u32>)> = (0..n as u32)
         .into_par_iter()
@@ -1546,6 +1534,14 @@ fn aggregate_pushes(
     }
     pushes.sort_unstable();
     (split, pushes)
+}
+
+/// Largest radiosity of node `i` over its bands (`b` holds `bands` values per node).
+#[inline]
+fn band_max(b: &[f64], bands: usize, i: u32) -> f64 {
+    b[i as usize * bands..(i as usize + 1) * bands]
+        .iter()
+        .fold(0.0f64, |m, &x| m.max(x))
 }
 
 /// A link's [`EndFactors`] from the factors in f64.
