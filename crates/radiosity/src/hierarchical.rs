@@ -36,9 +36,11 @@
 //!   The couplings that links carry always use the contour integral.
 //! * **The aggregate oracle pushes down only what is uneven.** When all the links of a node
 //!   together bring light that varies over it too much, only the links with the largest spread
-//!   move to its children; far sources keep their one link instead of becoming four. The light
-//!   of each node's links is summed as links are made and taken off as they move, and only
-//!   nodes whose links changed are looked at again.
+//!   move to its children; far sources keep their one link instead of becoming four. Only nodes
+//!   whose links changed are looked at again.
+//! * **Factors kept with the links.** The oracle's factors of every link ([`EndFactors`], in
+//!   bfloat16) are kept, so the aggregate oracle sums them instead of integrating again, and a
+//!   later pass re-examines each link with its own factors and the new radiosity.
 //! * **Early passes solve loosely.** A pass before the last solves to 1e-3 only: its solution
 //!   steers the next pass's oracle and is then refined.
 //! * **A first pass from an estimate.** The first refinement uses emission plus the light a
@@ -69,9 +71,9 @@ const NONE: u32 = u32::MAX;
 
 /// Called after every Jacobi sweep with (iteration, elapsed seconds, residual, tree, radiosity).
 type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
-/// A pair of nodes to examine, with the coupling and visibility of its link if it has one, and
-/// whether it is known to see itself wholly (an ancestor pair's shaft was empty).
-type Candidate = (u32, u32, Option<(f32, f32)>, bool);
+/// A pair of nodes to examine, and whether it is known to see itself wholly (an ancestor pair's
+/// shaft was empty).
+type Candidate = (u32, u32, bool);
 /// New values (index into the node × band array, value), largest change and largest value.
 type PushPullResult = (Vec<(u32, f64)>, f64, f64);
 /// Deepest subdivision below a root.
@@ -369,7 +371,7 @@ struct Refiner<'a> {
     /// Radiosity per node and band (the oracle's B).
     b: &'a [f64],
     /// Largest reflectance of each root over bands.
-    rho_max: Vec<f64>,
+    rho_max: &'a [f64],
     threshold: f64,
     b_ref: f64,
     rays: usize,
@@ -437,8 +439,9 @@ impl Refiner<'_> {
             self.tree.roots[q.root as usize].geometry,
         ];
         let mut rng = Rng::keyed(&[self.seed, 0x4852, pi as u64, qi as u64, g as u64]);
-        // the permutation lives on the stack for up to 16 × 16 rays
-        let mut small = [0u32; 256];
+        // the permutation lives on the stack for up to 8 × 8 rays (zeroing a larger array cost
+        // 2% of the first pass: most looks are of 2 × 2 or 4 × 4 rays)
+        let mut small = [0u32; 64];
         let mut large = Vec::new();
         let perm: &mut [u32] = if g * g <= small.len() {
             &mut small[..g * g]
@@ -567,7 +570,12 @@ impl Refiner<'_> {
     /// p), and q's radiosity varies over its children; likewise at q. See [`Self::errors`].
     fn link_terms(&self, pi: u32, qi: u32) -> LinkTerms {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
-        let (at_p, at_q) = (p.factors_toward(q), q.factors_toward(p));
+        self.terms_from(pi, qi, [p.factors_toward(q), q.factors_toward(p)])
+    }
+
+    /// [`Self::link_terms`] from the factors at p's points toward q and at q's toward p.
+    fn terms_from(&self, pi: u32, qi: u32, [at_p, at_q]: [[f64; 5]; 2]) -> LinkTerms {
+        let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         let (sp, fp) = spread_mean(&at_p);
         let (sq, fq) = spread_mean(&at_q);
         let (bp, bq) = (self.bmax(pi), self.bmax(qi));
@@ -655,20 +663,23 @@ impl Refiner<'_> {
     }
 
     /// What to do with the pair; for a link, also its [`EndFactors`] (zero otherwise).
-    fn decide(&self, pi: u32, qi: u32, cached: Option<(f32, f32)>, clear: bool) -> (Decision, EndFactors) {
-        let mut factors = [[0.0f32; 5]; 2];
-        let d = self.decide_with(pi, qi, cached, clear, &mut factors);
+    fn decide(&self, pi: u32, qi: u32, clear: bool) -> (Decision, EndFactors) {
+        let mut factors = EndFactors::default();
+        let d = self.decide_with(pi, qi, clear, &mut factors);
         (d, factors)
     }
 
-    fn decide_with(
-        &self,
-        pi: u32,
-        qi: u32,
-        cached: Option<(f32, f32)>,
-        clear: bool,
-        factors: &mut EndFactors,
-    ) -> Decision {
+    /// Whether link `k` of an earlier pass is to be split now that the radiosity has been solved:
+    /// the end to split, or `None` to keep it. Its factors and visible fraction are the link's
+    /// own (the geometry has not changed; only the radiosity that weighs them has).
+    fn redecide(&self, links: &Links, k: usize) -> Option<u32> {
+        let (pi, qi, _) = links.ends[k];
+        let f = &links.factors[k];
+        let terms = self.terms_from(pi, qi, [f.end(0), f.end(1)]);
+        self.choose(pi, qi, &terms, links.vis[k] as f64)
+    }
+
+    fn decide_with(&self, pi: u32, qi: u32, clear: bool, factors: &mut EndFactors) -> Decision {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         // a node whose every burial point is buried is dropped only when it cannot be split (its
         // children may be partly exposed); rays from its buried part are blocked anyway
@@ -677,13 +688,7 @@ impl Refiner<'_> {
             return Decision::Drop;
         }
         let terms = self.link_terms(pi, qi);
-        *factors = to_f32(&terms.factors);
-        if let Some((g, v)) = cached {
-            return match self.choose(pi, qi, &terms, v as f64) {
-                Some(n) => Decision::Split(n, clear),
-                None => Decision::Link(g, v, clear),
-            };
-        }
+        *factors = EndFactors::pack(&terms.factors);
         let g = if p.depth == 0 && q.depth == 0 {
             self.root_rays
         } else {
@@ -759,9 +764,81 @@ fn spread_mean(f: &[f64; 5]) -> (f64, f64) {
     (hi - lo, sum / AT.len() as f64)
 }
 
-/// Factors from the points [`AT`] of each end of a link toward the other (`[at p, at q]`),
-/// in f32: what the aggregate oracle sums per node.
-type EndFactors = [[f32; 5]; 2];
+/// Factors from the points [`AT`] of each end of a link toward the other (at p's five, then at
+/// q's five), in bfloat16: kept with the link, so that neither the aggregate oracle nor the next
+/// pass integrates them again. Eight bits of mantissa (0.4%) are more than an oracle that
+/// decides where to refine needs, and at 20 bytes a link they cost half of what f32 would (38 M
+/// links at a million elements).
+#[derive(Debug, Clone, Copy, Default)]
+struct EndFactors([u16; 10]);
+
+impl EndFactors {
+    fn pack(f: &[[f64; 5]; 2]) -> EndFactors {
+        let mut out = [0u16; 10];
+        for (o, &x) in out.iter_mut().zip(f.iter().flatten()) {
+            *o = to_bf16(x);
+        }
+        EndFactors(out)
+    }
+
+    /// The factors at end `e` (0: p, 1: q).
+    #[inline]
+    fn end(&self, e: usize) -> [f64; 5] {
+        let mut f = [0.0; 5];
+        for (f, &h) in f.iter_mut().zip(&self.0[5 * e..5 * e + 5]) {
+            *f = from_bf16(h);
+        }
+        f
+    }
+}
+
+/// `x` rounded to bfloat16 (to nearest, ties to even); factors are finite and small.
+#[inline]
+fn to_bf16(x: f64) -> u16 {
+    let bits = (x as f32).to_bits();
+    ((bits + 0x7fff + ((bits >> 16) & 1)) >> 16) as u16
+}
+
+#[inline]
+fn from_bf16(h: u16) -> f64 {
+    f32::from_bits((h as u32) << 16) as f64
+}
+
+/// The links of the hierarchy, one entry per link in each vector.
+#[derive(Default)]
+struct Links {
+    /// (p, q, coupling G = A_p F_pq with visibility).
+    ends: Vec<(u32, u32, f32)>,
+    /// Visible fraction.
+    vis: Vec<f32>,
+    /// Known to be wholly visible (its shaft, or an ancestor pair's, was empty).
+    clear: Vec<bool>,
+    /// The oracle's factors (emptied once the last pass is refined).
+    factors: Vec<EndFactors>,
+}
+
+impl Links {
+    fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// Keeps the links for which `keep(k)` holds, in order, in place (a copy would hold the
+    /// links twice at the peak of refinement).
+    fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        fn by_index<T>(v: &mut Vec<T>, keep: &impl Fn(usize) -> bool) {
+            // `Vec::retain` visits every element once, in order
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep(k - 1)
+            });
+        }
+        by_index(&mut self.ends, &keep);
+        by_index(&mut self.vis, &keep);
+        by_index(&mut self.clear, &keep);
+        by_index(&mut self.factors, &keep);
+    }
+}
 
 /// The oracle's terms for one link (see [`Refiner::link_terms`]).
 struct LinkTerms {
@@ -913,7 +990,7 @@ pub fn solve_observed(
                 let eps = 1e-9 * (a.size + b.size);
                 (Refiner::any_in_front(b.polygon(), a.centroid, a.normal, eps)
                     && Refiner::any_in_front(a.polygon(), b.centroid, b.normal, eps))
-                .then_some((p, q, None, false))
+                .then_some((p, q, false))
             })
         })
         .collect();
@@ -928,9 +1005,7 @@ pub fn solve_observed(
             b[i * bands + k] = r.emission[k] + r.reflectance[k] * b_ref;
         }
     }
-    let mut links: Vec<(u32, u32, f32)> = Vec::new();
-    let mut link_vis: Vec<f32> = Vec::new();
-    let mut link_clear: Vec<bool> = Vec::new();
+    let mut links = Links::default();
     let mut stats = HierarchyStats {
         roots: nroots as u64,
         ..Default::default()
@@ -940,52 +1015,92 @@ pub fn solve_observed(
     let mut converged = false;
     let mut cancelled = false;
     let passes = hs.refinements.max(1);
+    let rays = crate::geometry::sampling::grid_side(hs.visibility_rays) as usize;
     for pass in 0..passes {
         // Step: refine links with the current radiosity
         let t_refine = Instant::now();
         progress.start(&format!("refine links (pass {} of {passes})", pass + 1), 0);
-        links.clear();
-        link_vis.clear();
-        link_clear.clear();
-        // nodes whose links changed since the aggregate oracle last looked at them; per node, the
-        // light of its links at its points [`AT`] (Σ B·vis·F: added as links are made, taken off
-        // as they are handed down)
+        macro_rules! refiner {
+            () => {
+                Refiner {
+                    tree: &tree,
+                    bvh: &bvh,
+                    b: &b,
+                    rho_max: &rho_max,
+                    threshold,
+                    b_ref,
+                    rays,
+                    root_rays: 2 * rays,
+                    seed: scene.form_factors.seed,
+                    rays_cast: AtomicU64::new(0),
+                    shafts: AtomicU64::new(0),
+                    eps,
+                }
+            };
+        }
+        // nodes whose links changed since the aggregate oracle last looked at them
         let mut changed = vec![false; tree.nodes.len()];
-        let mut sums = vec![[0.0f64; 5]; tree.nodes.len()];
         let mut rounds = 0;
+        if pass > 0 {
+            // Step: a later pass re-examines every link with the solved radiosity (the same
+            // factors and visibility, weighed by the new radiosity): kept, or split at one end
+            rounds += 1;
+            let split_at: Vec<u32> = {
+                let r = refiner!();
+                (0..links.len())
+                    .into_par_iter()
+                    .map(|k| r.redecide(&links, k).unwrap_or(NONE))
+                    .collect()
+            };
+            stats.pairs += links.len() as u64;
+            progress.advance(links.len() as u64);
+            let to_split = split_at.iter().copied().filter(|&n| n != NONE).collect();
+            split_nodes(
+                &mut tree,
+                &mut b,
+                to_split,
+                &bvh,
+                &surfaces.two_sided,
+                eps,
+                &mut rays_total,
+            );
+            frontier = children_pairs(&tree, &links.ends, &links.clear, &split_at);
+            changed.resize(tree.nodes.len(), false);
+            for (&(p, q, _), &n) in links.ends.iter().zip(&split_at) {
+                if n == NONE {
+                    changed[p as usize] = true;
+                    changed[q as usize] = true;
+                }
+            }
+            links.retain(|k| split_at[k] == NONE);
+        }
         loop {
             while !frontier.is_empty() {
                 if progress.cancelled() {
                     return Err(Error::Cancelled);
                 }
                 rounds += 1;
-                let refiner = Refiner {
-                    tree: &tree,
-                    bvh: &bvh,
-                    b: &b,
-                    rho_max: rho_max.clone(),
-                    threshold,
-                    b_ref,
-                    rays: crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
-                    root_rays: 2 * crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
-                    seed: scene.form_factors.seed,
-                    rays_cast: AtomicU64::new(0),
-                    shafts: AtomicU64::new(0),
-                    eps,
-                };
-                // decided a block at a time, so that the factors of the new links, which go into
-                // their ends' sums for the aggregate oracle, are held for one block only
+                let refiner = refiner!();
+                // decided a block at a time, so that the factors of pairs that are not linked are
+                // held for one block only; the new links are appended in the frontier's order
                 let mut decisions: Vec<Decision> = Vec::with_capacity(frontier.len());
                 for block in frontier.chunks(DECIDE_BLOCK) {
                     let out: Vec<(Decision, EndFactors)> = block
                         .par_iter()
-                        .map(|&(p, q, cached, clear)| refiner.decide(p, q, cached, clear))
+                        .map(|&(p, q, clear)| refiner.decide(p, q, clear))
                         .collect();
-                    for (&(p, q, _, _), (d, f)) in block.iter().zip(&out) {
-                        if let Decision::Link(_, v, _) = *d {
-                            add_to_sums(&mut sums[p as usize], refiner.bmax(q) * v as f64, &f[0]);
-                            add_to_sums(&mut sums[q as usize], refiner.bmax(p) * v as f64, &f[1]);
+                    let first = links.len();
+                    for (&(p, q, _), &(d, f)) in block.iter().zip(&out) {
+                        if let Decision::Link(g, v, clear) = d {
+                            links.ends.push((p, q, g));
+                            links.vis.push(v);
+                            links.clear.push(clear);
+                            links.factors.push(f);
                         }
+                    }
+                    for &(p, q, _) in &links.ends[first..] {
+                        changed[p as usize] = true;
+                        changed[q as usize] = true;
                     }
                     decisions.extend(out.into_iter().map(|(d, _)| d));
                 }
@@ -994,137 +1109,70 @@ pub fn solve_observed(
                 stats.shafts += refiner.shafts.into_inner();
                 progress.advance(frontier.len() as u64);
                 // Step: split the chosen nodes in a fixed order (deterministic numbering)
-                let mut to_split: Vec<u32> = decisions
-                    .iter()
+                let to_split = decisions
+                    .par_iter()
                     .filter_map(|d| match d {
                         Decision::Split(n, _) => Some(*n),
                         _ => None,
                     })
                     .collect();
-                to_split.sort_unstable();
-                to_split.dedup();
-                let before = tree.nodes.len();
-                for &n in &to_split {
-                    tree.ensure_children(n);
-                }
-                grow_node_data(
+                split_nodes(
                     &mut tree,
                     &mut b,
-                    before,
-                    &to_split,
+                    to_split,
                     &bvh,
                     &surfaces.two_sided,
                     eps,
                     &mut rays_total,
                 );
-                let mut next = Vec::with_capacity(frontier.len() * 2);
-                for (&(p, q, _, _), d) in frontier.iter().zip(&decisions) {
-                    match *d {
-                        Decision::Drop => {}
-                        Decision::Link(g, v, clear) => {
-                            links.push((p, q, g));
-                            link_vis.push(v);
-                            link_clear.push(clear);
-                            changed[p as usize] = true;
-                            changed[q as usize] = true;
-                        }
-                        Decision::Split(n, clear) => {
-                            let first = tree.nodes[n as usize].first_child;
-                            for c in first..first + 4 {
-                                if n == p {
-                                    next.push((c, q, None, clear));
-                                } else {
-                                    next.push((p, c, None, clear));
-                                }
-                            }
-                        }
-                    }
-                }
-                frontier = next;
+                let nodes = &tree.nodes;
+                frontier = frontier
+                    .par_iter()
+                    .zip(&decisions)
+                    .flat_map_iter(|(&(p, q, _), d)| {
+                        let (n, clear) = match *d {
+                            Decision::Split(n, clear) => (n, clear),
+                            _ => (NONE, false),
+                        };
+                        split_pair(nodes, p, q, n, clear)
+                    })
+                    .collect();
                 changed.resize(tree.nodes.len(), false);
-                sums.resize(tree.nodes.len(), [0.0; 5]);
             }
             // Step: aggregate oracle — the light of all a node's links together must fall evenly on it
             // (many small links that each pass the oracle can together vary strongly, as at a
             // concave corner); nodes where it does not are split and their links re-examined
-            let (split, pushes) = aggregate_pushes(
-                &tree,
-                &b,
-                &links,
-                &link_vis,
-                &changed,
-                &sums,
-                &rho_max,
-                threshold,
-                hs.tolerance,
-            );
+            let (split, pushes) = aggregate_pushes(&tree, &b, &links, &changed, &rho_max, threshold, hs.tolerance);
             changed.fill(false);
-            // the links handed down no longer light their ends (the same f32 factors and weights
-            // that were added)
-            let taken: Vec<(u32, u32, EndFactors, f64, f64)> = pushes
-                .par_iter()
-                .map(|&(k, _)| {
-                    let (p, q, _) = links[k as usize];
-                    let (np, nq) = (&tree.nodes[p as usize], &tree.nodes[q as usize]);
-                    let f = to_f32(&[np.factors_toward(nq), nq.factors_toward(np)]);
-                    let v = link_vis[k as usize] as f64;
-                    (p, q, f, band_max(&b, bands, q) * v, band_max(&b, bands, p) * v)
-                })
-                .collect();
-            for (p, q, f, wp, wq) in taken {
-                add_to_sums(&mut sums[p as usize], -wp, &f[0]);
-                add_to_sums(&mut sums[q as usize], -wq, &f[1]);
-            }
             if split.is_empty() {
                 break;
             }
-            let before = tree.nodes.len();
-            for &n in &split {
-                tree.ensure_children(n);
-            }
-            grow_node_data(
+            split_nodes(
                 &mut tree,
                 &mut b,
-                before,
-                &split,
+                split,
                 &bvh,
                 &surfaces.two_sided,
                 eps,
                 &mut rays_total,
             );
-            let mut kept = Vec::with_capacity(links.len());
-            let mut kept_vis = Vec::with_capacity(links.len());
-            let mut kept_clear = Vec::with_capacity(links.len());
-            let mut next_push = pushes.iter().peekable();
-            for (k, ((&(p, q, g), &v), &clear)) in links.iter().zip(&link_vis).zip(&link_clear).enumerate() {
-                let n = match next_push.peek() {
-                    Some(&&(pk, n)) if pk as usize == k => {
-                        next_push.next();
-                        n
-                    }
-                    _ => {
-                        kept.push((p, q, g));
-                        kept_vis.push(v);
-                        kept_clear.push(clear);
-                        continue;
-                    }
-                };
+            // the pushed links are replaced by pairs of the children at the end they go down at
+            let mut split_at = vec![NONE; links.len()];
+            for &(k, n) in &pushes {
+                split_at[k as usize] = n;
+            }
+            frontier = children_pairs(&tree, &links.ends, &links.clear, &split_at);
+            changed.resize(tree.nodes.len(), false);
+            for &(k, _) in &pushes {
+                let (p, q, _) = links.ends[k as usize];
                 changed[p as usize] = true;
                 changed[q as usize] = true;
-                let first = tree.nodes[n as usize].first_child;
-                for c in first..first + 4 {
-                    frontier.push(if n == p {
-                        (c, q, None, clear)
-                    } else {
-                        (p, c, None, clear)
-                    });
-                }
             }
-            changed.resize(tree.nodes.len(), false);
-            sums.resize(tree.nodes.len(), [0.0; 5]);
-            links = kept;
-            link_vis = kept_vis;
-            link_clear = kept_clear;
+            links.retain(|k| split_at[k] == NONE);
+        }
+        if pass + 1 == passes {
+            // the factors steer refinement only
+            links.factors = Vec::new();
         }
         progress.finish();
         stats.refine_seconds += t_refine.elapsed().as_secs_f64();
@@ -1160,7 +1208,7 @@ pub fn solve_observed(
         }
         let out = gather_solve(
             &tree,
-            &links,
+            &links.ends,
             &mut b,
             &settings,
             progress,
@@ -1175,15 +1223,6 @@ pub fn solve_observed(
         stats.solve_seconds += t_solve.elapsed().as_secs_f64();
         if cancelled {
             break;
-        }
-        // Step: the next pass re-examines the links with the solved radiosity
-        if pass + 1 < passes {
-            frontier = links
-                .iter()
-                .zip(&link_vis)
-                .zip(&link_clear)
-                .map(|((&(p, q, g), &v), &clear)| (p, q, Some((g, v)), clear))
-                .collect();
         }
     }
 
@@ -1227,6 +1266,13 @@ pub fn solve_observed(
 /// finds the other, which takes a form factor between the groups of order 1 / (`GROUP` ×
 /// `PVS_RAYS`) or less; its light is then lost. Scenes where every root sees thousands of others
 /// (a large open hall) gain nothing and lose nothing but the rays.
+///
+/// Smaller groups with more rays keep that bound and cut the candidate pairs that are wholly
+/// hidden (in the office, pairs in neighbouring rooms whose groups straddle a wall; each costs
+/// a full look and a second look before it is dropped). Measured on 49 rooms: from 32 roots
+/// and 64 rays to 8 and 256, the rays of refinement fall from 58.5 M to 44.9 M and the image
+/// moves by 0.011% (mean ratio 0.99999); at 4 and 512 it loses 0.04% of the light (more group
+/// pairs, each a chance to miss).
 struct GroupVisibility {
     group: Vec<u32>,
     groups: usize,
@@ -1236,9 +1282,9 @@ struct GroupVisibility {
 }
 
 /// Roots per group of the potentially visible set.
-const GROUP: usize = 32;
+const GROUP: usize = 8;
 /// Rays from each root for the potentially visible set.
-const PVS_RAYS: usize = 64;
+const PVS_RAYS: usize = 256;
 
 impl GroupVisibility {
     fn discover(roots: &[Node], group_size: usize, seed: u64, progress: &dyn Progress) -> GroupVisibility {
@@ -1383,6 +1429,26 @@ fn leaf_solution(
     Ok((elements, exposed, radiosity))
 }
 
+/// Splits the nodes listed (in any order, repeats allowed) in increasing order, so that the
+/// numbering of the new nodes is deterministic, and gives the new nodes their data.
+fn split_nodes(
+    tree: &mut Tree,
+    b: &mut Vec<f64>,
+    mut nodes: Vec<u32>,
+    bvh: &Bvh,
+    two_sided: &[bool],
+    eps: f64,
+    rays_total: &mut u64,
+) {
+    nodes.par_sort_unstable();
+    nodes.dedup();
+    let before = tree.nodes.len();
+    for &n in &nodes {
+        tree.ensure_children(n);
+    }
+    grow_node_data(tree, b, before, &nodes, bvh, two_sided, eps, rays_total);
+}
+
 /// Exposure and oracle radiosity of the nodes made since `before` (children of `split`).
 #[allow(clippy::too_many_arguments)]
 fn grow_node_data(
@@ -1445,14 +1511,11 @@ fn grow_node_data(
 ///
 /// Returns the nodes to split and, sorted by link, `(link, node)`: link `link` is to be replaced
 /// by links from the children of `node` (one of its ends).
-#[allow(clippy::too_many_arguments)]
 fn aggregate_pushes(
     tree: &Tree,
     b: &[f64],
-    links: &[(u32, u32, f32)],
-    link_vis: &[f32],
+    links: &Links,
     changed: &[bool],
-    sums: &[[f64; 5]],
     rho_max: &[f64],
     threshold: f64,
     tolerance: f64,
@@ -1460,7 +1523,7 @@ fn aggregate_pushes(
     let n = tree.nodes.len();
     let bands = tree.bands;
     // link indices grouped by either end (compressed rows)
-    let (count, by_node) = both_ends(n, links, |k, _, _, _| k as u32);
+    let (count, by_node) = both_ends(n, &links.ends, |k, _, _, _| k as u32);
     let bmax = |i: u32| band_max(b, bands, i);
     let b_ref = threshold / tolerance;
     let flagged: Vec<(u32, Vec<u32>)> = (0..n as u32)
@@ -1474,27 +1537,30 @@ fn aggregate_pushes(
                 return None;
             }
             let own_links = &by_node[count[i as usize] as usize..count[i as usize + 1] as usize];
+            if own_links.len() < 2 {
+                return None;
+            }
             // the light of link k at the points of this node: its weight and factors
             let light = |k: u32| {
-                let (p, q, _) = links[k as usize];
-                let y = if p == i { q } else { p };
-                let w = bmax(y) * link_vis[k as usize] as f64;
-                (
-                    w,
-                    if w > 0.0 {
-                        node.factors_toward(&tree.nodes[y as usize])
-                    } else {
-                        [0.0; 5]
-                    },
-                )
+                let (p, q, _) = links.ends[k as usize];
+                let (y, end) = if p == i { (q, 0) } else { (p, 1) };
+                let w = bmax(y) * links.vis[k as usize] as f64;
+                (w, links.factors[k as usize].end(end))
             };
-            let (mn, mx) = sums[i as usize]
+            let mut sums = [0.0f64; 5];
+            for &k in own_links {
+                let (w, f) = light(k);
+                for (s, x) in sums.iter_mut().zip(f) {
+                    *s += w * x;
+                }
+            }
+            let (mn, mx) = sums
                 .iter()
                 .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
             let scale = (bmax(i) / b_ref).clamp(DARK_FLOOR, 1.0);
             let rho = rho_max[node.root as usize];
             let allowance = threshold * scale;
-            if own_links.len() < 2 || rho * (mx - mn) <= allowance {
+            if rho * (mx - mn) <= allowance {
                 return None;
             }
             // keep the evenest links while their spreads sum to a share of the allowance
@@ -1521,19 +1587,33 @@ fn aggregate_pushes(
         .collect();
     // a link flagged at both ends goes down at the first (by node index); the other end looks
     // again in the next round
-    let mut pushes: Vec<(u32, u32)> = Vec::new();
-    let mut taken = std::collections::HashSet::new();
-    let mut split = Vec::with_capacity(flagged.len());
-    for (i, ks) in &flagged {
-        split.push(*i);
-        for &k in ks {
-            if taken.insert(k) {
-                pushes.push((k, *i));
-            }
-        }
-    }
-    pushes.sort_unstable();
+    let split: Vec<u32> = flagged.iter().map(|&(i, _)| i).collect();
+    let mut pushes: Vec<(u32, u32)> = flagged
+        .iter()
+        .flat_map(|(i, ks)| ks.iter().map(move |&k| (k, *i)))
+        .collect();
+    pushes.par_sort_unstable();
+    pushes.dedup_by_key(|&mut (k, _)| k);
     (split, pushes)
+}
+
+/// The four pairs of the children of `n` (one end of the pair (p, q)) with the other end; none
+/// when `n` is [`NONE`].
+#[inline]
+fn split_pair(nodes: &[Node], p: u32, q: u32, n: u32, clear: bool) -> impl Iterator<Item = Candidate> {
+    let first = if n == NONE { 0 } else { nodes[n as usize].first_child };
+    let count = if n == NONE { 0 } else { 4 };
+    (first..first + count).map(move |c| if n == p { (c, q, clear) } else { (p, c, clear) })
+}
+
+/// The pairs that replace the links marked in `split_at` (the end each is split at, or
+/// [`NONE`]), in link order.
+fn children_pairs(tree: &Tree, ends: &[(u32, u32, f32)], clear: &[bool], split_at: &[u32]) -> Vec<Candidate> {
+    ends.par_iter()
+        .zip(clear)
+        .zip(split_at)
+        .flat_map_iter(|((&(p, q, _), &c), &n)| split_pair(&tree.nodes, p, q, n, c))
+        .collect()
 }
 
 /// Largest radiosity of node `i` over its bands (`b` holds `bands` values per node).
@@ -1542,29 +1622,6 @@ fn band_max(b: &[f64], bands: usize, i: u32) -> f64 {
     b[i as usize * bands..(i as usize + 1) * bands]
         .iter()
         .fold(0.0f64, |m, &x| m.max(x))
-}
-
-/// A link's [`EndFactors`] from the factors in f64.
-#[inline]
-fn to_f32(f: &[[f64; 5]; 2]) -> EndFactors {
-    let mut out = [[0.0f32; 5]; 2];
-    for (o, f) in out.iter_mut().zip(f) {
-        for (o, &x) in o.iter_mut().zip(f) {
-            *o = x as f32;
-        }
-    }
-    out
-}
-
-/// Adds a link's light at a node's points, `w` × its factors there, to the node's sums (takes
-/// it off for a negative `w`).
-#[inline]
-fn add_to_sums(sums: &mut [f64; 5], w: f64, f: &[f32; 5]) {
-    if w != 0.0 {
-        for (s, &x) in sums.iter_mut().zip(f) {
-            *s += w * x as f64;
-        }
-    }
 }
 
 /// Both directions of every link grouped by receiver (compressed rows): `count[i]..count[i + 1]`
@@ -1834,11 +1891,11 @@ mod tests {
         }
         // one root per group: the set is exact at the level of roots
         let pvs = GroupVisibility::discover(&roots, 1, 7, &Silent);
-        assert_eq!(pvs.rays, 12 * 64);
+        assert_eq!(pvs.rays, 12 * PVS_RAYS as u64);
         for p in 0..12u32 {
             for q in 0..12u32 {
                 let same_room = (p < 6) == (q < 6);
-                // within a room every face sees the five others (form factor ≈ 0.2 each, 64 rays)
+                // within a room every face sees the five others (form factor ≈ 0.2 each)
                 assert_eq!(pvs.may_see(p, q), same_room, "faces {p} and {q}");
             }
         }
