@@ -276,6 +276,46 @@ const MAX_BINS: usize = 32;
 const MEDIAN_DEPTH: u32 = 40;
 /// Traversal stack size (see `MEDIAN_DEPTH`).
 const STACK_SIZE: usize = 512;
+/// A traversal stack of at most `N` items that is not zeroed when made: zeroing the 2 KiB of
+/// a single-ray query's stack cost 2% of the hierarchical solver, which casts hundreds of
+/// millions of short rays. Safe: only items below the length, all written, are ever read.
+struct Stack<T: Copy, const N: usize> {
+    items: [std::mem::MaybeUninit<T>; N],
+    len: usize,
+}
+
+impl<T: Copy, const N: usize> Stack<T, N> {
+    #[inline(always)]
+    fn new() -> Self {
+        Stack {
+            items: [std::mem::MaybeUninit::uninit(); N],
+            len: 0,
+        }
+    }
+
+    /// Writes `v` on top and keeps it only if `keep` (branch-free pushes). Panics when full.
+    #[inline(always)]
+    fn offer(&mut self, v: T, keep: bool) {
+        self.items[self.len] = std::mem::MaybeUninit::new(v);
+        self.len += keep as usize;
+    }
+
+    #[inline(always)]
+    fn push(&mut self, v: T) {
+        self.offer(v, true);
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<T> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        // SAFETY: every item below the old length was written by `offer` (lengths grow only there).
+        Some(unsafe { self.items[self.len].assume_init() })
+    }
+}
+
 /// Subtrees at least this large are built with `rayon::join`.
 const PAR_SPLIT: usize = 4096;
 /// Nodes at least this large are binned in parallel, in chunks of `BIN_CHUNK`.
@@ -1791,8 +1831,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return false;
         }
-        let mut stack = [0u32; STACK_SIZE];
-        let mut sp = 0usize;
+        let mut stack = Stack::<u32, STACK_SIZE>::new();
         let mut ni = 0u32;
         loop {
             let n = &self.nodes[ni as usize];
@@ -1826,15 +1865,13 @@ impl Bvh {
                         }
                     }
                 } else {
-                    stack[sp] = n.child[s];
-                    sp += 1;
+                    stack.push(n.child[s]);
                 }
             }
-            if sp == 0 {
-                return false;
+            match stack.pop() {
+                Some(c) => ni = c,
+                None => return false,
             }
-            sp -= 1;
-            ni = stack[sp];
         }
     }
 
@@ -1884,9 +1921,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut stack = [0u32; STACK_SIZE];
-        let mut sp = 0usize;
-        let mut stack_t = [0.0f32; STACK_SIZE];
+        let mut stack = Stack::<(u32, f32), STACK_SIZE>::new();
         let mut best_t = ray.t_max;
         let mut best_t32 = ray.t_max32;
         let mut best: Option<(u32, f64, f64)> = None;
@@ -1932,21 +1967,19 @@ impl Bvh {
                         let bit = ((inner_hits >> s) & 1) & (tn[s] <= best_t32) as u32;
                         let c = node.child[s];
                         self.prefetch_node(if bit != 0 { c } else { ni });
-                        stack[sp] = c;
-                        stack_t[sp] = tn[s];
-                        sp += bit as usize;
+                        stack.offer((c, tn[s]), bit != 0);
                     }
                 }
             }
             // Step 3: pop the nearest pending node that can still hold a closer hit.
             loop {
-                if sp == 0 {
-                    return best.map(|(slot, u, v)| self.make_hit(slot, best_t, u, v, ray));
-                }
-                sp -= 1;
-                if stack_t[sp] <= best_t32 {
-                    ni = stack[sp];
-                    break;
+                match stack.pop() {
+                    None => return best.map(|(slot, u, v)| self.make_hit(slot, best_t, u, v, ray)),
+                    Some((c, t)) if t <= best_t32 => {
+                        ni = c;
+                        break;
+                    }
+                    Some(_) => {}
                 }
             }
         }
@@ -2067,8 +2100,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return false;
         }
-        let mut stack = [0u32; STACK_SIZE];
-        let mut sp = 0usize;
+        let mut stack = Stack::<u32, STACK_SIZE>::new();
         let mut ni = 0u32;
         loop {
             let node = &self.nodes[ni as usize];
@@ -2099,17 +2131,15 @@ impl Bvh {
                         let bit = (inner_hits >> s) & 1;
                         let c = node.child[s];
                         self.prefetch_node(if bit != 0 { c } else { ni });
-                        stack[sp] = c;
-                        sp += bit as usize;
+                        stack.offer(c, bit != 0);
                     }
                 }
             }
             // Step 3: pop.
-            if sp == 0 {
-                return false;
+            match stack.pop() {
+                Some(c) => ni = c,
+                None => return false,
             }
-            sp -= 1;
-            ni = stack[sp];
         }
     }
     /// Any-hit queries for `rays`, traced [`LANES`] at a time in round-robin on this thread.
