@@ -74,8 +74,6 @@ type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
 /// A pair of nodes to examine, and whether it is known to see itself wholly (an ancestor pair's
 /// shaft was empty).
 type Candidate = (u32, u32, bool);
-/// New values (index into the node × band array, value), largest change and largest value.
-type PushPullResult = (Vec<(u32, f64)>, f64, f64);
 /// Deepest subdivision below a root.
 const MAX_DEPTH: u8 = 24;
 /// Most colour bands (values are kept on the stack during push-pull).
@@ -1523,7 +1521,7 @@ fn aggregate_pushes(
     let n = tree.nodes.len();
     let bands = tree.bands;
     // link indices grouped by either end (compressed rows)
-    let (count, by_node) = both_ends(n, &links.ends, |k, _, _, _| k as u32);
+    let (count, by_node) = both_ends(n, &links.ends, |i| i, |k, _, _, _| k as u32);
     let bmax = |i: u32| band_max(b, bands, i);
     let b_ref = threshold / tolerance;
     let flagged: Vec<(u32, Vec<u32>)> = (0..n as u32)
@@ -1624,17 +1622,19 @@ fn band_max(b: &[f64], bands: usize, i: u32) -> f64 {
         .fold(0.0f64, |m, &x| m.max(x))
 }
 
-/// Both directions of every link grouped by receiver (compressed rows): `count[i]..count[i + 1]`
-/// are the entries of node i, each made by `entry(link index, receiver, source, coupling)`.
+/// Both directions of every link grouped by receiver (compressed rows): `count[m(i)]..count[m(i) + 1]`
+/// are the entries of node i, each made by `entry(link index, receiver, source, coupling)`; `m`
+/// renumbers the nodes (a permutation of 0..n).
 fn both_ends<T: Copy + Default>(
     n: usize,
     links: &[(u32, u32, f32)],
+    m: impl Fn(u32) -> u32,
     entry: impl Fn(usize, u32, u32, f32) -> T,
 ) -> (Vec<u32>, Vec<T>) {
     let mut count = vec![0u32; n + 1];
     for &(p, q, _) in links {
-        count[p as usize + 1] += 1;
-        count[q as usize + 1] += 1;
+        count[m(p) as usize + 1] += 1;
+        count[m(q) as usize + 1] += 1;
     }
     for i in 0..n {
         count[i + 1] += count[i];
@@ -1642,10 +1642,11 @@ fn both_ends<T: Copy + Default>(
     let mut fill = count.clone();
     let mut out = vec![T::default(); count[n] as usize];
     for (k, &(p, q, g)) in links.iter().enumerate() {
-        out[fill[p as usize] as usize] = entry(k, p, q, g);
-        fill[p as usize] += 1;
-        out[fill[q as usize] as usize] = entry(k, q, p, g);
-        fill[q as usize] += 1;
+        let (mp, mq) = (m(p) as usize, m(q) as usize);
+        out[fill[mp] as usize] = entry(k, p, q, g);
+        fill[mp] += 1;
+        out[fill[mq] as usize] = entry(k, q, p, g);
+        fill[mq] += 1;
     }
     (count, out)
 }
@@ -1710,19 +1711,33 @@ fn gather_solve(
 ) -> (u64, bool, bool) {
     let bands = tree.bands;
     let n = tree.nodes.len();
-    // Step: both directions of every link, grouped by receiver (CSR)
+    // Step: the nodes renumbered root by root, each root's subtree in one block: push-pull
+    // then writes disjoint blocks in parallel, and the gather reads the radiosity of nearby
+    // nodes from nearby memory (a room's roots are numbered together)
+    let order = SolveOrder::new(tree);
+    // Step: both directions of every link, grouped by receiver (CSR), in the new numbering;
     // gathering factors per unit of exposed area (rays from buried points were blocked); a
     // wholly buried end receives nothing
     let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
-    let (count, entries) = both_ends(n, links, |_, receiver, source, g| {
-        let a = exposed_area(receiver);
-        (source, if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 })
-    });
+    let (count, entries) = both_ends(
+        n,
+        links,
+        |i| order.new_of[i as usize],
+        |_, receiver, source, g| {
+            let a = exposed_area(receiver);
+            (
+                order.new_of[source as usize],
+                if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 },
+            )
+        },
+    );
     let (src, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
-    let roots: Vec<u32> = (0..n as u32).filter(|&i| tree.nodes[i as usize].depth == 0).collect();
     progress.start("solve (hierarchical)", 0);
+    let mut cur = vec![0.0; n * bands];
+    order.to_new(b, &mut cur, bands);
+    let mut next = vec![0.0; n * bands];
     let mut gathered = vec![0.0; n * bands];
     let mut sweeps = 0u64;
     loop {
@@ -1737,39 +1752,37 @@ fn gather_solve(
                 let s = src[k] as usize;
                 let f = fac[k] as f64;
                 for c in 0..bands {
-                    g[c] += f * b[s * bands + c];
+                    g[c] += f * cur[s * bands + c];
                 }
             }
         });
-        // Step: push-pull per root; roots are disjoint subtrees
-        let results: Vec<PushPullResult> = roots
-            .par_iter()
-            .map(|&r| {
-                let mut updates = Vec::new();
-                let mut change: f64 = 0.0;
-                let mut bmax: f64 = 0.0;
-                push_pull(
-                    tree,
-                    r,
-                    &[0.0; MAX_BANDS],
-                    &gathered,
-                    b,
-                    &mut updates,
-                    &mut change,
-                    &mut bmax,
-                );
-                (updates, change, bmax)
-            })
-            .collect();
-        let mut change: f64 = 0.0;
-        let mut bmax: f64 = 0.0;
-        for (updates, c, m) in results {
-            change = change.max(c);
-            bmax = bmax.max(m);
-            for (k, v) in updates {
-                b[k as usize] = v;
-            }
+        // Step: push-pull per root, each into its own block of the new radiosity
+        let mut blocks = Vec::with_capacity(order.starts.len() - 1);
+        let mut rest = &mut next[..];
+        for w in order.starts.windows(2) {
+            let (block, tail) = rest.split_at_mut((w[1] - w[0]) as usize * bands);
+            blocks.push((w[0], block));
+            rest = tail;
         }
+        let (change, bmax) = blocks
+            .into_par_iter()
+            .map(|(start, out)| {
+                let mut walk = PushPull {
+                    tree,
+                    order: &order,
+                    gathered: &gathered,
+                    b: &cur,
+                    start,
+                    out,
+                    change: 0.0,
+                    bmax: 0.0,
+                };
+                walk.node(start, &[0.0; MAX_BANDS]);
+                (walk.change, walk.bmax)
+            })
+            .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
+        std::mem::swap(&mut cur, &mut next);
+        order.to_old(&cur, b, bands);
         iterations += 1;
         sweeps += 1;
         let residual = change / bmax.max(1e-300);
@@ -1793,60 +1806,139 @@ fn gather_solve(
     }
 }
 
-/// Push `down` (irradiance gathered above) to the leaves of `n`, pull radiosity up as the
-/// exposed-area mean; records the new values of every node of the subtree.
-#[allow(clippy::too_many_arguments)]
-fn push_pull(
-    tree: &Tree,
-    n: u32,
-    down: &[f64; MAX_BANDS],
-    gathered: &[f64],
-    b: &[f64],
-    updates: &mut Vec<(u32, f64)>,
-    change: &mut f64,
-    bmax: &mut f64,
-) -> [f64; MAX_BANDS] {
-    let bands = tree.bands;
-    let node = &tree.nodes[n as usize];
-    let mut acc = [0.0; MAX_BANDS];
-    for c in 0..bands {
-        acc[c] = down[c] + gathered[n as usize * bands + c];
+/// The solver's numbering of the nodes: root by root (in index order), each root's subtree
+/// breadth first, so that every subtree is one block and a node's four children stay adjacent.
+struct SolveOrder {
+    /// New index of each node.
+    new_of: Vec<u32>,
+    /// Node of each new index.
+    old_of: Vec<u32>,
+    /// First new index of each root's block, and the node count at the end.
+    starts: Vec<u32>,
+    /// New index of the first child of each new index ([`NONE`] for a leaf).
+    first_child: Vec<u32>,
+}
+
+impl SolveOrder {
+    fn new(tree: &Tree) -> SolveOrder {
+        let n = tree.nodes.len();
+        let mut old_of = Vec::with_capacity(n);
+        let mut starts = Vec::new();
+        for r in 0..n {
+            if tree.nodes[r].depth != 0 {
+                continue;
+            }
+            starts.push(old_of.len() as u32);
+            old_of.push(r as u32);
+            let mut k = old_of.len() - 1;
+            while k < old_of.len() {
+                let first = tree.nodes[old_of[k] as usize].first_child;
+                if first != NONE {
+                    old_of.extend(first..first + 4);
+                }
+                k += 1;
+            }
+        }
+        starts.push(old_of.len() as u32);
+        assert_eq!(old_of.len(), n, "every node lies below one root");
+        let mut new_of = vec![0u32; n];
+        for (k, &o) in old_of.iter().enumerate() {
+            new_of[o as usize] = k as u32;
+        }
+        let first_child = old_of
+            .iter()
+            .map(|&o| match tree.nodes[o as usize].first_child {
+                NONE => NONE,
+                c => new_of[c as usize],
+            })
+            .collect();
+        SolveOrder {
+            new_of,
+            old_of,
+            starts,
+            first_child,
+        }
     }
-    let mut up = [0.0; MAX_BANDS];
-    if node.first_child == NONE {
-        let root = &tree.roots[node.root as usize];
+
+    /// Per-node values (`bands` each) from the tree's numbering into the solver's.
+    fn to_new(&self, old: &[f64], new: &mut [f64], bands: usize) {
+        new.par_chunks_mut(bands)
+            .zip(&self.old_of)
+            .for_each(|(v, &o)| v.copy_from_slice(&old[o as usize * bands..(o as usize + 1) * bands]));
+    }
+
+    /// Per-node values from the solver's numbering back into the tree's.
+    fn to_old(&self, new: &[f64], old: &mut [f64], bands: usize) {
+        old.par_chunks_mut(bands)
+            .zip(&self.new_of)
+            .for_each(|(v, &k)| v.copy_from_slice(&new[k as usize * bands..(k as usize + 1) * bands]));
+    }
+}
+
+/// One root's push-pull, in the solver's numbering: the irradiance gathered above a node is
+/// pushed down to its leaves, and radiosity pulled up as the exposed-area mean, into the root's
+/// block of the new radiosity.
+struct PushPull<'a> {
+    tree: &'a Tree,
+    order: &'a SolveOrder,
+    gathered: &'a [f64],
+    /// The radiosity of the sweep before.
+    b: &'a [f64],
+    /// The root's first new index, and its block of the new radiosity.
+    start: u32,
+    out: &'a mut [f64],
+    /// Largest change and largest value at exposed leaves.
+    change: f64,
+    bmax: f64,
+}
+
+impl PushPull<'_> {
+    /// The new radiosity of new index `k`, `down` being the irradiance gathered above it.
+    fn node(&mut self, k: u32, down: &[f64; MAX_BANDS]) -> [f64; MAX_BANDS] {
+        let tree = self.tree;
+        let bands = tree.bands;
+        let old = self.order.old_of[k as usize] as usize;
+        let node = &tree.nodes[old];
+        let mut acc = [0.0; MAX_BANDS];
         for c in 0..bands {
-            up[c] = root.emission[c] + root.reflectance[c] * acc[c];
-            if tree.exposed[n as usize] > 0.0 {
-                *change = change.max((up[c] - b[n as usize * bands + c]).abs());
-                *bmax = bmax.max(up[c].abs());
-            }
+            acc[c] = down[c] + self.gathered[k as usize * bands + c];
         }
-    } else {
-        let mut wsum = 0.0;
-        let mut plain = [0.0; MAX_BANDS];
-        for c in node.first_child..node.first_child + 4 {
-            let a = tree.nodes[c as usize].area;
-            let w = a * tree.exposed[c as usize];
-            let v = push_pull(tree, c, &acc, gathered, b, updates, change, bmax);
-            for k in 0..bands {
-                up[k] += w * v[k];
-                plain[k] += 0.25 * v[k];
-            }
-            wsum += w;
-        }
-        if wsum > 0.0 {
-            for v in up.iter_mut().take(bands) {
-                *v /= wsum;
+        let mut up = [0.0; MAX_BANDS];
+        let first = self.order.first_child[k as usize];
+        if first == NONE {
+            let root = &tree.roots[node.root as usize];
+            for c in 0..bands {
+                up[c] = root.emission[c] + root.reflectance[c] * acc[c];
+                if tree.exposed[old] > 0.0 {
+                    self.change = self.change.max((up[c] - self.b[k as usize * bands + c]).abs());
+                    self.bmax = self.bmax.max(up[c].abs());
+                }
             }
         } else {
-            up = plain;
+            let mut wsum = 0.0;
+            let mut plain = [0.0; MAX_BANDS];
+            for c in first..first + 4 {
+                let co = self.order.old_of[c as usize] as usize;
+                let w = tree.nodes[co].area * tree.exposed[co];
+                let v = self.node(c, &acc);
+                for j in 0..bands {
+                    up[j] += w * v[j];
+                    plain[j] += 0.25 * v[j];
+                }
+                wsum += w;
+            }
+            if wsum > 0.0 {
+                for v in up.iter_mut().take(bands) {
+                    *v /= wsum;
+                }
+            } else {
+                up = plain;
+            }
         }
+        let at = (k - self.start) as usize * bands;
+        self.out[at..at + bands].copy_from_slice(&up[..bands]);
+        up
     }
-    for c in 0..bands {
-        updates.push(((n as usize * bands + c) as u32, up[c]));
-    }
-    up
 }
 
 #[cfg(test)]
