@@ -30,7 +30,8 @@
 //!   occluder the pair is wholly visible, and so is every pair of their parts (their shafts lie
 //!   inside), which then need neither rays nor shafts. With at most [`FEW_OCCLUDERS`] triangles
 //!   in the shaft, the pair's rays are tested against those alone (the same triangle test, so
-//!   the same answers) instead of walking the BVH. Probes stop at their first unblocked ray.
+//!   the same answers) instead of walking the BVH, and the pair's parts inherit the list
+//!   ([`Few`]): their shafts are found by filtering it. Probes stop at their first unblocked ray.
 //! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
 //!   with the differential factor; near ones with the contour integral at four points at once.
 //!   The couplings that links carry always use the contour integral.
@@ -71,9 +72,10 @@ const NONE: u32 = u32::MAX;
 
 /// Called after every Jacobi sweep with (iteration, elapsed seconds, residual, tree, radiosity).
 type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
-/// A pair of nodes to examine, and whether it is known to see itself wholly (an ancestor pair's
-/// shaft was empty).
-type Candidate = (u32, u32, bool);
+/// A pair of nodes to examine; whether it is known to see itself wholly (an ancestor pair's
+/// shaft was empty); and the occluder list of its parent pair ([`Few`], an index into the
+/// round's lists, or [`NONE`]), which holds every occluder of its own shaft.
+type Candidate = (u32, u32, bool, u32);
 /// Deepest subdivision below a root.
 const MAX_DEPTH: u8 = 24;
 /// Most colour bands (values are kept on the stack during push-pull).
@@ -296,6 +298,37 @@ type Among<'a> = Option<&'a [u32]>;
 
 /// Most occluders in a pair's shaft for its rays to test them alone instead of the BVH.
 const FEW_OCCLUDERS: usize = 12;
+
+/// The occluders in a pair's shaft when there are at most [`FEW_OCCLUDERS`] (`len` of them;
+/// [`Few::NONE`] when the pair hands none down). A pair's parts inherit it: every segment
+/// between two parts lies between the two wholes, so every triangle it can hit is on this list,
+/// and filtering the list by the part's own shaft replaces a walk of the BVH (same links, rays
+/// and image on the office; test `a_parts_occluders_are_the_filtered_list_of_the_whole`).
+#[derive(Debug, Clone, Copy)]
+struct Few {
+    len: u8,
+    tri: [u32; FEW_OCCLUDERS],
+}
+
+impl Few {
+    const NONE: Few = Few {
+        len: u8::MAX,
+        tri: [0; FEW_OCCLUDERS],
+    };
+
+    fn of(list: &[u32]) -> Few {
+        let mut f = Few {
+            len: list.len() as u8,
+            tri: [0; FEW_OCCLUDERS],
+        };
+        f.tri[..list.len()].copy_from_slice(list);
+        f
+    }
+
+    fn list(&self) -> Option<&[u32]> {
+        (self.len != u8::MAX).then(|| &self.tri[..self.len as usize])
+    }
+}
 
 /// What a pair's shaft holds.
 enum InShaft {
@@ -632,8 +665,9 @@ impl Refiner<'_> {
 
     /// The occluders in the pair's shaft (see [`Shaft`]): none (the pair and all pairs of its
     /// parts see themselves wholly), a few (listed in `out`, for rays to test alone), or more
-    /// than [`FEW_OCCLUDERS`]. Counted in `shafts`.
-    fn occluders(&self, pi: u32, qi: u32, out: &mut Vec<u32>) -> InShaft {
+    /// than [`FEW_OCCLUDERS`]. With `parent` (the occluders of a pair whose shaft holds this
+    /// one's), that list is filtered instead of walking the BVH. Counted in `shafts`.
+    fn occluders(&self, pi: u32, qi: u32, parent: Option<&[u32]>, out: &mut Vec<u32>) -> InShaft {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         let ignore = [
             self.tree.roots[p.root as usize].geometry,
@@ -646,6 +680,11 @@ impl Refiner<'_> {
         };
         let shaft = Shaft::between(bounds(p), bounds(q), self.eps);
         self.shafts.fetch_add(1, Ordering::Relaxed);
+        if let Some(parent) = parent {
+            self.bvh
+                .region_triangles_among(parent, |v| shaft.may_meet_triangle(v), out);
+            return if out.is_empty() { InShaft::None } else { InShaft::Few };
+        }
         let few = self.bvh.region_triangles(
             &ignore,
             |lo, hi| shaft.may_meet_box(lo, hi),
@@ -660,11 +699,17 @@ impl Refiner<'_> {
         }
     }
 
-    /// What to do with the pair; for a link, also its [`EndFactors`] (zero otherwise).
-    fn decide(&self, pi: u32, qi: u32, clear: bool) -> (Decision, EndFactors) {
+    /// What to do with the pair, given the occluders its parent pair handed down (if any); for
+    /// a link, also its [`EndFactors`] (zero otherwise); for a split, the occluders to hand down
+    /// to its parts ([`Few::NONE`] if the shaft held more).
+    fn decide(&self, pi: u32, qi: u32, clear: bool, parent: Option<&[u32]>) -> (Decision, EndFactors, Few) {
         let mut factors = EndFactors::default();
-        let d = self.decide_with(pi, qi, clear, &mut factors);
-        (d, factors)
+        let mut few = Few::NONE;
+        let d = self.decide_with(pi, qi, clear, parent, &mut factors, &mut few);
+        if !matches!(d, Decision::Split(..)) {
+            few = Few::NONE;
+        }
+        (d, factors, few)
     }
 
     /// Whether link `k` of an earlier pass is to be split now that the radiosity has been solved:
@@ -677,7 +722,15 @@ impl Refiner<'_> {
         self.choose(pi, qi, &terms, links.vis[k] as f64)
     }
 
-    fn decide_with(&self, pi: u32, qi: u32, clear: bool, factors: &mut EndFactors) -> Decision {
+    fn decide_with(
+        &self,
+        pi: u32,
+        qi: u32,
+        clear: bool,
+        parent: Option<&[u32]>,
+        factors: &mut EndFactors,
+        few: &mut Few,
+    ) -> Decision {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         // a node whose every burial point is buried is dropped only when it cannot be split (its
         // children may be partly exposed); rays from its buried part are blocked anyway
@@ -701,9 +754,12 @@ impl Refiner<'_> {
         let (clear, among) = if clear {
             (true, None)
         } else {
-            match self.occluders(pi, qi, &mut list) {
+            match self.occluders(pi, qi, parent, &mut list) {
                 InShaft::None => (true, None),
-                InShaft::Few => (false, Some(&list[..])),
+                InShaft::Few => {
+                    *few = Few::of(&list);
+                    (false, Some(&list[..]))
+                }
                 InShaft::Many => (false, None),
             }
         };
@@ -988,7 +1044,7 @@ pub fn solve_observed(
                 let eps = 1e-9 * (a.size + b.size);
                 (Refiner::any_in_front(b.polygon(), a.centroid, a.normal, eps)
                     && Refiner::any_in_front(a.polygon(), b.centroid, b.normal, eps))
-                .then_some((p, q, false))
+                .then_some((p, q, false, NONE))
             })
         })
         .collect();
@@ -1039,6 +1095,8 @@ pub fn solve_observed(
         // nodes whose links changed since the aggregate oracle last looked at them
         let mut changed = vec![false; tree.nodes.len()];
         let mut rounds = 0;
+        // the occluder lists the frontier's pairs inherit (see `Few`)
+        let mut inherited: Vec<Few> = Vec::new();
         if pass > 0 {
             // Step: a later pass re-examines every link with the solved radiosity (the same
             // factors and visibility, weighed by the new radiosity): kept, or split at one end
@@ -1082,25 +1140,37 @@ pub fn solve_observed(
                 // decided a block at a time, so that the factors of pairs that are not linked are
                 // held for one block only; the new links are appended in the frontier's order
                 let mut decisions: Vec<Decision> = Vec::with_capacity(frontier.len());
+                // per decision, the occluders its parts inherit (an index into `handed`)
+                let mut hand_down: Vec<u32> = Vec::with_capacity(frontier.len());
+                let mut handed: Vec<Few> = Vec::new();
                 for block in frontier.chunks(DECIDE_BLOCK) {
-                    let out: Vec<(Decision, EndFactors)> = block
+                    let out: Vec<(Decision, EndFactors, Few)> = block
                         .par_iter()
-                        .map(|&(p, q, clear)| refiner.decide(p, q, clear))
+                        .map(|&(p, q, clear, from)| {
+                            let parent = (from != NONE).then(|| inherited[from as usize].list()).flatten();
+                            refiner.decide(p, q, clear, parent)
+                        })
                         .collect();
                     let first = links.len();
-                    for (&(p, q, _), &(d, f)) in block.iter().zip(&out) {
+                    for (&(p, q, _, _), &(d, f, few)) in block.iter().zip(&out) {
                         if let Decision::Link(g, v, clear) = d {
                             links.ends.push((p, q, g));
                             links.vis.push(v);
                             links.clear.push(clear);
                             links.factors.push(f);
                         }
+                        hand_down.push(if few.list().is_some() {
+                            handed.push(few);
+                            (handed.len() - 1) as u32
+                        } else {
+                            NONE
+                        });
                     }
                     for &(p, q, _) in &links.ends[first..] {
                         changed[p as usize] = true;
                         changed[q as usize] = true;
                     }
-                    decisions.extend(out.into_iter().map(|(d, _)| d));
+                    decisions.extend(out.into_iter().map(|(d, _, _)| d));
                 }
                 stats.pairs += frontier.len() as u64;
                 rays_total += refiner.rays_cast.into_inner();
@@ -1127,14 +1197,16 @@ pub fn solve_observed(
                 frontier = frontier
                     .par_iter()
                     .zip(&decisions)
-                    .flat_map_iter(|(&(p, q, _), d)| {
+                    .zip(&hand_down)
+                    .flat_map_iter(|((&(p, q, _, _), d), &few)| {
                         let (n, clear) = match *d {
                             Decision::Split(n, clear) => (n, clear),
                             _ => (NONE, false),
                         };
-                        split_pair(nodes, p, q, n, clear)
+                        split_pair(nodes, p, q, n, clear, few)
                     })
                     .collect();
+                inherited = handed;
                 changed.resize(tree.nodes.len(), false);
             }
             // Step: aggregate oracle — the light of all a node's links together must fall evenly on it
@@ -1595,13 +1667,13 @@ fn aggregate_pushes(
     (split, pushes)
 }
 
-/// The four pairs of the children of `n` (one end of the pair (p, q)) with the other end; none
-/// when `n` is [`NONE`].
+/// The four pairs of the children of `n` (one end of the pair (p, q)) with the other end, handed
+/// the occluder list `few`; none when `n` is [`NONE`].
 #[inline]
-fn split_pair(nodes: &[Node], p: u32, q: u32, n: u32, clear: bool) -> impl Iterator<Item = Candidate> {
+fn split_pair(nodes: &[Node], p: u32, q: u32, n: u32, clear: bool, few: u32) -> impl Iterator<Item = Candidate> {
     let first = if n == NONE { 0 } else { nodes[n as usize].first_child };
     let count = if n == NONE { 0 } else { 4 };
-    (first..first + count).map(move |c| if n == p { (c, q, clear) } else { (p, c, clear) })
+    (first..first + count).map(move |c| if n == p { (c, q, clear, few) } else { (p, c, clear, few) })
 }
 
 /// The pairs that replace the links marked in `split_at` (the end each is split at, or
@@ -1610,7 +1682,7 @@ fn children_pairs(tree: &Tree, ends: &[(u32, u32, f32)], clear: &[bool], split_a
     ends.par_iter()
         .zip(clear)
         .zip(split_at)
-        .flat_map_iter(|((&(p, q, _), &c), &n)| split_pair(&tree.nodes, p, q, n, c))
+        .flat_map_iter(|((&(p, q, _), &c), &n)| split_pair(&tree.nodes, p, q, n, c, NONE))
         .collect()
 }
 

@@ -1808,6 +1808,20 @@ impl Bvh {
         })
     }
 
+    /// The triangles of `among` (handles from [`Bvh::region_triangles`]) that `may_tri` accepts,
+    /// into `out` (cleared first), in order: for a region within the one `among` was found for,
+    /// every triangle that may meet it, without walking the tree again.
+    pub fn region_triangles_among(&self, among: &[u32], may_tri: impl Fn(&[DVec3; 3]) -> bool, out: &mut Vec<u32>) {
+        out.clear();
+        for &lane in among {
+            let t = self.lane_tri(lane);
+            let v = t.map(|p| DVec3::new(p[0], p[1], p[2]));
+            if may_tri(&v) {
+                out.push(lane);
+            }
+        }
+    }
+
     /// Whether the segment t in (t_min, t_max) hits one of the triangles `among` (handles from
     /// [`Bvh::region_triangles`]), by the test of [`Bvh::occluded`]: the same answer as
     /// `occluded` whenever `among` holds every triangle the segment may hit.

@@ -271,6 +271,83 @@ mod tests {
         );
     }
 
+    /// Every segment from a part of a box lies in the box's shaft, so the box's list of
+    /// triangles, filtered by the part's shaft, still holds every triangle such a segment can
+    /// hit: rays against the filtered list answer as the whole BVH does. (The part's own region
+    /// query may list a few more: the two shafts are conservative in different ways, and what
+    /// only the part's shaft admits lies outside the hull that the segments fill.) This is what
+    /// a pair hands down to the pairs of its parts in hierarchical refinement.
+    #[test]
+    fn a_parts_occluders_are_the_filtered_list_of_the_whole() {
+        use crate::geometry::bvh::Bvh;
+        let mut rng = Rng::keyed(&[7, 4]);
+        let tris: Vec<[DVec3; 3]> = (0..4000)
+            .map(|_| {
+                let c = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 20.0 - 10.0;
+                let mut corner = || c + (DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) - 0.5) * 1.5;
+                [corner(), corner(), corner()]
+            })
+            .collect();
+        let tags: Vec<u32> = (0..tris.len() as u32).map(|i| i % 5).collect();
+        let bvh = Bvh::build(&tris, &tags);
+        let (mut whole, mut part, mut filtered) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut compared, mut fewer, mut blocked, mut rays) = (0, 0, 0, 0);
+        for case in 0..600 {
+            let flat = [None, Some(0), Some(1), Some(2)][case % 4];
+            let (a, b) = (random_box(&mut rng, flat), random_box(&mut rng, flat));
+            let ignore = [case as u32 % 5];
+            let query = |a: (DVec3, DVec3), out: &mut Vec<u32>| {
+                let shaft = Shaft::between(a, b, 1e-9);
+                bvh.region_triangles(
+                    &ignore,
+                    |lo, hi| shaft.may_meet_box(lo, hi),
+                    |v| shaft.may_meet_triangle(v),
+                    60,
+                    out,
+                )
+            };
+            if !query(a, &mut whole) {
+                continue;
+            }
+            // a quarter of the box (a quadtree child), in a random corner
+            let (mid, k) = ((a.0 + a.1) * 0.5, rng.below(4));
+            let (mut lo, mut hi) = (a.0, mid);
+            for axis in 0..2 {
+                if k >> axis & 1 == 1 {
+                    lo[axis] = mid[axis];
+                    hi[axis] = a.1[axis];
+                }
+            }
+            hi.z = a.1.z;
+            assert!(query((lo, hi), &mut part));
+            let shaft = Shaft::between((lo, hi), b, 1e-9);
+            bvh.region_triangles_among(&whole, |v| shaft.may_meet_triangle(v), &mut filtered);
+            // the filtered list is the part's own, less some that only the part's shaft admits
+            let mut own = part.iter().peekable();
+            for t in &filtered {
+                while own.next_if(|&u| u != t).is_some() {}
+                assert_eq!(own.next(), Some(t), "case {case}: {filtered:?} is not within {part:?}");
+            }
+            for _ in 0..50 {
+                let (x, y) = (point_in(&mut rng, (lo, hi)), point_in(&mut rng, b));
+                let full = bvh.occluded(x, y - x, 1e-9, 1.0 - 1e-9, &ignore);
+                assert_eq!(
+                    bvh.occluded_among(&filtered, x, y - x, 1e-9, 1.0 - 1e-9),
+                    full,
+                    "case {case}"
+                );
+                blocked += full as usize;
+                rays += 1;
+            }
+            compared += 1;
+            fewer += (filtered.len() < whole.len()) as usize;
+        }
+        assert!(
+            compared > 100 && fewer > 20 && blocked > rays / 20 && blocked < rays,
+            "{compared} compared, {fewer} with fewer occluders, {blocked} of {rays} rays blocked"
+        );
+    }
+
     /// Two unit squares facing each other across a gap: the walls around them lie on the shaft's
     /// boundary and do not count, a blocker between them does, and one beside them does not.
     #[test]
