@@ -221,12 +221,8 @@ mod tests {
         assert!(found > 50 && found < 350, "cases with a hit: {found}");
     }
 
-    /// Rays between two boxes, tested against only the triangles that may meet the boxes'
-    /// shaft, are blocked exactly when the whole BVH says so.
-    #[test]
-    fn rays_against_the_shaft_list_match_the_bvh() {
-        use crate::geometry::bvh::Bvh;
-        let mut rng = Rng::keyed(&[7, 3]);
+    /// 4,000 random triangles of size about 1.5 in a cube of side 20, tagged 0–4.
+    fn soup(rng: &mut Rng) -> crate::geometry::bvh::Bvh {
         let tris: Vec<[DVec3; 3]> = (0..4000)
             .map(|_| {
                 let c = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 20.0 - 10.0;
@@ -235,7 +231,15 @@ mod tests {
             })
             .collect();
         let tags: Vec<u32> = (0..tris.len() as u32).map(|i| i % 5).collect();
-        let bvh = Bvh::build(&tris, &tags);
+        crate::geometry::bvh::Bvh::build(&tris, &tags)
+    }
+
+    /// Rays between two boxes, tested against only the triangles that may meet the boxes'
+    /// shaft, are blocked exactly when the whole BVH says so.
+    #[test]
+    fn rays_against_the_shaft_list_match_the_bvh() {
+        let mut rng = Rng::keyed(&[7, 3]);
+        let bvh = soup(&mut rng);
         let (mut listed, mut blocked, mut rays) = (0, 0, 0);
         let mut list = Vec::new();
         for case in 0..600 {
@@ -279,17 +283,8 @@ mod tests {
     /// a pair hands down to the pairs of its parts in hierarchical refinement.
     #[test]
     fn a_parts_occluders_are_the_filtered_list_of_the_whole() {
-        use crate::geometry::bvh::Bvh;
         let mut rng = Rng::keyed(&[7, 4]);
-        let tris: Vec<[DVec3; 3]> = (0..4000)
-            .map(|_| {
-                let c = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 20.0 - 10.0;
-                let mut corner = || c + (DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) - 0.5) * 1.5;
-                [corner(), corner(), corner()]
-            })
-            .collect();
-        let tags: Vec<u32> = (0..tris.len() as u32).map(|i| i % 5).collect();
-        let bvh = Bvh::build(&tris, &tags);
+        let bvh = soup(&mut rng);
         let (mut whole, mut part, mut filtered) = (Vec::new(), Vec::new(), Vec::new());
         let (mut compared, mut fewer, mut blocked, mut rays) = (0, 0, 0, 0);
         for case in 0..600 {
