@@ -52,7 +52,7 @@
 //! renderer and the exporters treat a hierarchical solution like any other.
 
 use crate::error::{Error, Result};
-use crate::formfactor::analytic::{point_to_polygon, point_to_polygon_4};
+use crate::formfactor::analytic::{point_to_polygon, point_to_polygon_4, point_to_polygon_5};
 use crate::formfactor::{burial_mask, scene_triangles, MASK};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::polygon::{area_centroid, polygon_area, unit_normal};
@@ -276,9 +276,7 @@ impl Node {
             }
             return f;
         }
-        let four = point_to_polygon_4(&[xs[0], xs[1], xs[2], xs[3]], self.normal, s.polygon(), s.normal);
-        let centre = point_to_polygon(xs[4], self.normal, s.polygon(), s.normal);
-        [four[0], four[1], four[2], four[3], centre]
+        point_to_polygon_5(&xs, self.normal, s.polygon(), s.normal)
     }
 }
 
@@ -878,21 +876,46 @@ impl Links {
 
     /// Keeps the links for which `keep(k)` holds, in order, in place (a copy would hold the
     /// links twice at the peak of refinement).
-    fn retain(&mut self, keep: impl Fn(usize) -> bool) {
-        fn by_index<T>(v: &mut Vec<T>, keep: &impl Fn(usize) -> bool) {
-            // `Vec::retain` visits every element once, in order
-            let mut k = 0;
-            v.retain(|_| {
-                k += 1;
-                keep(k - 1)
-            });
-        }
-        by_index(&mut self.ends, &keep);
-        by_index(&mut self.vis, &keep);
-        by_index(&mut self.clear, &keep);
-        by_index(&mut self.factors, &keep);
+    fn retain(&mut self, keep: impl Fn(usize) -> bool + Sync) {
+        par_retain(&mut self.ends, &keep);
+        par_retain(&mut self.vis, &keep);
+        par_retain(&mut self.clear, &keep);
+        par_retain(&mut self.factors, &keep);
     }
 }
+
+/// `v.retain` by index, in place and in order, on all threads: every block of [`RETAIN_BLOCK`]
+/// compacts itself in parallel, then the blocks' kept runs are moved down one after another (a
+/// `memmove` per block). The result does not depend on the thread count.
+fn par_retain<T: Copy + Send>(v: &mut Vec<T>, keep: &(impl Fn(usize) -> bool + Sync)) {
+    let kept: Vec<usize> = v
+        .par_chunks_mut(RETAIN_BLOCK)
+        .enumerate()
+        .map(|(c, block)| {
+            let base = c * RETAIN_BLOCK;
+            let mut w = 0;
+            for r in 0..block.len() {
+                if keep(base + r) {
+                    block[w] = block[r];
+                    w += 1;
+                }
+            }
+            w
+        })
+        .collect();
+    let mut to = 0;
+    for (c, &w) in kept.iter().enumerate() {
+        let from = c * RETAIN_BLOCK;
+        if from != to {
+            v.copy_within(from..from + w, to);
+        }
+        to += w;
+    }
+    v.truncate(to);
+}
+
+/// Elements per block of [`par_retain`].
+const RETAIN_BLOCK: usize = 1 << 16;
 
 /// The oracle's terms for one link (see [`Refiner::link_terms`]).
 struct LinkTerms {
@@ -1151,26 +1174,39 @@ pub fn solve_observed(
                             refiner.decide(p, q, clear, parent)
                         })
                         .collect();
+                    // the new links and the handed-down lists, in the frontier's order, on all threads
                     let first = links.len();
-                    for (&(p, q, _, _), &(d, f, few)) in block.iter().zip(&out) {
-                        if let Decision::Link(g, v, clear) = d {
-                            links.ends.push((p, q, g));
-                            links.vis.push(v);
-                            links.clear.push(clear);
-                            links.factors.push(f);
-                        }
-                        hand_down.push(if few.list().is_some() {
-                            handed.push(few);
-                            (handed.len() - 1) as u32
+                    let linked = || {
+                        block
+                            .par_iter()
+                            .zip(&out)
+                            .filter_map(|(&(p, q, _, _), &(d, f, _))| match d {
+                                Decision::Link(g, v, clear) => Some((p, q, g, v, clear, f)),
+                                _ => None,
+                            })
+                    };
+                    links.ends.par_extend(linked().map(|(p, q, g, ..)| (p, q, g)));
+                    links.vis.par_extend(linked().map(|(_, _, _, v, ..)| v));
+                    links.clear.par_extend(linked().map(|(.., clear, _)| clear));
+                    links.factors.par_extend(linked().map(|(.., f)| f));
+                    let mut next = handed.len() as u32;
+                    hand_down.extend(out.iter().map(|(_, _, few)| {
+                        if few.list().is_some() {
+                            next += 1;
+                            next - 1
                         } else {
                             NONE
-                        });
-                    }
+                        }
+                    }));
+                    handed.par_extend(
+                        out.par_iter()
+                            .filter_map(|(_, _, few)| few.list().is_some().then_some(*few)),
+                    );
                     for &(p, q, _) in &links.ends[first..] {
                         changed[p as usize] = true;
                         changed[q as usize] = true;
                     }
-                    decisions.extend(out.into_iter().map(|(d, _, _)| d));
+                    decisions.par_extend(out.into_par_iter().map(|(d, _, _)| d));
                 }
                 stats.pairs += frontier.len() as u64;
                 rays_total += refiner.rays_cast.into_inner();
@@ -1592,8 +1628,17 @@ fn aggregate_pushes(
 ) -> (Vec<u32>, Vec<(u32, u32)>) {
     let n = tree.nodes.len();
     let bands = tree.bands;
-    // link indices grouped by either end (compressed rows)
-    let (count, by_node) = both_ends(n, &links.ends, |i| i, |k, _, _, _| k as u32);
+    // the links of the nodes to examine (in link order), grouped by either end (compressed rows)
+    let touched: Vec<u32> = (0..links.len() as u32)
+        .into_par_iter()
+        .filter(|&k| {
+            let (p, q, _) = links.ends[k as usize];
+            changed[p as usize] || changed[q as usize]
+        })
+        .collect();
+    let touched_ends: Vec<(u32, u32, f32)> = touched.par_iter().map(|&k| links.ends[k as usize]).collect();
+    let (count, by_node) = both_ends(n, &touched_ends, |i| i, |j, _, _, _| touched[j]);
+    drop(touched_ends);
     let bmax = |i: u32| band_max(b, bands, i);
     let b_ref = threshold / tolerance;
     let flagged: Vec<(u32, Vec<u32>)> = (0..n as u32)
@@ -1695,30 +1740,79 @@ fn band_max(b: &[f64], bands: usize, i: u32) -> f64 {
 }
 
 /// Both directions of every link grouped by receiver (compressed rows): `count[m(i)]..count[m(i) + 1]`
-/// are the entries of node i, each made by `entry(link index, receiver, source, coupling)`; `m`
-/// renumbers the nodes (a permutation of 0..n).
-fn both_ends<T: Copy + Default>(
+/// are the entries of node i, in link order, each made by `entry(link index, receiver, source,
+/// coupling)`; `m` renumbers the nodes (a permutation of 0..n).
+///
+/// Built on all threads: the receivers are cut into ranges, one per task, and each task scans
+/// all links for the entries of its own range (counting, then filling its part of the rows).
+/// Each row is in link order however the ranges are cut, so the result does not depend on the
+/// thread count.
+fn both_ends<T: Copy + Default + Send>(
     n: usize,
     links: &[(u32, u32, f32)],
-    m: impl Fn(u32) -> u32,
-    entry: impl Fn(usize, u32, u32, f32) -> T,
+    m: impl Fn(u32) -> u32 + Sync,
+    entry: impl Fn(usize, u32, u32, f32) -> T + Sync,
 ) -> (Vec<u32>, Vec<T>) {
+    let parts = if links.len() < 1 << 16 {
+        1
+    } else {
+        rayon::current_num_threads().clamp(1, 8)
+    };
+    let cut = |j: usize| n * j / parts;
+    // Step: entries per receiver, each task counting its range (count[i + 1] for receiver i)
     let mut count = vec![0u32; n + 1];
-    for &(p, q, _) in links {
-        count[m(p) as usize + 1] += 1;
-        count[m(q) as usize + 1] += 1;
+    {
+        let mut slices = Vec::with_capacity(parts);
+        let mut rest = &mut count[1..];
+        for j in 0..parts {
+            let (head, tail) = rest.split_at_mut(cut(j + 1) - cut(j));
+            slices.push((cut(j), head));
+            rest = tail;
+        }
+        slices.into_par_iter().for_each(|(lo, c)| {
+            let hi = lo + c.len();
+            for &(p, q, _) in links {
+                for r in [m(p) as usize, m(q) as usize] {
+                    if (lo..hi).contains(&r) {
+                        c[r - lo] += 1;
+                    }
+                }
+            }
+        });
     }
     for i in 0..n {
         count[i + 1] += count[i];
     }
-    let mut fill = count.clone();
-    let mut out = vec![T::default(); count[n] as usize];
-    for (k, &(p, q, g)) in links.iter().enumerate() {
-        let (mp, mq) = (m(p) as usize, m(q) as usize);
-        out[fill[mp] as usize] = entry(k, p, q, g);
-        fill[mp] += 1;
-        out[fill[mq] as usize] = entry(k, q, p, g);
-        fill[mq] += 1;
+    // Step: the rows, each task filling the rows of its range in link order
+    let total = count[n] as usize;
+    let mut out: Vec<T> = (0..total).into_par_iter().map(|_| T::default()).collect();
+    {
+        let mut slices = Vec::with_capacity(parts);
+        let mut rest = &mut out[..];
+        for j in 0..parts {
+            let (lo, hi) = (count[cut(j)] as usize, count[cut(j + 1)] as usize);
+            let (head, tail) = rest.split_at_mut(hi - lo);
+            slices.push((cut(j), cut(j + 1), head));
+            rest = tail;
+        }
+        let count = &count;
+        slices.into_par_iter().for_each(|(lo, hi, rows)| {
+            let base = count[lo] as usize;
+            let mut fill: Vec<u32> = count[lo..hi].to_vec();
+            for (k, &(p, q, g)) in links.iter().enumerate() {
+                let (mp, mq) = (m(p) as usize, m(q) as usize);
+                if (lo..hi).contains(&mp) {
+                    let at = &mut fill[mp - lo];
+                    rows[*at as usize - base] = entry(k, p, q, g);
+                    *at += 1;
+                }
+                if (lo..hi).contains(&mq) {
+                    let at = &mut fill[mq - lo];
+                    rows[*at as usize - base] = entry(k, q, p, g);
+                    *at += 1;
+                }
+            }
+        });
     }
     (count, out)
 }
@@ -2070,6 +2164,55 @@ mod tests {
             for q in 0..12u32 {
                 assert_eq!(pvs.may_see(p, q), pvs.may_see(q, p));
             }
+        }
+    }
+
+    /// Links between random nodes, enough of them for [`both_ends`] to split the work.
+    fn random_links(n: u32, count: usize) -> Vec<(u32, u32, f32)> {
+        let mut rng = Rng::keyed(&[11]);
+        (0..count)
+            .map(|k| (rng.below(n as usize) as u32, rng.below(n as usize) as u32, k as f32))
+            .collect()
+    }
+
+    #[test]
+    fn both_ends_rows_are_in_link_order_whatever_the_thread_count() {
+        let n = 5_000;
+        let links = random_links(n as u32, 200_000);
+        // reference: one pass in link order
+        let mut rows: Vec<Vec<(usize, u32)>> = vec![Vec::new(); n];
+        for (k, &(p, q, _)) in links.iter().enumerate() {
+            rows[p as usize].push((k, q));
+            rows[q as usize].push((k, p));
+        }
+        // a renumbering, so that ranges of new indices are not ranges of old ones
+        let m = |i: u32| (i * 7919) % n as u32;
+        for threads in [1, 2, 3, 8] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let (count, out) = pool.install(|| both_ends(n, &links, m, |k, _, source, _| (k, source)));
+            assert_eq!(count.len(), n + 1);
+            for i in 0..n as u32 {
+                let mi = m(i) as usize;
+                let row = &out[count[mi] as usize..count[mi + 1] as usize];
+                assert_eq!(row, &rows[i as usize][..], "node {i}, {threads} threads");
+            }
+        }
+    }
+
+    #[test]
+    fn par_retain_keeps_what_retain_keeps_in_order() {
+        for len in [0, 1, RETAIN_BLOCK - 1, RETAIN_BLOCK, 3 * RETAIN_BLOCK + 17] {
+            let v: Vec<u64> = (0..len as u64).map(|i| i * 3 + 1).collect();
+            let keep = |k: usize| (k * 2_654_435_761) % 7 < 3 || k == len / 2;
+            let mut want = v.clone();
+            let mut k = 0;
+            want.retain(|_| {
+                k += 1;
+                keep(k - 1)
+            });
+            let mut got = v.clone();
+            par_retain(&mut got, &keep);
+            assert_eq!(got, want, "length {len}");
         }
     }
 }

@@ -122,14 +122,50 @@ pub const LANES: usize = 4;
 /// [`point_to_polygon`] at four points with one normal, bit for bit the same values: the
 /// points that see the polygon wholly in front of them (all of them, for most pairs) go through
 /// the contour sum together; any other point is done alone.
+///
+/// On CPUs with AVX2 the four lanes run in one 256-bit register (a build of the same source
+/// with the feature enabled, chosen at run time; no fused multiply-adds, so the same bits).
 pub fn point_to_polygon_4(xs: &[DVec3; LANES], n: DVec3, poly: &[DVec3], poly_normal: DVec3) -> [f64; LANES] {
-    let mut simple = [true; LANES];
-    for l in 0..LANES {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { point_to_polygon_lanes_avx2(xs, n, poly, poly_normal) };
+    }
+    point_to_polygon_lanes(xs, n, poly, poly_normal)
+}
+
+/// [`point_to_polygon_4`] at five points (a node's four corners and its centre, as the
+/// hierarchical oracle samples them): the fifth lane runs with the others instead of alone.
+pub fn point_to_polygon_5(xs: &[DVec3; 5], n: DVec3, poly: &[DVec3], poly_normal: DVec3) -> [f64; 5] {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { point_to_polygon_lanes_avx2(xs, n, poly, poly_normal) };
+    }
+    point_to_polygon_lanes(xs, n, poly, poly_normal)
+}
+
+/// [`point_to_polygon_lanes`] built with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn point_to_polygon_lanes_avx2<const L: usize>(
+    xs: &[DVec3; L],
+    n: DVec3,
+    poly: &[DVec3],
+    poly_normal: DVec3,
+) -> [f64; L] {
+    point_to_polygon_lanes(xs, n, poly, poly_normal)
+}
+
+#[inline(always)]
+fn point_to_polygon_lanes<const L: usize>(xs: &[DVec3; L], n: DVec3, poly: &[DVec3], poly_normal: DVec3) -> [f64; L] {
+    let mut simple = [true; L];
+    for l in 0..L {
         let x = xs[l];
         simple[l] = (x - poly[0]).dot(poly_normal) > 0.0 && sees_whole(x, n, poly);
     }
-    let mut out = contour_lanes::<LANES>(xs.map(|x| x.x), xs.map(|x| x.y), xs.map(|x| x.z), n, poly);
-    for l in 0..LANES {
+    let mut out = contour_lanes::<L>(xs.map(|x| x.x), xs.map(|x| x.y), xs.map(|x| x.z), n, poly);
+    for l in 0..L {
         if !simple[l] {
             out[l] = point_to_polygon(xs[l], n, poly, poly_normal);
         }
@@ -257,7 +293,7 @@ mod tests {
         assert!((f - 0.138531605994893).abs() < 1e-12, "{f}");
     }
 
-    /// The four-lane kernel gives the scalar kernel's bits, for points in front of, behind and straddling the
+    /// The four- and five-lane kernels give the scalar kernel's bits, for points in front of, behind and straddling the
     /// polygon's plane.
     #[test]
     fn four_lanes_match_one_lane_bit_for_bit() {
@@ -275,6 +311,19 @@ mod tests {
             assert_eq!(
                 point_to_polygon_4(&xs, n, poly, pn).map(f64::to_bits),
                 one.map(f64::to_bits),
+                "case {case}"
+            );
+            // five lanes, and the portable build (the one without AVX2)
+            let xs5 = [xs[0], xs[1], xs[2], xs[3], c + pn * 0.5 + v() * 0.5];
+            let one5 = xs5.map(|x| point_to_polygon(x, n, poly, pn).to_bits());
+            assert_eq!(
+                point_to_polygon_5(&xs5, n, poly, pn).map(f64::to_bits),
+                one5,
+                "case {case}"
+            );
+            assert_eq!(
+                point_to_polygon_lanes(&xs5, n, poly, pn).map(f64::to_bits),
+                one5,
                 "case {case}"
             );
         }
