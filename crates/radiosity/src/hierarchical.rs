@@ -280,6 +280,45 @@ impl Node {
     }
 }
 
+/// Points of a node by (s, t) of the unit square, with the area scale there, for visibility
+/// rays: a parallelogram (most quads of a quadtree over rectangles) as its origin plus s and t
+/// times two edges, with one scale for all points; any other node by [`Node::point`].
+enum Points<'a> {
+    Flat {
+        origin: DVec3,
+        u: DVec3,
+        v: DVec3,
+        scale: f64,
+    },
+    Other(&'a Node),
+}
+
+impl Points<'_> {
+    fn of(n: &Node) -> Points<'_> {
+        let q = &n.quad;
+        let skew = (q[0] + q[2] - q[1] - q[3]).length();
+        if !n.triangle && skew <= 1e-12 * n.size {
+            let (u, v) = (q[1] - q[0], q[3] - q[0]);
+            Points::Flat {
+                origin: q[0],
+                u,
+                v,
+                scale: u.cross(v).length(),
+            }
+        } else {
+            Points::Other(n)
+        }
+    }
+
+    #[inline]
+    fn at(&self, s: f64, t: f64) -> (DVec3, f64) {
+        match self {
+            Points::Flat { origin, u, v, scale } => (*origin + *u * s + *v * t, *scale),
+            Points::Other(n) => n.point(s, t),
+        }
+    }
+}
+
 /// Per-root data.
 struct Root {
     geometry: u32,
@@ -483,17 +522,20 @@ impl Refiner<'_> {
         }
         rng.shuffle(perm);
         let perm = &*perm;
+        let (sp, sq) = (Points::of(p), Points::of(q));
         let (mut wv, mut wt) = (0.0, 0.0);
         let mut cast = 0;
+        let cell = 1.0 / g as f64;
         for (k, &pk) in perm.iter().enumerate() {
             let pk = pk as usize;
-            let (xp, jp) = p.point(
-                ((k % g) as f64 + rng.next_f64()) / g as f64,
-                ((k / g) as f64 + rng.next_f64()) / g as f64,
-            );
-            let (xq, jq) = q.point(
-                ((pk % g) as f64 + rng.next_f64()) / g as f64,
-                ((pk / g) as f64 + rng.next_f64()) / g as f64,
+            // the four jitters within the strata from one draw, 16 bits each (a 65,536th of a
+            // stratum is finer than any shadow the rays resolve)
+            let bits = rng.next_u64();
+            let jitter = |i: u32| (((bits >> (16 * i)) & 0xFFFF) as f64 + 0.5) * (1.0 / 65_536.0);
+            let (xp, jp) = sp.at(((k % g) as f64 + jitter(0)) * cell, ((k / g) as f64 + jitter(1)) * cell);
+            let (xq, jq) = sq.at(
+                ((pk % g) as f64 + jitter(2)) * cell,
+                ((pk / g) as f64 + jitter(3)) * cell,
             );
             let d = xq - xp;
             let r2 = d.length_squared();
