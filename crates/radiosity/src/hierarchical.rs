@@ -1671,16 +1671,26 @@ fn aggregate_pushes(
     let n = tree.nodes.len();
     let bands = tree.bands;
     // the links of the nodes to examine (in link order), grouped by either end (compressed rows)
-    let touched: Vec<u32> = (0..links.len() as u32)
-        .into_par_iter()
-        .filter(|&k| {
-            let (p, q, _) = links.ends[k as usize];
-            changed[p as usize] || changed[q as usize]
-        })
-        .collect();
-    let touched_ends: Vec<(u32, u32, f32)> = touched.par_iter().map(|&k| links.ends[k as usize]).collect();
-    let (count, by_node) = both_ends(n, &touched_ends, |i| i, |j, _, _, _| touched[j]);
-    drop(touched_ends);
+    let touches = |k: usize| {
+        let (p, q, _) = links.ends[k];
+        changed[p as usize] || changed[q as usize]
+    };
+    let (count, by_node) = if (0..links.len()).into_par_iter().all(touches) {
+        // all of them (the first look of a pass): no list of indices
+        both_ends(n, links.len(), |k| links.ends[k], |i| i, |k, _, _, _| k as u32)
+    } else {
+        let touched: Vec<u32> = (0..links.len() as u32)
+            .into_par_iter()
+            .filter(|&k| touches(k as usize))
+            .collect();
+        both_ends(
+            n,
+            touched.len(),
+            |j| links.ends[touched[j] as usize],
+            |i| i,
+            |j, _, _, _| touched[j],
+        )
+    };
     let bmax = |i: u32| band_max(b, bands, i);
     let b_ref = threshold / tolerance;
     let flagged: Vec<(u32, Vec<u32>)> = (0..n as u32)
@@ -1781,9 +1791,9 @@ fn band_max(b: &[f64], bands: usize, i: u32) -> f64 {
         .fold(0.0f64, |m, &x| m.max(x))
 }
 
-/// Both directions of every link grouped by receiver (compressed rows): `count[m(i)]..count[m(i) + 1]`
-/// are the entries of node i, in link order, each made by `entry(link index, receiver, source,
-/// coupling)`; `m` renumbers the nodes (a permutation of 0..n).
+/// Both directions of the links `link(0..len)` grouped by receiver (compressed rows):
+/// `count[m(i)]..count[m(i) + 1]` are the entries of node i, in link order, each made by
+/// `entry(link index, receiver, source, coupling)`; `m` renumbers the nodes (a permutation of 0..n).
 ///
 /// Built on all threads: the receivers are cut into ranges, one per task, and each task scans
 /// all links for the entries of its own range (counting, then filling its part of the rows).
@@ -1791,11 +1801,12 @@ fn band_max(b: &[f64], bands: usize, i: u32) -> f64 {
 /// thread count.
 fn both_ends<T: Copy + Default + Send>(
     n: usize,
-    links: &[(u32, u32, f32)],
+    len: usize,
+    link: impl Fn(usize) -> (u32, u32, f32) + Sync,
     m: impl Fn(u32) -> u32 + Sync,
     entry: impl Fn(usize, u32, u32, f32) -> T + Sync,
 ) -> (Vec<u32>, Vec<T>) {
-    let parts = if links.len() < 1 << 16 {
+    let parts = if len < 1 << 16 {
         1
     } else {
         rayon::current_num_threads().clamp(1, 8)
@@ -1813,7 +1824,8 @@ fn both_ends<T: Copy + Default + Send>(
         }
         slices.into_par_iter().for_each(|(lo, c)| {
             let hi = lo + c.len();
-            for &(p, q, _) in links {
+            for k in 0..len {
+                let (p, q, _) = link(k);
                 for r in [m(p) as usize, m(q) as usize] {
                     if (lo..hi).contains(&r) {
                         c[r - lo] += 1;
@@ -1841,7 +1853,8 @@ fn both_ends<T: Copy + Default + Send>(
         slices.into_par_iter().for_each(|(lo, hi, rows)| {
             let base = count[lo] as usize;
             let mut fill: Vec<u32> = count[lo..hi].to_vec();
-            for (k, &(p, q, g)) in links.iter().enumerate() {
+            for k in 0..len {
+                let (p, q, g) = link(k);
                 let (mp, mq) = (m(p) as usize, m(q) as usize);
                 if (lo..hi).contains(&mp) {
                     let at = &mut fill[mp - lo];
@@ -1929,7 +1942,8 @@ fn gather_solve(
     let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
     let (count, entries) = both_ends(
         n,
-        links,
+        links.len(),
+        |k| links[k],
         |i| order.new_of[i as usize],
         |_, receiver, source, g| {
             let a = exposed_area(receiver);
@@ -2231,7 +2245,8 @@ mod tests {
         let m = |i: u32| (i * 7919) % n as u32;
         for threads in [1, 2, 3, 8] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            let (count, out) = pool.install(|| both_ends(n, &links, m, |k, _, source, _| (k, source)));
+            let (count, out) =
+                pool.install(|| both_ends(n, links.len(), |k| links[k], m, |k, _, source, _| (k, source)));
             assert_eq!(count.len(), n + 1);
             for i in 0..n as u32 {
                 let mi = m(i) as usize;
