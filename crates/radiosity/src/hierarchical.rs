@@ -1968,16 +1968,20 @@ fn gather_solve(
             return (iterations, false, true);
         }
         // Step: gather irradiance along links
-        gathered.par_chunks_mut(bands).enumerate().for_each(|(i, g)| {
-            g.iter_mut().for_each(|x| *x = 0.0);
-            for k in count[i] as usize..count[i + 1] as usize {
-                let s = src[k] as usize;
-                let f = fac[k] as f64;
-                for c in 0..bands {
-                    g[c] += f * cur[s * bands + c];
+        match bands {
+            1 => gather::<1>(&count, &src, &fac, &cur, &mut gathered),
+            3 => gather::<3>(&count, &src, &fac, &cur, &mut gathered),
+            _ => gathered.par_chunks_mut(bands).enumerate().for_each(|(i, g)| {
+                g.iter_mut().for_each(|x| *x = 0.0);
+                for k in count[i] as usize..count[i + 1] as usize {
+                    let s = src[k] as usize;
+                    let f = fac[k] as f64;
+                    for c in 0..bands {
+                        g[c] += f * cur[s * bands + c];
+                    }
                 }
-            }
-        });
+            }),
+        }
         // Step: push-pull per root, each into its own block of the new radiosity
         let mut blocks = Vec::with_capacity(order.starts.len() - 1);
         let mut rest = &mut next[..];
@@ -2026,6 +2030,25 @@ fn gather_solve(
             return (iterations, false, false);
         }
     }
+}
+
+/// The gather of [`gather_solve`] for `B` bands known at compile time (the common one and
+/// three): the band loop unrolled and one bounds check per entry. The same sums in the same
+/// order as the general loop, so the same bits.
+fn gather<const B: usize>(count: &[u32], src: &[u32], fac: &[f32], b: &[f64], out: &mut [f64]) {
+    let (b, _) = b.as_chunks::<B>();
+    let (out, _) = out.as_chunks_mut::<B>();
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let mut acc = [0.0; B];
+        for k in count[i] as usize..count[i + 1] as usize {
+            let f = fac[k] as f64;
+            let v = &b[src[k] as usize];
+            for c in 0..B {
+                acc[c] += f * v[c];
+            }
+        }
+        *g = acc;
+    });
 }
 
 /// The solver's numbering of the nodes: root by root (in index order), each root's subtree
