@@ -126,17 +126,23 @@ pub const LANES: usize = 4;
 /// On CPUs with AVX2 the four lanes run in one 256-bit register (a build of the same source
 /// with the feature enabled, chosen at run time; no fused multiply-adds, so the same bits).
 pub fn point_to_polygon_4(xs: &[DVec3; LANES], n: DVec3, poly: &[DVec3], poly_normal: DVec3) -> [f64; LANES] {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { point_to_polygon_lanes_avx2(xs, n, poly, poly_normal) };
-    }
-    point_to_polygon_lanes(xs, n, poly, poly_normal)
+    point_to_polygon_dispatch(xs, n, poly, poly_normal)
 }
 
 /// [`point_to_polygon_4`] at five points (a node's four corners and its centre, as the
 /// hierarchical oracle samples them): the fifth lane runs with the others instead of alone.
 pub fn point_to_polygon_5(xs: &[DVec3; 5], n: DVec3, poly: &[DVec3], poly_normal: DVec3) -> [f64; 5] {
+    point_to_polygon_dispatch(xs, n, poly, poly_normal)
+}
+
+/// [`point_to_polygon_lanes`], the AVX2 build where the CPU has it.
+#[inline]
+fn point_to_polygon_dispatch<const L: usize>(
+    xs: &[DVec3; L],
+    n: DVec3,
+    poly: &[DVec3],
+    poly_normal: DVec3,
+) -> [f64; L] {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
