@@ -213,8 +213,12 @@ function hideBanner(): void {
 let meshGeneration = -1;
 let loading = false;
 let reloadWanted = false;
-/** The newest frame seen for a generation the page has not loaded yet. */
-let pending: FrameMessage | null = null;
+/** The newest frame the socket brought, whatever mesh the page holds (the socket brings frames
+ *  in order). Each freshly loaded mesh starts black and gets this one: frames applied while the
+ *  mesh was being fetched went to the mesh it replaces. */
+let latest: FrameMessage | null = null;
+/** Frames the socket brought: an HTTP answer is only used when none came while it was asked. */
+let received = 0;
 let lastIteration = -1;
 let scene: SceneInfo | null = null;
 
@@ -253,19 +257,21 @@ async function load(): Promise<void> {
       applyDisplay();
       if (!reloadWanted) break;
     }
-    // the newest frame for this mesh: one the socket brought meanwhile, else ask
-    if (pending && pending.generation === meshGeneration) {
-      const f = pending;
-      pending = null;
-      applyFrame(f);
-    } else if (state.frames === 0) {
+    // the newest frame for this mesh: the socket's latest, else ask
+    if (latest && latest.generation === meshGeneration) {
+      applyFrame(latest);
+    } else {
       try {
+        const before = received;
         const f = await api.frame();
-        if (state.frames === 0 && f.generation === meshGeneration) applyFrame(f);
+        // a frame the socket brought meanwhile is newer (and was applied)
+        if (received === before && f.generation === meshGeneration) applyFrame(f);
       } catch {
         // the socket will bring one
       }
     }
+    // a frame of a newer mesh came while this one was fetched
+    if (latest && latest.generation > meshGeneration) reloadWanted = true;
   } catch (err) {
     if (err instanceof ApiError) showBanner(err.message, err.hint);
     else setStatus(`could not load the scene: ${String(err)}`);
@@ -279,15 +285,12 @@ async function load(): Promise<void> {
 
 function applyFrame(f: FrameMessage): void {
   if (f.generation !== meshGeneration) {
-    if (f.generation > meshGeneration) {
-      pending = f;
-      void load();
-    }
+    // a newer mesh: `load` fetches it and applies the latest frame
+    if (f.generation > meshGeneration) void load();
     return;
   }
   if (!view.setRadiance(f.radiance)) {
     // a frame that does not fit the mesh held: the mesh must be stale
-    pending = f;
     void load();
     return;
   }
@@ -310,10 +313,10 @@ function applyFrame(f: FrameMessage): void {
 function onMessage(msg: ServerMessage): void {
   switch (msg.type) {
     case "frame":
-      if (loading && msg.generation !== meshGeneration) {
-        pending = msg;
-        return;
-      }
+      latest = msg;
+      received += 1;
+      // a frame of another generation waits for its mesh (`load` applies the latest)
+      if (loading && msg.generation !== meshGeneration) return;
       applyFrame(msg);
       break;
     case "generation":
@@ -338,6 +341,7 @@ new Live(liveUrl(), {
     // back after a drop: the server may have restarted (its generations start again)
     if (connected && everConnected) {
       meshGeneration = -1;
+      latest = null;
       void load();
     }
     if (connected) everConnected = true;

@@ -467,6 +467,14 @@ async function main() {
       if (diag) console.error(`page at failure: ${JSON.stringify(diag)}`);
     }
     if (pageErrors.length) console.error(`page errors:\n${pageErrors.join("\n")}`);
+    if (server) {
+      // the server's own latest frame: tells a stalled solve from frames lost on the way
+      const f = await fetch(`${server.url}api/frame`, { signal: AbortSignal.timeout(10_000) })
+        .then((r) => r.json())
+        .then((j) => ({ generation: j.generation, iteration: j.iteration, elapsed: j.elapsed, unshot: j.unshot, converged: j.converged }))
+        .catch((err) => `no answer (${err})`);
+      console.error(`server's latest frame: ${JSON.stringify(f)}`);
+    }
     if (server && !(e instanceof Failure && /server/.test(e.message))) {
       const { err } = server.output();
       if (err.trim()) console.error(`server stderr (tail):\n${err.slice(-4000)}`);
