@@ -898,6 +898,9 @@ fn from_bf16(h: u16) -> f64 {
     f32::from_bits((h as u32) << 16) as f64
 }
 
+/// The visible fraction of a dead link (see [`Links::bury`]); a live one's is in [0, 1].
+const DEAD: f32 = -1.0;
+
 /// The links of the hierarchy, one entry per link in each vector.
 #[derive(Default)]
 struct Links {
@@ -914,6 +917,25 @@ struct Links {
 impl Links {
     fn len(&self) -> usize {
         self.ends.len()
+    }
+
+    /// Marks link `k` dead (its visible fraction negative): the aggregate oracle skips it and
+    /// [`Links::retain_live`] removes it.
+    fn bury(&mut self, k: usize) {
+        self.vis[k] = DEAD;
+    }
+
+    fn is_live(&self, k: usize) -> bool {
+        self.vis[k] >= 0.0
+    }
+
+    /// Removes the dead links, keeping the others in order.
+    fn retain_live(&mut self) {
+        let live: Vec<bool> = self.vis.par_iter().map(|&v| v >= 0.0).collect();
+        if live.iter().all(|&l| l) {
+            return;
+        }
+        self.retain(|k| live[k]);
     }
 
     /// Keeps the links for which `keep(k)` holds, in order, in place (a copy would hold the
@@ -1305,19 +1327,25 @@ pub fn solve_observed(
                 &mut rays_total,
             );
             // the pushed links are replaced by pairs of the children at the end they go down at
-            let mut split_at = vec![NONE; links.len()];
-            for &(k, n) in &pushes {
-                split_at[k as usize] = n;
-            }
-            frontier = children_pairs(&tree, &links.ends, &links.clear, &split_at);
+            // (`pushes` is in link order, as the pairs of a scan of all links would be), and
+            // marked dead: removed once the pass is refined, not by moving all links each round
+            let nodes = &tree.nodes;
+            frontier = pushes
+                .par_iter()
+                .flat_map_iter(|&(k, n)| {
+                    let (p, q, _) = links.ends[k as usize];
+                    split_pair(nodes, p, q, n, links.clear[k as usize], NONE)
+                })
+                .collect();
             changed.resize(tree.nodes.len(), false);
             for &(k, _) in &pushes {
                 let (p, q, _) = links.ends[k as usize];
                 changed[p as usize] = true;
                 changed[q as usize] = true;
+                links.bury(k as usize);
             }
-            links.retain(|k| split_at[k] == NONE);
         }
+        links.retain_live();
         if pass + 1 == passes {
             // the factors steer refinement only
             links.factors = Vec::new();
@@ -1673,7 +1701,7 @@ fn aggregate_pushes(
     // the links of the nodes to examine (in link order), grouped by either end (compressed rows)
     let touches = |k: usize| {
         let (p, q, _) = links.ends[k];
-        changed[p as usize] || changed[q as usize]
+        (changed[p as usize] || changed[q as usize]) && links.is_live(k)
     };
     let (count, by_node) = if (0..links.len()).into_par_iter().all(touches) {
         // all of them (the first look of a pass): no list of indices
@@ -2294,5 +2322,34 @@ mod tests {
             par_retain(&mut got, &keep);
             assert_eq!(got, want, "length {len}");
         }
+    }
+
+    /// Buried links are skipped by `is_live` and removed by `retain_live`, the others kept in
+    /// order with all four of their vectors.
+    #[test]
+    fn buried_links_are_removed_in_order() {
+        let n = 3 * RETAIN_BLOCK + 5;
+        let mut links = Links::default();
+        for k in 0..n as u32 {
+            links.ends.push((k, k + 1, k as f32));
+            links.vis.push((k % 5) as f32 / 4.0);
+            links.clear.push(k % 3 == 0);
+            links.factors.push(EndFactors::default());
+        }
+        let dead = |k: usize| k % 7 == 2 || k == n - 1;
+        for k in (0..n).filter(|&k| dead(k)) {
+            links.bury(k);
+        }
+        assert!((0..n).all(|k| links.is_live(k) != dead(k)));
+        links.retain_live();
+        let want: Vec<u32> = (0..n as u32).filter(|&k| !dead(k as usize)).collect();
+        assert_eq!(links.ends.iter().map(|e| e.0).collect::<Vec<_>>(), want);
+        assert!(links
+            .ends
+            .iter()
+            .zip(&links.vis)
+            .zip(&links.clear)
+            .all(|((e, &v), &c)| { v == (e.0 % 5) as f32 / 4.0 && c == (e.0 % 3 == 0) && e.2 == e.0 as f32 }));
+        assert_eq!(links.factors.len(), want.len());
     }
 }
