@@ -13,10 +13,9 @@
 //! * **Wide nodes**: the binary tree is collapsed into 8-wide nodes, traversed near-first by the
 //!   signs of the ray direction along the binary split axes, as in Dammertz, Hanika & Keller,
 //!   "Shallow bounding volume hierarchies for fast SIMD ray tracing of incoherent rays", EGSR
-//!   2008. Child boxes are quantized to 8 bits relative to the node's box, and the children are
-//!   chosen by greedily opening the largest-area one, as in Ylitie, Karras & Laine, "Efficient
-//!   incoherent ray traversal on GPUs through compressed wide BVHs", HPG 2017 (which chooses them
-//!   by a cost-optimal dynamic program instead).
+//!   2008. Child boxes are quantized to 8 bits relative to the node's box, and the binary tree is
+//!   collapsed into wide nodes by the cost-optimal dynamic program of Ylitie, Karras & Laine,
+//!   "Efficient incoherent ray traversal on GPUs through compressed wide BVHs", HPG 2017.
 //! * **Box test**: the slab test with the conservative far-distance enlargement of Ize, "Robust
 //!   BVH ray traversal", *Journal of Computer Graphics Techniques* 2(2), 2013, so that rounding
 //!   never culls a box that the exact ray touches, including rays that graze a box face.
@@ -41,9 +40,11 @@
 //!   8-wide node is two 64-byte cache lines (the first holds everything the slab test reads):
 //!   the node box's f32 minimum, a power-of-two quantum per axis and 8-bit child sides, then the
 //!   children, leaf sizes and visiting orders. The build checks, with the exact f32 arithmetic
-//!   the traversal uses, that every decoded child box encloses its f32 box. The slots are made by
-//!   opening, from a binary node's two children on, the inner slot of largest box area until
-//!   there are eight or only leaves; for the visiting order, a near-first walk of those opened
+//!   the traversal uses, that every decoded child box encloses its f32 box. The slots of a wide
+//!   node are the binary descendants that Ylitie et al.'s dynamic program chooses: bottom-up,
+//!   the least SAH cost of every binary subtree spread over at most 1..=8 slots, the cost being
+//!   the sum of the areas of the wide nodes (leaves cost the same in every collapse, since a
+//!   binary leaf cannot be merged with another here); for the visiting order, a near-first walk of those opened
 //!   binary nodes by the ray's direction signs, computed at build time for the 4 octants of
 //!   positive z and stored as 3-bit slot indices (a negative-z octant visits in the reverse
 //!   order of the opposite octant). Nodes are flattened depth first: a node's first inner child
@@ -136,7 +137,16 @@
 //!   loops over the hit slots): single ray a further +9–14% (5 alternating rounds). The greedy collapse gives 186,807 nodes against 186,486 for the fixed one
 //!   (on this tree the bottom nodes, of subtrees with fewer than 8 leaves, dominate either way)
 //!   and 236,409 4-wide nodes; memory 107 instead of 100.5 bytes per triangle. Not tried for lack
-//!   of time: sorting the hit slots by entry distance, a cost-optimal collapse.
+//!   of time: sorting the hit slots by entry distance.
+//! * Cost-optimal collapse (2026-12-22), against the greedy one (open the inner slot of largest
+//!   area until there are eight slots or only leaves): the greedy collapse spread a subtree of,
+//!   say, 16 leaves over 8 slots of 2 leaves each, hence 8 nodes of 2 used slots below it, and
+//!   left the bottom of the tree sparse (186,807 nodes, about 3 used slots per node, on the
+//!   1.3M-triangle icosphere). The dynamic program gives 80,298 nodes, 10 MB of nodes instead of
+//!   24, and fewer wide levels per ray: in alternating runs of the example binaries the single-ray
+//!   query was 8–23% faster and the batch 5–13% faster on the icosphere, the same answers ray by
+//!   ray, the build 4% slower (the program's pass over the binary tree), the hierarchical solver
+//!   on a 49-room office the same (median CPU 25.0 s both, image bit for bit the same).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
@@ -490,6 +500,19 @@ struct PrimRef {
 }
 
 impl PrimRef {
+    /// Triangle `idx`, `t`, with its box padded by `pad` and rounded outward to f32.
+    fn of(t: &[DVec3; 3], idx: usize, pad: DVec3) -> PrimRef {
+        let lo = t[0].min(t[1]).min(t[2]) - pad;
+        let hi = t[0].max(t[1]).max(t[2]) + pad;
+        PrimRef {
+            b: Aabb {
+                lo: [f32_down(lo.x), f32_down(lo.y), f32_down(lo.z)],
+                hi: [f32_up(hi.x), f32_up(hi.y), f32_up(hi.z)],
+            },
+            idx: idx as u32,
+        }
+    }
+
     /// Box centre (finite: coordinates are below `MAX_COORD`).
     #[inline(always)]
     fn centroid(&self) -> [f32; 3] {
@@ -973,44 +996,141 @@ fn visit_slots(
     }
 }
 
+/// The cost-optimal collapse of a binary subtree into slots of wide nodes (Ylitie, Karras &
+/// Laine 2017), computed bottom-up by [`plan`].
+enum Plan {
+    /// A binary leaf: always one slot.
+    Leaf,
+    /// A binary inner node. `cost[i − 1]`: the least SAH cost of the subtree as at most `i`
+    /// slots of a wide node; `choice[i − 1]`: how those slots are made, 0 for the subtree as
+    /// one slot (a wide node of its own), else the number `j` ≥ 2 of slots it is spread over,
+    /// `split[j − 2]` of them for the left child.
+    Inner {
+        cost: [f64; 8],
+        choice: [u8; 8],
+        split: [u8; 7],
+        kids: Box<[Plan; 2]>,
+    },
+}
+
+impl Plan {
+    /// The least cost as at most `i` slots (1..=8).
+    fn cost(&self, i: usize) -> f64 {
+        match self {
+            Plan::Leaf => 0.0,
+            Plan::Inner { cost, .. } => cost[i - 1],
+        }
+    }
+}
+
+/// [`Plan`] of the binary subtree `node`, whose box has half area `area`.
+///
+/// The cost is the SAH cost of the wide nodes: the sum of their box areas, each proportional to
+/// the chance that a ray visits it. A wide node costs its area plus the best distribution of its
+/// two binary children over at most 8 slots; spreading a subtree over `j` slots costs the best
+/// split of `j` between its two children (the dynamic program of Ylitie et al.). Leaves add
+/// nothing to choose between: a binary leaf is a slot in any collapse (it cannot be merged with
+/// another, since it already holds as many triangles as one leaf test takes), so every
+/// collapse tests about the same leaves for a ray (but for quantization, and for where an any-hit
+/// walk stops), and the wide nodes it visits make the difference.
+fn plan(node: &BuildNode, area: f64) -> Plan {
+    let BuildNode::Inner { boxes, kids, .. } = node else {
+        return Plan::Leaf;
+    };
+    let (l, r) = (
+        plan(&kids[0], boxes[0].half_area()),
+        plan(&kids[1], boxes[1].half_area()),
+    );
+    // Spread over at most j slots, j = 2..=8: the best k for the left child.
+    let mut dist = [0.0; 7];
+    let mut split = [0u8; 7];
+    for j in 2..=8 {
+        let (mut best, mut bk) = (f64::INFINITY, 1);
+        for k in 1..j {
+            let c = l.cost(k) + r.cost(j - k);
+            if c < best {
+                (best, bk) = (c, k);
+            }
+        }
+        dist[j - 2] = best;
+        split[j - 2] = bk as u8;
+    }
+    let mut cost = [0.0; 8];
+    let mut choice = [0u8; 8];
+    cost[0] = area + dist[6];
+    for i in 2..=8 {
+        (cost[i - 1], choice[i - 1]) = if dist[i - 2] < cost[i - 2] {
+            (dist[i - 2], i as u8)
+        } else {
+            (cost[i - 2], choice[i - 2])
+        };
+    }
+    Plan::Inner {
+        cost,
+        choice,
+        split,
+        kids: Box::new([l, r]),
+    }
+}
+
+/// Appends to `slots` the slots of the binary subtree `node` (box `b`, plan `p`) spread over at
+/// most `i` slots by the plan, in binary left-to-right order, and to `opened` the binary nodes
+/// opened on the way.
+fn collect_slots<'a>(
+    node: &'a BuildNode,
+    b: Aabb,
+    p: &'a Plan,
+    i: usize,
+    opened: &mut Vec<*const BuildNode>,
+    slots: &mut Vec<(&'a BuildNode, Aabb, &'a Plan)>,
+) {
+    match (node, p) {
+        (
+            BuildNode::Inner { boxes, kids, .. },
+            Plan::Inner {
+                choice,
+                split,
+                kids: pk,
+                ..
+            },
+        ) if choice[i - 1] != 0 => {
+            let j = choice[i - 1] as usize;
+            let k = split[j - 2] as usize;
+            opened.push(node);
+            collect_slots(&kids[0], boxes[0], &pk[0], k, opened, slots);
+            collect_slots(&kids[1], boxes[1], &pk[1], j - k, opened, slots);
+        }
+        _ => slots.push((node, b, p)),
+    }
+}
+
 /// Appends the wide node made of up to eight descendants of the binary inner node `node`, then
 /// its inner descendants, depth first (so its first inner slot is the next node); returns its
 /// index. `leaves` collects the `(first, count)` of every leaf.
 ///
-/// Greedy collapse: starting from `node`'s two children, the inner slot of largest box area is
-/// replaced by its two children until there are eight slots or only leaves (the slots stay in
-/// binary left-to-right order). `depth` is the wide depth of this node (root 1); `max_depth`
-/// collects the largest (at most the binary depth: every wide level goes down at least one
-/// binary level).
+/// The slots are those of the cost-optimal collapse `p` (see [`plan`]): `node` opened, its
+/// subtree spread over at most eight slots, in binary left-to-right order. `depth` is the wide
+/// depth of this node (root 1); `max_depth` collects the largest (at most the binary depth:
+/// every wide level goes down at least one binary level).
 fn flatten(
     node: &BuildNode,
+    p: &Plan,
     nodes: &mut Vec<Node>,
     leaves: &mut Vec<(u32, u32)>,
     depth: usize,
     max_depth: &mut usize,
 ) -> u32 {
     *max_depth = (*max_depth).max(depth);
-    let BuildNode::Inner { boxes, kids, .. } = node else {
+    let (BuildNode::Inner { boxes, kids, .. }, Plan::Inner { split, kids: pk, .. }) = (node, p) else {
         unreachable!("flatten is called on inner nodes only")
     };
-    // Step 1: collect the slots, opening the binary nodes of largest area first.
+    // Step 1: the slots: `node` opened, its children spread over at most 8 slots.
     let mut opened: Vec<*const BuildNode> = vec![node];
-    let mut slots: Vec<(&BuildNode, Aabb)> = vec![(&kids[0], boxes[0]), (&kids[1], boxes[1])];
-    while slots.len() < 8 {
-        let mut best: Option<(usize, f64)> = None;
-        for (i, (n, b)) in slots.iter().enumerate() {
-            if matches!(n, BuildNode::Inner { .. }) && best.is_none_or(|(_, a)| b.half_area() > a) {
-                best = Some((i, b.half_area()));
-            }
-        }
-        let Some((i, _)) = best else { break };
-        let BuildNode::Inner { boxes, kids, .. } = slots[i].0 else {
-            unreachable!()
-        };
-        opened.push(slots[i].0);
-        slots[i] = (&kids[0], boxes[0]);
-        slots.insert(i + 1, (&kids[1], boxes[1]));
-    }
+    let mut planned = Vec::with_capacity(8);
+    let k = split[6] as usize;
+    collect_slots(&kids[0], boxes[0], &pk[0], k, &mut opened, &mut planned);
+    collect_slots(&kids[1], boxes[1], &pk[1], 8 - k, &mut opened, &mut planned);
+    let slots: Vec<(&BuildNode, Aabb)> = planned.iter().map(|&(n, b, _)| (n, b)).collect();
     // Step 2: the near-first orders of the slots for octants 0..4 (unused slots last).
     let perm = std::array::from_fn(|o| {
         let mut seq = Vec::with_capacity(8);
@@ -1032,7 +1152,7 @@ fn flatten(
     };
     nodes.push(out);
     let mut boxes = [None; 8];
-    for (s, &(n, b)) in slots.iter().enumerate() {
+    for (s, &(n, b, sp)) in planned.iter().enumerate() {
         boxes[s] = match Slot::of(n, b) {
             Slot::Unused => continue,
             Slot::Leaf { first, count, b } => {
@@ -1043,7 +1163,7 @@ fn flatten(
                 Some(b)
             }
             Slot::Inner { node, b } => {
-                out.child[s] = flatten(node, nodes, leaves, depth + 1, max_depth);
+                out.child[s] = flatten(node, sp, nodes, leaves, depth + 1, max_depth);
                 Some(b)
             }
         };
@@ -1612,18 +1732,7 @@ impl Bvh {
             .into_par_iter()
             .with_min_len(4096)
             .filter(|&i| valid[i])
-            .map(|i| {
-                let t = &triangles[i];
-                let lo = t[0].min(t[1]).min(t[2]) - pad;
-                let hi = t[0].max(t[1]).max(t[2]) + pad;
-                PrimRef {
-                    b: Aabb {
-                        lo: [f32_down(lo.x), f32_down(lo.y), f32_down(lo.z)],
-                        hi: [f32_up(hi.x), f32_up(hi.y), f32_up(hi.z)],
-                    },
-                    idx: i as u32,
-                }
-            })
+            .map(|i| PrimRef::of(&triangles[i], i, pad))
             .collect();
 
         // Step 3: build the binary tree and flatten it into wide nodes, depth first.
@@ -1648,7 +1757,8 @@ impl Bvh {
             leaves.reserve(prims.len() / 2 + 1);
             // The traversal stacks take 7 entries per wide level and 8 at the last.
             let mut depth = 0;
-            flatten(&root, &mut nodes, &mut leaves, 1, &mut depth);
+            let root_plan = plan(&root, bounds.half_area());
+            flatten(&root, &root_plan, &mut nodes, &mut leaves, 1, &mut depth);
             assert!(7 * depth + 8 <= STACK_SIZE);
         }
 
@@ -2533,6 +2643,99 @@ mod tests {
             tags.push(50 + k % 13);
         }
         (tris, tags)
+    }
+
+    /// SAH cost (sum of wide-node areas) of the greedy collapse that the dynamic program
+    /// replaced: from a binary node's two children, open the inner slot of largest area until
+    /// there are eight slots or only leaves. Also counts its wide nodes.
+    fn greedy_cost(node: &BuildNode, area: f64, nodes: &mut usize) -> f64 {
+        let BuildNode::Inner { boxes, kids, .. } = node else {
+            return 0.0;
+        };
+        *nodes += 1;
+        let mut slots: Vec<(&BuildNode, Aabb)> = vec![(&kids[0], boxes[0]), (&kids[1], boxes[1])];
+        while slots.len() < 8 {
+            let best = (0..slots.len())
+                .filter(|&i| matches!(slots[i].0, BuildNode::Inner { .. }))
+                .max_by(|&i, &j| {
+                    slots[i]
+                        .1
+                        .half_area()
+                        .total_cmp(&slots[j].1.half_area())
+                        .then(j.cmp(&i))
+                });
+            let Some(i) = best else { break };
+            let BuildNode::Inner { boxes, kids, .. } = slots[i].0 else {
+                unreachable!()
+            };
+            slots[i] = (&kids[0], boxes[0]);
+            slots.insert(i + 1, (&kids[1], boxes[1]));
+        }
+        area + slots
+            .iter()
+            .map(|(n, b)| greedy_cost(n, b.half_area(), nodes))
+            .sum::<f64>()
+    }
+
+    /// The sum of the areas of the wide nodes that `flatten` makes from plan `p`, and their
+    /// number.
+    fn planned_cost(node: &BuildNode, p: &Plan, area: f64, nodes: &mut usize) -> f64 {
+        let (BuildNode::Inner { boxes, kids, .. }, Plan::Inner { split, kids: pk, .. }) = (node, p) else {
+            return 0.0;
+        };
+        *nodes += 1;
+        let (mut opened, mut slots) = (Vec::new(), Vec::new());
+        let k = split[6] as usize;
+        collect_slots(&kids[0], boxes[0], &pk[0], k, &mut opened, &mut slots);
+        collect_slots(&kids[1], boxes[1], &pk[1], 8 - k, &mut opened, &mut slots);
+        assert!(slots.len() <= 8);
+        area + slots
+            .iter()
+            .map(|&(n, b, sp)| planned_cost(n, sp, b.half_area(), nodes))
+            .sum::<f64>()
+    }
+
+    /// The cost-optimal collapse: the plan's cost is that of the wide nodes it makes, never
+    /// more than the greedy collapse's, and on a closed surface (a sphere of 20,480 triangles,
+    /// where the greedy collapse leaves the bottom nodes sparse) it makes far fewer nodes; the
+    /// built tree has exactly the planned nodes.
+    #[test]
+    fn cost_optimal_collapse_beats_the_greedy_one() {
+        let mut rng = Rng::keyed(&[0xC011, 2]);
+        let sphere: Vec<[DVec3; 3]> = {
+            let (v, f) = crate::modeling::primitives::icosphere(5);
+            f.iter().map(|t| t.map(|i| v[i as usize])).collect()
+        };
+        let (soup, _) = wavy_grid_and_soup(&mut rng);
+        for (name, tris) in [("sphere", sphere), ("grid and soup", soup)] {
+            // The primitive references of `Bvh::build` (no degenerate triangle here).
+            let max_abs = tris.iter().flatten().map(|v| v.abs().max_element()).fold(0.0, f64::max);
+            let pad = DVec3::splat(max_abs * PAD_REL);
+            assert!(tris.iter().all(is_valid));
+            let mut prims: Vec<PrimRef> = tris.iter().enumerate().map(|(i, t)| PrimRef::of(t, i, pad)).collect();
+            let (bounds, cb) = bounds_of(&prims);
+            let root = build_rec(&mut prims, 0, &cb, 0);
+            let area = bounds.half_area();
+            let p = plan(&root, area);
+            let (mut n_plan, mut n_greedy) = (0, 0);
+            let planned = planned_cost(&root, &p, area, &mut n_plan);
+            let greedy = greedy_cost(&root, area, &mut n_greedy);
+            assert!(
+                (planned - p.cost(1)).abs() <= 1e-9 * planned,
+                "{name}: {planned} against {}",
+                p.cost(1)
+            );
+            assert!(
+                planned <= greedy * (1.0 + 1e-12),
+                "{name}: {planned} against greedy {greedy}"
+            );
+            let tags = vec![0; tris.len()];
+            assert_eq!(Bvh::build(&tris, &tags).node_count(), n_plan, "{name}");
+            if name == "sphere" {
+                assert!(2 * n_plan < n_greedy, "{name}: {n_plan} nodes against {n_greedy}");
+                assert!(planned < 0.95 * greedy, "{name}: {planned} against greedy {greedy}");
+            }
+        }
     }
 
     /// On a scene too large for the flat path, the AVX2-compiled walks (single and batch)
