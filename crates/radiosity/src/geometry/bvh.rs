@@ -147,6 +147,11 @@
 //!   query was 8–23% faster and the batch 5–13% faster on the icosphere, the same answers ray by
 //!   ray, the build 4% slower (the program's pass over the binary tree), the hierarchical solver
 //!   on a 49-room office the same (median CPU 25.0 s both, image bit for bit the same).
+//! * The nodes and the leaf vertices are asked for transparent huge pages (`madvise`, Linux) before
+//!   they are written, as Embree does for its BVHs: on the icosphere (105 MB of them) nearly
+//!   every random access with 4 KiB pages also missed the TLB. In 3 alternating rounds, medians:
+//!   single ray 1.78 against 1.54 M rays/s on the random segments and 1.40 against 1.33 on the
+//!   inside-out rays, batch 2.31 against 2.03 and 1.94 against 1.93 (same answers).
 //! * Triangles that are degenerate (a NaN or infinite coordinate, a coordinate beyond 2¹⁰⁰, or
 //!   an edge cross product that is zero up to rounding) are left out of the tree and never hit.
 //!
@@ -398,6 +403,32 @@ fn ordered(order: &[usize; 8], mask: u32) -> u32 {
         out |= ((mask >> s) & 1) << p;
     }
     out
+}
+
+/// Asks the kernel to back the buffer of `v` with transparent huge pages (2 MiB), where it
+/// spans at least two of them: on a large scene every node visit and leaf test is a random
+/// access, and with 4 KiB pages nearly each one also misses the TLB (its 3,072 entries cover
+/// 12 MiB; the 1.3M-triangle icosphere's nodes and vertices take 105 MB). Call it before the
+/// buffer is written: pages already touched keep their size. Only a hint (Linux with THP in
+/// `madvise` or `always` mode; elsewhere, or if refused, nothing changes). Embree does the
+/// same for its BVHs on Linux.
+fn advise_huge_pages<T>(v: &Vec<T>) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let start = v.as_ptr() as usize;
+        let end = start + v.capacity() * std::mem::size_of::<T>();
+        let (lo, hi) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+        if hi > lo {
+            // SAFETY: [lo, hi) lies within the allocation of `v`; MADV_HUGEPAGE changes only
+            // how the kernel backs those pages, never their contents or validity.
+            unsafe {
+                libc::madvise(lo as *mut libc::c_void, hi - lo, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = v;
 }
 
 /// Zeros after the last leaf of `Bvh::verts` (the SIMD leaf tests load at most 1 past a leaf).
@@ -1754,6 +1785,7 @@ impl Bvh {
                 inner => inner,
             };
             nodes.reserve(prims.len() / 3 + 1);
+            advise_huge_pages(&nodes);
             leaves.reserve(prims.len() / 2 + 1);
             // The traversal stacks take 7 entries per wide level and 8 at the last.
             let mut depth = 0;
@@ -1766,6 +1798,7 @@ impl Bvh {
         // input indices and the input → position map.
         let nv = prims.len();
         let mut verts = vec![0.0f64; 9 * nv + VERTS_PAD];
+        advise_huge_pages(&verts);
         let mut leaf_of = vec![0u8; nv];
         {
             leaves.sort_unstable();
