@@ -1005,13 +1005,7 @@ impl<'a> Slot<'a> {
 
 /// Near-first visit, for direction octant `o`, of the binary subtree below `n` whose inner
 /// nodes are those of `opened`: appends the indices in `slots` of its leaves (the slots).
-fn visit_slots(
-    n: &BuildNode,
-    opened: &[*const BuildNode],
-    slots: &[(&BuildNode, Aabb)],
-    o: usize,
-    out: &mut Vec<usize>,
-) {
+fn visit_slots(n: &BuildNode, opened: &[*const BuildNode], slots: &[Planned], o: usize, out: &mut Vec<usize>) {
     match n {
         BuildNode::Inner { axis, kids, .. } if opened.contains(&(n as *const BuildNode)) => {
             let near = (o >> axis) & 1;
@@ -1021,7 +1015,7 @@ fn visit_slots(
         _ => out.push(
             slots
                 .iter()
-                .position(|(m, _)| std::ptr::eq(*m, n))
+                .position(|(m, ..)| std::ptr::eq(*m, n))
                 .expect("every unopened node of the subtree is a slot"),
         ),
     }
@@ -1104,6 +1098,23 @@ fn plan(node: &BuildNode, area: f64) -> Plan {
     }
 }
 
+/// A slot of a wide node while flattening: a binary node, its box and its plan.
+type Planned<'a> = (&'a BuildNode, Aabb, &'a Plan);
+
+/// The slots of the wide node made from the binary inner node `node` by its plan `p` (`node`
+/// opened, its two children spread over at most eight slots), and the binary nodes opened.
+fn wide_slots<'a>(node: &'a BuildNode, p: &'a Plan) -> (Vec<*const BuildNode>, Vec<Planned<'a>>) {
+    let (BuildNode::Inner { boxes, kids, .. }, Plan::Inner { split, kids: pk, .. }) = (node, p) else {
+        unreachable!("wide nodes are made of binary inner nodes only")
+    };
+    let mut opened: Vec<*const BuildNode> = vec![node];
+    let mut slots = Vec::with_capacity(8);
+    let k = split[6] as usize;
+    collect_slots(&kids[0], boxes[0], &pk[0], k, &mut opened, &mut slots);
+    collect_slots(&kids[1], boxes[1], &pk[1], 8 - k, &mut opened, &mut slots);
+    (opened, slots)
+}
+
 /// Appends to `slots` the slots of the binary subtree `node` (box `b`, plan `p`) spread over at
 /// most `i` slots by the plan, in binary left-to-right order, and to `opened` the binary nodes
 /// opened on the way.
@@ -1113,7 +1124,7 @@ fn collect_slots<'a>(
     p: &'a Plan,
     i: usize,
     opened: &mut Vec<*const BuildNode>,
-    slots: &mut Vec<(&'a BuildNode, Aabb, &'a Plan)>,
+    slots: &mut Vec<Planned<'a>>,
 ) {
     match (node, p) {
         (
@@ -1152,21 +1163,13 @@ fn flatten(
     max_depth: &mut usize,
 ) -> u32 {
     *max_depth = (*max_depth).max(depth);
-    let (BuildNode::Inner { boxes, kids, .. }, Plan::Inner { split, kids: pk, .. }) = (node, p) else {
-        unreachable!("flatten is called on inner nodes only")
-    };
     // Step 1: the slots: `node` opened, its children spread over at most 8 slots.
-    let mut opened: Vec<*const BuildNode> = vec![node];
-    let mut planned = Vec::with_capacity(8);
-    let k = split[6] as usize;
-    collect_slots(&kids[0], boxes[0], &pk[0], k, &mut opened, &mut planned);
-    collect_slots(&kids[1], boxes[1], &pk[1], 8 - k, &mut opened, &mut planned);
-    let slots: Vec<(&BuildNode, Aabb)> = planned.iter().map(|&(n, b, _)| (n, b)).collect();
+    let (opened, planned) = wide_slots(node, p);
     // Step 2: the near-first orders of the slots for octants 0..4 (unused slots last).
     let perm = std::array::from_fn(|o| {
         let mut seq = Vec::with_capacity(8);
-        visit_slots(node, &opened, &slots, o, &mut seq);
-        seq.extend(slots.len()..8);
+        visit_slots(node, &opened, &planned, o, &mut seq);
+        seq.extend(planned.len()..8);
         seq.iter().enumerate().map(|(p, &s)| (s as u32) << (3 * p)).sum::<u32>()
     });
     // Step 3: reserve this node, then flatten the inner slots in order.
@@ -2713,14 +2716,11 @@ mod tests {
     /// The sum of the areas of the wide nodes that `flatten` makes from plan `p`, and their
     /// number.
     fn planned_cost(node: &BuildNode, p: &Plan, area: f64, nodes: &mut usize) -> f64 {
-        let (BuildNode::Inner { boxes, kids, .. }, Plan::Inner { split, kids: pk, .. }) = (node, p) else {
+        let BuildNode::Inner { .. } = node else {
             return 0.0;
         };
         *nodes += 1;
-        let (mut opened, mut slots) = (Vec::new(), Vec::new());
-        let k = split[6] as usize;
-        collect_slots(&kids[0], boxes[0], &pk[0], k, &mut opened, &mut slots);
-        collect_slots(&kids[1], boxes[1], &pk[1], 8 - k, &mut opened, &mut slots);
+        let (_, slots) = wide_slots(node, p);
         assert!(slots.len() <= 8);
         area + slots
             .iter()
