@@ -86,7 +86,12 @@ const PARTIAL_BOOST: f64 = 4.0;
 /// tell a wholly hidden pair, which is dropped with its subtree, from one that is not).
 const PROBE: usize = 2;
 /// Share of the allowance that the links a flagged node keeps may spend (see [`aggregate_pushes`]).
-const KEEP_SHARE: f64 = 0.25;
+/// A larger share pushes fewer links down (each push makes four) and leaves more of the node's
+/// light uneven. Measured (docs/performance.md, docs/validation.md): from 0.25 to 0.4 the 1M-element
+/// office has 22% fewer links, the one-room office's error against the fine dense reference rises
+/// by 2–8% of itself at tolerances 0.05–0.2 but is lower than 0.25 gives with as many links, and
+/// the Cornell box's worst surface moves from 0.86% to 0.92% (0.5: 1.00%, at the test's limit).
+const KEEP_SHARE: f64 = 0.4;
 /// Fewest rays per side of the second look at a pair that looks wholly hidden, where the pair
 /// is one the oracle splits or one that a shadow could make it refine.
 const RELOOK: usize = 8;
