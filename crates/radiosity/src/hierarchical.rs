@@ -123,7 +123,7 @@ pub struct HierarchicalSettings {
     /// Largest root patch edge; `None`: 8 × the element size.
     pub root_size: Option<f64>,
     /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
-    /// refine the link; other links get a quarter as many, root pairs 4× as many, pairs the
+    /// refine the link (root pairs too); other links get a quarter as many, pairs the
     /// oracle splits anyway a probe of 4; a pair that looks wholly hidden is looked at again
     /// (with at least 64 rays where it matters) before it is dropped.
     pub visibility_rays: u32,
@@ -448,7 +448,6 @@ struct Refiner<'a> {
     threshold: f64,
     b_ref: f64,
     rays: usize,
-    root_rays: usize,
     seed: u64,
     rays_cast: AtomicU64,
     /// Shafts tested for occluders.
@@ -785,11 +784,10 @@ impl Refiner<'_> {
         }
         let terms = self.link_terms(pi, qi);
         *factors = EndFactors::pack(&terms.factors);
-        let g = if p.depth == 0 && q.depth == 0 {
-            self.root_rays
-        } else {
-            self.rays
-        };
+        // root pairs get as many rays as the pairs below them: twice the side (4× the rays) cost
+        // 5% of the 1M row's time and 40 M of its 181 M rays, with no accuracy measured for it
+        // (the office's error against the fine reference moved both ways; docs/validation.md)
+        let g = self.rays;
         // Step: a pair the oracle splits even if wholly visible needs its visibility only to be
         // dropped when wholly hidden (then neither linked nor refined): a few rays settle it
         let (split, error) = self.choose_with(pi, qi, &terms, 1.0);
@@ -1176,7 +1174,6 @@ pub fn solve_observed(
                     threshold,
                     b_ref,
                     rays,
-                    root_rays: 2 * rays,
                     seed: scene.form_factors.seed,
                     rays_cast: AtomicU64::new(0),
                     shafts: AtomicU64::new(0),

@@ -1133,7 +1133,7 @@ pub struct HierarchicalFile {
     #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
     pub root_size: Option<f64>,
     /// Visibility rays per link where a shadow could make the oracle refine it, rounded up to a
-    /// square; 16 if omitted (other links get a quarter as many, root pairs 4× as many).
+    /// square; 16 if omitted (other links get a quarter as many).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
     pub visibility_rays: Option<u32>,
