@@ -39,6 +39,12 @@
 //!   together bring light that varies over it too much, only the links with the largest spread
 //!   move to its children; far sources keep their one link instead of becoming four. Only nodes
 //!   whose links changed are looked at again.
+//! * **Light pushed down as a linear function.** For wholly visible links from far sources to
+//!   wholly exposed quad nodes, the solve carries the slope of their light over the receiver
+//!   (from the kept factors at its five points) and push-pull hands each child the linear
+//!   function's value at its centre ([`SlopeRows`], [`CHILD_OFFSET`]); the aggregate oracle then
+//!   counts only what such links leave once linear, so light that falls off steadily across a
+//!   node keeps its links instead of splitting it.
 //! * **Factors kept with the links.** The oracle's factors of every link ([`EndFactors`], in
 //!   bfloat16) are kept, so the aggregate oracle sums them instead of integrating again, and a
 //!   later pass re-examines each link with its own factors and the new radiosity.
@@ -404,6 +410,14 @@ struct Tree {
 }
 
 impl Tree {
+    /// Whether the light of a link from `source` is taken as linear over `receiver` (by the
+    /// aggregate oracle and the solve's push): a wholly exposed quad node, small beside its
+    /// distance to the source (see [`FAR_RATIO`]).
+    fn linear_light(&self, receiver: u32, source: u32) -> bool {
+        let (r, s) = (&self.nodes[receiver as usize], &self.nodes[source as usize]);
+        !r.triangle && self.exposed_points[receiver as usize] >= 1.0 && r.is_far_from_node(s)
+    }
+
     /// Exposure of inner nodes as the area mean of their children's, from the leaves up
     /// (children always come after their parent in the arena).
     fn pull_exposure(&mut self) {
@@ -859,6 +873,21 @@ fn spread_mean(f: &[f64; 5]) -> (f64, f64) {
         sum += x;
     }
     (hi - lo, sum / AT.len() as f64)
+}
+
+/// The spread of what is left of the values at the points [`AT`] once their least-squares
+/// linear function of (s, t) is taken away.
+fn linear_residual_spread(f: &[f64; 5]) -> f64 {
+    let a = f.iter().sum::<f64>() / 5.0;
+    let gs = (f[1] + f[2] - f[0] - f[3]) / 1.6;
+    let gt = (f[2] + f[3] - f[0] - f[1]) / 1.6;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (x, &(s, t)) in f.iter().zip(&AT) {
+        let r = x - a - gs * (s - 0.5) - gt * (t - 0.5);
+        lo = lo.min(r);
+        hi = hi.max(r);
+    }
+    hi - lo
 }
 
 /// Factors from the points [`AT`] of each end of a link toward the other (at p's five, then at
@@ -1348,10 +1377,6 @@ pub fn solve_observed(
             }
         }
         links.retain_live();
-        if pass + 1 == passes {
-            // the factors steer refinement only
-            links.factors = Vec::new();
-        }
         progress.finish();
         stats.refine_seconds += t_refine.elapsed().as_secs_f64();
         progress.message(&format!(
@@ -1387,6 +1412,10 @@ pub fn solve_observed(
         let out = gather_solve(
             &tree,
             &links.ends,
+            &links.vis,
+            // a pass before the last pushes light down as even (its solution steers the next
+            // pass only; measured on 49 rooms: the image moves by 0.03%)
+            if pass + 1 < passes { &[] } else { &links.factors },
             &mut b,
             &settings,
             progress,
@@ -1398,6 +1427,10 @@ pub fn solve_observed(
         iterations = out.0;
         converged = out.1;
         cancelled = out.2;
+        if pass + 1 == passes {
+            // the factors steer refinement and give the slopes of the solve's gather only
+            links.factors = Vec::new();
+        }
         stats.solve_seconds += t_solve.elapsed().as_secs_f64();
         if cancelled {
             break;
@@ -1673,14 +1706,20 @@ fn grow_node_data(
 }
 
 /// Nodes whose links together bring light that varies over them by more than the threshold
-/// (the spread over 5 points of Σ_links ρ B_source F(point → source) × visibility), and which of
-/// their links to hand down to their children.
+/// (the spread over 5 points of Σ_links ρ B_source F(point → source) × visibility), beyond what
+/// the solve represents, and which of their links to hand down to their children.
+///
+/// The solve pushes the light of a wholly visible link whose source is far from the receiver
+/// (see [`Tree::linear_light`]) down as a linear function of the receiver's (s, t), fitted to
+/// the five points; so for those links only what is left of their sum once linear counts
+/// ([`linear_residual_spread`]), and for the others the whole spread of their sum. Light that
+/// falls off steadily over a wall from a far lamp then keeps its link instead of becoming four.
 ///
 /// Only the links that make the light uneven need the finer level: the links of a flagged node
-/// are taken by their own spread, smallest first, and those whose spreads sum to at most [`KEEP_SHARE`]
-/// of the allowance stay (the spread of a sum is at most the sum of the spreads, so what stays
-/// cannot flag the node again); the rest are pushed to the children. A far source, whose light
-/// falls evenly, keeps its one link instead of becoming four.
+/// are taken by their own spread (likewise residual or whole), smallest first, and those whose
+/// spreads sum to at most [`KEEP_SHARE`] of the allowance stay (the spread of a sum is at most
+/// the sum of the spreads, so what stays cannot flag the node again); the rest are pushed to the
+/// children.
 ///
 /// Only the nodes marked in `changed` are examined: within a pass the radiosity is fixed, so a
 /// node whose links have not changed since it was last examined (and not flagged) would give the
@@ -1742,30 +1781,38 @@ fn aggregate_pushes(
                 let (p, q, _) = links.ends[k as usize];
                 let (y, end) = if p == i { (q, 0) } else { (p, 1) };
                 let w = bmax(y) * links.vis[k as usize] as f64;
-                (w, links.factors[k as usize].end(end))
+                let lin = links.vis[k as usize] >= 1.0 && tree.linear_light(i, y);
+                (w, links.factors[k as usize].end(end), lin)
             };
-            let mut sums = [0.0f64; 5];
+            let mut sums = [[0.0f64; 5]; 2];
             for &k in own_links {
-                let (w, f) = light(k);
-                for (s, x) in sums.iter_mut().zip(f) {
+                let (w, f, lin) = light(k);
+                for (s, x) in sums[lin as usize].iter_mut().zip(f) {
                     *s += w * x;
                 }
             }
-            let (mn, mx) = sums
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+            // how unevenly light falls beyond what the solve's push represents: the spread of
+            // the even links' sum, and what the linear links' sum leaves once linear
+            let spread_of = |f: &[f64; 5], lin: bool| {
+                if lin {
+                    linear_residual_spread(f)
+                } else {
+                    spread_mean(f).0
+                }
+            };
+            let uneven = spread_of(&sums[0], false) + spread_of(&sums[1], true);
             let scale = (bmax(i) / b_ref).clamp(DARK_FLOOR, 1.0);
             let rho = rho_max[node.root as usize];
             let allowance = threshold * scale;
-            if rho * (mx - mn) <= allowance {
+            if rho * uneven <= allowance {
                 return None;
             }
             // keep the evenest links while their spreads sum to a share of the allowance
             let mut own: Vec<(f64, u32)> = own_links
                 .iter()
                 .filter_map(|&k| {
-                    let (w, f) = light(k);
-                    (w > 0.0).then(|| (w * spread_mean(&f).0, k))
+                    let (w, f, lin) = light(k);
+                    (w > 0.0).then(|| (w * spread_of(&f, lin), k))
                 })
                 .collect();
             own.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -1952,6 +1999,8 @@ fn leaf_exposure(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, eps: f64) ->
 fn gather_solve(
     tree: &Tree,
     links: &[(u32, u32, f32)],
+    vis: &[f32],
+    factors: &[EndFactors],
     b: &mut [f64],
     settings: &crate::scene::SolverSettings,
     progress: &dyn Progress,
@@ -1984,6 +2033,42 @@ fn gather_solve(
         },
     );
     let (src, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
+    // Step: the slopes over (s, t) of the light that links bring to inner quad nodes (from the
+    // link's factors at the receiver's five points), for the linear push of push-pull; leaves
+    // and triangles take their light as even. Only the links with such an end are grouped.
+    let slope_end = |k: usize, receiver: u32, source: u32| {
+        !factors.is_empty()
+            && vis[k] >= 1.0
+            && tree.nodes[receiver as usize].first_child != NONE
+            && tree.exposed[receiver as usize] >= 1.0
+            && tree.linear_light(receiver, source)
+    };
+    let sloped: Vec<u32> = (0..links.len() as u32)
+        .into_par_iter()
+        .filter(|&k| {
+            let (p, q, _) = links[k as usize];
+            slope_end(k as usize, p, q) || slope_end(k as usize, q, p)
+        })
+        .collect();
+    let (slope_count, slope_entries) = both_ends(
+        n,
+        sloped.len(),
+        |j| links[sloped[j] as usize],
+        |i| order.new_of[i as usize],
+        |j, receiver, source, g| {
+            let k = sloped[j] as usize;
+            if !slope_end(k, receiver, source) {
+                return (NONE, [0.0f32; 2]);
+            }
+            let end = if links[k].0 == receiver { 0 } else { 1 };
+            let (rs, rt) = relative_slopes(&factors[k].end(end));
+            let f = g as f64 / exposed_area(receiver);
+            (order.new_of[source as usize], [(f * rs) as f32, (f * rt) as f32])
+        },
+    );
+    drop(sloped);
+    let slopes = SlopeRows::compact(&slope_count, &slope_entries);
+    drop(slope_entries);
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     progress.start("solve (hierarchical)", 0);
@@ -1991,6 +2076,7 @@ fn gather_solve(
     order.to_new(b, &mut cur, bands);
     let mut next = vec![0.0; n * bands];
     let mut gathered = vec![0.0; n * bands];
+    let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
     let mut sweeps = 0u64;
     loop {
         if progress.cancelled() {
@@ -2012,6 +2098,7 @@ fn gather_solve(
                 }
             }),
         }
+        slopes.gather(&cur, bands, &mut gathered_slopes);
         // Step: push-pull per root, each into its own block of the new radiosity
         let mut blocks = Vec::with_capacity(order.starts.len() - 1);
         let mut rest = &mut next[..];
@@ -2027,13 +2114,15 @@ fn gather_solve(
                     tree,
                     order: &order,
                     gathered: &gathered,
+                    slopes: &gathered_slopes,
+                    slope_row: &slopes.row_of,
                     b: &cur,
                     start,
                     out,
                     change: 0.0,
                     bmax: 0.0,
                 };
-                walk.node(start, &[0.0; MAX_BANDS]);
+                walk.node(start, &[0.0; MAX_BANDS], None);
                 (walk.change, walk.bmax)
             })
             .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
@@ -2079,6 +2168,124 @@ fn gather<const B: usize>(count: &[u32], src: &[u32], fac: &[f32], b: &[f64], ou
         }
         *g = acc;
     });
+}
+
+/// The entries of the solve's rows that bring light with a slope (to inner quad nodes), in
+/// rows of their own: most rows (leaves) have none, and the gather of slopes reads only these.
+struct SlopeRows {
+    /// The receiver (new index) of each row.
+    rows: Vec<u32>,
+    /// The row of each new index ([`NONE`]: none).
+    row_of: Vec<u32>,
+    /// `count[r]..count[r + 1]` are the entries of row r.
+    count: Vec<u32>,
+    src: Vec<u32>,
+    /// Slopes along s and t of the factor (per unit of exposed area).
+    slope: Vec<[f32; 2]>,
+}
+
+impl SlopeRows {
+    /// From rows of (source, slope) entries (source [`NONE`] or slope zero: none).
+    fn compact(count: &[u32], entries: &[(u32, [f32; 2])]) -> SlopeRows {
+        let n = count.len() - 1;
+        let some = |k: usize| entries[k].0 != NONE && entries[k].1 != [0.0; 2];
+        let rows: Vec<u32> = (0..n as u32)
+            .into_par_iter()
+            .filter(|&i| (count[i as usize] as usize..count[i as usize + 1] as usize).any(some))
+            .collect();
+        let mut row_of = vec![NONE; n];
+        for (r, &i) in rows.iter().enumerate() {
+            row_of[i as usize] = r as u32;
+        }
+        let per_row: Vec<Vec<(u32, [f32; 2])>> = rows
+            .par_iter()
+            .map(|&i| {
+                (count[i as usize] as usize..count[i as usize + 1] as usize)
+                    .filter(|&k| some(k))
+                    .map(|k| entries[k])
+                    .collect()
+            })
+            .collect();
+        let mut c = Vec::with_capacity(rows.len() + 1);
+        c.push(0u32);
+        let total = per_row.iter().map(Vec::len).sum();
+        let mut src = Vec::with_capacity(total);
+        let mut slope = Vec::with_capacity(total);
+        for r in per_row {
+            for (a, b) in r {
+                src.push(a);
+                slope.push(b);
+            }
+            c.push(src.len() as u32);
+        }
+        SlopeRows {
+            rows,
+            row_of,
+            count: c,
+            src,
+            slope,
+        }
+    }
+
+    /// The slopes of the irradiance gathered from radiosity `b` (`bands` per node), per row.
+    fn gather(&self, b: &[f64], bands: usize, out: &mut [[f64; 2]]) {
+        match bands {
+            1 => return self.gather_for::<1>(b, out),
+            3 => return self.gather_for::<3>(b, out),
+            _ => {}
+        }
+        out.par_chunks_mut(bands).enumerate().for_each(|(r, g)| {
+            g.iter_mut().for_each(|x| *x = [0.0; 2]);
+            for k in self.count[r] as usize..self.count[r + 1] as usize {
+                let [fs, ft] = self.slope[k];
+                let v = &b[self.src[k] as usize * bands..(self.src[k] as usize + 1) * bands];
+                for c in 0..bands {
+                    g[c][0] += fs as f64 * v[c];
+                    g[c][1] += ft as f64 * v[c];
+                }
+            }
+        });
+    }
+
+    /// [`SlopeRows::gather`] for `B` bands known at compile time (the same sums in the same order).
+    fn gather_for<const B: usize>(&self, b: &[f64], out: &mut [[f64; 2]]) {
+        let (b, _) = b.as_chunks::<B>();
+        let (out, _) = out.as_chunks_mut::<B>();
+        out.par_iter_mut().enumerate().for_each(|(r, g)| {
+            let mut acc = [[0.0; 2]; B];
+            for k in self.count[r] as usize..self.count[r + 1] as usize {
+                let [fs, ft] = self.slope[k];
+                let v = &b[self.src[k] as usize];
+                for c in 0..B {
+                    acc[c][0] += fs as f64 * v[c];
+                    acc[c][1] += ft as f64 * v[c];
+                }
+            }
+            *g = acc;
+        });
+    }
+}
+
+/// Centre of each child of a quad node in the parent's (s, t), less the parent's centre (the
+/// order of [`Node::children`], whose children keep the parent's directions of s and t).
+const CHILD_OFFSET: [(f64, f64); 4] = [(-0.25, -0.25), (0.25, -0.25), (0.25, 0.25), (-0.25, 0.25)];
+
+/// The slopes over (s, t) of the least-squares linear function of the values at the points
+/// [`AT`], relative to their mean, limited so that the function stays non-negative over the
+/// node (|s slope| + |t slope| ≤ 2); zero where the mean is not positive.
+fn relative_slopes(f: &[f64; 5]) -> (f64, f64) {
+    let mean = f.iter().sum::<f64>() / 5.0;
+    if mean <= 0.0 || !mean.is_finite() {
+        return (0.0, 0.0);
+    }
+    let rs = (f[1] + f[2] - f[0] - f[3]) / (1.6 * mean);
+    let rt = (f[2] + f[3] - f[0] - f[1]) / (1.6 * mean);
+    let l = rs.abs() + rt.abs();
+    if l > 2.0 {
+        (2.0 * rs / l, 2.0 * rt / l)
+    } else {
+        (rs, rt)
+    }
 }
 
 /// The solver's numbering of the nodes: root by root (in index order), each root's subtree
@@ -2157,6 +2364,10 @@ struct PushPull<'a> {
     tree: &'a Tree,
     order: &'a SolveOrder,
     gathered: &'a [f64],
+    /// Slopes of the gathered irradiance, per row of [`SlopeRows`] and band.
+    slopes: &'a [[f64; 2]],
+    /// The row of each new index in `slopes` ([`NONE`]: no slope gathered).
+    slope_row: &'a [u32],
     /// The radiosity of the sweep before.
     b: &'a [f64],
     /// The root's first new index, and its block of the new radiosity.
@@ -2168,8 +2379,14 @@ struct PushPull<'a> {
 }
 
 impl PushPull<'_> {
-    /// The new radiosity of new index `k`, `down` being the irradiance gathered above it.
-    fn node(&mut self, k: u32, down: &[f64; MAX_BANDS]) -> [f64; MAX_BANDS] {
+    /// The new radiosity of new index `k`, `down` being the irradiance gathered above it (at
+    /// the node's centre) and `down_slope` its slopes over the node's (s, t), if any.
+    fn node(
+        &mut self,
+        k: u32,
+        down: &[f64; MAX_BANDS],
+        down_slope: Option<&[[f64; 2]; MAX_BANDS]>,
+    ) -> [f64; MAX_BANDS] {
         let tree = self.tree;
         let bands = tree.bands;
         let old = self.order.old_of[k as usize] as usize;
@@ -2190,12 +2407,41 @@ impl PushPull<'_> {
                 }
             }
         } else {
+            // the slopes of the light over this node: pushed from above and gathered here
+            let row = self.slope_row[k as usize];
+            let mut slope = [[0.0; 2]; MAX_BANDS];
+            let sloped = !node.triangle && (down_slope.is_some() || row != NONE);
+            if sloped {
+                for c in 0..bands {
+                    let d = down_slope.map_or([0.0; 2], |d| d[c]);
+                    let g = if row == NONE {
+                        [0.0; 2]
+                    } else {
+                        self.slopes[row as usize * bands + c]
+                    };
+                    slope[c] = [d[0] + g[0], d[1] + g[1]];
+                }
+            }
+            let mut half = [[0.0; 2]; MAX_BANDS];
+            for c in 0..bands {
+                half[c] = [0.5 * slope[c][0], 0.5 * slope[c][1]];
+            }
             let mut wsum = 0.0;
             let mut plain = [0.0; MAX_BANDS];
-            for c in first..first + 4 {
+            for (j, c) in (first..first + 4).enumerate() {
                 let co = self.order.old_of[c as usize] as usize;
                 let w = tree.nodes[co].area * tree.exposed[co];
-                let v = self.node(c, &acc);
+                let v = if sloped {
+                    // the linear function at the child's centre, its slopes halved with its size
+                    let (ds, dt) = CHILD_OFFSET[j];
+                    let mut mean = [0.0; MAX_BANDS];
+                    for b in 0..bands {
+                        mean[b] = acc[b] + slope[b][0] * ds + slope[b][1] * dt;
+                    }
+                    self.node(c, &mean, Some(&half))
+                } else {
+                    self.node(c, &acc, None)
+                };
                 for j in 0..bands {
                     up[j] += w * v[j];
                     plain[j] += 0.25 * v[j];
@@ -2245,6 +2491,107 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    /// The linear push's geometry: child j of a quad node is the part of the parent's (s, t)
+    /// square centred at (0.5, 0.5) + `CHILD_OFFSET[j]`, with s and t running the parent's way
+    /// at half the scale, whatever the quad's shape (here not a parallelogram).
+    #[test]
+    fn child_offsets_are_the_children_in_the_parents_coordinates() {
+        let quad = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(2.5, 1.5, 0.3),
+            DVec3::new(0.0, 1.0, 0.0),
+        ];
+        let n = Node::new(quad, false, 0, 0, DVec3::Z);
+        for (j, &(cq, triangle)) in n.children().iter().enumerate() {
+            assert!(!triangle);
+            let child = Node::new(cq, false, 0, 1, DVec3::Z);
+            let (ds, dt) = CHILD_OFFSET[j];
+            for &(s, t) in &[(0.5, 0.5), (0.0, 0.0), (1.0, 0.2), (0.3, 0.9)] {
+                let got = child.point(s, t).0;
+                let want = n.point(0.5 + ds + 0.5 * (s - 0.5), 0.5 + dt + 0.5 * (t - 0.5)).0;
+                assert!(
+                    (got - want).length() < 1e-12,
+                    "child {j} at ({s}, {t}): {got} against {want}"
+                );
+            }
+        }
+    }
+
+    /// The fit behind the linear push: a linear function of (s, t) leaves nothing and gives its
+    /// own slopes; a curved one leaves its curvature; a steep one is limited to stay ≥ 0.
+    #[test]
+    fn linear_fit_of_the_five_points() {
+        let at = |g: &dyn Fn(f64, f64) -> f64| {
+            let mut f = [0.0; 5];
+            for (f, &(s, t)) in f.iter_mut().zip(&AT) {
+                *f = g(s, t);
+            }
+            f
+        };
+        let lin = at(&|s, t| 2.0 + 0.6 * (s - 0.5) - 0.3 * (t - 0.5));
+        assert!(linear_residual_spread(&lin) < 1e-12);
+        let (rs, rt) = relative_slopes(&lin);
+        assert!((rs - 0.3).abs() < 1e-12 && (rt + 0.15).abs() < 1e-12, "{rs} {rt}");
+        let curved = at(&|s, t| 1.0 + (s - 0.5).powi(2) + (t - 0.5).powi(2));
+        let left = linear_residual_spread(&curved);
+        assert!((left - 0.32).abs() < 1e-12, "{left}");
+        assert!(spread_mean(&curved).0 > 0.3);
+        let steep = at(&|s, _| 10.0 * s);
+        let (rs, rt) = relative_slopes(&steep);
+        assert!((rs.abs() + rt.abs() - 2.0).abs() < 1e-12 && rs > 0.0);
+        assert_eq!(relative_slopes(&[0.0; 5]), (0.0, 0.0));
+    }
+
+    /// Light from a small far source off one side of a square, then off one corner: the slopes
+    /// from the factors at the five points point toward it, and the linear function gives the
+    /// children means much nearer their exact mean factors than the parent's mean does (off a
+    /// side, each child; off a corner, in sum: the linear fit leaves the twist out).
+    #[test]
+    fn linear_push_brings_the_children_nearer_their_own_light() {
+        let square = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ];
+        let n = Node::new(square, false, 0, 0, DVec3::Z);
+        let d = 0.05;
+        for (c, each) in [(DVec3::new(2.0, 0.475, 2.0), true), (DVec3::new(1.5, -0.5, 2.5), false)] {
+            let lamp = Node::new(
+                [
+                    c,
+                    c + DVec3::new(0.0, d, 0.0),
+                    c + DVec3::new(d, d, 0.0),
+                    c + DVec3::new(d, 0.0, 0.0),
+                ],
+                false,
+                1,
+                0,
+                -DVec3::Z,
+            );
+            assert!(lamp.normal.z < 0.0 && n.is_far_from_node(&lamp));
+            let (rs, rt) = relative_slopes(&n.factors_toward(&lamp));
+            assert!(rs > 0.0 && if each { rt.abs() < 1e-9 } else { rt < 0.0 }, "{rs} {rt}");
+            let mean = Refiner::coupling(&n, &lamp) / n.area;
+            let (mut off_linear, mut off_even) = (0.0, 0.0);
+            for (j, &(cq, _)) in n.children().iter().enumerate() {
+                let child = Node::new(cq, false, 0, 1, DVec3::Z);
+                let exact = Refiner::coupling(&child, &lamp) / child.area;
+                let (ds, dt) = CHILD_OFFSET[j];
+                let linear = mean * (1.0 + rs * ds + rt * dt);
+                eprintln!("lamp at {c}, child {j}: linear {linear}, even {mean}, exact {exact}");
+                assert!(
+                    !each || (linear - exact).abs() < 0.2 * (mean - exact).abs(),
+                    "child {j}"
+                );
+                off_linear += (linear - exact).abs();
+                off_even += (mean - exact).abs();
+            }
+            assert!(off_linear < 0.3 * off_even, "{off_linear} against {off_even}");
+        }
     }
 
     #[test]

@@ -62,7 +62,7 @@ element_size = {element_size}
 #[test]
 fn cornell_box_agrees_with_the_dense_solution_per_surface() {
     let mut scene = scene::cornell_box();
-    scene.hierarchical.tolerance = 0.03;
+    scene.hierarchical.tolerance = 0.015;
     let dense = solve(scene.clone(), SolverMethod::GaussSeidel);
     let hier = solve(scene, SolverMethod::Hierarchical);
     let h = hier.hierarchy.expect("a hierarchical solve reports its hierarchy");
