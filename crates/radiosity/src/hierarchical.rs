@@ -2426,6 +2426,25 @@ impl PushPull<'_> {
             for c in 0..bands {
                 half[c] = [0.5 * slope[c][0], 0.5 * slope[c][1]];
             }
+            // the children's centre of area in (s, t), so that the linear function keeps the
+            // node's mean over unequal children (a trapezoid): zero for a parallelogram's four
+            // equal children, exactly
+            let mut centre = (0.0, 0.0);
+            if sloped {
+                let mut w_all = 0.0;
+                for (j, c) in (first..first + 4).enumerate() {
+                    let co = self.order.old_of[c as usize] as usize;
+                    let w = tree.nodes[co].area * tree.exposed[co];
+                    centre.0 += w * CHILD_OFFSET[j].0;
+                    centre.1 += w * CHILD_OFFSET[j].1;
+                    w_all += w;
+                }
+                centre = if w_all > 0.0 {
+                    (centre.0 / w_all, centre.1 / w_all)
+                } else {
+                    (0.0, 0.0)
+                };
+            }
             let mut wsum = 0.0;
             let mut plain = [0.0; MAX_BANDS];
             for (j, c) in (first..first + 4).enumerate() {
@@ -2433,7 +2452,7 @@ impl PushPull<'_> {
                 let w = tree.nodes[co].area * tree.exposed[co];
                 let v = if sloped {
                     // the linear function at the child's centre, its slopes halved with its size
-                    let (ds, dt) = CHILD_OFFSET[j];
+                    let (ds, dt) = (CHILD_OFFSET[j].0 - centre.0, CHILD_OFFSET[j].1 - centre.1);
                     let mut mean = [0.0; MAX_BANDS];
                     for b in 0..bands {
                         mean[b] = acc[b] + slope[b][0] * ds + slope[b][1] * dt;
@@ -2592,6 +2611,73 @@ mod tests {
             }
             assert!(off_linear < 0.3 * off_even, "{off_linear} against {off_even}");
         }
+    }
+
+    /// Push-pull with a slope keeps the light of a node: over a trapezoid, whose four children
+    /// have unequal areas, the children's area-weighted mean irradiance is the node's, and the
+    /// children follow the slope.
+    #[test]
+    fn linear_push_keeps_a_trapezoids_light() {
+        let quad = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::new(2.0, 1.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+        ];
+        let mut tree = Tree {
+            nodes: vec![Node::new(quad, false, 0, 0, DVec3::Z)],
+            exposed: vec![1.0],
+            exposed_points: vec![1.0],
+            roots: vec![Root {
+                geometry: 0,
+                reflectance: vec![1.0],
+                emission: vec![0.0],
+                may_be_buried: false,
+                min_size: 0.1,
+            }],
+            bands: 1,
+        };
+        tree.ensure_children(0);
+        tree.exposed = vec![1.0; 5];
+        tree.exposed_points = vec![1.0; 5];
+        let areas: Vec<f64> = tree.nodes[1..].iter().map(|n| n.area).collect();
+        assert!(areas[0] > 1.5 * areas[3], "{areas:?}");
+        let order = SolveOrder::new(&tree);
+        let slopes = SlopeRows {
+            rows: vec![0],
+            row_of: vec![0, NONE, NONE, NONE, NONE],
+            count: vec![0, 1],
+            src: vec![0],
+            slope: vec![[0.8, -0.4]],
+        };
+        let gathered = [1.0, 0.0, 0.0, 0.0, 0.0];
+        let mut gathered_slopes = vec![[0.0; 2]; 1];
+        slopes.gather(&[1.0; 5], 1, &mut gathered_slopes);
+        let (mut out, b) = (vec![0.0; 5], vec![0.0; 5]);
+        let mut walk = PushPull {
+            tree: &tree,
+            order: &order,
+            gathered: &gathered,
+            slopes: &gathered_slopes,
+            slope_row: &slopes.row_of,
+            b: &b,
+            start: 0,
+            out: &mut out,
+            change: 0.0,
+            bmax: 0.0,
+        };
+        let top = walk.node(0, &[0.0; MAX_BANDS], None);
+        assert!((top[0] - 1.0).abs() < 1e-12, "{}", top[0]);
+        let leaf = |j: usize| out[order.new_of[1 + j] as usize];
+        let kept: f64 = (0..4).map(|j| areas[j] * leaf(j)).sum::<f64>() / areas.iter().sum::<f64>();
+        assert!((kept - 1.0).abs() < 1e-12, "{kept}");
+        // child 1 lies at larger s and smaller t than child 3: brighter by the slopes
+        assert!(
+            leaf(1) - leaf(3) > 0.5 * (0.8 * 0.5 + 0.4 * 0.5),
+            "{} {}",
+            leaf(1),
+            leaf(3)
+        );
     }
 
     #[test]
