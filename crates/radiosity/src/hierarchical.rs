@@ -2041,6 +2041,7 @@ fn gather_solve(
             && vis[k] >= 1.0
             && tree.nodes[receiver as usize].first_child != NONE
             && tree.exposed[receiver as usize] >= 1.0
+            && exposed_area(receiver) > 0.0
             && tree.linear_light(receiver, source)
     };
     let sloped: Vec<u32> = (0..links.len() as u32)
