@@ -875,12 +875,20 @@ fn spread_mean(f: &[f64; 5]) -> (f64, f64) {
     (hi - lo, sum / AT.len() as f64)
 }
 
+/// The least-squares linear function of (s, t) through the values at the points [`AT`]: their
+/// mean (its value at the centre) and 1.6 × its slopes along s and t (the points lie 0.4 from
+/// the centre along each, so the slopes are these differences over 1.6).
+#[inline]
+fn linear_fit(f: &[f64; 5]) -> (f64, f64, f64) {
+    let mean = f.iter().sum::<f64>() / 5.0;
+    (mean, f[1] + f[2] - f[0] - f[3], f[2] + f[3] - f[0] - f[1])
+}
+
 /// The spread of what is left of the values at the points [`AT`] once their least-squares
 /// linear function of (s, t) is taken away.
 fn linear_residual_spread(f: &[f64; 5]) -> f64 {
-    let a = f.iter().sum::<f64>() / 5.0;
-    let gs = (f[1] + f[2] - f[0] - f[3]) / 1.6;
-    let gt = (f[2] + f[3] - f[0] - f[1]) / 1.6;
+    let (a, ds, dt) = linear_fit(f);
+    let (gs, gt) = (ds / 1.6, dt / 1.6);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (x, &(s, t)) in f.iter().zip(&AT) {
         let r = x - a - gs * (s - 0.5) - gt * (t - 0.5);
@@ -2275,12 +2283,11 @@ const CHILD_OFFSET: [(f64, f64); 4] = [(-0.25, -0.25), (0.25, -0.25), (0.25, 0.2
 /// [`AT`], relative to their mean, limited so that the function stays non-negative over the
 /// node (|s slope| + |t slope| ≤ 2); zero where the mean is not positive.
 fn relative_slopes(f: &[f64; 5]) -> (f64, f64) {
-    let mean = f.iter().sum::<f64>() / 5.0;
+    let (mean, ds, dt) = linear_fit(f);
     if mean <= 0.0 || !mean.is_finite() {
         return (0.0, 0.0);
     }
-    let rs = (f[1] + f[2] - f[0] - f[3]) / (1.6 * mean);
-    let rt = (f[2] + f[3] - f[0] - f[1]) / (1.6 * mean);
+    let (rs, rt) = (ds / (1.6 * mean), dt / (1.6 * mean));
     let l = rs.abs() + rt.abs();
     if l > 2.0 {
         (2.0 * rs / l, 2.0 * rt / l)
@@ -2408,10 +2415,15 @@ impl PushPull<'_> {
                 }
             }
         } else {
-            // the slopes of the light over this node: pushed from above and gathered here
+            // the slopes of the light over this node (pushed from above and gathered here), half
+            // of them for the children, and the children's centre of area in (s, t), so that the
+            // linear function keeps the node's mean over unequal children (a trapezoid): zero
+            // for a parallelogram's four equal children, exactly
             let row = self.slope_row[k as usize];
-            let mut slope = [[0.0; 2]; MAX_BANDS];
             let sloped = !node.triangle && (down_slope.is_some() || row != NONE);
+            let mut slope = [[0.0; 2]; MAX_BANDS];
+            let mut half = [[0.0; 2]; MAX_BANDS];
+            let mut centre = (0.0, 0.0);
             if sloped {
                 for c in 0..bands {
                     let d = down_slope.map_or([0.0; 2], |d| d[c]);
@@ -2421,17 +2433,8 @@ impl PushPull<'_> {
                         self.slopes[row as usize * bands + c]
                     };
                     slope[c] = [d[0] + g[0], d[1] + g[1]];
+                    half[c] = [0.5 * slope[c][0], 0.5 * slope[c][1]];
                 }
-            }
-            let mut half = [[0.0; 2]; MAX_BANDS];
-            for c in 0..bands {
-                half[c] = [0.5 * slope[c][0], 0.5 * slope[c][1]];
-            }
-            // the children's centre of area in (s, t), so that the linear function keeps the
-            // node's mean over unequal children (a trapezoid): zero for a parallelogram's four
-            // equal children, exactly
-            let mut centre = (0.0, 0.0);
-            if sloped {
                 let mut w_all = 0.0;
                 for (j, c) in (first..first + 4).enumerate() {
                     let co = self.order.old_of[c as usize] as usize;
