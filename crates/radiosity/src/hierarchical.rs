@@ -59,7 +59,7 @@
 
 use crate::error::{Error, Result};
 use crate::formfactor::analytic::{point_to_polygon, point_to_polygon_4, point_to_polygon_5};
-use crate::formfactor::{burial_mask, scene_triangles, MASK};
+use crate::formfactor::{burial_directions, burial_mask, buried_at, scene_triangles};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::polygon::{area_centroid, polygon_area, unit_normal};
 use crate::geometry::sampling::{gauss_legendre_unit, Rng};
@@ -1105,11 +1105,11 @@ pub fn solve_observed(
     }
     // Step: which roots are partly buried inside objects
     progress.start("burial test", nroots as u64);
-    let buried_roots: Vec<(bool, f64)> = (0..nroots)
+    let buried_roots: Vec<(bool, f64, u64)> = (0..nroots)
         .into_par_iter()
         .map(|i| {
             let n = &tree.nodes[i];
-            let (frac, mask) = burial_mask(
+            let (frac, mask, rays) = burial_mask(
                 &bvh,
                 &surfaces.two_sided,
                 &n.quad,
@@ -1118,16 +1118,17 @@ pub fn solve_observed(
                 eps,
             );
             progress.advance(1);
-            (mask.is_some() || frac < 1.0, frac)
+            (mask.is_some() || frac < 1.0, frac, rays)
         })
         .collect();
     progress.finish();
-    for (r, &(b, frac)) in tree.roots.iter_mut().zip(&buried_roots) {
+    let mut rays_total = 0;
+    for (r, &(b, frac, rays)) in tree.roots.iter_mut().zip(&buried_roots) {
         r.may_be_buried = b;
         tree.exposed.push(frac);
         tree.exposed_points.push(frac);
+        rays_total += rays;
     }
-    let mut rays_total = (nroots * MASK * MASK * 3) as u64;
 
     // Step: the oracle's reference radiosity: mean emission / (1 − mean reflectance)
     let (mut ea, mut ra, mut at) = (0.0, 0.0, 0.0);
@@ -1681,7 +1682,7 @@ fn grow_node_data(
     rays_total: &mut u64,
 ) {
     let bands = tree.bands;
-    let new_exposed: Vec<f64> = (before..tree.nodes.len())
+    let new_exposed: Vec<(f64, u64)> = (before..tree.nodes.len())
         .into_par_iter()
         .map(|i| {
             let n = &tree.nodes[i];
@@ -1689,16 +1690,13 @@ fn grow_node_data(
             if root.may_be_buried {
                 leaf_exposure(bvh, two_sided, n, root.geometry, eps)
             } else {
-                1.0
+                (1.0, 0)
             }
         })
         .collect();
-    *rays_total += 12
-        * (before..tree.nodes.len())
-            .filter(|&i| tree.roots[tree.nodes[i].root as usize].may_be_buried)
-            .count() as u64;
-    tree.exposed.extend_from_slice(&new_exposed);
-    tree.exposed_points.extend(new_exposed);
+    *rays_total += new_exposed.iter().map(|e| e.1).sum::<u64>();
+    tree.exposed.extend(new_exposed.iter().map(|e| e.0));
+    tree.exposed_points.extend(new_exposed.iter().map(|e| e.0));
     // new nodes inherit their parent's radiosity for the oracle
     b.resize(tree.nodes.len() * bands, 0.0);
     for &n in split {
@@ -1968,37 +1966,24 @@ fn collect_leaves(tree: &Tree, n: u32, out: &mut Vec<u32>) {
     }
 }
 
-/// Exposed fraction of a leaf: burial votes at 2×2 points (see `formfactor::burial_mask`).
-fn leaf_exposure(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, eps: f64) -> f64 {
-    let (u, _) = crate::geometry::polygon::plane_basis(n.normal);
-    let dirs = [
-        n.normal,
-        n.normal * 0.5 + u * 0.866_025_403_784_438_6,
-        n.normal * 0.5 - u * 0.866_025_403_784_438_6,
-    ];
-    let (mut open, mut total) = (0.0, 0.0);
+/// Exposed fraction of a leaf: burial votes at 2×2 points (see `formfactor::buried_at`), and
+/// the rays cast.
+fn leaf_exposure(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, eps: f64) -> (f64, u64) {
+    let dirs = burial_directions(n.normal);
+    let (mut open, mut total, mut rays) = (0.0, 0.0, 0);
     for &(s, ws) in gauss_legendre_unit(2) {
         for &(t, wt) in gauss_legendre_unit(2) {
             let (x, jac) = n.point(s, t);
             let w = ws * wt * jac;
             total += w;
-            let votes = dirs
-                .iter()
-                .filter(|&&d| {
-                    bvh.closest_hit(x, d, eps, f64::INFINITY, &[own])
-                        .is_some_and(|h| !h.front && !two_sided.get(bvh.tag(h.prim) as usize).copied().unwrap_or(false))
-                })
-                .count();
-            if votes < 2 {
+            let (buried, cast) = buried_at(bvh, two_sided, x, &dirs, own, eps);
+            rays += cast;
+            if !buried {
                 open += w;
             }
         }
     }
-    if total > 0.0 {
-        open / total
-    } else {
-        1.0
-    }
+    (if total > 0.0 { open / total } else { 1.0 }, rays)
 }
 
 /// Jacobi gathering over the links with push-pull, warm-started from `b`. Returns (iterations

@@ -239,10 +239,11 @@ pub fn compute(
             if !obstruction {
                 return (1.0, None);
             }
-            let r = burial_mask(&bvh, &surfaces.two_sided, &quads[i], el.normal[i], el.geometry[i], eps);
-            rays_cast.fetch_add((MASK * MASK * 3) as u64, Ordering::Relaxed);
+            let (frac, mask, rays) =
+                burial_mask(&bvh, &surfaces.two_sided, &quads[i], el.normal[i], el.geometry[i], eps);
+            rays_cast.fetch_add(rays, Ordering::Relaxed);
             progress.advance(1);
-            r
+            (frac, mask)
         })
         .collect();
     progress.finish();
@@ -379,9 +380,37 @@ pub fn compute(
     })
 }
 
-/// Which of a MASK × MASK grid of points of an element are buried inside a closed object: the
-/// majority of three rays (the normal and two tilted by 60°) first meet the back of a one-sided
-/// polygon. Returns the exposed fraction and the mask (None when nothing is buried).
+/// The three burial directions at a surface with normal `n`: the normal and two tilted by 60°.
+pub(crate) fn burial_directions(n: DVec3) -> [DVec3; 3] {
+    let (u, _) = crate::geometry::polygon::plane_basis(n);
+    [
+        n,
+        n * 0.5 + u * 0.866_025_403_784_438_6,
+        n * 0.5 - u * 0.866_025_403_784_438_6,
+    ]
+}
+
+/// Whether the point x is buried inside a closed object: the majority of three rays
+/// ([`burial_directions`]) first meet the back of a one-sided polygon (`own` ignored). The third
+/// ray is cast only when the first two disagree. Returns the verdict and the rays cast.
+pub(crate) fn buried_at(bvh: &Bvh, two_sided: &[bool], x: DVec3, dirs: &[DVec3; 3], own: u32, eps: f64) -> (bool, u64) {
+    let vote = |d: DVec3| {
+        bvh.closest_hit(x, d, eps, f64::INFINITY, &[own]).is_some_and(|h| {
+            let tag = bvh.tag(h.prim) as usize;
+            !h.front && !two_sided.get(tag).copied().unwrap_or(false)
+        })
+    };
+    let (a, b) = (vote(dirs[0]), vote(dirs[1]));
+    if a == b {
+        (a, 2)
+    } else {
+        (vote(dirs[2]), 3)
+    }
+}
+
+/// Which of a MASK × MASK grid of points of an element are buried inside a closed object
+/// ([`buried_at`]). Returns the exposed fraction, the mask (None when nothing is buried) and
+/// the rays cast.
 pub(crate) fn burial_mask(
     bvh: &Bvh,
     two_sided: &[bool],
@@ -389,31 +418,20 @@ pub(crate) fn burial_mask(
     n: DVec3,
     own: u32,
     eps: f64,
-) -> (f64, Option<Box<[bool; MASK * MASK]>>) {
-    let (u, _) = crate::geometry::polygon::plane_basis(n);
-    let dirs = [
-        n,
-        n * 0.5 + u * 0.866_025_403_784_438_6,
-        n * 0.5 - u * 0.866_025_403_784_438_6,
-    ];
+) -> (f64, Option<Box<[bool; MASK * MASK]>>, u64) {
+    let dirs = burial_directions(n);
     let mut mask = [false; MASK * MASK];
     let mut any = false;
     let mut total = 0.0;
     let mut open = 0.0;
+    let mut rays = 0;
     for a in 0..MASK {
         for b in 0..MASK {
             let (x, jac) = bilinear(quad, (a as f64 + 0.5) / MASK as f64, (b as f64 + 0.5) / MASK as f64);
-            let mut votes = 0;
-            for d in dirs {
-                if let Some(h) = bvh.closest_hit(x, d, eps, f64::INFINITY, &[own]) {
-                    let tag = bvh.tag(h.prim) as usize;
-                    if !h.front && !two_sided.get(tag).copied().unwrap_or(false) {
-                        votes += 1;
-                    }
-                }
-            }
+            let (buried, cast) = buried_at(bvh, two_sided, x, &dirs, own, eps);
+            rays += cast;
             total += jac;
-            if votes >= 2 {
+            if buried {
                 mask[a * MASK + b] = true;
                 any = true;
             } else {
@@ -422,7 +440,7 @@ pub(crate) fn burial_mask(
         }
     }
     let frac = if total > 0.0 { open / total } else { 1.0 };
-    (frac, if any { Some(Box::new(mask)) } else { None })
+    (frac, if any { Some(Box::new(mask)) } else { None }, rays)
 }
 
 #[inline]
