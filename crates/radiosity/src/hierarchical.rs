@@ -23,7 +23,7 @@
 //!   pair it splits anyway needs to know only whether it is wholly hidden (then it is dropped
 //!   with its subtree): a probe of 4 rays. A pair to be linked gets the full `visibility_rays`
 //!   only where a shadow could push its error over the threshold (partly hidden pairs are refined
-//!   [`PARTIAL_BOOST`] times more finely); the others get a quarter as many. Before any pair is
+//!   [`PARTIAL_BOOST`] times more finely); the others get half as many per side. Before any pair is
 //!   dropped as hidden it is looked at again with more rays.
 //! * **No rays where nothing can block.** Before casting rays for a pair, the shaft of the two
 //!   nodes' boxes ([`Shaft`], Haines & Wallace) is tested against the scene BVH; if it holds no
@@ -129,8 +129,8 @@ pub struct HierarchicalSettings {
     /// Largest root patch edge; `None`: 8 × the element size.
     pub root_size: Option<f64>,
     /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
-    /// refine the link (root pairs too); other links get a quarter as many, pairs the
-    /// oracle splits anyway a probe of 4; a pair that looks wholly hidden is looked at again
+    /// refine the link (root pairs too); other links get half as many per side of the square
+    /// (rounded up: 4 of 9 or of 16), pairs the oracle splits anyway a probe of 4; a pair that looks wholly hidden is looked at again
     /// (with at least 64 rays where it matters) before it is dropped.
     pub visibility_rays: u32,
     /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
@@ -143,7 +143,7 @@ impl Default for HierarchicalSettings {
         Self {
             tolerance: 0.05,
             root_size: None,
-            visibility_rays: 16,
+            visibility_rays: 9,
             refinements: 2,
         }
     }
@@ -1056,7 +1056,7 @@ pub fn solve_observed(
     if hs.visibility_rays == 0 {
         return Err(Error::Invalid {
             message: "hierarchical visibility rays must be at least 1".into(),
-            hint: "leave hierarchical.visibility_rays at its default (16)".into(),
+            hint: "leave hierarchical.visibility_rays at its default (9)".into(),
         });
     }
 

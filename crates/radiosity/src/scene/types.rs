@@ -1133,9 +1133,9 @@ pub struct HierarchicalFile {
     #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
     pub root_size: Option<f64>,
     /// Visibility rays per link where a shadow could make the oracle refine it, rounded up to a
-    /// square; 16 if omitted (other links get a quarter as many).
+    /// square; 9 if omitted (other links get half as many per side, rounded up: 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 9, "minimum" = 1))]
     pub visibility_rays: Option<u32>,
     /// Refinement passes, each followed by a solve (the first refines by an estimate of the
     /// radiosity, the later ones by the solved radiosity); 2 if omitted.
