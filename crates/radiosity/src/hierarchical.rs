@@ -130,8 +130,9 @@ pub struct HierarchicalSettings {
     pub root_size: Option<f64>,
     /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
     /// refine the link (root pairs too); other links get half as many per side of the square
-    /// (rounded up: 4 of 9 or of 16), pairs the oracle splits anyway a probe of 4; a pair that looks wholly hidden is looked at again
-    /// (with at least 64 rays where it matters) before it is dropped.
+    /// (rounded up: 4 of 9 or of 16), pairs the oracle splits anyway a probe of 4; a pair that
+    /// looks wholly hidden is looked at again (with at least 64 rays where it matters) before it
+    /// is dropped. 9 by default: as accurate as 16 for the links they make (docs/validation.md).
     pub visibility_rays: u32,
     /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
     /// reflectance × the scene's mean radiosity.
