@@ -673,14 +673,14 @@ impl<'a> Cx<'a> {
                 .at_least_one(
                     &path!["hierarchical", "visibility_rays"],
                     h.visibility_rays.map(u64::from),
-                    "visibility rays per link; 4 if omitted",
+                    &format!("visibility rays per link; {} if omitted", defaults.visibility_rays),
                 )?
                 .map_or(defaults.visibility_rays, |v| v as u32),
             refinements: self
                 .at_least_one(
                     &path!["hierarchical", "refinements"],
                     h.refinements.map(u64::from),
-                    "refinement passes; 3 if omitted",
+                    &format!("refinement passes; {} if omitted", defaults.refinements),
                 )?
                 .map_or(defaults.refinements, |v| v as u32),
         };
