@@ -17,7 +17,6 @@ pub mod error;
 pub mod formfactor;
 pub mod generate;
 pub mod geometry;
-pub mod hierarchical;
 pub mod io;
 pub mod mesh;
 pub mod modeling;

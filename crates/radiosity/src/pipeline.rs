@@ -3,12 +3,12 @@
 
 use crate::error::Result;
 use crate::formfactor::{self, FormFactors};
-use crate::hierarchical::{self, HierarchyStats};
 use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
 use crate::progress::Progress;
 use crate::render::{self, Image, RenderInput};
 use crate::scene::{Scene, SolverMethod};
+use crate::solve::hierarchical::{self, HierarchyStats};
 use crate::solve::{self, Observer, Solution};
 use std::time::Instant;
 

@@ -23,8 +23,8 @@ use super::{
 };
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
-use crate::hierarchical::HierarchicalSettings;
 use crate::io::model::{self, Model, ModelFormat};
+use crate::solve::hierarchical::HierarchicalSettings;
 use glam::{DAffine3, DQuat, DVec3};
 use std::cell::RefCell;
 use std::collections::BTreeMap;

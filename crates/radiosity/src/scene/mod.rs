@@ -176,7 +176,7 @@ pub struct Scene {
     pub element_size: Option<f64>,
     pub form_factors: FormFactorSettings,
     pub solver: SolverSettings,
-    pub hierarchical: crate::hierarchical::HierarchicalSettings,
+    pub hierarchical: crate::solve::hierarchical::HierarchicalSettings,
     /// Adaptive subdivision for the dense solvers.
     pub adaptive: AdaptiveSettings,
     pub render: RenderSettings,

@@ -1,0 +1,40 @@
+//! The leaves of the hierarchy as elements, with their exposed fractions and radiosity.
+
+use super::tree::{collect_leaves, Tree};
+use crate::error::Result;
+use crate::mesh::{self, Cell, Elements};
+use crate::modeling::Surfaces;
+use crate::scene::Scene;
+
+/// The leaves as elements, their exposed fractions and their radiosity (element × band).
+pub(super) fn leaf_solution(
+    tree: &Tree,
+    roots_el: &Elements,
+    scene: &Scene,
+    surfaces: &Surfaces,
+    b: &[f64],
+) -> Result<(Elements, Vec<f64>, Vec<f64>)> {
+    let bands = tree.bands;
+    let mut leaves: Vec<u32> = Vec::new();
+    for r in 0..tree.roots.len() as u32 {
+        collect_leaves(tree, r, &mut leaves);
+    }
+    let cells: Vec<Cell> = leaves
+        .iter()
+        .map(|&l| {
+            let n = &tree.nodes[l as usize];
+            Cell {
+                surface: roots_el.surface[n.root as usize],
+                quad: n.quad,
+                triangle: n.triangle,
+            }
+        })
+        .collect();
+    let elements = mesh::from_cells(scene, surfaces, &cells)?;
+    let exposed: Vec<f64> = leaves.iter().map(|&l| tree.exposed[l as usize]).collect();
+    let mut radiosity = Vec::with_capacity(leaves.len() * bands);
+    for &l in &leaves {
+        radiosity.extend_from_slice(&b[l as usize * bands..(l as usize + 1) * bands]);
+    }
+    Ok((elements, exposed, radiosity))
+}

@@ -1,0 +1,370 @@
+//! Hierarchical radiosity (Hanrahan, Salzman & Aupperle 1991).
+//!
+//! Each root patch (a surface cut at a coarse size) is the top of a quadtree: a quad splits at its
+//! edge midpoints and centre into four quads, a triangle at its edge midpoints into four
+//! triangles. Light moves along *links* between nodes at any level. Refinement starts from every
+//! pair of roots that face each other and are not wholly occluded; a pair is linked where its
+//! estimated contribution ρ·B·F (the "BF oracle") is below the tolerance, and otherwise the node
+//! that subtends the larger solid angle from the other is split, down to the finest element
+//! size. Visibility of every candidate pair is estimated with rays between stratified points;
+//! wholly occluded pairs are dropped, which is what keeps the link count of a building of closed
+//! rooms near linear. The system is solved by Jacobi gathering over the links with push-pull
+//! (irradiance gathered at a node is pushed down to its leaves, radiosity pulled up as area
+//! means), and refinement is repeated with the solved radiosity so that links from bright
+//! reflectors are refined too.
+//!
+//! What keeps it fast (each measured on the office scenes; docs/performance.md):
+//!
+//! * **Candidate roots by a potentially visible set.** Roots are grouped along a Morton curve;
+//!   rays from every root find which groups may see each other, and root pairs in groups that
+//!   do not are never examined ([`GroupVisibility`]), so a building of closed rooms has candidate
+//!   root pairs in proportion to its rooms, not to the square of its roots.
+//! * **Visibility only as fine as the decision.** The oracle is evaluated unoccluded first. A
+//!   pair it splits anyway needs to know only whether it is wholly hidden (then it is dropped
+//!   with its subtree): a probe of 4 rays. A pair to be linked gets the full `visibility_rays`
+//!   only where a shadow could push its error over the threshold (partly hidden pairs are refined
+//!   [`PARTIAL_BOOST`] times more finely); the others get half as many per side. Before any pair is
+//!   dropped as hidden it is looked at again with more rays.
+//! * **No rays where nothing can block.** Before casting rays for a pair, the shaft of the two
+//!   nodes' boxes ([`Shaft`], Haines & Wallace) is tested against the scene BVH; if it holds no
+//!   occluder the pair is wholly visible, and so is every pair of their parts (their shafts lie
+//!   inside), which then need neither rays nor shafts. With at most [`FEW_OCCLUDERS`] triangles
+//!   in the shaft, the pair's rays are tested against those alone (the same triangle test, so
+//!   the same answers) instead of walking the BVH, and the pair's parts inherit the list
+//!   ([`Few`]): their shafts are found by filtering it. Probes stop at their first unblocked ray.
+//! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
+//!   with the differential factor; near ones with the contour integral at four points at once.
+//!   The couplings that links carry always use the contour integral.
+//! * **The aggregate oracle pushes down only what is uneven.** When all the links of a node
+//!   together bring light that varies over it too much, only the links with the largest spread
+//!   move to its children; far sources keep their one link instead of becoming four. Only nodes
+//!   whose links changed are looked at again.
+//! * **Light pushed down as a linear function.** For wholly visible links from far sources to
+//!   wholly exposed quad nodes, the solve carries the slope of their light over the receiver
+//!   (from the kept factors at its five points) and push-pull hands each child the linear
+//!   function's value at its centre ([`SlopeRows`], [`CHILD_OFFSET`]); the aggregate oracle then
+//!   counts only what such links leave once linear, so light that falls off steadily across a
+//!   node keeps its links instead of splitting it.
+//! * **Factors kept with the links.** The oracle's factors of every link ([`EndFactors`], in
+//!   bfloat16) are kept, so the aggregate oracle sums them instead of integrating again, and a
+//!   later pass re-examines each link with its own factors and the new radiosity.
+//! * **Early passes solve loosely.** A pass before the last solves to 1e-3 only: its solution
+//!   steers the next pass's oracle and is then refined.
+//! * **A first pass from an estimate.** The first refinement uses emission plus the light a
+//!   surface would reflect under the scene's mean radiosity, so two passes do what three did.
+//!
+//! The leaves become [`Elements`] (with the hanging vertices of the quadtree listed, so that the
+//! display is continuous across T-junctions) and the solution a [`Solution`] over them: the
+//! renderer and the exporters treat a hierarchical solution like any other.
+
+mod aggregation;
+mod leaves;
+mod links;
+mod oracle;
+mod push_pull;
+mod refine;
+mod refiner;
+#[cfg(test)]
+mod tests;
+mod tree;
+mod visibility;
+
+use crate::error::{Error, Result};
+use crate::formfactor::scene_triangles;
+use crate::geometry::bvh::Bvh;
+use crate::mesh::{self, Elements};
+use crate::modeling::Surfaces;
+use crate::progress::Progress;
+use crate::scene::{Scene, SolverMethod};
+use crate::solve::{IterationRecord, Observer, Solution};
+use leaves::leaf_solution;
+use links::Links;
+use oracle::{first_estimate, reference_radiosity};
+use push_pull::{gather_solve, MAX_BANDS};
+use refine::{refine_pass, Context, State};
+use std::time::Instant;
+use tree::{Node, Tree};
+use visibility::{root_pairs, GroupVisibility, GROUP};
+
+/// Solver tolerance of the passes before the last (their solutions only steer the next pass's
+/// oracle; the last pass solves to the scene's tolerance).
+const EARLY_PASS_TOLERANCE: f64 = 1e-3;
+
+/// Hierarchical radiosity settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HierarchicalSettings {
+    /// Largest contribution ρ·B·F a single link may carry, relative to the scene's mean
+    /// radiosity (estimated as mean emission / (1 − mean reflectance)).
+    pub tolerance: f64,
+    /// Largest root patch edge; `None`: 8 × the element size.
+    pub root_size: Option<f64>,
+    /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
+    /// refine the link (root pairs too); other links get half as many per side of the square
+    /// (rounded up: 4 of 9 or of 16), pairs the oracle splits anyway a probe of 4; a pair that
+    /// looks wholly hidden is looked at again (with at least 64 rays where it matters) before it
+    /// is dropped. 9 by default: as accurate as 16 for the links they make (docs/validation.md).
+    pub visibility_rays: u32,
+    /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
+    /// reflectance × the scene's mean radiosity.
+    pub refinements: u32,
+}
+
+impl Default for HierarchicalSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.05,
+            root_size: None,
+            visibility_rays: 9,
+            refinements: 2,
+        }
+    }
+}
+
+/// What a hierarchical solve built.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HierarchyStats {
+    pub roots: u64,
+    pub nodes: u64,
+    pub leaves: u64,
+    pub links: u64,
+    /// Candidate node pairs examined over all passes.
+    pub pairs: u64,
+    pub rays: u64,
+    /// Shafts tested for occluders (pairs with an empty shaft, and all pairs of their parts,
+    /// need no visibility rays).
+    pub shafts: u64,
+    /// Bytes held by nodes and links at the end.
+    pub bytes: u64,
+    pub refine_seconds: f64,
+    pub solve_seconds: f64,
+}
+
+/// The result of [`solve`]: leaves as elements, a solution over them and the exposed fraction
+/// of each leaf.
+#[derive(Debug, Clone)]
+pub struct Hierarchical {
+    pub elements: Elements,
+    pub solution: Solution,
+    pub exposed: Vec<f64>,
+    pub stats: HierarchyStats,
+}
+
+/// Solves the scene by hierarchical radiosity over the given surfaces.
+pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Result<Hierarchical> {
+    solve_observed(scene, surfaces, progress, &mut crate::solve::NoObserver)
+}
+
+/// The convergence of the solves so far.
+#[derive(Default)]
+struct Run {
+    history: Vec<IterationRecord>,
+    iterations: u64,
+    converged: bool,
+    cancelled: bool,
+}
+
+/// [`solve`], handing the solution over the current leaves to `observer` after the Jacobi sweeps
+/// it asks for ([`crate::solve::Observer::observe_mesh`]: the leaves change between passes).
+pub fn solve_observed(
+    scene: &Scene,
+    surfaces: &Surfaces,
+    progress: &dyn Progress,
+    observer: &mut dyn Observer,
+) -> Result<Hierarchical> {
+    let started = Instant::now();
+    let hs = &scene.hierarchical;
+    let bands = scene.bands;
+    check_settings(hs)?;
+
+    // Step: roots — the surfaces cut at the root size
+    let mut root_surfaces = surfaces.clone();
+    for s in &mut root_surfaces.surfaces {
+        let own = s.element_size;
+        s.element_size = hs.root_size.unwrap_or(8.0 * own).max(own);
+    }
+    let roots_el = mesh::discretize(scene, &root_surfaces)?;
+    let nroots = roots_el.len();
+    let (tris, tags) = scene_triangles(surfaces);
+    let bvh = Bvh::build(&tris, &tags);
+    let eps = 1e-7 * surfaces.diagonal.max(1e-300);
+    if bands > MAX_BANDS {
+        return Err(Error::Invalid {
+            message: format!("hierarchical radiosity handles up to {MAX_BANDS} colour bands, the scene has {bands}"),
+            hint: "use solver.method = \"gauss-seidel\" for many bands".into(),
+        });
+    }
+    let mut tree = Tree::of_roots(&roots_el, surfaces, &scene.materials, bands);
+    // Step: which roots are partly buried inside objects
+    let mut rays = tree.bury_roots(&bvh, &surfaces.two_sided, eps, progress);
+
+    // Step: the oracle's reference radiosity: mean emission / (1 − mean reflectance)
+    let b_ref = reference_radiosity(&tree)?;
+    let rho_max: Vec<f64> = tree
+        .roots
+        .iter()
+        .map(|r| r.reflectance.iter().cloned().fold(0.0, f64::max))
+        .collect();
+
+    // Step: candidate root pairs (facing each other, in groups that may see each other)
+    progress.start("root visibility", nroots as u64);
+    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], GROUP, scene.form_factors.seed, progress);
+    progress.finish();
+    rays += pvs.rays;
+    let frontier = root_pairs(&tree, &pvs);
+    let b = first_estimate(&tree, b_ref);
+    let cx = Context {
+        bvh: &bvh,
+        two_sided: &surfaces.two_sided,
+        rho_max: &rho_max,
+        threshold: hs.tolerance * b_ref,
+        b_ref,
+        tolerance: hs.tolerance,
+        rays: crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
+        seed: scene.form_factors.seed,
+        eps,
+    };
+    let mut st = State {
+        tree,
+        b,
+        links: Links::default(),
+        frontier,
+        pairs: 0,
+        shafts: 0,
+        rays,
+    };
+    let mut stats = HierarchyStats {
+        roots: nroots as u64,
+        ..Default::default()
+    };
+    let mut run = Run::default();
+    let passes = hs.refinements.max(1);
+    for pass in 0..passes {
+        // Step: refine links with the current radiosity
+        let t_refine = Instant::now();
+        progress.start(&format!("refine links (pass {} of {passes})", pass + 1), 0);
+        let rounds = refine_pass(&cx, &mut st, pass, progress)?;
+        progress.finish();
+        stats.refine_seconds += t_refine.elapsed().as_secs_f64();
+        progress.message(&format!(
+            "hierarchical pass {}: {} nodes, {} links ({} rounds; so far {} pairs examined, {} shafts, {} rays; {:.1} s)",
+            pass + 1,
+            st.tree.nodes.len(),
+            st.links.len(),
+            rounds,
+            st.pairs,
+            st.shafts,
+            st.rays,
+            t_refine.elapsed().as_secs_f64()
+        ));
+
+        st.tree.pull_exposure();
+        // Step: solve by Jacobi gathering with push-pull
+        let t_solve = Instant::now();
+        let last = pass + 1 == passes;
+        solve_pass(
+            scene, surfaces, &roots_el, &mut st, last, started, &mut run, progress, observer,
+        );
+        if last {
+            // the factors steer refinement and give the slopes of the solve's gather only
+            st.links.factors = Vec::new();
+        }
+        stats.solve_seconds += t_solve.elapsed().as_secs_f64();
+        if run.cancelled {
+            break;
+        }
+    }
+
+    // Step: leaves → elements, exposure of possibly buried leaves
+    let (elements, exposed, radiosity) = leaf_solution(&st.tree, &roots_el, scene, surfaces, &st.b)?;
+    stats.pairs = st.pairs;
+    stats.shafts = st.shafts;
+    stats.nodes = st.tree.nodes.len() as u64;
+    stats.leaves = elements.len() as u64;
+    stats.links = st.links.len() as u64;
+    stats.rays = st.rays;
+    stats.bytes = (st.tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands)) as u64
+        + (st.links.len() * (std::mem::size_of::<(u32, u32, f32)>() + 16)) as u64;
+    let solution = Solution {
+        bands,
+        radiosity,
+        ambient: vec![0.0; bands],
+        active: exposed.iter().map(|&e| e > 0.0).collect(),
+        method: SolverMethod::Hierarchical,
+        iterations: run.iterations,
+        converged: run.converged,
+        cancelled: run.cancelled,
+        history: run.history,
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok(Hierarchical {
+        elements,
+        solution,
+        exposed,
+        stats,
+    })
+}
+
+/// Rejects settings the solve cannot use.
+fn check_settings(hs: &HierarchicalSettings) -> Result<()> {
+    if !(hs.tolerance > 0.0 && hs.tolerance.is_finite()) {
+        return Err(Error::Invalid {
+            message: format!("hierarchical tolerance {} is not a positive number", hs.tolerance),
+            hint: "e.g. hierarchical.tolerance = 0.05".into(),
+        });
+    }
+    if hs.visibility_rays == 0 {
+        return Err(Error::Invalid {
+            message: "hierarchical visibility rays must be at least 1".into(),
+            hint: "leave hierarchical.visibility_rays at its default (9)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// One solve by Jacobi gathering with push-pull over the links, warm-started from the oracle's
+/// radiosity, the observer handed the leaves' solution on the sweeps it asks for. A pass before
+/// the `last` solves only for the next pass's oracle, which needs its radiosity to within about
+/// a per cent, not to the solver's tolerance, and pushes light down as even (its solution
+/// steers the next pass only; measured on 49 rooms: the image moves by 0.03%).
+#[allow(clippy::too_many_arguments)]
+fn solve_pass(
+    scene: &Scene,
+    surfaces: &Surfaces,
+    roots_el: &Elements,
+    st: &mut State,
+    last: bool,
+    started: Instant,
+    run: &mut Run,
+    progress: &dyn Progress,
+    observer: &mut dyn Observer,
+) {
+    let mut on_sweep = |iteration: u64, elapsed: f64, residual: f64, tree: &Tree, b: &[f64]| {
+        observer.measure(iteration, residual);
+        if observer.wants(iteration, elapsed) {
+            // a snapshot that cannot be meshed is skipped; the final result reports the error
+            if let Ok((elements, exposed, radiosity)) = leaf_solution(tree, roots_el, scene, surfaces, b) {
+                observer.observe_mesh(iteration, elapsed, &elements, &exposed, &radiosity);
+            }
+        }
+    };
+    let mut settings = scene.solver.clone();
+    if !last {
+        settings.tolerance = settings.tolerance.max(EARLY_PASS_TOLERANCE);
+    }
+    let (iterations, converged, cancelled) = gather_solve(
+        &st.tree,
+        &st.links.ends,
+        &st.links.vis,
+        if last { &st.links.factors } else { &[] },
+        &mut st.b,
+        &settings,
+        progress,
+        started,
+        run.iterations,
+        &mut run.history,
+        &mut on_sweep,
+    );
+    run.iterations = iterations;
+    run.converged = converged;
+    run.cancelled = cancelled;
+}

@@ -1,0 +1,513 @@
+//! The solve: Jacobi gathering over the links with push-pull (irradiance gathered at a node
+//! pushed down to its leaves, as a linear function where the link's light is; radiosity pulled
+//! up as the exposed-area mean).
+
+use super::links::{both_ends, EndFactors};
+use super::oracle::linear_fit;
+use super::tree::{Tree, NONE};
+use crate::progress::Progress;
+use crate::solve::IterationRecord;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Called after every Jacobi sweep with (iteration, elapsed seconds, residual, tree, radiosity).
+pub(super) type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
+
+/// Most colour bands (values are kept on the stack during push-pull).
+pub(super) const MAX_BANDS: usize = 16;
+
+/// Jacobi gathering over the links with push-pull, warm-started from `b`. Returns (iterations
+/// so far, converged, cancelled).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn gather_solve(
+    tree: &Tree,
+    links: &[(u32, u32, f32)],
+    vis: &[f32],
+    factors: &[EndFactors],
+    b: &mut [f64],
+    settings: &crate::scene::SolverSettings,
+    progress: &dyn Progress,
+    started: Instant,
+    mut iterations: u64,
+    history: &mut Vec<IterationRecord>,
+    on_sweep: &mut OnSweep<'_>,
+) -> (u64, bool, bool) {
+    let bands = tree.bands;
+    let n = tree.nodes.len();
+    // Step: the nodes renumbered root by root, each root's subtree in one block: push-pull
+    // then writes disjoint blocks in parallel, and the gather reads the radiosity of nearby
+    // nodes from nearby memory (a room's roots are numbered together)
+    let order = SolveOrder::new(tree);
+    // Step: both directions of every link, grouped by receiver (CSR), in the new numbering;
+    // gathering factors per unit of exposed area (rays from buried points were blocked); a
+    // wholly buried end receives nothing
+    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
+    let (count, entries) = both_ends(
+        n,
+        links.len(),
+        |k| links[k],
+        |i| order.new_of[i as usize],
+        |_, receiver, source, g| {
+            let a = exposed_area(receiver);
+            (
+                order.new_of[source as usize],
+                if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 },
+            )
+        },
+    );
+    let (src, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
+    let slopes = slope_rows(tree, links, vis, factors, &order);
+    let cap = settings.max_iterations.unwrap_or(10_000);
+    let tol = settings.tolerance;
+    progress.start("solve (hierarchical)", 0);
+    let mut cur = vec![0.0; n * bands];
+    order.to_new(b, &mut cur, bands);
+    let mut next = vec![0.0; n * bands];
+    let mut gathered = vec![0.0; n * bands];
+    let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
+    let mut sweeps = 0u64;
+    loop {
+        if progress.cancelled() {
+            progress.finish();
+            return (iterations, false, true);
+        }
+        // Step: gather irradiance along links
+        match bands {
+            1 => gather::<1>(&count, &src, &fac, &cur, &mut gathered),
+            3 => gather::<3>(&count, &src, &fac, &cur, &mut gathered),
+            _ => gathered.par_chunks_mut(bands).enumerate().for_each(|(i, g)| {
+                g.iter_mut().for_each(|x| *x = 0.0);
+                for k in count[i] as usize..count[i + 1] as usize {
+                    let s = src[k] as usize;
+                    let f = fac[k] as f64;
+                    for c in 0..bands {
+                        g[c] += f * cur[s * bands + c];
+                    }
+                }
+            }),
+        }
+        slopes.gather(&cur, bands, &mut gathered_slopes);
+        // Step: push-pull per root, each into its own block of the new radiosity
+        let mut blocks = Vec::with_capacity(order.starts.len() - 1);
+        let mut rest = &mut next[..];
+        for w in order.starts.windows(2) {
+            let (block, tail) = rest.split_at_mut((w[1] - w[0]) as usize * bands);
+            blocks.push((w[0], block));
+            rest = tail;
+        }
+        let (change, bmax) = blocks
+            .into_par_iter()
+            .map(|(start, out)| {
+                let mut walk = PushPull {
+                    tree,
+                    order: &order,
+                    gathered: &gathered,
+                    slopes: &gathered_slopes,
+                    slope_row: &slopes.row_of,
+                    b: &cur,
+                    start,
+                    out,
+                    change: 0.0,
+                    bmax: 0.0,
+                };
+                walk.node(start, &[0.0; MAX_BANDS], None);
+                (walk.change, walk.bmax)
+            })
+            .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
+        std::mem::swap(&mut cur, &mut next);
+        order.to_old(&cur, b, bands);
+        iterations += 1;
+        sweeps += 1;
+        let residual = change / bmax.max(1e-300);
+        let elapsed = started.elapsed().as_secs_f64();
+        history.push(IterationRecord {
+            iteration: iterations,
+            elapsed,
+            residual,
+            unshot: residual,
+        });
+        on_sweep(iterations, elapsed, residual, tree, b);
+        progress.advance(1);
+        if residual < tol {
+            progress.finish();
+            return (iterations, true, false);
+        }
+        if sweeps >= cap {
+            progress.finish();
+            return (iterations, false, false);
+        }
+    }
+}
+
+/// The slopes over (s, t) of the light that links bring to inner quad nodes (from the link's
+/// factors at the receiver's five points), for the linear push of push-pull, in rows by receiver
+/// in the solver's numbering; leaves and triangles take their light as even. Only the links
+/// with such an end are grouped. None without `factors`.
+fn slope_rows(
+    tree: &Tree,
+    links: &[(u32, u32, f32)],
+    vis: &[f32],
+    factors: &[EndFactors],
+    order: &SolveOrder,
+) -> SlopeRows {
+    let n = tree.nodes.len();
+    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
+    let slope_end = |k: usize, receiver: u32, source: u32| {
+        !factors.is_empty()
+            && vis[k] >= 1.0
+            && tree.nodes[receiver as usize].first_child != NONE
+            && tree.exposed[receiver as usize] >= 1.0
+            && exposed_area(receiver) > 0.0
+            && tree.linear_light(receiver, source)
+    };
+    let sloped: Vec<u32> = (0..links.len() as u32)
+        .into_par_iter()
+        .filter(|&k| {
+            let (p, q, _) = links[k as usize];
+            slope_end(k as usize, p, q) || slope_end(k as usize, q, p)
+        })
+        .collect();
+    let (slope_count, slope_entries) = both_ends(
+        n,
+        sloped.len(),
+        |j| links[sloped[j] as usize],
+        |i| order.new_of[i as usize],
+        |j, receiver, source, g| {
+            let k = sloped[j] as usize;
+            if !slope_end(k, receiver, source) {
+                return (NONE, [0.0f32; 2]);
+            }
+            let end = if links[k].0 == receiver { 0 } else { 1 };
+            let (rs, rt) = relative_slopes(&factors[k].end(end));
+            let f = g as f64 / exposed_area(receiver);
+            (order.new_of[source as usize], [(f * rs) as f32, (f * rt) as f32])
+        },
+    );
+    drop(sloped);
+    SlopeRows::compact(&slope_count, &slope_entries)
+}
+
+/// The gather of [`gather_solve`] for `B` bands known at compile time (the common one and
+/// three): the band loop unrolled and one bounds check per entry. The same sums in the same
+/// order as the general loop, so the same bits.
+pub(super) fn gather<const B: usize>(count: &[u32], src: &[u32], fac: &[f32], b: &[f64], out: &mut [f64]) {
+    let (b, _) = b.as_chunks::<B>();
+    let (out, _) = out.as_chunks_mut::<B>();
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let mut acc = [0.0; B];
+        for k in count[i] as usize..count[i + 1] as usize {
+            let f = fac[k] as f64;
+            let v = &b[src[k] as usize];
+            for c in 0..B {
+                acc[c] += f * v[c];
+            }
+        }
+        *g = acc;
+    });
+}
+
+/// The entries of the solve's rows that bring light with a slope (to inner quad nodes), in
+/// rows of their own: most rows (leaves) have none, and the gather of slopes reads only these.
+pub(super) struct SlopeRows {
+    /// The receiver (new index) of each row.
+    pub(super) rows: Vec<u32>,
+    /// The row of each new index ([`NONE`]: none).
+    pub(super) row_of: Vec<u32>,
+    /// `count[r]..count[r + 1]` are the entries of row r.
+    pub(super) count: Vec<u32>,
+    pub(super) src: Vec<u32>,
+    /// Slopes along s and t of the factor (per unit of exposed area).
+    pub(super) slope: Vec<[f32; 2]>,
+}
+
+impl SlopeRows {
+    /// From rows of (source, slope) entries (source [`NONE`] or slope zero: none).
+    pub(super) fn compact(count: &[u32], entries: &[(u32, [f32; 2])]) -> SlopeRows {
+        let n = count.len() - 1;
+        let some = |k: usize| entries[k].0 != NONE && entries[k].1 != [0.0; 2];
+        let rows: Vec<u32> = (0..n as u32)
+            .into_par_iter()
+            .filter(|&i| (count[i as usize] as usize..count[i as usize + 1] as usize).any(some))
+            .collect();
+        let mut row_of = vec![NONE; n];
+        for (r, &i) in rows.iter().enumerate() {
+            row_of[i as usize] = r as u32;
+        }
+        let per_row: Vec<Vec<(u32, [f32; 2])>> = rows
+            .par_iter()
+            .map(|&i| {
+                (count[i as usize] as usize..count[i as usize + 1] as usize)
+                    .filter(|&k| some(k))
+                    .map(|k| entries[k])
+                    .collect()
+            })
+            .collect();
+        let mut c = Vec::with_capacity(rows.len() + 1);
+        c.push(0u32);
+        let total = per_row.iter().map(Vec::len).sum();
+        let mut src = Vec::with_capacity(total);
+        let mut slope = Vec::with_capacity(total);
+        for r in per_row {
+            for (a, b) in r {
+                src.push(a);
+                slope.push(b);
+            }
+            c.push(src.len() as u32);
+        }
+        SlopeRows {
+            rows,
+            row_of,
+            count: c,
+            src,
+            slope,
+        }
+    }
+
+    /// The slopes of the irradiance gathered from radiosity `b` (`bands` per node), per row.
+    pub(super) fn gather(&self, b: &[f64], bands: usize, out: &mut [[f64; 2]]) {
+        match bands {
+            1 => return self.gather_for::<1>(b, out),
+            3 => return self.gather_for::<3>(b, out),
+            _ => {}
+        }
+        out.par_chunks_mut(bands).enumerate().for_each(|(r, g)| {
+            g.iter_mut().for_each(|x| *x = [0.0; 2]);
+            for k in self.count[r] as usize..self.count[r + 1] as usize {
+                let [fs, ft] = self.slope[k];
+                let v = &b[self.src[k] as usize * bands..(self.src[k] as usize + 1) * bands];
+                for c in 0..bands {
+                    g[c][0] += fs as f64 * v[c];
+                    g[c][1] += ft as f64 * v[c];
+                }
+            }
+        });
+    }
+
+    /// [`SlopeRows::gather`] for `B` bands known at compile time (the same sums in the same order).
+    pub(super) fn gather_for<const B: usize>(&self, b: &[f64], out: &mut [[f64; 2]]) {
+        let (b, _) = b.as_chunks::<B>();
+        let (out, _) = out.as_chunks_mut::<B>();
+        out.par_iter_mut().enumerate().for_each(|(r, g)| {
+            let mut acc = [[0.0; 2]; B];
+            for k in self.count[r] as usize..self.count[r + 1] as usize {
+                let [fs, ft] = self.slope[k];
+                let v = &b[self.src[k] as usize];
+                for c in 0..B {
+                    acc[c][0] += fs as f64 * v[c];
+                    acc[c][1] += ft as f64 * v[c];
+                }
+            }
+            *g = acc;
+        });
+    }
+}
+
+/// Centre of each child of a quad node in the parent's (s, t), less the parent's centre (the
+/// order of [`Node::children`], whose children keep the parent's directions of s and t).
+pub(super) const CHILD_OFFSET: [(f64, f64); 4] = [(-0.25, -0.25), (0.25, -0.25), (0.25, 0.25), (-0.25, 0.25)];
+
+/// The slopes over (s, t) of the least-squares linear function of the values at the points
+/// [`AT`], relative to their mean, limited so that the function stays non-negative over the
+/// node (|s slope| + |t slope| ≤ 2); zero where the mean is not positive.
+pub(super) fn relative_slopes(f: &[f64; 5]) -> (f64, f64) {
+    let (mean, ds, dt) = linear_fit(f);
+    if mean <= 0.0 || !mean.is_finite() {
+        return (0.0, 0.0);
+    }
+    let (rs, rt) = (ds / (1.6 * mean), dt / (1.6 * mean));
+    let l = rs.abs() + rt.abs();
+    if l > 2.0 {
+        (2.0 * rs / l, 2.0 * rt / l)
+    } else {
+        (rs, rt)
+    }
+}
+
+/// The solver's numbering of the nodes: root by root (in index order), each root's subtree
+/// breadth first, so that every subtree is one block and a node's four children stay adjacent.
+pub(super) struct SolveOrder {
+    /// New index of each node.
+    pub(super) new_of: Vec<u32>,
+    /// Node of each new index.
+    pub(super) old_of: Vec<u32>,
+    /// First new index of each root's block, and the node count at the end.
+    pub(super) starts: Vec<u32>,
+    /// New index of the first child of each new index ([`NONE`] for a leaf).
+    pub(super) first_child: Vec<u32>,
+}
+
+impl SolveOrder {
+    pub(super) fn new(tree: &Tree) -> SolveOrder {
+        let n = tree.nodes.len();
+        let mut old_of = Vec::with_capacity(n);
+        let mut starts = Vec::new();
+        for r in 0..n {
+            if tree.nodes[r].depth != 0 {
+                continue;
+            }
+            starts.push(old_of.len() as u32);
+            old_of.push(r as u32);
+            let mut k = old_of.len() - 1;
+            while k < old_of.len() {
+                let first = tree.nodes[old_of[k] as usize].first_child;
+                if first != NONE {
+                    old_of.extend(first..first + 4);
+                }
+                k += 1;
+            }
+        }
+        starts.push(old_of.len() as u32);
+        assert_eq!(old_of.len(), n, "every node lies below one root");
+        let mut new_of = vec![0u32; n];
+        for (k, &o) in old_of.iter().enumerate() {
+            new_of[o as usize] = k as u32;
+        }
+        let first_child = old_of
+            .iter()
+            .map(|&o| match tree.nodes[o as usize].first_child {
+                NONE => NONE,
+                c => new_of[c as usize],
+            })
+            .collect();
+        SolveOrder {
+            new_of,
+            old_of,
+            starts,
+            first_child,
+        }
+    }
+
+    /// Per-node values (`bands` each) from the tree's numbering into the solver's.
+    pub(super) fn to_new(&self, old: &[f64], new: &mut [f64], bands: usize) {
+        new.par_chunks_mut(bands)
+            .zip(&self.old_of)
+            .for_each(|(v, &o)| v.copy_from_slice(&old[o as usize * bands..(o as usize + 1) * bands]));
+    }
+
+    /// Per-node values from the solver's numbering back into the tree's.
+    pub(super) fn to_old(&self, new: &[f64], old: &mut [f64], bands: usize) {
+        old.par_chunks_mut(bands)
+            .zip(&self.new_of)
+            .for_each(|(v, &k)| v.copy_from_slice(&new[k as usize * bands..(k as usize + 1) * bands]));
+    }
+}
+
+/// One root's push-pull, in the solver's numbering: the irradiance gathered above a node is
+/// pushed down to its leaves, and radiosity pulled up as the exposed-area mean, into the root's
+/// block of the new radiosity.
+pub(super) struct PushPull<'a> {
+    pub(super) tree: &'a Tree,
+    pub(super) order: &'a SolveOrder,
+    pub(super) gathered: &'a [f64],
+    /// Slopes of the gathered irradiance, per row of [`SlopeRows`] and band.
+    pub(super) slopes: &'a [[f64; 2]],
+    /// The row of each new index in `slopes` ([`NONE`]: no slope gathered).
+    pub(super) slope_row: &'a [u32],
+    /// The radiosity of the sweep before.
+    pub(super) b: &'a [f64],
+    /// The root's first new index, and its block of the new radiosity.
+    pub(super) start: u32,
+    pub(super) out: &'a mut [f64],
+    /// Largest change and largest value at exposed leaves.
+    pub(super) change: f64,
+    pub(super) bmax: f64,
+}
+
+impl PushPull<'_> {
+    /// The new radiosity of new index `k`, `down` being the irradiance gathered above it (at
+    /// the node's centre) and `down_slope` its slopes over the node's (s, t), if any.
+    pub(super) fn node(
+        &mut self,
+        k: u32,
+        down: &[f64; MAX_BANDS],
+        down_slope: Option<&[[f64; 2]; MAX_BANDS]>,
+    ) -> [f64; MAX_BANDS] {
+        let tree = self.tree;
+        let bands = tree.bands;
+        let old = self.order.old_of[k as usize] as usize;
+        let node = &tree.nodes[old];
+        let mut acc = [0.0; MAX_BANDS];
+        for c in 0..bands {
+            acc[c] = down[c] + self.gathered[k as usize * bands + c];
+        }
+        let mut up = [0.0; MAX_BANDS];
+        let first = self.order.first_child[k as usize];
+        if first == NONE {
+            let root = &tree.roots[node.root as usize];
+            for c in 0..bands {
+                up[c] = root.emission[c] + root.reflectance[c] * acc[c];
+                if tree.exposed[old] > 0.0 {
+                    self.change = self.change.max((up[c] - self.b[k as usize * bands + c]).abs());
+                    self.bmax = self.bmax.max(up[c].abs());
+                }
+            }
+        } else {
+            // the slopes of the light over this node (pushed from above and gathered here), half
+            // of them for the children, and the children's centre of area in (s, t), so that the
+            // linear function keeps the node's mean over unequal children (a trapezoid): zero
+            // for a parallelogram's four equal children, exactly
+            let row = self.slope_row[k as usize];
+            let sloped = !node.triangle && (down_slope.is_some() || row != NONE);
+            let mut slope = [[0.0; 2]; MAX_BANDS];
+            let mut half = [[0.0; 2]; MAX_BANDS];
+            let mut centre = (0.0, 0.0);
+            if sloped {
+                for c in 0..bands {
+                    let d = down_slope.map_or([0.0; 2], |d| d[c]);
+                    let g = if row == NONE {
+                        [0.0; 2]
+                    } else {
+                        self.slopes[row as usize * bands + c]
+                    };
+                    slope[c] = [d[0] + g[0], d[1] + g[1]];
+                    half[c] = [0.5 * slope[c][0], 0.5 * slope[c][1]];
+                }
+                let mut w_all = 0.0;
+                for (j, c) in (first..first + 4).enumerate() {
+                    let co = self.order.old_of[c as usize] as usize;
+                    let w = tree.nodes[co].area * tree.exposed[co];
+                    centre.0 += w * CHILD_OFFSET[j].0;
+                    centre.1 += w * CHILD_OFFSET[j].1;
+                    w_all += w;
+                }
+                centre = if w_all > 0.0 {
+                    (centre.0 / w_all, centre.1 / w_all)
+                } else {
+                    (0.0, 0.0)
+                };
+            }
+            let mut wsum = 0.0;
+            let mut plain = [0.0; MAX_BANDS];
+            for (j, c) in (first..first + 4).enumerate() {
+                let co = self.order.old_of[c as usize] as usize;
+                let w = tree.nodes[co].area * tree.exposed[co];
+                let v = if sloped {
+                    // the linear function at the child's centre, its slopes halved with its size
+                    let (ds, dt) = (CHILD_OFFSET[j].0 - centre.0, CHILD_OFFSET[j].1 - centre.1);
+                    let mut mean = [0.0; MAX_BANDS];
+                    for b in 0..bands {
+                        mean[b] = acc[b] + slope[b][0] * ds + slope[b][1] * dt;
+                    }
+                    self.node(c, &mean, Some(&half))
+                } else {
+                    self.node(c, &acc, None)
+                };
+                for j in 0..bands {
+                    up[j] += w * v[j];
+                    plain[j] += 0.25 * v[j];
+                }
+                wsum += w;
+            }
+            if wsum > 0.0 {
+                for v in up.iter_mut().take(bands) {
+                    *v /= wsum;
+                }
+            } else {
+                up = plain;
+            }
+        }
+        let at = (k - self.start) as usize * bands;
+        self.out[at..at + bands].copy_from_slice(&up[..bands]);
+        up
+    }
+}
