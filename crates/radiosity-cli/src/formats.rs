@@ -14,7 +14,7 @@ pub fn load_input(path: Option<&Path>, quiet: bool) -> Result<Scene, Error> {
     let Some(p) = path else {
         return Ok(radiosity::scene::cornell_box());
     };
-    let (scene, notes) = radiosity::io::model::load_scene_or_model(p)?;
+    let (scene, notes) = radiosity::scene::load_scene_or_model(p)?;
     if !quiet {
         for n in notes {
             eprintln!("radiosity: {}: {n}", p.display());
@@ -40,13 +40,13 @@ pub fn check_export(path: &Path) -> Result<(), Error> {
 pub fn write_exports(paths: &[PathBuf], scene: &Scene, solved: &Solved, quiet: bool) -> Result<(), Error> {
     for p in paths {
         if TableFormat::from_path(p).is_some() {
-            let table = radiosity::bake::element_table(scene, solved);
+            let table = radiosity::bake::element_table(solved);
             radiosity::io::export::write_elements(p, &table)?;
             if !quiet {
                 eprintln!("  wrote {} ({} elements)", p.display(), table.area.len());
             }
         } else {
-            let mesh = radiosity::bake::baked(scene, solved, scene.render.exposure, scene.render.tone_mapping);
+            let mesh = radiosity::bake::baked(solved, scene.render.exposure, scene.render.tone_mapping);
             radiosity::io::export::write_mesh(p, &mesh)?;
             if !quiet {
                 eprintln!(
@@ -84,8 +84,8 @@ pub fn run_mesh(a: &MeshArgs) -> Result<(), Error> {
         }
         path => {
             let scene = load_input(path, a.quiet)?;
-            let surfaces = radiosity::modeling::build(&scene)?;
-            radiosity::bake::geometry(&scene, &surfaces)
+            let surfaces = radiosity::pipeline::surfaces(&scene)?;
+            radiosity::bake::geometry(&surfaces)
         }
     };
     radiosity::io::export::write_mesh(&a.output, &mesh)?;
@@ -123,8 +123,8 @@ pub fn run_mitsuba(a: &MitsubaArgs) -> Result<(), Error> {
         scene.camera.width = w;
         scene.camera.height = h;
     }
-    let surfaces = radiosity::modeling::build(&scene)?;
-    let r = radiosity::io::mitsuba::write_mitsuba(&a.output, &scene, &surfaces)?;
+    let surfaces = radiosity::pipeline::surfaces(&scene)?;
+    let r = radiosity::io::mitsuba::write_mitsuba(&a.output, &scene.camera, &scene.materials, scene.bands, &surfaces)?;
     for n in &r.notes {
         eprintln!("radiosity: note: {n}");
     }

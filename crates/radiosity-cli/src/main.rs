@@ -588,7 +588,7 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         bars.stop_after(v.parse().unwrap_or(0));
     }
     let t = std::time::Instant::now();
-    let surfaces = radiosity::modeling::build(&scene)?;
+    let surfaces = radiosity::pipeline::surfaces(&scene)?;
     let modeling = t.elapsed().as_secs_f64();
     let choice = radiosity::pipeline::choose(&scene, &surfaces);
     if scene.solver.method == SolverMethod::Auto && !args.quiet {

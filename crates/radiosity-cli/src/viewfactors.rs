@@ -66,7 +66,10 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     let (facets, mut settings) = if is_scene {
         let scene = radiosity::scene::load(&a.input)?;
-        (Facets::from_scene(&scene)?, scene.form_factors.clone())
+        (
+            Facets::from_surfaces(&radiosity::pipeline::surfaces(&scene)?),
+            scene.form_factors.clone(),
+        )
     } else {
         let mesh = radiosity::io::mesh::read_mesh(&a.input)?;
         (Facets::from_mesh(&mesh), Default::default())

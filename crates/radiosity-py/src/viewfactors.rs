@@ -231,7 +231,7 @@ pub fn view_factors(
     let (mut facets, mut settings) = if let Ok(scene) = source.cast::<Scene>() {
         let core = scene.borrow().core(py)?;
         (
-            Facets::from_scene(&core).map_err(|e| errors::to_py(py, e))?,
+            Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
             core.form_factors.clone(),
         )
     } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
@@ -243,7 +243,7 @@ pub fn view_factors(
         if is_scene {
             let core = radiosity::scene::load(&path).map_err(|e| errors::scene_error(py, &e))?;
             (
-                Facets::from_scene(&core).map_err(|e| errors::to_py(py, e))?,
+                Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
                 core.form_factors.clone(),
             )
         } else {

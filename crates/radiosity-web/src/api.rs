@@ -337,7 +337,6 @@ async fn baked(
     };
     let bytes = tokio::task::spawn_blocking(move || {
         let mesh = bake::baked_values(
-            &snap.scene,
             &snap.surfaces,
             &snap.elements,
             &snap.exposed,

@@ -139,9 +139,9 @@ pub fn start(options: Options) -> Result<Server, Error> {
             "the viewer has no authentication: add --open-to-network to serve other machines anyway",
         ));
     }
-    let (scene, _notes): (Scene, _) = radiosity::io::model::load_scene_or_model(&options.scene)?;
+    let (scene, _notes): (Scene, _) = radiosity::scene::load_scene_or_model(&options.scene)?;
     // what the worker will build: fail now, with the file's error, rather than in the page
-    radiosity::modeling::build(&scene)?;
+    radiosity::pipeline::surfaces(&scene)?;
     let assets = assets::Assets::from_env();
     let mut notes = Vec::new();
     if assets.is_placeholder() {

@@ -238,7 +238,7 @@ pub struct Placement {
 /// beats one out of sight, then the most room wins. The panel's unit is 90% of that room (the widest
 /// revolution fits), at most 45% of the scene's height.
 pub fn place(scene: &Scene) -> Result<Placement, Error> {
-    let surfaces = radiosity::modeling::build(scene)?;
+    let surfaces = radiosity::pipeline::surfaces(scene)?;
     let mut tris = Vec::new();
     for s in &surfaces.surfaces {
         if let Some(t) = triangulate(&s.polygon) {
@@ -398,7 +398,7 @@ mod tests {
                 vase()
             };
             add_to_scene(&mut s, &check(kind, &pts).unwrap(), &p).unwrap();
-            let surfaces = radiosity::modeling::build(&s).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+            let surfaces = radiosity::pipeline::surfaces(&s).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
             assert!(surfaces.surfaces.len() > scene.objects.len() + 10, "{kind:?}");
         }
     }

@@ -8,8 +8,8 @@
 use crate::profile::{self, ProfileSpec};
 use radiosity::bake::{self, ElementMesh};
 use radiosity::formfactor::FormFactors;
-use radiosity::mesh::{self, Elements};
-use radiosity::modeling::{self, Surfaces};
+use radiosity::mesh::Elements;
+use radiosity::modeling::Surfaces;
 use radiosity::pipeline;
 use radiosity::progress::Progress;
 use radiosity::scene::{Scene, SolverMethod};
@@ -372,7 +372,7 @@ impl Worker {
 
     /// Reads the scene file again; a file that does not load leaves the last good scene.
     fn read_scene(&mut self, generation: u64) {
-        match radiosity::io::model::load_scene_or_model(&self.options.path) {
+        match radiosity::scene::load_scene_or_model(&self.options.path) {
             Ok((scene, _notes)) => {
                 self.base = scene;
                 self.placement = None;
@@ -462,12 +462,12 @@ impl Worker {
     /// Models, meshes and computes the form factors of the edited scene: a new generation.
     fn build(&mut self, status: &Status) -> Result<(), Error> {
         let scene = self.edited()?;
-        let surfaces = modeling::build(&scene)?;
+        let surfaces = pipeline::surfaces(&scene)?;
         let choice = pipeline::choose(&scene, &surfaces);
         let geometry = if choice.method == SolverMethod::Hierarchical {
             status.say(&format!("hierarchical radiosity: {}", choice.reason));
             let solved = pipeline::solve_hierarchical(&scene, surfaces, 0.0, status)?;
-            let layout = bake::element_mesh(&scene, &solved.surfaces, &solved.elements);
+            let layout = bake::element_mesh(&solved.surfaces, &solved.elements);
             self.radiosity = Some(solved.solution.display_radiosity(&solved.elements));
             Geometry {
                 scene: Arc::new(scene),
@@ -479,7 +479,7 @@ impl Worker {
             }
         } else {
             let p = pipeline::prepare_surfaces(&scene, surfaces, 0.0, status)?;
-            let layout = bake::element_mesh(&scene, &p.surfaces, &p.elements);
+            let layout = bake::element_mesh(&p.surfaces, &p.elements);
             self.radiosity = None;
             Geometry {
                 scene: Arc::new(scene),
@@ -515,7 +515,7 @@ impl Worker {
             self.rebuild = true;
             return Ok(());
         }
-        let elements = mesh::discretize(&scene, &g.surfaces)?;
+        let elements = pipeline::elements(&scene, &g.surfaces)?;
         if elements.len() != g.elements.len() {
             return Err(Error::Invalid {
                 message: "the mesh changed with the materials".into(),

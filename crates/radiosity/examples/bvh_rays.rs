@@ -291,8 +291,8 @@ fn main() {
     // Scenes and their ray sets.
     let mut scenes: Vec<Scene> = Vec::new();
     if args.scene != "icosphere" {
-        let surfaces = radiosity::modeling::build(&radiosity::scene::cornell_box()).expect("Cornell box builds");
-        let (tris, _tags) = radiosity::formfactor::scene_triangles(&surfaces);
+        let surfaces = radiosity::pipeline::surfaces(&radiosity::scene::cornell_box()).expect("Cornell box builds");
+        let (tris, _tags) = surfaces.triangles();
         let mesh = index_triangles(&tris);
         let tris = mesh.triangles();
         let lo = tris.iter().flatten().fold(DVec3::INFINITY, |a, &b| a.min(b));

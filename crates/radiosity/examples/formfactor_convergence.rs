@@ -65,8 +65,8 @@ impl Case {
 /// F(floor → ceiling) of the partitioned room through the whole pipeline.
 fn room_floor_to_ceiling(element_size: f64, settings: &FormFactorSettings) -> f64 {
     let scene = partitioned_room(element_size, settings.clone());
-    let surfaces = radiosity::modeling::build(&scene).unwrap();
-    let el = radiosity::mesh::discretize(&scene, &surfaces).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
+    let el = radiosity::pipeline::elements(&scene, &surfaces).unwrap();
     let ff = formfactor::compute(&el, &surfaces, settings, 4096, &Silent).unwrap();
     let is = |i: usize, normal: DVec3| {
         let s = &surfaces.surfaces[el.surface[i] as usize];

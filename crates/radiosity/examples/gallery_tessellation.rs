@@ -39,13 +39,13 @@ fn main() {
     let mut times: Vec<f64> = (0..runs)
         .map(|_| {
             let t0 = Instant::now();
-            let s = radiosity::modeling::build(&scene).expect("gallery builds");
+            let s = radiosity::pipeline::surfaces(&scene).expect("gallery builds");
             std::hint::black_box(s);
             t0.elapsed().as_secs_f64()
         })
         .collect();
     times.sort_by(f64::total_cmp);
-    let surfaces = radiosity::modeling::build(&scene)
+    let surfaces = radiosity::pipeline::surfaces(&scene)
         .expect("gallery builds")
         .surfaces
         .len();

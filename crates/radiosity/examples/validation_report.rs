@@ -96,8 +96,8 @@ fn main() {
     println!("|---|---|---|---|---|---|");
     for method in [FormFactorMethod::Analytic, FormFactorMethod::Differential] {
         let s = cube(method);
-        let surfaces = radiosity::modeling::build(&s).unwrap();
-        let el = radiosity::mesh::discretize(&s, &surfaces).unwrap();
+        let surfaces = radiosity::pipeline::surfaces(&s).unwrap();
+        let el = radiosity::pipeline::elements(&s, &surfaces).unwrap();
         let ff = formfactor::compute(&el, &surfaces, &s.form_factors, 4096, &Silent).unwrap();
         let rows = (0..el.len()).map(|i| (ff.row_sum(i) - 1.0).abs()).fold(0.0, f64::max);
         for solver in [

@@ -9,7 +9,7 @@ use crate::modeling::trimesh::TriMesh;
 use crate::modeling::Surfaces;
 use crate::pipeline::Solved;
 use crate::render::tone_map;
-use crate::scene::{Scene, ToneMapping};
+use crate::scene::ToneMapping;
 
 /// Surfaces in object order (stable), so that each object's triangles are consecutive.
 fn by_object(surfaces: &Surfaces) -> Vec<usize> {
@@ -19,18 +19,18 @@ fn by_object(surfaces: &Surfaces) -> Vec<usize> {
 }
 
 /// Pushes a group for `object` if triangles were added since `start`.
-fn close_group(out: &mut ExportMesh, scene: &Scene, object: Option<usize>, start: usize) {
+fn close_group(out: &mut ExportMesh, surfaces: &Surfaces, object: Option<usize>, start: usize) {
     if let Some(o) = object {
         let end = out.mesh.triangles.len();
         if end > start {
-            out.groups.push((scene.objects[o].name.clone(), start..end));
+            out.groups.push((surfaces.objects[o].clone(), start..end));
         }
     }
 }
 
 /// The modeled geometry: every surface's front polygon triangulated (the back of a two-sided
 /// polygon is left out: it is the same geometry), one group per object, no colours.
-pub fn geometry(scene: &Scene, surfaces: &Surfaces) -> ExportMesh {
+pub fn geometry(surfaces: &Surfaces) -> ExportMesh {
     let mut out = ExportMesh::default();
     let mut current: Option<usize> = None;
     let mut start = 0;
@@ -40,7 +40,7 @@ pub fn geometry(scene: &Scene, surfaces: &Surfaces) -> ExportMesh {
             continue;
         }
         if current != Some(surf.object) {
-            close_group(&mut out, scene, current, start);
+            close_group(&mut out, surfaces, current, start);
             current = Some(surf.object);
             start = out.mesh.triangles.len();
         }
@@ -54,7 +54,7 @@ pub fn geometry(scene: &Scene, surfaces: &Surfaces) -> ExportMesh {
                 .map(|t| [base + t[0] as u32, base + t[1] as u32, base + t[2] as u32]),
         );
     }
-    close_group(&mut out, scene, current, start);
+    close_group(&mut out, surfaces, current, start);
     out
 }
 
@@ -72,7 +72,7 @@ pub struct ElementMesh {
 }
 
 /// Lays out the elements of `surfaces` as an [`ElementMesh`].
-pub fn element_mesh(scene: &Scene, surfaces: &Surfaces, el: &Elements) -> ElementMesh {
+pub fn element_mesh(surfaces: &Surfaces, el: &Elements) -> ElementMesh {
     let mut out = ExportMesh::default();
     let mut source = Vec::new();
     let mut edges = Vec::new();
@@ -83,7 +83,7 @@ pub fn element_mesh(scene: &Scene, surfaces: &Surfaces, el: &Elements) -> Elemen
     for s in by_object(surfaces) {
         let object = surfaces.surfaces[s].object;
         if current != Some(object) {
-            close_group(&mut out, scene, current, start);
+            close_group(&mut out, surfaces, current, start);
             current = Some(object);
             start = out.mesh.triangles.len();
         }
@@ -112,7 +112,7 @@ pub fn element_mesh(scene: &Scene, surfaces: &Surfaces, el: &Elements) -> Elemen
             }
         }
     }
-    close_group(&mut out, scene, current, start);
+    close_group(&mut out, surfaces, current, start);
     ElementMesh {
         mesh: out.mesh,
         source,
@@ -133,10 +133,9 @@ pub fn vertex_radiance(el: &Elements, exposed: &[f64], display: &[f64]) -> Vec<f
 /// The solved light as vertex colours on the element mesh ([`element_mesh`]). Colours are what
 /// the image shows: radiance B/π interpolated to the vertices, times 2^exposure, tone-mapped to
 /// linear [0, 1] (grey for one band).
-pub fn baked(scene: &Scene, solved: &Solved, exposure: f64, tone: ToneMapping) -> ExportMesh {
+pub fn baked(solved: &Solved, exposure: f64, tone: ToneMapping) -> ExportMesh {
     let display = solved.solution.display_radiosity(&solved.elements);
     baked_values(
-        scene,
         &solved.surfaces,
         &solved.elements,
         &solved.form_factors.exposed,
@@ -148,7 +147,6 @@ pub fn baked(scene: &Scene, solved: &Solved, exposure: f64, tone: ToneMapping) -
 
 /// [`baked`] of any display values (B per element and band), say an intermediate solution.
 pub fn baked_values(
-    scene: &Scene,
     surfaces: &Surfaces,
     el: &Elements,
     exposed: &[f64],
@@ -159,7 +157,7 @@ pub fn baked_values(
     let bands = el.bands;
     let radiance = vertex_radiance(el, exposed, display);
     let scale = 2f64.powf(exposure);
-    let layout = element_mesh(scene, surfaces, el);
+    let layout = element_mesh(surfaces, el);
     let colors = layout
         .source
         .iter()
@@ -182,10 +180,10 @@ pub fn baked_values(
 
 /// Per-element data of a solved scene: object, area, normal, centroid and B per band (the
 /// solution itself, not tone-mapped).
-pub fn element_table(scene: &Scene, solved: &Solved) -> ElementTable {
+pub fn element_table(solved: &Solved) -> ElementTable {
     let el = &solved.elements;
     ElementTable {
-        objects: scene.objects.iter().map(|o| o.name.clone()).collect(),
+        objects: solved.surfaces.objects.clone(),
         object: el
             .surface
             .iter()

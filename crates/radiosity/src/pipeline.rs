@@ -8,7 +8,7 @@ use crate::modeling::{self, Surfaces};
 use crate::progress::Progress;
 use crate::render::{self, Image, RenderInput};
 use crate::scene::{Scene, SolverMethod};
-use crate::solve::hierarchical::{self, HierarchyStats};
+use crate::solve::hierarchical::{self, HierarchicalInput, HierarchyStats};
 use crate::solve::{self, Observer, Solution};
 use std::time::Instant;
 
@@ -71,6 +71,29 @@ pub fn choose(scene: &Scene, surfaces: &Surfaces) -> Choice {
     }
 }
 
+/// The scene's objects evaluated into surfaces ([`modeling::build`] with the scene's materials
+/// and element size).
+pub fn surfaces(scene: &Scene) -> Result<Surfaces> {
+    modeling::build(&scene.objects, &scene.materials, scene.element_size)
+}
+
+/// The surfaces cut into elements with the scene's materials ([`mesh::discretize`]).
+pub fn elements(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
+    mesh::discretize(surfaces, &scene.materials, scene.bands)
+}
+
+/// What hierarchical radiosity reads of a scene and its surfaces.
+pub fn hierarchical_input<'a>(scene: &'a Scene, surfaces: &'a Surfaces) -> HierarchicalInput<'a> {
+    HierarchicalInput {
+        surfaces,
+        materials: &scene.materials,
+        bands: scene.bands,
+        settings: &scene.hierarchical,
+        solver: &scene.solver,
+        seed: scene.form_factors.seed,
+    }
+}
+
 /// A scene up to its form factors: everything the solver needs.
 #[derive(Debug, Clone)]
 pub struct Prepared {
@@ -83,7 +106,7 @@ pub struct Prepared {
 /// Builds, meshes and computes form factors.
 pub fn prepare(scene: &Scene, progress: &dyn Progress) -> Result<Prepared> {
     let t = Instant::now();
-    let surfaces = modeling::build(scene)?;
+    let surfaces = surfaces(scene)?;
     let modeling = t.elapsed().as_secs_f64();
     prepare_surfaces(scene, surfaces, modeling, progress)
 }
@@ -95,7 +118,7 @@ pub fn prepare_surfaces(scene: &Scene, surfaces: Surfaces, modeling: f64, progre
         ..Default::default()
     };
     let t = Instant::now();
-    let elements = mesh::discretize(scene, &surfaces)?;
+    let elements = elements(scene, &surfaces)?;
     timings.meshing = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let form_factors = formfactor::compute(
@@ -152,7 +175,7 @@ pub fn solve_prepared(
         // Step: cut them in four, mesh, form factors, and solve from the parents' radiosity
         let t = Instant::now();
         let (cells, parent) = mesh::adaptive::refine(&elements, &marked);
-        let refined = mesh::from_cells(scene, &p.surfaces, &cells)?;
+        let refined = mesh::from_cells(&p.surfaces, &scene.materials, scene.bands, &cells)?;
         timings.meshing += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let ff = formfactor::compute(
@@ -210,7 +233,7 @@ pub fn solve_hierarchical_observed(
     progress: &dyn Progress,
     observer: &mut dyn crate::solve::Observer,
 ) -> Result<Solved> {
-    let h = hierarchical::solve_observed(scene, &surfaces, progress, observer)?;
+    let h = hierarchical::solve_observed(&hierarchical_input(scene, &surfaces), progress, observer)?;
     let area: Vec<f64> = h.elements.area.iter().zip(&h.exposed).map(|(a, x)| a * x).collect();
     let stats = h.stats;
     Ok(Solved {
@@ -244,7 +267,7 @@ pub fn solve_hierarchical_observed(
 /// through `progress.message`).
 pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
     let t = Instant::now();
-    let surfaces = modeling::build(scene)?;
+    let surfaces = surfaces(scene)?;
     let modeling = t.elapsed().as_secs_f64();
     let choice = choose(scene, &surfaces);
     // a note only when `auto` leaves the dense default (front ends print the choice themselves)

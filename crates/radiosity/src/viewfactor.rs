@@ -8,8 +8,9 @@ use crate::error::{Error, Result};
 use crate::formfactor::{self, FormFactorStats, FormFactors};
 use crate::geometry::polygon::{is_planar, polygon_area, unit_normal};
 use crate::io::mesh::MeshData;
+use crate::modeling::Surfaces;
 use crate::progress::Progress;
-use crate::scene::{FormFactorSettings, Scene};
+use crate::scene::FormFactorSettings;
 use glam::DVec3;
 
 /// Facets: the rows and columns of a view-factor matrix.
@@ -46,18 +47,17 @@ impl Facets {
         out
     }
 
-    /// Facets from the polygons of a scene (each object's faces), grouped by object.
-    pub fn from_scene(scene: &Scene) -> Result<Facets> {
-        let surfaces = crate::modeling::build(scene)?;
+    /// Facets from the surfaces of a scene (each object's faces), grouped by object.
+    pub fn from_surfaces(surfaces: &Surfaces) -> Facets {
         let mut out = Facets {
-            groups: scene.objects.iter().map(|o| o.name.clone()).collect(),
+            groups: surfaces.objects.clone(),
             ..Default::default()
         };
-        let mut count = vec![0usize; scene.objects.len()];
+        let mut count = vec![0usize; surfaces.objects.len()];
         for s in surfaces.surfaces.iter() {
             let k = count[s.object];
             count[s.object] += 1;
-            let name = &scene.objects[s.object].name;
+            let name = &surfaces.objects[s.object];
             out.names.push(if s.back {
                 format!("{name}/{k}-back")
             } else {
@@ -69,10 +69,10 @@ impl Facets {
         // single-face objects keep the plain object name
         for (i, s) in surfaces.surfaces.iter().enumerate() {
             if count[s.object] == 1 {
-                out.names[i] = scene.objects[s.object].name.clone();
+                out.names[i] = surfaces.objects[s.object].clone();
             }
         }
-        Ok(out)
+        out
     }
 
     fn note(&mut self, nonplanar: Vec<usize>, degenerate: Vec<usize>) {
@@ -312,13 +312,13 @@ pub fn compute(
     }
     let all: Vec<DVec3> = facets.pieces.iter().flatten().flatten().copied().collect();
     let diag = crate::geometry::polygon::bounding_diagonal(&all);
-    let scene = Scene::of_polygons(
-        objects,
-        element_size.unwrap_or(10.0 * diag.max(1e-300)),
-        settings.clone(),
-    );
-    let surfaces = crate::modeling::build(&scene)?;
-    let el = crate::mesh::discretize(&scene, &surfaces)?;
+    let (objects, materials) = crate::scene::polygon_objects(objects);
+    let surfaces = crate::modeling::build(
+        &objects,
+        &materials,
+        Some(element_size.unwrap_or(10.0 * diag.max(1e-300))),
+    )?;
+    let el = crate::mesh::discretize(&surfaces, &materials, 1)?;
     let ff: FormFactors = formfactor::compute(&el, &surfaces, settings, memory_budget_mib, progress)?;
     let stats = ff.stats;
 

@@ -4,8 +4,9 @@
 
 use glam::DVec3;
 use radiosity::io::export::{glb_container, write_elements, write_mesh, ExportMesh};
-use radiosity::io::model::{read_model, scene_from_model, srgb_decode, Model};
+use radiosity::io::model::{read_model, srgb_decode, Model};
 use radiosity::modeling::trimesh::TriMesh;
+use radiosity::scene::scene_from_model;
 use radiosity::scene::{parse_str, Shape};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -402,7 +403,7 @@ fn baked_exports_give_the_closed_box_radiosity() {
     let d = tmp();
 
     // per-element table: B per band, areas summing to the box's
-    let table = radiosity::bake::element_table(&scene, &solved);
+    let table = radiosity::bake::element_table(&solved);
     let total: f64 = table.area.iter().sum();
     assert!((total - 6.0).abs() < 1e-9);
     for i in 0..table.area.len() {
@@ -429,7 +430,7 @@ fn baked_exports_give_the_closed_box_radiosity() {
     assert_eq!(text.lines().count(), table.area.len() + 1);
 
     // the baked GLB: vertex colours are the radiance B/π (below 1, so tone mapping leaves it)
-    let baked = radiosity::bake::baked(&scene, &solved, 0.0, radiosity::scene::ToneMapping::Clamp);
+    let baked = radiosity::bake::baked(&solved, 0.0, radiosity::scene::ToneMapping::Clamp);
     let glb = d.path().join("room.glb");
     write_mesh(&glb, &baked).unwrap();
     let back = read_model(&glb).unwrap();
@@ -449,8 +450,8 @@ fn baked_exports_give_the_closed_box_radiosity() {
 #[test]
 fn geometry_export_matches_the_modeled_surfaces() {
     let scene = radiosity::scene::cornell_box();
-    let surfaces = radiosity::modeling::build(&scene).unwrap();
-    let m = radiosity::bake::geometry(&scene, &surfaces);
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
+    let m = radiosity::bake::geometry(&surfaces);
     assert_eq!(m.groups.len(), scene.objects.len());
     assert!(m.colors.is_none());
     let area: f64 = surfaces
@@ -504,7 +505,7 @@ fn a_model_without_camera_or_light_is_framed_and_lit() {
     scene.camera.width = 16;
     scene.camera.height = 12;
     let solved = radiosity::pipeline::solve_scene(&scene, &radiosity::progress::Silent).unwrap();
-    let table = radiosity::bake::element_table(&scene, &solved);
+    let table = radiosity::bake::element_table(&solved);
     let toward = (scene.camera.eye - scene.camera.look_at).normalize();
     let lit = (0..table.area.len())
         .filter(|&i| table.object[i] == 0 && table.normal[i].dot(toward) > 0.3)
@@ -525,9 +526,10 @@ fn a_model_without_camera_or_light_is_framed_and_lit() {
 #[test]
 fn mitsuba_export_writes_the_scene_with_radiance_e_over_pi() {
     let scene = radiosity::scene::cornell_box();
-    let surfaces = radiosity::modeling::build(&scene).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
     let d = tmp();
-    let r = radiosity::io::mitsuba::write_mitsuba(d.path(), &scene, &surfaces).unwrap();
+    let r = radiosity::io::mitsuba::write_mitsuba(d.path(), &scene.camera, &scene.materials, scene.bands, &surfaces)
+        .unwrap();
     assert_eq!(r.meshes, scene.objects.len());
     assert_eq!(r.emitters, 1);
     let xml = std::fs::read_to_string(d.path().join("scene.xml")).unwrap();

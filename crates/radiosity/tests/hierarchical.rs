@@ -2,7 +2,6 @@
 
 use glam::DVec3;
 use radiosity::mesh::{self, Cell};
-use radiosity::modeling;
 use radiosity::pipeline::{self, Solved};
 use radiosity::progress::Silent;
 use radiosity::scene::{self, Scene, SolverMethod};
@@ -124,7 +123,7 @@ fn same_result_whatever_the_thread_count() {
 fn auto_picks_dense_for_small_scenes_and_hierarchical_for_large_ones() {
     let mut small = scene::cornell_box();
     small.solver.method = SolverMethod::Auto;
-    let surfaces = modeling::build(&small).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&small).unwrap();
     let c = pipeline::choose(&small, &surfaces);
     assert_eq!(c.method, SolverMethod::GaussSeidel, "{}", c.reason);
     let mut large = small.clone();
@@ -132,7 +131,7 @@ fn auto_picks_dense_for_small_scenes_and_hierarchical_for_large_ones() {
     for o in &mut large.objects {
         o.element_size = None;
     }
-    let surfaces = modeling::build(&large).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&large).unwrap();
     let c = pipeline::choose(&large, &surfaces);
     assert_eq!(c.method, SolverMethod::Hierarchical, "{}", c.reason);
     assert!(
@@ -164,7 +163,7 @@ material = "m"
         None,
     )
     .unwrap();
-    let surfaces = modeling::build(&scene).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
     let quad = |x0: f64, y0: f64, s: f64| Cell {
         surface: 0,
@@ -179,7 +178,7 @@ material = "m"
         quad(1.0, 0.5, 0.5),
         quad(1.5, 0.5, 0.5),
     ];
-    let el = mesh::from_cells(&scene, &surfaces, &cells).unwrap();
+    let el = mesh::from_cells(&surfaces, &scene.materials, scene.bands, &cells).unwrap();
     assert_eq!(el.len(), 5);
     assert_eq!(
         el.vertices.len(),

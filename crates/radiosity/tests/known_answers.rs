@@ -3,8 +3,8 @@
 
 use glam::{DAffine3, DVec3};
 use radiosity::formfactor::{self, analytic::point_to_polygon, FormFactors};
-use radiosity::mesh::{self, Elements};
-use radiosity::modeling::{self, Surfaces};
+use radiosity::mesh::Elements;
+use radiosity::modeling::Surfaces;
 use radiosity::progress::Silent;
 use radiosity::scene::*;
 use radiosity::solve;
@@ -54,8 +54,8 @@ fn scene(materials: Vec<Material>, objects: Vec<Object>, element_size: f64, meth
 }
 
 fn prepare(s: &Scene) -> (Surfaces, Elements, FormFactors) {
-    let surfaces = modeling::build(s).unwrap();
-    let el = mesh::discretize(s, &surfaces).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(s).unwrap();
+    let el = radiosity::pipeline::elements(s, &surfaces).unwrap();
     let ff = formfactor::compute(&el, &surfaces, &s.form_factors, 4096, &Silent).unwrap();
     (surfaces, el, ff)
 }
@@ -325,8 +325,8 @@ fn energy_balance_of_the_open_cornell_box() {
 #[test]
 fn form_factors_do_not_depend_on_thread_count() {
     let s = cornell();
-    let surfaces = modeling::build(&s).unwrap();
-    let el = mesh::discretize(&s, &surfaces).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&s).unwrap();
+    let el = radiosity::pipeline::elements(&s, &surfaces).unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let a = one.install(|| formfactor::compute(&el, &surfaces, &s.form_factors, 4096, &Silent).unwrap());
@@ -338,8 +338,8 @@ fn form_factors_do_not_depend_on_thread_count() {
 #[test]
 fn meshing_respects_the_target_size_and_shares_vertices() {
     let s = radiosity::scene::cornell_box();
-    let surfaces = modeling::build(&s).unwrap();
-    let el = mesh::discretize(&s, &surfaces).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&s).unwrap();
+    let el = radiosity::pipeline::elements(&s, &surfaces).unwrap();
     let size = s.element_size.unwrap();
     for i in 0..el.len() {
         assert!(el.size(i) <= size * 1.000001, "element {i} is {}", el.size(i));
@@ -483,7 +483,7 @@ fn warm_starts_converge_to_the_edited_scene_for_every_iterative_solver() {
                 m.reflectance[0] = red;
             }
         }
-        mesh::discretize(&e, &surfaces).unwrap()
+        radiosity::pipeline::elements(&e, &surfaces).unwrap()
     };
     for (light, red) in [(2.0, 0.63), (0.5, 0.63), (1.0, 0.1), (0.0, 0.63)] {
         let el2 = edit(light, red);

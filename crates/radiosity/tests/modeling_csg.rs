@@ -205,14 +205,14 @@ objects = [
 "#
     );
     let scene = parse_str(&text, "test.toml", None).unwrap();
-    let m = object_trimesh(&scene, 0).unwrap();
+    let m = object_trimesh(&scene.objects, 0).unwrap();
     assert_solid(&m, 2);
     let half_balls = 4.0 / 3.0 * PI * 0.125;
     assert!((m.volume() / (8.0 - half_balls) - 1.0).abs() < 2e-3, "{}", m.volume());
     let (lo, hi) = m.bounds().unwrap();
     assert!((lo - DVec3::new(-1.0, 0.0, -1.0)).length() < 1e-12 && (hi - DVec3::new(1.0, 2.0, 1.0)).length() < 1e-12);
     // the pipeline sees one surface per triangle (zero-area ones dropped)
-    let surfaces = radiosity::modeling::build(&scene).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
     assert!(surfaces.surfaces.len() <= m.triangles.len() && surfaces.surfaces.len() > m.triangles.len() * 99 / 100);
     let area: f64 = surfaces
         .surfaces
@@ -279,7 +279,7 @@ objects = [
     )
     .unwrap();
     let scene = parse_str(&text, "test.toml", Some(dir.path())).unwrap();
-    let m = object_trimesh(&scene, 0).unwrap();
+    let m = object_trimesh(&scene.objects, 0).unwrap();
     assert!((m.volume() - (1.0 - 1.0 / 6.0)).abs() < 1e-12);
 
     // operands take the csg's material
@@ -306,12 +306,12 @@ fn the_example_scene_models_closed_solids() {
             obj.shape,
             radiosity::scene::Shape::Implicit { .. } | radiosity::scene::Shape::Csg { .. }
         ) {
-            let m = object_trimesh(&scene, i).unwrap();
+            let m = object_trimesh(&scene.objects, i).unwrap();
             assert_eq!(m.check_closed(), Ok(()), "{}", obj.name);
             assert!(m.volume() > 0.0, "{}", obj.name);
         }
     }
-    let drilled = object_trimesh(&scene, 2).unwrap();
+    let drilled = object_trimesh(&scene.objects, 2).unwrap();
     // the block (0.512 m³) less a bite and a tunnel
     assert!(
         drilled.volume() < 0.512 && drilled.volume() > 0.3,
@@ -370,7 +370,7 @@ fn corrupted_modeling_scenes_never_panic() {
             // build the cheap ones: meshing and CSG must give a mesh or an error, never a panic
             if scene.objects.iter().all(|o| max_resolution(&o.shape) <= 24) {
                 for i in 0..scene.objects.len() {
-                    if let Ok(m) = object_trimesh(&scene, i) {
+                    if let Ok(m) = object_trimesh(&scene.objects, i) {
                         if matches!(scene.objects[i].shape, radiosity::scene::Shape::Csg { .. }) {
                             assert_eq!(m.check_closed(), Ok(()), "object {i}");
                         }

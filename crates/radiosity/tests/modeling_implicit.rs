@@ -327,7 +327,7 @@ bounds = [[-1, -1, -1], [1.5, 1, 1]]
     )
     .unwrap();
     // the sphere, scaled by 2: radius 1 about (0, 2, 0), within 2·1e-3 of the surface
-    let m = object_trimesh(&s, 0).unwrap();
+    let m = object_trimesh(&s.objects, 0).unwrap();
     assert_eq!(m.check_closed(), Ok(()));
     let worst = m
         .positions
@@ -335,7 +335,7 @@ bounds = [[-1, -1, -1], [1.5, 1, 1]]
         .map(|p| ((*p - DVec3::new(0.0, 2.0, 0.0)).length() - 1.0).abs())
         .fold(0.0, f64::max);
     assert!(worst < 2e-3, "{worst}");
-    let t = object_trimesh(&s, 1).unwrap();
+    let t = object_trimesh(&s.objects, 1).unwrap();
     assert_eq!(t.euler_characteristic(), 0);
     let (lo, hi) = t.bounds().unwrap();
     assert!(
@@ -343,13 +343,13 @@ bounds = [[-1, -1, -1], [1.5, 1, 1]]
         "axis z: {lo} {hi}"
     );
     assert!((t.volume() / (2.0 * PI * PI * 0.0625) - 1.0).abs() < 0.01);
-    let b = object_trimesh(&s, 2).unwrap();
+    let b = object_trimesh(&s.objects, 2).unwrap();
     assert_eq!(b.check_closed(), Ok(()));
     assert_eq!(b.euler_characteristic(), 0, "a sphere blended into a torus: genus 1");
-    let mb = object_trimesh(&s, 3).unwrap();
+    let mb = object_trimesh(&s.objects, 3).unwrap();
     assert_eq!((mb.check_closed(), mb.euler_characteristic()), (Ok(()), 2));
     // the whole scene builds into one surface per triangle
-    let built = radiosity::modeling::build(&s).unwrap();
+    let built = radiosity::pipeline::surfaces(&s).unwrap();
     let total = m.triangles.len() + t.triangles.len() + b.triangles.len() + mb.triangles.len();
     assert!(built.surfaces.len() <= total && built.surfaces.len() * 100 > total * 99);
 }
@@ -439,7 +439,7 @@ resolution = 120
 "#,
     )
     .unwrap();
-    let ball = object_trimesh(&s, 0).unwrap();
+    let ball = object_trimesh(&s.objects, 0).unwrap();
     assert_eq!(ball.check_closed(), Ok(()));
     assert_eq!(ball.euler_characteristic(), 2);
     let r: f64 = 0.9;
@@ -449,7 +449,7 @@ resolution = 120
         ball.volume()
     );
     assert!((ball.area() / (4.0 * PI * r * r) - 1.0).abs() < 3e-3, "{}", ball.area());
-    let ring = object_trimesh(&s, 1).unwrap();
+    let ring = object_trimesh(&s.objects, 1).unwrap();
     assert_eq!(ring.check_closed(), Ok(()));
     assert_eq!(ring.euler_characteristic(), 0);
     let (big, small) = (1.0, 0.25);

@@ -164,7 +164,7 @@ path = { type = "twisted-cubic" }
         &s.objects[0].shape,
         Shape::Generated { generator, .. } if matches!(**generator, Generator::Sphere { .. })
     ));
-    let surfaces = radiosity::modeling::build(&s).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&s).unwrap();
     for (k, obj) in s.objects.iter().enumerate() {
         let n = surfaces.surfaces.iter().filter(|f| f.object == k).count();
         assert!(n >= 2, "object {k} ({}) gave {n} surfaces", obj.name);
@@ -271,12 +271,12 @@ fn geometry_errors_name_the_object() {
         "[[objects]]\nname = \"bent\"\ntype = \"extrude\"\nmaterial = \"white\"\nheight = 1\nprofile = { type = \"polyline\", points = [[0, 0, 0], [1, 0, 0.5], [0, 1, 0]], closed = true }\n",
     )
     .unwrap();
-    let e = radiosity::modeling::build(&s).unwrap_err().to_string();
+    let e = radiosity::pipeline::surfaces(&s).unwrap_err().to_string();
     assert!(e.contains("bent") && e.contains("xy plane"), "{e}");
     let s = parse(
         "[[objects]]\nname = \"crossing\"\ntype = \"revolve\"\nmaterial = \"white\"\nprofile = { type = \"segment\", from = [-1, 0], to = [1, 1] }\n",
     )
     .unwrap();
-    let e = radiosity::modeling::build(&s).unwrap_err().to_string();
+    let e = radiosity::pipeline::surfaces(&s).unwrap_err().to_string();
     assert!(e.contains("crossing") && e.contains("axis"), "{e}");
 }

@@ -26,8 +26,8 @@ use glam::DVec3;
 use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
 use radiosity::formfactor::closed_form::perpendicular_rectangles as howell_c14;
 use radiosity::formfactor::{self, FormFactors};
-use radiosity::mesh::{self, Elements};
-use radiosity::modeling::{self, Surfaces};
+use radiosity::mesh::Elements;
+use radiosity::modeling::Surfaces;
 use radiosity::progress::Silent;
 use radiosity::scene::*;
 
@@ -54,8 +54,8 @@ enum Part {
 impl Room {
     fn new(element_size: f64, settings: FormFactorSettings) -> Room {
         let scene = partitioned_room(element_size, settings);
-        let surfaces = modeling::build(&scene).unwrap();
-        let el = mesh::discretize(&scene, &surfaces).unwrap();
+        let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
+        let el = radiosity::pipeline::elements(&scene, &surfaces).unwrap();
         let ff = formfactor::compute(&el, &surfaces, &scene.form_factors, 4096, &Silent).unwrap();
         Room { el, surfaces, ff }
     }

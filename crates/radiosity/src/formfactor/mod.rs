@@ -26,8 +26,10 @@ pub mod hemisphere;
 use crate::error::{Error, Result};
 use crate::geometry::sampling::{gauss_legendre_unit, grid_side, Rng};
 
+use crate::geometry::burial::{burial_mask, buried, MASK};
+use crate::geometry::polygon::bilinear;
 use crate::geometry::Bvh;
-use crate::mesh::{bilinear, Elements};
+use crate::mesh::Elements;
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::{FormFactorMethod, FormFactorSettings};
@@ -72,9 +74,6 @@ fn graded_unit() -> &'static [(f64, f64)] {
             .collect()
     })
 }
-
-/// Resolution of the burial mask of an element, per parameter direction.
-pub(crate) const MASK: usize = 6;
 
 /// Form factors of all element pairs.
 #[derive(Debug, Clone)]
@@ -127,21 +126,6 @@ impl FormFactors {
             .sum::<f64>()
             / self.area[i]
     }
-}
-
-/// Triangles of every geometric polygon (front sides), tagged with the polygon's geometry id.
-pub fn scene_triangles(surfaces: &Surfaces) -> (Vec<[DVec3; 3]>, Vec<u32>) {
-    let mut tris = Vec::new();
-    let mut tags = Vec::new();
-    for s in surfaces.surfaces.iter().filter(|s| !s.back) {
-        if let Some(t) = crate::geometry::polygon::triangulate(&s.polygon) {
-            for t in t {
-                tris.push([s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]);
-                tags.push(s.geometry);
-            }
-        }
-    }
-    (tris, tags)
 }
 
 /// Shared, read-only state of one form-factor computation.
@@ -211,7 +195,7 @@ pub fn compute(
     }
 
     // Step: visibility structure over all polygons
-    let (tris, tri_tag) = scene_triangles(surfaces);
+    let (tris, tri_tag) = surfaces.triangles();
     let bvh = Bvh::build(&tris, &tri_tag);
     let eps = 1e-7 * surfaces.diagonal.max(1e-300);
     let rays_cast = AtomicU64::new(0);
@@ -378,81 +362,6 @@ pub fn compute(
             seconds: started.elapsed().as_secs_f64(),
         },
     })
-}
-
-/// The three burial directions at a surface with normal `n`: the normal and two tilted by 60°.
-pub(crate) fn burial_directions(n: DVec3) -> [DVec3; 3] {
-    let (u, _) = crate::geometry::polygon::plane_basis(n);
-    [
-        n,
-        n * 0.5 + u * 0.866_025_403_784_438_6,
-        n * 0.5 - u * 0.866_025_403_784_438_6,
-    ]
-}
-
-/// Whether the point x is buried inside a closed object: the majority of three rays
-/// ([`burial_directions`]) first meet the back of a one-sided polygon (`own` ignored). The third
-/// ray is cast only when the first two disagree. Returns the verdict and the rays cast.
-pub(crate) fn buried_at(bvh: &Bvh, two_sided: &[bool], x: DVec3, dirs: &[DVec3; 3], own: u32, eps: f64) -> (bool, u64) {
-    let vote = |d: DVec3| {
-        bvh.closest_hit(x, d, eps, f64::INFINITY, &[own]).is_some_and(|h| {
-            let tag = bvh.tag(h.prim) as usize;
-            !h.front && !two_sided.get(tag).copied().unwrap_or(false)
-        })
-    };
-    let (a, b) = (vote(dirs[0]), vote(dirs[1]));
-    if a == b {
-        (a, 2)
-    } else {
-        (vote(dirs[2]), 3)
-    }
-}
-
-/// Which of a MASK × MASK grid of points of an element are buried inside a closed object
-/// ([`buried_at`]). Returns the exposed fraction, the mask (None when nothing is buried) and
-/// the rays cast.
-pub(crate) fn burial_mask(
-    bvh: &Bvh,
-    two_sided: &[bool],
-    quad: &[DVec3; 4],
-    n: DVec3,
-    own: u32,
-    eps: f64,
-) -> (f64, Option<Box<[bool; MASK * MASK]>>, u64) {
-    let dirs = burial_directions(n);
-    let mut mask = [false; MASK * MASK];
-    let mut any = false;
-    let mut total = 0.0;
-    let mut open = 0.0;
-    let mut rays = 0;
-    for a in 0..MASK {
-        for b in 0..MASK {
-            let (x, jac) = bilinear(quad, (a as f64 + 0.5) / MASK as f64, (b as f64 + 0.5) / MASK as f64);
-            let (buried, cast) = buried_at(bvh, two_sided, x, &dirs, own, eps);
-            rays += cast;
-            total += jac;
-            if buried {
-                mask[a * MASK + b] = true;
-                any = true;
-            } else {
-                open += jac;
-            }
-        }
-    }
-    let frac = if total > 0.0 { open / total } else { 1.0 };
-    (frac, if any { Some(Box::new(mask)) } else { None }, rays)
-}
-
-#[inline]
-fn buried(mask: &Option<Box<[bool; MASK * MASK]>>, s: f64, t: f64) -> bool {
-    match mask {
-        None => false,
-        Some(m) => {
-            let a = ((s * MASK as f64) as usize).min(MASK - 1);
-            let b = ((t * MASK as f64) as usize).min(MASK - 1);
-            m[a * MASK + b]
-        }
-    }
 }
 
 /// For every pair of polygons, the triangles that may block a ray between them.
@@ -1022,20 +931,17 @@ pub fn between_polygons(
     element_size: Option<f64>,
     settings: &FormFactorSettings,
 ) -> Result<f64> {
-    use crate::scene::Scene;
     let all: Vec<DVec3> = first.iter().chain(second).copied().collect();
     let size = element_size.unwrap_or(1e3 * crate::geometry::polygon::bounding_diagonal(&all).max(1e-300));
-    let scene = Scene::of_polygons(
-        vec![("first".into(), first.to_vec()), ("second".into(), second.to_vec())],
-        size,
-        settings.clone(),
-    );
-    let surfaces = crate::modeling::build(&scene)?;
-    let el = crate::mesh::discretize(&scene, &surfaces)?;
+    let (objects, materials) = crate::scene::polygon_objects(vec![
+        ("first".into(), first.to_vec()),
+        ("second".into(), second.to_vec()),
+    ]);
+    let surfaces = crate::modeling::build(&objects, &materials, Some(size))?;
+    let el = crate::mesh::discretize(&surfaces, &materials, 1)?;
     let ff = compute(&el, &surfaces, settings, 4096, &crate::progress::Silent)?;
     let (mut coupled, mut area) = (0.0, 0.0);
-    for i in (0..el.len()).filter(|&i| scene.objects[surfaces.surfaces[el.surface[i] as usize].object].name == "first")
-    {
+    for i in (0..el.len()).filter(|&i| surfaces.objects[surfaces.surfaces[el.surface[i] as usize].object] == "first") {
         area += el.area[i];
         for j in (0..el.len()).filter(|&j| el.surface[j] != el.surface[i]) {
             coupled += ff.coupling[i * ff.n + j] as f64;

@@ -1,5 +1,6 @@
 //! Geometry: polygons, rays and the bounding-volume hierarchy used for every visibility query.
 
+pub mod burial;
 pub mod bvh;
 pub mod polygon;
 pub mod sampling;

@@ -166,6 +166,15 @@ pub fn triangulate(vertices: &[DVec3]) -> Option<Vec<[usize; 3]>> {
     Some(tris)
 }
 
+/// Point and Jacobian of the bilinear map of a quad at (s, t) ∈ [0, 1]².
+#[inline]
+pub fn bilinear(q: &[DVec3; 4], s: f64, t: f64) -> (DVec3, f64) {
+    let p = q[0] * ((1.0 - s) * (1.0 - t)) + q[1] * (s * (1.0 - t)) + q[2] * (s * t) + q[3] * ((1.0 - s) * t);
+    let ds = (q[1] - q[0]) * (1.0 - t) + (q[2] - q[3]) * t;
+    let dt = (q[3] - q[0]) * (1.0 - s) + (q[2] - q[1]) * s;
+    (p, ds.cross(dt).length())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

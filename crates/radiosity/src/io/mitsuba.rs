@@ -14,7 +14,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::polygon::triangulate;
 use crate::modeling::Surfaces;
-use crate::scene::Scene;
+use crate::scene::{Camera, Material};
 use glam::DVec3;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -54,8 +54,15 @@ fn rgb(v: &[f64]) -> String {
     format!("{:?}, {:?}, {:?}", at(0), at(1), at(2))
 }
 
-/// Writes `dir/scene.xml` and `dir/meshes/*.ply` for a scene and its surfaces.
-pub fn write_mitsuba(dir: &Path, scene: &Scene, surfaces: &Surfaces) -> Result<MitsubaExport> {
+/// Writes `dir/scene.xml` and `dir/meshes/*.ply` for a scene's surfaces, seen by `camera`, with
+/// its `materials` (`bands` values each).
+pub fn write_mitsuba(
+    dir: &Path,
+    camera: &Camera,
+    materials: &[Material],
+    bands: usize,
+    surfaces: &Surfaces,
+) -> Result<MitsubaExport> {
     let io_err = |e: std::io::Error, p: &Path| Error::Io {
         path: p.to_path_buf(),
         message: format!("cannot create the folder: {e}"),
@@ -80,7 +87,7 @@ pub fn write_mitsuba(dir: &Path, scene: &Scene, surfaces: &Surfaces) -> Result<M
     }
 
     // Step: the XML
-    let c = &scene.camera;
+    let c = camera;
     let mut xml = String::new();
     xml.push_str("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n");
     xml.push_str("<!-- written by `radiosity export-mitsuba`; render with: mitsuba -D spp=1024 scene.xml -->\n");
@@ -102,8 +109,8 @@ pub fn write_mitsuba(dir: &Path, scene: &Scene, surfaces: &Surfaces) -> Result<M
         c.height
     ));
     for (k, ((object, material), (pos, idx))) in groups.iter().enumerate() {
-        let m = &scene.materials[*material];
-        let name = format!("{:03}-{}", k, file_safe(&scene.objects[*object].name));
+        let m = &materials[*material];
+        let name = format!("{:03}-{}", k, file_safe(&surfaces.objects[*object]));
         let rel = format!("meshes/{name}.ply");
         let path = dir.join(&rel);
         super::write_atomic(&path, |w| write_ply(w, pos, idx))?;
@@ -119,7 +126,7 @@ pub fn write_mitsuba(dir: &Path, scene: &Scene, surfaces: &Surfaces) -> Result<M
         };
         xml.push_str(&format!(
             "    <!-- object `{}`, material `{}` -->\n    <shape type=\"ply\" id=\"{}\">\n        <string name=\"filename\" value=\"{}\"/>\n        <boolean name=\"face_normals\" value=\"true\"/>\n        {}\n",
-            xml_escape(&scene.objects[*object].name),
+            xml_escape(&surfaces.objects[*object]),
             xml_escape(&m.name),
             xml_escape(&name),
             rel,
@@ -142,10 +149,9 @@ pub fn write_mitsuba(dir: &Path, scene: &Scene, surfaces: &Surfaces) -> Result<M
         xml.push_str("    </shape>\n");
     }
     xml.push_str("</scene>\n");
-    if scene.bands != 3 && scene.bands != 1 {
+    if bands != 3 && bands != 1 {
         report.notes.push(format!(
-            "the scene has {} bands; the first three are written as RGB",
-            scene.bands
+            "the scene has {bands} bands; the first three are written as RGB"
         ));
     }
     super::write_atomic(&dir.join("scene.xml"), |w| w.write_all(xml.as_bytes()))?;

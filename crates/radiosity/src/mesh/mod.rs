@@ -11,9 +11,9 @@
 pub mod adaptive;
 
 use crate::error::{Error, Result};
-use crate::geometry::polygon::{is_convex, polygon_area, triangulate};
+use crate::geometry::polygon::{bilinear, is_convex, polygon_area, triangulate};
 use crate::modeling::Surfaces;
-use crate::scene::Scene;
+use crate::scene::Material;
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -121,18 +121,9 @@ impl Elements {
     }
 }
 
-/// Point and Jacobian of the bilinear map of a quad at (s, t) ∈ [0, 1]².
-#[inline]
-pub fn bilinear(q: &[DVec3; 4], s: f64, t: f64) -> (DVec3, f64) {
-    let p = q[0] * ((1.0 - s) * (1.0 - t)) + q[1] * (s * (1.0 - t)) + q[2] * (s * t) + q[3] * ((1.0 - s) * t);
-    let ds = (q[1] - q[0]) * (1.0 - t) + (q[2] - q[3]) * t;
-    let dt = (q[3] - q[0]) * (1.0 - s) + (q[2] - q[1]) * s;
-    (p, ds.cross(dt).length())
-}
-
-/// Cuts every surface into elements no larger than its element size.
-pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
-    let bands = scene.bands;
+/// Cuts every surface into elements no larger than its element size, each with its material's
+/// reflectance and emission (`bands` values each).
+pub fn discretize(surfaces: &Surfaces, materials: &[Material], bands: usize) -> Result<Elements> {
     let mut el = Elements {
         bands,
         ..Default::default()
@@ -143,7 +134,7 @@ pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
         let size = surf.element_size;
         if !(size > 0.0 && size.is_finite()) {
             return Err(Error::Object {
-                object: scene.objects[surf.object].name.clone(),
+                object: surfaces.objects[surf.object].clone(),
                 message: format!("element size {size} is not a positive number"),
                 hint: "set meshing.element_size or the object's element_size to a positive length".into(),
             });
@@ -154,7 +145,7 @@ pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
         } else {
             let Some(tris) = triangulate(&surf.polygon) else {
                 return Err(Error::Object {
-                    object: scene.objects[surf.object].name.clone(),
+                    object: surfaces.objects[surf.object].clone(),
                     message: "a polygon could not be triangulated (it may intersect itself)".into(),
                     hint: "make sure the polygon's edges do not cross".into(),
                 });
@@ -164,14 +155,14 @@ pub fn discretize(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
         let count = cells.len() as u64 * (verts.len() as u64 + 1);
         if count > u32::MAX as u64 {
             return Err(Error::Object {
-                object: scene.objects[surf.object].name.clone(),
+                object: surfaces.objects[surf.object].clone(),
                 message: "too many elements".into(),
                 hint: "use a larger element_size".into(),
             });
         }
         el.vertices.extend(verts);
         // Step: per-element attributes
-        let mat = &scene.materials[surf.material];
+        let mat = &materials[surf.material];
         for c in cells {
             let c = [c[0] + base, c[1] + base, c[2] + base, c[3] + base];
             el.corners.push(c);
@@ -235,8 +226,7 @@ pub struct Cell {
 /// Elements from cells grouped by surface (in increasing surface order), as left by adaptive or
 /// hierarchical subdivision: vertices at the same place on one surface are shared, and the
 /// vertices that lie at the midpoint of a larger cell's edge are listed as hanging.
-pub fn from_cells(scene: &Scene, surfaces: &Surfaces, cells: &[Cell]) -> Result<Elements> {
-    let bands = scene.bands;
+pub fn from_cells(surfaces: &Surfaces, materials: &[Material], bands: usize, cells: &[Cell]) -> Result<Elements> {
     let mut el = Elements {
         bands,
         ..Default::default()
@@ -256,7 +246,7 @@ pub fn from_cells(scene: &Scene, surfaces: &Surfaces, cells: &[Cell]) -> Result<
         let group = &cells[start..end];
         start = end;
         let surf = &surfaces.surfaces[si as usize];
-        let mat = &scene.materials[surf.material];
+        let mat = &materials[surf.material];
         // Step: shared vertices of this surface
         let mut ids: HashMap<[i64; 3], u32> = HashMap::with_capacity(group.len() * 2);
         let mut vid = |p: DVec3, verts: &mut Vec<DVec3>| -> u32 {

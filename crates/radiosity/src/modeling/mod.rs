@@ -1,4 +1,4 @@
-//! Modeling: evaluates every object of a [`Scene`] into planar, oriented [`Surface`]s in world
+//! Modeling: evaluates every object of a scene into planar, oriented [`Surface`]s in world
 //! space. The modeling kit (docs/modeling.md) lives in the submodules: curves, expressions,
 //! fitting, parametric surfaces and height fields, surfaces from curves, built-in meshes and the
 //! tessellation that turns them into a [`trimesh::TriMesh`]; implicit surfaces ([`implicit`]) and
@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::geometry::polygon::{
     bounding_diagonal, is_planar, planarity_deviation, polygon_area, triangulate, unit_normal,
 };
-use crate::scene::{Object, Scene, Shape};
+use crate::scene::{Material, Object, Shape};
 use glam::{DAffine3, DVec3};
 use implicit::Detail;
 use trimesh::TriMesh;
@@ -30,13 +30,13 @@ use trimesh::TriMesh;
 /// `normal`). A two-sided input polygon gives two surfaces that share one `geometry` id.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Surface {
-    /// Index of the object in [`Scene::objects`].
+    /// Index of the object (into the scene's objects and [`Surfaces::objects`]).
     pub object: usize,
     /// World-space vertices, counter-clockwise seen from the front.
     pub polygon: Vec<DVec3>,
     /// Unit normal of the front.
     pub normal: DVec3,
-    /// Index into [`Scene::materials`].
+    /// Index into the scene's materials.
     pub material: usize,
     /// Largest element edge for this surface.
     pub element_size: f64,
@@ -56,13 +56,34 @@ pub struct Surfaces {
     pub diagonal: f64,
     /// Whether each geometric polygon is two-sided (indexed by geometry id).
     pub two_sided: Vec<bool>,
+    /// The name of each object (indexed by [`Surface::object`]), for messages and outputs.
+    pub objects: Vec<String>,
 }
 
-/// Evaluates every object into surfaces in world space.
-pub fn build(scene: &Scene) -> Result<Surfaces> {
+impl Surfaces {
+    /// Triangles of every geometric polygon (front sides), tagged with the polygon's geometry id.
+    pub fn triangles(&self) -> (Vec<[DVec3; 3]>, Vec<u32>) {
+        let mut tris = Vec::new();
+        let mut tags = Vec::new();
+        for s in self.surfaces.iter().filter(|s| !s.back) {
+            if let Some(t) = crate::geometry::polygon::triangulate(&s.polygon) {
+                for t in t {
+                    tris.push([s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]);
+                    tags.push(s.geometry);
+                }
+            }
+        }
+        (tris, tags)
+    }
+}
+
+/// Evaluates every object into surfaces in world space; `materials` give each surface's
+/// two-sidedness, `element_size` the scene-wide element size (`None`: 1/20 of the bounding
+/// diagonal).
+pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f64>) -> Result<Surfaces> {
     // Step: evaluate shapes into world-space polygons per object
     let mut polys: Vec<(usize, Vec<DVec3>)> = Vec::new();
-    for (oi, obj) in scene.objects.iter().enumerate() {
+    for (oi, obj) in objects.iter().enumerate() {
         let flip = obj.transform.matrix3.determinant() < 0.0;
         let place = |p: &[DVec3]| -> Vec<DVec3> {
             let mut v: Vec<DVec3> = p.iter().map(|x| obj.transform.transform_point3(*x)).collect();
@@ -105,15 +126,16 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
     // Step: bounds and default element size
     let all: Vec<DVec3> = polys.iter().flat_map(|(_, p)| p.iter().copied()).collect();
     let diagonal = if all.is_empty() { 0.0 } else { bounding_diagonal(&all) };
-    let default_size = scene.element_size.unwrap_or(diagonal / 20.0);
+    let default_size = element_size.unwrap_or(diagonal / 20.0);
 
     // Step: orient, check, and split two-sided polygons into two surfaces
     let mut out = Surfaces {
         diagonal,
+        objects: objects.iter().map(|o| o.name.clone()).collect(),
         ..Default::default()
     };
     for (oi, poly) in polys {
-        let obj = &scene.objects[oi];
+        let obj = &objects[oi];
         let Some(normal) = unit_normal(&poly) else {
             // zero-area faces of meshes carry no light; polygons were checked by the loader
             if matches!(
@@ -143,7 +165,7 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
         let element_size = obj.element_size.unwrap_or(default_size);
         let geometry = out.geometry_count;
         out.geometry_count += 1;
-        let two_sided = scene.materials[material].two_sided;
+        let two_sided = materials[material].two_sided;
         out.two_sided.push(two_sided);
         let back = two_sided.then(|| poly.iter().rev().copied().collect::<Vec<_>>());
         let front = Surface {
@@ -175,10 +197,10 @@ pub fn build(scene: &Scene) -> Result<Surfaces> {
 /// applied): a box as 12 triangles on 8 shared corners, a mesh as read, an implicit surface
 /// meshed by marching cubes, a csg evaluated recursively. A polygon gives its triangulation
 /// (open). Triangles face outward (the front of every surface).
-pub fn object_trimesh(scene: &Scene, index: usize) -> Result<TriMesh> {
-    let obj = scene.objects.get(index).ok_or_else(|| Error::Object {
+pub fn object_trimesh(objects: &[Object], index: usize) -> Result<TriMesh> {
+    let obj = objects.get(index).ok_or_else(|| Error::Object {
         object: format!("#{index}"),
-        message: format!("the scene has {} objects, no object {index}", scene.objects.len()),
+        message: format!("the scene has {} objects, no object {index}", objects.len()),
         hint: "objects are counted from 0".into(),
     })?;
     let mut mesh = shape_trimesh(obj)?;

@@ -318,7 +318,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let gather = input.settings.mode == RenderMode::Gather;
 
     // Step: emitters and the visibility structure for gather mode
-    let (tris, tags) = crate::formfactor::scene_triangles(input.surfaces);
+    let (tris, tags) = input.surfaces.triangles();
     let vis = if gather { Some(Bvh::build(&tris, &tags)) } else { None };
     let emitters: Vec<Emitter> = if gather {
         input

@@ -18,13 +18,13 @@ use super::types::{
     Bands, CameraFile, MaterialFile, MeshMaterials, MeshingFile, ObjectFile, ObjectType, Scale, SceneFile,
     TransformFile,
 };
+use super::HierarchicalSettings;
 use super::{
     AdaptiveSettings, Camera, FormFactorSettings, Material, Object, RenderSettings, Scene, Shape, SolverSettings,
 };
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
 use crate::io::model::{self, Model, ModelFormat};
-use crate::solve::hierarchical::HierarchicalSettings;
 use glam::{DAffine3, DQuat, DVec3};
 use std::cell::RefCell;
 use std::collections::BTreeMap;

@@ -1,10 +1,14 @@
 //! Scenes: the file format (TOML, version 1), its validation, and the validated [`Scene`] that the
 //! rest of the pipeline consumes. Every error names the file, line and column, with a hint.
 
+mod from_model;
 mod load;
+mod settings;
 pub mod types;
 
+pub use from_model::{load_scene_or_model, scene_from_model, DEFAULT_REFLECTANCE};
 pub use load::{json_schema, load, parse_str};
+pub use settings::{AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings};
 pub use types::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 
 use glam::{DAffine3, DVec3};
@@ -81,89 +85,6 @@ pub struct Object {
     pub element_size: Option<f64>,
 }
 
-/// Form-factor settings with defaults filled in.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FormFactorSettings {
-    pub method: FormFactorMethod,
-    /// Rays per element pair for the pair methods (rounded up to a square).
-    pub visibility_rays: u32,
-    /// Whether surfaces block each other.
-    pub obstruction: bool,
-    pub hemicube_resolution: u32,
-    pub hemicube_rotate: bool,
-    pub hemisphere_rays: u32,
-    pub monte_carlo_samples: u32,
-    /// Accuracy of the analytic method's receiver quadrature. 1 (the default, for images): points
-    /// in proportion to size over gap, about 1e-3 per factor. Above 1 (for view-factor tables):
-    /// the fewest Gauss–Legendre points for a tolerance of 1e-3 / q³ (3: within 1e-4 of the exact
-    /// factor on icosphere interiors). Not in the scene format.
-    pub quadrature: f64,
-    pub seed: u64,
-}
-
-impl Default for FormFactorSettings {
-    fn default() -> Self {
-        Self {
-            method: FormFactorMethod::Analytic,
-            visibility_rays: 16,
-            obstruction: true,
-            hemicube_resolution: 128,
-            hemicube_rotate: true,
-            hemisphere_rays: 1024,
-            monte_carlo_samples: 64,
-            quadrature: 1.0,
-            seed: 0,
-        }
-    }
-}
-
-/// Solver settings with defaults filled in.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SolverSettings {
-    pub method: SolverMethod,
-    pub tolerance: f64,
-    /// `None`: the method's own default cap.
-    pub max_iterations: Option<u64>,
-    pub memory_budget_mib: u64,
-    /// Over-relaxation factor ω in (0, 2) of Gauss–Seidel and shooting; 1 is the plain method
-    /// (Jacobi ignores it).
-    pub relaxation: f64,
-}
-
-impl Default for SolverSettings {
-    fn default() -> Self {
-        Self {
-            method: SolverMethod::Auto,
-            tolerance: 1e-6,
-            max_iterations: None,
-            memory_budget_mib: 2048,
-            relaxation: 1.0,
-        }
-    }
-}
-
-/// Render settings with defaults filled in.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RenderSettings {
-    pub mode: RenderMode,
-    pub samples_per_pixel: u32,
-    pub exposure: f64,
-    pub tone_mapping: ToneMapping,
-    pub gather_rays: u32,
-}
-
-impl Default for RenderSettings {
-    fn default() -> Self {
-        Self {
-            mode: RenderMode::Interpolate,
-            samples_per_pixel: 4,
-            exposure: 0.0,
-            tone_mapping: ToneMapping::Clamp,
-            gather_rays: 16,
-        }
-    }
-}
-
 /// A validated scene, ready for [`crate::modeling::build`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -176,41 +97,43 @@ pub struct Scene {
     pub element_size: Option<f64>,
     pub form_factors: FormFactorSettings,
     pub solver: SolverSettings,
-    pub hierarchical: crate::solve::hierarchical::HierarchicalSettings,
+    pub hierarchical: HierarchicalSettings,
     /// Adaptive subdivision for the dense solvers.
     pub adaptive: AdaptiveSettings,
     pub render: RenderSettings,
 }
 
-/// Adaptive subdivision of the mesh where the solved radiosity changes fast (shadow edges), for
-/// the dense solvers: after a solve, every element whose corners differ from its own value by
-/// more than `threshold` (relative to the larger of its value and the scene's mean, reflected
-/// light only) is cut in four, and the scene is solved again from the previous solution, up to
-/// `levels` times.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AdaptiveSettings {
-    /// Rounds of subdivision; 0 (the default) turns it off.
-    pub levels: u32,
-    pub threshold: f64,
-}
-
-impl Default for AdaptiveSettings {
-    fn default() -> Self {
-        AdaptiveSettings {
-            levels: 0,
-            threshold: 0.1,
-        }
-    }
+/// One-sided grey polygons as objects (one each, material 0) and their one material: what the
+/// form-factor and view-factor tools mesh.
+pub fn polygon_objects(polygons: Vec<(String, Vec<DVec3>)>) -> (Vec<Object>, Vec<Material>) {
+    let materials = vec![Material {
+        name: "grey".into(),
+        reflectance: vec![0.5],
+        emission: vec![0.0],
+        two_sided: false,
+    }];
+    let objects = polygons
+        .into_iter()
+        .map(|(name, vertices)| Object {
+            name,
+            material: 0,
+            shape: Shape::Polygon { vertices },
+            transform: DAffine3::IDENTITY,
+            element_size: None,
+        })
+        .collect();
+    (objects, materials)
 }
 
 impl Scene {
-    /// A scene of one-sided grey polygons (one object each) with a placeholder camera: what the
-    /// form-factor and view-factor tools run the pipeline on.
+    /// A scene of one-sided grey polygons (one object each, [`polygon_objects`]) with a
+    /// placeholder camera.
     pub fn of_polygons(
         polygons: Vec<(String, Vec<DVec3>)>,
         element_size: f64,
         form_factors: FormFactorSettings,
     ) -> Scene {
+        let (objects, materials) = polygon_objects(polygons);
         Scene {
             camera: Camera {
                 eye: DVec3::Z,
@@ -221,22 +144,8 @@ impl Scene {
                 height: 1,
             },
             bands: 1,
-            materials: vec![Material {
-                name: "grey".into(),
-                reflectance: vec![0.5],
-                emission: vec![0.0],
-                two_sided: false,
-            }],
-            objects: polygons
-                .into_iter()
-                .map(|(name, vertices)| Object {
-                    name,
-                    material: 0,
-                    shape: Shape::Polygon { vertices },
-                    transform: DAffine3::IDENTITY,
-                    element_size: None,
-                })
-                .collect(),
+            materials,
+            objects,
             element_size: Some(element_size),
             form_factors,
             solver: SolverSettings::default(),

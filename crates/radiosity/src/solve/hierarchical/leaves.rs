@@ -4,14 +4,14 @@ use super::tree::{collect_leaves, Tree};
 use crate::error::Result;
 use crate::mesh::{self, Cell, Elements};
 use crate::modeling::Surfaces;
-use crate::scene::Scene;
+use crate::scene::Material;
 
 /// The leaves as elements, their exposed fractions and their radiosity (element × band).
 pub(super) fn leaf_solution(
     tree: &Tree,
     roots_el: &Elements,
-    scene: &Scene,
     surfaces: &Surfaces,
+    materials: &[Material],
     b: &[f64],
 ) -> Result<(Elements, Vec<f64>, Vec<f64>)> {
     let bands = tree.bands;
@@ -30,7 +30,7 @@ pub(super) fn leaf_solution(
             }
         })
         .collect();
-    let elements = mesh::from_cells(scene, surfaces, &cells)?;
+    let elements = mesh::from_cells(surfaces, materials, bands, &cells)?;
     let exposed: Vec<f64> = leaves.iter().map(|&l| tree.exposed[l as usize]).collect();
     let mut radiosity = Vec::with_capacity(leaves.len() * bands);
     for &l in &leaves {

@@ -70,12 +70,11 @@ mod tree;
 mod visibility;
 
 use crate::error::{Error, Result};
-use crate::formfactor::scene_triangles;
 use crate::geometry::bvh::Bvh;
 use crate::mesh::{self, Elements};
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
-use crate::scene::{Scene, SolverMethod};
+use crate::scene::{HierarchicalSettings, Material, SolverMethod, SolverSettings};
 use crate::solve::{IterationRecord, Observer, Solution};
 use leaves::leaf_solution;
 use links::Links;
@@ -89,36 +88,6 @@ use visibility::{root_pairs, GroupVisibility, GROUP};
 /// Solver tolerance of the passes before the last (their solutions only steer the next pass's
 /// oracle; the last pass solves to the scene's tolerance).
 const EARLY_PASS_TOLERANCE: f64 = 1e-3;
-
-/// Hierarchical radiosity settings with defaults filled in.
-#[derive(Debug, Clone, PartialEq)]
-pub struct HierarchicalSettings {
-    /// Largest contribution ρ·B·F a single link may carry, relative to the scene's mean
-    /// radiosity (estimated as mean emission / (1 − mean reflectance)).
-    pub tolerance: f64,
-    /// Largest root patch edge; `None`: 8 × the element size.
-    pub root_size: Option<f64>,
-    /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
-    /// refine the link (root pairs too); other links get half as many per side of the square
-    /// (rounded up: 4 of 9 or of 16), pairs the oracle splits anyway a probe of 4; a pair that
-    /// looks wholly hidden is looked at again (with at least 64 rays where it matters) before it
-    /// is dropped. 9 by default: as accurate as 16 for the links they make (docs/validation.md).
-    pub visibility_rays: u32,
-    /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
-    /// reflectance × the scene's mean radiosity.
-    pub refinements: u32,
-}
-
-impl Default for HierarchicalSettings {
-    fn default() -> Self {
-        Self {
-            tolerance: 0.05,
-            root_size: None,
-            visibility_rays: 9,
-            refinements: 2,
-        }
-    }
-}
 
 /// What a hierarchical solve built.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -149,9 +118,24 @@ pub struct Hierarchical {
     pub stats: HierarchyStats,
 }
 
-/// Solves the scene by hierarchical radiosity over the given surfaces.
-pub fn solve(scene: &Scene, surfaces: &Surfaces, progress: &dyn Progress) -> Result<Hierarchical> {
-    solve_observed(scene, surfaces, progress, &mut crate::solve::NoObserver)
+/// What hierarchical radiosity reads: the surfaces, their materials, and its settings.
+#[derive(Debug, Clone, Copy)]
+pub struct HierarchicalInput<'a> {
+    pub surfaces: &'a Surfaces,
+    /// Indexed by [`crate::modeling::Surface::material`].
+    pub materials: &'a [Material],
+    /// Colour bands of every material.
+    pub bands: usize,
+    pub settings: &'a HierarchicalSettings,
+    /// The solves' tolerance and iteration cap.
+    pub solver: &'a SolverSettings,
+    /// Seed of every random stream (visibility rays, the root visibility set).
+    pub seed: u64,
+}
+
+/// Solves by hierarchical radiosity over the given surfaces.
+pub fn solve(input: &HierarchicalInput<'_>, progress: &dyn Progress) -> Result<Hierarchical> {
+    solve_observed(input, progress, &mut crate::solve::NoObserver)
 }
 
 /// The convergence of the solves so far.
@@ -166,14 +150,12 @@ struct Run {
 /// [`solve`], handing the solution over the current leaves to `observer` after the Jacobi sweeps
 /// it asks for ([`crate::solve::Observer::observe_mesh`]: the leaves change between passes).
 pub fn solve_observed(
-    scene: &Scene,
-    surfaces: &Surfaces,
+    input: &HierarchicalInput<'_>,
     progress: &dyn Progress,
     observer: &mut dyn Observer,
 ) -> Result<Hierarchical> {
     let started = Instant::now();
-    let hs = &scene.hierarchical;
-    let bands = scene.bands;
+    let (surfaces, hs, bands) = (input.surfaces, input.settings, input.bands);
     check_settings(hs)?;
 
     // Step: roots — the surfaces cut at the root size
@@ -182,9 +164,9 @@ pub fn solve_observed(
         let own = s.element_size;
         s.element_size = hs.root_size.unwrap_or(8.0 * own).max(own);
     }
-    let roots_el = mesh::discretize(scene, &root_surfaces)?;
+    let roots_el = mesh::discretize(&root_surfaces, input.materials, bands)?;
     let nroots = roots_el.len();
-    let (tris, tags) = scene_triangles(surfaces);
+    let (tris, tags) = surfaces.triangles();
     let bvh = Bvh::build(&tris, &tags);
     let eps = 1e-7 * surfaces.diagonal.max(1e-300);
     if bands > MAX_BANDS {
@@ -193,7 +175,7 @@ pub fn solve_observed(
             hint: "use solver.method = \"gauss-seidel\" for many bands".into(),
         });
     }
-    let mut tree = Tree::of_roots(&roots_el, surfaces, &scene.materials, bands);
+    let mut tree = Tree::of_roots(&roots_el, surfaces, input.materials, bands);
     // Step: which roots are partly buried inside objects
     let mut rays = tree.bury_roots(&bvh, &surfaces.two_sided, eps, progress);
 
@@ -207,7 +189,7 @@ pub fn solve_observed(
 
     // Step: candidate root pairs (facing each other, in groups that may see each other)
     progress.start("root visibility", nroots as u64);
-    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], GROUP, scene.form_factors.seed, progress);
+    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], GROUP, input.seed, progress);
     progress.finish();
     rays += pvs.rays;
     let frontier = root_pairs(&tree, &pvs);
@@ -220,7 +202,7 @@ pub fn solve_observed(
         b_ref,
         tolerance: hs.tolerance,
         rays: crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
-        seed: scene.form_factors.seed,
+        seed: input.seed,
         eps,
     };
     let mut st = State {
@@ -261,9 +243,7 @@ pub fn solve_observed(
         // Step: solve by Jacobi gathering with push-pull
         let t_solve = Instant::now();
         let last = pass + 1 == passes;
-        solve_pass(
-            scene, surfaces, &roots_el, &mut st, last, started, &mut run, progress, observer,
-        );
+        solve_pass(input, &roots_el, &mut st, last, started, &mut run, progress, observer);
         if last {
             // the factors steer refinement and give the slopes of the solve's gather only
             st.links.factors = Vec::new();
@@ -275,7 +255,7 @@ pub fn solve_observed(
     }
 
     // Step: leaves → elements, exposure of possibly buried leaves
-    let (elements, exposed, radiosity) = leaf_solution(&st.tree, &roots_el, scene, surfaces, &st.b)?;
+    let (elements, exposed, radiosity) = leaf_solution(&st.tree, &roots_el, surfaces, input.materials, &st.b)?;
     stats.pairs = st.pairs;
     stats.shafts = st.shafts;
     stats.nodes = st.tree.nodes.len() as u64;
@@ -328,8 +308,7 @@ fn check_settings(hs: &HierarchicalSettings) -> Result<()> {
 /// steers the next pass only; measured on 49 rooms: the image moves by 0.03%).
 #[allow(clippy::too_many_arguments)]
 fn solve_pass(
-    scene: &Scene,
-    surfaces: &Surfaces,
+    input: &HierarchicalInput<'_>,
     roots_el: &Elements,
     st: &mut State,
     last: bool,
@@ -342,12 +321,14 @@ fn solve_pass(
         observer.measure(iteration, residual);
         if observer.wants(iteration, elapsed) {
             // a snapshot that cannot be meshed is skipped; the final result reports the error
-            if let Ok((elements, exposed, radiosity)) = leaf_solution(tree, roots_el, scene, surfaces, b) {
+            if let Ok((elements, exposed, radiosity)) =
+                leaf_solution(tree, roots_el, input.surfaces, input.materials, b)
+            {
                 observer.observe_mesh(iteration, elapsed, &elements, &exposed, &radiosity);
             }
         }
     };
-    let mut settings = scene.solver.clone();
+    let mut settings = input.solver.clone();
     if !last {
         settings.tolerance = settings.tolerance.max(EARLY_PASS_TOLERANCE);
     }

@@ -2,11 +2,11 @@
 //! per-root data, splitting in a fixed order, and the exposed fraction of each node.
 
 use crate::formfactor::analytic::point_to_polygon_5;
-use crate::formfactor::{burial_directions, burial_mask, buried_at};
+use crate::geometry::burial::{burial_directions, burial_mask, buried_at};
 use crate::geometry::bvh::Bvh;
-use crate::geometry::polygon::{area_centroid, polygon_area, unit_normal};
+use crate::geometry::polygon::{area_centroid, bilinear, polygon_area, unit_normal};
 use crate::geometry::sampling::gauss_legendre_unit;
-use crate::mesh::{bilinear, Elements};
+use crate::mesh::Elements;
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::Material;

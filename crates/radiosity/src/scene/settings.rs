@@ -1,0 +1,138 @@
+//! The settings of each stage, with defaults filled in: what the scene file's sections become
+//! once validated, and what each stage of the pipeline takes (never the whole scene).
+
+use super::types::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
+
+/// Form-factor settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormFactorSettings {
+    pub method: FormFactorMethod,
+    /// Rays per element pair for the pair methods (rounded up to a square).
+    pub visibility_rays: u32,
+    /// Whether surfaces block each other.
+    pub obstruction: bool,
+    pub hemicube_resolution: u32,
+    pub hemicube_rotate: bool,
+    pub hemisphere_rays: u32,
+    pub monte_carlo_samples: u32,
+    /// Accuracy of the analytic method's receiver quadrature. 1 (the default, for images): points
+    /// in proportion to size over gap, about 1e-3 per factor. Above 1 (for view-factor tables):
+    /// the fewest Gauss–Legendre points for a tolerance of 1e-3 / q³ (3: within 1e-4 of the exact
+    /// factor on icosphere interiors). Not in the scene format.
+    pub quadrature: f64,
+    pub seed: u64,
+}
+
+impl Default for FormFactorSettings {
+    fn default() -> Self {
+        Self {
+            method: FormFactorMethod::Analytic,
+            visibility_rays: 16,
+            obstruction: true,
+            hemicube_resolution: 128,
+            hemicube_rotate: true,
+            hemisphere_rays: 1024,
+            monte_carlo_samples: 64,
+            quadrature: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Solver settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverSettings {
+    pub method: SolverMethod,
+    pub tolerance: f64,
+    /// `None`: the method's own default cap.
+    pub max_iterations: Option<u64>,
+    pub memory_budget_mib: u64,
+    /// Over-relaxation factor ω in (0, 2) of Gauss–Seidel and shooting; 1 is the plain method
+    /// (Jacobi ignores it).
+    pub relaxation: f64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            method: SolverMethod::Auto,
+            tolerance: 1e-6,
+            max_iterations: None,
+            memory_budget_mib: 2048,
+            relaxation: 1.0,
+        }
+    }
+}
+
+/// Render settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    pub mode: RenderMode,
+    pub samples_per_pixel: u32,
+    pub exposure: f64,
+    pub tone_mapping: ToneMapping,
+    pub gather_rays: u32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            mode: RenderMode::Interpolate,
+            samples_per_pixel: 4,
+            exposure: 0.0,
+            tone_mapping: ToneMapping::Clamp,
+            gather_rays: 16,
+        }
+    }
+}
+
+/// Hierarchical radiosity settings with defaults filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HierarchicalSettings {
+    /// Largest contribution ρ·B·F a single link may carry, relative to the scene's mean
+    /// radiosity (estimated as mean emission / (1 − mean reflectance)).
+    pub tolerance: f64,
+    /// Largest root patch edge; `None`: 8 × the element size.
+    pub root_size: Option<f64>,
+    /// Rays per link for visibility (rounded up to a square) where a shadow could make the oracle
+    /// refine the link (root pairs too); other links get half as many per side of the square
+    /// (rounded up: 4 of 9 or of 16), pairs the oracle splits anyway a probe of 4; a pair that
+    /// looks wholly hidden is looked at again (with at least 64 rays where it matters) before it
+    /// is dropped. 9 by default: as accurate as 16 for the links they make (docs/validation.md).
+    pub visibility_rays: u32,
+    /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
+    /// reflectance × the scene's mean radiosity.
+    pub refinements: u32,
+}
+
+impl Default for HierarchicalSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.05,
+            root_size: None,
+            visibility_rays: 9,
+            refinements: 2,
+        }
+    }
+}
+
+/// Adaptive subdivision of the mesh where the solved radiosity changes fast (shadow edges), for
+/// the dense solvers: after a solve, every element whose corners differ from its own value by
+/// more than `threshold` (relative to the larger of its value and the scene's mean, reflected
+/// light only) is cut in four, and the scene is solved again from the previous solution, up to
+/// `levels` times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Rounds of subdivision; 0 (the default) turns it off.
+    pub levels: u32,
+    pub threshold: f64,
+}
+
+impl Default for AdaptiveSettings {
+    fn default() -> Self {
+        AdaptiveSettings {
+            levels: 0,
+            threshold: 0.1,
+        }
+    }
+}
