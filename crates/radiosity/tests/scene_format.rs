@@ -881,7 +881,7 @@ fn schema_file_is_up_to_date() {
     let actual = std::fs::read_to_string(&path).unwrap_or_default();
     assert!(
         actual == expected,
-        "docs/scene.schema.json is out of date with the scene types (scene/types.rs); \
+        "docs/scene.schema.json is out of date with the scene types (scene/format/); \
          regenerate it with `UPDATE_SCHEMA=1 cargo test -p radiosity --test scene_format` \
          (or `UPDATE_SCHEMA=1 cargo test`) and commit the result"
     );

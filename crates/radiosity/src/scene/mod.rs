@@ -1,11 +1,11 @@
 //! Scenes: the file format (TOML, version 1), its validation, and the validated [`Scene`] that the
 //! rest of the pipeline consumes. Every error names the file, line and column, with a hint.
 
+pub mod format;
 mod load;
-pub mod types;
 
+pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 pub use load::{json_schema, load, parse_str};
-pub use types::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 
 use glam::{DAffine3, DVec3};
 use std::path::PathBuf;

@@ -1,11 +1,11 @@
-//! Validation of the `implicit` and `csg` object types (issue 5, part B).
+//! Validation of the `implicit` and `csg` object types.
 
 use super::{join, Cx, Seg, DOCS};
 use crate::error::SceneError;
 use crate::modeling::csg::{self, Operation};
 use crate::modeling::implicit::{Detail, Field, Primitive, MAX_RESOLUTION};
 use crate::modeling::trimesh::TriMesh;
-use crate::scene::types::{
+use crate::scene::format::{
     CsgOperation, ImplicitPartFile, ImplicitShape, MeshingFile, ObjectFile, ObjectType, PartShape,
 };
 use crate::scene::Shape;
@@ -109,6 +109,71 @@ impl Cx<'_> {
 
     /// An `implicit` object's shape.
     pub(super) fn implicit(&self, base: &[Seg], name: &str, o: &ObjectFile) -> Result<Shape, SceneError> {
+        // Step: the field of the shape
+        let field = self.implicit_field(base, name, o)?;
+
+        if let (Field::Expression(_), None) = (&field, o.bounds) {
+            return Err(self.at(
+                base,
+                format!("implicit `{name}` (an expression) has no `bounds`"),
+                "an expression has no extent of its own: give the box to mesh, e.g. `bounds = [[-1, -1, -1], [1, 1, 1]]`",
+            ));
+        }
+        // Step: the box and the sampling density
+        let (lo, hi) = match o.bounds {
+            Some([a, b]) => {
+                let (lo, hi) = (DVec3::from_array(a), DVec3::from_array(b));
+                for (axis, label) in ["x", "y", "z"].iter().enumerate() {
+                    if lo[axis] >= hi[axis] {
+                        return Err(self.at(
+                            &join(base, [Seg::from("bounds"), Seg::Index(1), Seg::Index(axis)]),
+                            format!(
+                                "implicit `{name}`: bounds {label} from {} to {} is empty",
+                                lo[axis], hi[axis]
+                            ),
+                            "`bounds` is [[lowest x, y, z], [highest x, y, z]], the highest above the \
+                             lowest on every axis",
+                        ));
+                    }
+                }
+                (lo, hi)
+            }
+            None => {
+                let (lo, hi) = field.bounds();
+                let margin = (hi - lo) * 0.05;
+                (lo - margin, hi + margin)
+            }
+        };
+        let detail = match (o.resolution, o.tolerance) {
+            (Some(_), Some(_)) => {
+                return Err(self.at_key(
+                    &join(base, [Seg::from("tolerance")]),
+                    format!("implicit `{name}` gives both `resolution` and `tolerance`"),
+                    "give one: `resolution` fixes the grid, `tolerance` refines it until the mesh is that \
+                     close to the surface",
+                ))
+            }
+            (Some(n), None) => {
+                if !(2..=MAX_RESOLUTION).contains(&n) {
+                    return Err(self.at(
+                        &join(base, [Seg::from("resolution")]),
+                        format!("implicit `{name}`: `resolution` = {n} is outside 2 to {MAX_RESOLUTION}"),
+                        "`resolution` is the number of grid cells along the longest side of `bounds`",
+                    ));
+                }
+                Detail::Resolution(n)
+            }
+            (None, Some(t)) => {
+                Detail::Tolerance(self.positive_key(&join(base, [Seg::from("tolerance")]), name, "tolerance", t)?)
+            }
+            (None, None) => Detail::Resolution(DEFAULT_RESOLUTION),
+        };
+        Ok(Shape::Implicit { field, lo, hi, detail })
+    }
+
+    /// The field of an `implicit` object: a sphere or torus, an expression, or the parts of a
+    /// blend or metaballs.
+    fn implicit_field(&self, base: &[Seg], name: &str, o: &ObjectFile) -> Result<Field, SceneError> {
         let shape = o.shape.unwrap_or(ImplicitShape::Sphere);
         let center = o.center.map_or(DVec3::ZERO, DVec3::from_array);
         let need_radius = || match o.radius {
@@ -119,8 +184,7 @@ impl Cx<'_> {
                 "a sphere or torus needs `radius`, e.g. `radius = 1`",
             )),
         };
-        // Step: the field of the shape
-        let field = match shape {
+        Ok(match shape {
             ImplicitShape::Sphere | ImplicitShape::Torus => {
                 let what = if shape == ImplicitShape::Sphere {
                     "a sphere"
@@ -224,65 +288,7 @@ impl Cx<'_> {
                     Field::Metaballs { parts }
                 }
             }
-        };
-
-        if let (Field::Expression(_), None) = (&field, o.bounds) {
-            return Err(self.at(
-                base,
-                format!("implicit `{name}` (an expression) has no `bounds`"),
-                "an expression has no extent of its own: give the box to mesh, e.g. `bounds = [[-1, -1, -1], [1, 1, 1]]`",
-            ));
-        }
-        // Step: the box and the sampling density
-        let (lo, hi) = match o.bounds {
-            Some([a, b]) => {
-                let (lo, hi) = (DVec3::from_array(a), DVec3::from_array(b));
-                for (axis, label) in ["x", "y", "z"].iter().enumerate() {
-                    if lo[axis] >= hi[axis] {
-                        return Err(self.at(
-                            &join(base, [Seg::from("bounds"), Seg::Index(1), Seg::Index(axis)]),
-                            format!(
-                                "implicit `{name}`: bounds {label} from {} to {} is empty",
-                                lo[axis], hi[axis]
-                            ),
-                            "`bounds` is [[lowest x, y, z], [highest x, y, z]], the highest above the \
-                             lowest on every axis",
-                        ));
-                    }
-                }
-                (lo, hi)
-            }
-            None => {
-                let (lo, hi) = field.bounds();
-                let margin = (hi - lo) * 0.05;
-                (lo - margin, hi + margin)
-            }
-        };
-        let detail = match (o.resolution, o.tolerance) {
-            (Some(_), Some(_)) => {
-                return Err(self.at_key(
-                    &join(base, [Seg::from("tolerance")]),
-                    format!("implicit `{name}` gives both `resolution` and `tolerance`"),
-                    "give one: `resolution` fixes the grid, `tolerance` refines it until the mesh is that \
-                     close to the surface",
-                ))
-            }
-            (Some(n), None) => {
-                if !(2..=MAX_RESOLUTION).contains(&n) {
-                    return Err(self.at(
-                        &join(base, [Seg::from("resolution")]),
-                        format!("implicit `{name}`: `resolution` = {n} is outside 2 to {MAX_RESOLUTION}"),
-                        "`resolution` is the number of grid cells along the longest side of `bounds`",
-                    ));
-                }
-                Detail::Resolution(n)
-            }
-            (None, Some(t)) => {
-                Detail::Tolerance(self.positive_key(&join(base, [Seg::from("tolerance")]), name, "tolerance", t)?)
-            }
-            (None, None) => Detail::Resolution(DEFAULT_RESOLUTION),
-        };
-        Ok(Shape::Implicit { field, lo, hi, detail })
+        })
     }
 
     /// A `csg` object's shape: its operands, validated recursively.
