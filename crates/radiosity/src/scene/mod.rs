@@ -1,15 +1,15 @@
 //! Scenes: the file format (TOML, version 1), its validation, and the validated [`Scene`] that the
 //! rest of the pipeline consumes. Every error names the file, line and column, with a hint.
 
+pub mod format;
 mod from_model;
 mod load;
 mod settings;
-pub mod types;
 
+pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 pub use from_model::{load_scene_or_model, scene_from_model, DEFAULT_REFLECTANCE};
 pub use load::{json_schema, load, parse_str};
 pub use settings::{AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings};
-pub use types::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 
 use glam::{DAffine3, DVec3};
 use std::path::PathBuf;

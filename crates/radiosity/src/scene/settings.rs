@@ -1,7 +1,7 @@
 //! The settings of each stage, with defaults filled in: what the scene file's sections become
 //! once validated, and what each stage of the pipeline takes (never the whole scene).
 
-use super::types::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
+use super::format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 
 /// Form-factor settings with defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
