@@ -105,6 +105,98 @@ fn furnace_gives_e_over_one_minus_rho() {
     assert!(s.solution.converged);
 }
 
+/// At high albedo a receiver's light is (1 − ρ)⁻¹ times what its factors' errors make of it,
+/// so a closed furnace holds only if every leaf's factors sum to one: they are scaled to, where
+/// a leaf's closure rays all meet a surface (solve/hierarchical/closure.rs). The solve's own
+/// tolerance (1e-6 of the change per sweep) leaves about 1e-6 / (1 − ρ) of the answer.
+#[test]
+fn furnace_holds_at_albedo_0_9_and_0_99() {
+    for rho in [0.9, 0.99] {
+        let s = solve(furnace(rho, 1.0, 0.1), SolverMethod::Hierarchical);
+        let expected = 1.0 / (1.0 - rho);
+        let b = &s.solution.radiosity;
+        let a = &s.form_factors.area;
+        // the energy balance: the light leaving is what is emitted, times 1 / (1 − ρ)
+        let power = b.iter().zip(a).map(|(b, a)| b * a).sum::<f64>();
+        let emitted = a.iter().sum::<f64>();
+        assert!(
+            (power / emitted / expected - 1.0).abs() < 1e-3,
+            "ρ = {rho}: power {power}, emitted {emitted} × {expected}"
+        );
+        let worst = b.iter().map(|&v| (v - expected).abs() / expected).fold(0.0, f64::max);
+        assert!(worst < 1e-3, "ρ = {rho}: worst element off by {:.3}%", 100.0 * worst);
+        assert!(s.solution.converged);
+    }
+}
+
+/// A closed room at ρ = 0.9 with a lamp, a sphere and a table: the light leaving all surfaces is
+/// the lamp's, times 1 / (1 − ρ), and each object's mean radiosity is the dense solution's.
+#[test]
+fn closed_room_at_high_albedo_keeps_its_light_and_agrees_with_the_dense_solution() {
+    let text = r#"
+[camera]
+eye = [2, 1.5, 4.6]
+look_at = [2, 1.2, 0]
+fov = 60
+resolution = [32, 24]
+[materials]
+wall = { reflectance = 0.9 }
+light = { reflectance = 0.9, emission = 10 }
+[meshing]
+element_size = 0.25
+[[objects]]
+name = "room"
+type = "box"
+material = "wall"
+min = [0, 0, 0]
+max = [4, 3, 5]
+inward = true
+[[objects]]
+name = "lamp"
+type = "polygon"
+material = "light"
+vertices = [[1.5, 2.99, 2], [2.5, 2.99, 2], [2.5, 2.99, 3], [1.5, 2.99, 3]]
+[[objects]]
+name = "ball"
+type = "sphere"
+material = "wall"
+radius = 0.5
+transform = { translate = [1.2, 0.5, 2.5] }
+[[objects]]
+name = "table"
+type = "box"
+material = "wall"
+min = [2.5, 0, 1.5]
+max = [3.5, 0.8, 2.5]
+"#;
+    let scene = scene::parse_str(text, "room.toml", None).unwrap();
+    let dense = solve(scene.clone(), SolverMethod::GaussSeidel);
+    let hier = solve(scene, SolverMethod::Hierarchical);
+    let per_object = |s: &Solved| {
+        let mut sum = vec![(0.0, 0.0); s.surfaces.objects.len()];
+        for i in 0..s.elements.len() {
+            let o = s.surfaces.surfaces[s.elements.surface[i] as usize].object;
+            let a = s.form_factors.area[i];
+            sum[o].0 += a * s.solution.radiosity[i];
+            sum[o].1 += a;
+        }
+        sum
+    };
+    let (d, h) = (per_object(&dense), per_object(&hier));
+    let emitted = 10.0 * h[1].1;
+    for (name, s) in [("dense", &d), ("hierarchical", &h)] {
+        let power: f64 = s.iter().map(|x| x.0).sum();
+        let ratio = power / (emitted / (1.0 - 0.9));
+        eprintln!("{name}: power {power:.4}, {ratio:.5} of the emitted light times 1 / (1 − ρ)");
+        assert!((ratio - 1.0).abs() < 0.01, "{name}: {ratio}");
+    }
+    for (o, name) in ["room", "lamp", "ball", "table"].iter().enumerate() {
+        let (bd, bh) = (d[o].0 / d[o].1, h[o].0 / h[o].1);
+        eprintln!("{name}: dense {bd:.5}, hierarchical {bh:.5}");
+        assert!((bh / bd - 1.0).abs() < 0.015, "{name}: dense {bd}, hierarchical {bh}");
+    }
+}
+
 #[test]
 fn same_result_whatever_the_thread_count() {
     let mut scene = furnace(0.6, 1.0, 0.125);

@@ -58,6 +58,7 @@
 //! renderer and the exporters treat a hierarchical solution like any other.
 
 mod aggregation;
+mod closure;
 mod leaves;
 mod links;
 mod oracle;
@@ -210,6 +211,7 @@ pub fn solve_observed(
         b,
         links: Links::default(),
         frontier,
+        closure: Vec::new(),
         pairs: 0,
         shafts: 0,
         rays,
@@ -243,7 +245,9 @@ pub fn solve_observed(
         // Step: solve by Jacobi gathering with push-pull
         let t_solve = Instant::now();
         let last = pass + 1 == passes;
-        solve_pass(input, &roots_el, &mut st, last, started, &mut run, progress, observer);
+        solve_pass(
+            input, &cx, &roots_el, &mut st, last, started, &mut run, progress, observer,
+        );
         if last {
             // the factors steer refinement and give the slopes of the solve's gather only
             st.links.factors = Vec::new();
@@ -309,6 +313,7 @@ fn check_settings(hs: &HierarchicalSettings) -> Result<()> {
 #[allow(clippy::too_many_arguments)]
 fn solve_pass(
     input: &HierarchicalInput<'_>,
+    cx: &Context<'_>,
     roots_el: &Elements,
     st: &mut State,
     last: bool,
@@ -328,6 +333,9 @@ fn solve_pass(
             }
         }
     };
+    // Step: whether the scene is closed (then every leaf's factors are scaled to sum to one)
+    let (closed, rays) = closure::test_leaves(&st.tree, cx.bvh, cx.two_sided, cx.seed, cx.eps, &mut st.closure);
+    st.rays += rays;
     let mut settings = input.solver.clone();
     if !last {
         settings.tolerance = settings.tolerance.max(EARLY_PASS_TOLERANCE);
@@ -337,6 +345,7 @@ fn solve_pass(
         &st.links.ends,
         &st.links.vis,
         if last { &st.links.factors } else { &[] },
+        closed.then_some(&st.closure[..]),
         &mut st.b,
         &settings,
         progress,

@@ -2,6 +2,7 @@
 //! pushed down to its leaves, as a linear function where the link's light is; radiosity pulled
 //! up as the exposed-area mean).
 
+use super::closure::{SYMMETRIC_STEPS, TIGHT};
 use super::links::{both_ends, EndFactors};
 use super::oracle::linear_fit;
 use super::tree::{Tree, NONE};
@@ -16,14 +17,113 @@ pub(super) type OnSweep<'a> = dyn FnMut(u64, f64, f64, &Tree, &[f64]) + 'a;
 /// Most colour bands (values are kept on the stack during push-pull).
 pub(super) const MAX_BANDS: usize = 16;
 
-/// Jacobi gathering over the links with push-pull, warm-started from `b`. Returns (iterations
-/// so far, converged, cancelled).
+/// The gather's rows: both directions of every link grouped by receiver (CSR) in the solver's
+/// numbering, each entry a source and its factor per unit of the receiver's exposed area.
+pub(super) struct Rows {
+    pub(super) count: Vec<u32>,
+    pub(super) from: Vec<u32>,
+    pub(super) fac: Vec<f32>,
+}
+
+impl Rows {
+    /// Irradiance gathered along the rows from the source values `src` (`bands` per node).
+    fn gather(&self, src: &[f64], bands: usize, out: &mut [f64]) {
+        let (count, from, fac) = (&self.count, &self.from, &self.fac);
+        match bands {
+            1 => gather::<1>(count, from, fac, src, out),
+            3 => gather::<3>(count, from, fac, src, out),
+            _ => out.par_chunks_mut(bands).enumerate().for_each(|(i, g)| {
+                g.iter_mut().for_each(|x| *x = 0.0);
+                for k in count[i] as usize..count[i + 1] as usize {
+                    let s = from[k] as usize;
+                    let f = fac[k] as f64;
+                    for c in 0..bands {
+                        g[c] += f * src[s * bands + c];
+                    }
+                }
+            }),
+        }
+    }
+}
+
+/// The linear operator of one sweep: the rows, their slopes and the solver's numbering.
+pub(super) struct Sweep<'a> {
+    pub(super) tree: &'a Tree,
+    pub(super) order: &'a SolveOrder,
+    pub(super) rows: &'a Rows,
+    pub(super) slopes: &'a SlopeRows,
+}
+
+impl Sweep<'_> {
+    /// Gathers from `src` and pushes the irradiance down every root, each leaf's new value and
+    /// source value given by `leaf` (new index, tree index, irradiance); the values are pulled
+    /// up as exposed-area means into `out` and `out_src`. Returns the largest change against
+    /// `before` and the largest value, over exposed leaves.
+    #[allow(clippy::too_many_arguments)]
+    fn run<L>(
+        &self,
+        src: &[f64],
+        before: &[f64],
+        gathered: &mut [f64],
+        gathered_slopes: &mut [[f64; 2]],
+        out: &mut [f64],
+        out_src: &mut [f64],
+        leaf: &L,
+    ) -> (f64, f64)
+    where
+        L: Fn(u32, usize, &[f64; MAX_BANDS]) -> ([f64; MAX_BANDS], [f64; MAX_BANDS]) + Sync,
+    {
+        let bands = self.tree.bands;
+        // Step: gather irradiance along links
+        self.rows.gather(src, bands, gathered);
+        self.slopes.gather(src, bands, gathered_slopes);
+        // Step: push-pull per root, each into its own block of the new values
+        let mut blocks = Vec::with_capacity(self.order.starts.len() - 1);
+        let (mut rest, mut rest_src) = (&mut out[..], &mut out_src[..]);
+        for w in self.order.starts.windows(2) {
+            let len = (w[1] - w[0]) as usize * bands;
+            let (block, tail) = rest.split_at_mut(len);
+            let (block_src, tail_src) = rest_src.split_at_mut(len);
+            blocks.push((w[0], block, block_src));
+            rest = tail;
+            rest_src = tail_src;
+        }
+        let (gathered, gathered_slopes) = (&*gathered, &*gathered_slopes);
+        blocks
+            .into_par_iter()
+            .map(|(start, out, out_src)| {
+                let mut walk = PushPull {
+                    tree: self.tree,
+                    order: self.order,
+                    gathered,
+                    slopes: gathered_slopes,
+                    slope_row: &self.slopes.row_of,
+                    b: before,
+                    start,
+                    out,
+                    out_src,
+                    leaf,
+                    change: 0.0,
+                    bmax: 0.0,
+                };
+                walk.node(start, &[0.0; MAX_BANDS], None);
+                (walk.change, walk.bmax)
+            })
+            .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)))
+    }
+}
+
+/// Jacobi gathering over the links with push-pull, warm-started from `b`; in a closed scene
+/// (`closure`: what is known of each leaf's closure) the factors of every exposed leaf that
+/// did not leak are scaled to sum to one (see closure.rs). Returns
+/// (iterations so far, converged, cancelled).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn gather_solve(
     tree: &Tree,
     links: &[(u32, u32, f32)],
     vis: &[f32],
     factors: &[EndFactors],
+    closure: Option<&[u8]>,
     b: &mut [f64],
     settings: &crate::scene::SolverSettings,
     progress: &dyn Progress,
@@ -55,66 +155,59 @@ pub(super) fn gather_solve(
             )
         },
     );
-    let (src, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
+    let (from, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
+    let rows = Rows { count, from, fac };
     let slopes = slope_rows(tree, links, vis, factors, &order);
+    let sweep = Sweep {
+        tree,
+        order: &order,
+        rows: &rows,
+        slopes: &slopes,
+    };
+    let mut gathered = vec![0.0; n * bands];
+    let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
+    // Step: the closure scales of the leaves (receiver and source)
+    let (recv, send) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes);
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     progress.start("solve (hierarchical)", 0);
     let mut cur = vec![0.0; n * bands];
     order.to_new(b, &mut cur, bands);
+    // the source values: the radiosity scaled at the leaves (inner nodes take theirs from the
+    // first sweep's pull)
+    let mut cur_src = cur.clone();
+    for (k, v) in cur_src.chunks_mut(bands).enumerate() {
+        v.iter_mut().for_each(|x| *x *= send[k]);
+    }
     let mut next = vec![0.0; n * bands];
-    let mut gathered = vec![0.0; n * bands];
-    let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
+    let mut next_src = vec![0.0; n * bands];
+    let leaf = |k: u32, old: usize, acc: &[f64; MAX_BANDS]| {
+        let root = &tree.roots[tree.nodes[old].root as usize];
+        let (r, s) = (recv[k as usize], send[k as usize]);
+        let (mut up, mut src) = ([0.0; MAX_BANDS], [0.0; MAX_BANDS]);
+        for c in 0..bands {
+            up[c] = root.emission[c] + root.reflectance[c] * (r * acc[c]);
+            src[c] = s * up[c];
+        }
+        (up, src)
+    };
     let mut sweeps = 0u64;
     loop {
         if progress.cancelled() {
             progress.finish();
             return (iterations, false, true);
         }
-        // Step: gather irradiance along links
-        match bands {
-            1 => gather::<1>(&count, &src, &fac, &cur, &mut gathered),
-            3 => gather::<3>(&count, &src, &fac, &cur, &mut gathered),
-            _ => gathered.par_chunks_mut(bands).enumerate().for_each(|(i, g)| {
-                g.iter_mut().for_each(|x| *x = 0.0);
-                for k in count[i] as usize..count[i + 1] as usize {
-                    let s = src[k] as usize;
-                    let f = fac[k] as f64;
-                    for c in 0..bands {
-                        g[c] += f * cur[s * bands + c];
-                    }
-                }
-            }),
-        }
-        slopes.gather(&cur, bands, &mut gathered_slopes);
-        // Step: push-pull per root, each into its own block of the new radiosity
-        let mut blocks = Vec::with_capacity(order.starts.len() - 1);
-        let mut rest = &mut next[..];
-        for w in order.starts.windows(2) {
-            let (block, tail) = rest.split_at_mut((w[1] - w[0]) as usize * bands);
-            blocks.push((w[0], block));
-            rest = tail;
-        }
-        let (change, bmax) = blocks
-            .into_par_iter()
-            .map(|(start, out)| {
-                let mut walk = PushPull {
-                    tree,
-                    order: &order,
-                    gathered: &gathered,
-                    slopes: &gathered_slopes,
-                    slope_row: &slopes.row_of,
-                    b: &cur,
-                    start,
-                    out,
-                    change: 0.0,
-                    bmax: 0.0,
-                };
-                walk.node(start, &[0.0; MAX_BANDS], None);
-                (walk.change, walk.bmax)
-            })
-            .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
+        let (change, bmax) = sweep.run(
+            &cur_src,
+            &cur,
+            &mut gathered,
+            &mut gathered_slopes,
+            &mut next,
+            &mut next_src,
+            &leaf,
+        );
         std::mem::swap(&mut cur, &mut next);
+        std::mem::swap(&mut cur_src, &mut next_src);
         order.to_old(&cur, b, bands);
         iterations += 1;
         sweeps += 1;
@@ -137,6 +230,66 @@ pub(super) fn gather_solve(
             return (iterations, false, false);
         }
     }
+}
+
+/// The receiver and source scales of every leaf (new numbering; 1 for inner nodes, for buried
+/// and leaking leaves, and for all in an open scene: `closure` None): symmetric Sinkhorn steps,
+/// then a receiver-only step that makes each scaled leaf's factors sum to one (see closure.rs).
+fn closure_scales(
+    sweep: &Sweep<'_>,
+    closure: Option<&[u8]>,
+    gathered: &mut [f64],
+    gathered_slopes: &mut [[f64; 2]],
+) -> (Vec<f64>, Vec<f64>) {
+    let (tree, order) = (sweep.tree, sweep.order);
+    let (n, bands) = (tree.nodes.len(), tree.bands);
+    let closed: Vec<bool> = (0..n)
+        .map(|k| {
+            let old = order.old_of[k] as usize;
+            let tight = closure.is_some_and(|c| c.get(old).is_none_or(|&v| v <= TIGHT));
+            tight && order.first_child[k] == NONE && tree.exposed[old] > 0.0
+        })
+        .collect();
+    let mut s = vec![1.0; n];
+    let mut recv = vec![1.0; n];
+    if !closed.iter().any(|&c| c) {
+        return (recv, s);
+    }
+    // the scales, as source values (replicated over the bands), pulled up by each step
+    let mut src = vec![1.0; n * bands];
+    let mut out = vec![0.0; n * bands];
+    let mut out_src = vec![0.0; n * bands];
+    for step in 0..=SYMMETRIC_STEPS {
+        let last = step == SYMMETRIC_STEPS;
+        let s_now = &s;
+        let leaf = |k: u32, _old: usize, acc: &[f64; MAX_BANDS]| {
+            let k = k as usize;
+            // the scaled sum of this leaf's factors, and its new scale (kept in `up`)
+            let total = s_now[k] * acc[0];
+            let scale = if !closed[k] || total <= 0.0 || !total.is_finite() {
+                s_now[k]
+            } else if last {
+                s_now[k] / total
+            } else {
+                s_now[k] / total.sqrt()
+            };
+            let v = if last { s_now[k] } else { scale };
+            ([scale; MAX_BANDS], [v; MAX_BANDS])
+        };
+        sweep.run(&src, &src, gathered, gathered_slopes, &mut out, &mut out_src, &leaf);
+        let leaves = (0..n).filter(|&k| order.first_child[k] == NONE);
+        if last {
+            for k in leaves {
+                recv[k] = out[k * bands];
+            }
+        } else {
+            for k in leaves {
+                s[k] = out[k * bands];
+            }
+            std::mem::swap(&mut src, &mut out_src);
+        }
+    }
+    (recv, s)
 }
 
 /// The slopes over (s, t) of the light that links bring to inner quad nodes (from the link's
@@ -395,7 +548,7 @@ impl SolveOrder {
 /// One root's push-pull, in the solver's numbering: the irradiance gathered above a node is
 /// pushed down to its leaves, and radiosity pulled up as the exposed-area mean, into the root's
 /// block of the new radiosity.
-pub(super) struct PushPull<'a> {
+pub(super) struct PushPull<'a, L> {
     pub(super) tree: &'a Tree,
     pub(super) order: &'a SolveOrder,
     pub(super) gathered: &'a [f64],
@@ -405,23 +558,29 @@ pub(super) struct PushPull<'a> {
     pub(super) slope_row: &'a [u32],
     /// The radiosity of the sweep before.
     pub(super) b: &'a [f64],
-    /// The root's first new index, and its block of the new radiosity.
+    /// The root's first new index, and its block of the new radiosity and source values.
     pub(super) start: u32,
     pub(super) out: &'a mut [f64],
+    pub(super) out_src: &'a mut [f64],
+    /// A leaf's new value and source value from (new index, tree index, irradiance).
+    pub(super) leaf: &'a L,
     /// Largest change and largest value at exposed leaves.
     pub(super) change: f64,
     pub(super) bmax: f64,
 }
 
-impl PushPull<'_> {
-    /// The new radiosity of new index `k`, `down` being the irradiance gathered above it (at
-    /// the node's centre) and `down_slope` its slopes over the node's (s, t), if any.
+impl<L> PushPull<'_, L>
+where
+    L: Fn(u32, usize, &[f64; MAX_BANDS]) -> ([f64; MAX_BANDS], [f64; MAX_BANDS]) + Sync,
+{
+    /// The new value and source value of new index `k`, `down` being the irradiance gathered
+    /// above it (at the node's centre) and `down_slope` its slopes over the node's (s, t), if any.
     pub(super) fn node(
         &mut self,
         k: u32,
         down: &[f64; MAX_BANDS],
         down_slope: Option<&[[f64; 2]; MAX_BANDS]>,
-    ) -> [f64; MAX_BANDS] {
+    ) -> ([f64; MAX_BANDS], [f64; MAX_BANDS]) {
         let tree = self.tree;
         let bands = tree.bands;
         let old = self.order.old_of[k as usize] as usize;
@@ -431,12 +590,12 @@ impl PushPull<'_> {
             acc[c] = down[c] + self.gathered[k as usize * bands + c];
         }
         let mut up = [0.0; MAX_BANDS];
+        let mut up_src = [0.0; MAX_BANDS];
         let first = self.order.first_child[k as usize];
         if first == NONE {
-            let root = &tree.roots[node.root as usize];
-            for c in 0..bands {
-                up[c] = root.emission[c] + root.reflectance[c] * acc[c];
-                if tree.exposed[old] > 0.0 {
+            (up, up_src) = (self.leaf)(k, old, &acc);
+            if tree.exposed[old] > 0.0 {
+                for c in 0..bands {
                     self.change = self.change.max((up[c] - self.b[k as usize * bands + c]).abs());
                     self.bmax = self.bmax.max(up[c].abs());
                 }
@@ -478,10 +637,11 @@ impl PushPull<'_> {
             }
             let mut wsum = 0.0;
             let mut plain = [0.0; MAX_BANDS];
+            let mut plain_src = [0.0; MAX_BANDS];
             for (j, c) in (first..first + 4).enumerate() {
                 let co = self.order.old_of[c as usize] as usize;
                 let w = tree.nodes[co].area * tree.exposed[co];
-                let v = if sloped {
+                let (v, v_src) = if sloped {
                     // the linear function at the child's centre, its slopes halved with its size
                     let (ds, dt) = (CHILD_OFFSET[j].0 - centre.0, CHILD_OFFSET[j].1 - centre.1);
                     let mut mean = [0.0; MAX_BANDS];
@@ -495,19 +655,24 @@ impl PushPull<'_> {
                 for j in 0..bands {
                     up[j] += w * v[j];
                     plain[j] += 0.25 * v[j];
+                    up_src[j] += w * v_src[j];
+                    plain_src[j] += 0.25 * v_src[j];
                 }
                 wsum += w;
             }
             if wsum > 0.0 {
-                for v in up.iter_mut().take(bands) {
-                    *v /= wsum;
+                for j in 0..bands {
+                    up[j] /= wsum;
+                    up_src[j] /= wsum;
                 }
             } else {
                 up = plain;
+                up_src = plain_src;
             }
         }
         let at = (k - self.start) as usize * bands;
         self.out[at..at + bands].copy_from_slice(&up[..bands]);
-        up
+        self.out_src[at..at + bands].copy_from_slice(&up_src[..bands]);
+        (up, up_src)
     }
 }

@@ -37,12 +37,14 @@ pub(super) struct Context<'a> {
 }
 
 /// What refinement changes: the tree, the oracle's radiosity per node and band, the links, the
-/// pairs still to decide, and the counts of pairs examined, shafts tested and rays cast.
+/// pairs still to decide, the leaves' closure, and the counts of pairs examined, shafts tested and rays cast.
 pub(super) struct State {
     pub(super) tree: Tree,
     pub(super) b: Vec<f64>,
     pub(super) links: Links,
     pub(super) frontier: Vec<Candidate>,
+    /// What is known of each node's closure (see closure.rs).
+    pub(super) closure: Vec<u8>,
     pub(super) pairs: u64,
     pub(super) shafts: u64,
     pub(super) rays: u64,

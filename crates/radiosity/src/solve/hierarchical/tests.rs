@@ -178,7 +178,14 @@ fn linear_push_keeps_a_trapezoids_light() {
     let gathered = [1.0, 0.0, 0.0, 0.0, 0.0];
     let mut gathered_slopes = vec![[0.0; 2]; 1];
     slopes.gather(&[1.0; 5], 1, &mut gathered_slopes);
-    let (mut out, b) = (vec![0.0; 5], vec![0.0; 5]);
+    let (mut out, mut out_src, b) = (vec![0.0; 5], vec![0.0; 5], vec![0.0; 5]);
+    // the solve's leaf rule, unscaled: B = E + ρ H
+    let leaf = |_k: u32, old: usize, acc: &[f64; MAX_BANDS]| {
+        let root = &tree.roots[tree.nodes[old].root as usize];
+        let mut up = [0.0; MAX_BANDS];
+        up[0] = root.emission[0] + root.reflectance[0] * acc[0];
+        (up, up)
+    };
     let mut walk = PushPull {
         tree: &tree,
         order: &order,
@@ -188,10 +195,12 @@ fn linear_push_keeps_a_trapezoids_light() {
         b: &b,
         start: 0,
         out: &mut out,
+        out_src: &mut out_src,
+        leaf: &leaf,
         change: 0.0,
         bmax: 0.0,
     };
-    let top = walk.node(0, &[0.0; MAX_BANDS], None);
+    let (top, _) = walk.node(0, &[0.0; MAX_BANDS], None);
     assert!((top[0] - 1.0).abs() < 1e-12, "{}", top[0]);
     let leaf = |j: usize| out[order.new_of[1 + j] as usize];
     let kept: f64 = (0..4).map(|j| areas[j] * leaf(j)).sum::<f64>() / areas.iter().sum::<f64>();

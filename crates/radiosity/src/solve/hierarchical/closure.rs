@@ -1,0 +1,105 @@
+//! Closure: in a closed scene every direction above a surface meets another surface, so the
+//! factors of each receiver sum to one. The links' factors are estimates (the oracle lets each
+//! err by up to its tolerance), and at high albedo a receiver whose factors sum to 1 + δ has its
+//! radiosity raised by about δ·ρ/(1 − ρ): +9% for δ = 1% at ρ = 0.9, +50% at ρ = 0.99. So the
+//! solve scales the factors of every leaf that sees a closed scene until they sum to one.
+//!
+//! Whether the scene is closed is found by rays: [`CLOSURE_RAYS`] cosine-distributed rays from
+//! stratified points of every wholly exposed leaf, each of which should meet the front of a
+//! surface (or either side of a two-sided one) at any distance from zero on (so that a face
+//! resting on another, as a table's underside on the floor, meets it). The scene counts as
+//! closed when at most [`LEAK`] of all these rays escape or meet the back of a one-sided surface
+//! (the gap between a ceiling and a lamp just below it, the underside of a thin one-sided
+//! part); then the factors of every exposed leaf none of whose rays leaked are scaled, and a
+//! leaf that leaked keeps its own. An open scene (more rays leak) scales nothing: its sums are
+//! below one by amounts that rays would only estimate, and a per-leaf test would be fooled (4
+//! rays from a leaf of the Cornell box's back wall all meet a wall two times in three, though a
+//! tenth of its view is the open front). A hole that no ray finds costs at most its own factor.
+//!
+//! The scaling is that of Sinkhorn & Knopp (1967) made symmetric, as view-factor tools enforce
+//! closure and reciprocity together: the factor from leaf j to leaf i becomes r_i F_ij c_j, with
+//! receiver scales r and source scales c. A few symmetric steps (r = c = s, s_i ← s_i / √T_i,
+//! T_i being the scaled sum at leaf i) keep the scaled couplings nearly reciprocal, so that the
+//! light a leaf sends is nearly all received; a last step sets r_i = s_i / T_i, so every closed
+//! leaf's factors sum to one exactly. A closed furnace then gives E / (1 − ρ) at every leaf.
+
+use super::tree::{Node, Tree, NONE};
+use crate::geometry::bvh::Bvh;
+use crate::geometry::polygon::plane_basis;
+use crate::geometry::sampling::{sample_cosine_hemisphere, Rng};
+use rayon::prelude::*;
+
+/// Rays per leaf of the closure test (stratified 2 × 2 over the leaf).
+pub(super) const CLOSURE_RAYS: usize = 4;
+
+/// Largest share of the closure rays that may leak in a scene that counts as closed.
+pub(super) const LEAK: f64 = 1e-3;
+
+/// Symmetric scaling steps before the last (receiver-only) one.
+pub(super) const SYMMETRIC_STEPS: usize = 4;
+
+/// What is known of a leaf's closure: not tested, or 1 + the number of its rays that leaked.
+pub(super) const UNTESTED: u8 = 0;
+pub(super) const TIGHT: u8 = 1;
+
+/// Tests the wholly exposed leaves not yet tested (`closure`, per node, grown to the tree's
+/// size); returns whether the scene counts as closed (see the module doc) and the rays cast.
+pub(super) fn test_leaves(
+    tree: &Tree,
+    bvh: &Bvh,
+    two_sided: &[bool],
+    seed: u64,
+    eps: f64,
+    closure: &mut Vec<u8>,
+) -> (bool, u64) {
+    closure.resize(tree.nodes.len(), UNTESTED);
+    let todo: Vec<u32> = (0..tree.nodes.len() as u32)
+        .into_par_iter()
+        .filter(|&i| {
+            let i = i as usize;
+            tree.nodes[i].first_child == NONE && closure[i] == UNTESTED && tree.exposed_points[i] >= 1.0
+        })
+        .collect();
+    let found: Vec<u8> = todo
+        .par_iter()
+        .map(|&i| {
+            let n = &tree.nodes[i as usize];
+            let own = tree.roots[n.root as usize].geometry;
+            TIGHT + leaked_rays(bvh, two_sided, n, own, seed, i, eps)
+        })
+        .collect();
+    for (&i, &c) in todo.iter().zip(&found) {
+        closure[i as usize] = c;
+    }
+    // the verdict is over the current leaves
+    let (leaked, tested) = (0..tree.nodes.len())
+        .into_par_iter()
+        .filter(|&i| tree.nodes[i].first_child == NONE && closure[i] != UNTESTED)
+        .map(|i| ((closure[i] - TIGHT) as u64, CLOSURE_RAYS as u64))
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let closed = tested > 0 && leaked as f64 <= LEAK * tested as f64;
+    (closed, (todo.len() * CLOSURE_RAYS) as u64)
+}
+
+/// How many of the leaf's closure rays leak: escape, or first meet the back of a one-sided
+/// surface.
+fn leaked_rays(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, seed: u64, index: u32, eps: f64) -> u8 {
+    let (u, v) = plane_basis(n.normal);
+    let mut rng = Rng::keyed(&[seed, 0x434c_4f53, index as u64]);
+    let side = 2;
+    let mut leaked = 0;
+    for k in 0..CLOSURE_RAYS {
+        let (s, t) = (
+            ((k % side) as f64 + rng.next_f64()) / side as f64,
+            ((k / side) as f64 + rng.next_f64()) / side as f64,
+        );
+        let (x, _) = n.point(s, t);
+        let l = sample_cosine_hemisphere(rng.next_f64(), rng.next_f64());
+        let d = u * l.x + v * l.y + n.normal * l.z;
+        let closed = bvh
+            .closest_hit(x, d, -eps, f64::INFINITY, &[own])
+            .is_some_and(|h| h.front || two_sided.get(bvh.tag(h.prim) as usize).copied().unwrap_or(false));
+        leaked += u8::from(!closed);
+    }
+    leaked
+}
