@@ -553,6 +553,57 @@ fn mitsuba_export_writes_the_scene_with_radiance_e_over_pi() {
     assert!((area - want).abs() < 1e-5 * want);
 }
 
+/// A two-sided emitter emits from both sides in the exported scene too: Mitsuba's area emitter
+/// emits from the front of a shape only, so it is written twice, back to back; and a name with
+/// `--` in it does not break the XML comment that names the shape.
+#[test]
+fn mitsuba_export_writes_a_two_sided_emitter_as_two_emitting_meshes() {
+    let text = r#"
+[camera]
+eye = [0, 0, 3]
+look_at = [0, 0, 0]
+fov = 40
+resolution = [16, 16]
+[materials]
+panel = { reflectance = 0.5, emission = 2, two_sided = true }
+[[objects]]
+name = "a--panel-"
+type = "polygon"
+material = "panel"
+vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+"#;
+    let scene = radiosity::scene::parse_str(text, "panel.toml", None).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
+    let d = tmp();
+    let r = radiosity::io::mitsuba::write_mitsuba(d.path(), &scene.camera, &scene.materials, scene.bands, &surfaces)
+        .unwrap();
+    assert_eq!((r.meshes, r.emitters), (2, 2));
+    let xml = std::fs::read_to_string(d.path().join("scene.xml")).unwrap();
+    for comment in xml.split("<!--").skip(1) {
+        let body = comment.split("-->").next().unwrap();
+        assert!(!body.contains("--") && !body.ends_with('-'), "{body:?}");
+    }
+    // the second mesh faces the other way, just behind the first
+    let mut normals = Vec::new();
+    let mut depth = Vec::new();
+    let mut files: Vec<_> = std::fs::read_dir(d.path().join("meshes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    // the front first: `NNN-name.ply`, then `NNN-name-back.ply`
+    files.sort_by_key(|p| p.to_string_lossy().len());
+    for f in files {
+        let m = read_model(&f).unwrap();
+        let mesh = &m.parts[0].mesh;
+        let [a, b, c] = mesh.corners(0);
+        normals.push((b - a).cross(c - a).normalize().z);
+        depth.push(a.z);
+    }
+    assert_eq!(normals.len(), 2);
+    assert!(normals[0] > 0.99 && normals[1] < -0.99, "{normals:?}");
+    assert!(depth[1] < depth[0] && depth[0] - depth[1] < 1e-3, "{depth:?}");
+}
+
 #[test]
 fn compare_gives_known_rmse_and_relative_error() {
     use radiosity::render::Image;

@@ -2,7 +2,8 @@
 //! path tracer renders the same thing: the same geometry (the modeled surfaces, one mesh per
 //! object and material), diffuse BSDFs with the same RGB reflectance (`twosided` where the
 //! material is), area emitters with radiance E/π (Mitsuba's area emitter takes radiance and
-//! emits from the front only, as ours), and the same pinhole camera (`fov_axis = "y"`,
+//! emits from the front only, as a one-sided emitter of ours; a two-sided one is written as two
+//! meshes back to back), and the same pinhole camera (`fov_axis = "y"`,
 //! `look_at`) and image size, with a box pixel filter like ours. The sample count, the path depth
 //! and Russian roulette are `$spp`, `$max_depth` and `$rr_depth` parameters
 //! (`mitsuba -D spp=1024 scene.xml`).
@@ -35,6 +36,21 @@ fn xml_escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// `s` as the text of an XML comment, which may not hold `--` nor end with `-`.
+fn xml_comment(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c == '-' && out.ends_with('-') {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    if out.ends_with('-') {
+        out.push(' ');
+    }
+    out
 }
 
 fn file_safe(s: &str) -> String {
@@ -72,14 +88,16 @@ pub fn write_mitsuba(
     std::fs::create_dir_all(&meshes_dir).map_err(|e| io_err(e, &meshes_dir))?;
     let mut report = MitsubaExport::default();
 
-    // Step: one triangle mesh per (object, material), front surfaces only
-    type Group = (Vec<DVec3>, Vec<[u32; 3]>);
+    // Step: one triangle mesh per (object, material), front surfaces only, with the normal of
+    // each vertex's polygon (for the back of a two-sided emitter)
+    type Group = (Vec<DVec3>, Vec<[u32; 3]>, Vec<DVec3>);
     let mut groups: BTreeMap<(usize, usize), Group> = BTreeMap::new();
     for s in surfaces.surfaces.iter().filter(|s| !s.back) {
         let Some(tris) = triangulate(&s.polygon) else { continue };
-        let (pos, idx) = groups.entry((s.object, s.material)).or_default();
+        let (pos, idx, normals) = groups.entry((s.object, s.material)).or_default();
         let base = pos.len() as u32;
         pos.extend_from_slice(&s.polygon);
+        normals.extend(std::iter::repeat_n(s.normal, s.polygon.len()));
         idx.extend(
             tris.iter()
                 .map(|t| [base + t[0] as u32, base + t[1] as u32, base + t[2] as u32]),
@@ -108,45 +126,53 @@ pub fn write_mitsuba(
         c.width,
         c.height
     ));
-    for (k, ((object, material), (pos, idx))) in groups.iter().enumerate() {
+    for (k, ((object, material), (pos, idx, normals))) in groups.iter().enumerate() {
         let m = &materials[*material];
         let name = format!("{:03}-{}", k, file_safe(&surfaces.objects[*object]));
-        let rel = format!("meshes/{name}.ply");
-        let path = dir.join(&rel);
-        super::write_atomic(&path, |w| write_ply(w, pos, idx))?;
-        report.meshes += 1;
-        let diffuse = format!(
-            "<bsdf type=\"diffuse\">\n            <rgb name=\"reflectance\" value=\"{}\"/>\n        </bsdf>",
-            rgb(&m.reflectance)
-        );
-        let bsdf = if m.two_sided {
-            format!("<bsdf type=\"twosided\">\n            {diffuse}\n        </bsdf>")
-        } else {
-            diffuse
-        };
-        xml.push_str(&format!(
-            "    <!-- object `{}`, material `{}` -->\n    <shape type=\"ply\" id=\"{}\">\n        <string name=\"filename\" value=\"{}\"/>\n        <boolean name=\"face_normals\" value=\"true\"/>\n        {}\n",
-            xml_escape(&surfaces.objects[*object]),
-            xml_escape(&m.name),
-            xml_escape(&name),
-            rel,
-            bsdf
-        ));
-        if m.emission.iter().any(|&e| e > 0.0) {
-            let radiance: Vec<f64> = m.emission.iter().map(|e| e / std::f64::consts::PI).collect();
-            xml.push_str(&format!(
-                "        <emitter type=\"area\">\n            <rgb name=\"radiance\" value=\"{}\"/>\n        </emitter>\n",
-                rgb(&radiance)
-            ));
-            report.emitters += 1;
-            if m.two_sided {
-                report.notes.push(format!(
-                    "material `{}` is two-sided and emits: Mitsuba's area emitter emits from the front only",
-                    m.name
-                ));
-            }
+        let emits = m.emission.iter().any(|&e| e > 0.0);
+        // Mitsuba's area emitter emits from the front of a shape only: a two-sided emitter is
+        // written as two meshes back to back, the second turned over and set behind the first by
+        // 1e-5 of the scene's size (each side is then hit first from its own side)
+        let mut sides = vec![(name.clone(), pos.clone(), idx.clone())];
+        if emits && m.two_sided {
+            let behind = 1e-5 * diag;
+            let back_pos = pos.iter().zip(normals).map(|(p, n)| *p - *n * behind).collect();
+            let back_idx = idx.iter().map(|t| [t[0], t[2], t[1]]).collect();
+            sides.push((format!("{name}-back"), back_pos, back_idx));
         }
-        xml.push_str("    </shape>\n");
+        for (side, (name, pos, idx)) in sides.iter().enumerate() {
+            let rel = format!("meshes/{name}.ply");
+            let path = dir.join(&rel);
+            super::write_atomic(&path, |w| write_ply(w, pos, idx))?;
+            report.meshes += 1;
+            let diffuse = format!(
+                "<bsdf type=\"diffuse\">\n            <rgb name=\"reflectance\" value=\"{}\"/>\n        </bsdf>",
+                rgb(&m.reflectance)
+            );
+            let bsdf = if m.two_sided {
+                format!("<bsdf type=\"twosided\">\n            {diffuse}\n        </bsdf>")
+            } else {
+                diffuse
+            };
+            xml.push_str(&format!(
+                "    <!-- object `{}`, material `{}`{} -->\n    <shape type=\"ply\" id=\"{}\">\n        <string name=\"filename\" value=\"{}\"/>\n        <boolean name=\"face_normals\" value=\"true\"/>\n        {}\n",
+                xml_comment(&surfaces.objects[*object]),
+                xml_comment(&m.name),
+                if side == 1 { ", its back" } else { "" },
+                xml_escape(name),
+                rel,
+                bsdf
+            ));
+            if emits {
+                let radiance: Vec<f64> = m.emission.iter().map(|e| e / std::f64::consts::PI).collect();
+                xml.push_str(&format!(
+                    "        <emitter type=\"area\">\n            <rgb name=\"radiance\" value=\"{}\"/>\n        </emitter>\n",
+                    rgb(&radiance)
+                ));
+                report.emitters += 1;
+            }
+            xml.push_str("    </shape>\n");
+        }
     }
     xml.push_str("</scene>\n");
     if bands != 3 && bands != 1 {
