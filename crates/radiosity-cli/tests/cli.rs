@@ -230,6 +230,19 @@ fn negative_emission() {
 }
 
 #[test]
+fn emission_too_large_to_compute_with() {
+    // 1e308 W/m² overflows the emitted power to infinity; the loader refuses it with the bound.
+    bad(
+        &GOOD.replace("emission = 10", "emission = 1e308"),
+        &["scene.toml:11:", "emission", "too large", "1e30"],
+    );
+    bad(
+        &GOOD.replace("emission = 10", "emission = nan"),
+        &["scene.toml:11:", "emission", "not a finite number"],
+    );
+}
+
+#[test]
 fn polygon_with_two_vertices() {
     bad(
         &GOOD.replace(

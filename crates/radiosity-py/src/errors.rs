@@ -73,6 +73,16 @@ pub fn to_py(py: Python<'_>, e: Error) -> PyErr {
             text,
             &[("message", s(message)), ("hint", s(hint))],
         ),
+        Error::NonFinite {
+            stage,
+            place,
+            value,
+            hint,
+            ..
+        } => {
+            let message = format!("{stage}: {place} is {value}, not a finite number");
+            raise(py, "SolverError", text, &[("message", s(&message)), ("hint", s(hint))])
+        }
         Error::Cancelled => raise(py, "Cancelled", text, &[]),
     }
 }

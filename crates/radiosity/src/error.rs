@@ -116,6 +116,20 @@ pub enum Error {
     /// Invalid argument to a library call.
     #[error("{message}\n  hint: {hint}")]
     Invalid { message: String, hint: String },
+    /// A stage produced a value that is not a finite number (a NaN or an infinity): caught where
+    /// it first appears, so that no image or table of it is written.
+    #[error("{stage}: {place} is {value}, not a finite number\n  hint: {hint}")]
+    NonFinite {
+        /// The stage that made it (form factors, solve, render, …).
+        stage: String,
+        /// Where: the object (and element, band), the link's objects, or the pixel.
+        place: String,
+        value: f64,
+        hint: String,
+        /// The element, when the stage knew only that ([`crate::finite::name_element`] names
+        /// its object).
+        element: Option<usize>,
+    },
     /// The caller asked to stop (the best result so far is discarded by this error).
     #[error("cancelled")]
     Cancelled,

@@ -14,6 +14,7 @@
 pub mod bake;
 pub mod compare;
 pub mod error;
+pub mod finite;
 pub mod formfactor;
 pub mod generate;
 pub mod geometry;

@@ -2,6 +2,7 @@
 //! solution → image, with the time of each stage.
 
 use crate::error::Result;
+use crate::finite;
 use crate::formfactor::{self, FormFactors};
 use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
@@ -127,7 +128,8 @@ pub fn prepare_surfaces(scene: &Scene, surfaces: Surfaces, modeling: f64, progre
         &scene.form_factors,
         scene.solver.memory_budget_mib,
         progress,
-    )?;
+    )
+    .map_err(|e| finite::name_element(e, &elements, &surfaces))?;
     timings.form_factors = t.elapsed().as_secs_f64();
     Ok(Prepared {
         surfaces,
@@ -149,7 +151,8 @@ pub fn solve_prepared(
 ) -> Result<Solved> {
     let mut timings = p.timings;
     let t = Instant::now();
-    let mut solution = solve::solve_observed(&p.elements, &p.form_factors, &scene.solver, progress, observer)?;
+    let mut solution = solve::solve_observed(&p.elements, &p.form_factors, &scene.solver, progress, observer)
+        .map_err(|e| finite::name_element(e, &p.elements, &p.surfaces))?;
     timings.solve = t.elapsed().as_secs_f64();
     let (mut elements, mut form_factors) = (p.elements, p.form_factors);
     for level in 1..=scene.adaptive.levels {
@@ -184,7 +187,8 @@ pub fn solve_prepared(
             &scene.form_factors,
             scene.solver.memory_budget_mib,
             progress,
-        )?;
+        )
+        .map_err(|e| finite::name_element(e, &refined, &p.surfaces))?;
         timings.form_factors += t.elapsed().as_secs_f64();
         let bands = refined.bands;
         let start: Vec<f64> = parent
@@ -199,7 +203,8 @@ pub fn solve_prepared(
             Some(&start),
             progress,
             &mut solve::NoObserver,
-        )?;
+        )
+        .map_err(|e| finite::name_element(e, &refined, &p.surfaces))?;
         timings.solve += t.elapsed().as_secs_f64();
         progress.message(&format!(
             "adaptive level {level}: cut {count} of {} elements, now {}",
@@ -234,6 +239,7 @@ pub fn solve_hierarchical_observed(
     observer: &mut dyn crate::solve::Observer,
 ) -> Result<Solved> {
     let h = hierarchical::solve_observed(&hierarchical_input(scene, &surfaces), progress, observer)?;
+    finite::check_solution("solve (hierarchical)", &h.solution.radiosity, &h.elements, &surfaces)?;
     let area: Vec<f64> = h.elements.area.iter().zip(&h.exposed).map(|(a, x)| a * x).collect();
     let stats = h.stats;
     Ok(Solved {
@@ -305,7 +311,9 @@ pub fn render_values(
         surface_emission,
         seed: scene.form_factors.seed,
     };
-    render::render(&input, progress)
+    let image = render::render(&input, progress)?;
+    finite::check_image("render", &image)?;
+    Ok(image)
 }
 
 /// Renders a solved scene with the scene's camera and render settings.

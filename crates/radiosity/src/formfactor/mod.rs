@@ -350,6 +350,11 @@ pub fn compute(
         progress.finish();
     }
     let area: Vec<f64> = (0..n).map(|i| el.area[i] * ctx.exposed[i]).collect();
+    if let Some(k) = coupling.par_iter().position_first(|g| !g.is_finite()) {
+        let (i, j) = (k / n.max(1), k % n.max(1));
+        let place = format!("the coupling toward element {j} of");
+        return Err(crate::finite::error("form factors", place, coupling[k] as f64, Some(i)));
+    }
     Ok(FormFactors {
         n,
         coupling,

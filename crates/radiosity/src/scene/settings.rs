@@ -103,6 +103,9 @@ pub struct HierarchicalSettings {
     /// Refinement passes (each followed by a solve); the first uses an estimate: emission plus
     /// reflectance × the scene's mean radiosity.
     pub refinements: u32,
+    /// Whether refinement starts from volume clusters above the surfaces (one pair: the scene
+    /// with itself) rather than from every pair of root patches that may see each other.
+    pub clusters: bool,
 }
 
 impl Default for HierarchicalSettings {
@@ -112,6 +115,7 @@ impl Default for HierarchicalSettings {
             root_size: None,
             visibility_rays: 9,
             refinements: 2,
+            clusters: true,
         }
     }
 }

@@ -90,11 +90,15 @@ pub fn solve_from(
     };
     sol.seconds = started.elapsed().as_secs_f64();
     sol.active = ff.area.iter().map(|&a| a > 0.0).collect();
-    if sol.radiosity.iter().any(|b| !b.is_finite()) {
-        return Err(Error::Solver {
-            message: "the solution is not finite".into(),
-            hint: "form factors may be wrong (rows summing over 1); try form_factors.method = \"analytic\"".into(),
-        });
+    if let Some(k) = sol.radiosity.iter().position(|b| !b.is_finite()) {
+        let stage = format!("solve ({})", settings.method.as_str());
+        let place = format!("the radiosity in band {}", k % el.bands.max(1));
+        return Err(crate::finite::error(
+            &stage,
+            place,
+            sol.radiosity[k],
+            Some(k / el.bands.max(1)),
+        ));
     }
     Ok(sol)
 }

@@ -158,6 +158,13 @@ pub struct HierarchicalFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u32", extend("default" = 2, "minimum" = 1))]
     pub refinements: Option<u32>,
+    /// Whether refinement starts from volume clusters above the surfaces (the whole scene linked
+    /// with itself, split where the error needs it), so that time grows about linearly with the
+    /// number of input polygons; true if omitted. False starts from every pair of root patches
+    /// that may see each other (quadratic in the roots of an open space).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "bool", extend("default" = true))]
+    pub clusters: Option<bool>,
 }
 
 /// How the radiosity equation is solved.

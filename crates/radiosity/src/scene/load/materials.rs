@@ -7,6 +7,11 @@ use crate::scene::format::{Bands, MaterialFile};
 use crate::scene::Material;
 use std::collections::BTreeMap;
 
+/// The largest emission (or π × radiance) a material may give, in W/m² per band. Far above any
+/// physical source (the Sun's surface emits about 6.3e7 W/m²), and far enough below `f64::MAX`
+/// that emitted power, a sum over areas, cannot overflow to infinity.
+pub const MAX_EMISSION: f64 = 1e30;
+
 impl Cx<'_> {
     pub(super) fn materials(&self, m: &BTreeMap<String, MaterialFile>) -> Result<(usize, Vec<Material>), SceneError> {
         fn lists(mat: &MaterialFile) -> [(&'static str, Option<&Bands>); 3] {
@@ -82,16 +87,29 @@ impl Cx<'_> {
                 ));
             }
             let non_negative = |key: &str, b: &Bands| {
-                self.bands(&base, key, b, bands, |v| v >= 0.0).map_err(|(p, v, band)| {
-                    self.at(
-                        &p,
-                        format!("{key} {v} of material `{name}`{band} is negative"),
-                        format!(
-                            "`{key}` must be 0 or more in every band; leave it out for a \
-                             surface that does not emit"
-                        ),
-                    )
-                })
+                self.bands(&base, key, b, bands, |v| (0.0..=MAX_EMISSION).contains(&v))
+                    .map_err(|(p, v, band)| {
+                        // NaN and infinities are refused by the number parser before this.
+                        if v > MAX_EMISSION {
+                            self.at(
+                                &p,
+                                format!("{key} {v} of material `{name}`{band} is too large"),
+                                format!(
+                                    "`{key}` must be at most {MAX_EMISSION:e}: a larger value \
+                                     overflows the emitted power; rescale the scene's units"
+                                ),
+                            )
+                        } else {
+                            self.at(
+                                &p,
+                                format!("{key} {v} of material `{name}`{band} is negative"),
+                                format!(
+                                    "`{key}` must be 0 or more in every band; leave it out for \
+                                     a surface that does not emit"
+                                ),
+                            )
+                        }
+                    })
             };
             let emission = match (&mat.emission, &mat.radiance) {
                 (Some(e), _) => non_negative("emission", e)?,

@@ -74,7 +74,8 @@ pub(super) fn aggregate_pushes(
         .into_par_iter()
         .filter_map(|i| {
             let node = &tree.nodes[i as usize];
-            if !changed[i as usize]
+            if tree.clusters.is_cluster(i)
+                || !changed[i as usize]
                 || node.depth >= MAX_DEPTH
                 || node.size <= tree.roots[node.root as usize].min_size * (1.0 + 1e-9)
             {

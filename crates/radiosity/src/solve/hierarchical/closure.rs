@@ -9,9 +9,10 @@
 //! surface (or either side of a two-sided one) at any distance from zero on (so that a face
 //! resting on another, as a table's underside on the floor, meets it). The scene counts as
 //! closed when at most [`LEAK`] of all these rays escape or meet the back of a one-sided surface
-//! (the gap between a ceiling and a lamp just below it, the underside of a thin one-sided
-//! part); then the factors of every exposed leaf none of whose rays leaked are scaled, and a
-//! leaf that leaked keeps its own. An open scene (more rays leak) scales nothing: its sums are
+//! (the gap between a ceiling and a lamp just below it, a model's cracks and flipped faces);
+//! then the factors of every exposed leaf none of whose rays leaked are scaled, and a leaf that
+//! leaked keeps its own. A leaf near a small leak whose rays all missed it is scaled up by the
+//! leak's share of its view, at most a few per cent there. An open scene (more rays leak) scales nothing: its sums are
 //! below one by amounts that rays would only estimate, and a per-leaf test would be fooled (4
 //! rays from a leaf of the Cornell box's back wall all meet a wall two times in three, though a
 //! tenth of its view is the open front). A hole that no ray finds costs at most its own factor.
@@ -32,8 +33,9 @@ use rayon::prelude::*;
 /// Rays per leaf of the closure test (stratified 2 × 2 over the leaf).
 pub(super) const CLOSURE_RAYS: usize = 4;
 
-/// Largest share of the closure rays that may leak in a scene that counts as closed.
-pub(super) const LEAK: f64 = 1e-3;
+/// Largest share of the closure rays that may leak in a scene that counts as closed (a model's
+/// cracks and flipped faces leak a little: the gallery's torus 1% of its own rays).
+pub(super) const LEAK: f64 = 0.01;
 
 /// Symmetric scaling steps before the last (receiver-only) one.
 pub(super) const SYMMETRIC_STEPS: usize = 4;
@@ -42,8 +44,18 @@ pub(super) const SYMMETRIC_STEPS: usize = 4;
 pub(super) const UNTESTED: u8 = 0;
 pub(super) const TIGHT: u8 = 1;
 
+/// What the closure test found over the current leaves.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Verdict {
+    pub(super) closed: bool,
+    pub(super) leaked: u64,
+    pub(super) tested: u64,
+    /// Rays cast by this test (the leaves tested before were not tested again).
+    pub(super) cast: u64,
+}
+
 /// Tests the wholly exposed leaves not yet tested (`closure`, per node, grown to the tree's
-/// size); returns whether the scene counts as closed (see the module doc) and the rays cast.
+/// size); returns whether the scene counts as closed (see the module doc) and the rays.
 pub(super) fn test_leaves(
     tree: &Tree,
     bvh: &Bvh,
@@ -51,7 +63,7 @@ pub(super) fn test_leaves(
     seed: u64,
     eps: f64,
     closure: &mut Vec<u8>,
-) -> (bool, u64) {
+) -> Verdict {
     closure.resize(tree.nodes.len(), UNTESTED);
     let todo: Vec<u32> = (0..tree.nodes.len() as u32)
         .into_par_iter()
@@ -77,8 +89,12 @@ pub(super) fn test_leaves(
         .filter(|&i| tree.nodes[i].first_child == NONE && closure[i] != UNTESTED)
         .map(|i| ((closure[i] - TIGHT) as u64, CLOSURE_RAYS as u64))
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    let closed = tested > 0 && leaked as f64 <= LEAK * tested as f64;
-    (closed, (todo.len() * CLOSURE_RAYS) as u64)
+    Verdict {
+        closed: tested > 0 && leaked as f64 <= LEAK * tested as f64,
+        leaked,
+        tested,
+        cast: (todo.len() * CLOSURE_RAYS) as u64,
+    }
 }
 
 /// How many of the leaf's closure rays leak: escape, or first meet the back of a one-sided

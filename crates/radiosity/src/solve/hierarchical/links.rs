@@ -1,7 +1,7 @@
 //! The links of the hierarchy and their bookkeeping: the oracle's factors kept with each link
 //! (bfloat16), in-place removal in order on all threads, and the links grouped by node.
 
-use super::tree::{Node, Tree, NONE};
+use super::tree::{Tree, NONE};
 use rayon::prelude::*;
 
 /// A pair of nodes to examine; whether it is known to see itself wholly (an ancestor pair's
@@ -132,20 +132,33 @@ pub(super) fn par_retain<T: Copy + Send>(v: &mut Vec<T>, keep: &(impl Fn(usize) 
 /// Elements per block of [`par_retain`].
 pub(super) const RETAIN_BLOCK: usize = 1 << 16;
 
-/// The four pairs of the children of `n` (one end of the pair (p, q)) with the other end, handed
-/// the occluder list `few`; none when `n` is [`NONE`].
+/// The pairs of the children of `n` (one end of the pair (p, q): a patch's four, a cluster's
+/// two) with the other end, handed the occluder list `few`; none when `n` is [`NONE`].
 #[inline]
 pub(super) fn split_pair(
-    nodes: &[Node],
+    tree: &Tree,
     p: u32,
     q: u32,
     n: u32,
     clear: bool,
     few: u32,
 ) -> impl Iterator<Item = Candidate> {
-    let first = if n == NONE { 0 } else { nodes[n as usize].first_child };
-    let count = if n == NONE { 0 } else { 4 };
-    (first..first + count).map(move |c| if n == p { (c, q, clear, few) } else { (p, c, clear, few) })
+    let (children, count) = if n == NONE { ([NONE; 4], 0) } else { tree.children_of(n) };
+    children
+        .into_iter()
+        .take(count)
+        .map(move |c| if n == p { (c, q, clear, few) } else { (p, c, clear, few) })
+}
+
+/// The pairs of the two children of cluster `n` (each with itself where it is a cluster, and
+/// the two together).
+pub(super) fn self_pairs(tree: &Tree, n: u32) -> impl Iterator<Item = Candidate> {
+    let ([a, b, ..], _) = tree.children_of(n);
+    let (sa, sb) = (tree.clusters.is_cluster(a), tree.clusters.is_cluster(b));
+    [(sa, (a, a)), (sb, (b, b)), (true, (a, b))]
+        .into_iter()
+        .filter(|&(keep, _)| keep)
+        .map(|(_, (p, q))| (p, q, false, NONE))
 }
 
 /// The pairs that replace the links marked in `split_at` (the end each is split at, or
@@ -159,7 +172,7 @@ pub(super) fn children_pairs(
     ends.par_iter()
         .zip(clear)
         .zip(split_at)
-        .flat_map_iter(|((&(p, q, _), &c), &n)| split_pair(&tree.nodes, p, q, n, c, NONE))
+        .flat_map_iter(|((&(p, q, _), &c), &n)| split_pair(tree, p, q, n, c, NONE))
         .collect()
 }
 

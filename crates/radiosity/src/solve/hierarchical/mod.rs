@@ -59,6 +59,9 @@
 
 mod aggregation;
 mod closure;
+mod cluster;
+mod cluster_links;
+mod cluster_solve;
 mod leaves;
 mod links;
 mod oracle;
@@ -188,12 +191,19 @@ pub fn solve_observed(
         .map(|r| r.reflectance.iter().cloned().fold(0.0, f64::max))
         .collect();
 
-    // Step: candidate root pairs (facing each other, in groups that may see each other)
-    progress.start("root visibility", nroots as u64);
-    let pvs = GroupVisibility::discover(&tree.nodes[..nroots], GROUP, input.seed, progress);
-    progress.finish();
-    rays += pvs.rays;
-    let frontier = root_pairs(&tree, &pvs);
+    // Step: the first pairs: the top cluster with itself, or without clusters the root pairs
+    // that face each other in groups that may see each other
+    let frontier = if hs.clusters && nroots >= 2 {
+        tree.build_clusters(&rho_max);
+        let top = tree.clusters.first_node;
+        vec![(top, top, false, tree::NONE)]
+    } else {
+        progress.start("root visibility", nroots as u64);
+        let pvs = GroupVisibility::discover(&tree.nodes[..nroots], GROUP, input.seed, progress);
+        progress.finish();
+        rays += pvs.rays;
+        root_pairs(&tree, &pvs)
+    };
     let b = first_estimate(&tree, b_ref);
     let cx = Context {
         bvh: &bvh,
@@ -247,7 +257,7 @@ pub fn solve_observed(
         let last = pass + 1 == passes;
         solve_pass(
             input, &cx, &roots_el, &mut st, last, started, &mut run, progress, observer,
-        );
+        )?;
         if last {
             // the factors steer refinement and give the slopes of the solve's gather only
             st.links.factors = Vec::new();
@@ -321,7 +331,7 @@ fn solve_pass(
     run: &mut Run,
     progress: &dyn Progress,
     observer: &mut dyn Observer,
-) {
+) -> Result<()> {
     let mut on_sweep = |iteration: u64, elapsed: f64, residual: f64, tree: &Tree, b: &[f64]| {
         observer.measure(iteration, residual);
         if observer.wants(iteration, elapsed) {
@@ -334,13 +344,25 @@ fn solve_pass(
         }
     };
     // Step: whether the scene is closed (then every leaf's factors are scaled to sum to one)
-    let (closed, rays) = closure::test_leaves(&st.tree, cx.bvh, cx.two_sided, cx.seed, cx.eps, &mut st.closure);
-    st.rays += rays;
+    let verdict = closure::test_leaves(&st.tree, cx.bvh, cx.two_sided, cx.seed, cx.eps, &mut st.closure);
+    st.rays += verdict.cast;
+    progress.message(&format!(
+        "closure: {} of {} rays leaked ({}: {})",
+        verdict.leaked,
+        verdict.tested,
+        if verdict.closed { "closed" } else { "open" },
+        if verdict.closed {
+            "each leaf's factors scaled to sum to one"
+        } else {
+            "factors kept as they are"
+        }
+    ));
+    let closed = verdict.closed;
     let mut settings = input.solver.clone();
     if !last {
         settings.tolerance = settings.tolerance.max(EARLY_PASS_TOLERANCE);
     }
-    let (iterations, converged, cancelled) = gather_solve(
+    let solved = gather_solve(
         &st.tree,
         &st.links.ends,
         &st.links.vis,
@@ -354,7 +376,17 @@ fn solve_pass(
         &mut run.history,
         &mut on_sweep,
     );
+    let (iterations, converged, cancelled) = solved.map_err(|(node, value)| {
+        let n = &st.tree.nodes[node as usize];
+        let surface = &input.surfaces.surfaces[roots_el.surface[n.root as usize] as usize];
+        let place = format!(
+            "the radiosity of object '{}' (a node {} levels below its root)",
+            input.surfaces.objects[surface.object], n.depth
+        );
+        crate::finite::error("solve (hierarchical)", place, value, None)
+    })?;
     run.iterations = iterations;
     run.converged = converged;
     run.cancelled = cancelled;
+    Ok(())
 }

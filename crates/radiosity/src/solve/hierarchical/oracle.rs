@@ -36,6 +36,9 @@ pub(super) enum Decision {
     /// Split this node (one of the pair) and examine its children with the other (wholly
     /// visible if the pair is known to be).
     Split(u32, bool),
+    /// A cluster paired with itself: examine the pairs of its children (each with itself, and
+    /// the two together).
+    SplitSelf(u32),
 }
 
 impl Refiner<'_> {
@@ -162,6 +165,9 @@ impl Refiner<'_> {
     /// a link, also its [`EndFactors`] (zero otherwise); for a split, the occluders to hand down
     /// to its parts ([`Few::NONE`] if the shaft held more).
     pub(super) fn decide(&self, pi: u32, qi: u32, clear: bool, parent: Option<&[u32]>) -> (Decision, EndFactors, Few) {
+        if self.is_cluster(pi) || self.is_cluster(qi) {
+            return self.decide_cluster(pi, qi, clear);
+        }
         let mut factors = EndFactors::default();
         let mut few = Few::NONE;
         let d = self.decide_with(pi, qi, clear, parent, &mut factors, &mut few);
@@ -176,6 +182,9 @@ impl Refiner<'_> {
     /// own (the geometry has not changed; only the radiosity that weighs them has).
     pub(super) fn redecide(&self, links: &Links, k: usize) -> Option<u32> {
         let (pi, qi, _) = links.ends[k];
+        if self.is_cluster(pi) || self.is_cluster(qi) {
+            return self.redecide_cluster(pi, qi, links.vis[k] as f64);
+        }
         let f = &links.factors[k];
         let terms = self.terms_from(pi, qi, [f.end(0), f.end(1)]);
         self.choose(pi, qi, &terms, links.vis[k] as f64)
@@ -337,10 +346,14 @@ pub(super) fn first_estimate(tree: &Tree, b_ref: f64) -> Vec<f64> {
     let bands = tree.bands;
     let mut b = vec![0.0; tree.nodes.len() * bands];
     for (i, n) in tree.nodes.iter().enumerate() {
+        if tree.clusters.is_cluster(i as u32) {
+            continue;
+        }
         let r = &tree.roots[n.root as usize];
         for k in 0..bands {
             b[i * bands + k] = r.emission[k] + r.reflectance[k] * b_ref;
         }
     }
+    tree.pull_clusters(&mut b);
     b
 }

@@ -3,6 +3,7 @@
 //! up as the exposed-area mean).
 
 use super::closure::{SYMMETRIC_STEPS, TIGHT};
+use super::cluster_solve::ClusterLight;
 use super::links::{both_ends, EndFactors};
 use super::oracle::linear_fit;
 use super::tree::{Tree, NONE};
@@ -52,13 +53,45 @@ pub(super) struct Sweep<'a> {
     pub(super) order: &'a SolveOrder,
     pub(super) rows: &'a Rows,
     pub(super) slopes: &'a SlopeRows,
+    pub(super) clusters: &'a ClusterLight,
 }
 
 impl Sweep<'_> {
+    /// The clusters' values and source values (`out`, `out_src`: the clusters' part of the
+    /// solver's numbering) as the exposed-area means of their children's, bottom up, from the
+    /// patches' (`patch_out`, `patch_src`).
+    fn pull_clusters(&self, patch_out: &[f64], patch_src: &[f64], out: &mut [f64], out_src: &mut [f64]) {
+        let (tree, bands) = (self.tree, self.tree.bands);
+        let cl = &tree.clusters;
+        for k in (0..cl.list.len()).rev() {
+            let (mut w, mut v, mut s) = (0.0, [0.0; MAX_BANDS], [0.0; MAX_BANDS]);
+            for &c in &cl.list[k].children {
+                let wc = tree.nodes[c as usize].area * tree.exposed[c as usize];
+                let (vals, srcs) = if cl.is_cluster(c) {
+                    let j = (c - cl.first_node) as usize * bands;
+                    (&out[j..j + bands], &out_src[j..j + bands])
+                } else {
+                    let j = self.order.new_of[c as usize] as usize * bands;
+                    (&patch_out[j..j + bands], &patch_src[j..j + bands])
+                };
+                for b in 0..bands {
+                    v[b] += wc * vals[b];
+                    s[b] += wc * srcs[b];
+                }
+                w += wc;
+            }
+            for b in 0..bands {
+                out[k * bands + b] = if w > 0.0 { v[b] / w } else { 0.0 };
+                out_src[k * bands + b] = if w > 0.0 { s[b] / w } else { 0.0 };
+            }
+        }
+    }
+
     /// Gathers from `src` and pushes the irradiance down every root, each leaf's new value and
     /// source value given by `leaf` (new index, tree index, irradiance); the values are pulled
     /// up as exposed-area means into `out` and `out_src`. Returns the largest change against
-    /// `before` and the largest value, over exposed leaves.
+    /// `before` and the largest value, over exposed leaves, and the first leaf (new index) whose
+    /// value is not finite, if any.
     #[allow(clippy::too_many_arguments)]
     fn run<L>(
         &self,
@@ -69,15 +102,19 @@ impl Sweep<'_> {
         out: &mut [f64],
         out_src: &mut [f64],
         leaf: &L,
-    ) -> (f64, f64)
+    ) -> (f64, f64, Option<u32>)
     where
         L: Fn(u32, usize, &[f64; MAX_BANDS]) -> ([f64; MAX_BANDS], [f64; MAX_BANDS]) + Sync,
     {
         let bands = self.tree.bands;
-        // Step: gather irradiance along links
+        // Step: gather irradiance along links, and what clusters bring to each root
         self.rows.gather(src, bands, gathered);
         self.slopes.gather(src, bands, gathered_slopes);
+        let down = self.clusters.gather(self.tree, self.order, src, gathered);
         // Step: push-pull per root, each into its own block of the new values
+        let patches = *self.order.starts.last().unwrap_or(&0) as usize * bands;
+        let (out, out_clusters) = out.split_at_mut(patches);
+        let (out_src, out_src_clusters) = out_src.split_at_mut(patches);
         let mut blocks = Vec::with_capacity(self.order.starts.len() - 1);
         let (mut rest, mut rest_src) = (&mut out[..], &mut out_src[..]);
         for w in self.order.starts.windows(2) {
@@ -89,7 +126,7 @@ impl Sweep<'_> {
             rest_src = tail_src;
         }
         let (gathered, gathered_slopes) = (&*gathered, &*gathered_slopes);
-        blocks
+        let result = blocks
             .into_par_iter()
             .map(|(start, out, out_src)| {
                 let mut walk = PushPull {
@@ -105,18 +142,28 @@ impl Sweep<'_> {
                     leaf,
                     change: 0.0,
                     bmax: 0.0,
+                    bad: None,
                 };
-                walk.node(start, &[0.0; MAX_BANDS], None);
-                (walk.change, walk.bmax)
+                let mut from_clusters = [0.0; MAX_BANDS];
+                from_clusters[..bands].copy_from_slice(&down[start as usize * bands..(start as usize + 1) * bands]);
+                walk.node(start, &from_clusters, None);
+                (walk.change, walk.bmax, walk.bad)
             })
-            .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)))
+            .reduce(
+                || (0.0, 0.0, None),
+                |x, y| (x.0.max(y.0), x.1.max(y.1), x.2.into_iter().chain(y.2).min()),
+            );
+        // Step: the clusters' values, the exposed-area means of their children's, bottom up
+        let (head, head_src) = (&*out, &*out_src);
+        self.pull_clusters(head, head_src, out_clusters, out_src_clusters);
+        result
     }
 }
 
 /// Jacobi gathering over the links with push-pull, warm-started from `b`; in a closed scene
 /// (`closure`: what is known of each leaf's closure) the factors of every exposed leaf that
-/// did not leak are scaled to sum to one (see closure.rs). Returns
-/// (iterations so far, converged, cancelled).
+/// did not leak are scaled to sum to one (see closure.rs). Returns (iterations so far,
+/// converged, cancelled), or the first node whose radiosity is not a finite number and that value.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn gather_solve(
     tree: &Tree,
@@ -131,7 +178,7 @@ pub(super) fn gather_solve(
     mut iterations: u64,
     history: &mut Vec<IterationRecord>,
     on_sweep: &mut OnSweep<'_>,
-) -> (u64, bool, bool) {
+) -> Result<(u64, bool, bool), (u32, f64)> {
     let bands = tree.bands;
     let n = tree.nodes.len();
     // Step: the nodes renumbered root by root, each root's subtree in one block: push-pull
@@ -142,10 +189,33 @@ pub(super) fn gather_solve(
     // gathering factors per unit of exposed area (rays from buried points were blocked); a
     // wholly buried end receives nothing
     let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
+    // (links with a cluster end carry their light apart: cluster_solve.rs)
+    let cl = &tree.clusters;
+    let patch_links: Vec<u32> = if cl.list.is_empty() {
+        Vec::new()
+    } else {
+        (0..links.len() as u32)
+            .into_par_iter()
+            .filter(|&k| {
+                let (p, q, _) = links[k as usize];
+                !cl.is_cluster(p) && !cl.is_cluster(q)
+            })
+            .collect()
+    };
     let (count, entries) = both_ends(
         n,
-        links.len(),
-        |k| links[k],
+        if cl.list.is_empty() {
+            links.len()
+        } else {
+            patch_links.len()
+        },
+        |k| {
+            if cl.list.is_empty() {
+                links[k]
+            } else {
+                links[patch_links[k] as usize]
+            }
+        },
         |i| order.new_of[i as usize],
         |_, receiver, source, g| {
             let a = exposed_area(receiver);
@@ -157,12 +227,15 @@ pub(super) fn gather_solve(
     );
     let (from, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
     let rows = Rows { count, from, fac };
+    drop(patch_links);
     let slopes = slope_rows(tree, links, vis, factors, &order);
+    let cluster_light = ClusterLight::new(tree, links, vis, &order);
     let sweep = Sweep {
         tree,
         order: &order,
         rows: &rows,
         slopes: &slopes,
+        clusters: &cluster_light,
     };
     let mut gathered = vec![0.0; n * bands];
     let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
@@ -195,9 +268,9 @@ pub(super) fn gather_solve(
     loop {
         if progress.cancelled() {
             progress.finish();
-            return (iterations, false, true);
+            return Ok((iterations, false, true));
         }
-        let (change, bmax) = sweep.run(
+        let (change, bmax, bad) = sweep.run(
             &cur_src,
             &cur,
             &mut gathered,
@@ -206,6 +279,16 @@ pub(super) fn gather_solve(
             &mut next_src,
             &leaf,
         );
+        if let Some(k) = bad {
+            progress.finish();
+            let at = k as usize * bands..(k as usize + 1) * bands;
+            let value = next[at.clone()]
+                .iter()
+                .chain(&next_src[at])
+                .copied()
+                .find(|v| !v.is_finite());
+            return Err((order.old_of[k as usize], value.unwrap_or(f64::NAN)));
+        }
         std::mem::swap(&mut cur, &mut next);
         std::mem::swap(&mut cur_src, &mut next_src);
         order.to_old(&cur, b, bands);
@@ -223,11 +306,11 @@ pub(super) fn gather_solve(
         progress.advance(1);
         if residual < tol {
             progress.finish();
-            return (iterations, true, false);
+            return Ok((iterations, true, false));
         }
         if sweeps >= cap {
             progress.finish();
-            return (iterations, false, false);
+            return Ok((iterations, false, false));
         }
     }
 }
@@ -308,6 +391,8 @@ fn slope_rows(
     let slope_end = |k: usize, receiver: u32, source: u32| {
         !factors.is_empty()
             && vis[k] >= 1.0
+            && !tree.clusters.is_cluster(receiver)
+            && !tree.clusters.is_cluster(source)
             && tree.nodes[receiver as usize].first_child != NONE
             && tree.exposed[receiver as usize] >= 1.0
             && exposed_area(receiver) > 0.0
@@ -483,7 +568,8 @@ pub(super) struct SolveOrder {
     pub(super) new_of: Vec<u32>,
     /// Node of each new index.
     pub(super) old_of: Vec<u32>,
-    /// First new index of each root's block, and the node count at the end.
+    /// First new index of each root's block, and the number of patch nodes at the end (the
+    /// clusters come after them).
     pub(super) starts: Vec<u32>,
     /// New index of the first child of each new index ([`NONE`] for a leaf).
     pub(super) first_child: Vec<u32>,
@@ -495,7 +581,7 @@ impl SolveOrder {
         let mut old_of = Vec::with_capacity(n);
         let mut starts = Vec::new();
         for r in 0..n {
-            if tree.nodes[r].depth != 0 {
+            if tree.nodes[r].depth != 0 || tree.clusters.is_cluster(r as u32) {
                 continue;
             }
             starts.push(old_of.len() as u32);
@@ -510,7 +596,10 @@ impl SolveOrder {
             }
         }
         starts.push(old_of.len() as u32);
-        assert_eq!(old_of.len(), n, "every node lies below one root");
+        // the clusters last, each its own (they are pushed and pulled apart from the roots)
+        let first_cluster = tree.clusters.first_node;
+        old_of.extend(first_cluster..first_cluster + tree.clusters.list.len() as u32);
+        assert_eq!(old_of.len(), n, "every node lies below one root or is a cluster");
         let mut new_of = vec![0u32; n];
         for (k, &o) in old_of.iter().enumerate() {
             new_of[o as usize] = k as u32;
@@ -518,6 +607,7 @@ impl SolveOrder {
         let first_child = old_of
             .iter()
             .map(|&o| match tree.nodes[o as usize].first_child {
+                _ if tree.clusters.is_cluster(o) => NONE,
                 NONE => NONE,
                 c => new_of[c as usize],
             })
@@ -567,6 +657,8 @@ pub(super) struct PushPull<'a, L> {
     /// Largest change and largest value at exposed leaves.
     pub(super) change: f64,
     pub(super) bmax: f64,
+    /// The first leaf (new index) whose value is not finite.
+    pub(super) bad: Option<u32>,
 }
 
 impl<L> PushPull<'_, L>
@@ -594,6 +686,9 @@ where
         let first = self.order.first_child[k as usize];
         if first == NONE {
             (up, up_src) = (self.leaf)(k, old, &acc);
+            if self.bad.is_none() && !up[..bands].iter().chain(&up_src[..bands]).all(|v| v.is_finite()) {
+                self.bad = Some(k);
+            }
             if tree.exposed[old] > 0.0 {
                 for c in 0..bands {
                     self.change = self.change.max((up[c] - self.b[k as usize * bands + c]).abs());

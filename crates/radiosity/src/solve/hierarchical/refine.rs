@@ -4,7 +4,7 @@
 //! then the aggregate oracle, until nothing changes.
 
 use super::aggregation::aggregate_pushes;
-use super::links::{children_pairs, split_pair, Candidate, EndFactors, Links};
+use super::links::{children_pairs, self_pairs, split_pair, Candidate, EndFactors, Links};
 use super::oracle::Decision;
 use super::refiner::Refiner;
 use super::tree::{split_nodes, Tree, NONE};
@@ -207,18 +207,23 @@ fn decide_round(
         })
         .collect();
     cx.split(st, to_split);
-    let nodes = &st.tree.nodes;
+    let tree = &st.tree;
     st.frontier = st
         .frontier
         .par_iter()
         .zip(&decisions)
         .zip(&hand_down)
         .flat_map_iter(|((&(p, q, _, _), d), &few)| {
-            let (n, clear) = match *d {
-                Decision::Split(n, clear) => (n, clear),
-                _ => (NONE, false),
+            let (n, clear, selfish) = match *d {
+                Decision::Split(n, clear) => (n, clear, NONE),
+                Decision::SplitSelf(n) => (NONE, false, n),
+                _ => (NONE, false, NONE),
             };
-            split_pair(nodes, p, q, n, clear, few)
+            let own = (selfish != NONE)
+                .then(|| self_pairs(tree, selfish))
+                .into_iter()
+                .flatten();
+            split_pair(tree, p, q, n, clear, few).chain(own)
         })
         .collect();
     changed.resize(st.tree.nodes.len(), false);
@@ -247,13 +252,13 @@ fn aggregate_round(cx: &Context<'_>, st: &mut State, changed: &mut Vec<bool>) ->
     // the pushed links are replaced by pairs of the children at the end they go down at
     // (`pushes` is in link order, as the pairs of a scan of all links would be), and marked
     // dead: removed once the pass is refined, not by moving all links each round
-    let nodes = &st.tree.nodes;
+    let tree = &st.tree;
     let links = &st.links;
     st.frontier = pushes
         .par_iter()
         .flat_map_iter(|&(k, n)| {
             let (p, q, _) = links.ends[k as usize];
-            split_pair(nodes, p, q, n, links.clear[k as usize], NONE)
+            split_pair(tree, p, q, n, links.clear[k as usize], NONE)
         })
         .collect();
     changed.resize(st.tree.nodes.len(), false);

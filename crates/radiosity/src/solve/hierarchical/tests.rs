@@ -161,6 +161,7 @@ fn linear_push_keeps_a_trapezoids_light() {
             min_size: 0.1,
         }],
         bands: 1,
+        clusters: Default::default(),
     };
     tree.ensure_children(0);
     tree.exposed = vec![1.0; 5];
@@ -199,6 +200,7 @@ fn linear_push_keeps_a_trapezoids_light() {
         leaf: &leaf,
         change: 0.0,
         bmax: 0.0,
+        bad: None,
     };
     let (top, _) = walk.node(0, &[0.0; MAX_BANDS], None);
     assert!((top[0] - 1.0).abs() < 1e-12, "{}", top[0]);

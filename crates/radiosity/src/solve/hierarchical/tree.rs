@@ -1,6 +1,7 @@
 //! The quadtree over the root patches: nodes (quads and triangles cut at their edge midpoints),
 //! per-root data, splitting in a fixed order, and the exposed fraction of each node.
 
+use super::cluster::Clusters;
 use crate::formfactor::analytic::point_to_polygon_5;
 use crate::geometry::burial::{burial_directions, burial_mask, buried_at};
 use crate::geometry::bvh::Bvh;
@@ -203,6 +204,8 @@ pub(super) struct Tree {
     pub(super) exposed_points: Vec<f64>,
     pub(super) roots: Vec<Root>,
     pub(super) bands: usize,
+    /// The clusters above the roots (none when the hierarchy starts from root pairs).
+    pub(super) clusters: Clusters,
 }
 
 impl Tree {
@@ -219,6 +222,9 @@ impl Tree {
     pub(super) fn pull_exposure(&mut self) {
         for i in (0..self.nodes.len()).rev() {
             let n = &self.nodes[i];
+            if self.clusters.is_cluster(i as u32) {
+                continue;
+            }
             if n.first_child == NONE {
                 self.exposed[i] = self.exposed_points[i];
             } else {
@@ -231,6 +237,7 @@ impl Tree {
                 self.exposed[i] = if a > 0.0 { w / a } else { 0.0 };
             }
         }
+        self.refresh_clusters();
     }
 
     pub(super) fn ensure_children(&mut self, n: u32) {
@@ -359,6 +366,7 @@ impl Tree {
             exposed_points: Vec::with_capacity(nroots * 8),
             roots: Vec::with_capacity(nroots),
             bands,
+            clusters: Clusters::default(),
         };
         for i in 0..nroots {
             let surf = &surfaces.surfaces[roots.surface[i] as usize];
