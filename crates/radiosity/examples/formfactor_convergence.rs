@@ -29,9 +29,7 @@ use radiosity::scene::*;
 use std::io::Write;
 use std::time::Instant;
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-use common::partitioned_room;
+use radiosity::testing::room::partitioned_room;
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)

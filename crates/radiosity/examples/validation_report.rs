@@ -6,9 +6,7 @@ use radiosity::progress::Silent;
 use radiosity::scene::*;
 use std::time::Instant;
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-use common::{json_point as v, shape_polygon};
+use radiosity::testing::{json_point as v, shape_polygon};
 
 fn main() {
     let data: serde_json::Value =

@@ -25,6 +25,8 @@ pub mod progress;
 pub mod render;
 pub mod scene;
 pub mod solve;
+#[doc(hidden)]
+pub mod testing;
 pub mod viewfactor;
 
 pub use error::{Error, Result, SceneError};

@@ -5,6 +5,9 @@ use glam::{DQuat, DVec3};
 use radiosity::formfactor::closed_form::parallel_rectangles as howell_c11;
 use radiosity::formfactor::closed_form::perpendicular_rectangles as howell_c14;
 use radiosity::formfactor::exact::{coupling, polygon_to_polygon};
+use radiosity::testing::shapes::{
+    c14_pair, generic_rotation, orient_inward, parallelogram, rect_z, regular_tetrahedron, transform, triangle_faces,
+};
 use std::f64::consts::PI;
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
@@ -13,32 +16,6 @@ fn v(x: f64, y: f64, z: f64) -> DVec3 {
 
 fn rel(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
-}
-
-/// The perpendicular pair of Howell C-14: first in z = 0 (x ∈ [0, l], y ∈ [0, w], facing +z),
-/// second in y = 0 (x ∈ [0, l], z ∈ [0, h], facing +y), common edge along x.
-fn c14_pair(l: f64, w: f64, h: f64) -> (Vec<DVec3>, Vec<DVec3>) {
-    (
-        vec![v(0.0, 0.0, 0.0), v(l, 0.0, 0.0), v(l, w, 0.0), v(0.0, w, 0.0)],
-        vec![v(0.0, 0.0, 0.0), v(0.0, 0.0, h), v(l, 0.0, h), v(l, 0.0, 0.0)],
-    )
-}
-
-fn rect_z(x0: f64, x1: f64, y0: f64, y1: f64, z: f64, up: bool) -> Vec<DVec3> {
-    let p = vec![v(x0, y0, z), v(x1, y0, z), v(x1, y1, z), v(x0, y1, z)];
-    if up {
-        p
-    } else {
-        p.into_iter().rev().collect()
-    }
-}
-
-fn transform(p: &[DVec3], scale: f64, rot: DQuat, shift: DVec3) -> Vec<DVec3> {
-    p.iter().map(|x| rot * (*x * scale) + shift).collect()
-}
-
-fn generic_rotation() -> DQuat {
-    DQuat::from_axis_angle(v(0.3, -0.5, 0.81).normalize(), 0.737)
 }
 
 fn parse_polygon(value: &serde_json::Value) -> Vec<DVec3> {
@@ -56,34 +33,6 @@ fn parse_polygon(value: &serde_json::Value) -> Vec<DVec3> {
 fn cases() -> Vec<serde_json::Value> {
     let data: serde_json::Value = serde_json::from_str(include_str!("data/view-factors.json")).unwrap();
     data["cases"].as_array().unwrap().clone()
-}
-
-/// Faces of a convex polyhedron (vertex triples at the edge length, or given faces), each
-/// counter-clockwise about its inward normal.
-fn orient_inward(face: Vec<DVec3>) -> Vec<DVec3> {
-    let c = face.iter().copied().sum::<DVec3>() / face.len() as f64;
-    let n = (face[1] - face[0]).cross(face[2] - face[0]);
-    if n.dot(c) > 0.0 {
-        face.into_iter().rev().collect()
-    } else {
-        face
-    }
-}
-
-fn triangle_faces(vertices: &[DVec3], edge: f64) -> Vec<Vec<DVec3>> {
-    let mut faces = Vec::new();
-    let close = |a: DVec3, b: DVec3| ((a - b).length() - edge).abs() < 1e-9;
-    for i in 0..vertices.len() {
-        for j in i + 1..vertices.len() {
-            for k in j + 1..vertices.len() {
-                let (a, b, c) = (vertices[i], vertices[j], vertices[k]);
-                if close(a, b) && close(b, c) && close(a, c) {
-                    faces.push(orient_inward(vec![a, b, c]));
-                }
-            }
-        }
-    }
-    faces
 }
 
 fn row_sums(faces: &[Vec<DVec3>]) -> f64 {
@@ -155,10 +104,6 @@ fn brute_force(a: [DVec3; 3], b: [DVec3; 3], nodes: usize, panels: usize) -> f64
         }
     }
     sum / area_a
-}
-
-fn parallelogram([o, u, w]: [DVec3; 3]) -> Vec<DVec3> {
-    vec![o, o + u, o + u + w, o + w]
 }
 
 #[test]
@@ -413,15 +358,7 @@ fn unit_cube_rows_sum_to_one() {
 fn regular_polyhedra_close() {
     // tetrahedron: by symmetry each face sees each other face with F = 1/3 (shared edges at
     // 70.5°, edges neither parallel nor perpendicular: the quadrature path)
-    let tet = triangle_faces(
-        &[
-            v(1.0, 1.0, 1.0),
-            v(1.0, -1.0, -1.0),
-            v(-1.0, 1.0, -1.0),
-            v(-1.0, -1.0, 1.0),
-        ],
-        8f64.sqrt(),
-    );
+    let tet = regular_tetrahedron();
     assert_eq!(tet.len(), 4);
     let mut worst: f64 = 0.0;
     for i in 0..4 {
@@ -636,59 +573,6 @@ fn reciprocity_in_general_position() {
     }
     println!("reciprocity: worst relative difference {worst:.2e}");
     assert!(worst < 1e-9);
-}
-
-#[test]
-#[ignore]
-fn timing_per_pair() {
-    use std::hint::black_box;
-    use std::time::Instant;
-    let tet = triangle_faces(
-        &[
-            v(1.0, 1.0, 1.0),
-            v(1.0, -1.0, -1.0),
-            v(-1.0, 1.0, -1.0),
-            v(-1.0, -1.0, 1.0),
-        ],
-        8f64.sqrt(),
-    );
-    let tilted_a = parallelogram([v(0.0, 0.0, 0.0), v(1.0, 0.2, 0.1), v(0.3, 0.9, -0.1)]);
-    let tilted_b = parallelogram([v(0.4, 0.1, 1.2), v(0.3, 0.8, 0.4), v(0.9, -0.2, 0.3)]);
-    let (sa, sb) = c14_pair(1.0, 1.0, 1.0);
-    let (ra, rb) = (
-        transform(&sa, 1.0, generic_rotation(), DVec3::ZERO),
-        transform(&sb, 1.0, generic_rotation(), DVec3::ZERO),
-    );
-    let pairs: Vec<(&str, Vec<DVec3>, Vec<DVec3>)> = vec![
-        (
-            "opposed unit quads at distance 1",
-            rect_z(0.0, 1.0, 0.0, 1.0, 0.0, true),
-            rect_z(0.0, 1.0, 0.0, 1.0, 1.0, false),
-        ),
-        (
-            "opposed unit quads at distance 20 (far field)",
-            rect_z(0.0, 1.0, 0.0, 1.0, 0.0, true),
-            rect_z(0.0, 1.0, 0.0, 1.0, 20.0, false),
-        ),
-        ("perpendicular quads sharing an edge", sa, sb),
-        ("the same, rotated (not axis-aligned)", ra, rb),
-        ("tilted quads, no parallel edges", tilted_a, tilted_b),
-        ("tetrahedron faces (shared edge, 60°)", tet[0].clone(), tet[1].clone()),
-    ];
-    for (name, a, b) in &pairs {
-        let mut n = 0u64;
-        let start = Instant::now();
-        while start.elapsed().as_secs_f64() < 0.5 {
-            for _ in 0..100 {
-                black_box(polygon_to_polygon(black_box(a), black_box(b)));
-            }
-            n += 100;
-        }
-        println!(
-            "{name:40} {:8.2} µs per pair",
-            start.elapsed().as_secs_f64() * 1e6 / n as f64
-        );
-    }
 }
 
 #[test]

@@ -175,8 +175,7 @@ fn pipeline_factor(a: Vec<DVec3>, b: Vec<DVec3>, size: f64, method: FormFactorMe
     formfactor::between_polygons(&a, &b, Some(size), &settings).unwrap()
 }
 
-mod common;
-use common::{json_point as v, shape_polygon};
+use radiosity::testing::{json_point as v, shape_polygon};
 
 #[test]
 fn every_reference_view_factor_within_one_percent() {
