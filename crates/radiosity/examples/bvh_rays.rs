@@ -6,7 +6,7 @@
 //! [--reps 5] [--scene all|cornell|icosphere]`
 //!
 //! Scenes and ray sets (every ray set has `--rays` rays, drawn deterministically):
-//! * `cornell`: the built-in Cornell box (`scene_triangles` of the built surfaces); segments
+//! * `cornell`: the built-in Cornell box (`Surfaces::triangles` of the built surfaces); segments
 //!   between point pairs drawn uniformly in the bounding box of its triangles.
 //! * `icosphere`: an icosahedron subdivided `--level` times onto the unit sphere (level 8:
 //!   1,310,720 triangles), with two ray sets: `icosphere_pairs`, segments between point pairs

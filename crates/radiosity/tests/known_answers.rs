@@ -369,7 +369,7 @@ fn direct_solver_refuses_beyond_its_budget() {
 }
 
 /// Each method with the tolerance it is held to, and why:
-/// - analytic: quadrature of an exact kernel, 1% by the issue (measured ≤ 0.14%);
+/// - analytic: quadrature of an exact kernel, 1% as the goal sets it (measured ≤ 0.14%);
 /// - exact: the double contour integral, limited by f32 storage of the matrix (1e-6);
 /// - hemicube (128) and hemisphere (1024 rays): one receiver point per element, so on elements
 ///   of 1/8 of the polygon their error is the point-sampling error of the receiver plus aliasing

@@ -2,9 +2,11 @@
 //!
 //! The default method (`analytic`) follows Baum, Rushmeier & Winget 1989: the unoccluded factor
 //! from the smaller element of a pair to the larger is the average of the exact point-to-polygon
-//! factor ([`analytic::point_to_polygon`]) over a midpoint grid on the smaller element (finer when
-//! the pair is close), times the visible fraction of rays between stratified points of the two
-//! elements, weighted by the kernel cos θi cos θj / r². Departures from the paper:
+//! factor ([`analytic::point_to_polygon`]) over the smaller element by Gauss–Legendre quadrature
+//! (more points per direction the smaller the gap between the pair is against the element's size;
+//! a graded rule for view-factor tables' pairs that share a vertex), times the visible fraction of
+//! rays between stratified points of the two elements, weighted by the kernel
+//! cos θi cos θj / r². Departures from the paper:
 //! - the result is stored as the symmetric coupling G_ij = A_i F_ij, so reciprocity holds exactly;
 //! - rays are cast only when some polygon can block the pair: each surface pair keeps a list of
 //!   candidate occluders (triangles not separated from the pair by an axis-aligned slab or a
@@ -14,7 +16,7 @@
 //!   send light, so the visible part of a cut element is not darkened by the hidden part (no
 //!   light or shadow leaks at the feet of objects standing on a floor).
 //!
-//! The `differential` method is the seed's cos θi cos θj /(π r²) A_j between element centres,
+//! The `differential` method is the textbook cos θi cos θj /(π r²) A_j between element centres,
 //! with one visibility ray, for comparison.
 
 pub mod analytic;
@@ -39,14 +41,17 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-/// Gauss–Legendre points per direction on the receiver: ceil(QUADRATURE_SCALE × diameter /
-/// centre distance), 2 to 16; one point (the centre) only beyond SINGLE_POINT_DISTANCE
-/// diameters, where its error, about 0.17 (diameter / distance)², is under 0.1%. (A single
-/// point at 4 diameters overestimates a directly opposed pair by about 1%.)
+/// Gauss–Legendre points per direction on the receiver for renders (`quadrature` 1):
+/// ceil(QUADRATURE_SCALE × diameter / gap), 2 to 16, where the gap is the distance between the
+/// centres less the source's bounding radius, at least a tenth of the receiver's diameter (so a
+/// touching pair takes 16); one point (the centre) only beyond a gap of SINGLE_POINT_DISTANCE
+/// diameters, where its error, about 0.17 (diameter / gap)², is under 0.1%. (A single point at 4
+/// diameters overestimates a directly opposed pair by about 1%.)
 const QUADRATURE_SCALE: f64 = 2.5;
 const SINGLE_POINT_DISTANCE: f64 = 12.0;
-/// Gauss–Legendre points per direction for touching pairs of tables (fewer lets the worst factor of
-/// an icosphere interior exceed 1e-4: 12 gives 1.5e-4, 10 gives 3e-4).
+/// Most Gauss–Legendre points per direction in the rule of view-factor tables (`quadrature` > 1),
+/// taken by close pairs that share no vertex (pairs that share one take the graded rule below).
+/// With fewer, the worst factor of an icosphere interior exceeded 1e-4 (12: 1.5e-4, 10: 3e-4).
 const TOUCHING_POINTS: usize = 16;
 /// Points per direction of the graded rule that tables use for touching pairs (sharing a vertex,
 /// the gap to the source clamped to a tenth of the receiver's size): Gauss–Legendre in u mapped

@@ -1,8 +1,9 @@
 //! Burial: whether points of a surface lie inside a closed object (under a block's foot, behind
 //! the lowered light), so that the buried part of an element neither receives nor sends light.
 //! A point is buried when most of three rays along and around the normal first meet the back
-//! of a one-sided polygon. This stands in for discontinuity meshing along contact lines; it
-//! needs closed objects to be one-sided (two-sided materials opt out).
+//! of a one-sided polygon (the third is cast only when the first two disagree). This stands in
+//! for discontinuity meshing along contact lines; it needs closed objects to be one-sided
+//! (two-sided materials opt out).
 
 use super::bvh::Bvh;
 use super::polygon::{bilinear, plane_basis};

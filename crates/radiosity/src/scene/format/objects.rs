@@ -17,7 +17,7 @@ pub enum ObjectType {
     /// A triangle mesh read from `file`: Wavefront OBJ (with its MTL), glTF 2.0 (.gltf, .glb),
     /// PLY or STL, by extension.
     Mesh,
-    // --- modeling kit, part A (docs/modeling.md): generated triangle meshes -----------------
+    // --- modeling kit (docs/modeling.md): generated triangle meshes ---------------------------
     /// A sphere of `radius` about the origin (UV sphere, poles on z; `icosphere = true` for an
     /// icosphere).
     Sphere,
@@ -216,7 +216,7 @@ pub const OBJECT_SHAPE_KEYS: [&str; 39] = [
     "file",
     // formats
     "materials",
-    // modeling kit, part A
+    // modeling kit: generated meshes
     "radius",
     "major_radius",
     "minor_radius",
@@ -240,7 +240,7 @@ pub const OBJECT_SHAPE_KEYS: [&str; 39] = [
     "tolerance",
     "angle_tolerance",
     "segments",
-    // implicit and csg (modeling kit, part B); `radius`, `minor_radius` and `tolerance` are shared
+    // implicit and csg (docs/modeling-implicit-csg.md); `radius`, `minor_radius` and `tolerance` are shared
     "shape",
     "center",
     "axis",
@@ -412,7 +412,7 @@ pub struct ObjectFile {
     #[schemars(with = "MeshMaterials", extend("default" = "scene"))]
     pub materials: Option<MeshMaterials>,
 
-    // --- modeling kit, part A (docs/modeling.md) ------------------------------------------
+    // --- modeling kit (docs/modeling.md): generated meshes ------------------------------------
     /// `sphere`, `cylinder`, `cone`, `disk`: the radius (of the base, for a cone).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
@@ -513,7 +513,7 @@ pub struct ObjectFile {
     #[schemars(with = "Segments")]
     pub segments: Option<Segments>,
 
-    // --- implicit (modeling kit, part B) ---
+    // --- implicit (docs/modeling-implicit-csg.md) ---
     /// `implicit` only (required): `sphere`, `torus`, `blend` or `metaballs`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "ImplicitShape")]

@@ -1,4 +1,4 @@
-//! Validation of the modeling kit's generated shapes (docs/modeling.md, part A): their keys,
+//! Validation of the modeling kit's generated shapes (docs/modeling.md): their keys,
 //! tessellation settings and expressions, and the checks of values and files that the curves
 //! (`curves.rs`) share. The generated shapes themselves are in `crate::modeling`.
 

@@ -7,10 +7,9 @@ use rayon::prelude::*;
 
 /// Share of the allowance that the links a flagged node keeps may spend (see [`aggregate_pushes`]).
 /// A larger share pushes fewer links down (each push makes four) and leaves more of the node's
-/// light uneven. Measured (docs/performance.md, docs/validation.md): from 0.25 to 0.4 the 1M-element
-/// office has 22% fewer links, the one-room office's error against the fine dense reference rises
-/// by 2–8% of itself at tolerances 0.05–0.2 but is lower than 0.25 gives with as many links, and
-/// the Cornell box's worst surface moves from 0.86% to 0.92% (0.5: 1.00%, at the test's limit).
+/// light uneven. 0.4 is the largest share below the first that fails the Cornell test (0.5
+/// reaches its limit); against 0.25 it makes 22% fewer links at 1M elements, and for as many
+/// links a smaller error against the fine dense reference (docs/validation.md).
 pub(super) const KEEP_SHARE: f64 = 0.4;
 
 /// Nodes whose links together bring light that varies over them by more than the threshold

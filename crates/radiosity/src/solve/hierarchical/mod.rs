@@ -13,7 +13,8 @@
 //! means), and refinement is repeated with the solved radiosity so that links from bright
 //! reflectors are refined too.
 //!
-//! What keeps it fast (each measured on the office scenes; docs/performance.md):
+//! What keeps it fast (the measured effect of each, on the office scenes, is in
+//! docs/performance.md):
 //!
 //! * **Candidate roots by a potentially visible set.** Roots are grouped along a Morton curve;
 //!   rays from every root find which groups may see each other, and root pairs in groups that
@@ -33,8 +34,9 @@
 //!   the same answers) instead of walking the BVH, and the pair's parts inherit the list
 //!   ([`Few`]): their shafts are found by filtering it. Probes stop at their first unblocked ray.
 //! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
-//!   with the differential factor; near ones with the contour integral at four points at once.
-//!   The couplings that links carry always use the contour integral.
+//!   with the differential factor; near ones with the contour integral at the node's five
+//!   points in one call. The couplings that links carry always use the contour integral
+//!   (Gauss–Legendre points four at a time).
 //! * **The aggregate oracle pushes down only what is uneven.** When all the links of a node
 //!   together bring light that varies over it too much, only the links with the largest spread
 //!   move to its children; far sources keep their one link instead of becoming four. Only nodes
@@ -51,7 +53,7 @@
 //! * **Early passes solve loosely.** A pass before the last solves to 1e-3 only: its solution
 //!   steers the next pass's oracle and is then refined.
 //! * **A first pass from an estimate.** The first refinement uses emission plus the light a
-//!   surface would reflect under the scene's mean radiosity, so two passes do what three did.
+//!   surface would reflect under the scene's mean radiosity, so that two passes suffice.
 //!
 //! The leaves become [`Elements`] (with the hanging vertices of the quadtree listed, so that the
 //! display is continuous across T-junctions) and the solution a [`Solution`] over them: the

@@ -199,9 +199,9 @@ impl Refiner<'_> {
         }
         let terms = self.link_terms(pi, qi);
         *factors = EndFactors::pack(&terms.factors);
-        // root pairs get as many rays as the pairs below them: twice the side (4× the rays) cost
-        // 5% of the 1M row's time and 40 M of its 181 M rays, with no accuracy measured for it
-        // (the office's error against the fine reference moved both ways; docs/validation.md)
+        // root pairs get as many rays as the pairs below them: twice the side (4× the rays) costs
+        // 5% of the 1M row's time and 40 M of its 181 M rays, with no measured gain in accuracy
+        // (the office's error against the fine reference moves both ways; docs/validation.md)
         let g = self.rays;
         // Step: a pair the oracle splits even if wholly visible needs its visibility only to be
         // dropped when wholly hidden (then neither linked nor refined): a few rays settle it

@@ -22,9 +22,9 @@ pub(super) const MAX_DEPTH: u8 = 24;
 /// oracle (never the coupling a link carries) then uses the differential (point-to-point)
 /// factor, within about 10% of the contour integral at this ratio (a disc of diameter 0.6 d
 /// seen face on from distance d: 9%; the relative error falls as (size / distance)²), which is
-/// all an estimate that decides where to refine needs. Measured: from 0.4 to 0.6 the office
-/// refines in 6% less time to the same error, the Cornell box's worst surface moves from
-/// 0.87% to 0.89%; at 1.0 it passes 1%.
+/// all an estimate that decides where to refine needs. Against 0.4 the office refines in 6% less
+/// time to the same error and the Cornell box's worst surface is 0.89% instead of 0.87%; at 1.0
+/// it passes the test's 1%.
 pub(super) const FAR_RATIO: f64 = 0.6;
 
 /// The five points at which the oracles sample how light falls over a node: near its corners

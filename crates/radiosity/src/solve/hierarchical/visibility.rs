@@ -217,10 +217,10 @@ impl Refiner<'_> {
 ///
 /// Smaller groups with more rays keep that bound and cut the candidate pairs that are wholly
 /// hidden (in the office, pairs in neighbouring rooms whose groups straddle a wall; each costs
-/// a full look and a second look before it is dropped). Measured on 49 rooms: from 32 roots
-/// and 64 rays to 8 and 256, the rays of refinement fall from 58.5 M to 44.9 M and the image
-/// moves by 0.011% (mean ratio 0.99999); at 4 and 512 it loses 0.04% of the light (more group
-/// pairs, each a chance to miss).
+/// a full look and a second look before it is dropped). On 49 rooms, groups of 8 roots with 256
+/// rays cast 44.9 M rays of refinement where groups of 32 with 64 cast 58.5 M (the image within
+/// 0.011%); groups of 4 with 512 lose 0.04% of the light (more group pairs, each a chance to
+/// miss).
 pub(super) struct GroupVisibility {
     pub(super) group: Vec<u32>,
     pub(super) groups: usize,
