@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Times the built-in Cornell box end to end (the issue's speed goal) and prints medians.
+"""Times the built-in Cornell box end to end (goal: under 2 s to a 512×512 PNG) and prints medians.
 
-Usage: cargo build --release && python3 scripts/bench_cornell.py [--runs 7] [-- extra radiosity args]
+Usage: cargo build --release && python3 scripts/bench/cornell.py [--runs 7] [-- extra radiosity args]
+(or scripts/bench/run.sh cornell)
 Standard library only. Prints the median wall time of the whole command and of each stage, and
 the form-factor throughput, as reported by the program's own summary.
 """
@@ -13,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-BIN = Path(__file__).resolve().parent.parent / "target" / "release" / "radiosity"
+BIN = Path(__file__).resolve().parents[2] / "target" / "release" / "radiosity"
 
 
 def main() -> None:
