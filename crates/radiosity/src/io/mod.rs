@@ -1,6 +1,9 @@
-//! Writing results. Every file is written to a temporary name in the target directory and renamed
-//! into place, so an interrupted or failed run never leaves a half-written file where a good
-//! one was.
+//! Files in and out: images (PNG, EXR and PFM written here, PFM read back), polygon meshes read
+//! for view factors ([`mesh`]), models imported as named meshes with materials ([`model`]),
+//! baked meshes and element tables ([`export`]), view-factor matrices ([`matrix`]) and Mitsuba
+//! scenes ([`mitsuba`]). Every file is written to a temporary name in the target directory and
+//! renamed into place, so an interrupted or failed run never leaves a half-written file where a
+//! good one was.
 
 pub mod export;
 pub mod matrix;
