@@ -17,38 +17,39 @@
 //! docs/performance.md):
 //!
 //! * **Candidate roots by a potentially visible set.** Roots are grouped along a Morton curve;
-//!   rays from every root find which groups may see each other, and root pairs in groups that
-//!   do not are never examined ([`GroupVisibility`]), so a building of closed rooms has candidate
-//!   root pairs in proportion to its rooms, not to the square of its roots.
+//!   rays from every root find which groups may see each other, and root pairs in groups that do
+//!   not are never examined (`GroupVisibility`, visibility.rs), so a building of closed rooms has
+//!   candidate root pairs in proportion to its rooms, not to the square of its roots.
 //! * **Visibility only as fine as the decision.** The oracle is evaluated unoccluded first. A
-//!   pair it splits anyway needs to know only whether it is wholly hidden (then it is dropped
-//!   with its subtree): a probe of 4 rays. A pair to be linked gets the full `visibility_rays`
-//!   only where a shadow could push its error over the threshold (partly hidden pairs are refined
-//!   [`PARTIAL_BOOST`] times more finely); the others get half as many per side. Before any pair is
-//!   dropped as hidden it is looked at again with more rays.
+//!   pair it splits anyway needs to know only whether it is wholly hidden (then it is dropped with
+//!   its subtree): a probe of 4 rays. A pair to be linked gets the full `visibility_rays` only
+//!   where a shadow could push its error over the threshold (partly hidden pairs are refined
+//!   `PARTIAL_BOOST` (oracle.rs) times more finely); the others get half as many per side. Before
+//!   any pair is dropped as hidden it is looked at again with more rays.
 //! * **No rays where nothing can block.** Before casting rays for a pair, the shaft of the two
-//!   nodes' boxes ([`Shaft`], Haines & Wallace) is tested against the scene BVH; if it holds no
-//!   occluder the pair is wholly visible, and so is every pair of their parts (their shafts lie
-//!   inside), which then need neither rays nor shafts. With at most [`FEW_OCCLUDERS`] triangles
-//!   in the shaft, the pair's rays are tested against those alone (the same triangle test, so
-//!   the same answers) instead of walking the BVH, and the pair's parts inherit the list
-//!   ([`Few`]): their shafts are found by filtering it. Probes stop at their first unblocked ray.
-//! * **A cheaper oracle.** Far nodes (size under [`FAR_RATIO`] of the distance) are estimated
-//!   with the differential factor; near ones with the contour integral at the node's five
+//!   nodes' boxes ([`Shaft`](crate::geometry::shaft::Shaft), Haines & Wallace) is tested against
+//!   the scene BVH; if it holds no occluder the pair is wholly visible, and so is every pair of
+//!   their parts (their shafts lie inside), which then need neither rays nor shafts. With at most
+//!   `FEW_OCCLUDERS` (visibility.rs) triangles in the shaft, the pair's rays are tested against
+//!   those alone (the same triangle test, so the same answers) instead of walking the BVH, and the
+//!   pair's parts inherit the list (`Few`): their shafts are found by filtering it. Probes stop at
+//!   their first unblocked ray.
+//! * **A cheaper oracle.** Far nodes (size under `FAR_RATIO` of the distance, tree.rs) are
+//!   estimated with the differential factor; near ones with the contour integral at the node's five
 //!   points in one call. The couplings that links carry always use the contour integral
 //!   (Gauss–Legendre points four at a time).
 //! * **The aggregate oracle pushes down only what is uneven.** When all the links of a node
-//!   together bring light that varies over it too much, only the links with the largest spread
-//!   move to its children; far sources keep their one link instead of becoming four. Only nodes
-//!   whose links changed are looked at again.
+//!   together bring light that varies over it too much, only the links with the largest spread move
+//!   to its children; far sources keep their one link instead of becoming four. Only nodes whose
+//!   links changed are looked at again.
 //! * **Light pushed down as a linear function.** For wholly visible links from far sources to
-//!   wholly exposed quad nodes, the solve carries the slope of their light over the receiver
-//!   (from the kept factors at its five points) and push-pull hands each child the linear
-//!   function's value at its centre ([`SlopeRows`], [`CHILD_OFFSET`]); the aggregate oracle then
-//!   counts only what such links leave once linear, so light that falls off steadily across a
-//!   node keeps its links instead of splitting it.
-//! * **Factors kept with the links.** The oracle's factors of every link ([`EndFactors`], in
-//!   bfloat16) are kept, so the aggregate oracle sums them instead of integrating again, and a
+//!   wholly exposed quad nodes, the solve carries the slope of their light over the receiver (from
+//!   the kept factors at its five points) and push-pull hands each child the linear function's
+//!   value at its centre (`SlopeRows` and `CHILD_OFFSET`, push_pull.rs); the aggregate oracle then
+//!   counts only what such links leave once linear, so light that falls off steadily across a node
+//!   keeps its links instead of splitting it.
+//! * **Factors kept with the links.** The oracle's factors of every link (`EndFactors`, links.rs,
+//!   in bfloat16) are kept, so the aggregate oracle sums them instead of integrating again, and a
 //!   later pass re-examines each link with its own factors and the new radiosity.
 //! * **Early passes solve loosely.** A pass before the last solves to 1e-3 only: its solution
 //!   steers the next pass's oracle and is then refined.
