@@ -175,8 +175,7 @@ fn pipeline_factor(a: Vec<DVec3>, b: Vec<DVec3>, size: f64, method: FormFactorMe
     formfactor::between_polygons(&a, &b, Some(size), &settings).unwrap()
 }
 
-mod common;
-use common::{json_point as v, shape_polygon};
+use radiosity::testing::{json_point as v, shape_polygon};
 
 #[test]
 fn every_reference_view_factor_within_one_percent() {
@@ -370,7 +369,7 @@ fn direct_solver_refuses_beyond_its_budget() {
 }
 
 /// Each method with the tolerance it is held to, and why:
-/// - analytic: quadrature of an exact kernel, 1% by the issue (measured ≤ 0.14%);
+/// - analytic: quadrature of an exact kernel, 1% as the goal sets it (measured ≤ 0.14%);
 /// - exact: the double contour integral, limited by f32 storage of the matrix (1e-6);
 /// - hemicube (128) and hemisphere (1024 rays): one receiver point per element, so on elements
 ///   of 1/8 of the polygon their error is the point-sampling error of the receiver plus aliasing
