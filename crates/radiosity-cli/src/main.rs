@@ -672,8 +672,8 @@ fn run_fit(
         message: format!("cannot read the points: {e}"),
         source: Some(e),
     })?;
-    let points = read_points_csv(&text).map_err(|(line, message)| Error::Invalid {
-        message: format!("{}:{line}: {message}", path.display()),
+    let points = read_points_csv(&text).map_err(|e| Error::Invalid {
+        message: e.located(&path.display().to_string()),
         hint: "one point per line: x, y or x, y, z".into(),
     })?;
     let options = FitOptions {

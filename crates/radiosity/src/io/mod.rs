@@ -2,6 +2,7 @@
 //! into place, so an interrupted or failed run never leaves a half-written file where a good
 //! one was.
 
+pub mod csv;
 pub mod export;
 pub mod matrix;
 pub mod mesh;

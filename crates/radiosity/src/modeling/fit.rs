@@ -7,6 +7,7 @@
 //! `s` (Dierckx 1993), found by bisection over the count (up to half the number of points).
 
 use super::curves::BSpline;
+use crate::io::csv::{self, CsvError};
 use faer::linalg::solvers::SolveLstsq;
 use glam::DVec3;
 
@@ -221,40 +222,20 @@ fn closest_param(c: &BSpline, mut u: f64, p: DVec3, periodic: bool) -> f64 {
     u
 }
 
-/// Reads points from CSV text: one point per line, 2 or 3 numbers separated by commas (or
-/// spaces, tabs, semicolons); blank lines and lines starting with `#` are skipped, and so is a
-/// first line that holds no number (a header). On error: the 1-based line and what is wrong.
-pub fn read_points_csv(text: &str) -> Result<Vec<DVec3>, (usize, String)> {
+/// Reads points from CSV text ([`crate::io::csv`]): one point per line, 2 or 3 numbers. On
+/// error: the line and column, and what is wrong.
+pub fn read_points_csv(text: &str) -> Result<Vec<DVec3>, CsvError> {
     let mut out = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+    for row in csv::rows(text) {
+        let row = row?;
+        let v = &row.values;
+        if v.len() != 2 && v.len() != 3 {
+            return Err(row.error(0, format!("{} numbers; a point has 2 (x, y) or 3 (x, y, z)", v.len())));
         }
-        let fields: Vec<&str> = line
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
-        let values: Result<Vec<f64>, _> = fields.iter().map(|s| s.parse::<f64>()).collect();
-        match values {
-            Err(_) if out.is_empty() && fields.iter().all(|s| s.parse::<f64>().is_err()) => continue,
-            Err(_) => {
-                let bad = fields.iter().find(|s| s.parse::<f64>().is_err()).unwrap_or(&"");
-                return Err((n + 1, format!("`{bad}` is not a number")));
-            }
-            Ok(v) if v.len() == 2 || v.len() == 3 => {
-                if v.iter().any(|x| !x.is_finite()) {
-                    return Err((n + 1, "a coordinate is not finite".into()));
-                }
-                out.push(DVec3::new(v[0], v[1], v.get(2).copied().unwrap_or(0.0)));
-            }
-            Ok(v) => {
-                return Err((
-                    n + 1,
-                    format!("{} numbers; a point has 2 (x, y) or 3 (x, y, z)", v.len()),
-                ))
-            }
+        if let Some(e) = row.non_finite("a coordinate is not finite") {
+            return Err(e);
         }
+        out.push(DVec3::new(v[0], v[1], v.get(2).copied().unwrap_or(0.0)));
     }
     Ok(out)
 }
@@ -267,8 +248,8 @@ mod tests {
     fn csv_points() {
         let p = read_points_csv("x,y\n0,1\n# note\n2 3 4\n\n").unwrap();
         assert_eq!(p, vec![DVec3::new(0.0, 1.0, 0.0), DVec3::new(2.0, 3.0, 4.0)]);
-        assert_eq!(read_points_csv("0,1\n1,a\n").unwrap_err().0, 2);
-        assert_eq!(read_points_csv("0,1,2,3\n").unwrap_err().0, 1);
+        assert_eq!(read_points_csv("0,1\n1,a\n").unwrap_err().line, 2);
+        assert_eq!(read_points_csv("0,1,2,3\n").unwrap_err().line, 1);
     }
 
     #[test]

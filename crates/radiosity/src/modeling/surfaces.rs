@@ -7,6 +7,7 @@
 use super::expr::Expr;
 use super::tessellate::{adapt, diagonal, orient_outward, span_needs_split, uniform, Grid, Resolved, TessError};
 use super::trimesh::TriMesh;
+use crate::io::csv::{self, CsvError};
 use glam::DVec3;
 
 /// Most points one surface grid may have.
@@ -147,47 +148,32 @@ pub fn height_grid(values: &[f64], nx: usize, ny: usize, x_range: [f64; 2], y_ra
     .mesh
 }
 
-/// Reads a grid of heights from CSV text (rows of numbers separated by commas, semicolons or
-/// white space; `#` comments and a header line without numbers are skipped). Returns the
-/// values row by row, the columns and rows; on error the 1-based line and what is wrong. The
+/// Reads a grid of heights from CSV text ([`crate::io::csv`]: rows of numbers). Returns the
+/// values row by row, the columns and rows; on error the line and column and what is wrong. The
 /// first row of the file is the row at `y_range[0]`.
-pub fn read_height_csv(text: &str) -> Result<(Vec<f64>, usize, usize), (usize, String)> {
+pub fn read_height_csv(text: &str) -> Result<(Vec<f64>, usize, usize), CsvError> {
     let mut values = Vec::new();
     let (mut nx, mut ny) = (0, 0);
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
-        let row: Result<Vec<f64>, _> = fields.iter().map(|s| s.parse::<f64>()).collect();
-        let row = match row {
-            Ok(r) => r,
-            Err(_) if ny == 0 && fields.iter().all(|s| s.parse::<f64>().is_err()) => continue,
-            Err(_) => {
-                let bad = fields.iter().find(|s| s.parse::<f64>().is_err()).unwrap_or(&"");
-                return Err((n + 1, format!("`{bad}` is not a number")));
-            }
-        };
-        if row.iter().any(|v| !v.is_finite()) {
-            return Err((n + 1, "a height is not finite".into()));
+    for row in csv::rows(text) {
+        let row = row?;
+        if let Some(e) = row.non_finite("a height is not finite") {
+            return Err(e);
         }
         if ny == 0 {
-            nx = row.len();
-        } else if row.len() != nx {
-            return Err((n + 1, format!("{} values, but the first row has {nx}", row.len())));
+            nx = row.values.len();
+        } else if row.values.len() != nx {
+            return Err(row.error(
+                nx.min(row.values.len()),
+                format!("{} values, but the first row has {nx}", row.values.len()),
+            ));
         }
-        values.extend(row);
+        values.extend(row.values);
         ny += 1;
     }
     if nx < 2 || ny < 2 {
-        return Err((
-            0,
-            format!("a height grid needs at least 2 × 2 values, found {nx} × {ny}"),
-        ));
+        return Err(CsvError::whole(format!(
+            "a height grid needs at least 2 × 2 values, found {nx} × {ny}"
+        )));
     }
     Ok((values, nx, ny))
 }
@@ -221,7 +207,7 @@ mod tests {
         let (v, nx, ny) = read_height_csv("a,b,c\n0,1,2\n3,4,5\n").unwrap();
         assert_eq!((nx, ny), (3, 2));
         assert_eq!(v, vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
-        assert_eq!(read_height_csv("0,1\n2\n").unwrap_err().0, 2);
+        assert_eq!(read_height_csv("0,1\n2\n").unwrap_err().line, 2);
         let m = height_grid(&v, nx, ny, [0.0, 2.0], [0.0, 1.0]);
         assert_eq!(m.triangles.len(), 4);
         for t in 0..m.triangles.len() {

@@ -378,10 +378,13 @@ impl Cx<'_> {
                 "give a CSV of points",
             )
         })?;
-        let pts = read_points_csv(&text).map_err(|(line, m)| {
+        let pts = read_points_csv(&text).map_err(|e| {
             self.at(
                 &p("file"),
-                format!("`{shown}`, line {line} ({owner}): {m}"),
+                format!(
+                    "`{shown}`, line {}, column {} ({owner}): {}",
+                    e.line, e.column, e.message
+                ),
                 "one point per line: x, y or x, y, z",
             )
         })?;

@@ -401,15 +401,15 @@ impl Cx<'_> {
                             "give a CSV grid of heights or a .png image",
                         )
                     })?;
-                    read_height_csv(&text).map_err(|(line, m)| {
-                        let at = if line > 0 {
-                            format!(", line {line}")
+                    read_height_csv(&text).map_err(|e| {
+                        let at = if e.line > 0 {
+                            format!(", line {}, column {}", e.line, e.column)
                         } else {
                             String::new()
                         };
                         self.at(
                             &p("file"),
-                            format!("`{shown}`{at} ({owner}): {m}"),
+                            format!("`{shown}`{at} ({owner}): {}", e.message),
                             "one row of heights per line, the same number in every row",
                         )
                     })?
