@@ -13,7 +13,8 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
 use radiosity::bake;
-use radiosity::scene::ToneMapping;
+use radiosity::scene::format::Bands;
+use radiosity::scene::{self, MaterialProperty, ToneMapping};
 use serde::Deserialize;
 use std::sync::Arc;
 use tokio::sync::broadcast::error::RecvError;
@@ -149,14 +150,6 @@ async fn frame(State(app): State<App>) -> Response {
     json(app.shared.frame.read().expect("frame lock").clone())
 }
 
-/// One value for every band, or one per band.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum Bands {
-    One(f64),
-    Each(Vec<f64>),
-}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MaterialEdit {
@@ -186,28 +179,6 @@ fn parse<T: serde::de::DeserializeOwned>(headers: &HeaderMap, body: &Bytes) -> R
     })
 }
 
-fn per_band(v: Bands, bands: usize, what: &str, ok: impl Fn(f64) -> bool, range: &str) -> Result<Vec<f64>, Response> {
-    let values = match v {
-        Bands::One(x) => vec![x; bands],
-        Bands::Each(v) if v.len() == bands => v,
-        Bands::Each(v) => {
-            return Err(error(
-                StatusCode::BAD_REQUEST,
-                format!("{what} has {} values; the scene has {bands} bands", v.len()),
-                "send one value, or one per band",
-            ))
-        }
-    };
-    if let Some(x) = values.iter().find(|x| !(x.is_finite() && ok(**x))) {
-        return Err(error(
-            StatusCode::BAD_REQUEST,
-            format!("{what} {x} is out of range"),
-            format!("{what} must be {range}"),
-        ));
-    }
-    Ok(values)
-}
-
 async fn material(State(app): State<App>, headers: HeaderMap, body: Bytes) -> Response {
     let edit: MaterialEdit = match parse(&headers, &body) {
         Ok(e) => e,
@@ -221,25 +192,20 @@ async fn material(State(app): State<App>, headers: HeaderMap, body: Bytes) -> Re
             format!("the scene's materials: {}", meta.materials.join(", ")),
         );
     }
-    let reflectance = match edit.reflectance {
-        Some(v) => match per_band(
-            v,
-            meta.bands,
-            "reflectance",
-            |x| (0.0..1.0).contains(&x),
-            "from 0 to below 1",
-        ) {
-            Ok(v) => Some(v),
-            Err(r) => return r,
-        },
-        None => None,
+    // the scene loader's rules for each value
+    let check = |property: MaterialProperty, value: Option<Bands>| {
+        value
+            .map(|v| scene::check_material(&edit.name, property, &v, meta.bands))
+            .transpose()
+            .map_err(|e| error(StatusCode::BAD_REQUEST, e.message, e.hint))
     };
-    let emission = match edit.emission {
-        Some(v) => match per_band(v, meta.bands, "emission", |x| (0.0..1e12).contains(&x), "0 or more") {
-            Ok(v) => Some(v),
-            Err(r) => return r,
-        },
-        None => None,
+    let reflectance = match check(MaterialProperty::Reflectance, edit.reflectance) {
+        Ok(v) => v,
+        Err(r) => return r,
+    };
+    let emission = match check(MaterialProperty::Emission, edit.emission) {
+        Ok(v) => v,
+        Err(r) => return r,
     };
     if reflectance.is_none() && emission.is_none() {
         return error(

@@ -8,7 +8,7 @@ mod settings;
 
 pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 pub use from_model::{load_scene_or_model, scene_from_model, DEFAULT_REFLECTANCE};
-pub use load::{json_schema, load, parse_str};
+pub use load::{check_material, json_schema, load, parse_str, MaterialError, MaterialProperty};
 pub use settings::{AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings};
 
 use glam::{DAffine3, DVec3};

@@ -1,11 +1,125 @@
 //! Validation of the `materials` table: the scene's band count (the longest per-band list; a
 //! single number broadcasts), reflectances in [0, 1), and emission or radiance (E = π·L).
+//!
+//! [`check_material`] holds the rules of one value, for the scene loader and for front ends that
+//! edit materials (the viewer).
 
 use super::{join, show_path, Cx, Seg};
-use crate::error::SceneError;
+use crate::error::{Error, SceneError};
 use crate::scene::format::{Bands, MaterialFile};
 use crate::scene::Material;
 use std::collections::BTreeMap;
+
+/// A property of a material that holds a value per band.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MaterialProperty {
+    /// The diffuse reflectance ρ, in [0, 1).
+    Reflectance,
+    /// The radiant exitance E, 0 or more.
+    Emission,
+    /// The emitted radiance L (E = π·L), 0 or more.
+    Radiance,
+}
+
+impl MaterialProperty {
+    /// The key in scene files.
+    pub fn key(self) -> &'static str {
+        match self {
+            MaterialProperty::Reflectance => "reflectance",
+            MaterialProperty::Emission => "emission",
+            MaterialProperty::Radiance => "radiance",
+        }
+    }
+
+    fn allows(self, v: f64) -> bool {
+        match self {
+            MaterialProperty::Reflectance => (0.0..1.0).contains(&v),
+            MaterialProperty::Emission | MaterialProperty::Radiance => v >= 0.0,
+        }
+    }
+}
+
+/// A material value that breaks the rules.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialError {
+    /// The band of the bad value in a list; `None` for a single number or the whole list.
+    pub band: Option<usize>,
+    pub message: String,
+    pub hint: String,
+}
+
+impl From<MaterialError> for Error {
+    fn from(e: MaterialError) -> Error {
+        Error::Invalid {
+            message: e.message,
+            hint: e.hint,
+        }
+    }
+}
+
+/// The error of an empty per-band list.
+fn empty_list(key: &str, name: &str) -> MaterialError {
+    MaterialError {
+        band: None,
+        message: format!("`{key}` of material `{name}` is an empty list"),
+        hint: "give one number per colour band, e.g. [0.7, 0.7, 0.7], or a single number for the same \
+               value in every band"
+            .into(),
+    }
+}
+
+/// Checks `property` of material `name` in a scene of `bands` bands and gives its value per
+/// band: a list of `bands` numbers or a single number for every band, each a reflectance in
+/// [0, 1) or an emission or radiance of 0 or more.
+pub fn check_material(
+    name: &str,
+    property: MaterialProperty,
+    value: &Bands,
+    bands: usize,
+) -> Result<Vec<f64>, MaterialError> {
+    let key = property.key();
+    let values = match value {
+        Bands::Uniform(v) => vec![*v; bands],
+        Bands::PerBand(v) if v.is_empty() => return Err(empty_list(key, name)),
+        Bands::PerBand(v) if v.len() != bands => {
+            return Err(MaterialError {
+                band: None,
+                message: format!(
+                    "`{key}` of material `{name}` has {} value{}, but the scene has {bands} bands",
+                    v.len(),
+                    if v.len() == 1 { "" } else { "s" }
+                ),
+                hint: "give one number per band, or a single number for the same value in every band".into(),
+            })
+        }
+        Bands::PerBand(v) => v.clone(),
+    };
+    let bad = match value {
+        Bands::Uniform(v) => (!property.allows(*v)).then_some((*v, None)),
+        Bands::PerBand(vs) => vs
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !property.allows(**v))
+            .map(|(i, v)| (*v, Some(i))),
+    };
+    let Some((v, band)) = bad else {
+        return Ok(values);
+    };
+    let at = band.map(|i| format!(" (band {i})")).unwrap_or_default();
+    let (message, hint) = match property {
+        MaterialProperty::Reflectance => (
+            format!("reflectance {v} of material `{name}`{at} is outside [0, 1)"),
+            "a reflectance is the fraction of light a surface reflects: use a value from 0 to below 1 \
+             (e.g. 0.8); 1 or more would create energy"
+                .to_string(),
+        ),
+        MaterialProperty::Emission | MaterialProperty::Radiance => (
+            format!("{key} {v} of material `{name}`{at} is negative"),
+            format!("`{key}` must be 0 or more in every band; leave it out for a surface that does not emit"),
+        ),
+    };
+    Err(MaterialError { band, message, hint })
+}
 
 impl Cx<'_> {
     pub(super) fn materials(&self, m: &BTreeMap<String, MaterialFile>) -> Result<(usize, Vec<Material>), SceneError> {
@@ -24,12 +138,8 @@ impl Cx<'_> {
                 if let Some(Bands::PerBand(v)) = b {
                     let p = path!["materials", name, key];
                     if v.is_empty() {
-                        return Err(self.at(
-                            &p,
-                            format!("`{key}` of material `{name}` is an empty list"),
-                            "give one number per colour band, e.g. [0.7, 0.7, 0.7], or a single \
-                             number for the same value in every band",
-                        ));
+                        let e = empty_list(key, name);
+                        return Err(self.at(&p, e.message, e.hint));
                     }
                     if v.len() > bands {
                         bands = v.len();
@@ -62,17 +172,17 @@ impl Cx<'_> {
         let mut out = Vec::with_capacity(m.len());
         for (name, mat) in m {
             let base = path!["materials", name];
-            let reflectance = self.bands(&base, "reflectance", &mat.reflectance, bands, |v| {
-                (0.0..1.0).contains(&v)
-            });
-            let reflectance = reflectance.map_err(|(p, v, band)| {
-                self.at(
-                    &p,
-                    format!("reflectance {v} of material `{name}`{band} is outside [0, 1)"),
-                    "a reflectance is the fraction of light a surface reflects: use a value from \
-                     0 up to but not including 1 (e.g. 0.8); 1 or more would create energy",
-                )
-            })?;
+            let check = |property: MaterialProperty, value: &Bands| {
+                check_material(name, property, value, bands).map_err(|e| {
+                    let p = join(&base, path![property.key()]);
+                    let p = match e.band {
+                        Some(i) => join(&p, path![i]),
+                        None => p,
+                    };
+                    self.at(&p, e.message, e.hint)
+                })
+            };
+            let reflectance = check(MaterialProperty::Reflectance, &mat.reflectance)?;
             if mat.emission.is_some() && mat.radiance.is_some() {
                 return Err(self.at_key(
                     &join(&base, path!["radiance"]),
@@ -81,21 +191,9 @@ impl Cx<'_> {
                      radiance L, and E = π·L",
                 ));
             }
-            let non_negative = |key: &str, b: &Bands| {
-                self.bands(&base, key, b, bands, |v| v >= 0.0).map_err(|(p, v, band)| {
-                    self.at(
-                        &p,
-                        format!("{key} {v} of material `{name}`{band} is negative"),
-                        format!(
-                            "`{key}` must be 0 or more in every band; leave it out for a \
-                             surface that does not emit"
-                        ),
-                    )
-                })
-            };
             let emission = match (&mat.emission, &mat.radiance) {
-                (Some(e), _) => non_negative("emission", e)?,
-                (None, Some(r)) => non_negative("radiance", r)?
+                (Some(e), _) => check(MaterialProperty::Emission, e)?,
+                (None, Some(r)) => check(MaterialProperty::Radiance, r)?
                     .into_iter()
                     .map(|l| std::f64::consts::PI * l)
                     .collect(),
@@ -109,36 +207,5 @@ impl Cx<'_> {
             });
         }
         Ok((bands, out))
-    }
-
-    /// Expands `b` to `bands` values, checking each with `ok`; on failure, the path of the bad
-    /// value, the value, and " (band i)" for a list.
-    #[allow(clippy::type_complexity)]
-    fn bands(
-        &self,
-        base: &[Seg],
-        key: &str,
-        b: &Bands,
-        bands: usize,
-        ok: impl Fn(f64) -> bool,
-    ) -> Result<Vec<f64>, (Vec<Seg>, f64, String)> {
-        let p = join(base, path![key]);
-        match b {
-            Bands::Uniform(v) => {
-                if ok(*v) {
-                    Ok(vec![*v; bands])
-                } else {
-                    Err((p, *v, String::new()))
-                }
-            }
-            Bands::PerBand(vs) => {
-                for (i, v) in vs.iter().enumerate() {
-                    if !ok(*v) {
-                        return Err((join(&p, path![i]), *v, format!(" (band {i})")));
-                    }
-                }
-                Ok(vs.clone())
-            }
-        }
     }
 }

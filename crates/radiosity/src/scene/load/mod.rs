@@ -161,6 +161,8 @@ mod objects;
 mod settings;
 mod solids;
 
+pub use materials::{check_material, MaterialError, MaterialProperty};
+
 /// `base` followed by `more`.
 fn join(base: &[Seg], more: impl IntoIterator<Item = Seg>) -> Vec<Seg> {
     let mut p = base.to_vec();
