@@ -5,8 +5,9 @@ mod formats;
 mod report;
 mod viewfactors;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use radiosity::scene::{FormFactorMethod, RenderMode, Scene, SolverMethod, ToneMapping};
+use radiosity::viewfactor::{Correction, ViewFactorOptions};
 use radiosity::Error;
 use report::{print_error, Bars};
 use std::path::PathBuf;
@@ -122,39 +123,6 @@ enum GenerateKind {
     },
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum SolverArg {
-    Auto,
-    Direct,
-    Jacobi,
-    GaussSeidel,
-    Shooting,
-    Hierarchical,
-}
-
-impl FormFactorArg {
-    fn method(self) -> FormFactorMethod {
-        match self {
-            FormFactorArg::Analytic => FormFactorMethod::Analytic,
-            FormFactorArg::Differential => FormFactorMethod::Differential,
-            FormFactorArg::Hemicube => FormFactorMethod::Hemicube,
-            FormFactorArg::Hemisphere => FormFactorMethod::Hemisphere,
-            FormFactorArg::MonteCarlo => FormFactorMethod::MonteCarlo,
-            FormFactorArg::Exact => FormFactorMethod::Exact,
-        }
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum FormFactorArg {
-    Analytic,
-    Differential,
-    Hemicube,
-    Hemisphere,
-    MonteCarlo,
-    Exact,
-}
-
 #[derive(clap::Args)]
 struct ViewFactorArgs {
     /// A mesh (.obj, .stl, .ply, .gltf, .glb) or a scene (.toml).
@@ -163,8 +131,8 @@ struct ViewFactorArgs {
     #[arg(short, long)]
     output: PathBuf,
     /// Form-factor method.
-    #[arg(long, value_enum, default_value = "analytic")]
-    method: FormFactorArg,
+    #[arg(long, value_enum, default_value_t = ViewFactorOptions::DEFAULT.method)]
+    method: FormFactorMethod,
     /// Ignore obstruction: every pair of facets sees each other whole.
     #[arg(long)]
     no_obstruction: bool,
@@ -176,7 +144,7 @@ struct ViewFactorArgs {
     labels: Option<PathBuf>,
     /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
     #[arg(long, value_delimiter = ',')]
-    enforce: Vec<EnforceArg>,
+    enforce: Vec<Correction>,
     /// NPZ only: drop factors at or below this value.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     threshold: f64,
@@ -191,7 +159,7 @@ struct ViewFactorArgs {
     resolution: Option<u32>,
     /// Receiver quadrature accuracy of the analytic method (1: about 1e-3 per factor, as for
     /// images; above 1: tolerance 1e-3 / q³; 3, the default here: within 1e-4 of the exact value).
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = ViewFactorOptions::DEFAULT.quadrature)]
     quadrature: f64,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
@@ -225,25 +193,6 @@ struct ConvergeArgs {
     quiet: bool,
 }
 
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum EnforceArg {
-    Reciprocity,
-    Closure,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum ModeArg {
-    Interpolate,
-    Gather,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum ToneArg {
-    Clamp,
-    Reinhard,
-    Aces,
-}
-
 #[derive(clap::Args)]
 struct RenderArgs {
     /// Scene file (TOML) or model file (.obj, .gltf, .glb, .ply, .stl: framed with a default
@@ -263,10 +212,10 @@ struct RenderArgs {
     linear: Option<PathBuf>,
     /// Solver (overrides the scene's solver.method).
     #[arg(long, value_enum)]
-    solver: Option<SolverArg>,
+    solver: Option<SolverMethod>,
     /// Form-factor method (overrides form_factors.method).
     #[arg(long, value_enum)]
-    form_factors: Option<FormFactorArg>,
+    form_factors: Option<FormFactorMethod>,
     /// Largest element edge (overrides meshing.element_size for every object).
     #[arg(long)]
     element_size: Option<f64>,
@@ -276,7 +225,7 @@ struct RenderArgs {
     adaptive: Option<u32>,
     /// Image mode (overrides render.mode).
     #[arg(long, value_enum)]
-    mode: Option<ModeArg>,
+    mode: Option<RenderMode>,
     /// Camera samples per pixel (overrides render.samples_per_pixel).
     #[arg(long)]
     spp: Option<u32>,
@@ -288,7 +237,7 @@ struct RenderArgs {
     exposure: Option<f64>,
     /// Tone mapping (overrides render.tone_mapping).
     #[arg(long, value_enum)]
-    tone_mapping: Option<ToneArg>,
+    tone_mapping: Option<ToneMapping>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -451,17 +400,10 @@ fn simple(r: Result<(), Error>) -> ExitCode {
 
 fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
     if let Some(s) = a.solver {
-        scene.solver.method = match s {
-            SolverArg::Auto => SolverMethod::Auto,
-            SolverArg::Hierarchical => SolverMethod::Hierarchical,
-            SolverArg::Direct => SolverMethod::Direct,
-            SolverArg::Jacobi => SolverMethod::Jacobi,
-            SolverArg::GaussSeidel => SolverMethod::GaussSeidel,
-            SolverArg::Shooting => SolverMethod::Shooting,
-        };
+        scene.solver.method = s;
     }
     if let Some(f) = a.form_factors {
-        scene.form_factors.method = f.method();
+        scene.form_factors.method = f;
     }
     if let Some(s) = a.element_size {
         scene.element_size = Some(s);
@@ -473,10 +415,7 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
         scene.adaptive.levels = l;
     }
     if let Some(m) = a.mode {
-        scene.render.mode = match m {
-            ModeArg::Interpolate => RenderMode::Interpolate,
-            ModeArg::Gather => RenderMode::Gather,
-        };
+        scene.render.mode = m;
     }
     if let Some(s) = a.spp {
         scene.render.samples_per_pixel = s;
@@ -489,11 +428,7 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
         scene.render.exposure = e;
     }
     if let Some(t) = a.tone_mapping {
-        scene.render.tone_mapping = match t {
-            ToneArg::Clamp => ToneMapping::Clamp,
-            ToneArg::Reinhard => ToneMapping::Reinhard,
-            ToneArg::Aces => ToneMapping::Aces,
-        };
+        scene.render.tone_mapping = t;
     }
 }
 

@@ -1,10 +1,9 @@
 //! `radiosity viewfactors`: view-factor matrices for engineers.
 
 use crate::report::Bars;
-use crate::{EnforceArg, ViewFactorArgs};
+use crate::ViewFactorArgs;
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
-use radiosity::scene::FormFactorMethod;
-use radiosity::viewfactor::{self, Facets, Summary};
+use radiosity::viewfactor::{Facets, Spelling, Summary, ViewFactorOptions};
 use radiosity::Error;
 use std::sync::Arc;
 
@@ -21,37 +20,20 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             "e.g. --threshold 1e-6",
         ));
     }
-    if let Some(s) = a.element_size {
-        if !(s > 0.0 && s.is_finite()) {
-            return Err(invalid(
-                format!("--element-size {s} is not a positive length"),
-                "leave it out for one element per face",
-            ));
-        }
-    }
-    if !(a.quadrature >= 0.1 && a.quadrature <= 100.0) {
+    let options = ViewFactorOptions {
+        method: a.method,
+        obstruction: !a.no_obstruction,
+        element_size: a.element_size,
+        quadrature: a.quadrature,
+        rays: a.rays,
+        resolution: a.resolution,
+        corrections: a.enforce.clone(),
+    };
+    options.check(Spelling::Flags)?;
+    if a.threads == Some(0) {
         return Err(invalid(
-            format!("--quadrature {} is outside [0.1, 100]", a.quadrature),
-            "leave it out for 3",
-        ));
-    }
-    if a.rays == Some(0) || a.resolution.is_some_and(|r| r < 2) || a.threads == Some(0) {
-        return Err(invalid(
-            "--rays, --resolution and --threads must be positive (resolution at least 2)".into(),
-            "leave them out for the defaults",
-        ));
-    }
-    if a.resolution.is_some_and(|r| !r.is_multiple_of(2) || r > 8192) {
-        return Err(invalid(
-            "--resolution must be an even number from 2 to 8192".into(),
-            "e.g. --resolution 256",
-        ));
-    }
-    let method = a.method.method();
-    if a.no_obstruction && matches!(method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
-        return Err(invalid(
-            format!("--no-obstruction does not apply to {method:?}: its z-buffer or rays always see the nearest face"),
-            "use --method analytic or exact for unobstructed view factors",
+            "--threads 0".into(),
+            "use --threads 1 or more, or leave it out to use every core",
         ));
     }
     if let Some(t) = a.threads {
@@ -64,7 +46,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    let (facets, mut settings) = if is_scene {
+    let (facets, settings) = if is_scene {
         let scene = radiosity::scene::load(&a.input)?;
         (
             Facets::from_surfaces(&radiosity::pipeline::surfaces(&scene)?),
@@ -74,17 +56,6 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         let mesh = radiosity::io::mesh::read_mesh(&a.input)?;
         (Facets::from_mesh(&mesh), Default::default())
     };
-    settings.method = method;
-    settings.quadrature = a.quadrature;
-    settings.obstruction = !a.no_obstruction;
-    // facets are usually far larger than render elements: more rays per pair by default
-    let r = a.rays.unwrap_or(256);
-    settings.visibility_rays = r;
-    settings.monte_carlo_samples = r;
-    settings.hemisphere_rays = a.rays.unwrap_or(4096);
-    if let Some(r) = a.resolution {
-        settings.hemicube_resolution = r;
-    }
     let labels = match &a.labels {
         None => None,
         Some(p) => Some(read_labels(p, facets.len())?),
@@ -100,7 +71,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         let _ = ctrlc::set_handler(move || b.cancel());
     }
     let started = std::time::Instant::now();
-    let (mut vf, stats) = viewfactor::compute(&facets, &settings, a.element_size, 16 * 1024, bars.as_ref())?;
+    let (mut vf, stats) = options.compute(&facets, settings, bars.as_ref())?;
     if let Some((group, groups)) = &labels {
         vf = vf.grouped(group, groups);
     } else if a.groups {
@@ -111,14 +82,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     } else {
         Some(vf.summary())
     };
-    let reciprocity = a.enforce.contains(&EnforceArg::Reciprocity);
-    let closure = a.enforce.contains(&EnforceArg::Closure);
-    let change = match (reciprocity, closure) {
-        (true, true) => Some(vf.enforce_both()),
-        (true, false) => Some(vf.enforce_reciprocity()),
-        (false, true) => Some(vf.enforce_closure()),
-        (false, false) => None,
-    };
+    let change = options.correct(&mut vf);
     let after = if change.is_some() && !a.quiet {
         Some(vf.summary())
     } else {
@@ -133,7 +97,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             "  {} × {} view factors ({:?}{}) in {:.3}s: {} facet pairs, {} rays",
             vf.len(),
             vf.len(),
-            method,
+            options.method,
             if a.no_obstruction { ", no obstruction" } else { "" },
             started.elapsed().as_secs_f64(),
             stats.pairs,

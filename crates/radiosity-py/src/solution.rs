@@ -8,6 +8,7 @@ use crate::progress;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
+use radiosity::names::Named;
 use radiosity::pipeline::{Solved, Timings};
 use radiosity::render::Image;
 use radiosity::scene::{RenderMode, Scene as CoreScene, ToneMapping};
@@ -100,7 +101,7 @@ impl Solution {
             scene.render.samples_per_pixel = s;
         }
         if let Some(m) = mode {
-            scene.render.mode = parse_enum::<RenderMode>(py, "mode", m, &["interpolate", "gather"])?;
+            scene.render.mode = parse_enum::<RenderMode>(py, "mode", m)?;
         }
         let s = &self.solved;
         progress::run(py, progress, |p| {
@@ -125,7 +126,7 @@ impl Solution {
             ));
         }
         let t = match tone_mapping {
-            Some(t) => parse_enum::<ToneMapping>(py, "tone_mapping", t, &["clamp", "reinhard", "aces"])?,
+            Some(t) => parse_enum::<ToneMapping>(py, "tone_mapping", t)?,
             None => self.scene.render.tone_mapping,
         };
         Ok((e, t))
@@ -510,7 +511,7 @@ pub fn write_image(
             "pass the array that Solution.render returns",
         ));
     }
-    let tone = parse_enum::<ToneMapping>(py, "tone_mapping", tone_mapping, &["clamp", "reinhard", "aces"])?;
+    let tone = parse_enum::<ToneMapping>(py, "tone_mapping", tone_mapping)?;
     let image = Image {
         width: shape[1] as u32,
         height: shape[0] as u32,
@@ -520,14 +521,9 @@ pub fn write_image(
 }
 
 /// A scene-format enum (`RenderMode`, `ToneMapping`, ...) from its name.
-pub fn parse_enum<T: serde::de::DeserializeOwned>(
-    py: Python<'_>,
-    key: &str,
-    name: &str,
-    allowed: &[&str],
-) -> PyResult<T> {
-    toml::Value::String(name.to_string()).try_into::<T>().map_err(|_| {
-        let list: Vec<String> = allowed.iter().map(|a| format!("\"{a}\"")).collect();
+pub fn parse_enum<T: Named>(py: Python<'_>, key: &str, name: &str) -> PyResult<T> {
+    T::from_name(name).ok_or_else(|| {
+        let list: Vec<String> = T::names().iter().map(|a| format!("\"{a}\"")).collect();
         invalid(
             py,
             format!("unknown value \"{name}\" for `{key}`"),

@@ -12,8 +12,9 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use radiosity::io::mesh::MeshData;
+use radiosity::names::Named;
 use radiosity::scene::{FormFactorMethod, FormFactorSettings};
-use radiosity::viewfactor::{self, Facets, Summary};
+use radiosity::viewfactor::{self, Correction, Facets, Spelling, Summary, ViewFactorOptions};
 use std::path::PathBuf;
 
 /// A view-factor matrix between named facets or groups.
@@ -150,85 +151,62 @@ fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Fac
 }
 
 /// View factors between the faces of a mesh file (.obj, .stl, .ply), the objects of a scene
-/// (a `Scene` or a .toml path), or polygons (a list of (k, 3) arrays). Defaults as for
-/// `radiosity viewfactors`: the analytic method with 256 visibility rays per pair (hemisphere:
-/// 4096), receiver quadrature 3 (within about 1e-4 of the exact factor), one element per face.
+/// (a `Scene` or a .toml path), or polygons (a list of (k, 3) arrays). Defaults (the core's, as
+/// for `radiosity viewfactors`): the analytic method with 256 visibility rays per pair
+/// (hemisphere: 4096), receiver quadrature 3 (within about 1e-4 of the exact factor), one
+/// element per face.
 /// `groups=True` sums faces into their groups (OBJ groups, scene objects); `enforce` takes
 /// "reciprocity" and/or "closure".
 #[pyfunction]
-#[pyo3(signature = (source, *, names = None, method = "analytic", obstruction = true, element_size = None,
-    quadrature = 3.0, rays = None, resolution = None, groups = false, enforce = Vec::new(), progress = None))]
+#[pyo3(signature = (source, *, names = None, method = None, obstruction = true, element_size = None,
+    quadrature = None, rays = None, resolution = None, groups = false, enforce = Vec::new(), progress = None))]
 pub fn view_factors(
     py: Python<'_>,
     source: &Bound<'_, PyAny>,
     names: Option<Vec<String>>,
-    method: &str,
+    method: Option<&str>,
     obstruction: bool,
     element_size: Option<f64>,
-    quadrature: f64,
+    quadrature: Option<f64>,
     rays: Option<u32>,
     resolution: Option<u32>,
     groups: bool,
     enforce: Vec<String>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<ViewFactors> {
-    // Step: arguments
-    let method = crate::solution::parse_enum::<FormFactorMethod>(
-        py,
-        "method",
-        method,
-        &[
-            "analytic",
-            "differential",
-            "hemicube",
-            "hemisphere",
-            "monte-carlo",
-            "exact",
-        ],
-    )?;
-    if !obstruction && matches!(method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
-        return Err(invalid(
-            py,
-            format!(
-                "obstruction=False does not apply to {}: its z-buffer or rays always see the nearest face",
-                crate::solution::enum_name(&method)
-            ),
-            "use method=\"analytic\" or \"exact\" for unobstructed view factors",
-        ));
-    }
-    if !(0.1..=100.0).contains(&quadrature) {
-        return Err(invalid(
-            py,
-            format!("quadrature = {quadrature} is outside [0.1, 100]"),
-            "leave it out for 3",
-        ));
-    }
-    if let Some(s) = element_size {
-        if !(s > 0.0 && s.is_finite()) {
-            return Err(invalid(
-                py,
-                format!("element_size = {s} is not a positive length"),
-                "leave it out for one element per face",
-            ));
-        }
-    }
-    let (mut reciprocity, mut closure) = (false, false);
+    // Step: arguments (defaults and checks: the core's)
+    let defaults = ViewFactorOptions::DEFAULT;
+    let method = match method {
+        Some(m) => crate::solution::parse_enum::<FormFactorMethod>(py, "method", m)?,
+        None => defaults.method,
+    };
+    let mut corrections = Vec::new();
     for e in &enforce {
-        match e.as_str() {
-            "reciprocity" => reciprocity = true,
-            "closure" => closure = true,
-            other => {
+        match Correction::from_name(e) {
+            Some(c) => corrections.push(c),
+            None => {
+                let list: Vec<String> = Correction::names().iter().map(|n| format!("\"{n}\"")).collect();
                 return Err(invalid(
                     py,
-                    format!("unknown value \"{other}\" in `enforce`"),
-                    "the possible values are \"reciprocity\", \"closure\"",
-                ))
+                    format!("unknown value \"{e}\" in `enforce`"),
+                    &format!("the possible values are {}", list.join(", ")),
+                ));
             }
         }
     }
+    let options = ViewFactorOptions {
+        method,
+        obstruction,
+        element_size,
+        quadrature: quadrature.unwrap_or(defaults.quadrature),
+        rays,
+        resolution,
+        corrections,
+    };
+    options.check(Spelling::Keywords).map_err(|e| errors::to_py(py, e))?;
 
     // Step: facets from a scene, a file or polygons
-    let (mut facets, mut settings) = if let Ok(scene) = source.cast::<Scene>() {
+    let (mut facets, settings) = if let Ok(scene) = source.cast::<Scene>() {
         let core = scene.borrow().core(py)?;
         (
             Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
@@ -263,31 +241,12 @@ pub fn view_factors(
         }
         facets.names = n;
     }
-    settings.method = method;
-    settings.quadrature = quadrature;
-    settings.obstruction = obstruction;
-    // facets are usually far larger than render elements: more rays per pair by default
-    let r = rays.unwrap_or(256);
-    settings.visibility_rays = r;
-    settings.monte_carlo_samples = r;
-    settings.hemisphere_rays = rays.unwrap_or(4096);
-    if let Some(r) = resolution {
-        settings.hemicube_resolution = r;
-    }
-
     // Step: the matrix, groups and corrections
-    let (mut vf, stats) = progress::run(py, progress, |p| {
-        viewfactor::compute(&facets, &settings, element_size, 16 * 1024, p)
-    })?;
+    let (mut vf, stats) = progress::run(py, progress, |p| options.compute(&facets, settings, p))?;
     if groups {
         vf = vf.grouped(&facets.group, &facets.groups);
     }
-    let change = match (reciprocity, closure) {
-        (true, true) => Some(vf.enforce_both()),
-        (true, false) => Some(vf.enforce_reciprocity()),
-        (false, true) => Some(vf.enforce_closure()),
-        (false, false) => None,
-    };
+    let change = options.correct(&mut vf);
     Ok(ViewFactors {
         vf,
         stats,

@@ -11,6 +11,10 @@
 //! The library has no terminal, CLI, Python or HTTP code; it reports progress through the
 //! [`progress::Progress`] trait and can be cancelled through it.
 
+// first: the `named!` macro is used by the modules below
+#[macro_use]
+pub mod names;
+
 pub mod bake;
 pub mod compare;
 pub mod error;

@@ -3,6 +3,10 @@
 //!
 //! The facet matrix is kept as the coupling G_ab = A_a F_ab in f32 (as [`FormFactors`]); F is
 //! formed row by row when written, so a large matrix is held once.
+//!
+//! [`ViewFactorOptions`] holds the options every front end offers, their defaults (facets are
+//! usually far larger than render elements: more rays per pair, and a finer receiver quadrature,
+//! than for images) and their checks.
 
 use crate::error::{Error, Result};
 use crate::formfactor::{self, FormFactorStats, FormFactors};
@@ -10,8 +14,9 @@ use crate::geometry::polygon::{is_planar, polygon_area, unit_normal};
 use crate::io::mesh::MeshData;
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
-use crate::scene::FormFactorSettings;
+use crate::scene::{FormFactorMethod, FormFactorSettings};
 use glam::DVec3;
+use std::fmt::Display;
 
 /// Facets: the rows and columns of a view-factor matrix.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -353,4 +358,238 @@ pub fn compute(
         },
         stats,
     ))
+}
+
+/// A correction of a view-factor matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Correction {
+    /// A_a F_ab = A_b F_ba, by averaging.
+    Reciprocity,
+    /// Rows sum to 1 (closed enclosures).
+    Closure,
+}
+
+named!(Correction {
+    Reciprocity => "reciprocity",
+    Closure => "closure",
+});
+
+/// How a front end writes its options in messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spelling {
+    /// Command-line flags: `--quadrature 5`, `--no-obstruction`.
+    Flags,
+    /// Keyword arguments: `quadrature = 5`, `obstruction=False`.
+    Keywords,
+}
+
+impl Spelling {
+    /// The option `key` (snake case) as the front end names it.
+    fn name(self, key: &str) -> String {
+        match self {
+            Spelling::Flags => format!("--{}", key.replace('_', "-")),
+            Spelling::Keywords => key.to_string(),
+        }
+    }
+
+    /// The option `key` given `value`.
+    fn given(self, key: &str, value: impl Display) -> String {
+        match self {
+            Spelling::Flags => format!("{} {value}", self.name(key)),
+            Spelling::Keywords => format!("{key} = {value}"),
+        }
+    }
+}
+
+/// The options of a view-factor computation, as every front end offers them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewFactorOptions {
+    pub method: FormFactorMethod,
+    /// Off: every pair of facets sees each other whole.
+    pub obstruction: bool,
+    /// Facets are cut into elements of at most this size first; `None`: one element per facet.
+    pub element_size: Option<f64>,
+    /// Receiver quadrature accuracy of the analytic method ([`FormFactorSettings::quadrature`]).
+    pub quadrature: f64,
+    /// Rays per facet pair (analytic, exact, monte-carlo) or per facet (hemisphere); `None`:
+    /// [`ViewFactorOptions::PAIR_RAYS`] and [`ViewFactorOptions::HEMISPHERE_RAYS`].
+    pub rays: Option<u32>,
+    /// Hemicube resolution; `None`: the base settings' own.
+    pub resolution: Option<u32>,
+    /// Corrections applied to the matrix, in any order.
+    pub corrections: Vec<Correction>,
+}
+
+impl ViewFactorOptions {
+    /// Rays per facet pair when `rays` is not given.
+    pub const PAIR_RAYS: u32 = 256;
+    /// Hemisphere rays per facet when `rays` is not given.
+    pub const HEMISPHERE_RAYS: u32 = 4096;
+    /// Memory the facet matrix may take, in MiB.
+    pub const MEMORY_BUDGET_MIB: u64 = 16 * 1024;
+    /// The defaults: analytic factors with obstruction, one element per facet, quadrature 3
+    /// (within about 1e-4 of the exact factor), no corrections.
+    pub const DEFAULT: ViewFactorOptions = ViewFactorOptions {
+        method: FormFactorMethod::Analytic,
+        obstruction: true,
+        element_size: None,
+        quadrature: 3.0,
+        rays: None,
+        resolution: None,
+        corrections: Vec::new(),
+    };
+
+    /// Checks every option; errors name the option as `spelling` writes it.
+    pub fn check(&self, spelling: Spelling) -> Result<()> {
+        let invalid = |message: String, hint: String| Err(Error::Invalid { message, hint });
+        if let Some(s) = self.element_size {
+            if !(s > 0.0 && s.is_finite()) {
+                return invalid(
+                    format!("{} is not a positive length", spelling.given("element_size", s)),
+                    "leave it out for one element per face".into(),
+                );
+            }
+        }
+        if !(self.quadrature >= 0.1 && self.quadrature <= 100.0) {
+            return invalid(
+                format!(
+                    "{} is outside [0.1, 100]",
+                    spelling.given("quadrature", self.quadrature)
+                ),
+                format!("leave it out for {}", Self::DEFAULT.quadrature),
+            );
+        }
+        if self.rays == Some(0) || self.resolution.is_some_and(|r| r < 2) {
+            return invalid(
+                format!(
+                    "{} and {} must be positive (resolution at least 2)",
+                    spelling.name("rays"),
+                    spelling.name("resolution")
+                ),
+                "leave them out for the defaults".into(),
+            );
+        }
+        if self
+            .resolution
+            .is_some_and(|r| !FormFactorSettings::valid_hemicube_resolution(r))
+        {
+            return invalid(
+                format!("{} must be an even number from 2 to 8192", spelling.name("resolution")),
+                format!("e.g. {}", spelling.given("resolution", 256)),
+            );
+        }
+        if !self.obstruction && matches!(self.method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
+            let (off, methods) = match spelling {
+                Spelling::Flags => ("--no-obstruction", "--method analytic or exact"),
+                Spelling::Keywords => ("obstruction=False", "method=\"analytic\" or \"exact\""),
+            };
+            return invalid(
+                format!(
+                    "{off} does not apply to {}: its z-buffer or rays always see the nearest face",
+                    self.method.as_str()
+                ),
+                format!("use {methods} for unobstructed view factors"),
+            );
+        }
+        Ok(())
+    }
+
+    /// `base` (a scene's settings, or the defaults) with these options.
+    pub fn settings(&self, mut base: FormFactorSettings) -> FormFactorSettings {
+        base.method = self.method;
+        base.quadrature = self.quadrature;
+        base.obstruction = self.obstruction;
+        let r = self.rays.unwrap_or(Self::PAIR_RAYS);
+        base.visibility_rays = r;
+        base.monte_carlo_samples = r;
+        base.hemisphere_rays = self.rays.unwrap_or(Self::HEMISPHERE_RAYS);
+        if let Some(r) = self.resolution {
+            base.hemicube_resolution = r;
+        }
+        base
+    }
+
+    /// The facet matrix ([`compute`]) with these options over `base` settings.
+    pub fn compute(
+        &self,
+        facets: &Facets,
+        base: FormFactorSettings,
+        progress: &dyn Progress,
+    ) -> Result<(ViewFactors, FormFactorStats)> {
+        compute(
+            facets,
+            &self.settings(base),
+            self.element_size,
+            Self::MEMORY_BUDGET_MIB,
+            progress,
+        )
+    }
+
+    /// Applies the corrections (both: [`ViewFactors::enforce_both`]); the largest change of a
+    /// factor, or `None` without corrections.
+    pub fn correct(&self, vf: &mut ViewFactors) -> Option<f64> {
+        let reciprocity = self.corrections.contains(&Correction::Reciprocity);
+        let closure = self.corrections.contains(&Correction::Closure);
+        match (reciprocity, closure) {
+            (true, true) => Some(vf.enforce_both()),
+            (true, false) => Some(vf.enforce_reciprocity()),
+            (false, true) => Some(vf.enforce_closure()),
+            (false, false) => None,
+        }
+    }
+}
+
+impl Default for ViewFactorOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_are_checked_and_named_as_each_front_end_spells_them() {
+        assert!(ViewFactorOptions::default().check(Spelling::Flags).is_ok());
+        let bad = |o: ViewFactorOptions, spelling| o.check(spelling).unwrap_err().to_string();
+        let q = ViewFactorOptions {
+            quadrature: 500.0,
+            ..Default::default()
+        };
+        assert!(bad(q.clone(), Spelling::Flags).starts_with("--quadrature 500 is outside"));
+        assert!(bad(q, Spelling::Keywords).starts_with("quadrature = 500 is outside"));
+        let hemicube = ViewFactorOptions {
+            method: FormFactorMethod::Hemicube,
+            obstruction: false,
+            ..Default::default()
+        };
+        assert!(bad(hemicube.clone(), Spelling::Flags).contains("--no-obstruction does not apply to hemicube"));
+        assert!(bad(hemicube, Spelling::Keywords).contains("obstruction=False does not apply to hemicube"));
+        let rays = ViewFactorOptions {
+            rays: Some(0),
+            ..Default::default()
+        };
+        assert!(bad(rays, Spelling::Keywords).contains("rays and resolution must be positive"));
+        let odd = ViewFactorOptions {
+            resolution: Some(7),
+            ..Default::default()
+        };
+        assert!(bad(odd, Spelling::Flags).contains("--resolution must be an even number"));
+    }
+
+    #[test]
+    fn options_fill_the_settings() {
+        let s = ViewFactorOptions::default().settings(FormFactorSettings::default());
+        assert_eq!((s.visibility_rays, s.monte_carlo_samples, s.hemisphere_rays), (256, 256, 4096));
+        assert_eq!(s.quadrature, 3.0);
+        let s = ViewFactorOptions {
+            rays: Some(9),
+            resolution: Some(64),
+            ..Default::default()
+        }
+        .settings(FormFactorSettings::default());
+        assert_eq!((s.visibility_rays, s.hemisphere_rays, s.hemicube_resolution), (9, 9, 64));
+    }
 }

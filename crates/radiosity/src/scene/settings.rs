@@ -39,6 +39,13 @@ impl Default for FormFactorSettings {
     }
 }
 
+impl FormFactorSettings {
+    /// Whether `r` is a hemicube resolution the hemicube takes: an even number from 2 to 8192.
+    pub fn valid_hemicube_resolution(r: u32) -> bool {
+        (2..=8192).contains(&r) && r.is_multiple_of(2)
+    }
+}
+
 /// Solver settings with defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverSettings {

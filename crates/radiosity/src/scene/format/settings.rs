@@ -57,6 +57,15 @@ pub enum FormFactorMethod {
     Exact,
 }
 
+named!(FormFactorMethod {
+    Analytic => "analytic",
+    Differential => "differential",
+    Hemicube => "hemicube",
+    Hemisphere => "hemisphere",
+    MonteCarlo => "monte-carlo",
+    Exact => "exact",
+});
+
 /// How form factors are computed.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -119,19 +128,14 @@ pub enum SolverMethod {
     Hierarchical,
 }
 
-impl SolverMethod {
-    /// The name used in scene files and on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SolverMethod::Auto => "auto",
-            SolverMethod::Direct => "direct",
-            SolverMethod::Jacobi => "jacobi",
-            SolverMethod::GaussSeidel => "gauss-seidel",
-            SolverMethod::Shooting => "shooting",
-            SolverMethod::Hierarchical => "hierarchical",
-        }
-    }
-}
+named!(SolverMethod {
+    Auto => "auto",
+    Direct => "direct",
+    Jacobi => "jacobi",
+    GaussSeidel => "gauss-seidel",
+    Shooting => "shooting",
+    Hierarchical => "hierarchical",
+});
 
 /// Hierarchical radiosity settings.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -201,6 +205,11 @@ pub enum RenderMode {
     Gather,
 }
 
+named!(RenderMode {
+    Interpolate => "interpolate",
+    Gather => "gather",
+});
+
 /// Tone-mapping curve applied after exposure, before the sRGB encoding.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -213,6 +222,12 @@ pub enum ToneMapping {
     /// The ACES filmic fit of Narkowicz (2015).
     Aces,
 }
+
+named!(ToneMapping {
+    Clamp => "clamp",
+    Reinhard => "reinhard",
+    Aces => "aces",
+});
 
 /// How the image is made.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]

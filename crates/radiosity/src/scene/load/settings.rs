@@ -26,7 +26,7 @@ impl Cx<'_> {
                 .map_or(defaults.visibility_rays, |v| v as u32),
             obstruction: ff.obstruction.unwrap_or(defaults.obstruction),
             hemicube_resolution: match ff.hemicube_resolution {
-                Some(r) if !(2..=8192).contains(&r) || !r.is_multiple_of(2) => {
+                Some(r) if !FormFactorSettings::valid_hemicube_resolution(r) => {
                     return Err(self.at(
                         &path!["form_factors", "hemicube_resolution"],
                         format!("`form_factors.hemicube_resolution` = {r} must be an even number from 2 to 8192"),
