@@ -321,3 +321,123 @@ fn links_grow_more_slowly_than_n_log_n() {
         );
     }
 }
+
+/// A room with a lamp and, on the floor, a `k` × `k` field of small cubes and a ball of
+/// `segments` facets: small surfaces that see each other, as the parts of a model do.
+fn field_scene(k: usize, segments: (u32, u32), clusters: bool) -> Scene {
+    let mut text = format!(
+        r#"
+[camera]
+eye = [2, 1.5, 4.6]
+look_at = [2, 1.2, 0]
+fov = 60
+resolution = [32, 24]
+[materials]
+wall = {{ reflectance = 0.8 }}
+light = {{ reflectance = 0.8, emission = 10 }}
+[meshing]
+element_size = 1.0
+[solver]
+method = "hierarchical"
+[hierarchical]
+clusters = {clusters}
+[[objects]]
+name = "room"
+type = "box"
+material = "wall"
+min = [0, 0, 0]
+max = [4, 3, 5]
+inward = true
+[[objects]]
+name = "lamp"
+type = "polygon"
+material = "light"
+vertices = [[1.5, 2.99, 2], [2.5, 2.99, 2], [2.5, 2.99, 3], [1.5, 2.99, 3]]
+[[objects]]
+name = "ball"
+type = "sphere"
+material = "wall"
+radius = 0.4
+segments = [{}, {}]
+transform = {{ translate = [3.4, 0.4, 4.2] }}
+"#,
+        segments.0, segments.1
+    );
+    let s = 2.0 / k as f64;
+    for i in 0..k {
+        for j in 0..k {
+            let (x, z) = (0.4 + i as f64 * s, 1.0 + j as f64 * s);
+            text += &format!(
+                "[[objects]]\nname = \"cube\"\ntype = \"box\"\nmaterial = \"wall\"\nmin = [{x}, 0, {z}]\nmax = [{}, {}, {}]\n",
+                x + 0.6 * s,
+                0.6 * s,
+                z + 0.6 * s
+            );
+        }
+    }
+    scene::parse_str(&text, "field.toml", None).unwrap()
+}
+
+/// Exposed-area-weighted mean radiosity of each named object (band 0) and the total Σ A·B.
+fn object_means(s: &Solved) -> (std::collections::BTreeMap<String, f64>, f64) {
+    let mut sum: std::collections::BTreeMap<String, (f64, f64)> = Default::default();
+    let mut power = 0.0;
+    for i in 0..s.elements.len() {
+        let o = s.surfaces.surfaces[s.elements.surface[i] as usize].object;
+        let name = s.surfaces.objects[o].trim_end_matches(char::is_numeric).to_string();
+        let (a, b) = (s.form_factors.area[i], s.solution.radiosity[i * s.elements.bands]);
+        let e = sum.entry(name).or_default();
+        e.0 += a * b;
+        e.1 += a;
+        power += a * b;
+    }
+    (sum.into_iter().map(|(k, (ab, a))| (k, ab / a)).collect(), power)
+}
+
+/// Clusters change which pairs are examined, not the answer: the clustered solution of a field
+/// of cubes and a ball agrees with the one from every pair of roots, per object within the
+/// tolerance (0.05) and in total power within 1%. (Before closure was bounded, the clustered
+/// one grew to 1e13 here: a leaf whose cluster links summed far from one was scaled by the
+/// inverse of its sum.)
+#[test]
+fn clustered_and_unclustered_solutions_agree_within_the_tolerance() {
+    let solve = |clusters| pipeline::solve_scene(&field_scene(10, (8, 16), clusters), &Silent).unwrap();
+    let (with, without) = (solve(true), solve(false));
+    let ((mw, pw), (mo, po)) = (object_means(&with), object_means(&without));
+    for (name, b) in &mo {
+        let r = mw[name] / b;
+        eprintln!("{name}: clustered {:.5}, root pairs {b:.5} ({r:.4})", mw[name]);
+        assert!((r - 1.0).abs() < 0.05, "{name}: {r}");
+    }
+    eprintln!("power: clustered {pw:.4}, root pairs {po:.4}");
+    assert!((pw / po - 1.0).abs() < 0.01, "{pw} {po}");
+}
+
+/// With clusters, the work grows about linearly with the input polygons: as the ball's facets
+/// grow 4× twice, the pairs examined and the links grow by at most 1.3 × 4 (without clusters
+/// the pairs of roots alone would grow 16×).
+#[test]
+fn with_clusters_pairs_and_links_grow_about_linearly_in_the_input_polygons() {
+    let mut counts = Vec::new();
+    for segments in [(8, 16), (16, 32), (32, 64)] {
+        let solved = pipeline::solve_scene(&field_scene(2, segments, true), &Silent).unwrap();
+        let h = solved.hierarchy.unwrap();
+        eprintln!("{segments:?}: {} roots, {} pairs, {} links", h.roots, h.pairs, h.links);
+        counts.push((h.roots as f64, h.pairs as f64, h.links as f64));
+    }
+    for w in counts.windows(2) {
+        let ((r0, p0, l0), (r1, p1, l1)) = (w[0], w[1]);
+        assert!(r1 > 3.0 * r0, "the ball did not grow: {r0} → {r1} roots");
+        let grow = r1 / r0;
+        assert!(
+            p1 / p0 < 1.3 * grow,
+            "pairs grew {:.2}× for {grow:.2}× the roots",
+            p1 / p0
+        );
+        assert!(
+            l1 / l0 < 1.3 * grow,
+            "links grew {:.2}× for {grow:.2}× the roots",
+            l1 / l0
+        );
+    }
+}

@@ -9,7 +9,9 @@ mod settings;
 pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 pub use from_model::{load_scene_or_model, scene_from_model, DEFAULT_REFLECTANCE};
 pub use load::{check_material, json_schema, load, parse_str, MaterialError, MaterialProperty};
-pub use settings::{AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings};
+pub use settings::{
+    AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings, CLUSTER_ROOTS,
+};
 
 use glam::{DAffine3, DVec3};
 use std::path::PathBuf;

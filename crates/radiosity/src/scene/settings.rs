@@ -111,8 +111,22 @@ pub struct HierarchicalSettings {
     /// reflectance × the scene's mean radiosity.
     pub refinements: u32,
     /// Whether refinement starts from volume clusters above the surfaces (one pair: the scene
-    /// with itself) rather than from every pair of root patches that may see each other.
-    pub clusters: bool,
+    /// with itself) rather than from every pair of root patches that may see each other;
+    /// `None`: when there are more than [`CLUSTER_ROOTS`] roots.
+    pub clusters: Option<bool>,
+}
+
+/// Roots above which hierarchical radiosity clusters when `clusters` is not given. Below it,
+/// pairing the roots directly is faster: the pairs of roots are few enough to test each, and
+/// the clusters' own pairs (about two for each link below them) cost more than they save
+/// (docs/performance.md, "Clusters").
+pub const CLUSTER_ROOTS: usize = 20_000;
+
+impl HierarchicalSettings {
+    /// Whether a scene of `roots` root patches is solved with clusters.
+    pub fn clusters_for(&self, roots: usize) -> bool {
+        self.clusters.unwrap_or(roots > CLUSTER_ROOTS)
+    }
 }
 
 impl Default for HierarchicalSettings {
@@ -122,7 +136,7 @@ impl Default for HierarchicalSettings {
             root_size: None,
             visibility_rays: 9,
             refinements: 2,
-            clusters: true,
+            clusters: None,
         }
     }
 }

@@ -164,10 +164,11 @@ pub struct HierarchicalFile {
     pub refinements: Option<u32>,
     /// Whether refinement starts from volume clusters above the surfaces (the whole scene linked
     /// with itself, split where the error needs it), so that time grows about linearly with the
-    /// number of input polygons; true if omitted. False starts from every pair of root patches
-    /// that may see each other (quadratic in the roots of an open space).
+    /// number of input polygons. False starts from every pair of root patches that may see each
+    /// other (quadratic in the roots of an open space). If omitted: clusters when there are more
+    /// than 20,000 root patches, where they are faster.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "bool", extend("default" = true))]
+    #[schemars(with = "bool")]
     pub clusters: Option<bool>,
 }
 

@@ -152,7 +152,7 @@ impl Cx<'_> {
                     &format!("refinement passes; {} if omitted", defaults.refinements),
                 )?
                 .map_or(defaults.refinements, |v| v as u32),
-            clusters: h.clusters.unwrap_or(defaults.clusters),
+            clusters: h.clusters.or(defaults.clusters),
         })
     }
 

@@ -23,6 +23,7 @@
 //! T_i being the scaled sum at leaf i) keep the scaled couplings nearly reciprocal, so that the
 //! light a leaf sends is nearly all received; a last step sets r_i = s_i / T_i, so every closed
 //! leaf's factors sum to one exactly. A closed furnace then gives E / (1 − ρ) at every leaf.
+//! A leaf whose sum is outside [`SCALED_SUMS`] is left as it is, so no scale exceeds 2.
 
 use super::tree::{Node, Tree, NONE};
 use crate::geometry::bvh::Bvh;
@@ -36,6 +37,13 @@ pub(super) const CLOSURE_RAYS: usize = 4;
 /// Largest share of the closure rays that may leak in a scene that counts as closed (a model's
 /// cracks and flipped faces leak a little: the gallery's torus 1% of its own rays).
 pub(super) const LEAK: f64 = 0.01;
+
+/// The range of factor sums that closure scales to one. A closed leaf's sum is off by the
+/// oracle's errors, a few per cent; a sum outside this range is not such an error but a leaf
+/// whose view the links do not cover (one buried in another model's volume, or seeing the
+/// world through a crack no ray found), and scaling it by 1 / sum could make it arbitrarily
+/// bright: it keeps its own factors.
+pub(super) const SCALED_SUMS: std::ops::RangeInclusive<f64> = 0.5..=2.0;
 
 /// Symmetric scaling steps before the last (receiver-only) one.
 pub(super) const SYMMETRIC_STEPS: usize = 4;

@@ -118,6 +118,49 @@ pub(super) struct Cluster {
     pub(super) area_fit: Sh,
     /// Its exposed area.
     pub(super) exposed_area: f64,
+    /// A cone holding the normals of its roots: every normal is within `cone.1` radians of the
+    /// unit axis `cone.0` (π: any direction).
+    pub(super) cone: (DVec3, f64),
+}
+
+/// The smallest cone (axis, half-angle) holding cones `a` and `b` (Shirley's bounding-cone
+/// union); half-angle π when they together point every way.
+pub(super) fn cone_union(a: (DVec3, f64), b: (DVec3, f64)) -> (DVec3, f64) {
+    use std::f64::consts::PI;
+    if a.1 >= PI || b.1 >= PI {
+        return (a.0, PI);
+    }
+    let phi = a.0.dot(b.0).clamp(-1.0, 1.0).acos();
+    if phi + b.1 <= a.1 {
+        return a;
+    }
+    if phi + a.1 <= b.1 {
+        return b;
+    }
+    let half = 0.5 * (phi + a.1 + b.1);
+    if half >= PI || phi.sin() < 1e-12 {
+        return (a.0, PI);
+    }
+    // the axis turned from a's toward b's by (half − a's half-angle), in their plane
+    let turn = half - a.1;
+    let axis = (a.0 * (phi - turn).sin() + b.0 * turn.sin()) / phi.sin();
+    (axis.normalize_or_zero(), half)
+}
+
+/// Whether every normal of a cone (axis, half-angle) at any point of the sphere (c, r) faces
+/// away from every point of the sphere (c_other, r_other): the directions between the spheres
+/// lie within asin((r + r_other) / d) of the line of centres, so none is in front of any normal
+/// when the cone's axis is at least 90° plus both half-angles from that line.
+pub(super) fn cone_faces_away(cone: (DVec3, f64), c: DVec3, r: f64, c_other: DVec3, r_other: f64) -> bool {
+    let d = c_other - c;
+    let dist = d.length();
+    if cone.1 >= std::f64::consts::FRAC_PI_2 || dist <= r + r_other {
+        return false;
+    }
+    let spread = ((r + r_other) / dist).min(1.0).asin();
+    let phi = cone.0.dot(d / dist).clamp(-1.0, 1.0).acos();
+    // a margin of a millionth of a radian against rounding
+    phi >= std::f64::consts::FRAC_PI_2 + cone.1 + spread + 1e-6
 }
 
 /// The clusters of a tree, its roots in cluster order, and how to find them.
@@ -202,6 +245,7 @@ impl Tree {
                 rho_max: 0.0,
                 area_fit: [0.0; 9],
                 exposed_area: 0.0,
+                cone: (DVec3::Z, std::f64::consts::PI),
             });
             // the right half is pushed first so that the left one is built next (preorder)
             for (slot, (x, y)) in [(1, (mid, b)), (0, (a, mid))] {
@@ -226,6 +270,8 @@ impl Tree {
             let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
             let (mut rho, mut fit, mut exposed) = (0.0f64, [0.0; 9], 0.0);
             let (mut area, mut centre) = (0.0, DVec3::ZERO);
+            let mut cone: Option<(DVec3, f64)> = None;
+            let mut widen = |c: (DVec3, f64)| cone = Some(cone.map_or(c, |a| cone_union(a, c)));
             for &c in &list[k].children {
                 if c >= first_node {
                     let child = &list[(c - first_node) as usize];
@@ -237,6 +283,7 @@ impl Tree {
                         fit[i] += child.area_fit[i];
                     }
                     exposed += child.exposed_area;
+                    widen(child.cone);
                     area += cn.area;
                     centre += cn.centroid * cn.area;
                 } else {
@@ -252,10 +299,13 @@ impl Tree {
                         fit[i] += f[i];
                     }
                     exposed += a;
+                    widen((n.normal, 0.0));
                     area += n.area;
                     centre += n.centroid * n.area;
                 }
             }
+            let cone = cone.unwrap_or((DVec3::Z, std::f64::consts::PI));
+            list[k].cone = cone;
             let c = &mut list[k];
             (c.lo, c.hi, c.rho_max, c.area_fit, c.exposed_area) = (lo, hi, rho, fit, exposed);
             nodes[k] = Some(Node::cluster(
@@ -385,6 +435,52 @@ pub(super) fn projected_area(tree: &Tree, c: &Cluster, w: DVec3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The union of two cones holds every normal of both, and is no wider than it must be.
+    #[test]
+    fn a_cone_union_holds_both_cones() {
+        let mut rng = crate::geometry::sampling::Rng::keyed(&[7]);
+        let mut dir = || DVec3::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5).normalize();
+        for _ in 0..200 {
+            let (a, b) = ((dir(), 0.3), (dir(), 0.1));
+            let u = cone_union(a, b);
+            for c in [a, b] {
+                let off = u.0.dot(c.0).clamp(-1.0, 1.0).acos() + c.1;
+                assert!(off <= u.1 + 1e-6 || u.1 >= std::f64::consts::PI, "{a:?} {b:?} → {u:?}");
+            }
+            let phi = a.0.dot(b.0).clamp(-1.0, 1.0).acos();
+            assert!(u.1 <= (0.5 * (phi + a.1 + b.1)).max(a.1).max(b.1) + 1e-9);
+        }
+        // opposite normals point every way
+        assert_eq!(cone_union((DVec3::Z, 0.0), (-DVec3::Z, 0.0)).1, std::f64::consts::PI);
+    }
+
+    /// Two caps on opposite sides of a ball face away from each other; a cap and a point in
+    /// front of it do not; a cone of half-angle 90° or more faces nothing away.
+    #[test]
+    fn caps_of_a_convex_ball_face_away_from_each_other() {
+        let up = (DVec3::Y, 0.2);
+        assert!(cone_faces_away(up, DVec3::Y, 0.1, -DVec3::Y, 0.1));
+        assert!(!cone_faces_away(up, DVec3::Y, 0.1, DVec3::new(0.0, 3.0, 0.0), 0.1));
+        assert!(!cone_faces_away((DVec3::Y, 1.6), DVec3::Y, 0.1, -DVec3::Y, 0.1));
+        // overlapping spheres: no claim
+        assert!(!cone_faces_away(up, DVec3::Y, 1.0, -DVec3::Y, 1.0));
+        // every sampled direction between the spheres is behind every normal of the cone
+        let mut rng = crate::geometry::sampling::Rng::keyed(&[8]);
+        let (c, r, co, ro) = (DVec3::new(0.0, 1.0, 0.0), 0.2, DVec3::new(0.3, -1.0, 0.2), 0.3);
+        assert!(cone_faces_away(up, c, r, co, ro));
+        for _ in 0..1000 {
+            let mut ball = |centre: DVec3, radius: f64| loop {
+                let v = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 2.0 - DVec3::ONE;
+                if v.length_squared() <= 1.0 {
+                    return centre + radius * v;
+                }
+            };
+            let (x, y) = (ball(c, r), ball(co, ro));
+            let tilt = DVec3::new(0.19, 0.98, 0.0).normalize();
+            assert!(tilt.dot(y - x) <= 0.0 && DVec3::Y.dot(y - x) <= 0.0);
+        }
+    }
 
     /// The fit of a clamped cosine keeps its mean and first moments exactly: integrated over the
     /// sphere against 1 and against ω, the fit and the function agree.

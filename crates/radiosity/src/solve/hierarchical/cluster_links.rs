@@ -19,7 +19,7 @@
 //! under the threshold. A pair that may carry more is split instead, so two rooms that share a
 //! wall are examined part by part and two rooms far apart are dropped whole.
 
-use super::cluster::Cluster;
+use super::cluster::{cone_faces_away, Cluster};
 use super::links::EndFactors;
 use super::oracle::{Decision, PARTIAL_BOOST, RELOOK};
 use super::refiner::Refiner;
@@ -124,10 +124,17 @@ impl Refiner<'_> {
         if pi == qi {
             return none(Decision::SplitSelf(pi));
         }
-        // Step: a patch that faces away from a cluster exchanges nothing with it
+        // Step: an end that faces away from the other exchanges nothing with it (a patch by its
+        // plane, a cluster by the cone of its normals)
         for (a, b) in [(pi, qi), (qi, pi)] {
             if !self.is_cluster(a) && self.is_cluster(b) && self.faces_away(a, self.tree.clusters.of(b)) {
                 return none(Decision::Drop);
+            }
+            if self.is_cluster(a) {
+                let ((ca, ra), (cb, rb)) = (self.sphere(a), self.sphere(b));
+                if cone_faces_away(self.tree.clusters.of(a).cone, ca, ra, cb, rb) {
+                    return none(Decision::Drop);
+                }
             }
         }
         // Step: the oracle, unoccluded

@@ -196,8 +196,16 @@ pub fn solve_observed(
 
     // Step: the first pairs: the top cluster with itself, or without clusters the root pairs
     // that face each other in groups that may see each other
-    let frontier = if hs.clusters && nroots >= 2 {
+    let frontier = if hs.clusters_for(nroots) && nroots >= 2 {
         tree.build_clusters(&rho_max);
+        progress.message(&format!(
+            "clusters: {} above {nroots} roots ({})",
+            tree.clusters.list.len(),
+            match hs.clusters {
+                Some(_) => "hierarchical.clusters = true".to_string(),
+                None => format!("more than {} roots", crate::scene::CLUSTER_ROOTS),
+            }
+        ));
         let top = tree.clusters.first_node;
         vec![(top, top, false, tree::NONE)]
     } else {

@@ -2,7 +2,7 @@
 //! pushed down to its leaves, as a linear function where the link's light is; radiosity pulled
 //! up as the exposed-area mean).
 
-use super::closure::{SYMMETRIC_STEPS, TIGHT};
+use super::closure::{SCALED_SUMS, SYMMETRIC_STEPS, TIGHT};
 use super::cluster_solve::ClusterLight;
 use super::links::{both_ends, EndFactors};
 use super::oracle::linear_fit;
@@ -349,7 +349,7 @@ fn closure_scales(
             let k = k as usize;
             // the scaled sum of this leaf's factors, and its new scale (kept in `up`)
             let total = s_now[k] * acc[0];
-            let scale = if !closed[k] || total <= 0.0 || !total.is_finite() {
+            let scale = if !closed[k] || !SCALED_SUMS.contains(&acc[0]) {
                 s_now[k]
             } else if last {
                 s_now[k] / total
