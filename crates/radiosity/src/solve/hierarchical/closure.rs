@@ -23,7 +23,14 @@
 //! T_i being the scaled sum at leaf i) keep the scaled couplings nearly reciprocal, so that the
 //! light a leaf sends is nearly all received; a last step sets r_i = s_i / T_i, so every closed
 //! leaf's factors sum to one exactly. A closed furnace then gives E / (1 − ρ) at every leaf.
-//! A leaf whose sum is outside [`SCALED_SUMS`] is left as it is, so no scale exceeds 2.
+//! A leaf whose sum is below [`MIN_SCALED_SUM`] is not scaled up, so no scale exceeds 2.
+//!
+//! In any scene, open or closed, the factors of a leaf are capped to sum to at most
+//! [`MAX_SUM`], since the surfaces it sees cover its hemisphere at most once. Sums far above one come from layered
+//! models: a glTF helmet's leather straps lie a fraction of a millimetre over its metal shell,
+//! and a visibility ray that starts within the tolerance of a layer passes through it, so a leaf
+//! can see the room through two or three layers at once (sums of 2 and more, measured). At
+//! ρ·sum > 1 the light grows at every bounce; the uncapped solve ran to infinity.
 
 use super::tree::{Node, Tree, NONE};
 use crate::geometry::bvh::Bvh;
@@ -38,12 +45,25 @@ pub(super) const CLOSURE_RAYS: usize = 4;
 /// cracks and flipped faces leak a little: the gallery's torus 1% of its own rays).
 pub(super) const LEAK: f64 = 0.01;
 
-/// The range of factor sums that closure scales to one. A closed leaf's sum is off by the
-/// oracle's errors, a few per cent; a sum outside this range is not such an error but a leaf
-/// whose view the links do not cover (one buried in another model's volume, or seeing the
-/// world through a crack no ray found), and scaling it by 1 / sum could make it arbitrarily
-/// bright: it keeps its own factors.
-pub(super) const SCALED_SUMS: std::ops::RangeInclusive<f64> = 0.5..=2.0;
+/// The least factor sum that closure scales up to one. A closed leaf's sum is off by the
+/// oracle's errors, a few per cent; a sum below this is not such an error but a leaf whose view
+/// the links do not cover (one buried in another model's volume, or seeing the world through a
+/// crack no ray found), and scaling it by 1 / sum could make it arbitrarily bright: it keeps
+/// its own factors.
+pub(super) const MIN_SCALED_SUM: f64 = 0.5;
+
+/// The largest factor sum a leaf keeps outside a closed scene. The oracle's errors make sums of
+/// a few per cent over one near contacts (the Cornell box's blocks on its floor, as the dense
+/// matrix has them too); far above that the light of the leaf grows at every bounce, and the
+/// sum is capped here (ρ · 1.1 < 1 for every ρ below 0.9; a closed scene's sums are one).
+pub(super) const MAX_SUM: f64 = 1.1;
+
+/// The leaves whose factors summed above [`MAX_SUM`], in any scene, and the largest such sum.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Overfull {
+    pub(super) leaves: u64,
+    pub(super) largest: f64,
+}
 
 /// Symmetric scaling steps before the last (receiver-only) one.
 pub(super) const SYMMETRIC_STEPS: usize = 4;

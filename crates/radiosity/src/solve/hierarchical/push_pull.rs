@@ -2,7 +2,7 @@
 //! pushed down to its leaves, as a linear function where the link's light is; radiosity pulled
 //! up as the exposed-area mean).
 
-use super::closure::{SCALED_SUMS, SYMMETRIC_STEPS, TIGHT};
+use super::closure::{Overfull, MAX_SUM, MIN_SCALED_SUM, SYMMETRIC_STEPS, TIGHT};
 use super::cluster_solve::ClusterLight;
 use super::links::{both_ends, EndFactors};
 use super::oracle::linear_fit;
@@ -240,7 +240,13 @@ pub(super) fn gather_solve(
     let mut gathered = vec![0.0; n * bands];
     let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
     // Step: the closure scales of the leaves (receiver and source)
-    let (recv, send) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes);
+    let (recv, send, overfull) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes);
+    if overfull.leaves > 0 {
+        progress.message(&format!(
+            "closure: the factors of {} leaves summed above {MAX_SUM} (largest {:.3}), capped at {MAX_SUM}",
+            overfull.leaves, overfull.largest
+        ));
+    }
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     progress.start("solve (hierarchical)", 0);
@@ -315,33 +321,53 @@ pub(super) fn gather_solve(
     }
 }
 
-/// The receiver and source scales of every leaf (new numbering; 1 for inner nodes, for buried
-/// and leaking leaves, and for all in an open scene: `closure` None): symmetric Sinkhorn steps,
-/// then a receiver-only step that makes each scaled leaf's factors sum to one (see closure.rs).
+/// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried
+/// leaves): symmetric Sinkhorn steps, then a receiver-only step that makes the factors of each
+/// leaf of a closed scene (`closure` given) sum to one, and those of every other leaf sum to at
+/// most one (see closure.rs); and how many leaves' factors summed above one, with the largest sum.
 fn closure_scales(
     sweep: &Sweep<'_>,
     closure: Option<&[u8]>,
     gathered: &mut [f64],
     gathered_slopes: &mut [[f64; 2]],
-) -> (Vec<f64>, Vec<f64>) {
+) -> (Vec<f64>, Vec<f64>, Overfull) {
     let (tree, order) = (sweep.tree, sweep.order);
     let (n, bands) = (tree.nodes.len(), tree.bands);
-    let closed: Vec<bool> = (0..n)
+    // per leaf: scaled to one (closed), capped at one (exposed) or left alone
+    let kind: Vec<u8> = (0..n)
         .map(|k| {
             let old = order.old_of[k] as usize;
+            if order.first_child[k] != NONE || tree.exposed[old] <= 0.0 {
+                return 0;
+            }
             let tight = closure.is_some_and(|c| c.get(old).is_none_or(|&v| v <= TIGHT));
-            tight && order.first_child[k] == NONE && tree.exposed[old] > 0.0
+            if tight {
+                2
+            } else {
+                1
+            }
         })
         .collect();
     let mut s = vec![1.0; n];
     let mut recv = vec![1.0; n];
-    if !closed.iter().any(|&c| c) {
-        return (recv, s);
+    let mut overfull = Overfull::default();
+    if !kind.iter().any(|&c| c > 0) {
+        return (recv, s, overfull);
     }
     // the scales, as source values (replicated over the bands), pulled up by each step
     let mut src = vec![1.0; n * bands];
     let mut out = vec![0.0; n * bands];
     let mut out_src = vec![0.0; n * bands];
+    // Step: the sums as they are, to report the leaves over MAX_SUM
+    let sums = |_k: u32, _old: usize, acc: &[f64; MAX_BANDS]| ([acc[0]; MAX_BANDS], [1.0; MAX_BANDS]);
+    sweep.run(&src, &src, gathered, gathered_slopes, &mut out, &mut out_src, &sums);
+    for k in (0..n).filter(|&k| kind[k] > 0) {
+        let sum = out[k * bands];
+        if sum > MAX_SUM {
+            overfull.leaves += 1;
+            overfull.largest = overfull.largest.max(sum);
+        }
+    }
     for step in 0..=SYMMETRIC_STEPS {
         let last = step == SYMMETRIC_STEPS;
         let s_now = &s;
@@ -349,12 +375,18 @@ fn closure_scales(
             let k = k as usize;
             // the scaled sum of this leaf's factors, and its new scale (kept in `up`)
             let total = s_now[k] * acc[0];
-            let scale = if !closed[k] || !SCALED_SUMS.contains(&acc[0]) {
+            // the sum it is scaled to, if any: one in a closed scene, at most MAX_SUM elsewhere
+            let target = match kind[k] {
+                2 if acc[0] >= MIN_SCALED_SUM || total > 1.0 => 1.0,
+                1 | 2 if total > MAX_SUM => MAX_SUM,
+                _ => 0.0,
+            };
+            let scale = if target == 0.0 || !total.is_finite() {
                 s_now[k]
             } else if last {
-                s_now[k] / total
+                s_now[k] * target / total
             } else {
-                s_now[k] / total.sqrt()
+                s_now[k] * (target / total).sqrt()
             };
             let v = if last { s_now[k] } else { scale };
             ([scale; MAX_BANDS], [v; MAX_BANDS])
@@ -372,7 +404,7 @@ fn closure_scales(
             std::mem::swap(&mut src, &mut out_src);
         }
     }
-    (recv, s)
+    (recv, s, overfull)
 }
 
 /// The slopes over (s, t) of the light that links bring to inner quad nodes (from the link's
