@@ -65,7 +65,7 @@ impl Default for SolverSettings {
             method: SolverMethod::Auto,
             tolerance: 1e-6,
             max_iterations: None,
-            memory_budget_mib: 2048,
+            memory_budget_mib: 8192,
             relaxation: 1.0,
         }
     }

@@ -190,9 +190,11 @@ pub struct SolverFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u64", extend("minimum" = 1))]
     pub max_iterations: Option<u64>,
-    /// Largest memory the direct solver may use, in MiB; 2048 if omitted.
+    /// Largest memory a solve may use for its form factors (the dense matrix, or hierarchical
+    /// radiosity's nodes and links), in MiB, and never more than nine tenths of the machine's
+    /// memory; 8192 if omitted. A solve that would need more is refused before it allocates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u64", extend("default" = 2048, "minimum" = 1))]
+    #[schemars(with = "u64", extend("default" = 8192, "minimum" = 1))]
     pub memory_budget_mib: Option<u64>,
     /// Over-relaxation factor ω of Gauss–Seidel, in (0, 2): B_i ← B_i + ω (gathered − B_i);
     /// 1 (plain Gauss–Seidel) if omitted.

@@ -90,7 +90,7 @@ impl Cx<'_> {
             &path!["solver", "memory_budget_mib"],
             s.memory_budget_mib,
             &format!(
-                "the memory the direct solver may use, in MiB; {} if omitted",
+                "the memory a solve may use for its form factors, in MiB; {} if omitted",
                 defaults.memory_budget_mib
             ),
         )?;

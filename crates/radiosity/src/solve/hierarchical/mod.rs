@@ -67,6 +67,7 @@ mod cluster_links;
 mod cluster_solve;
 mod leaves;
 mod links;
+mod memory;
 mod oracle;
 mod push_pull;
 mod refine;
@@ -226,6 +227,7 @@ pub fn solve_observed(
         rays: crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
         seed: input.seed,
         eps,
+        budget: memory::Budget::new(input.solver.memory_budget_mib, bands),
     };
     let mut st = State {
         tree,

@@ -5,6 +5,7 @@
 
 use super::aggregation::aggregate_pushes;
 use super::links::{children_pairs, self_pairs, split_pair, Candidate, EndFactors, Links};
+use super::memory::Budget;
 use super::oracle::Decision;
 use super::refiner::Refiner;
 use super::tree::{split_nodes, Tree, NONE};
@@ -34,6 +35,8 @@ pub(super) struct Context<'a> {
     pub(super) seed: u64,
     /// Distance within which something on a shaft's boundary counts as outside it.
     pub(super) eps: f64,
+    /// What the tree, links and pairs may hold (checked before each round).
+    pub(super) budget: Budget,
 }
 
 /// What refinement changes: the tree, the oracle's radiosity per node and band, the links, the
@@ -97,6 +100,9 @@ pub(super) fn refine_pass(cx: &Context<'_>, st: &mut State, pass: u32, progress:
                 return Err(Error::Cancelled);
             }
             rounds += 1;
+            let when = format!("refinement pass {}, round {rounds}", pass + 1);
+            cx.budget
+                .check(st.tree.nodes.len(), st.links.len(), st.frontier.len(), &when)?;
             inherited = decide_round(cx, st, &inherited, &mut changed, progress);
         }
         if !aggregate_round(cx, st, &mut changed) {
