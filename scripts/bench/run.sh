@@ -27,6 +27,7 @@ BENCHMARKS=(
   "converge|every solver on the Cornell box: residual against time and sweeps|radiosity converge -o docs/images/convergence-cornell.png"
   "relaxation|over-relaxed Gauss-Seidel and shooting on the Cornell box|radiosity converge -o $OUT/sor.png --relaxation 1.1,1.2,1.3,1.5"
   "hierarchical|hierarchical radiosity on a generated office: 1m (default), 100k, 49 or cornell|radiosity render office.toml --solver hierarchical, under /usr/bin/time"
+  "clusters|hierarchical radiosity with and without clusters on a ball or a field of cubes in a room|scripts/bench/clusters.py: roots, pairs, links and seconds per setting"
   "bvh-rays|our BVH's any-hit rate on the exported ray sets, without Embree|example bvh_rays $OUT/bvh_rays --scene all"
   "gallery|adaptive tessellation of examples/gallery.toml (11 runs)|example gallery_tessellation"
   "exact-timing|time per pair of the exact double-contour form factor|example exact_formfactor_timing"
@@ -120,6 +121,7 @@ case $name in
     [ $# -gt 0 ] || set -- -o "$OUT/sor.png" --relaxation 1.1,1.2,1.3,1.5
     cli && mkdir -p "$OUT" && "$BIN" converge "$@" ;;
   hierarchical) hierarchical "$@" ;;
+  clusters) cli && python3 scripts/bench/clusters.py --bin "$BIN" "$@" ;;
   bvh-rays)
     [ $# -gt 0 ] || set -- "$OUT/bvh_rays" --scene all
     mkdir -p "$OUT" && example bvh_rays "$@" ;;
