@@ -20,9 +20,9 @@ pub const MAX_EMISSION: f64 = 1e30;
 pub enum MaterialProperty {
     /// The diffuse reflectance ρ, in [0, 1).
     Reflectance,
-    /// The radiant exitance E, from 0 to [`MAX_EMISSION`].
+    /// The radiant exitance E, from 0 to 1e30 (`MAX_EMISSION`).
     Emission,
-    /// The emitted radiance L (E = π·L), from 0 to [`MAX_EMISSION`].
+    /// The emitted radiance L (E = π·L), from 0 to 1e30 (`MAX_EMISSION`).
     Radiance,
 }
 

@@ -56,6 +56,18 @@
 //! * **A first pass from an estimate.** The first refinement uses emission plus the light a
 //!   surface would reflect under the scene's mean radiosity, so that two passes suffice.
 //!
+//! Departures from the paper, for correctness on real models:
+//!
+//! * **Clusters above the roots** (Sillion 1995; cluster.rs, cluster_links.rs, cluster_solve.rs).
+//!   Above 20,000 roots (or with `clusters = true`) refinement starts from one pair, the scene's
+//!   top cluster with itself, instead of the root pairs of the potentially visible set.
+//! * **Closure** (closure.rs). The links' factors are estimates, and a leaf whose factors sum
+//!   to 1 + δ at albedo ρ gains about δ·ρ/(1 − ρ) of its light. In a closed scene every leaf's
+//!   factors are scaled to sum to one; in any scene no leaf's sum may exceed 1.1.
+//! * **A memory budget** (memory.rs), checked before each refinement round allocates.
+//! * **Finite values** only: a solve that produces a NaN or an infinity reports its node's
+//!   object instead of "converging" (`f64::max` ignores NaN, so the residual alone would not).
+//!
 //! The leaves become [`Elements`] (with the hanging vertices of the quadtree listed, so that the
 //! display is continuous across T-junctions) and the solution a [`Solution`] over them: the
 //! renderer and the exporters treat a hierarchical solution like any other.
