@@ -522,38 +522,9 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         // for tests of an interrupted solve: behave as if Ctrl-C came after this many iterations
         bars.stop_after(v.parse().unwrap_or(0));
     }
-    let t = std::time::Instant::now();
-    let surfaces = radiosity::pipeline::surfaces(&scene)?;
-    let modeling = t.elapsed().as_secs_f64();
-    let choice = radiosity::pipeline::choose(&scene, &surfaces);
-    if scene.solver.method == SolverMethod::Auto && !args.quiet {
-        eprintln!("solver: {} ({})", choice.method.as_str(), choice.reason);
-    }
-    let mut snapshots;
-    let mut solved = if choice.method == SolverMethod::Hierarchical {
-        snapshots = match &args.snapshots {
-            Some(dir) => Some(report::Snapshots::for_surfaces(dir, args.every, &scene, &surfaces)?),
-            None => None,
-        };
-        match snapshots.as_mut() {
-            Some(obs) => {
-                radiosity::pipeline::solve_hierarchical_observed(&scene, surfaces, modeling, bars.as_ref(), obs)?
-            }
-            None => radiosity::pipeline::solve_hierarchical(&scene, surfaces, modeling, bars.as_ref())?,
-        }
-    } else {
-        let prepared = radiosity::pipeline::prepare_surfaces(&scene, surfaces, modeling, bars.as_ref())?;
-        snapshots = match &args.snapshots {
-            Some(dir) => Some(report::Snapshots::new(dir, args.every, &scene, &prepared)?),
-            None => None,
-        };
-        match snapshots.as_mut() {
-            Some(obs) => radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), obs)?,
-            None => {
-                radiosity::pipeline::solve_prepared(&scene, prepared, bars.as_ref(), &mut radiosity::solve::NoObserver)?
-            }
-        }
-    };
+    let mut hooks = report::RenderHooks::new(args, &scene);
+    let mut solved = radiosity::pipeline::run(&scene, bars.as_ref(), &mut hooks)?;
+    let mut snapshots = hooks.snapshots;
     if let Some(obs) = snapshots.as_ref() {
         obs.error()?;
     }

@@ -3,7 +3,7 @@
 use indicatif::{ProgressBar, ProgressStyle};
 use radiosity::pipeline::Solved;
 use radiosity::progress::Progress;
-use radiosity::scene::Scene;
+use radiosity::scene::{Scene, SolverMethod};
 use radiosity::{Error, SceneError};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
@@ -181,6 +181,56 @@ fn print_scene_error(se: &SceneError) {
     }
     if let Some(h) = &se.hint {
         eprintln!("  hint: {h}");
+    }
+}
+
+/// What `render` and `bake` watch of the pipeline: the solver chosen (printed for `auto`) and,
+/// with `--snapshots`, intermediate images.
+pub struct RenderHooks<'a> {
+    args: &'a super::RenderArgs,
+    scene: &'a Scene,
+    pub snapshots: Option<Snapshots<'a>>,
+}
+
+impl<'a> RenderHooks<'a> {
+    pub fn new(args: &'a super::RenderArgs, scene: &'a Scene) -> Self {
+        RenderHooks {
+            args,
+            scene,
+            snapshots: None,
+        }
+    }
+}
+
+impl radiosity::pipeline::Hooks for RenderHooks<'_> {
+    fn chosen(
+        &mut self,
+        scene: &Scene,
+        choice: &radiosity::pipeline::Choice,
+        surfaces: &radiosity::modeling::Surfaces,
+        _progress: &dyn Progress,
+    ) -> Result<(), Error> {
+        if scene.solver.method == SolverMethod::Auto && !self.args.quiet {
+            eprintln!("solver: {} ({})", choice.method.as_str(), choice.reason);
+        }
+        if let (Some(dir), SolverMethod::Hierarchical) = (&self.args.snapshots, choice.method) {
+            // a hierarchical solve hands over its own elements with each solution
+            self.snapshots = Some(Snapshots::for_surfaces(dir, self.args.every, self.scene, surfaces)?);
+        }
+        Ok(())
+    }
+
+    fn prepared(&mut self, p: &radiosity::pipeline::Prepared) -> Result<(), Error> {
+        if let Some(dir) = &self.args.snapshots {
+            self.snapshots = Some(Snapshots::new(dir, self.args.every, self.scene, p)?);
+        }
+        Ok(())
+    }
+
+    fn observer(&mut self) -> Option<&mut dyn radiosity::solve::Observer> {
+        self.snapshots
+            .as_mut()
+            .map(|s| s as &mut dyn radiosity::solve::Observer)
     }
 }
 

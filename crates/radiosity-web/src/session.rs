@@ -10,10 +10,10 @@ use radiosity::bake::{self, ElementMesh};
 use radiosity::formfactor::FormFactors;
 use radiosity::mesh::Elements;
 use radiosity::modeling::Surfaces;
-use radiosity::pipeline;
+use radiosity::pipeline::{self, Choice, Staged};
 use radiosity::progress::Progress;
 use radiosity::scene::{Scene, SolverMethod};
-use radiosity::solve::{self, Observer};
+use radiosity::solve::{self, Observer, Solution};
 use radiosity::Error;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -110,6 +110,8 @@ struct Geometry {
     form_factors: Option<Arc<FormFactors>>,
     exposed: Arc<Vec<f64>>,
     layout: ElementMesh,
+    /// Levels of adaptive subdivision done on these elements (dense only).
+    level: u32,
 }
 
 /// Settings of the session.
@@ -235,6 +237,24 @@ impl Progress for Status<'_> {
     }
     fn cancelled(&self) -> bool {
         self.shared.interrupt.load(Ordering::SeqCst)
+    }
+}
+
+/// Says the solver the core chose, when it is hierarchical radiosity.
+struct SayChoice<'s, 'a>(&'s Status<'a>);
+
+impl pipeline::Hooks for SayChoice<'_, '_> {
+    fn chosen(
+        &mut self,
+        _scene: &Scene,
+        choice: &Choice,
+        _surfaces: &Surfaces,
+        _progress: &dyn Progress,
+    ) -> Result<(), Error> {
+        if choice.method == SolverMethod::Hierarchical {
+            self.0.say(&format!("hierarchical radiosity: {}", choice.reason));
+        }
+        Ok(())
     }
 }
 
@@ -447,10 +467,21 @@ impl Worker {
                 return;
             }
             self.rematerial = false;
+            if self.rebuild && self.geometry.as_ref().is_some_and(|g| g.level > 0) {
+                // refined elements are built again with the new materials before a solve
+                return;
+            }
         }
         if self.resolve {
             match self.solve(&status) {
-                Ok(done) => self.resolve = !done,
+                Ok((done, solution)) => {
+                    self.resolve = !done;
+                    let refined = solution.map_or(Ok(()), |s| self.refine(&status, &s));
+                    match refined {
+                        Ok(()) | Err(Error::Cancelled) => {}
+                        Err(e) => self.fail(&e),
+                    }
+                }
                 Err(e) => {
                     self.resolve = false;
                     self.fail(&e);
@@ -459,37 +490,46 @@ impl Worker {
         }
     }
 
-    /// Models, meshes and computes the form factors of the edited scene: a new generation.
+    /// Models, meshes and computes the form factors of the edited scene (or solves it, for
+    /// hierarchical radiosity), with the core's choice of solver: a new generation.
     fn build(&mut self, status: &Status) -> Result<(), Error> {
         let scene = self.edited()?;
-        let surfaces = pipeline::surfaces(&scene)?;
-        let choice = pipeline::choose(&scene, &surfaces);
-        let geometry = if choice.method == SolverMethod::Hierarchical {
-            status.say(&format!("hierarchical radiosity: {}", choice.reason));
-            let solved = pipeline::solve_hierarchical(&scene, surfaces, 0.0, status)?;
-            let layout = bake::element_mesh(&solved.surfaces, &solved.elements);
-            self.radiosity = Some(solved.solution.display_radiosity(&solved.elements));
-            Geometry {
-                scene: Arc::new(scene),
-                surfaces: Arc::new(solved.surfaces),
-                elements: Arc::new(solved.elements),
-                form_factors: None,
-                exposed: Arc::new(solved.form_factors.exposed),
-                layout,
+        let geometry = match pipeline::stage(&scene, status, &mut SayChoice(status))? {
+            Staged::Solved(solved) => {
+                let solved = *solved;
+                let layout = bake::element_mesh(&solved.surfaces, &solved.elements);
+                self.radiosity = Some(solved.solution.display_radiosity(&solved.elements));
+                Geometry {
+                    scene: Arc::new(scene),
+                    surfaces: Arc::new(solved.surfaces),
+                    elements: Arc::new(solved.elements),
+                    form_factors: None,
+                    exposed: Arc::new(solved.form_factors.exposed),
+                    layout,
+                    level: 0,
+                }
             }
-        } else {
-            let p = pipeline::prepare_surfaces(&scene, surfaces, 0.0, status)?;
-            let layout = bake::element_mesh(&p.surfaces, &p.elements);
-            self.radiosity = None;
-            Geometry {
-                scene: Arc::new(scene),
-                surfaces: Arc::new(p.surfaces),
-                elements: Arc::new(p.elements),
-                exposed: Arc::new(p.form_factors.exposed.clone()),
-                form_factors: Some(Arc::new(p.form_factors)),
-                layout,
+            Staged::Prepared(p) => {
+                let p = *p;
+                let layout = bake::element_mesh(&p.surfaces, &p.elements);
+                self.radiosity = None;
+                Geometry {
+                    scene: Arc::new(scene),
+                    surfaces: Arc::new(p.surfaces),
+                    elements: Arc::new(p.elements),
+                    exposed: Arc::new(p.form_factors.exposed.clone()),
+                    form_factors: Some(Arc::new(p.form_factors)),
+                    layout,
+                    level: 0,
+                }
             }
         };
+        self.install(geometry);
+        Ok(())
+    }
+
+    /// Makes `geometry` the current generation and tells the page.
+    fn install(&mut self, geometry: Geometry) {
         self.generation = self.target_generation.max(self.generation + 1);
         self.target_generation = self.generation;
         self.shared
@@ -502,6 +542,47 @@ impl Worker {
         self.publish_info();
         self.shared
             .publish(serde_json::json!({"type": "generation", "generation": self.generation}).to_string());
+    }
+
+    /// After a dense solve ran to the end: the scene's next level of adaptive subdivision, if it
+    /// asks for one and the core finds elements to cut ([`pipeline::refine`]), as a new
+    /// generation solved from the parents' radiosity.
+    fn refine(&mut self, status: &Status, solution: &Solution) -> Result<(), Error> {
+        let Some(g) = &self.geometry else { return Ok(()) };
+        if g.form_factors.is_none() || g.level >= g.scene.adaptive.levels {
+            return Ok(());
+        }
+        let level = g.level + 1;
+        let mut timings = pipeline::Timings::default();
+        let refined = pipeline::refine(
+            &g.scene,
+            &g.surfaces,
+            &g.elements,
+            &g.exposed,
+            solution,
+            level,
+            status,
+            &mut timings,
+        )?;
+        let Some(r) = refined else { return Ok(()) };
+        status.say(&format!(
+            "adaptive level {level}: cut {} of {} elements, now {}",
+            r.cut,
+            g.elements.len(),
+            r.elements.len()
+        ));
+        let geometry = Geometry {
+            scene: g.scene.clone(),
+            surfaces: g.surfaces.clone(),
+            layout: bake::element_mesh(&g.surfaces, &r.elements),
+            elements: Arc::new(r.elements),
+            exposed: Arc::new(r.form_factors.exposed.clone()),
+            form_factors: Some(Arc::new(r.form_factors)),
+            level,
+        };
+        self.radiosity = Some(r.start);
+        self.install(geometry);
+        self.resolve = true;
         Ok(())
     }
 
@@ -510,8 +591,8 @@ impl Worker {
     fn rematerialize(&mut self) -> Result<(), Error> {
         let scene = self.edited()?;
         let g = self.geometry.as_mut().expect("geometry before materials");
-        if g.form_factors.is_none() {
-            // hierarchical: its own elements; solve again from the start
+        if g.form_factors.is_none() || g.level > 0 {
+            // hierarchical or adaptively refined: elements of its own; build and solve again
             self.rebuild = true;
             return Ok(());
         }
@@ -528,14 +609,15 @@ impl Worker {
         Ok(())
     }
 
-    /// Shoots (warm-started from the last solution); true when it ran to the end.
-    fn solve(&mut self, status: &Status) -> Result<bool, Error> {
+    /// Shoots (warm-started from the last solution); the solution when it ran to the end (for a
+    /// hierarchical one, solved while building: `None`, and done).
+    fn solve(&mut self, status: &Status) -> Result<(bool, Option<Solution>), Error> {
         let g = self.geometry.as_ref().expect("geometry before solving");
         let Some(ff) = g.form_factors.clone() else {
             // hierarchical: solved while building
             let display = self.radiosity.clone().unwrap_or_default();
             self.send_frame(1, 0.0, 0.0, true, &display);
-            return Ok(true);
+            return Ok((true, None));
         };
         let mut settings = g.scene.solver.clone();
         settings.method = SolverMethod::Shooting;
@@ -559,8 +641,8 @@ impl Worker {
             solution.converged && done,
             &display,
         );
-        self.radiosity = Some(solution.radiosity);
-        Ok(done)
+        self.radiosity = Some(solution.radiosity.clone());
+        Ok((done, done.then_some(solution)))
     }
 
     fn send_frame(&self, iteration: u64, elapsed: f64, unshot: f64, converged: bool, display: &[f64]) {

@@ -541,3 +541,34 @@ fn a_bad_scene_or_a_network_address_fails_before_serving() {
     .unwrap();
     assert!(e.to_string().contains("--open-to-network"), "{e}");
 }
+
+#[test]
+fn adaptive_levels_refine_the_mesh_as_a_new_generation() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("room.toml");
+    let text = room(10.0).replace("element_size = 0.25", "element_size = 0.25\nadaptive_levels = 1");
+    std::fs::write(&path, text).unwrap();
+    let server = radiosity_web::start(radiosity_web::Options {
+        scene: path,
+        port: 0,
+        watch: false,
+        ..Default::default()
+    })
+    .unwrap();
+    let a = server.addr;
+    let first = wait_scene(a, |s| s["generation"].as_u64() == Some(1))["elements"]
+        .as_u64()
+        .unwrap();
+    // the first solve's level, then the refined elements solved from it
+    let f = wait_frame(a, |f| f["converged"] == true && f["generation"] == 2);
+    let scene = wait_scene(a, |s| s["generation"].as_u64() == Some(2));
+    let refined = scene["elements"].as_u64().unwrap();
+    assert!(refined > first, "{first} → {refined} elements");
+    let mesh = body_json(&get(a, "/api/mesh").1);
+    assert_eq!(mesh["generation"], 2);
+    assert_eq!(
+        f["radiance"].as_array().unwrap().len(),
+        mesh["positions"].as_array().unwrap().len()
+    );
+    server.stop().unwrap();
+}

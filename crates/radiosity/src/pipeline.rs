@@ -1,5 +1,11 @@
 //! The whole pipeline in one call, for front ends: scene → surfaces → elements → form factors →
 //! solution → image, with the time of each stage.
+//!
+//! [`run`] owns the decisions every front end shares: the solver ([`choose`]: dense or
+//! hierarchical) and, after a dense solve, the levels of adaptive subdivision ([`refine`]).
+//! Front ends watch it through [`Hooks`] (the choice, the prepared scene, intermediate
+//! solutions). One that runs the dense solve in its own steps (the viewer, warm-starting as
+//! materials change) takes the stages apart: [`stage`], its own solve, then [`refine`].
 
 use crate::error::Result;
 use crate::finite;
@@ -159,60 +165,36 @@ pub fn solve_prepared(
         if solution.cancelled {
             break;
         }
-        // Step: mark where the solved radiosity changes fast
-        let display = solution.display_radiosity(&elements);
-        let marked = mesh::adaptive::mark(&elements, &form_factors.exposed, &display, scene.adaptive.threshold);
-        let count = marked.iter().filter(|m| **m).count();
-        if count == 0 {
-            break;
-        }
-        let n = elements.len() + 3 * count;
-        let mib = (n as f64).powi(2) * 4.0 / 1048576.0;
-        if mib > scene.solver.memory_budget_mib as f64 {
-            progress.message(&format!(
-                "adaptive subdivision stops before level {level}: {n} elements would need a {mib:.0} MiB                  form-factor matrix (solver.memory_budget_mib = {})",
-                scene.solver.memory_budget_mib
-            ));
-            break;
-        }
-        // Step: cut them in four, mesh, form factors, and solve from the parents' radiosity
-        let t = Instant::now();
-        let (cells, parent) = mesh::adaptive::refine(&elements, &marked);
-        let refined = mesh::from_cells(&p.surfaces, &scene.materials, scene.bands, &cells)?;
-        timings.meshing += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let ff = formfactor::compute(
-            &refined,
+        let refined = refine(
+            scene,
             &p.surfaces,
-            &scene.form_factors,
-            scene.solver.memory_budget_mib,
+            &elements,
+            &form_factors.exposed,
+            &solution,
+            level,
             progress,
-        )
-        .map_err(|e| finite::name_element(e, &refined, &p.surfaces))?;
-        timings.form_factors += t.elapsed().as_secs_f64();
-        let bands = refined.bands;
-        let start: Vec<f64> = parent
-            .iter()
-            .flat_map(|&i| solution.radiosity[i * bands..(i + 1) * bands].iter().copied())
-            .collect();
+            &mut timings,
+        )?;
+        let Some(r) = refined else { break };
         let t = Instant::now();
         solution = solve::solve_from(
-            &refined,
-            &ff,
+            &r.elements,
+            &r.form_factors,
             &scene.solver,
-            Some(&start),
+            Some(&r.start),
             progress,
             &mut solve::NoObserver,
         )
-        .map_err(|e| finite::name_element(e, &refined, &p.surfaces))?;
+        .map_err(|e| finite::name_element(e, &r.elements, &p.surfaces))?;
         timings.solve += t.elapsed().as_secs_f64();
         progress.message(&format!(
-            "adaptive level {level}: cut {count} of {} elements, now {}",
+            "adaptive level {level}: cut {} of {} elements, now {}",
+            r.cut,
             elements.len(),
-            refined.len()
+            r.elements.len()
         ));
-        elements = refined;
-        form_factors = ff;
+        elements = r.elements;
+        form_factors = r.form_factors;
     }
     Ok(Solved {
         surfaces: p.surfaces,
@@ -222,6 +204,77 @@ pub fn solve_prepared(
         timings,
         hierarchy: None,
     })
+}
+
+/// One level of adaptive subdivision: the elements cut in four, meshed, with their form factors,
+/// and the radiosity to start their solve from.
+#[derive(Debug, Clone)]
+pub struct Refined {
+    pub elements: Elements,
+    pub form_factors: FormFactors,
+    /// Each new element's parent's radiosity, per element and band.
+    pub start: Vec<f64>,
+    /// How many elements were cut.
+    pub cut: usize,
+}
+
+/// Level `level` of adaptive subdivision after a dense `solution` over `elements`: marks where
+/// the solved radiosity changes fast (`scene.adaptive.threshold`), cuts those elements in four
+/// and computes the new form factors (their seconds added to `timings`). `None` when nothing is
+/// marked, or when the new matrix would pass the memory budget (said through `progress`).
+pub fn refine(
+    scene: &Scene,
+    surfaces: &Surfaces,
+    elements: &Elements,
+    exposed: &[f64],
+    solution: &Solution,
+    level: u32,
+    progress: &dyn Progress,
+    timings: &mut Timings,
+) -> Result<Option<Refined>> {
+    // Step: mark where the solved radiosity changes fast
+    let display = solution.display_radiosity(elements);
+    let marked = mesh::adaptive::mark(elements, exposed, &display, scene.adaptive.threshold);
+    let cut = marked.iter().filter(|m| **m).count();
+    if cut == 0 {
+        return Ok(None);
+    }
+    let n = elements.len() + 3 * cut;
+    let mib = (n as f64).powi(2) * 4.0 / 1048576.0;
+    if mib > scene.solver.memory_budget_mib as f64 {
+        progress.message(&format!(
+            "adaptive subdivision stops before level {level}: {n} elements would need a {mib:.0} MiB \
+             form-factor matrix (solver.memory_budget_mib = {})",
+            scene.solver.memory_budget_mib
+        ));
+        return Ok(None);
+    }
+    // Step: cut them in four, mesh, form factors, and the parents' radiosity to start from
+    let t = Instant::now();
+    let (cells, parent) = mesh::adaptive::refine(elements, &marked);
+    let refined = mesh::from_cells(surfaces, &scene.materials, scene.bands, &cells)?;
+    timings.meshing += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let form_factors = formfactor::compute(
+        &refined,
+        surfaces,
+        &scene.form_factors,
+        scene.solver.memory_budget_mib,
+        progress,
+    )
+    .map_err(|e| finite::name_element(e, &refined, surfaces))?;
+    timings.form_factors += t.elapsed().as_secs_f64();
+    let bands = refined.bands;
+    let start: Vec<f64> = parent
+        .iter()
+        .flat_map(|&i| solution.radiosity[i * bands..(i + 1) * bands].iter().copied())
+        .collect();
+    Ok(Some(Refined {
+        elements: refined,
+        form_factors,
+        start,
+        cut,
+    }))
 }
 
 /// Solves built surfaces by hierarchical radiosity.
@@ -269,22 +322,88 @@ pub fn solve_hierarchical_observed(
     })
 }
 
-/// Builds, meshes, computes form factors and solves, with the solver [`choose`] picks (reported
-/// through `progress.message`).
-pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
+/// What a front end hears of [`run`] besides its progress; every method has a default.
+pub trait Hooks {
+    /// The solver [`choose`] picked, once the surfaces are built and before any meshing. The
+    /// default is [`note_choice`].
+    fn chosen(&mut self, scene: &Scene, choice: &Choice, _surfaces: &Surfaces, progress: &dyn Progress) -> Result<()> {
+        note_choice(scene, choice, progress);
+        Ok(())
+    }
+    /// The elements and form factors of a dense solve, before it starts.
+    fn prepared(&mut self, _prepared: &Prepared) -> Result<()> {
+        Ok(())
+    }
+    /// Where intermediate solutions go: those of a dense solve's first pass (over the prepared
+    /// elements), or of every hierarchical pass with its leaves
+    /// ([`crate::solve::Observer::observe_mesh`]).
+    fn observer(&mut self) -> Option<&mut dyn Observer> {
+        None
+    }
+}
+
+/// The default hooks: the choice noted through the progress ([`note_choice`]), nothing else.
+pub struct NoHooks;
+
+impl Hooks for NoHooks {}
+
+/// A note through `progress` when `auto` leaves the dense default (a front end that prints the
+/// choice itself overrides [`Hooks::chosen`]).
+pub fn note_choice(scene: &Scene, choice: &Choice, progress: &dyn Progress) {
+    if scene.solver.method == SolverMethod::Auto && choice.method == SolverMethod::Hierarchical {
+        progress.message(&format!("solver: {} ({})", choice.method.as_str(), choice.reason));
+    }
+}
+
+/// A scene made ready to solve ([`stage`]).
+#[derive(Debug, Clone)]
+pub enum Staged {
+    /// Hierarchical radiosity solves as it refines its links: the scene comes solved.
+    Solved(Box<Solved>),
+    /// A dense solve comes with its elements and form factors.
+    Prepared(Box<Prepared>),
+}
+
+/// Builds the surfaces, chooses the solver ([`choose`], told to [`Hooks::chosen`]), then either
+/// solves hierarchically (intermediate solutions to [`Hooks::observer`]) or meshes and computes
+/// the dense form factors ([`Hooks::prepared`]). For a front end that runs the dense solve in its
+/// own steps (the viewer, warm-starting as materials change), followed by [`refine`]; the others
+/// call [`run`].
+pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> Result<Staged> {
     let t = Instant::now();
     let surfaces = surfaces(scene)?;
     let modeling = t.elapsed().as_secs_f64();
     let choice = choose(scene, &surfaces);
-    // a note only when `auto` leaves the dense default (front ends print the choice themselves)
-    if scene.solver.method == SolverMethod::Auto && choice.method == SolverMethod::Hierarchical {
-        progress.message(&format!("solver: {} ({})", choice.method.as_str(), choice.reason));
-    }
+    hooks.chosen(scene, &choice, &surfaces, progress)?;
     if choice.method == SolverMethod::Hierarchical {
-        return solve_hierarchical(scene, surfaces, modeling, progress);
+        let mut none = solve::NoObserver;
+        let observer = hooks.observer().unwrap_or(&mut none);
+        return solve_hierarchical_observed(scene, surfaces, modeling, progress, observer)
+            .map(|s| Staged::Solved(Box::new(s)));
     }
     let p = prepare_surfaces(scene, surfaces, modeling, progress)?;
-    solve_prepared(scene, p, progress, &mut solve::NoObserver)
+    hooks.prepared(&p)?;
+    Ok(Staged::Prepared(Box::new(p)))
+}
+
+/// The whole solve, for every front end: builds the surfaces, chooses dense or hierarchical
+/// radiosity ([`choose`]), and for a dense solve meshes, computes the form factors, solves and
+/// runs the levels of adaptive subdivision the scene asks for ([`stage`], then
+/// [`solve_prepared`]).
+pub fn run(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> Result<Solved> {
+    match stage(scene, progress, hooks)? {
+        Staged::Solved(s) => Ok(*s),
+        Staged::Prepared(p) => {
+            let mut none = solve::NoObserver;
+            let observer = hooks.observer().unwrap_or(&mut none);
+            solve_prepared(scene, *p, progress, observer)
+        }
+    }
+}
+
+/// [`run`] with the default hooks (the choice noted through `progress`).
+pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
+    run(scene, progress, &mut NoHooks)
 }
 
 /// Renders `display` values (per element and band) of a scene with its camera and settings.
