@@ -29,8 +29,20 @@ pub fn office(rooms: u32, element_size: f64, seed: u64) -> Result<String> {
         });
     }
     let cols = (rooms as f64).sqrt().ceil() as u32;
+    let mut s = header(rooms, element_size);
+    let mut rng = Rng::keyed(&[seed, 0x0FF1CE]);
+    for r in 0..rooms {
+        let room = Room::new(r, rooms, cols);
+        room.shell(&mut s);
+        room.furnish(&mut s, &mut rng);
+    }
+    Ok(s)
+}
+
+/// The office's settings and materials.
+fn header(rooms: u32, element_size: f64) -> String {
     let mut s = String::new();
-    let [w, h, d] = ROOM;
+    let [w, _, d] = ROOM;
     let _ = writeln!(
         s,
         "# An office floor of {rooms} rooms, made by `radiosity generate office --rooms {rooms}`.\n\
@@ -51,37 +63,73 @@ pub fn office(rooms: u32, element_size: f64, seed: u64) -> Result<String> {
         w * 0.7,
         d * 0.8
     );
-    let mut rng = Rng::keyed(&[seed, 0x0FF1CE]);
-    for r in 0..rooms {
+    s
+}
+
+/// A point as scene-file text.
+fn p(x: f64, y: f64, z: f64) -> String {
+    format!("[{x:.4}, {y:.4}, {z:.4}]")
+}
+
+/// Room `r` of an office of `rooms` on a grid of `cols` columns: its corners on the floor and
+/// whether it has neighbours (doors) along x.
+struct Room {
+    name: String,
+    x0: f64,
+    z0: f64,
+    x1: f64,
+    z1: f64,
+    has_left: bool,
+    has_right: bool,
+}
+
+impl Room {
+    fn new(r: u32, rooms: u32, cols: u32) -> Room {
+        let [w, _, d] = ROOM;
         let (cx, cz) = (r % cols, r / cols);
         let x0 = cx as f64 * (w + WALL);
         let z0 = cz as f64 * (d + WALL);
-        let (x1, z1) = (x0 + w, z0 + d);
-        let name = format!("room{r}");
-        let p = |x: f64, y: f64, z: f64| format!("[{x:.4}, {y:.4}, {z:.4}]");
-        let poly = |s: &mut String, label: &str, mat: &str, v: &[String]| {
-            let _ = writeln!(
-                s,
-                "\n[[objects]]\nname = \"{name}-{label}\"\ntype = \"polygon\"\nmaterial = \"{mat}\"\nvertices = [{}]",
-                v.join(", ")
-            );
-        };
+        Room {
+            name: format!("room{r}"),
+            x0,
+            z0,
+            x1: x0 + w,
+            z1: z0 + d,
+            has_left: cx > 0,
+            has_right: cx + 1 < cols && r + 1 < rooms,
+        }
+    }
+
+    /// A polygon object `label` of material `mat`.
+    fn poly(&self, s: &mut String, label: &str, mat: &str, v: &[String]) {
+        let name = &self.name;
+        let _ = writeln!(
+            s,
+            "\n[[objects]]\nname = \"{name}-{label}\"\ntype = \"polygon\"\nmaterial = \"{mat}\"\nvertices = [{}]",
+            v.join(", ")
+        );
+    }
+
+    /// Floor, ceiling and walls facing into the room, with a door (and its reveal) to the
+    /// neighbours along x.
+    fn shell(&self, s: &mut String) {
+        let [_, h, d] = ROOM;
+        let (x0, z0, x1, z1) = (self.x0, self.z0, self.x1, self.z1);
+        let (has_left, has_right) = (self.has_left, self.has_right);
         // Step: floor (up), ceiling (down)
-        poly(
-            &mut s,
+        self.poly(
+            s,
             "floor",
             "floor",
             &[p(x0, 0.0, z0), p(x0, 0.0, z1), p(x1, 0.0, z1), p(x1, 0.0, z0)],
         );
-        poly(
-            &mut s,
+        self.poly(
+            s,
             "ceiling",
             "ceiling",
             &[p(x0, h, z0), p(x1, h, z0), p(x1, h, z1), p(x0, h, z1)],
         );
         // Step: walls facing into the room; the walls along x have a door to the neighbours
-        let has_left = cx > 0;
-        let has_right = cx + 1 < cols && r + 1 < rooms;
         let dz0 = z0 + 0.5 * (d - DOOR[0]);
         let dz1 = dz0 + DOOR[0];
         let door_wall = |x: f64, inward_x: f64| -> Vec<String> {
@@ -115,59 +163,66 @@ pub fn office(rooms: u32, element_size: f64, seed: u64) -> Result<String> {
         } else {
             plain_wall_x(x0, -1.0)
         };
-        poly(&mut s, "wall-west", "wall", &left);
+        self.poly(s, "wall-west", "wall", &left);
         let right = if has_right {
             door_wall(x1, 1.0)
         } else {
             plain_wall_x(x1, 1.0)
         };
-        poly(&mut s, "wall-east", "wall", &right);
+        self.poly(s, "wall-east", "wall", &right);
         if has_right {
             // the door's reveal through the gap to the next room: jambs, lintel and threshold
             let xe = x1 + WALL;
             let t = DOOR[1];
-            poly(
-                &mut s,
+            self.poly(
+                s,
                 "door-jamb-south",
                 "wall",
                 &[p(xe, 0.0, dz0), p(xe, t, dz0), p(x1, t, dz0), p(x1, 0.0, dz0)],
             );
-            poly(
-                &mut s,
+            self.poly(
+                s,
                 "door-jamb-north",
                 "wall",
                 &[p(x1, t, dz1), p(xe, t, dz1), p(xe, 0.0, dz1), p(x1, 0.0, dz1)],
             );
-            poly(
-                &mut s,
+            self.poly(
+                s,
                 "door-lintel",
                 "wall",
                 &[p(xe, t, dz0), p(xe, t, dz1), p(x1, t, dz1), p(x1, t, dz0)],
             );
-            poly(
-                &mut s,
+            self.poly(
+                s,
                 "door-threshold",
                 "floor",
                 &[p(x1, 0.0, dz1), p(xe, 0.0, dz1), p(xe, 0.0, dz0), p(x1, 0.0, dz0)],
             );
         }
-        poly(
-            &mut s,
+        self.poly(
+            s,
             "wall-south",
             "wall",
             &[p(x0, 0.0, z0), p(x1, 0.0, z0), p(x1, h, z0), p(x0, h, z0)],
         );
-        poly(
-            &mut s,
+        self.poly(
+            s,
             "wall-north",
             "wall",
             &[p(x0, 0.0, z1), p(x0, h, z1), p(x1, h, z1), p(x1, 0.0, z1)],
         );
+    }
+
+    /// Two ceiling lights, two desks (moved by `rng`) and a shelf against the north wall.
+    fn furnish(&self, s: &mut String, rng: &mut Rng) {
+        let [w, h, d] = ROOM;
+        let (x0, z0, z1) = (self.x0, self.z0, self.z1);
+        let name = &self.name;
         // Step: two ceiling lights
         for (k, fz) in [0.3, 0.7].iter().enumerate() {
             let (lx, lz) = (x0 + 0.5 * w, z0 + fz * d);
-            poly(
-                &mut s,
+            self.poly(
+                s,
                 &format!("lamp{k}"),
                 "lamp",
                 &[
@@ -197,7 +252,6 @@ pub fn office(rooms: u32, element_size: f64, seed: u64) -> Result<String> {
             p(x0 + 2.8, 2.0, z1 - 0.05)
         );
     }
-    Ok(s)
 }
 
 #[cfg(test)]

@@ -87,8 +87,37 @@ pub fn scene_from_model(model: &Model, source: &Path) -> Result<(Scene, Vec<Stri
         });
     }
     // Step: camera
+    let camera = model_camera(model, centre, radius, &mut notes);
+    // Step: a head light if nothing emits
+    let emits = model.parts.iter().any(|p| {
+        p.material
+            .is_some_and(|k| materials[k].emission.iter().any(|&e| e > 0.0))
+    });
+    if !emits {
+        add_head_light(&camera, centre, radius, &mut materials, &mut objects, &mut notes);
+    }
+    Ok((
+        Scene {
+            camera,
+            bands: 3,
+            materials,
+            objects,
+            element_size: None,
+            form_factors: Default::default(),
+            solver: Default::default(),
+            hierarchical: Default::default(),
+            adaptive: Default::default(),
+            render: Default::default(),
+        },
+        notes,
+    ))
+}
+
+/// The file's camera (its aspect ratio kept at 640 pixels wide), or one that frames the bounding
+/// sphere (`centre`, `radius`) from the front-right and above; what was done goes to `notes`.
+fn model_camera(model: &Model, centre: DVec3, radius: f64, notes: &mut Vec<String>) -> Camera {
     let (width, height) = (640u32, 480u32);
-    let camera = match &model.camera {
+    match &model.camera {
         Some(c) => {
             let h = c
                 .aspect
@@ -124,60 +153,50 @@ pub fn scene_from_model(model: &Model, source: &Path) -> Result<(Scene, Vec<Stri
                 height,
             }
         }
-    };
-    // Step: a head light if nothing emits
-    let emits = model.parts.iter().any(|p| {
-        p.material
-            .is_some_and(|k| materials[k].emission.iter().any(|&e| e > 0.0))
-    });
-    if !emits {
-        let forward = (camera.look_at - camera.eye).normalize();
-        let right = forward.cross(camera.up).normalize();
-        let up = right.cross(forward);
-        let side = radius;
-        let c = camera.eye - forward * (1e-3 * radius);
-        let h = side / 2.0;
-        // counter-clockwise seen from the model (its front faces along `forward`)
-        let quad = vec![
-            c - right * h - up * h,
-            c - right * h + up * h,
-            c + right * h + up * h,
-            c + right * h - up * h,
-        ];
-        let d = (centre - c).length();
-        let a2 = side * side / std::f64::consts::PI; // radius² of the disc of equal area
-        let form_factor = a2 / (d * d + a2);
-        let radiance = 1.0 / form_factor;
-        materials.push(Material {
-            name: "head light".into(),
-            reflectance: vec![0.0; 3],
-            emission: vec![std::f64::consts::PI * radiance; 3],
-            two_sided: false,
-        });
-        objects.push(Object {
-            name: "head light".into(),
-            material: materials.len() - 1,
-            shape: Shape::Polygon { vertices: quad },
-            transform: glam::DAffine3::IDENTITY,
-            element_size: None,
-        });
-        notes.push(format!(
-            "nothing in the file emits light: added a head light behind the camera ({side:.4} square, radiance {radiance:.4})"
-        ));
     }
-    Ok((
-        Scene {
-            camera,
-            bands: 3,
-            materials,
-            objects,
-            element_size: None,
-            form_factors: Default::default(),
-            solver: Default::default(),
-            hierarchical: Default::default(),
-            adaptive: Default::default(),
-            render: Default::default(),
-        },
-        notes,
-    ))
+}
+
+/// A head light behind `camera`, facing the model, bright enough that a surface at the model's
+/// centre facing it receives an irradiance of π.
+fn add_head_light(
+    camera: &Camera,
+    centre: DVec3,
+    radius: f64,
+    materials: &mut Vec<Material>,
+    objects: &mut Vec<Object>,
+    notes: &mut Vec<String>,
+) {
+    let forward = (camera.look_at - camera.eye).normalize();
+    let right = forward.cross(camera.up).normalize();
+    let up = right.cross(forward);
+    let side = radius;
+    let c = camera.eye - forward * (1e-3 * radius);
+    let h = side / 2.0;
+    // counter-clockwise seen from the model (its front faces along `forward`)
+    let quad = vec![
+        c - right * h - up * h,
+        c - right * h + up * h,
+        c + right * h + up * h,
+        c + right * h - up * h,
+    ];
+    let d = (centre - c).length();
+    let a2 = side * side / std::f64::consts::PI; // radius² of the disc of equal area
+    let form_factor = a2 / (d * d + a2);
+    let radiance = 1.0 / form_factor;
+    materials.push(Material {
+        name: "head light".into(),
+        reflectance: vec![0.0; 3],
+        emission: vec![std::f64::consts::PI * radiance; 3],
+        two_sided: false,
+    });
+    objects.push(Object {
+        name: "head light".into(),
+        material: materials.len() - 1,
+        shape: Shape::Polygon { vertices: quad },
+        transform: glam::DAffine3::IDENTITY,
+        element_size: None,
+    });
+    notes.push(format!(
+        "nothing in the file emits light: added a head light behind the camera ({side:.4} square, radiance {radiance:.4})"
+    ));
 }

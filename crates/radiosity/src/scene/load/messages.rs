@@ -8,6 +8,10 @@ use std::ops::Range;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
+/// The hint for `objects` given as something other than a list of tables.
+const OBJECTS_HINT: &str = "write each object under its own `[[objects]]` header (double brackets), or as \
+                            `objects = [{ type = \"polygon\", … }, …]`";
+
 impl Cx<'_> {
     /// The key path of the key or value whose span is exactly `target`, deepest first, and
     /// whether it is the key.
@@ -82,31 +86,10 @@ impl Cx<'_> {
             return self.unknown_key(span, &path, &names);
         }
         if msg.starts_with("unknown variant `") && !names.is_empty() {
-            let unknown = names[0];
-            let allowed = &names[1..];
-            let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
-            let hint = match closest(unknown, allowed.iter().copied()) {
-                Some(c) => format!("did you mean `{c}`? The possible values are {list}"),
-                None => format!("the possible values are {list}"),
-            };
-            return self.error(span, format!("unknown value \"{unknown}\" for {}", place(&path)), hint);
+            return self.unknown_value(span, &path, &names);
         }
         if msg.starts_with("missing field `") && !names.is_empty() {
-            let key = names[0];
-            let hint = if path.is_empty() && key == "camera" {
-                "add a `[camera]` table with `eye`, `look_at`, `fov` and `resolution`".to_string()
-            } else {
-                match example(key) {
-                    Some(ex) => format!("add `{key} = {ex}` to {}; see {DOCS}", place(&path)),
-                    None => format!("add `{key}` to {}; see {DOCS}", place(&path)),
-                }
-            };
-            let message = if path.is_empty() && key == "camera" {
-                "missing required table `[camera]`".to_string()
-            } else {
-                format!("missing required key `{key}` in {}", place(&path))
-            };
-            return self.error(span, message, hint);
+            return self.missing_key(span, &path, names[0]);
         }
         if let Some(rest) = msg.strip_prefix("invalid type: ") {
             let (found, expected) = split_expected(rest);
@@ -114,9 +97,7 @@ impl Cx<'_> {
             let hint = if expected == "a table" {
                 table_hint()
             } else if path == [Seg::from("objects")] {
-                "write each object under its own `[[objects]]` header (double brackets), or as \
-                 `objects = [{ type = \"polygon\", … }, …]`"
-                    .to_string()
+                OBJECTS_HINT.to_string()
             } else {
                 example_hint(last_key)
             };
@@ -169,6 +150,37 @@ impl Cx<'_> {
             format!("{}: {msg}", place(&path))
         };
         self.error(span, message, example_hint(last_key))
+    }
+
+    /// serde's "unknown variant" error, `names` the backticked words of its message (the value,
+    /// then the values allowed): the values allowed and "did you mean".
+    fn unknown_value(&self, span: Range<usize>, path: &[Seg], names: &[&str]) -> SceneError {
+        let unknown = names[0];
+        let allowed = &names[1..];
+        let list = allowed.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+        let hint = match closest(unknown, allowed.iter().copied()) {
+            Some(c) => format!("did you mean `{c}`? The possible values are {list}"),
+            None => format!("the possible values are {list}"),
+        };
+        self.error(span, format!("unknown value \"{unknown}\" for {}", place(path)), hint)
+    }
+
+    /// serde's "missing field" error for `key` in the table at `path`, with an example value.
+    fn missing_key(&self, span: Range<usize>, path: &[Seg], key: &str) -> SceneError {
+        let hint = if path.is_empty() && key == "camera" {
+            "add a `[camera]` table with `eye`, `look_at`, `fov` and `resolution`".to_string()
+        } else {
+            match example(key) {
+                Some(ex) => format!("add `{key} = {ex}` to {}; see {DOCS}", place(path)),
+                None => format!("add `{key}` to {}; see {DOCS}", place(path)),
+            }
+        };
+        let message = if path.is_empty() && key == "camera" {
+            "missing required table `[camera]`".to_string()
+        } else {
+            format!("missing required key `{key}` in {}", place(path))
+        };
+        self.error(span, message, hint)
     }
 
     /// serde's "unknown field" error, `names` the backticked words of its message (the key, then
