@@ -6,6 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+echo "== the core's module import graph has no loops (scripts/check_imports.py)"
+"${PYTHON:-python3}" scripts/check_imports.py
+
 if [ -z "${RADIOSITY_SKIP_RUST:-}" ]; then
   echo "== cargo test --release --workspace"
   cargo test --release --workspace
