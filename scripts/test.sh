@@ -25,6 +25,9 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.9,<2" numpy pytest scipy tqdm mypy
+# the wheel is built by maturin from crates/radiosity-py alone: with the workspace's features in
+# every shared dependency it reuses the core compiled above instead of compiling it again
+"$VENV/bin/python" scripts/check_features.py
 # the same one-line install a user runs (maturin from the venv: no second download per run;
 # its build hook calls `maturin` by name, so the venv's bin goes first on PATH)
 export PATH="$PWD/$VENV/bin:$PATH"
