@@ -548,6 +548,10 @@ fn adaptive_levels_refine_the_mesh_as_a_new_generation() {
     let path = dir.path().join("room.toml");
     let text = room(10.0).replace("element_size = 0.25", "element_size = 0.25\nadaptive_levels = 1");
     std::fs::write(&path, text).unwrap();
+    // the scene's own elements (generation 1 may be refined before a poll sees it)
+    let scene = radiosity::scene::load(&path).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&scene).unwrap();
+    let first = radiosity::pipeline::elements(&scene, &surfaces).unwrap().len() as u64;
     let server = radiosity_web::start(radiosity_web::Options {
         scene: path,
         port: 0,
@@ -556,9 +560,6 @@ fn adaptive_levels_refine_the_mesh_as_a_new_generation() {
     })
     .unwrap();
     let a = server.addr;
-    let first = wait_scene(a, |s| s["generation"].as_u64() == Some(1))["elements"]
-        .as_u64()
-        .unwrap();
     // the first solve's level, then the refined elements solved from it
     let f = wait_frame(a, |f| f["converged"] == true && f["generation"] == 2);
     let scene = wait_scene(a, |s| s["generation"].as_u64() == Some(2));
