@@ -6,6 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+echo "== the core's module import graph has no loops (scripts/check_imports.py)"
+"${PYTHON:-python3}" scripts/check_imports.py
+
 if [ -z "${RADIOSITY_SKIP_RUST:-}" ]; then
   echo "== cargo test --release --workspace"
   cargo test --release --workspace
@@ -22,6 +25,9 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.9,<2" numpy pytest scipy tqdm mypy
+# the wheel is built by maturin from crates/radiosity-py alone: with the workspace's features in
+# every shared dependency it reuses the core compiled above instead of compiling it again
+"$VENV/bin/python" scripts/check_features.py
 # the same one-line install a user runs (maturin from the venv: no second download per run;
 # its build hook calls `maturin` by name, so the venv's bin goes first on PATH)
 export PATH="$PWD/$VENV/bin:$PATH"
