@@ -39,18 +39,26 @@ def test_callback_exception_stops_the_work():
 
 
 def test_keyboard_interrupt_cancels_the_core():
-    # about 7,000 elements: the form factors take far longer than the 0.3 s before the signal
+    # about 7,000 elements: the form factors take seconds. The Ctrl-C comes 0.1 s after the
+    # form factors have started (not after a fixed time from the call, which a loaded machine
+    # can spend before the core begins), and the core must stop within a few seconds of it.
     scene = radiosity.Scene.cornell_box()
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    t = time.perf_counter()
-    timer.start()
+    timer = threading.Timer(0.1, _thread.interrupt_main)
+    sent = []
+
+    def progress(stage, done, total):
+        if stage == "form factors" and not sent:
+            sent.append(time.perf_counter())
+            timer.start()
+
     try:
         with pytest.raises(KeyboardInterrupt):
-            scene.solve(element_size=12)
+            scene.solve(element_size=12, progress=progress)
     finally:
         timer.cancel()
-    elapsed = time.perf_counter() - t
-    assert 0.3 <= elapsed < 5, elapsed
+    assert sent, "the form factors never started"
+    elapsed = time.perf_counter() - sent[0]
+    assert 0.1 <= elapsed < 5, elapsed
 
 
 def test_gil_is_released_during_a_solve():

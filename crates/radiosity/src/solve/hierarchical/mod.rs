@@ -167,6 +167,15 @@ struct Run {
     cancelled: bool,
 }
 
+/// What the solve says of its clusters: how many, over how many roots, and why.
+fn clusters_message(hs: &HierarchicalSettings, clusters: usize, roots: usize) -> String {
+    let why = match hs.clusters {
+        Some(_) => "hierarchical.clusters = true".to_string(),
+        None => format!("more than {} roots", crate::scene::CLUSTER_ROOTS),
+    };
+    format!("clusters: {clusters} above {roots} roots ({why})")
+}
+
 /// [`solve`], handing the solution over the current leaves to `observer` after the Jacobi sweeps
 /// it asks for ([`crate::solve::Observer::observe_mesh`]: the leaves change between passes).
 pub fn solve_observed(
@@ -211,14 +220,7 @@ pub fn solve_observed(
     // that face each other in groups that may see each other
     let frontier = if hs.clusters_for(nroots) && nroots >= 2 {
         tree.build_clusters(&rho_max);
-        progress.message(&format!(
-            "clusters: {} above {nroots} roots ({})",
-            tree.clusters.list.len(),
-            match hs.clusters {
-                Some(_) => "hierarchical.clusters = true".to_string(),
-                None => format!("more than {} roots", crate::scene::CLUSTER_ROOTS),
-            }
-        ));
+        progress.message(&clusters_message(hs, tree.clusters.list.len(), nroots));
         let top = tree.clusters.first_node;
         vec![(top, top, false, tree::NONE)]
     } else {

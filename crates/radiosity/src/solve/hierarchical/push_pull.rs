@@ -240,13 +240,7 @@ pub(super) fn gather_solve(
     let mut gathered = vec![0.0; n * bands];
     let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
     // Step: the closure scales of the leaves (receiver and source)
-    let (recv, send, overfull) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes);
-    if overfull.leaves > 0 {
-        progress.message(&format!(
-            "closure: the factors of {} leaves summed above {MAX_SUM} (largest {:.3}), capped at {MAX_SUM}",
-            overfull.leaves, overfull.largest
-        ));
-    }
+    let (recv, send) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes, progress);
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     progress.start("solve (hierarchical)", 0);
@@ -324,13 +318,14 @@ pub(super) fn gather_solve(
 /// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried
 /// leaves): symmetric Sinkhorn steps, then a receiver-only step that makes the factors of each
 /// leaf of a closed scene (`closure` given) sum to one, and those of every other leaf sum to at
-/// most one (see closure.rs); and how many leaves' factors summed above one, with the largest sum.
+/// most [`MAX_SUM`] (see closure.rs). Says how many leaves' factors summed above that.
 fn closure_scales(
     sweep: &Sweep<'_>,
     closure: Option<&[u8]>,
     gathered: &mut [f64],
     gathered_slopes: &mut [[f64; 2]],
-) -> (Vec<f64>, Vec<f64>, Overfull) {
+    progress: &dyn Progress,
+) -> (Vec<f64>, Vec<f64>) {
     let (tree, order) = (sweep.tree, sweep.order);
     let (n, bands) = (tree.nodes.len(), tree.bands);
     // per leaf: scaled to one (closed), capped at one (exposed) or left alone
@@ -352,7 +347,7 @@ fn closure_scales(
     let mut recv = vec![1.0; n];
     let mut overfull = Overfull::default();
     if !kind.iter().any(|&c| c > 0) {
-        return (recv, s, overfull);
+        return (recv, s);
     }
     // the scales, as source values (replicated over the bands), pulled up by each step
     let mut src = vec![1.0; n * bands];
@@ -404,7 +399,13 @@ fn closure_scales(
             std::mem::swap(&mut src, &mut out_src);
         }
     }
-    (recv, s, overfull)
+    if overfull.leaves > 0 {
+        progress.message(&format!(
+            "closure: the factors of {} leaves summed above {MAX_SUM} (largest {:.3}), capped at {MAX_SUM}",
+            overfull.leaves, overfull.largest
+        ));
+    }
+    (recv, s)
 }
 
 /// The slopes over (s, t) of the light that links bring to inner quad nodes (from the link's
