@@ -197,6 +197,70 @@ max = [3.5, 0.8, 2.5]
     }
 }
 
+/// A leaf buried but for a sliver gathers light only from that sliver (visibility.rs): a strap
+/// through a closed slab, all but its end inside, faces a wall that passes through the slab's
+/// bottom. Rays between their points inside the slab meet nothing, and counted as seen, the
+/// light the two exchange inside the slab was divided by the strap's exposed area: a leaf's
+/// factors summed to 1.55 (the FlightHelmet's layered parts to 30 and more, and that solve ran
+/// to infinity before the sums were capped).
+#[test]
+fn a_partly_buried_leaf_gathers_no_more_than_its_exposed_part_sees() {
+    let text = r#"
+[camera]
+eye = [0, 1.5, -3.5]
+look_at = [0, 0.6, 0]
+fov = 50
+resolution = [16, 16]
+[solver]
+method = "hierarchical"
+[meshing]
+element_size = 2.0
+[materials]
+wall = { reflectance = 0.5 }
+light = { reflectance = 0, emission = 10 }
+[[objects]]
+name = "room"
+type = "box"
+min = [-2, 0, -2]
+max = [2, 3, 2]
+inward = true
+material = "wall"
+[[objects]]
+name = "light"
+type = "polygon"
+material = "light"
+vertices = [[-0.5, 2.99, -0.5], [0.5, 2.99, -0.5], [0.5, 2.99, 0.5], [-0.5, 2.99, 0.5]]
+[[objects]]
+name = "slab"
+type = "box"
+min = [-0.5, 0.5, -0.5]
+max = [0.5, 0.7, 0.5]
+material = "wall"
+[[objects]]
+name = "strap"
+type = "polygon"
+material = "wall"
+vertices = [[-0.3, 0.6, 0.4], [0.6, 0.6, 0.4], [0.6, 0.6, -0.4], [-0.3, 0.6, -0.4]]
+[[objects]]
+name = "wall"
+type = "polygon"
+material = "wall"
+vertices = [[-0.32, 0.4, -0.4], [-0.32, 0.69, -0.4], [-0.32, 0.69, 0.4], [-0.32, 0.4, 0.4]]
+"#;
+    let scene = scene::parse_str(text, "strap.toml", None).unwrap();
+    let s = solve(scene, SolverMethod::Hierarchical);
+    let h = s.hierarchy.expect("a hierarchical solve");
+    // 1.17 here: the exposed fraction the solve divides by comes from the 6 × 6 burial points
+    // of the strap, its rays from burial tests at their own points
+    assert!(
+        h.largest_factor_sum < 1.25,
+        "a leaf's factors summed to {} ({} leaves above 1.1)",
+        h.largest_factor_sum,
+        h.overfull_leaves
+    );
+    assert!(s.solution.radiosity.iter().all(|b| b.is_finite() && *b >= 0.0));
+}
+
 #[test]
 fn same_result_whatever_the_thread_count() {
     let mut scene = furnace(0.6, 1.0, 0.125);

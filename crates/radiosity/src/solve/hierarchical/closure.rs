@@ -26,11 +26,13 @@
 //! A leaf whose sum is below [`MIN_SCALED_SUM`] is not scaled up, so no scale exceeds 2.
 //!
 //! In any scene, open or closed, the factors of a leaf are capped to sum to at most
-//! [`MAX_SUM`], since the surfaces it sees cover its hemisphere at most once. Sums far above one come from layered
-//! models: a glTF helmet's leather straps lie a fraction of a millimetre over its metal shell,
-//! and a visibility ray that starts within the tolerance of a layer passes through it, so a leaf
-//! can see the room through two or three layers at once (sums of 2 and more, measured). At
-//! ρ·sum > 1 the light grows at every bounce; the uncapped solve ran to infinity.
+//! [`MAX_SUM`], since the surfaces it sees cover its hemisphere at most once. It is a guard: at
+//! ρ·sum > 1 the light grows at every bounce, and the uncapped solve of the FlightHelmet ran to
+//! infinity. Its leaves once summed to 30 and more without clusters (a leaf 95% buried in the
+//! shell divided couplings measured between two buried points by its 5% of exposed area: fixed
+//! in visibility.rs, they now stay under 1.25); with clusters, the light a cluster sends and
+//! receives takes each of its roots as unoccluded by the others, and layered parts still sum to
+//! 10–30 (docs/performance.md).
 
 use super::tree::{Node, Tree, NONE};
 use crate::geometry::bvh::Bvh;

@@ -190,15 +190,15 @@ impl Refiner<'_> {
     }
 
     /// A point of node `n` drawn by (u, s, t) ∈ [0, 1)³, with the normal there, the area scale
-    /// of the draw and the geometry id to ignore: on a cluster, a root drawn in proportion to
-    /// its exposed area (scale 1), then (s, t) on it.
-    fn draw_point(&self, n: u32, points: &Option<Points<'_>>, u: f64, s: f64, t: f64) -> (DVec3, DVec3, f64, u32) {
+    /// of the draw, the geometry id to ignore and the patch node it lies on: on a cluster, a
+    /// root drawn in proportion to its exposed area (scale 1), then (s, t) on it.
+    fn draw_point(&self, n: u32, points: &Option<Points<'_>>, u: f64, s: f64, t: f64) -> (DVec3, DVec3, f64, u32, u32) {
         let tree = self.tree;
         match points {
             Some(p) => {
                 let node = &tree.nodes[n as usize];
                 let (x, j) = p.at(s, t);
-                (x, node.normal, j, tree.roots[node.root as usize].geometry)
+                (x, node.normal, j, tree.roots[node.root as usize].geometry, n)
             }
             None => {
                 let r = tree.clusters.draw_root(tree.clusters.of(n), u);
@@ -208,13 +208,15 @@ impl Refiner<'_> {
                     node.normal,
                     1.0,
                     tree.roots[node.root as usize].geometry,
+                    r,
                 )
             }
         }
     }
 
     /// The kernel-weighted visible fraction of a pair with a cluster end, by `g`² stratified
-    /// point pairs (rays against the whole BVH).
+    /// point pairs (rays against the whole BVH); an unblocked ray with a buried end on a partly
+    /// buried patch counts as blocked, as between patches (see `sample_visibility`).
     fn cluster_visibility(&self, pi: u32, qi: u32, g: usize) -> f64 {
         let tree = self.tree;
         let points = |n: u32| (!self.is_cluster(n)).then(|| Points::of(&tree.nodes[n as usize]));
@@ -225,9 +227,9 @@ impl Refiner<'_> {
         let mut cast = 0;
         for k in 0..g * g {
             let (a, b) = ((k % g) as f64, (k / g) as f64);
-            let (xp, np, jp, gp) =
+            let (xp, np, jp, gp, sp) =
                 self.draw_point(pi, &pp, (a + rng.next_f64()) * cell, rng.next_f64(), rng.next_f64());
-            let (xq, nq, jq, gq) =
+            let (xq, nq, jq, gq, sq) =
                 self.draw_point(qi, &pq, (b + rng.next_f64()) * cell, rng.next_f64(), rng.next_f64());
             let d = xq - xp;
             let r2 = d.length_squared();
@@ -237,7 +239,10 @@ impl Refiner<'_> {
             }
             cast += 1;
             wt += w;
-            if !self.bvh.occluded(xp, d, 1e-9, 1.0 - 1e-9, &[gp, gq]) {
+            if !self.bvh.occluded(xp, d, 1e-9, 1.0 - 1e-9, &[gp, gq])
+                && self.exposed_end(xp, np, gp, self.exposure(sp), &mut cast)
+                && self.exposed_end(xq, nq, gq, self.exposure(sq), &mut cast)
+            {
                 wv += w;
             }
         }

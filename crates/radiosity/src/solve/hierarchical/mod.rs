@@ -126,6 +126,10 @@ pub struct HierarchyStats {
     pub bytes: u64,
     pub refine_seconds: f64,
     pub solve_seconds: f64,
+    /// Leaves whose link factors summed above 1.1 in the last solve (capped there; see
+    /// closure.rs), and the largest such sum (0 when none).
+    pub overfull_leaves: u64,
+    pub largest_factor_sum: f64,
 }
 
 /// The result of [`solve`]: leaves as elements, a solution over them and the exposed fraction
@@ -165,6 +169,7 @@ struct Run {
     iterations: u64,
     converged: bool,
     cancelled: bool,
+    overfull: closure::Overfull,
 }
 
 /// What the solve says of its clusters: how many, over how many roots, and why.
@@ -303,6 +308,8 @@ pub fn solve_observed(
     stats.leaves = elements.len() as u64;
     stats.links = st.links.len() as u64;
     stats.rays = st.rays;
+    stats.overfull_leaves = run.overfull.leaves;
+    stats.largest_factor_sum = run.overfull.largest;
     stats.bytes = (st.tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands)) as u64
         + (st.links.len() * (std::mem::size_of::<(u32, u32, f32)>() + 16)) as u64;
     let solution = Solution {
@@ -403,7 +410,7 @@ fn solve_pass(
         &mut run.history,
         &mut on_sweep,
     );
-    let (iterations, converged, cancelled) = solved.map_err(|(node, value)| {
+    let gathered = solved.map_err(|(node, value)| {
         let n = &st.tree.nodes[node as usize];
         let surface = &input.surfaces.surfaces[roots_el.surface[n.root as usize] as usize];
         let place = format!(
@@ -412,8 +419,9 @@ fn solve_pass(
         );
         crate::finite::error("solve (hierarchical)", place, value, None)
     })?;
-    run.iterations = iterations;
-    run.converged = converged;
-    run.cancelled = cancelled;
+    run.iterations = gathered.iterations;
+    run.converged = gathered.converged;
+    run.cancelled = gathered.cancelled;
+    run.overfull = gathered.overfull;
     Ok(())
 }

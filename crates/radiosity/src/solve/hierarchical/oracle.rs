@@ -251,8 +251,12 @@ impl Refiner<'_> {
         } else {
             (g.div_ceil(2), g)
         };
-        let vis = if clear {
+        // a clear pair's only hidden part is what is buried of its ends (rays that test no
+        // triangle count it: see `sample_visibility`)
+        let vis = if clear && self.exposure(pi).min(self.exposure(qi)) >= 1.0 {
             1.0
+        } else if clear {
+            self.visibility(pi, qi, first, Some(&[]))
         } else {
             self.seen(pi, qi, first, again, among)
         };

@@ -162,8 +162,17 @@ impl Sweep<'_> {
 
 /// Jacobi gathering over the links with push-pull, warm-started from `b`; in a closed scene
 /// (`closure`: what is known of each leaf's closure) the factors of every exposed leaf that
-/// did not leak are scaled to sum to one (see closure.rs). Returns (iterations so far,
-/// converged, cancelled), or the first node whose radiosity is not a finite number and that value.
+/// did not leak are scaled to sum to one (see closure.rs). Returns what it did ([`Gathered`]),
+/// or the first node whose radiosity is not a finite number and that value.
+/// What [`gather_solve`] did: the iterations so far, whether it converged or was cancelled, and
+/// the leaves whose factors summed above [`MAX_SUM`].
+pub(super) struct Gathered {
+    pub(super) iterations: u64,
+    pub(super) converged: bool,
+    pub(super) cancelled: bool,
+    pub(super) overfull: Overfull,
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn gather_solve(
     tree: &Tree,
@@ -178,7 +187,7 @@ pub(super) fn gather_solve(
     mut iterations: u64,
     history: &mut Vec<IterationRecord>,
     on_sweep: &mut OnSweep<'_>,
-) -> Result<(u64, bool, bool), (u32, f64)> {
+) -> Result<Gathered, (u32, f64)> {
     let bands = tree.bands;
     let n = tree.nodes.len();
     // Step: the nodes renumbered root by root, each root's subtree in one block: push-pull
@@ -186,9 +195,9 @@ pub(super) fn gather_solve(
     // nodes from nearby memory (a room's roots are numbered together)
     let order = SolveOrder::new(tree);
     // Step: both directions of every link, grouped by receiver (CSR), in the new numbering;
-    // gathering factors per unit of exposed area (rays from buried points were blocked); a
-    // wholly buried end receives nothing
-    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
+    // gathering factors per unit of exposed area (each node's own estimate, which its links' rays
+    // share: visibility.rs); a wholly buried end receives nothing
+    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed_points[i as usize];
     // (links with a cluster end carry their light apart: cluster_solve.rs)
     let cl = &tree.clusters;
     let patch_links: Vec<u32> = if cl.list.is_empty() {
@@ -240,7 +249,7 @@ pub(super) fn gather_solve(
     let mut gathered = vec![0.0; n * bands];
     let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
     // Step: the closure scales of the leaves (receiver and source)
-    let (recv, send) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes, progress);
+    let (recv, send, overfull) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes, progress);
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     progress.start("solve (hierarchical)", 0);
@@ -268,7 +277,12 @@ pub(super) fn gather_solve(
     loop {
         if progress.cancelled() {
             progress.finish();
-            return Ok((iterations, false, true));
+            return Ok(Gathered {
+                iterations,
+                converged: false,
+                cancelled: true,
+                overfull,
+            });
         }
         let (change, bmax, bad) = sweep.run(
             &cur_src,
@@ -306,11 +320,21 @@ pub(super) fn gather_solve(
         progress.advance(1);
         if residual < tol {
             progress.finish();
-            return Ok((iterations, true, false));
+            return Ok(Gathered {
+                iterations,
+                converged: true,
+                cancelled: false,
+                overfull,
+            });
         }
         if sweeps >= cap {
             progress.finish();
-            return Ok((iterations, false, false));
+            return Ok(Gathered {
+                iterations,
+                converged: false,
+                cancelled: false,
+                overfull,
+            });
         }
     }
 }
@@ -325,7 +349,7 @@ fn closure_scales(
     gathered: &mut [f64],
     gathered_slopes: &mut [[f64; 2]],
     progress: &dyn Progress,
-) -> (Vec<f64>, Vec<f64>) {
+) -> (Vec<f64>, Vec<f64>, Overfull) {
     let (tree, order) = (sweep.tree, sweep.order);
     let (n, bands) = (tree.nodes.len(), tree.bands);
     // per leaf: scaled to one (closed), capped at one (exposed) or left alone
@@ -347,7 +371,7 @@ fn closure_scales(
     let mut recv = vec![1.0; n];
     let mut overfull = Overfull::default();
     if !kind.iter().any(|&c| c > 0) {
-        return (recv, s);
+        return (recv, s, overfull);
     }
     // the scales, as source values (replicated over the bands), pulled up by each step
     let mut src = vec![1.0; n * bands];
@@ -405,7 +429,7 @@ fn closure_scales(
             overfull.leaves, overfull.largest
         ));
     }
-    (recv, s)
+    (recv, s, overfull)
 }
 
 /// The slopes over (s, t) of the light that links bring to inner quad nodes (from the link's
@@ -420,7 +444,7 @@ fn slope_rows(
     order: &SolveOrder,
 ) -> SlopeRows {
     let n = tree.nodes.len();
-    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed[i as usize];
+    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed_points[i as usize];
     let slope_end = |k: usize, receiver: u32, source: u32| {
         !factors.is_empty()
             && vis[k] >= 1.0

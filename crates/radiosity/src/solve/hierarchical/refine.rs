@@ -58,6 +58,7 @@ impl Context<'_> {
         Refiner {
             tree,
             bvh: self.bvh,
+            two_sided: self.two_sided,
             b,
             rho_max: self.rho_max,
             threshold: self.threshold,

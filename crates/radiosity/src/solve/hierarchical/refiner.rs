@@ -11,6 +11,8 @@ use std::sync::atomic::AtomicU64;
 pub(super) struct Refiner<'a> {
     pub(super) tree: &'a Tree,
     pub(super) bvh: &'a Bvh,
+    /// Whether each geometry is two-sided (burial tests of the visibility rays).
+    pub(super) two_sided: &'a [bool],
     /// Radiosity per node and band (the oracle's B).
     pub(super) b: &'a [f64],
     /// Largest reflectance of each root over bands.

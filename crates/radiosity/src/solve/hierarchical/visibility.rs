@@ -5,6 +5,7 @@
 use super::links::Candidate;
 use super::refiner::Refiner;
 use super::tree::{Node, Points, Tree, NONE};
+use crate::geometry::burial::{burial_directions, buried_at};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::sampling::Rng;
 use crate::geometry::shaft::Shaft;
@@ -81,12 +82,22 @@ impl Refiner<'_> {
     }
 
     /// [`Self::visibility`]; with `first_only`, any positive value once a weighted ray is unblocked.
+    ///
+    /// A partly buried end (exposed fraction e < 1, see [`Tree`](super::tree::Tree)) exchanges
+    /// light only from its exposed part, and the solve divides the coupling by the exposed area
+    /// A·e; so the coupling times the visible fraction has to estimate the coupling of the
+    /// exposed parts. A ray from a buried point is mostly blocked by the object it is buried in,
+    /// but not always: when both ends lie in one closed volume (a strap's triangles inside a
+    /// helmet's shell) it meets nothing, and counted as seen, it made the factors of FlightHelmet
+    /// leaves sum to 30 and more. So an unblocked ray whose end on a partly buried node is
+    /// buried (`geometry::burial::buried_at`, two or three rays) counts as blocked.
     pub(super) fn sample_visibility(&self, pi: u32, qi: u32, g: usize, first_only: bool, among: Among<'_>) -> f64 {
         let (p, q) = (&self.tree.nodes[pi as usize], &self.tree.nodes[qi as usize]);
         let ignore = [
             self.tree.roots[p.root as usize].geometry,
             self.tree.roots[q.root as usize].geometry,
         ];
+        let (ep, eq) = (self.exposure(pi), self.exposure(qi));
         let mut rng = Rng::keyed(&[self.seed, 0x4852, pi as u64, qi as u64, g as u64]);
         // the permutation lives on the stack for up to 8 × 8 rays (zeroing a larger array cost
         // 2% of the first pass: most looks are of 2 × 2 or 4 × 4 rays)
@@ -124,9 +135,12 @@ impl Refiner<'_> {
             if w <= 0.0 {
                 continue;
             }
-            cast += 1;
             wt += w;
-            if !self.blocked(xp, d, &ignore, among) {
+            cast += 1;
+            if !self.blocked(xp, d, &ignore, among)
+                && self.exposed_end(xp, p.normal, ignore[0], ep, &mut cast)
+                && self.exposed_end(xq, q.normal, ignore[1], eq, &mut cast)
+            {
                 wv += w;
                 if first_only {
                     break;
@@ -137,15 +151,38 @@ impl Refiner<'_> {
         if wt > 0.0 {
             wv / wt
         } else {
-            // no point pair faces: the pair is grazing; count it as seen if the centres are
+            // no point pair faces: the pair is grazing; count it as seen if the centres are,
+            // over the exposed parts of its ends (taken as independent)
             let d = q.centroid - p.centroid;
             self.rays_cast.fetch_add(1, Ordering::Relaxed);
             if self.blocked(p.centroid, d, &ignore, among) {
                 0.0
             } else {
-                1.0
+                ep * eq
             }
         }
+    }
+
+    /// Whether the point x of a node of exposed fraction `e` (normal `n`, its own geometry
+    /// `own`) is exposed: always for a wholly exposed node, else by [`Self::buried_point`].
+    #[inline]
+    pub(super) fn exposed_end(&self, x: DVec3, n: DVec3, own: u32, e: f64, cast: &mut u64) -> bool {
+        e >= 1.0 || !self.buried_point(x, n, own, cast)
+    }
+
+    /// Whether the point x of a partly buried node (normal `n`, its own geometry `own`) is
+    /// buried; adds the rays to `cast`.
+    fn buried_point(&self, x: DVec3, n: DVec3, own: u32, cast: &mut u64) -> bool {
+        let (buried, rays) = buried_at(self.bvh, self.two_sided, x, &burial_directions(n), own, self.eps);
+        *cast += rays;
+        buried
+    }
+
+    /// The exposed fraction of node `i` that its links exchange light from and that the solve
+    /// divides their couplings by: the node's own burial estimate (kept when it is split).
+    #[inline]
+    pub(super) fn exposure(&self, i: u32) -> f64 {
+        self.tree.exposed_points[i as usize]
     }
 
     /// The visible fraction of the pair by `first`² rays; before the pair is given up as wholly
