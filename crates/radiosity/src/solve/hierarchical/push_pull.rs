@@ -160,10 +160,6 @@ impl Sweep<'_> {
     }
 }
 
-/// Jacobi gathering over the links with push-pull, warm-started from `b`; in a closed scene
-/// (`closure`: what is known of each leaf's closure) the factors of every exposed leaf that
-/// did not leak are scaled to sum to one (see closure.rs). Returns what it did ([`Gathered`]),
-/// or the first node whose radiosity is not a finite number and that value.
 /// What [`gather_solve`] did: the iterations so far, whether it converged or was cancelled, and
 /// the leaves whose factors summed above [`MAX_SUM`].
 pub(super) struct Gathered {
@@ -173,6 +169,10 @@ pub(super) struct Gathered {
     pub(super) overfull: Overfull,
 }
 
+/// Jacobi gathering over the links with push-pull, warm-started from `b`; in a closed scene
+/// (`closure`: what is known of each leaf's closure) the factors of every exposed leaf that
+/// did not leak are scaled to sum to one (see closure.rs). Returns what it did ([`Gathered`]),
+/// or the first node whose radiosity is not a finite number and that value.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn gather_solve(
     tree: &Tree,
@@ -195,8 +195,9 @@ pub(super) fn gather_solve(
     // nodes from nearby memory (a room's roots are numbered together)
     let order = SolveOrder::new(tree);
     // Step: both directions of every link, grouped by receiver (CSR), in the new numbering;
-    // gathering factors per unit of exposed area (each node's own estimate, which its links' rays
-    // share: visibility.rs); a wholly buried end receives nothing
+    // gathering factors per unit of exposed area (each node's own burial estimate, by which its
+    // links' rays decide which ends to test for burial: visibility.rs); a wholly buried end
+    // receives nothing
     let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed_points[i as usize];
     // (links with a cluster end carry their light apart: cluster_solve.rs)
     let cl = &tree.clusters;
