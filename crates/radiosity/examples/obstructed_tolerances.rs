@@ -1,5 +1,5 @@
 //! The worst relative error of every check of the partitioned room over seeds 0–7, per method:
-//! what the tolerances of tests/obstructed.rs (`radiosity::testing::room::method_cases`) are set
+//! what the tolerances of tests/integration/obstructed.rs (`radiosity::testing::room::method_cases`) are set
 //! from. Prints one line per method.
 //! Usage: cargo run --release -p radiosity --example obstructed_tolerances
 use radiosity::testing::room::{checks, method_cases};

@@ -31,7 +31,7 @@ const TOUCHING_POINTS: usize = 16;
 /// 12 points (144 evaluations) give at most 6.5e-6 relative, plain Gauss–Legendre 16 × 16 (256)
 /// 5.0e-5; graded 10 gives 2.7e-5 but 9.8e-4 on close parallel squares (which no longer take
 /// this rule: they share no vertex), graded 8 gives 1.5e-4. On the hinged squares and triangles
-/// of tests/viewfactor_enclosures.rs graded 12 is at most 1.7e-5 (plain 16: 5.1e-5).
+/// of tests/integration/viewfactor_enclosures.rs graded 12 is at most 1.7e-5 (plain 16: 5.1e-5).
 const GRADED_POINTS: usize = 12;
 
 /// The graded rule of [`GRADED_POINTS`] points on [0, 1] (nodes, weights with the map's Jacobian).

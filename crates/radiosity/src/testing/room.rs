@@ -1,6 +1,6 @@
 //! The partitioned room: a unit cube room (inward faces; floor y = 0, ceiling y = 1) split into
 //! two halves by a two-sided opaque partition at x = 0.5 spanning the full height and depth. Its
-//! floor's factors have exact answers by form-factor algebra (tests/obstructed.rs lists them),
+//! floor's factors have exact answers by form-factor algebra (tests/integration/obstructed.rs lists them),
 //! which [`checks`] compares with what a method computes.
 
 use crate::formfactor::closed_form::parallel_rectangles as howell_c11;

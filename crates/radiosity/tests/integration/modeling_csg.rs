@@ -343,7 +343,7 @@ fn max_resolution(shape: &radiosity::scene::Shape) -> u32 {
 fn corrupted_modeling_scenes_never_panic() {
     use radiosity::geometry::sampling::Rng;
     use std::panic::{catch_unwind, AssertUnwindSafe};
-    let text = include_str!("../../../examples/implicit-csg.toml");
+    let text = include_str!("../../../../examples/implicit-csg.toml");
     let mut rng = Rng::keyed(&[2026, 5]);
     let (mut errors, mut built) = (0, 0);
     for _ in 0..1000 {

@@ -31,7 +31,7 @@ fn parse_polygon(value: &serde_json::Value) -> Vec<DVec3> {
 }
 
 fn cases() -> Vec<serde_json::Value> {
-    let data: serde_json::Value = serde_json::from_str(include_str!("data/view-factors.json")).unwrap();
+    let data: serde_json::Value = serde_json::from_str(include_str!("../data/view-factors.json")).unwrap();
     data["cases"].as_array().unwrap().clone()
 }
 

@@ -882,7 +882,7 @@ fn schema_file_is_up_to_date() {
     assert!(
         actual == expected,
         "docs/scene.schema.json is out of date with the scene types (scene/format/); \
-         regenerate it with `UPDATE_SCHEMA=1 cargo test -p radiosity --test scene_format` \
+         regenerate it with `UPDATE_SCHEMA=1 cargo test -p radiosity --test integration scene_format::` \
          (or `UPDATE_SCHEMA=1 cargo test`) and commit the result"
     );
 }

@@ -5,7 +5,7 @@
 use radiosity::geometry::sampling::Rng;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-const CORNELL: &str = include_str!("../../../examples/cornell-box.toml");
+const CORNELL: &str = include_str!("../../../../examples/cornell-box.toml");
 
 /// A corrupted copy of `text`: bytes replaced, deleted, duplicated, or a slice truncated.
 fn mutate(text: &[u8], rng: &mut Rng) -> Vec<u8> {

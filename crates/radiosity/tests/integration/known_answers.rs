@@ -179,7 +179,7 @@ use radiosity::testing::{json_point as v, shape_polygon};
 
 #[test]
 fn every_reference_view_factor_within_one_percent() {
-    let text = include_str!("data/view-factors.json");
+    let text = include_str!("../data/view-factors.json");
     let data: serde_json::Value = serde_json::from_str(text).unwrap();
     let cases = data["cases"].as_array().unwrap();
     assert!(cases.len() >= 19);
@@ -389,7 +389,7 @@ fn method_cases() -> Vec<(FormFactorMethod, f64, Option<f64>)> {
 
 #[test]
 fn every_method_on_the_reference_polygon_cases() {
-    let data: serde_json::Value = serde_json::from_str(include_str!("data/view-factors.json")).unwrap();
+    let data: serde_json::Value = serde_json::from_str(include_str!("../data/view-factors.json")).unwrap();
     for (method, tol, split) in method_cases() {
         let mut worst: (f64, String) = (0.0, String::new());
         for c in data["cases"].as_array().unwrap() {

@@ -1,0 +1,21 @@
+//! The core's integration tests, one module per subject, in one test binary: one link of the
+//! library instead of one per file, and every test in one parallel pool (cargo runs test
+//! binaries one after another). `tests/memory_budget.rs` stays its own binary: it installs a
+//! counting global allocator.
+
+mod adaptive;
+mod bvh;
+mod exact_formfactor;
+mod formats;
+mod fuzz_formats;
+mod hemicube;
+mod hierarchical;
+mod known_answers;
+mod modeling_csg;
+mod modeling_generators;
+mod modeling_implicit;
+mod modeling_scene;
+mod obstructed;
+mod robustness;
+mod scene_format;
+mod viewfactor_enclosures;
