@@ -287,7 +287,8 @@ impl<'a> Snapshots<'a> {
 
     fn write(&mut self, elements: &radiosity::mesh::Elements, exposed: &[f64], display: &[f64]) {
         let silent = radiosity::progress::Silent;
-        let image = radiosity::pipeline::render_values(self.scene, &self.surfaces, elements, exposed, display, &silent);
+        let image =
+            radiosity::pipeline::render_values(self.scene, &self.surfaces, elements, exposed, display, None, &silent);
         self.count += 1;
         let s = &self.scene.render;
         let result = image.and_then(|img| radiosity::io::write_image(&self.path(), &img, s.exposure, s.tone_mapping));

@@ -104,6 +104,9 @@ impl Solution {
             scene.render.mode = parse_enum::<RenderMode>(py, "mode", m)?;
         }
         let s = &self.solved;
+        let indirect = (scene.render.mode == RenderMode::Direct)
+            .then(|| s.solution.indirect_irradiance(&s.elements, &s.form_factors))
+            .flatten();
         progress::run(py, progress, |p| {
             radiosity::pipeline::render_values(
                 &scene,
@@ -111,6 +114,7 @@ impl Solution {
                 &s.elements,
                 &s.form_factors.exposed,
                 &self.display,
+                indirect.as_deref(),
                 p,
             )
         })

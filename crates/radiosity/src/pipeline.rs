@@ -14,7 +14,7 @@ use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
 use crate::progress::Progress;
 use crate::render::{self, Image, RenderInput};
-use crate::scene::{Scene, SolverMethod};
+use crate::scene::{RenderMode, Scene, SolverMethod};
 use crate::solve::hierarchical::{self, HierarchicalInput, HierarchyStats};
 use crate::solve::{self, Observer, Solution};
 use std::time::Instant;
@@ -413,6 +413,7 @@ pub fn render_values(
     elements: &Elements,
     exposed: &[f64],
     display: &[f64],
+    indirect: Option<&[f64]>,
     progress: &dyn Progress,
 ) -> Result<Image> {
     let surface_emission = surfaces
@@ -428,6 +429,7 @@ pub fn render_values(
         radiosity: display,
         exposed,
         surface_emission,
+        indirect,
         seed: scene.form_factors.seed,
     };
     let image = render::render(&input, progress)?;
@@ -439,12 +441,20 @@ pub fn render_values(
 pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress) -> Result<Image> {
     let t = Instant::now();
     let display = solved.solution.display_radiosity(&solved.elements);
+    let indirect = if scene.render.mode == RenderMode::Direct {
+        solved
+            .solution
+            .indirect_irradiance(&solved.elements, &solved.form_factors)
+    } else {
+        None
+    };
     let image = render_values(
         scene,
         &solved.surfaces,
         &solved.elements,
         &solved.form_factors.exposed,
         &display,
+        indirect.as_deref(),
         progress,
     )?;
     solved.timings.render = t.elapsed().as_secs_f64();

@@ -1,6 +1,11 @@
 //! Rendering a solution: camera rays, radiosity lookup, tone mapping.
 //!
-//! Two modes:
+//! Three modes:
+//! - `direct`: at every camera hit, the direct light in closed form over the part of each
+//!   emitter the point sees (direct.rs: exact shadows, no noise, independent of the mesh), plus
+//!   the indirect light interpolated from the elements: their irradiance from reflected light,
+//!   F (B − E), as the solver's own transport gives it, so the direct part is not counted
+//!   twice. Radiance is (E + ρ (H_direct + H_indirect)) / π.
 //! - `interpolate`: the hit's radiosity, interpolated bilinearly (quads) or barycentrically
 //!   (triangles) from the element's vertex values; displayed radiance is B/π.
 //! - `gather`: a final gather per camera sample (e.g. Lischinski, Tampieri & Greenberg 1993's
@@ -8,6 +13,8 @@
 //!   point-to-polygon factor times the visible fraction of shadow rays (exact shadows that do not
 //!   depend on the mesh), plus one cosine-weighted bounce that looks up the solved reflected
 //!   radiosity B − E where the rays land.
+
+pub mod direct;
 
 use crate::error::{Error, Result};
 use crate::formfactor::analytic::point_to_polygon;
@@ -18,6 +25,7 @@ use crate::mesh::{vertex_values, Elements};
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::{Camera, RenderMode, RenderSettings, ToneMapping};
+use direct::{DirectLight, Scratch};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
@@ -295,8 +303,12 @@ pub struct RenderInput<'a> {
     pub radiosity: &'a [f64],
     /// Exposed fraction per element (from the form factors), for the vertex averages.
     pub exposed: &'a [f64],
-    /// Emission per surface and band (for the gather mode's direct light).
+    /// Emission per surface and band (for the direct and gather modes' direct light).
     pub surface_emission: Vec<Vec<f64>>,
+    /// The irradiance from reflected light per element and band, F (B − E), for the direct
+    /// mode ([`crate::solve::Solution::indirect_irradiance`]); `None` estimates it per element
+    /// from the values, as (B − E) / ρ less the direct light at the element's centre.
+    pub indirect: Option<&'a [f64]>,
     pub seed: u64,
 }
 
@@ -316,6 +328,14 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let grid = (spp as f64).sqrt() as u32;
     let square = grid * grid == spp;
     let gather = input.settings.mode == RenderMode::Gather;
+    let direct = (input.settings.mode == RenderMode::Direct).then(|| {
+        let light = DirectLight::new(input.surfaces, &input.surface_emission);
+        let indirect = match input.indirect {
+            Some(h) => h.to_vec(),
+            None => estimated_indirect(el, &light, input.radiosity),
+        };
+        (light, vertex_values(el, &indirect, input.exposed))
+    });
 
     // Step: emitters and the visibility structure for gather mode
     let (tris, tags) = input.surfaces.triangles();
@@ -369,6 +389,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
             if progress.cancelled() {
                 return Err(Error::Cancelled);
             }
+            let mut scratch = Scratch::default();
             for x in 0..w as usize {
                 let mut rng = Rng::keyed(&[input.seed, 0x0050_4958_454c, x as u64, y as u64]);
                 let mut acc = [0.0f64; 3];
@@ -384,6 +405,8 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
                     let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
                     let l = if let Some(vis) = &vis {
                         gather_sample(&lookup, vis, &emitters, input, o, d, &mut rng)
+                    } else if let Some((light, vertex_indirect)) = &direct {
+                        direct_sample(&lookup, light, vertex_indirect, el, o, d, &mut scratch)
                     } else {
                         match lookup.hit(o, d, &[]) {
                             Some((e, _, wts)) => {
@@ -486,5 +509,55 @@ fn gather_sample(
     for c in 0..3 {
         out[c] = emit(c) + rho(c) * (irradiance[c] + indirect[c] / rays as f64);
     }
+    out
+}
+
+/// Radiosity (not yet divided by π) seen along one camera ray in the direct mode: the hit's
+/// emission plus its reflectance times the direct light there and the interpolated irradiance
+/// from reflected light.
+fn direct_sample(
+    lookup: &Lookup,
+    light: &DirectLight,
+    vertex_indirect: &[f64],
+    el: &Elements,
+    o: DVec3,
+    d: DVec3,
+    scratch: &mut Scratch,
+) -> [f64; 3] {
+    let Some((e, p, wts)) = lookup.hit(o, d, &[]) else {
+        return [0.0; 3];
+    };
+    let bands = el.bands;
+    let n = el.normal[e];
+    let x = p + n * (1e-7 * lookup.diag.max(1e-300));
+    let h = light.irradiance(x, n, el.geometry[e], el.surface[e], scratch);
+    let mut hi = [0.0; 3];
+    Lookup::interpolate(vertex_indirect, el, e, &wts, &mut hi);
+    let mut out = [0.0; 3];
+    for c in 0..3 {
+        let k = e * bands + c.min(bands - 1);
+        out[c] = el.emission[k] + el.reflectance[k] * (h[c] + hi[c]);
+    }
+    out
+}
+
+/// The irradiance from reflected light per element and band when the solver gave none:
+/// (B − E) / ρ less the direct light at the element's centre (zero where ρ = 0 or below zero).
+fn estimated_indirect(el: &Elements, light: &DirectLight, radiosity: &[f64]) -> Vec<f64> {
+    let bands = el.bands;
+    let mut out = vec![0.0; el.len() * bands];
+    out.par_chunks_mut(bands).enumerate().for_each(|(e, h)| {
+        let mut scratch = Scratch::default();
+        let n = el.normal[e];
+        let x = el.centroid[e] + n * 1e-9;
+        let hd = light.irradiance(x, n, el.geometry[e], el.surface[e], &mut scratch);
+        for b in 0..bands {
+            let k = e * bands + b;
+            let rho = el.reflectance[k];
+            if rho > 0.0 {
+                h[b] = ((radiosity[k] - el.emission[k]) / rho - hd[b.min(2)]).max(0.0);
+            }
+        }
+    });
     out
 }

@@ -74,5 +74,6 @@ pub(super) fn direct(
             unshot: 0.0,
         }],
         seconds: 0.0,
+        indirect: Vec::new(),
     })
 }

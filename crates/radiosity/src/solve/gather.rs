@@ -160,5 +160,6 @@ pub(super) fn gather(
         cancelled,
         history,
         seconds: 0.0,
+        indirect: Vec::new(),
     })
 }

@@ -143,6 +143,7 @@ pub(super) fn shooting(
         cancelled,
         history,
         seconds: 0.0,
+        indirect: Vec::new(),
     })
 }
 

@@ -1,8 +1,10 @@
 //! What a solve produces ([`Solution`], its convergence history) and how a caller watches one
 //! ([`Observer`]): the types every solver shares.
 
+use crate::formfactor::FormFactors;
 use crate::mesh::Elements;
 use crate::scene::SolverMethod;
+use rayon::prelude::*;
 
 /// One record of the convergence history.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,6 +37,10 @@ pub struct Solution {
     pub cancelled: bool,
     pub history: Vec<IterationRecord>,
     pub seconds: f64,
+    /// The irradiance per element and band from reflected light, F (B − E), by the solver's
+    /// own transport (hierarchical radiosity fills it; empty for the dense solvers, whose
+    /// matrix gives it: [`Solution::indirect_irradiance`]).
+    pub indirect: Vec<f64>,
 }
 
 impl Solution {
@@ -51,6 +57,43 @@ impl Solution {
                 }
             })
             .collect()
+    }
+}
+
+impl Solution {
+    /// The irradiance per element and band from reflected light, F (B − E) with B the
+    /// displayed radiosity (shooting's ambient counts as reflected light arriving evenly): the
+    /// solver's own when it gave one, else from the dense form factors `ff`; `None` when there
+    /// is neither (then only the element values are known).
+    pub fn indirect_irradiance(&self, el: &Elements, ff: &FormFactors) -> Option<Vec<f64>> {
+        let bands = self.bands;
+        if self.indirect.len() == el.len() * bands {
+            return Some(self.indirect.clone());
+        }
+        if ff.coupling.is_empty() || ff.n != el.len() {
+            return None;
+        }
+        let display = self.display_radiosity(el);
+        let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
+        let n = ff.n;
+        let mut out = vec![0.0; n * bands];
+        out.par_chunks_mut(bands).enumerate().for_each(|(i, h)| {
+            if ff.area[i] <= 0.0 {
+                return;
+            }
+            let row = &ff.coupling[i * n..(i + 1) * n];
+            for (j, &g) in row.iter().enumerate() {
+                if g != 0.0 {
+                    for b in 0..bands {
+                        h[b] += g as f64 * reflected[j * bands + b];
+                    }
+                }
+            }
+            for b in 0..bands {
+                h[b] = h[b] / ff.area[i] + if self.active[i] { self.ambient[b] } else { 0.0 };
+            }
+        });
+        Some(out)
     }
 }
 

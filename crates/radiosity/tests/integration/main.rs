@@ -5,6 +5,7 @@
 
 mod adaptive;
 mod bvh;
+mod direct_light;
 mod exact_formfactor;
 mod formats;
 mod fuzz_formats;

@@ -42,6 +42,24 @@ impl Bvh {
         })
     }
 
+    /// The vertices of every triangle of [`Bvh::any_in_region`] into `out` (cleared first), in
+    /// the order the walk meets them (the same for the same tree and region).
+    pub fn region_vertices(
+        &self,
+        ignore: &[u32],
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        may_tri: impl Fn(&[DVec3; 3]) -> bool,
+        out: &mut Vec<[DVec3; 3]>,
+    ) {
+        out.clear();
+        self.walk_region(ignore, may_box, |_, v| {
+            if may_tri(v) {
+                out.push(*v);
+            }
+            false
+        });
+    }
+
     /// The triangles of `among` (handles from [`Bvh::region_triangles`]) that `may_tri` accepts,
     /// into `out` (cleared first), in order: for a region within the one `among` was found for,
     /// every triangle that may meet it, without walking the tree again.

@@ -207,6 +207,10 @@ pub struct SolverFile {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum RenderMode {
+    /// Direct light per pixel in closed form with exact shadows (the part of each emitter the
+    /// point sees), indirect light interpolated from the solution's elements: noise-free,
+    /// shadows independent of the mesh.
+    Direct,
     /// Radiosity interpolated from element vertex values: fast, noise-free, view-independent.
     #[default]
     Interpolate,
@@ -216,6 +220,7 @@ pub enum RenderMode {
 }
 
 named!(RenderMode {
+    Direct => "direct",
     Interpolate => "interpolate",
     Gather => "gather",
 });

@@ -38,3 +38,18 @@ pub(super) fn leaf_solution(
     }
     Ok((elements, exposed, radiosity))
 }
+
+/// The values `v` (per node and band) of the leaves, in the order of [`leaf_solution`]'s
+/// elements.
+pub(super) fn leaf_values(tree: &Tree, v: &[f64]) -> Vec<f64> {
+    let bands = tree.bands;
+    let mut leaves: Vec<u32> = Vec::new();
+    for r in 0..tree.roots.len() as u32 {
+        collect_leaves(tree, r, &mut leaves);
+    }
+    let mut out = Vec::with_capacity(leaves.len() * bands);
+    for &l in &leaves {
+        out.extend_from_slice(&v[l as usize * bands..(l as usize + 1) * bands]);
+    }
+    out
+}

@@ -96,7 +96,7 @@ use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::{HierarchicalSettings, Material, SolverMethod, SolverSettings};
 use crate::solve::{IterationRecord, Observer, Solution};
-use leaves::leaf_solution;
+use leaves::{leaf_solution, leaf_values};
 use links::Links;
 use oracle::{first_estimate, reference_radiosity};
 use push_pull::{gather_solve, MAX_BANDS};
@@ -170,6 +170,8 @@ struct Run {
     converged: bool,
     cancelled: bool,
     overfull: closure::Overfull,
+    /// The irradiance from reflected light per node and band, F (B − E), of the last pass.
+    indirect: Vec<f64>,
 }
 
 /// What the solve says of its clusters: how many, over how many roots, and why.
@@ -302,6 +304,11 @@ pub fn solve_observed(
 
     // Step: leaves → elements, exposure of possibly buried leaves
     let (elements, exposed, radiosity) = leaf_solution(&st.tree, &roots_el, surfaces, input.materials, &st.b)?;
+    let indirect = if run.indirect.is_empty() {
+        Vec::new()
+    } else {
+        leaf_values(&st.tree, &run.indirect)
+    };
     stats.pairs = st.pairs;
     stats.shafts = st.shafts;
     stats.nodes = st.tree.nodes.len() as u64;
@@ -323,6 +330,7 @@ pub fn solve_observed(
         cancelled: run.cancelled,
         history: run.history,
         seconds: started.elapsed().as_secs_f64(),
+        indirect,
     };
     Ok(Hierarchical {
         elements,
@@ -409,6 +417,7 @@ fn solve_pass(
         run.iterations,
         &mut run.history,
         &mut on_sweep,
+        last.then_some(&mut run.indirect),
     );
     let gathered = solved.map_err(|(node, value)| {
         let n = &st.tree.nodes[node as usize];

@@ -187,6 +187,7 @@ pub(super) fn gather_solve(
     mut iterations: u64,
     history: &mut Vec<IterationRecord>,
     on_sweep: &mut OnSweep<'_>,
+    indirect: Option<&mut Vec<f64>>,
 ) -> Result<Gathered, (u32, f64)> {
     let bands = tree.bands;
     let n = tree.nodes.len();
@@ -275,7 +276,7 @@ pub(super) fn gather_solve(
         (up, src)
     };
     let mut sweeps = 0u64;
-    loop {
+    let converged = loop {
         if progress.cancelled() {
             progress.finish();
             return Ok(Gathered {
@@ -320,24 +321,63 @@ pub(super) fn gather_solve(
         on_sweep(iterations, elapsed, residual, tree, b);
         progress.advance(1);
         if residual < tol {
-            progress.finish();
-            return Ok(Gathered {
-                iterations,
-                converged: true,
-                cancelled: false,
-                overfull,
-            });
+            break true;
         }
         if sweeps >= cap {
-            progress.finish();
-            return Ok(Gathered {
-                iterations,
-                converged: false,
-                cancelled: false,
-                overfull,
-            });
+            break false;
         }
+    };
+    progress.finish();
+    // Step: the irradiance from reflected light, F (B − E): two more sweeps, one that pulls
+    // the emission's source values up the tree and one that gathers the difference (the
+    // gather and the push are linear in the sources)
+    if let Some(out) = indirect {
+        let emitted = |k: u32, old: usize, _acc: &[f64; MAX_BANDS]| {
+            let root = &tree.roots[tree.nodes[old].root as usize];
+            let (mut up, mut src) = ([0.0; MAX_BANDS], [0.0; MAX_BANDS]);
+            for c in 0..bands {
+                up[c] = root.emission[c];
+                src[c] = send[k as usize] * up[c];
+            }
+            (up, src)
+        };
+        sweep.run(
+            &cur_src,
+            &cur,
+            &mut gathered,
+            &mut gathered_slopes,
+            &mut next,
+            &mut next_src,
+            &emitted,
+        );
+        for (r, e) in next_src.iter_mut().zip(&cur_src) {
+            *r = e - *r;
+        }
+        let irradiance = |k: u32, _old: usize, acc: &[f64; MAX_BANDS]| {
+            let mut h = [0.0; MAX_BANDS];
+            for c in 0..bands {
+                h[c] = recv[k as usize] * acc[c];
+            }
+            (h, [0.0; MAX_BANDS])
+        };
+        sweep.run(
+            &next_src,
+            &cur,
+            &mut gathered,
+            &mut gathered_slopes,
+            &mut next,
+            &mut cur_src,
+            &irradiance,
+        );
+        out.resize(n * bands, 0.0);
+        order.to_old(&next, out, bands);
     }
+    Ok(Gathered {
+        iterations,
+        converged,
+        cancelled: false,
+        overfull,
+    })
 }
 
 /// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried

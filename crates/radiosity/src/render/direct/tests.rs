@@ -1,0 +1,121 @@
+use super::*;
+use glam::DVec3;
+use std::f64::consts::PI;
+
+/// A square light of half side `s` at height `c`, centred over the origin, facing down.
+fn light(s: f64, c: f64) -> Luminaire {
+    let poly = vec![
+        DVec3::new(-s, c, -s),
+        DVec3::new(s, c, -s),
+        DVec3::new(s, c, s),
+        DVec3::new(-s, c, s),
+    ];
+    Luminaire::new(poly, DVec3::NEG_Y, 1, 1, [1.0; 3]).unwrap()
+}
+
+/// Two triangles of the horizontal rectangle [x0, x1] × [z0, z1] at height y, tagged 2.
+fn slab(x0: f64, x1: f64, z0: f64, z1: f64, y: f64) -> Bvh {
+    let (a, b, c, d) = (
+        DVec3::new(x0, y, z0),
+        DVec3::new(x1, y, z0),
+        DVec3::new(x1, y, z1),
+        DVec3::new(x0, y, z1),
+    );
+    Bvh::build(&[[a, b, c], [a, c, d]], &[2, 2])
+}
+
+/// The factor from a point to a parallel a × b rectangle with a corner straight above it at
+/// distance c (Howell's catalogue, configuration B-3).
+fn corner(a: f64, b: f64, c: f64) -> f64 {
+    let (x, y) = (a / c, b / c);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * PI)
+}
+
+#[test]
+fn an_unoccluded_square_light_gives_the_closed_form() {
+    let lum = light(0.5, 1.0);
+    let dl = DirectLight::from_parts(vec![lum.clone()], slab(5.0, 6.0, 5.0, 6.0, 0.5));
+    let mut s = Scratch::default();
+    let f = dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s);
+    let exact = 4.0 * corner(0.5, 0.5, 1.0);
+    assert!((f - exact).abs() < 1e-9, "{f} against {exact}");
+    // off centre: the four corner rectangles, signed
+    let x = DVec3::new(0.2, 0.0, -0.1);
+    let f = dl.visible_factor(&lum, x, DVec3::Y, 0, &mut s);
+    let exact = corner(0.3, 0.6, 1.0) + corner(0.7, 0.6, 1.0) + corner(0.3, 0.4, 1.0) + corner(0.7, 0.4, 1.0);
+    assert!((f - exact).abs() < 1e-9, "{f} against {exact}");
+}
+
+#[test]
+fn an_occluder_edge_over_the_centre_leaves_exactly_half() {
+    let lum = light(0.5, 1.0);
+    // an occluder at mid height over x ≥ 0: its edge lies over the point, along the light's
+    // line of symmetry
+    let dl = DirectLight::from_parts(vec![lum.clone()], slab(0.0, 3.0, -3.0, 3.0, 0.5));
+    let mut s = Scratch::default();
+    let f = dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s);
+    let whole = 4.0 * corner(0.5, 0.5, 1.0);
+    assert!((f - whole / 2.0).abs() < 1e-9 * whole, "{f} against {}", whole / 2.0);
+    // the irradiance through the luminaire list is the same
+    let h = dl.irradiance(DVec3::ZERO, DVec3::Y, 0, 0, &mut s);
+    assert!((h[0] - whole / 2.0).abs() < 1e-9 * whole);
+}
+
+#[test]
+fn a_wholly_hidden_point_gets_nothing_and_a_point_behind_gets_nothing() {
+    let lum = light(0.5, 1.0);
+    let dl = DirectLight::from_parts(vec![lum.clone()], slab(-3.0, 3.0, -3.0, 3.0, 0.5));
+    let mut s = Scratch::default();
+    assert_eq!(dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s), 0.0);
+    // above the light (behind it) and facing away from it
+    let open = DirectLight::from_parts(vec![lum.clone()], slab(5.0, 6.0, 5.0, 6.0, 0.5));
+    assert_eq!(
+        open.visible_factor(&lum, DVec3::new(0.0, 2.0, 0.0), DVec3::NEG_Y, 0, &mut s),
+        0.0
+    );
+    assert_eq!(open.visible_factor(&lum, DVec3::ZERO, DVec3::NEG_Y, 0, &mut s), 0.0);
+}
+
+#[test]
+fn the_irradiance_across_a_penumbra_is_continuous_and_monotone() {
+    let lum = light(0.5, 1.0);
+    let mut s = Scratch::default();
+    let whole = 4.0 * corner(0.5, 0.5, 1.0);
+    // an occluder at a quarter height over x ≥ e: as its edge e moves from 0.3 to −0.3 its
+    // shadow sweeps over the whole light as the point sees it (the shadow's edge on the
+    // light's plane is at 4e), so the point goes from full light through the penumbra into
+    // the umbra; the kernel is fixed, so the factor may only fall
+    let steps = 600;
+    let mut prev = whole;
+    let mut values = Vec::new();
+    for k in 0..=steps {
+        let e = 0.3 - 0.6 * k as f64 / steps as f64;
+        let dl = DirectLight::from_parts(vec![lum.clone()], slab(e, 4.0, -4.0, 4.0, 0.25));
+        let f = dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s);
+        assert!(f <= prev + 1e-12, "not monotone at e = {e}: {prev} then {f}");
+        // the largest slope of the factor against the edge is about 0.2 per unit of e here
+        // (4 × the kernel of a strip of the light); a step of 0.001 moves it far less than 0.01
+        assert!(prev - f < 0.01 * whole, "a jump at e = {e}: {prev} then {f}");
+        prev = f;
+        values.push(f);
+    }
+    assert!((values[0] - whole).abs() < 1e-12, "full light is the closed form");
+    assert_eq!(*values.last().unwrap(), 0.0, "the umbra");
+    assert!(
+        values.iter().filter(|&&f| f > 0.1 * whole && f < 0.9 * whole).count() > 100,
+        "a penumbra"
+    );
+}
+
+#[test]
+fn occluders_in_the_lights_plane_or_the_receivers_do_not_block() {
+    let lum = light(0.5, 1.0);
+    let mut s = Scratch::default();
+    let whole = 4.0 * corner(0.5, 0.5, 1.0);
+    for y in [1.0, 0.0] {
+        let dl = DirectLight::from_parts(vec![lum.clone()], slab(-3.0, 3.0, -3.0, 3.0, y));
+        let f = dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s);
+        assert!((f - whole).abs() < 1e-12, "a plane at height {y}: {f} against {whole}");
+    }
+}
