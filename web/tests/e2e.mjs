@@ -14,7 +14,8 @@
 //   E2E_QUERY       extra URL parameters for the comparison of step 4 (e.g. `resolve=0`)
 //
 // Steps:
-//   1. `radiosity render examples/cornell-box.toml -o cli.png` (512×512, interpolate, clamp)
+//   1. `radiosity render examples/cornell-box.toml --mode interpolate -o cli.png` (512×512,
+//      clamp: the page interpolates the elements too)
 //   2. `radiosity serve examples/cornell-box.toml --port 0 --no-watch`, URL read from stdout
 //   3. Chromium, viewport 512×512, device scale 1, `?ui=0`
 //   4. wait for convergence; the canvas must not be blank and must match cli.png
@@ -296,7 +297,7 @@ async function main() {
   // 1. the reference
   const cliPng = path.join(outDir, "cli.png");
   let t = Date.now();
-  const r = spawnSync(bin, ["render", sceneFile, "-o", cliPng], { cwd: root, encoding: "utf8", timeout: 600_000 });
+  const r = spawnSync(bin, ["render", sceneFile, "--mode", "interpolate", "-o", cliPng], { cwd: root, encoding: "utf8", timeout: 600_000 });
   check(r.status === 0, `radiosity render failed (${r.status ?? r.signal}):\n${r.stdout}\n${r.stderr}`);
   summary.cliRenderS = (Date.now() - t) / 1000;
   const cli = readPng(cliPng);

@@ -39,6 +39,12 @@ use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay_rule::OverlayRule;
 use i_overlay::float::single::SingleFloatOverlay;
 
+/// The most emitting polygons the direct mode takes: each costs a closed form, an occluder query
+/// and maybe a 2D boolean at every shading point, so a scene with more (a sphere lamp of
+/// hundreds of triangles, an emissive mesh) is rendered by interpolating the solution instead,
+/// until such luminaires are integrated hierarchically by power.
+pub const MAX_LUMINAIRES: usize = 32;
+
 /// One emitting polygon and the frame of its plane.
 #[derive(Debug, Clone)]
 pub struct Luminaire {
@@ -191,6 +197,11 @@ impl DirectLight {
         self.luminaires.is_empty()
     }
 
+    /// The number of luminaires (emitting polygons).
+    pub fn len(&self) -> usize {
+        self.luminaires.len()
+    }
+
     /// Irradiance per RGB band at x (unit normal n) on geometry `own` of surface `surface`:
     /// Σ over luminaires of emission × visible factor (a luminaire does not light itself).
     pub fn irradiance(&self, x: DVec3, n: DVec3, own: u32, surface: u32, scratch: &mut Scratch) -> [f64; 3] {
@@ -306,7 +317,7 @@ impl DirectLight {
         // Step: the polygon minus the shadows, and the factor of what is left
         let left = lum
             .outline
-            .overlay_as::<i64>(&*shadows, OverlayRule::Difference, FillRule::NonZero);
+            .overlay(&*shadows, OverlayRule::Difference, FillRule::NonZero);
         let mut f = 0.0;
         for shape in &left {
             for (k, contour) in shape.iter().enumerate() {

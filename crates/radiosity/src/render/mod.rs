@@ -25,7 +25,7 @@ use crate::mesh::{vertex_values, Elements};
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::{Camera, RenderMode, RenderSettings, ToneMapping};
-use direct::{DirectLight, Scratch};
+use direct::{DirectLight, Scratch, MAX_LUMINAIRES};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
@@ -328,14 +328,22 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let grid = (spp as f64).sqrt() as u32;
     let square = grid * grid == spp;
     let gather = input.settings.mode == RenderMode::Gather;
-    let direct = (input.settings.mode == RenderMode::Direct).then(|| {
+    let mut direct = None;
+    if input.settings.mode == RenderMode::Direct {
         let light = DirectLight::new(input.surfaces, &input.surface_emission);
-        let indirect = match input.indirect {
-            Some(h) => h.to_vec(),
-            None => estimated_indirect(el, &light, input.radiosity),
-        };
-        (light, vertex_values(el, &indirect, input.exposed))
-    });
+        if light.len() > MAX_LUMINAIRES {
+            progress.message(&format!(
+                "render: {} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead",
+                light.len()
+            ));
+        } else {
+            let indirect = match input.indirect {
+                Some(h) => h.to_vec(),
+                None => estimated_indirect(el, &light, input.radiosity),
+            };
+            direct = Some((light, vertex_values(el, &indirect, input.exposed)));
+        }
+    }
 
     // Step: emitters and the visibility structure for gather mode
     let (tris, tags) = input.surfaces.triangles();

@@ -84,7 +84,7 @@ pub struct RenderSettings {
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
-            mode: RenderMode::Interpolate,
+            mode: RenderMode::Direct,
             samples_per_pixel: 4,
             exposure: 0.0,
             tone_mapping: ToneMapping::Clamp,

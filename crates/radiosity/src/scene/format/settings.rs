@@ -210,9 +210,9 @@ pub enum RenderMode {
     /// Direct light per pixel in closed form with exact shadows (the part of each emitter the
     /// point sees), indirect light interpolated from the solution's elements: noise-free,
     /// shadows independent of the mesh.
+    #[default]
     Direct,
     /// Radiosity interpolated from element vertex values: fast, noise-free, view-independent.
-    #[default]
     Interpolate,
     /// Final gather per pixel: direct light with exact shadows plus one gathered bounce of the
     /// solved radiosity.
