@@ -229,6 +229,9 @@ struct RenderArgs {
     /// Camera samples per pixel (overrides render.samples_per_pixel).
     #[arg(long)]
     spp: Option<u32>,
+    /// Extra samples for pixels an edge crosses, 0 for none (overrides render.edge_samples).
+    #[arg(long)]
+    edge_samples: Option<u32>,
     /// Image size WIDTHxHEIGHT (overrides camera.resolution).
     #[arg(long, value_parser = parse_resolution)]
     resolution: Option<(u32, u32)>,
@@ -419,6 +422,9 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
     }
     if let Some(s) = a.spp {
         scene.render.samples_per_pixel = s;
+    }
+    if let Some(s) = a.edge_samples {
+        scene.render.edge_samples = s;
     }
     if let Some((w, h)) = a.resolution {
         scene.camera.width = w;

@@ -273,6 +273,26 @@ fn inverse_bilinear(b: DVec2, c: DVec2, d: DVec2, p: DVec2) -> (f64, f64) {
     (solve_s(t).clamp(0.0, 1.0), t.clamp(0.0, 1.0))
 }
 
+/// How far the first samples of a pixel may disagree, or its mean differ from a neighbour's,
+/// before it gets `render.edge_samples` more: as a share of the larger luminance (a tenth: far
+/// above what a smooth gradient makes across one pixel, well below an edge between two
+/// surfaces or a shadow's edge).
+pub const EDGE_CONTRAST: f64 = 0.1;
+
+/// Sub-pixel position `k` of `count`: jittered in cell k of a `g × g` grid when `count` is a
+/// square, else uniform.
+fn stratum(k: u32, count: u32, rng: &mut Rng) -> (f64, f64) {
+    let g = (count as f64).sqrt() as u32;
+    if g * g == count {
+        (
+            ((k % g) as f64 + rng.next_f64()) / g as f64,
+            ((k / g) as f64 + rng.next_f64()) / g as f64,
+        )
+    } else {
+        (rng.next_f64(), rng.next_f64())
+    }
+}
+
 /// An emitting surface for the gather mode's direct light.
 struct Emitter {
     polygon: Vec<DVec3>,
@@ -325,8 +345,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
     let (w, h) = (input.camera.width, input.camera.height);
     let spp = input.settings.samples_per_pixel.max(1);
-    let grid = (spp as f64).sqrt() as u32;
-    let square = grid * grid == spp;
+    let edge = input.settings.edge_samples;
     let gather = input.settings.mode == RenderMode::Gather;
     let mut direct = None;
     if input.settings.mode == RenderMode::Direct {
@@ -390,52 +409,93 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
 
     // Step: pixels, one row per task, stratified samples per pixel
     progress.start("render", h as u64);
-    let mut rgb = vec![0f32; (w * h * 3) as usize];
-    rgb.par_chunks_mut((w * 3) as usize)
-        .enumerate()
-        .try_for_each(|(y, row)| {
-            if progress.cancelled() {
-                return Err(Error::Cancelled);
-            }
-            let mut scratch = Scratch::default();
-            for x in 0..w as usize {
-                let mut rng = Rng::keyed(&[input.seed, 0x0050_4958_454c, x as u64, y as u64]);
-                let mut acc = [0.0f64; 3];
-                for k in 0..spp {
-                    let (jx, jy) = if square {
-                        (
-                            ((k % grid) as f64 + rng.next_f64()) / grid as f64,
-                            ((k / grid) as f64 + rng.next_f64()) / grid as f64,
-                        )
-                    } else {
-                        (rng.next_f64(), rng.next_f64())
-                    };
-                    let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
-                    let l = if let Some(vis) = &vis {
-                        gather_sample(&lookup, vis, &emitters, input, o, d, &mut rng)
-                    } else if let Some((light, vertex_indirect)) = &direct {
-                        direct_sample(&lookup, light, vertex_indirect, el, o, d, &mut scratch)
-                    } else {
-                        match lookup.hit(o, d, &[]) {
-                            Some((e, _, wts)) => {
-                                let mut v = [0.0; 3];
-                                Lookup::interpolate(&lookup.vertex, el, e, &wts, &mut v);
-                                v
-                            }
-                            None => [0.0; 3],
-                        }
-                    };
-                    for c in 0..3 {
-                        acc[c] += l[c];
-                    }
+    let shade = |x: usize, y: usize, jx: f64, jy: f64, rng: &mut Rng, scratch: &mut Scratch| {
+        let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
+        if let Some(vis) = &vis {
+            gather_sample(&lookup, vis, &emitters, input, o, d, rng)
+        } else if let Some((light, vertex_indirect)) = &direct {
+            direct_sample(&lookup, light, vertex_indirect, el, o, d, scratch)
+        } else {
+            match lookup.hit(o, d, &[]) {
+                Some((e, _, wts)) => {
+                    let mut v = [0.0; 3];
+                    Lookup::interpolate(&lookup.vertex, el, e, &wts, &mut v);
+                    v
                 }
+                None => [0.0; 3],
+            }
+        }
+    };
+    // `count` stratified samples of pixel (x, y) from the stream `key`: their sum, and the
+    // least and largest luminance among them
+    let samples = |x: usize, y: usize, count: u32, key: u64, scratch: &mut Scratch| {
+        let mut rng = Rng::keyed(&[input.seed, key, x as u64, y as u64]);
+        let mut acc = [0.0f64; 3];
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for k in 0..count {
+            let (jx, jy) = stratum(k, count, &mut rng);
+            let l = shade(x, y, jx, jy, &mut rng, scratch);
+            let v = l[0] + l[1] + l[2];
+            (lo, hi) = (lo.min(v), hi.max(v));
+            for c in 0..3 {
+                acc[c] += l[c];
+            }
+        }
+        (acc, lo, hi)
+    };
+    // Step: every pixel's first samples, one row per task
+    let (wu, hu) = (w as usize, h as usize);
+    let mut first = vec![([0.0f64; 3], 0.0f64, 0.0f64); wu * hu];
+    first.par_chunks_mut(wu).enumerate().try_for_each(|(y, row)| {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        let mut scratch = Scratch::default();
+        for (x, px) in row.iter_mut().enumerate() {
+            *px = samples(x, y, spp, 0x0050_4958_454c, &mut scratch);
+        }
+        progress.advance(1);
+        Ok(())
+    })?;
+    // Step: more samples where an edge crosses a pixel: its first samples disagree, or its
+    // mean differs from a neighbour's (an edge the first samples all missed)
+    let mean = |i: usize| (first[i].0[0] + first[i].0[1] + first[i].0[2]) / spp as f64;
+    let crossed = |x: usize, y: usize| {
+        let i = y * wu + x;
+        let (_, lo, hi) = first[i];
+        if spp > 1 && hi - lo > EDGE_CONTRAST * hi {
+            return true;
+        }
+        let m = mean(i);
+        (y.saturating_sub(1)..(y + 2).min(hu)).any(|yy| {
+            (x.saturating_sub(1)..(x + 2).min(wu)).any(|xx| {
+                let n = mean(yy * wu + xx);
+                (n - m).abs() > EDGE_CONTRAST * n.max(m)
+            })
+        })
+    };
+    let mut rgb = vec![0f32; wu * hu * 3];
+    rgb.par_chunks_mut(wu * 3).enumerate().try_for_each(|(y, row)| {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        let mut scratch = Scratch::default();
+        for x in 0..wu {
+            let (mut acc, _, _) = first[y * wu + x];
+            let mut count = spp;
+            if edge > 0 && crossed(x, y) {
+                let (more, _, _) = samples(x, y, edge, 0x0045_4447_4553, &mut scratch);
                 for c in 0..3 {
-                    row[x * 3 + c] = (acc[c] / spp as f64 / std::f64::consts::PI) as f32;
+                    acc[c] += more[c];
                 }
+                count += edge;
             }
-            progress.advance(1);
-            Ok(())
-        })?;
+            for c in 0..3 {
+                row[x * 3 + c] = (acc[c] / count as f64 / std::f64::consts::PI) as f32;
+            }
+        }
+        Ok(())
+    })?;
     progress.finish();
     Ok(Image {
         width: w,

@@ -79,6 +79,8 @@ pub struct RenderSettings {
     pub exposure: f64,
     pub tone_mapping: ToneMapping,
     pub gather_rays: u32,
+    /// Extra camera rays for a pixel whose first samples disagree (an edge crosses it); 0: none.
+    pub edge_samples: u32,
 }
 
 impl Default for RenderSettings {
@@ -89,6 +91,7 @@ impl Default for RenderSettings {
             exposure: 0.0,
             tone_mapping: ToneMapping::Clamp,
             gather_rays: 16,
+            edge_samples: 16,
         }
     }
 }

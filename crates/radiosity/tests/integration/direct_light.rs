@@ -111,3 +111,45 @@ mode = "direct"
         assert!(image.rgb.iter().any(|&v| v > 0.0), "{method:?}: the floor is lit");
     }
 }
+
+/// An emitting square seen head on fills a known share of one column of pixels (its edge lies
+/// at 0.3 of their width): with the edge samples those pixels average that share of its
+/// radiance, far closer than the first 4 samples alone can.
+#[test]
+fn the_edge_samples_reach_the_coverage_of_a_known_edge() {
+    // camera at the origin looking down −z, fov 90° and a square image: the plane z = −1 spans
+    // x ∈ [−1, 1] over the 8 pixel columns, so column 3 spans [−0.25, 0] and an edge at
+    // −0.25 + 0.3 × 0.25 leaves 0.7 of it covered
+    let edge_x = -0.25 + 0.3 * 0.25;
+    let text = format!(
+        r#"
+[camera]
+eye = [0, 0, 0]
+look_at = [0, 0, -1]
+fov = 90
+resolution = [8, 8]
+[materials]
+light = {{ reflectance = 0, emission = 3.141592653589793 }}
+[[objects]]
+type = "polygon"
+material = "light"
+vertices = [[{edge_x}, -3, -1], [3, -3, -1], [3, 3, -1], [{edge_x}, 3, -1]]
+[render]
+mode = "direct"
+"#
+    );
+    let coverage = 0.7;
+    let column = |edge_samples: u32| {
+        let mut s = scene::parse_str(&text, "edge.toml", None).unwrap();
+        s.render.edge_samples = edge_samples;
+        let mut solved = pipeline::solve_scene(&s, &Silent).unwrap();
+        let image = pipeline::render_solved(&s, &mut solved, &Silent).unwrap();
+        // the emitter's radiance is E / π = 1; the pixels right of the edge are fully covered
+        assert!((image.get(5, 4, 0) - 1.0).abs() < 1e-6);
+        let errors: Vec<f64> = (0..8).map(|y| (image.get(3, y, 0) as f64 - coverage).abs()).collect();
+        errors.iter().sum::<f64>() / 8.0
+    };
+    let (without, with) = (column(0), column(64));
+    assert!(with < 0.03, "mean coverage error with edge samples {with}");
+    assert!(with < without, "edge samples {with} against none {without}");
+}

@@ -230,6 +230,7 @@ samples_per_pixel = 9
 exposure = -1.5
 tone_mapping = \"aces\"
 gather_rays = 32
+edge_samples = 0
 "
     );
     let s = parse(&text).unwrap();
@@ -246,6 +247,18 @@ gather_rays = 32
     assert_eq!(s.render.exposure, -1.5);
     assert_eq!(s.render.tone_mapping, ToneMapping::Aces);
     assert_eq!(s.render.gather_rays, 32);
+    assert_eq!(s.render.edge_samples, 0);
+    // a negative count is refused where it stands
+    let bad = text.replace("edge_samples = 0", "edge_samples = -4");
+    let e = parse(&bad).unwrap_err().to_string();
+    assert!(e.contains("edge_samples") || e.contains("-4"), "{e}");
+    assert!(
+        e.contains(&format!(
+            ":{}:",
+            bad.lines().position(|l| l.starts_with("edge_samples")).unwrap() + 1
+        )),
+        "{e}"
+    );
 }
 
 #[test]

@@ -248,9 +248,9 @@ named!(ToneMapping {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RenderFile {
-    /// `interpolate` (default) or `gather`.
+    /// `direct` (default), `interpolate` or `gather`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "RenderMode", extend("default" = "interpolate"))]
+    #[schemars(with = "RenderMode", extend("default" = "direct"))]
     pub mode: Option<RenderMode>,
     /// Camera rays per pixel (stratified); 4 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -268,4 +268,10 @@ pub struct RenderFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
     pub gather_rays: Option<u32>,
+    /// Extra camera rays (stratified) for a pixel whose first samples' luminance spreads by more
+    /// than a tenth of the largest: an edge, a silhouette or a shadow boundary crosses it; 0
+    /// turns it off; 16 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "u32", extend("default" = 16, "minimum" = 0))]
+    pub edge_samples: Option<u32>,
 }

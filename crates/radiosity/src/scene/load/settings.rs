@@ -213,6 +213,7 @@ impl Cx<'_> {
                     ),
                 )?
                 .map_or(defaults.gather_rays, |v| v as u32),
+            edge_samples: r.edge_samples.unwrap_or(defaults.edge_samples),
         })
     }
 
