@@ -5,7 +5,8 @@
 //!   emitter the point sees (direct.rs: exact shadows, no noise, independent of the mesh), plus
 //!   the indirect light interpolated from the elements: their irradiance from reflected light,
 //!   F (B − E), as the solver's own transport gives it, so the direct part is not counted
-//!   twice. Radiance is (E + ρ (H_direct + H_indirect)) / π.
+//!   twice, its vertex values corrected for the elements near each vertex (local.rs: corners
+//!   and contacts). Radiance is (E + ρ (H_direct + H_indirect)) / π.
 //! - `interpolate`: the hit's radiosity, interpolated bilinearly (quads) or barycentrically
 //!   (triangles) from the element's vertex values; displayed radiance is B/π.
 //! - `gather`: a final gather per camera sample (e.g. Lischinski, Tampieri & Greenberg 1993's
@@ -15,6 +16,7 @@
 //!   radiosity B − E where the rays land.
 
 pub mod direct;
+pub mod local;
 
 use crate::error::{Error, Result};
 use crate::formfactor::analytic::point_to_polygon;
@@ -27,6 +29,7 @@ use crate::progress::Progress;
 use crate::scene::{Camera, RenderMode, RenderSettings, ToneMapping};
 use direct::{DirectLight, Scratch, MAX_LUMINAIRES};
 use glam::{DVec2, DVec3};
+use local::local_vertex_values;
 use rayon::prelude::*;
 
 /// A linear RGB image of radiance (row-major, top row first).
@@ -360,7 +363,16 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
                 Some(h) => h.to_vec(),
                 None => estimated_indirect(el, &light, input.radiosity),
             };
-            direct = Some((light, vertex_values(el, &indirect, input.exposed)));
+            let reflected: Vec<f64> = input.radiosity.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
+            let values = local_vertex_values(
+                el,
+                &indirect,
+                &reflected,
+                input.exposed,
+                &lookup.bvh,
+                &lookup.prim_element,
+            );
+            direct = Some((light, values));
         }
     }
 

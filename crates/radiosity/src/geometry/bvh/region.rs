@@ -60,6 +60,15 @@ impl Bvh {
         });
     }
 
+    /// The input indices of every triangle of [`Bvh::any_in_region`] into `out` (cleared first).
+    pub fn region_prims(&self, ignore: &[u32], may_box: impl Fn(DVec3, DVec3) -> bool, out: &mut Vec<u32>) {
+        out.clear();
+        self.walk_region(ignore, may_box, |lane, _| {
+            out.push(self.lane_prim[lane as usize]);
+            false
+        });
+    }
+
     /// The triangles of `among` (handles from [`Bvh::region_triangles`]) that `may_tri` accepts,
     /// into `out` (cleared first), in order: for a region within the one `among` was found for,
     /// every triangle that may meet it, without walking the tree again.
