@@ -25,6 +25,11 @@
 //! exceeds the unoccluded one (it is clamped to it). Results do not depend on thread count or
 //! order (the walk of the BVH is deterministic, and no randomness is used).
 //!
+//! Where the clipping does not apply: when more than [`MAX_OCCLUDERS`] triangles lie in the
+//! pyramid (a detailed model between the point and the light), the unoccluded factor is
+//! multiplied by the kernel-weighted visible fraction of [`SHADOW_RAYS`] stratified shadow
+//! rays instead: penumbrae there carry that sampling's noise.
+//!
 //! Departures: occluders that lie in the polygon's own plane, or in x's tangent plane, do not
 //! block (rays start on those planes); the boolean snaps coordinates to an integer grid, so a
 //! shadow edge moves by about 1e-15 of the polygon's size. A luminaire made of many
@@ -32,6 +37,7 @@
 //! its triangle count.
 
 use crate::formfactor::analytic::point_to_polygon;
+use crate::geometry::sampling::Rng;
 use crate::geometry::Bvh;
 use crate::modeling::Surfaces;
 use glam::DVec3;
@@ -44,6 +50,15 @@ use i_overlay::float::single::SingleFloatOverlay;
 /// hundreds of triangles, an emissive mesh) is rendered by interpolating the solution instead,
 /// until such luminaires are integrated hierarchically by power.
 pub const MAX_LUMINAIRES: usize = 32;
+
+/// The most occluders one point's view of one luminaire is clipped by: beyond it (a detailed
+/// model between the point and the light, thousands of triangles in the pyramid) the visible
+/// fraction is estimated by [`SHADOW_RAYS`] stratified shadow rays instead, times the exact
+/// unoccluded factor.
+pub const MAX_OCCLUDERS: usize = 8;
+
+/// Shadow rays per point and luminaire where the occluders are too many to clip by.
+pub const SHADOW_RAYS: usize = 16;
 
 /// One emitting polygon and the frame of its plane.
 #[derive(Debug, Clone)]
@@ -70,6 +85,9 @@ pub struct Luminaire {
     hi: DVec3,
     /// Whether the polygon is convex (then the pyramid's side planes bound what can shadow it).
     convex: bool,
+    /// A fan of triangles over the polygon and their cumulative area shares (shadow rays).
+    fan: Vec<[DVec3; 3]>,
+    cdf: Vec<f64>,
 }
 
 impl Luminaire {
@@ -119,6 +137,26 @@ impl Luminaire {
             (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
         };
         let convex = (0..m).all(|k| turn(k) >= 0.0);
+        let fan: Vec<[DVec3; 3]> = match crate::geometry::polygon::triangulate(&polygon) {
+            Some(t) => t
+                .iter()
+                .map(|t| [polygon[t[0]], polygon[t[1]], polygon[t[2]]])
+                .collect(),
+            None => (1..m - 1).map(|k| [polygon[0], polygon[k], polygon[k + 1]]).collect(),
+        };
+        let areas: Vec<f64> = fan
+            .iter()
+            .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
+            .collect();
+        let total: f64 = areas.iter().sum();
+        let mut acc = 0.0;
+        let cdf = areas
+            .iter()
+            .map(|a| {
+                acc += a / total.max(1e-300);
+                acc
+            })
+            .collect();
         Some(Luminaire {
             polygon,
             normal,
@@ -134,7 +172,17 @@ impl Luminaire {
             lo,
             hi,
             convex,
+            fan,
+            cdf,
         })
+    }
+
+    /// The point of the polygon at (u0, u1, u2) ∈ [0, 1)³, uniform by area.
+    fn sample(&self, u0: f64, u1: f64, u2: f64) -> DVec3 {
+        let k = self.cdf.partition_point(|&c| c < u0).min(self.fan.len() - 1);
+        let t = &self.fan[k];
+        let su = u1.sqrt();
+        t[0] * (1.0 - su) + t[1] * (su * (1.0 - u2)) + t[2] * (su * u2)
     }
 
     /// Signed distance of y from the luminaire's plane (positive in front).
@@ -257,9 +305,24 @@ impl DirectLight {
         };
         let ignore = [own, lum.geometry];
         let Scratch { tris, shadows, a, b } = scratch;
-        self.bvh.region_vertices(
+        let few = self.bvh.region_vertices(
             &ignore,
-            |bl, bh| bl.cmple(hi).all() && bh.cmpge(lo).all(),
+            |bl, bh| {
+                if !(bl.cmple(hi).all() && bh.cmpge(lo).all()) {
+                    return false;
+                }
+                let corners = (0..8).map(|k| {
+                    DVec3::new(
+                        if k & 1 == 0 { bl.x } else { bh.x },
+                        if k & 2 == 0 { bl.y } else { bh.y },
+                        if k & 4 == 0 { bl.z } else { bh.z },
+                    )
+                });
+                let outside = |f: &dyn Fn(DVec3) -> bool| corners.clone().all(f);
+                !(outside(&|c| lum.height(c) <= tol)
+                    || outside(&|c| (c - x).dot(n) <= tol)
+                    || sides.iter().any(|&(nn, d)| outside(&|c| nn.dot(c) - d < -tol)))
+            },
             |t| {
                 let below = |y: DVec3| lum.height(y) <= tol;
                 let behind = |y: DVec3| (y - x).dot(n) <= tol;
@@ -268,10 +331,14 @@ impl DirectLight {
                 }
                 !sides.iter().any(|&(nn, d)| t.iter().all(|y| nn.dot(*y) - d < -tol))
             },
+            MAX_OCCLUDERS,
             tris,
         );
         if tris.is_empty() {
             return whole;
+        }
+        if !few {
+            return whole * self.shadow_rays(lum, x, n, &ignore);
         }
         // Step: each occluder clipped to the slab and x's front, projected onto the plane
         shadows.clear();
@@ -331,6 +398,41 @@ impl DirectLight {
             }
         }
         f.clamp(0.0, whole)
+    }
+}
+
+impl DirectLight {
+    /// The kernel-weighted visible fraction of `lum` from x (normal n) by [`SHADOW_RAYS`] rays
+    /// to points stratified over it by area, jittered by a stream keyed by x and the luminaire
+    /// (so the same for any thread count).
+    fn shadow_rays(&self, lum: &Luminaire, x: DVec3, n: DVec3, ignore: &[u32; 2]) -> f64 {
+        let mut rng = Rng::keyed(&[
+            0x5348_4144,
+            x.x.to_bits(),
+            x.y.to_bits(),
+            x.z.to_bits(),
+            lum.surface as u64,
+        ]);
+        let (mut seen, mut total) = (0.0, 0.0);
+        for k in 0..SHADOW_RAYS {
+            let u0 = (k as f64 + rng.next_f64()) / SHADOW_RAYS as f64;
+            let y = lum.sample(u0, rng.next_f64(), rng.next_f64());
+            let d = y - x;
+            let r2 = d.length_squared();
+            let w = n.dot(d).max(0.0) * (-lum.normal.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
+            if w <= 0.0 {
+                continue;
+            }
+            total += w;
+            if !self.bvh.occluded(x, d, 1e-9, 1.0 - 1e-9, ignore) {
+                seen += w;
+            }
+        }
+        if total > 0.0 {
+            seen / total
+        } else {
+            0.0
+        }
     }
 }
 

@@ -22,8 +22,9 @@
 //! it corrects vertex values only, so between vertices the values are still interpolated; it
 //! takes the elements of N as unoccluded from the vertex, and the far light as even over the
 //! open part of the view. Guards: near elements that cover more than the whole view are scaled
-//! back to it, the far light is scaled up at most [`MAX_OPEN`] times, and no vertex value
-//! changes by more than [`MAX_CHANGE`] either way.
+//! back to it, the far light is scaled up at most [`MAX_OPEN`] times, no vertex value
+//! changes by more than [`MAX_CHANGE`] either way, and a vertex with more than [`MAX_NEAR`]
+//! nearby elements keeps the mean.
 
 use crate::formfactor::analytic::point_to_polygon;
 use crate::geometry::polygon::bilinear;
@@ -35,6 +36,10 @@ use rayon::prelude::*;
 /// How far around a vertex its elements' neighbours are taken, in diameters of its largest
 /// element.
 pub const REACH: f64 = 1.5;
+
+/// The most nearby elements a vertex is corrected for; a vertex with more (a large element
+/// beside a detailed model) keeps the mean of its elements.
+pub const MAX_NEAR: usize = 96;
 
 /// The most the far light at a vertex is scaled up by (a vertex more open than its elements
 /// on average, on a ridge).
@@ -137,6 +142,10 @@ pub fn local_vertex_values(
             let mut near: Vec<u32> = prims.iter().map(|&p| prim_element[p as usize]).collect();
             near.sort_unstable();
             near.dedup();
+            if near.len() > MAX_NEAR {
+                // a large element beside a detailed model: its vertex keeps the mean
+                return;
+            }
             // Step: the near elements' light and share of the view, at v and on average
             let (mut s_point, mut s_mean) = (0.0, 0.0);
             let mut light_point = [0.0; 8];

@@ -42,22 +42,24 @@ impl Bvh {
         })
     }
 
-    /// The vertices of every triangle of [`Bvh::any_in_region`] into `out` (cleared first), in
-    /// the order the walk meets them (the same for the same tree and region).
+    /// The vertices of the triangles of [`Bvh::any_in_region`] into `out` (cleared first), in
+    /// the order the walk meets them (the same for the same tree and region): true when there
+    /// are at most `max`; false, with `out` holding `max + 1` of them, when there are more.
     pub fn region_vertices(
         &self,
         ignore: &[u32],
         may_box: impl Fn(DVec3, DVec3) -> bool,
         may_tri: impl Fn(&[DVec3; 3]) -> bool,
+        max: usize,
         out: &mut Vec<[DVec3; 3]>,
-    ) {
+    ) -> bool {
         out.clear();
-        self.walk_region(ignore, may_box, |_, v| {
+        !self.walk_region(ignore, may_box, |_, v| {
             if may_tri(v) {
                 out.push(*v);
             }
-            false
-        });
+            out.len() > max
+        })
     }
 
     /// The input indices of every triangle of [`Bvh::any_in_region`] into `out` (cleared first).

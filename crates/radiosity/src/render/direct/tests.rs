@@ -119,3 +119,33 @@ fn occluders_in_the_lights_plane_or_the_receivers_do_not_block() {
         assert!((f - whole).abs() < 1e-12, "a plane at height {y}: {f} against {whole}");
     }
 }
+
+#[test]
+fn many_occluders_fall_back_to_shadow_rays_near_the_exact_answer() {
+    let lum = light(0.5, 1.0);
+    // the half-covering occluder of the exact test, cut into 2 × 10 × 10 triangles: too many
+    // to clip by, so the visible fraction comes from stratified shadow rays
+    let (mut tris, mut tags) = (Vec::new(), Vec::new());
+    for i in 0..10 {
+        for k in 0..10 {
+            let (x0, x1) = (0.3 * i as f64, 0.3 * (i + 1) as f64);
+            let (z0, z1) = (-3.0 + 0.6 * k as f64, -3.0 + 0.6 * (k + 1) as f64);
+            let (a, b, c, d) = (
+                DVec3::new(x0, 0.5, z0),
+                DVec3::new(x1, 0.5, z0),
+                DVec3::new(x1, 0.5, z1),
+                DVec3::new(x0, 0.5, z1),
+            );
+            tris.extend([[a, b, c], [a, c, d]]);
+            tags.extend([2, 2]);
+        }
+    }
+    let dl = DirectLight::from_parts(vec![lum.clone()], Bvh::build(&tris, &tags));
+    let mut s = Scratch::default();
+    let f = dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s);
+    let whole = 4.0 * corner(0.5, 0.5, 1.0);
+    const { assert!(MAX_OCCLUDERS < 200) };
+    assert!((f / whole - 0.5).abs() < 0.15, "{} of the light", f / whole);
+    // the same point gives the same answer (the rays are keyed by the point)
+    assert_eq!(f, dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s));
+}
