@@ -412,7 +412,7 @@ impl Solution {
 
     /// Renders with the scene's camera: a float32 array (height, width, 3) of linear radiance.
     /// `width`/`height` (one keeps the aspect ratio), `samples_per_pixel` and `mode`
-    /// ("interpolate" or "gather") override the scene's settings.
+    /// ("direct", "interpolate" or "gather") override the scene's settings.
     #[pyo3(signature = (width = None, height = None, *, samples_per_pixel = None, mode = None, progress = None))]
     fn render<'py>(
         &self,
