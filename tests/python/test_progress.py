@@ -39,26 +39,24 @@ def test_callback_exception_stops_the_work():
 
 
 def test_keyboard_interrupt_cancels_the_core():
-    # about 7,000 elements: the form factors take seconds. The Ctrl-C comes 0.1 s after the
-    # form factors have started (not after a fixed time from the call, which a loaded machine
-    # can spend before the core begins), and the core must stop within a few seconds of it.
+    # about 7,000 elements: the form factors take seconds. The Ctrl-C comes while they run:
+    # sent from the first progress report of the form factors that shows work done (a timer
+    # thread sent it 0.1 s after their start before, and on a loaded machine the start could be
+    # reported so late that the timer fired after the whole solve), and the core must stop
+    # within a few seconds of it.
     scene = radiosity.Scene.cornell_box()
-    timer = threading.Timer(0.1, _thread.interrupt_main)
     sent = []
 
     def progress(stage, done, total):
-        if stage == "form factors" and not sent:
+        if stage == "form factors" and 0 < done < total and not sent:
             sent.append(time.perf_counter())
-            timer.start()
+            _thread.interrupt_main()
 
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            scene.solve(element_size=12, progress=progress)
-    finally:
-        timer.cancel()
-    assert sent, "the form factors never started"
+    with pytest.raises(KeyboardInterrupt):
+        scene.solve(element_size=12, progress=progress)
+    assert sent, "the form factors never reported progress"
     elapsed = time.perf_counter() - sent[0]
-    assert 0.1 <= elapsed < 5, elapsed
+    assert elapsed < 5, elapsed
 
 
 def test_gil_is_released_during_a_solve():
