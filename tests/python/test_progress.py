@@ -2,6 +2,7 @@
 
 import _thread
 import io
+import signal
 import threading
 import time
 
@@ -44,6 +45,8 @@ def test_keyboard_interrupt_cancels_the_core():
     # thread sent it 0.1 s after their start before, and on a loaded machine the start could be
     # reported so late that the timer fired after the whole solve), and the core must stop
     # within a few seconds of it.
+    # A process started in the background by a shell without job control inherits SIGINT as
+    # ignored, and then interrupt_main does nothing: the test installs Python's own handler.
     scene = radiosity.Scene.cornell_box()
     sent = []
 
@@ -52,8 +55,12 @@ def test_keyboard_interrupt_cancels_the_core():
             sent.append(time.perf_counter())
             _thread.interrupt_main()
 
-    with pytest.raises(KeyboardInterrupt):
-        scene.solve(element_size=12, progress=progress)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            scene.solve(element_size=12, progress=progress)
+    finally:
+        signal.signal(signal.SIGINT, before)
     assert sent, "the form factors never reported progress"
     elapsed = time.perf_counter() - sent[0]
     assert elapsed < 5, elapsed
