@@ -40,11 +40,9 @@ def test_callback_exception_stops_the_work():
 
 
 def test_keyboard_interrupt_cancels_the_core():
-    # about 7,000 elements: the form factors take seconds. The Ctrl-C comes while they run:
-    # sent from the first progress report of the form factors that shows work done (a timer
-    # thread sent it 0.1 s after their start before, and on a loaded machine the start could be
-    # reported so late that the timer fired after the whole solve), and the core must stop
-    # within a few seconds of it.
+    # about 7,000 elements: the form factors take seconds. The Ctrl-C comes while they run,
+    # sent from the first progress report of the form factors that shows work done, and the
+    # core must stop within a few seconds of it.
     # A process started in the background by a shell without job control inherits SIGINT as
     # ignored, and then interrupt_main does nothing: the test installs Python's own handler.
     scene = radiosity.Scene.cornell_box()
