@@ -379,45 +379,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     // Step: emitters and the visibility structure for gather mode
     let (tris, tags) = input.surfaces.triangles();
     let vis = if gather { Some(Bvh::build(&tris, &tags)) } else { None };
-    let emitters: Vec<Emitter> = if gather {
-        input
-            .surfaces
-            .surfaces
-            .iter()
-            .enumerate()
-            .filter(|(si, _)| input.surface_emission[*si].iter().any(|&e| e > 0.0))
-            .filter_map(|(si, s)| {
-                let t = triangulate(&s.polygon)?;
-                let tris: Vec<[DVec3; 3]> = t
-                    .iter()
-                    .map(|t| [s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]])
-                    .collect();
-                let mut acc = 0.0;
-                let areas: Vec<f64> = tris.iter().map(|t| polygon_area(t)).collect();
-                let total: f64 = areas.iter().sum();
-                let cdf = areas
-                    .iter()
-                    .map(|a| {
-                        acc += a / total;
-                        acc
-                    })
-                    .collect();
-                let e = &input.surface_emission[si];
-                let em = if e.len() == 1 { [e[0]; 3] } else { [e[0], e[1], e[2]] };
-                Some(Emitter {
-                    polygon: s.polygon.clone(),
-                    normal: s.normal,
-                    geometry: s.geometry,
-                    surface: si as u32,
-                    emission: em,
-                    tris,
-                    cdf,
-                })
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let emitters: Vec<Emitter> = if gather { gather_emitters(input) } else { Vec::new() };
 
     // Step: pixels, one row per task, stratified samples per pixel
     progress.start("render", h as u64);
@@ -514,6 +476,46 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         height: h,
         rgb,
     })
+}
+
+/// The emitting surfaces for the gather mode's direct light, each with its triangles and their
+/// cumulative area shares.
+fn gather_emitters(input: &RenderInput) -> Vec<Emitter> {
+    input
+        .surfaces
+        .surfaces
+        .iter()
+        .enumerate()
+        .filter(|(si, _)| input.surface_emission[*si].iter().any(|&e| e > 0.0))
+        .filter_map(|(si, s)| {
+            let t = triangulate(&s.polygon)?;
+            let tris: Vec<[DVec3; 3]> = t
+                .iter()
+                .map(|t| [s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]])
+                .collect();
+            let mut acc = 0.0;
+            let areas: Vec<f64> = tris.iter().map(|t| polygon_area(t)).collect();
+            let total: f64 = areas.iter().sum();
+            let cdf = areas
+                .iter()
+                .map(|a| {
+                    acc += a / total;
+                    acc
+                })
+                .collect();
+            let e = &input.surface_emission[si];
+            let em = if e.len() == 1 { [e[0]; 3] } else { [e[0], e[1], e[2]] };
+            Some(Emitter {
+                polygon: s.polygon.clone(),
+                normal: s.normal,
+                geometry: s.geometry,
+                surface: si as u32,
+                emission: em,
+                tris,
+                cdf,
+            })
+        })
+        .collect()
 }
 
 /// Radiosity (not yet divided by π) seen along one camera ray, by final gather.

@@ -40,8 +40,11 @@ pub(super) fn leaf_solution(
 }
 
 /// The values `v` (per node and band) of the leaves, in the order of [`leaf_solution`]'s
-/// elements.
+/// elements (none when `v` is empty).
 pub(super) fn leaf_values(tree: &Tree, v: &[f64]) -> Vec<f64> {
+    if v.is_empty() {
+        return Vec::new();
+    }
     let bands = tree.bands;
     let mut leaves: Vec<u32> = Vec::new();
     for r in 0..tree.roots.len() as u32 {

@@ -304,11 +304,7 @@ pub fn solve_observed(
 
     // Step: leaves → elements, exposure of possibly buried leaves
     let (elements, exposed, radiosity) = leaf_solution(&st.tree, &roots_el, surfaces, input.materials, &st.b)?;
-    let indirect = if run.indirect.is_empty() {
-        Vec::new()
-    } else {
-        leaf_values(&st.tree, &run.indirect)
-    };
+    let indirect = leaf_values(&st.tree, &run.indirect);
     stats.pairs = st.pairs;
     stats.shafts = st.shafts;
     stats.nodes = st.tree.nodes.len() as u64;

@@ -195,50 +195,8 @@ pub(super) fn gather_solve(
     // then writes disjoint blocks in parallel, and the gather reads the radiosity of nearby
     // nodes from nearby memory (a room's roots are numbered together)
     let order = SolveOrder::new(tree);
-    // Step: both directions of every link, grouped by receiver (CSR), in the new numbering;
-    // gathering factors per unit of exposed area (each node's own burial estimate, by which its
-    // links' rays decide which ends to test for burial: visibility.rs); a wholly buried end
-    // receives nothing
-    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed_points[i as usize];
-    // (links with a cluster end carry their light apart: cluster_solve.rs)
-    let cl = &tree.clusters;
-    let patch_links: Vec<u32> = if cl.list.is_empty() {
-        Vec::new()
-    } else {
-        (0..links.len() as u32)
-            .into_par_iter()
-            .filter(|&k| {
-                let (p, q, _) = links[k as usize];
-                !cl.is_cluster(p) && !cl.is_cluster(q)
-            })
-            .collect()
-    };
-    let (count, entries) = both_ends(
-        n,
-        if cl.list.is_empty() {
-            links.len()
-        } else {
-            patch_links.len()
-        },
-        |k| {
-            if cl.list.is_empty() {
-                links[k]
-            } else {
-                links[patch_links[k] as usize]
-            }
-        },
-        |i| order.new_of[i as usize],
-        |_, receiver, source, g| {
-            let a = exposed_area(receiver);
-            (
-                order.new_of[source as usize],
-                if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 },
-            )
-        },
-    );
-    let (from, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
-    let rows = Rows { count, from, fac };
-    drop(patch_links);
+    // Step: both directions of every link, grouped by receiver (CSR), in the new numbering
+    let rows = patch_rows(tree, links, &order);
     let slopes = slope_rows(tree, links, vis, factors, &order);
     let cluster_light = ClusterLight::new(tree, links, vis, &order);
     let sweep = Sweep {
@@ -328,49 +286,15 @@ pub(super) fn gather_solve(
         }
     };
     progress.finish();
-    // Step: the irradiance from reflected light, F (B − E): two more sweeps, one that pulls
-    // the emission's source values up the tree and one that gathers the difference (the
-    // gather and the push are linear in the sources)
+    // Step: the irradiance from reflected light, F (B − E)
     if let Some(out) = indirect {
-        let emitted = |k: u32, old: usize, _acc: &[f64; MAX_BANDS]| {
-            let root = &tree.roots[tree.nodes[old].root as usize];
-            let (mut up, mut src) = ([0.0; MAX_BANDS], [0.0; MAX_BANDS]);
-            for c in 0..bands {
-                up[c] = root.emission[c];
-                src[c] = send[k as usize] * up[c];
-            }
-            (up, src)
+        let scratch = Scratch {
+            gathered: &mut gathered,
+            gathered_slopes: &mut gathered_slopes,
+            next: &mut next,
+            next_src: &mut next_src,
         };
-        sweep.run(
-            &cur_src,
-            &cur,
-            &mut gathered,
-            &mut gathered_slopes,
-            &mut next,
-            &mut next_src,
-            &emitted,
-        );
-        for (r, e) in next_src.iter_mut().zip(&cur_src) {
-            *r = e - *r;
-        }
-        let irradiance = |k: u32, _old: usize, acc: &[f64; MAX_BANDS]| {
-            let mut h = [0.0; MAX_BANDS];
-            for c in 0..bands {
-                h[c] = recv[k as usize] * acc[c];
-            }
-            (h, [0.0; MAX_BANDS])
-        };
-        sweep.run(
-            &next_src,
-            &cur,
-            &mut gathered,
-            &mut gathered_slopes,
-            &mut next,
-            &mut cur_src,
-            &irradiance,
-        );
-        out.resize(n * bands, 0.0);
-        order.to_old(&next, out, bands);
+        *out = reflected_irradiance(&sweep, &recv, &send, &cur_src, &cur, scratch);
     }
     Ok(Gathered {
         iterations,
@@ -378,6 +302,112 @@ pub(super) fn gather_solve(
         cancelled: false,
         overfull,
     })
+}
+
+/// Both directions of every link between patches, grouped by receiver (CSR) in the solver's
+/// numbering, with factors per unit of the receiver's exposed area (each node's own burial
+/// estimate, by which its links' rays decide which ends to test for burial: visibility.rs); a
+/// wholly buried end receives nothing. Links with a cluster end carry their light apart
+/// (cluster_solve.rs).
+fn patch_rows(tree: &Tree, links: &[(u32, u32, f32)], order: &SolveOrder) -> Rows {
+    let n = tree.nodes.len();
+    let exposed_area = |i: u32| tree.nodes[i as usize].area * tree.exposed_points[i as usize];
+    let cl = &tree.clusters;
+    let patch_links: Vec<u32> = if cl.list.is_empty() {
+        Vec::new()
+    } else {
+        (0..links.len() as u32)
+            .into_par_iter()
+            .filter(|&k| {
+                let (p, q, _) = links[k as usize];
+                !cl.is_cluster(p) && !cl.is_cluster(q)
+            })
+            .collect()
+    };
+    let (count, entries) = both_ends(
+        n,
+        if cl.list.is_empty() {
+            links.len()
+        } else {
+            patch_links.len()
+        },
+        |k| {
+            if cl.list.is_empty() {
+                links[k]
+            } else {
+                links[patch_links[k] as usize]
+            }
+        },
+        |i| order.new_of[i as usize],
+        |_, receiver, source, g| {
+            let a = exposed_area(receiver);
+            (
+                order.new_of[source as usize],
+                if a > 0.0 { (g as f64 / a) as f32 } else { 0.0 },
+            )
+        },
+    );
+    let (from, fac): (Vec<u32>, Vec<f32>) = entries.into_iter().unzip();
+    Rows { count, from, fac }
+}
+
+/// Buffers a sweep overwrites: the gathered values and slopes, and two value buffers.
+struct Scratch<'a> {
+    gathered: &'a mut [f64],
+    gathered_slopes: &'a mut [[f64; 2]],
+    next: &'a mut [f64],
+    next_src: &'a mut [f64],
+}
+
+/// The irradiance from reflected light, F (B − E), per node and band (tree numbering) of the
+/// converged sources `src` (solver numbering; `before` the values, for the sweeps' change):
+/// two more sweeps, one that pulls the emission's source values up the tree and one that
+/// gathers the difference (the gather and the push are linear in the sources).
+fn reflected_irradiance(
+    sweep: &Sweep<'_>,
+    recv: &[f64],
+    send: &[f64],
+    src: &[f64],
+    before: &[f64],
+    scratch: Scratch<'_>,
+) -> Vec<f64> {
+    let Scratch {
+        gathered,
+        gathered_slopes,
+        next,
+        next_src,
+    } = scratch;
+    let (tree, bands) = (sweep.tree, sweep.tree.bands);
+    let emitted = |k: u32, old: usize, _acc: &[f64; MAX_BANDS]| {
+        let root = &tree.roots[tree.nodes[old].root as usize];
+        let (mut up, mut e) = ([0.0; MAX_BANDS], [0.0; MAX_BANDS]);
+        for c in 0..bands {
+            up[c] = root.emission[c];
+            e[c] = send[k as usize] * up[c];
+        }
+        (up, e)
+    };
+    sweep.run(src, before, gathered, gathered_slopes, next, next_src, &emitted);
+    let reflected: Vec<f64> = src.iter().zip(next_src.iter()).map(|(b, e)| b - e).collect();
+    let irradiance = |k: u32, _old: usize, acc: &[f64; MAX_BANDS]| {
+        let mut h = [0.0; MAX_BANDS];
+        for c in 0..bands {
+            h[c] = recv[k as usize] * acc[c];
+        }
+        (h, [0.0; MAX_BANDS])
+    };
+    sweep.run(
+        &reflected,
+        before,
+        gathered,
+        gathered_slopes,
+        next,
+        next_src,
+        &irradiance,
+    );
+    let mut out = vec![0.0; tree.nodes.len() * bands];
+    sweep.order.to_old(next, &mut out, bands);
+    out
 }
 
 /// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried
