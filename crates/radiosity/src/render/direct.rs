@@ -178,7 +178,7 @@ impl Luminaire {
     }
 
     /// The point of the polygon at (u0, u1, u2) ∈ [0, 1)³, uniform by area.
-    fn sample(&self, u0: f64, u1: f64, u2: f64) -> DVec3 {
+    pub fn sample(&self, u0: f64, u1: f64, u2: f64) -> DVec3 {
         let k = self.cdf.partition_point(|&c| c < u0).min(self.fan.len() - 1);
         let t = &self.fan[k];
         let su = u1.sqrt();
@@ -248,6 +248,16 @@ impl DirectLight {
     /// The number of luminaires (emitting polygons).
     pub fn len(&self) -> usize {
         self.luminaires.len()
+    }
+
+    /// The luminaires (emitting polygons).
+    pub fn luminaires(&self) -> &[Luminaire] {
+        &self.luminaires
+    }
+
+    /// The triangles that shadow them, tagged by geometry id.
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
     }
 
     /// Irradiance per RGB band at x (unit normal n) on geometry `own` of surface `surface`:

@@ -20,7 +20,7 @@ pub mod local;
 
 use crate::error::{Error, Result};
 use crate::formfactor::analytic::point_to_polygon;
-use crate::geometry::polygon::{plane_basis, polygon_area, triangulate};
+use crate::geometry::polygon::plane_basis;
 use crate::geometry::sampling::{sample_cosine_hemisphere, Rng};
 use crate::geometry::Bvh;
 use crate::mesh::{vertex_values, Elements};
@@ -296,26 +296,6 @@ fn stratum(k: u32, count: u32, rng: &mut Rng) -> (f64, f64) {
     }
 }
 
-/// An emitting surface for the gather mode's direct light.
-struct Emitter {
-    polygon: Vec<DVec3>,
-    normal: DVec3,
-    geometry: u32,
-    surface: u32,
-    emission: [f64; 3],
-    tris: Vec<[DVec3; 3]>,
-    cdf: Vec<f64>,
-}
-
-impl Emitter {
-    fn sample(&self, u0: f64, u1: f64, u2: f64) -> DVec3 {
-        let k = self.cdf.partition_point(|&c| c < u0).min(self.tris.len() - 1);
-        let t = &self.tris[k];
-        let su = u1.sqrt();
-        t[0] * (1.0 - su) + t[1] * (su * (1.0 - u2)) + t[2] * (su * u2)
-    }
-}
-
 /// What a render needs besides the solution.
 pub struct RenderInput<'a> {
     pub camera: &'a Camera,
@@ -349,7 +329,8 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let (w, h) = (input.camera.width, input.camera.height);
     let spp = input.settings.samples_per_pixel.max(1);
     let edge = input.settings.edge_samples;
-    let gather = input.settings.mode == RenderMode::Gather;
+    let gather =
+        (input.settings.mode == RenderMode::Gather).then(|| DirectLight::new(input.surfaces, &input.surface_emission));
     let mut direct = None;
     if input.settings.mode == RenderMode::Direct {
         let light = DirectLight::new(input.surfaces, &input.surface_emission);
@@ -376,17 +357,12 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         }
     }
 
-    // Step: emitters and the visibility structure for gather mode
-    let (tris, tags) = input.surfaces.triangles();
-    let vis = if gather { Some(Bvh::build(&tris, &tags)) } else { None };
-    let emitters: Vec<Emitter> = if gather { gather_emitters(input) } else { Vec::new() };
-
     // Step: pixels, one row per task, stratified samples per pixel
     progress.start("render", h as u64);
     let shade = |x: usize, y: usize, jx: f64, jy: f64, rng: &mut Rng, scratch: &mut Scratch| {
         let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
-        if let Some(vis) = &vis {
-            gather_sample(&lookup, vis, &emitters, input, o, d, rng)
+        if let Some(light) = &gather {
+            gather_sample(&lookup, light, input, o, d, rng)
         } else if let Some((light, vertex_indirect)) = &direct {
             direct_sample(&lookup, light, vertex_indirect, el, o, d, scratch)
         } else {
@@ -478,51 +454,10 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     })
 }
 
-/// The emitting surfaces for the gather mode's direct light, each with its triangles and their
-/// cumulative area shares.
-fn gather_emitters(input: &RenderInput) -> Vec<Emitter> {
-    input
-        .surfaces
-        .surfaces
-        .iter()
-        .enumerate()
-        .filter(|(si, _)| input.surface_emission[*si].iter().any(|&e| e > 0.0))
-        .filter_map(|(si, s)| {
-            let t = triangulate(&s.polygon)?;
-            let tris: Vec<[DVec3; 3]> = t
-                .iter()
-                .map(|t| [s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]])
-                .collect();
-            let mut acc = 0.0;
-            let areas: Vec<f64> = tris.iter().map(|t| polygon_area(t)).collect();
-            let total: f64 = areas.iter().sum();
-            let cdf = areas
-                .iter()
-                .map(|a| {
-                    acc += a / total;
-                    acc
-                })
-                .collect();
-            let e = &input.surface_emission[si];
-            let em = if e.len() == 1 { [e[0]; 3] } else { [e[0], e[1], e[2]] };
-            Some(Emitter {
-                polygon: s.polygon.clone(),
-                normal: s.normal,
-                geometry: s.geometry,
-                surface: si as u32,
-                emission: em,
-                tris,
-                cdf,
-            })
-        })
-        .collect()
-}
-
 /// Radiosity (not yet divided by π) seen along one camera ray, by final gather.
 fn gather_sample(
     lookup: &Lookup,
-    vis: &Bvh,
-    emitters: &[Emitter],
+    light: &DirectLight,
     input: &RenderInput,
     o: DVec3,
     d: DVec3,
@@ -543,7 +478,7 @@ fn gather_sample(
     let mut irradiance = [0.0f64; 3];
     // Step: direct light, analytic factor times the visible fraction of shadow rays
     const SHADOW: usize = 4;
-    for em in emitters {
+    for em in light.luminaires() {
         if em.surface == surf {
             continue;
         }
@@ -562,7 +497,7 @@ fn gather_sample(
                 continue;
             }
             wt += w;
-            if !vis.occluded(x, dy, 1e-9, 1.0 - 1e-9, &[geom, em.geometry]) {
+            if !light.bvh().occluded(x, dy, 1e-9, 1.0 - 1e-9, &[geom, em.geometry]) {
                 wv += w;
             }
         }
