@@ -34,10 +34,13 @@
 //! receives takes each of its roots as unoccluded by the others, and layered parts still sum to
 //! 10–30 (docs/performance.md).
 
+use super::push_pull::MAX_BANDS;
+use super::sweep::Sweep;
 use super::tree::{Node, Tree, NONE};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::polygon::plane_basis;
 use crate::geometry::sampling::{sample_cosine_hemisphere, Rng};
+use crate::progress::Progress;
 use rayon::prelude::*;
 
 /// Rays per leaf of the closure test (stratified 2 × 2 over the leaf).
@@ -148,4 +151,97 @@ fn leaked_rays(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, seed: u64, ind
         leaked += u8::from(!closed);
     }
     leaked
+}
+
+/// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried
+/// leaves): symmetric Sinkhorn steps, then a receiver-only step that makes the factors of each
+/// leaf of a closed scene (`closure` given) sum to one, and those of every other leaf sum to at
+/// most [`MAX_SUM`] (see closure.rs). Says how many leaves' factors summed above that.
+pub(super) fn closure_scales(
+    sweep: &Sweep<'_>,
+    closure: Option<&[u8]>,
+    gathered: &mut [f64],
+    gathered_slopes: &mut [[f64; 2]],
+    progress: &dyn Progress,
+) -> (Vec<f64>, Vec<f64>, Overfull) {
+    let (tree, order) = (sweep.tree, sweep.order);
+    let (n, bands) = (tree.nodes.len(), tree.bands);
+    // per leaf: scaled to one (closed), capped at one (exposed) or left alone
+    let kind: Vec<u8> = (0..n)
+        .map(|k| {
+            let old = order.old_of[k] as usize;
+            if order.first_child[k] != NONE || tree.exposed[old] <= 0.0 {
+                return 0;
+            }
+            let tight = closure.is_some_and(|c| c.get(old).is_none_or(|&v| v <= TIGHT));
+            if tight {
+                2
+            } else {
+                1
+            }
+        })
+        .collect();
+    let mut s = vec![1.0; n];
+    let mut recv = vec![1.0; n];
+    let mut overfull = Overfull::default();
+    if !kind.iter().any(|&c| c > 0) {
+        return (recv, s, overfull);
+    }
+    // the scales, as source values (replicated over the bands), pulled up by each step
+    let mut src = vec![1.0; n * bands];
+    let mut out = vec![0.0; n * bands];
+    let mut out_src = vec![0.0; n * bands];
+    // Step: the sums as they are, to report the leaves over MAX_SUM
+    let sums = |_k: u32, _old: usize, acc: &[f64; MAX_BANDS]| ([acc[0]; MAX_BANDS], [1.0; MAX_BANDS]);
+    sweep.run(&src, &src, gathered, gathered_slopes, &mut out, &mut out_src, &sums);
+    for k in (0..n).filter(|&k| kind[k] > 0) {
+        let sum = out[k * bands];
+        if sum > MAX_SUM {
+            overfull.leaves += 1;
+            overfull.largest = overfull.largest.max(sum);
+        }
+    }
+    for step in 0..=SYMMETRIC_STEPS {
+        let last = step == SYMMETRIC_STEPS;
+        let s_now = &s;
+        let leaf = |k: u32, _old: usize, acc: &[f64; MAX_BANDS]| {
+            let k = k as usize;
+            // the scaled sum of this leaf's factors, and its new scale (kept in `up`)
+            let total = s_now[k] * acc[0];
+            // the sum it is scaled to, if any: one in a closed scene, at most MAX_SUM elsewhere
+            let target = match kind[k] {
+                2 if acc[0] >= MIN_SCALED_SUM || total > 1.0 => 1.0,
+                1 | 2 if total > MAX_SUM => MAX_SUM,
+                _ => 0.0,
+            };
+            let scale = if target == 0.0 || !total.is_finite() {
+                s_now[k]
+            } else if last {
+                s_now[k] * target / total
+            } else {
+                s_now[k] * (target / total).sqrt()
+            };
+            let v = if last { s_now[k] } else { scale };
+            ([scale; MAX_BANDS], [v; MAX_BANDS])
+        };
+        sweep.run(&src, &src, gathered, gathered_slopes, &mut out, &mut out_src, &leaf);
+        let leaves = (0..n).filter(|&k| order.first_child[k] == NONE);
+        if last {
+            for k in leaves {
+                recv[k] = out[k * bands];
+            }
+        } else {
+            for k in leaves {
+                s[k] = out[k * bands];
+            }
+            std::mem::swap(&mut src, &mut out_src);
+        }
+    }
+    if overfull.leaves > 0 {
+        progress.message(&format!(
+            "closure: the factors of {} leaves summed above {MAX_SUM} (largest {:.3}), capped at {MAX_SUM}",
+            overfull.leaves, overfull.largest
+        ));
+    }
+    (recv, s, overfull)
 }

@@ -5,7 +5,8 @@
 //! normal.
 
 use super::cluster::{clamped_cosine, directed_radiosity, projected_area, Sh};
-use super::push_pull::{SolveOrder, MAX_BANDS};
+use super::push_pull::MAX_BANDS;
+use super::rows::SolveOrder;
 use super::tree::{Tree, NONE};
 use glam::DVec3;
 use rayon::prelude::*;

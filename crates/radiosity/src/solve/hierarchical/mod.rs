@@ -45,7 +45,7 @@
 //! * **Light pushed down as a linear function.** For wholly visible links from far sources to
 //!   wholly exposed quad nodes, the solve carries the slope of their light over the receiver (from
 //!   the kept factors at its five points) and push-pull hands each child the linear function's
-//!   value at its centre (`SlopeRows` and `CHILD_OFFSET`, push_pull.rs); the aggregate oracle then
+//!   value at its centre (`SlopeRows`, rows.rs, and `CHILD_OFFSET`, push_pull.rs); the aggregate oracle then
 //!   counts only what such links leave once linear, so light that falls off steadily across a node
 //!   keeps its links instead of splitting it.
 //! * **Factors kept with the links.** The oracle's factors of every link (`EndFactors`, links.rs,
@@ -84,6 +84,8 @@ mod oracle;
 mod push_pull;
 mod refine;
 mod refiner;
+mod rows;
+mod sweep;
 #[cfg(test)]
 mod tests;
 mod tree;
@@ -99,9 +101,10 @@ use crate::solve::{IterationRecord, Observer, Solution};
 use leaves::{leaf_solution, leaf_values};
 use links::Links;
 use oracle::{first_estimate, reference_radiosity};
-use push_pull::{gather_solve, MAX_BANDS};
+use push_pull::MAX_BANDS;
 use refine::{refine_pass, Context, State};
 use std::time::Instant;
+use sweep::gather_solve;
 use tree::{Node, Tree};
 use visibility::{root_pairs, GroupVisibility, GROUP};
 

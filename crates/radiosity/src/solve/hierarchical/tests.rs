@@ -3,8 +3,9 @@
 
 use super::links::{both_ends, par_retain, EndFactors, Links, RETAIN_BLOCK};
 use super::oracle::{linear_residual_spread, spread_mean};
-use super::push_pull::{relative_slopes, PushPull, SlopeRows, SolveOrder, CHILD_OFFSET, MAX_BANDS};
+use super::push_pull::{relative_slopes, PushPull, CHILD_OFFSET, MAX_BANDS};
 use super::refiner::Refiner;
+use super::rows::{SlopeRows, SolveOrder};
 use super::tree::{Node, Root, Tree, AT, NONE};
 use super::visibility::{GroupVisibility, PVS_RAYS};
 use crate::geometry::sampling::Rng;
