@@ -3,6 +3,7 @@
 //! and small polygon builders. Not part of the engine's API (hidden from the documentation); it
 //! lives in the library so that tests and examples use one copy.
 
+pub mod fuzz;
 pub mod room;
 pub mod shapes;
 
@@ -32,4 +33,33 @@ pub fn shape_polygon(s: &serde_json::Value) -> Vec<DVec3> {
             c + (u * a.cos() + w * a.sin()) * r
         })
         .collect()
+}
+
+/// The furnace: a closed unit box whose walls all emit `emission` and reflect `reflectance`,
+/// meshed at `element_size`, seen from inside (a 12 × 12 image in the direct mode). Every point
+/// of it has radiosity E / (1 − ρ), whatever the solver.
+pub fn furnace(reflectance: f64, emission: f64, element_size: f64) -> crate::scene::Scene {
+    let text = format!(
+        r#"
+[camera]
+eye = [0.5, 0.5, 0.1]
+look_at = [0.5, 0.5, 1]
+fov = 70
+resolution = [12, 12]
+[materials.wall]
+reflectance = {reflectance}
+emission = {emission}
+[[objects]]
+type = "box"
+min = [0, 0, 0]
+max = [1, 1, 1]
+inward = true
+material = "wall"
+[meshing]
+element_size = {element_size}
+[render]
+mode = "direct"
+"#
+    );
+    crate::scene::parse_str(&text, "furnace.toml", None).expect("the furnace scene parses")
 }

@@ -13,31 +13,9 @@ const SOLVERS: [SolverMethod; 5] = [
     SolverMethod::Hierarchical,
 ];
 
-/// A closed unit box whose walls all emit `e` and reflect `rho`, seen from inside.
+/// The shared furnace at the element size these tests use.
 fn furnace(rho: f64, e: f64) -> Scene {
-    let text = format!(
-        r#"
-[camera]
-eye = [0.5, 0.5, 0.1]
-look_at = [0.5, 0.5, 1]
-fov = 70
-resolution = [12, 12]
-[materials.wall]
-reflectance = {rho}
-emission = {e}
-[[objects]]
-type = "box"
-min = [0, 0, 0]
-max = [1, 1, 1]
-inward = true
-material = "wall"
-[meshing]
-element_size = 0.125
-[render]
-mode = "direct"
-"#
-    );
-    scene::parse_str(&text, "furnace.toml", None).unwrap()
+    radiosity::testing::furnace(rho, e, 0.125)
 }
 
 /// In a closed furnace the direct light at every point is E (the other walls fill its view)

@@ -31,29 +31,7 @@ fn solve(mut scene: Scene, method: SolverMethod) -> Solved {
     pipeline::solve_scene(&scene, &Silent).unwrap()
 }
 
-fn furnace(reflectance: f64, emission: f64, element_size: f64) -> Scene {
-    let text = format!(
-        r#"
-[camera]
-eye = [0.5, 0.5, -1.5]
-look_at = [0.5, 0.5, 0.5]
-fov = 40
-resolution = [32, 32]
-[materials.wall]
-reflectance = {reflectance}
-emission = {emission}
-[[objects]]
-type = "box"
-min = [0, 0, 0]
-max = [1, 1, 1]
-inward = true
-material = "wall"
-[meshing]
-element_size = {element_size}
-"#
-    );
-    scene::parse_str(&text, "furnace.toml", None).unwrap()
-}
+use radiosity::testing::furnace;
 
 /// The tolerance the oracle works to is relative to each receiver's radiosity, floored at a
 /// tenth of the scene's mean; per-surface means are held to 1% where a surface is at least that
