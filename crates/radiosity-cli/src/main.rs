@@ -232,6 +232,9 @@ struct RenderArgs {
     /// Extra samples for pixels an edge crosses, 0 for none (overrides render.edge_samples).
     #[arg(long)]
     edge_samples: Option<u32>,
+    /// Facets meeting at less than DEGREES are shaded smooth, 0 for flat (overrides render.crease_angle).
+    #[arg(long, value_name = "DEGREES", value_parser = parse_crease_angle)]
+    crease_angle: Option<f64>,
     /// Image size WIDTHxHEIGHT (overrides camera.resolution).
     #[arg(long, value_parser = parse_resolution)]
     resolution: Option<(u32, u32)>,
@@ -288,6 +291,14 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
         return Err("width and height must be between 1 and 16384".into());
     }
     Ok((w, h))
+}
+
+fn parse_crease_angle(s: &str) -> Result<f64, String> {
+    let a: f64 = s.trim().parse().map_err(|_| "expected an angle in degrees, e.g. 60")?;
+    match radiosity::scene::RenderSettings::crease_angle_error(a) {
+        Some(e) => Err(e),
+        None => Ok(a),
+    }
 }
 
 fn main() -> ExitCode {
@@ -425,6 +436,9 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
     }
     if let Some(s) = a.edge_samples {
         scene.render.edge_samples = s;
+    }
+    if let Some(c) = a.crease_angle {
+        scene.render.crease_angle = c;
     }
     if let Some((w, h)) = a.resolution {
         scene.camera.width = w;

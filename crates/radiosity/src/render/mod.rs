@@ -14,9 +14,14 @@
 //!   point-to-polygon factor times the visible fraction of shadow rays (exact shadows that do not
 //!   depend on the mesh), plus one cosine-weighted bounce that looks up the solved reflected
 //!   radiosity B − E where the rays land.
+//!
+//! In the direct and interpolate modes, facets of one object that meet at less than
+//! `render.crease_angle` are shaded as one smooth surface (smooth.rs): interpolated normals and
+//! values shared across the vertices they have in common. The gather mode shades facets flat.
 
 pub mod direct;
 pub mod local;
+pub mod smooth;
 
 use crate::error::{Error, Result};
 use crate::formfactor::analytic::point_to_polygon;
@@ -31,6 +36,7 @@ use direct::{DirectLight, Scratch, MAX_LUMINAIRES};
 use glam::{DVec2, DVec3};
 use local::local_vertex_values;
 use rayon::prelude::*;
+use smooth::Smoothing;
 
 /// A linear RGB image of radiance (row-major, top row first).
 #[derive(Debug, Clone, PartialEq)]
@@ -325,7 +331,11 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         });
     }
     let cam = CameraRays::new(input.camera)?;
-    let lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
+    let mut lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
+    let smooth = Smoothing::new(el, input.surfaces, input.settings.crease_angle);
+    if input.settings.mode == RenderMode::Interpolate {
+        lookup.vertex = smooth.values(el, &lookup.vertex);
+    }
     let (w, h) = (input.camera.width, input.camera.height);
     let spp = input.settings.samples_per_pixel.max(1);
     let edge = input.settings.edge_samples;
@@ -353,7 +363,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
                 &lookup.bvh,
                 &lookup.prim_element,
             );
-            direct = Some((light, values));
+            direct = Some((light, smooth.values(el, &values)));
         }
     }
 
@@ -364,7 +374,15 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         if let Some(light) = &gather {
             gather_sample(&lookup, light, input, o, d, rng)
         } else if let Some((light, vertex_indirect)) = &direct {
-            direct_sample(&lookup, light, vertex_indirect, el, o, d, scratch)
+            direct_sample(
+                &lookup,
+                light,
+                vertex_indirect,
+                (&smooth, input.surfaces),
+                o,
+                d,
+                scratch,
+            )
         } else {
             match lookup.hit(o, d, &[]) {
                 Some((e, _, wts)) => {
@@ -536,7 +554,7 @@ fn direct_sample(
     lookup: &Lookup,
     light: &DirectLight,
     vertex_indirect: &[f64],
-    el: &Elements,
+    (smooth, surfaces): (&Smoothing, &Surfaces),
     o: DVec3,
     d: DVec3,
     scratch: &mut Scratch,
@@ -544,9 +562,10 @@ fn direct_sample(
     let Some((e, p, wts)) = lookup.hit(o, d, &[]) else {
         return [0.0; 3];
     };
+    let el = lookup.el;
     let bands = el.bands;
-    let n = el.normal[e];
-    let x = p + n * (1e-7 * lookup.diag.max(1e-300));
+    let x = p + el.normal[e] * (1e-7 * lookup.diag.max(1e-300));
+    let n = smooth.shading_normal(el, surfaces, e, p);
     let h = light.irradiance(x, n, el.geometry[e], el.surface[e], scratch);
     let mut hi = [0.0; 3];
     Lookup::interpolate(vertex_indirect, el, e, &wts, &mut hi);

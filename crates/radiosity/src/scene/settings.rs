@@ -81,6 +81,16 @@ pub struct RenderSettings {
     pub gather_rays: u32,
     /// Extra camera rays for a pixel whose first samples disagree (an edge crosses it); 0: none.
     pub edge_samples: u32,
+    /// Facets of one object meeting at less than this angle (degrees) are shaded as one smooth
+    /// surface (direct and interpolate modes); 0: every facet flat.
+    pub crease_angle: f64,
+}
+
+impl RenderSettings {
+    /// Why `degrees` cannot be a crease angle (it lies outside [0, 180] or is not a number).
+    pub fn crease_angle_error(degrees: f64) -> Option<String> {
+        (!(0.0..=180.0).contains(&degrees)).then(|| format!("crease angle {degrees} is outside [0, 180] degrees"))
+    }
 }
 
 impl Default for RenderSettings {
@@ -92,6 +102,7 @@ impl Default for RenderSettings {
             tone_mapping: ToneMapping::Clamp,
             gather_rays: 16,
             edge_samples: 16,
+            crease_angle: crate::render::smooth::DEFAULT_CREASE_ANGLE,
         }
     }
 }

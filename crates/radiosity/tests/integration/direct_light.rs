@@ -3,7 +3,7 @@
 
 use radiosity::pipeline;
 use radiosity::progress::Silent;
-use radiosity::scene::{self, Scene, SolverMethod};
+use radiosity::scene::{self, RenderSettings, Scene, SolverMethod};
 
 const SOLVERS: [SolverMethod; 5] = [
     SolverMethod::GaussSeidel,
@@ -130,4 +130,83 @@ mode = "direct"
     let (without, with) = (column(0), column(64));
     assert!(with < 0.03, "mean coverage error with edge samples {with}");
     assert!(with < without, "edge samples {with} against none {without}");
+}
+
+/// A sphere of 16 facets around (22.5° between them) under a square light, in the direct mode: across the middle
+/// row the luminance of neighbouring pixels changes smoothly with the crease angle's smooth
+/// shading, and jumps at the facets' edges without it (`crease_angle = 0`).
+#[test]
+fn a_sphere_has_no_facets_with_smooth_shading() {
+    let text = r#"
+[camera]
+eye = [0, 0, 4]
+look_at = [0, 0, 0]
+fov = 36
+resolution = [64, 64]
+[materials]
+white = { reflectance = 0.8 }
+light = { reflectance = 0, radiance = 10 }
+[[objects]]
+type = "sphere"
+radius = 1
+segments = 16
+material = "white"
+[[objects]]
+type = "polygon"
+material = "light"
+vertices = [[-2, 2.5, 0], [2, 2.5, 0], [2, 2.5, 4], [-2, 2.5, 4]]
+[meshing]
+element_size = 10
+[render]
+mode = "direct"
+"#;
+    // the largest step between neighbouring pixels of the middle row over the sphere's inner
+    // half (its silhouette excluded), relative to the row's mean there
+    let steps = |crease: f64| {
+        let mut s = scene::parse_str(text, "sphere.toml", None).unwrap();
+        s.render.crease_angle = crease;
+        let mut solved = pipeline::solve_scene(&s, &Silent).unwrap();
+        let image = pipeline::render_solved(&s, &mut solved, &Silent).unwrap();
+        let w = image.width as usize;
+        let y = image.height as usize / 2;
+        let lum: Vec<f64> = (w * 3 / 10..w * 7 / 10)
+            .map(|x| (0..3).map(|c| image.get(x as u32, y as u32, c) as f64).sum::<f64>())
+            .collect();
+        let mean = lum.iter().sum::<f64>() / lum.len() as f64;
+        assert!(mean > 0.0, "the sphere is lit");
+        lum.windows(2).map(|p| (p[1] - p[0]).abs() / mean).fold(0.0, f64::max)
+    };
+    let (smooth, flat) = (steps(RenderSettings::default().crease_angle), steps(0.0));
+    assert!(flat > 0.08, "flat facets show steps: largest {flat:.4}");
+    assert!(
+        smooth < 0.03,
+        "smooth shading: largest step {smooth:.4} (flat {flat:.4})"
+    );
+    assert!(smooth < 0.3 * flat, "smooth {smooth:.4} vs flat {flat:.4}");
+}
+
+const CAMERA_AND_SPHERE: &str = r#"[camera]
+eye = [0, 0, 4]
+look_at = [0, 0, 0]
+fov = 36
+resolution = [8, 8]
+[materials]
+white = { reflectance = 0.8 }
+[[objects]]
+type = "sphere"
+radius = 1
+material = "white"
+"#;
+
+/// `render.crease_angle` outside [0, 180] is refused with its line.
+#[test]
+fn a_crease_angle_outside_0_to_180_is_refused_with_its_line() {
+    for bad in ["-5", "181", "nan"] {
+        let text = format!("[render]\ncrease_angle = {bad}\n{CAMERA_AND_SPHERE}");
+        let e = scene::parse_str(&text, "bad.toml", None).unwrap_err().to_string();
+        assert!(e.contains("crease_angle") && e.contains("bad.toml:2"), "{bad}: {e}");
+    }
+    let text = format!("[render]\ncrease_angle = 0\n{CAMERA_AND_SPHERE}");
+    let s = scene::parse_str(&text, "ok.toml", None).unwrap();
+    assert_eq!(s.render.crease_angle, 0.0);
 }

@@ -274,4 +274,10 @@ pub struct RenderFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u32", extend("default" = 16, "minimum" = 0))]
     pub edge_samples: Option<u32>,
+    /// Facets of one object that meet at less than this angle, in degrees, are shaded as one
+    /// smooth surface (interpolated normals, values shared across the vertices they have in
+    /// common); sharper edges stay creases; 0 shades every facet flat; 60 if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("default" = 60.0, "minimum" = 0.0, "maximum" = 180.0))]
+    pub crease_angle: Option<f64>,
 }

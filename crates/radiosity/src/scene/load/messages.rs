@@ -323,6 +323,7 @@ pub(super) fn example(key: &str) -> Option<&'static str> {
         "tone_mapping" => "\"clamp\"",
         "gather_rays" => "16",
         "edge_samples" => "16",
+        "crease_angle" => "60",
         "shape" => "\"sphere\"",
         "f" => "\"x^2 + y^2 + z^2 - 1\"",
         "center" => "[0, 0, 0]",

@@ -214,6 +214,19 @@ impl Cx<'_> {
                 )?
                 .map_or(defaults.gather_rays, |v| v as u32),
             edge_samples: r.edge_samples.unwrap_or(defaults.edge_samples),
+            crease_angle: match r.crease_angle {
+                Some(a) if RenderSettings::crease_angle_error(a).is_some() => {
+                    return Err(self.at(
+                        &path!["render", "crease_angle"],
+                        format!("render `crease_angle` = {a} is outside [0, 180]"),
+                        format!(
+                            "the angle in degrees below which facets of one object are shaded smooth; 0 shades them flat; {} if omitted",
+                            defaults.crease_angle
+                        ),
+                    ))
+                }
+                a => a.unwrap_or(defaults.crease_angle),
+            },
         })
     }
 
