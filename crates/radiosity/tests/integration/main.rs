@@ -8,6 +8,7 @@ mod bvh;
 mod direct_light;
 mod exact_formfactor;
 mod formats;
+mod fuzz_corpus;
 mod fuzz_formats;
 mod hemicube;
 mod hierarchical;

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Runs the libFuzzer targets of fuzz/ (cargo fuzz, nightly Rust, AddressSanitizer) for SECONDS
+# each, one after another, and prints what each did. New inputs go to fuzz/work/<target>/
+# (git-ignored), the kept corpus in fuzz/corpus/<target>/ is only read; a crash stops that
+# target and leaves its input in fuzz/artifacts/<target>/: copy it into fuzz/regressions/<target>/
+# once fixed, so the test suite replays it.
+#   bash scripts/fuzz.sh                 # every target, 60 s each
+#   bash scripts/fuzz.sh 600 expr scene  # two targets, 10 minutes each
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECONDS_EACH="${1:-60}"
+shift || true
+TARGETS=("$@")
+if [ ${#TARGETS[@]} -eq 0 ]; then
+  TARGETS=(scene expr obj mtl gltf glb ply stl csv)
+fi
+if ! rustup run nightly rustc --version >/dev/null 2>&1; then
+  echo "installing the nightly toolchain (cargo fuzz needs it for the sanitizers)"
+  rustup toolchain install nightly --profile minimal
+fi
+if ! cargo fuzz --version >/dev/null 2>&1; then
+  echo "installing cargo-fuzz"
+  cargo install cargo-fuzz --locked
+fi
+cargo +nightly fuzz build
+status=0
+for t in "${TARGETS[@]}"; do
+  mkdir -p "fuzz/work/$t" "fuzz/artifacts/$t"
+  log="fuzz/work/$t.log"
+  # -rss_limit_mb: a target that asks for more memory is a defect (inputs are bounded by the
+  # budget checks); -timeout: a single input that runs longer is one too
+  if cargo +nightly fuzz run "$t" "fuzz/work/$t" "fuzz/corpus/$t" -- \
+      -max_total_time="$SECONDS_EACH" -rss_limit_mb=4096 -timeout=20 -max_len=65536 \
+      -print_final_stats=1 >"$log" 2>&1; then
+    result="no crash"
+  else
+    result="CRASH (see $log and fuzz/artifacts/$t/)"
+    status=1
+  fi
+  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  echo "$t: $runs inputs in ${SECONDS_EACH} s, $result"
+done
+exit $status
