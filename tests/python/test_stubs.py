@@ -1,27 +1,30 @@
-"""The type stubs (python/radiosity/_radiosity.pyi) match the compiled module."""
+"""The type stubs (python/radiosity/_radiosity.pyi) match the compiled module.
 
+mypy runs in the test's temporary folder with its cache there (it writes `.mypy_cache` into
+the current directory otherwise: the repository)."""
+
+import os
 import subprocess
 import sys
 
 import pytest
 
 
-def test_stubtest():
-    pytest.importorskip("mypy")
-    run = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "radiosity", "--concise"],
-        capture_output=True,
-        text=True,
+def mypy(args, tmp_path):
+    env = {**os.environ, "MYPY_CACHE_DIR": str(tmp_path / "mypy-cache")}
+    return subprocess.run(
+        [sys.executable, "-m", *args], capture_output=True, text=True, cwd=tmp_path, env=env
     )
+
+
+def test_stubtest(tmp_path):
+    pytest.importorskip("mypy")
+    run = mypy(["mypy.stubtest", "radiosity", "--concise"], tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
 
 
-def test_examples_type_check(root):
+def test_examples_type_check(root, tmp_path):
     pytest.importorskip("mypy")
     examples = sorted(str(p) for p in (root / "examples" / "python").glob("*.py"))
-    run = subprocess.run(
-        [sys.executable, "-m", "mypy", "--ignore-missing-imports", *examples],
-        capture_output=True,
-        text=True,
-    )
+    run = mypy(["mypy", "--ignore-missing-imports", *examples], tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr

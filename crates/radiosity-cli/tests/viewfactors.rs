@@ -257,7 +257,8 @@ fn bad_viewfactor_inputs() {
         (vec!["viewfactors", &obj, "-o", o, "--threshold", "-1"], "threshold"),
     ];
     for (args, needle) in cases {
-        let r = run(&args);
+        // in the temporary folder: the relative names there would be written nowhere else
+        let r = bin().args(&args).current_dir(d.path()).output().unwrap();
         assert_eq!(r.status.code(), Some(1), "{args:?}: {}", err(&r));
         assert!(
             err(&r).contains(needle) && !err(&r).contains("panicked"),
