@@ -31,17 +31,36 @@ pub struct MitsubaExport {
     pub notes: Vec<String>,
 }
 
+/// A character XML 1.0 allows in a document (its `Char` production); others, such as the
+/// control characters a scene's names may hold, become U+FFFD.
+fn xml_char(c: char) -> char {
+    let allowed = matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{D7FF}' | '\u{E000}'..='\u{FFFD}' | '\u{10000}'..);
+    if allowed {
+        c
+    } else {
+        '\u{FFFD}'
+    }
+}
+
+/// `s` as an attribute value in double quotes.
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars().map(xml_char) {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// `s` as the text of an XML comment, which may not hold `--` nor end with `-`.
 fn xml_comment(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
+    for c in s.chars().map(xml_char) {
         if c == '-' && out.ends_with('-') {
             out.push(' ');
         }
@@ -160,7 +179,7 @@ pub fn write_mitsuba(
                 xml_comment(&m.name),
                 if side == 1 { ", its back" } else { "" },
                 xml_escape(name),
-                rel,
+                xml_escape(&rel),
                 bsdf
             ));
             if emits {
@@ -203,4 +222,17 @@ fn write_ply(w: &mut dyn Write, pos: &[DVec3], idx: &[[u32; 3]]) -> std::io::Res
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_made_fit_for_comments_and_attributes() {
+        assert_eq!(xml_comment("a--b-"), "a- -b- ");
+        assert_eq!(xml_comment("---"), "- - - ");
+        assert_eq!(xml_comment("x\u{1}y"), "x\u{FFFD}y");
+        assert_eq!(xml_escape("<a & \"b\">\u{0}"), "&lt;a &amp; &quot;b&quot;&gt;\u{FFFD}");
+    }
 }
