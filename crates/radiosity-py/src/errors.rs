@@ -61,12 +61,7 @@ pub fn to_py(py: Python<'_>, e: Error) -> PyErr {
         Error::Solver { message, hint } => {
             raise(py, "SolverError", text, &[("message", s(message)), ("hint", s(hint))])
         }
-        Error::Io { path, message, .. } => raise(
-            py,
-            "FileError",
-            text,
-            &[("filename", s(&path.display().to_string())), ("message", s(message))],
-        ),
+        Error::Io { path, message, source } => file_error(py, text, path, message, source.as_ref()),
         Error::Invalid { message, hint } => raise(
             py,
             "InvalidArgument",
@@ -85,6 +80,29 @@ pub fn to_py(py: Python<'_>, e: Error) -> PyErr {
         }
         Error::Cancelled => raise(py, "Cancelled", text, &[]),
     }
+}
+
+/// A `FileError` built as an `OSError` is: `errno`, `strerror` (the system's message, without
+/// Rust's " (os error N)") and `filename`, with the whole message as its text.
+fn file_error(
+    py: Python<'_>,
+    text: String,
+    path: &std::path::Path,
+    message: &str,
+    source: Option<&std::io::Error>,
+) -> PyErr {
+    let errno = source.and_then(std::io::Error::raw_os_error);
+    let strerror = errno.map(|n| {
+        let words = std::io::Error::from_raw_os_error(n).to_string();
+        let suffix = format!(" (os error {n})");
+        words.strip_suffix(&suffix).unwrap_or(&words).to_string()
+    });
+    let made = (|| -> PyResult<PyErr> {
+        let exc = class(py, "FileError")?.call1((text, errno, strerror, path.display().to_string()))?;
+        exc.setattr("message", message)?;
+        Ok(PyErr::from_value(exc))
+    })();
+    made.unwrap_or_else(|e| e)
 }
 
 /// An `InvalidArgument` raised by the bindings themselves (a wrong keyword value).

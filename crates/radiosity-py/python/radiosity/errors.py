@@ -43,7 +43,29 @@ class SolverError(RadiosityError, RuntimeError):
 
 
 class FileError(RadiosityError, OSError):
-    """A file could not be read or written (``filename`` names it)."""
+    """A file could not be read or written, or is not what it should be.
+
+    Attributes: ``filename`` (the file), ``message`` (what is wrong), and, when the system
+    refused (a missing file, no permission), ``errno`` and ``strerror`` as for any ``OSError``
+    (else ``None``). ``str(e)`` is the whole message: the file, what is wrong, the system's words.
+    """
+
+    def __init__(
+        self,
+        text: str,
+        errno: Optional[int] = None,
+        strerror: Optional[str] = None,
+        filename: Optional[str] = None,
+    ) -> None:
+        if errno is None:
+            super().__init__(text)
+        else:
+            super().__init__(errno, strerror if strerror is not None else text)
+        self.filename = filename
+        self._text = text
+
+    def __str__(self) -> str:
+        return self._text
 
 
 class InvalidArgument(RadiosityError, ValueError):
