@@ -1,5 +1,6 @@
 """Errors are Python exceptions with the messages of the CLI."""
 
+import errno
 import os
 import pathlib
 import subprocess
@@ -112,3 +113,55 @@ def test_other_errors(room, tmp_path):
     assert "gauss-seidel" in info.value.hint
     with pytest.raises(radiosity.InvalidArgument, match="over the memory budget of 2 MiB"):
         room.prepare(element_size=0.1)
+
+
+def test_file_error_carries_the_systems_error(tmp_path):
+    missing = tmp_path / "missing.obj"
+    with pytest.raises(radiosity.FileError) as info:
+        radiosity.view_factors(missing)
+    e = info.value
+    assert isinstance(e, OSError)
+    assert e.errno == errno.ENOENT
+    assert e.strerror == os.strerror(errno.ENOENT)
+    assert e.filename == str(missing)
+    assert str(missing) in str(e) and e.strerror in str(e) and "[Errno None]" not in str(e)
+    assert "cannot read" in e.message
+    # a file that was read but is wrong: no system error, the message alone
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 zebra\nf 1 2 3\n")
+    with pytest.raises(radiosity.FileError) as info:
+        radiosity.view_factors(bad)
+    assert info.value.errno is None and info.value.strerror is None
+    assert info.value.filename == str(bad)
+    assert str(info.value).startswith(str(bad)) and "line 3" in str(info.value)
+
+
+TRIANGLE_OBJ = "mtllib ../outside.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl lamp\nf 1 2 3\n"
+
+
+def test_models_name_files_outside_their_folder_only_when_allowed(tmp_path):
+    (tmp_path / "outside.mtl").write_text("newmtl lamp\nKd 0.5 0.5 0.5\nKe 1 1 1\n")
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "m.obj").write_text(TRIANGLE_OBJ)
+    with pytest.raises(radiosity.FileError, match="climbs out of the model's folder") as info:
+        radiosity.view_factors(model / "m.obj")
+    assert "allow_outside_files=True" in str(info.value)
+    vf = radiosity.view_factors(model / "m.obj", allow_outside_files=True)
+    assert vf.matrix.shape == (1, 1)
+    scene = tmp_path / "s.toml"
+    scene.write_text(
+        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\nresolution = [8, 8]\n"
+        '[materials]\ng = { reflectance = 0.5 }\n[[objects]]\ntype = "mesh"\nmaterial = "g"\n'
+        'file = "model/m.obj"\n'
+    )
+    with pytest.raises(radiosity.SceneError, match="climbs out") as info:
+        radiosity.load(scene)
+    assert info.value.line == 11
+    s = radiosity.load(scene, allow_outside_files=True)
+    # the choice stays with the scene as it is changed
+    s.set_meshing(element_size=0.5)
+    text = scene.read_text()
+    with pytest.raises(radiosity.SceneError, match="climbs out"):
+        radiosity.Scene.from_toml(text, base_dir=tmp_path)
+    radiosity.Scene.from_toml(text, base_dir=tmp_path, allow_outside_files=True).set_meshing(element_size=0.5)

@@ -2,19 +2,43 @@
 //! (`radiosity mesh`), the Mitsuba 3 export and image comparison.
 
 use radiosity::io::export::{MeshFormat, TableFormat};
-use radiosity::io::model::ModelFormat;
+use radiosity::io::model::{ModelFormat, ReferencedFiles};
 use radiosity::pipeline::Solved;
 use radiosity::scene::Scene;
 use radiosity::Error;
 use std::path::{Path, PathBuf};
 
+/// `--allow-outside-files`, in every command that reads models.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct FilesArg {
+    /// Let a model name files outside its own folder (an OBJ's mtllib, a glTF's buffers and
+    /// images: absolute paths, `..`, file: URIs, symbolic links out). Only for models you trust:
+    /// otherwise a model could copy any file you can read into the outputs.
+    #[arg(long)]
+    pub allow_outside_files: bool,
+}
+
+impl FilesArg {
+    /// Where the files that models name may be.
+    pub fn files(self) -> ReferencedFiles {
+        ReferencedFiles::allowing_outside(self.allow_outside_files)
+    }
+}
+
+/// Refuses outputs that are the input file or a mesh file of its scene (before any work).
+pub fn check_outputs(outputs: &[&Path], input: Option<&Path>, scene: &Scene) -> Result<(), Error> {
+    let mut inputs: Vec<&Path> = input.into_iter().collect();
+    inputs.extend(scene.mesh_files());
+    radiosity::io::inputs::check_outputs(outputs, &inputs)
+}
+
 /// A scene file (.toml), a model file (.obj, .gltf, .glb, .ply, .stl: framed with a camera and
 /// lit if it has neither, which is said on standard error), or the built-in Cornell box.
-pub fn load_input(path: Option<&Path>, quiet: bool) -> Result<Scene, Error> {
+pub fn load_input(path: Option<&Path>, quiet: bool, files: FilesArg) -> Result<Scene, Error> {
     let Some(p) = path else {
         return Ok(radiosity::scene::cornell_box());
     };
-    let (scene, notes) = radiosity::scene::load_scene_or_model(p)?;
+    let (scene, notes) = radiosity::scene::load_scene_or_model_with(p, files.files())?;
     if !quiet {
         for n in notes {
             eprintln!("radiosity: {}: {n}", p.display());
@@ -71,6 +95,8 @@ pub struct MeshArgs {
     /// No summary.
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub files: FilesArg,
 }
 
 /// `radiosity mesh`: the modeled geometry, triangulated, one group per object, no colours.
@@ -79,11 +105,13 @@ pub fn run_mesh(a: &MeshArgs) -> Result<(), Error> {
     let mesh = match a.scene.as_deref() {
         // a model is converted as it is: its parts and vertex colours, no camera or light added
         Some(p) if ModelFormat::from_path(p).is_some() => {
-            let model = radiosity::io::model::read_model(p)?;
+            radiosity::io::inputs::check_outputs(&[&a.output], &[p])?;
+            let model = radiosity::io::model::read_model_with(p, a.files.files())?;
             radiosity::io::export::ExportMesh::of_model(&model)
         }
         path => {
-            let scene = load_input(path, a.quiet)?;
+            let scene = load_input(path, a.quiet, a.files)?;
+            check_outputs(&[&a.output], path, &scene)?;
             let surfaces = radiosity::pipeline::surfaces(&scene)?;
             radiosity::bake::geometry(&surfaces)
         }
@@ -114,11 +142,25 @@ pub struct MitsubaArgs {
     /// No summary.
     #[arg(short, long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub files: FilesArg,
 }
 
 /// `radiosity export-mitsuba`.
 pub fn run_mitsuba(a: &MitsubaArgs) -> Result<(), Error> {
-    let mut scene = load_input(a.scene.as_deref(), a.quiet)?;
+    let mut scene = load_input(a.scene.as_deref(), a.quiet, a.files)?;
+    check_outputs(&[&a.output.join("scene.xml")], a.scene.as_deref(), &scene)?;
+    let mut inputs: Vec<&Path> = a.scene.as_deref().into_iter().collect();
+    inputs.extend(scene.mesh_files());
+    if let Some(input) = radiosity::io::inputs::input_in_folder(&a.output.join("meshes"), &inputs) {
+        return Err(Error::Invalid {
+            message: format!(
+                "the output folder's meshes/ holds the input `{}`, which the export could replace",
+                input.display()
+            ),
+            hint: "export into another folder".into(),
+        });
+    }
     if let Some((w, h)) = a.resolution {
         scene.camera.width = w;
         scene.camera.height = h;

@@ -101,6 +101,8 @@ struct ServeArgs {
     /// Allow a non-loopback --host (the viewer has no authentication).
     #[arg(long)]
     open_to_network: bool,
+    #[command(flatten)]
+    files: formats::FilesArg,
 }
 
 #[derive(Subcommand)]
@@ -167,6 +169,8 @@ struct ViewFactorArgs {
     /// No progress bars and no summary.
     #[arg(short, long)]
     quiet: bool,
+    #[command(flatten)]
+    files: formats::FilesArg,
 }
 
 #[derive(clap::Args)]
@@ -191,6 +195,8 @@ struct ConvergeArgs {
     /// No progress bars and no summary.
     #[arg(short, long)]
     quiet: bool,
+    #[command(flatten)]
+    files: formats::FilesArg,
 }
 
 #[derive(clap::Args)]
@@ -253,6 +259,8 @@ struct RenderArgs {
     /// No progress bars and no summary.
     #[arg(short, long)]
     quiet: bool,
+    #[command(flatten)]
+    files: formats::FilesArg,
 }
 
 /// How often snapshots are written.
@@ -517,7 +525,15 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
     }
     let started = std::time::Instant::now();
-    let mut scene = formats::load_input(args.scene.as_deref(), args.quiet)?;
+    let mut scene = formats::load_input(args.scene.as_deref(), args.quiet, args.files)?;
+    let outputs: Vec<&std::path::Path> = args
+        .output
+        .iter()
+        .chain(&args.linear)
+        .chain(&args.export)
+        .map(PathBuf::as_path)
+        .collect();
+    formats::check_outputs(&outputs, args.scene.as_deref(), &scene)?;
     apply_overrides(&mut scene, args);
     let bars = Arc::new(Bars::new(args.quiet));
     {
@@ -579,6 +595,9 @@ fn run_fit(
     output: Option<&std::path::Path>,
 ) -> Result<(), Error> {
     use radiosity::modeling::fit::{fit_bspline, read_points_csv, FitOptions};
+    if let Some(out) = output {
+        radiosity::io::inputs::check_outputs(&[out], &[path])?;
+    }
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
         path: path.to_path_buf(),
         message: format!("cannot read the points: {e}"),
@@ -633,6 +652,7 @@ fn serve(args: &ServeArgs) -> Result<(), Error> {
         tolerance: args.tolerance,
         watch: !args.no_watch,
         open_to_network: args.open_to_network,
+        files: args.files.files(),
     })?;
     for n in &server.notes {
         eprintln!("radiosity: {n}");

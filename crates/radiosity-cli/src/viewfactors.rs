@@ -41,19 +41,25 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     }
 
     // Step: facets from a mesh or a scene
+    let inputs: Vec<&std::path::Path> = std::iter::once(&a.input)
+        .chain(&a.labels)
+        .map(|p| p.as_path())
+        .collect();
+    radiosity::io::inputs::check_outputs(&[&a.output], &inputs)?;
     let is_scene = a
         .input
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     let (facets, settings) = if is_scene {
-        let scene = radiosity::scene::load(&a.input)?;
+        let scene = radiosity::scene::load_with(&a.input, a.files.files())?;
+        crate::formats::check_outputs(&[&a.output], None, &scene)?;
         (
             Facets::from_surfaces(&radiosity::pipeline::surfaces(&scene)?),
             scene.form_factors.clone(),
         )
     } else {
-        let mesh = radiosity::io::mesh::read_mesh(&a.input)?;
+        let mesh = radiosity::io::mesh::read_mesh_with(&a.input, a.files.files())?;
         (Facets::from_mesh(&mesh), Default::default())
     };
     let labels = match &a.labels {

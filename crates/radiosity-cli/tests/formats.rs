@@ -152,3 +152,102 @@ fn bad_format_inputs_fail_cleanly() {
         .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }
+
+/// A scene of one mesh object read from `file`.
+fn mesh_scene(file: &str) -> String {
+    format!(
+        "[camera]\neye = [0.5, 0.5, 3]\nlook_at = [0.5, 0.5, 0.5]\nfov = 40\nresolution = [8, 8]\n\
+         [materials]\ng = {{ reflectance = 0.5, emission = 1 }}\n[meshing]\nelement_size = 1\n\
+         [[objects]]\ntype = \"mesh\"\nmaterial = \"g\"\nfile = \"{file}\"\n"
+    )
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let d = tempfile::tempdir().unwrap();
+    let cube = d.path().join("m.obj");
+    std::fs::write(&cube, CUBE_OBJ).unwrap();
+    std::fs::hard_link(&cube, d.path().join("hard.obj")).unwrap();
+    std::fs::write(d.path().join("s.toml"), mesh_scene("m.obj")).unwrap();
+    std::fs::write(d.path().join("pts.csv"), "0,0\n1,1\n2,0\n3,1\n4,0\n").unwrap();
+    for args in [
+        vec!["mesh", "m.obj", "-o", "m.obj"],
+        vec!["mesh", "m.obj", "-o", "./m.obj"],
+        vec!["mesh", "m.obj", "-o", "hard.obj"],
+        vec!["mesh", "s.toml", "-o", "m.obj"],
+        vec!["render", "s.toml", "-o", "x.png", "--export", "m.obj"],
+        vec!["bake", "m.obj", "-o", "hard.obj"],
+        vec!["converge", "s.toml", "-o", "c.png", "--csv", "s.toml"],
+        vec!["fit", "pts.csv", "-o", "pts.csv"],
+    ] {
+        let o = run(&args, d.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("is the input") && err.contains("would replace the input"),
+            "{args:?}: {err}"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&cube).unwrap(), CUBE_OBJ);
+    assert!(std::fs::read_to_string(d.path().join("s.toml"))
+        .unwrap()
+        .contains("[[objects]]"));
+    assert!(!d.path().join("x.png").exists() && !d.path().join("c.png").exists());
+    // the export's meshes folder holding an input
+    std::fs::create_dir(d.path().join("meshes")).unwrap();
+    std::fs::write(d.path().join("meshes/m.obj"), CUBE_OBJ).unwrap();
+    std::fs::write(d.path().join("in.toml"), mesh_scene("meshes/m.obj")).unwrap();
+    let o = run(&["export-mitsuba", "in.toml", "-o", "."], d.path());
+    assert!(stderr(&o).contains("meshes/ holds the input"), "{}", stderr(&o));
+}
+
+#[test]
+fn allow_outside_files_lets_a_trusted_model_name_files_elsewhere() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("outside.mtl"), "newmtl lamp\nKd 0.5 0.5 0.5\nKe 1 1 1\n").unwrap();
+    std::fs::create_dir(d.path().join("model")).unwrap();
+    std::fs::write(
+        d.path().join("model/m.obj"),
+        format!("mtllib ../outside.mtl\nusemtl lamp\n{CUBE_OBJ}"),
+    )
+    .unwrap();
+    let o = run(&["mesh", "model/m.obj", "-o", "x.ply", "-q"], d.path());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("climbs out of the model's folder") && err.contains("--allow-outside-files"),
+        "{err}"
+    );
+    assert!(!d.path().join("x.ply").exists());
+    let o = run(
+        &["mesh", "model/m.obj", "-o", "x.ply", "-q", "--allow-outside-files"],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(
+        &[
+            "viewfactors",
+            "model/m.obj",
+            "-o",
+            "f.csv",
+            "-q",
+            "--allow-outside-files",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // every command that reads models has the flag
+    for cmd in [
+        "render",
+        "bake",
+        "mesh",
+        "export-mitsuba",
+        "viewfactors",
+        "converge",
+        "serve",
+    ] {
+        let o = run(&[cmd, "--help"], d.path());
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(help.contains("--allow-outside-files"), "{cmd}: {help}");
+    }
+}

@@ -21,9 +21,13 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 
 /// Reads and validates a scene file (TOML); relative mesh paths are taken from its folder.
+/// The files that its mesh files name (an OBJ's MTL, a glTF's buffers and images) must be in
+/// the mesh file's folder or below, unless `allow_outside_files=True` (trusted models only).
 #[pyfunction]
-fn load(py: Python<'_>, path: PathBuf) -> PyResult<scene::Scene> {
-    scene::Scene::load_path(py, &path)
+#[pyo3(signature = (path, *, allow_outside_files = false))]
+fn load(py: Python<'_>, path: PathBuf, allow_outside_files: bool) -> PyResult<scene::Scene> {
+    let files = radiosity::io::model::ReferencedFiles::allowing_outside(allow_outside_files);
+    scene::Scene::load_path(py, &path, files)
 }
 
 /// The JSON Schema of the scene format, as text.

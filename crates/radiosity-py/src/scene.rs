@@ -10,6 +10,7 @@ use crate::solution::{self, Solution};
 use crate::value::{table_to_py, to_toml};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
+use radiosity::io::model::ReferencedFiles;
 use radiosity::scene::Scene as CoreScene;
 use radiosity::SceneError;
 use std::path::{Path, PathBuf};
@@ -33,6 +34,8 @@ pub struct Scene {
     text: String,
     label: String,
     base_dir: Option<PathBuf>,
+    /// Where the files that its mesh files name may be (`allow_outside_files`).
+    files: ReferencedFiles,
     /// The validated scene; `None` while there is no camera yet.
     core: Option<CoreScene>,
 }
@@ -57,19 +60,26 @@ fn placeholder_camera() -> Value {
 }
 
 impl Scene {
-    fn from_text(text: String, label: &str, base_dir: Option<PathBuf>, core: CoreScene) -> Result<Scene, SceneError> {
+    fn from_text(
+        text: String,
+        label: &str,
+        base_dir: Option<PathBuf>,
+        files: ReferencedFiles,
+        core: CoreScene,
+    ) -> Result<Scene, SceneError> {
         Ok(Scene {
             doc: doc_of(&text, label)?,
             text,
             label: label.to_string(),
             base_dir,
+            files,
             core: Some(core),
         })
     }
 
     /// `radiosity.load(path)`.
-    pub fn load_path(py: Python<'_>, path: &Path) -> PyResult<Scene> {
-        let core = radiosity::scene::load(path).map_err(|e| errors::scene_error(py, &e))?;
+    pub fn load_path(py: Python<'_>, path: &Path, files: ReferencedFiles) -> PyResult<Scene> {
+        let core = radiosity::scene::load_with(path, files).map_err(|e| errors::scene_error(py, &e))?;
         // load() read the file already; a second read can only fail if it changed meanwhile
         let text = std::fs::read_to_string(path).map_err(|e| {
             errors::scene_error(
@@ -81,7 +91,8 @@ impl Scene {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        Scene::from_text(text, &path.display().to_string(), Some(base), core).map_err(|e| errors::scene_error(py, &e))
+        Scene::from_text(text, &path.display().to_string(), Some(base), files, core)
+            .map_err(|e| errors::scene_error(py, &e))
     }
 
     /// Validates `doc`: the scene when it has a camera, `None` when it is valid but for the
@@ -90,12 +101,12 @@ impl Scene {
         let text = generated(doc);
         let base = self.base_dir.as_deref();
         if doc.contains_key("camera") {
-            let core = radiosity::scene::parse_str(&text, BUILT, base)?;
+            let core = radiosity::scene::parse_str_with(&text, BUILT, base, self.files)?;
             Ok((text, Some(core)))
         } else {
             let mut with = doc.clone();
             with.insert("camera".into(), placeholder_camera());
-            radiosity::scene::parse_str(&generated(&with), BUILT, base)?;
+            radiosity::scene::parse_str_with(&generated(&with), BUILT, base, self.files)?;
             Ok((text, None))
         }
     }
@@ -123,7 +134,8 @@ impl Scene {
             set_key(&mut doc, section, key, value.clone().unwrap());
         }
         let text = generated(&doc);
-        radiosity::scene::parse_str(&text, BUILT, self.base_dir.as_deref()).map_err(|e| errors::scene_error(py, &e))
+        radiosity::scene::parse_str_with(&text, BUILT, self.base_dir.as_deref(), self.files)
+            .map_err(|e| errors::scene_error(py, &e))
     }
 
     fn section_update(&mut self, py: Python<'_>, section: &str, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
@@ -191,18 +203,27 @@ impl Scene {
             text: String::new(),
             label: BUILT.into(),
             base_dir: None,
+            files: ReferencedFiles::default(),
             core: None,
         }
     }
 
     /// Parses scene text (TOML). `name` labels it in error messages; relative mesh paths are
-    /// taken from `base_dir` (the current directory if not given).
+    /// taken from `base_dir` (the current directory if not given). `allow_outside_files=True`
+    /// lets the mesh files name files outside their own folders (trusted models only).
     #[staticmethod]
-    #[pyo3(signature = (text, name = "<string>", base_dir = None))]
-    fn from_toml(py: Python<'_>, text: String, name: &str, base_dir: Option<PathBuf>) -> PyResult<Scene> {
-        let core =
-            radiosity::scene::parse_str(&text, name, base_dir.as_deref()).map_err(|e| errors::scene_error(py, &e))?;
-        Scene::from_text(text, name, base_dir, core).map_err(|e| errors::scene_error(py, &e))
+    #[pyo3(signature = (text, name = "<string>", base_dir = None, *, allow_outside_files = false))]
+    fn from_toml(
+        py: Python<'_>,
+        text: String,
+        name: &str,
+        base_dir: Option<PathBuf>,
+        allow_outside_files: bool,
+    ) -> PyResult<Scene> {
+        let files = ReferencedFiles::allowing_outside(allow_outside_files);
+        let core = radiosity::scene::parse_str_with(&text, name, base_dir.as_deref(), files)
+            .map_err(|e| errors::scene_error(py, &e))?;
+        Scene::from_text(text, name, base_dir, files, core).map_err(|e| errors::scene_error(py, &e))
     }
 
     /// The measured Cornell box (examples/cornell-box.toml), built into the library.
@@ -213,6 +234,7 @@ impl Scene {
             radiosity::scene::CORNELL_BOX_TOML.to_string(),
             "cornell-box.toml",
             None,
+            false,
         )
     }
 

@@ -156,10 +156,12 @@ fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Fac
 /// (hemisphere: 4096), receiver quadrature 3 (within about 1e-4 of the exact factor), one
 /// element per face.
 /// `groups=True` sums faces into their groups (OBJ groups, scene objects); `enforce` takes
-/// "reciprocity" and/or "closure".
+/// "reciprocity" and/or "closure". `allow_outside_files=True` lets a model name files outside
+/// its folder (trusted models only).
 #[pyfunction]
 #[pyo3(signature = (source, *, names = None, method = None, obstruction = true, element_size = None,
-    quadrature = None, rays = None, resolution = None, groups = false, enforce = Vec::new(), progress = None))]
+    quadrature = None, rays = None, resolution = None, groups = false, enforce = Vec::new(), progress = None,
+    allow_outside_files = false))]
 pub fn view_factors(
     py: Python<'_>,
     source: &Bound<'_, PyAny>,
@@ -173,7 +175,9 @@ pub fn view_factors(
     groups: bool,
     enforce: Vec<String>,
     progress: Option<&Bound<'_, PyAny>>,
+    allow_outside_files: bool,
 ) -> PyResult<ViewFactors> {
+    let files = radiosity::io::model::ReferencedFiles::allowing_outside(allow_outside_files);
     // Step: arguments (defaults and checks: the core's)
     let defaults = ViewFactorOptions::DEFAULT;
     let method = match method {
@@ -219,13 +223,13 @@ pub fn view_factors(
             .and_then(|e| e.to_str())
             .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
         if is_scene {
-            let core = radiosity::scene::load(&path).map_err(|e| errors::scene_error(py, &e))?;
+            let core = radiosity::scene::load_with(&path, files).map_err(|e| errors::scene_error(py, &e))?;
             (
                 Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
                 core.form_factors.clone(),
             )
         } else {
-            let mesh = radiosity::io::mesh::read_mesh(&path).map_err(|e| errors::to_py(py, e))?;
+            let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
             (Facets::from_mesh(&mesh), FormFactorSettings::default())
         }
     } else {

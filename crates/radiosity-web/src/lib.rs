@@ -31,6 +31,8 @@ pub struct Options {
     pub watch: bool,
     /// Allow a host that is not loopback (the server has no authentication).
     pub open_to_network: bool,
+    /// Where the files that models name may be (the model's folder by default).
+    pub files: radiosity::io::model::ReferencedFiles,
 }
 
 impl Default for Options {
@@ -42,6 +44,7 @@ impl Default for Options {
             tolerance: 1e-5,
             watch: true,
             open_to_network: false,
+            files: Default::default(),
         }
     }
 }
@@ -139,7 +142,7 @@ pub fn start(options: Options) -> Result<Server, Error> {
             "the viewer has no authentication: add --open-to-network to serve other machines anyway",
         ));
     }
-    let (scene, _notes): (Scene, _) = radiosity::scene::load_scene_or_model(&options.scene)?;
+    let (scene, _notes): (Scene, _) = radiosity::scene::load_scene_or_model_with(&options.scene, options.files)?;
     // what the worker will build: fail now, with the file's error, rather than in the page
     radiosity::pipeline::surfaces(&scene)?;
     let assets = assets::Assets::from_env();
@@ -186,6 +189,7 @@ pub fn start(options: Options) -> Result<Server, Error> {
         session::SessionOptions {
             path: options.scene.clone(),
             tolerance: options.tolerance,
+            files: options.files,
         },
     );
     let watcher = if options.watch {

@@ -120,6 +120,8 @@ pub struct SessionOptions {
     pub path: PathBuf,
     /// Convergence tolerance of the shooting (unshot over emitted power).
     pub tolerance: f64,
+    /// Where the files that models name may be.
+    pub files: radiosity::io::model::ReferencedFiles,
 }
 
 /// A material's new reflectance and emission, each if given.
@@ -392,7 +394,7 @@ impl Worker {
 
     /// Reads the scene file again; a file that does not load leaves the last good scene.
     fn read_scene(&mut self, generation: u64) {
-        match radiosity::scene::load_scene_or_model(&self.options.path) {
+        match radiosity::scene::load_scene_or_model_with(&self.options.path, self.options.files) {
             Ok((scene, _notes)) => {
                 self.base = scene;
                 self.placement = None;

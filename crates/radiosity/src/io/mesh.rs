@@ -3,7 +3,7 @@
 //! the model readers' parsers ([`super::model`]), so a file reads the same, and fails with the
 //! same located error, as a model and as a view-factor mesh.
 
-use super::model::{self, ModelFormat};
+use super::model::{self, ModelFormat, ReferencedFiles};
 use crate::error::{Error, Result};
 use glam::DVec3;
 use std::path::Path;
@@ -29,8 +29,13 @@ impl MeshData {
 }
 
 /// Reads a mesh by its extension (.obj, .stl, .ply, .gltf, .glb): a group per part of the model
-/// (glTF: in world space).
+/// (glTF: in world space). The files it names must be in its folder or below.
 pub fn read_mesh(path: &Path) -> Result<MeshData> {
+    read_mesh_with(path, ReferencedFiles::default())
+}
+
+/// [`read_mesh`], with the files the model names taken as `files` says.
+pub fn read_mesh_with(path: &Path, files: ReferencedFiles) -> Result<MeshData> {
     let Some(format) = ModelFormat::from_path(path) else {
         return Err(Error::Invalid {
             message: format!("cannot tell the mesh format of '{}'", path.display()),
@@ -38,7 +43,7 @@ pub fn read_mesh(path: &Path) -> Result<MeshData> {
         });
     };
     let bytes = model::read_bytes(path)?;
-    let file = model::read_file_model(&bytes, format, path, &model::folder(path))?;
+    let file = model::read_file_model(&bytes, format, path, &model::folder(path), files)?;
     let mut out = MeshData::default();
     for part in file.parts.into_iter().filter(|p| !p.faces.is_empty()) {
         let first = out.positions.len() as u32;

@@ -1,12 +1,13 @@
 //! Files in and out: images (PNG, EXR and PFM written here, PFM read back), polygon meshes read
 //! for view factors ([`mesh`]), models imported as named meshes with materials ([`model`]),
 //! baked meshes and element tables ([`export`]), view-factor matrices ([`matrix`]) and Mitsuba
-//! scenes ([`mitsuba`]). Every file is written to a temporary name in the target directory and
+//! scenes ([`mitsuba`]). [`inputs`] refuses an output that is one of the inputs. Every file is written to a temporary name in the target directory and
 //! renamed into place, so an interrupted or failed run never leaves a half-written file where a
 //! good one was.
 
 pub mod csv;
 pub mod export;
+pub mod inputs;
 pub mod matrix;
 pub mod mesh;
 pub mod mitsuba;

@@ -3,7 +3,7 @@
 
 use super::{Camera, Material, Object, Scene, Shape};
 use crate::error::{Error, Result};
-use crate::io::model::{read_model, Model, ModelFormat};
+use crate::io::model::{read_model_with, Model, ModelFormat, ReferencedFiles};
 use glam::DVec3;
 use std::path::Path;
 
@@ -12,12 +12,18 @@ use std::path::Path;
 pub const DEFAULT_REFLECTANCE: f64 = 0.8;
 
 /// A scene file (.toml) or a model file (.obj, .gltf, .glb, .ply, .stl: made a scene by
-/// [`scene_from_model`]), with the notes of what was added to a model.
+/// [`scene_from_model`]), with the notes of what was added to a model. The files a model names
+/// must be in its folder or below.
 pub fn load_scene_or_model(path: &Path) -> Result<(Scene, Vec<String>)> {
+    load_scene_or_model_with(path, ReferencedFiles::default())
+}
+
+/// [`load_scene_or_model`], with the files that models name taken as `files` says.
+pub fn load_scene_or_model_with(path: &Path, files: ReferencedFiles) -> Result<(Scene, Vec<String>)> {
     if ModelFormat::from_path(path).is_none() {
-        return Ok((crate::scene::load(path)?, Vec::new()));
+        return Ok((crate::scene::load_with(path, files)?, Vec::new()));
     }
-    let model = read_model(path)?;
+    let model = read_model_with(path, files)?;
     scene_from_model(&model, path)
 }
 

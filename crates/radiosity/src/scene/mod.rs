@@ -7,8 +7,10 @@ mod load;
 mod settings;
 
 pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
-pub use from_model::{load_scene_or_model, scene_from_model, DEFAULT_REFLECTANCE};
-pub use load::{check_material, json_schema, load, parse_str, MaterialError, MaterialProperty};
+pub use from_model::{load_scene_or_model, load_scene_or_model_with, scene_from_model, DEFAULT_REFLECTANCE};
+pub use load::{
+    check_material, json_schema, load, load_with, parse_str, parse_str_with, MaterialError, MaterialProperty,
+};
 pub use settings::{
     AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings, CLUSTER_ROOTS,
 };
@@ -155,6 +157,20 @@ impl Scene {
             adaptive: Default::default(),
             render: RenderSettings::default(),
         }
+    }
+
+    /// The mesh files its objects were read from, once each (the inputs that an output must
+    /// not replace: [`crate::io::inputs`]).
+    pub fn mesh_files(&self) -> Vec<&std::path::Path> {
+        let mut files: Vec<&std::path::Path> = Vec::new();
+        for o in &self.objects {
+            if let Shape::Mesh { source, .. } = &o.shape {
+                if !files.contains(&source.as_path()) {
+                    files.push(source);
+                }
+            }
+        }
+        files
     }
 }
 

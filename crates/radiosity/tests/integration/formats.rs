@@ -302,11 +302,13 @@ fn obj_importer_reads_mtl_groups_and_emission() {
     assert_eq!(mat(2).reflectance, [0.99; 3], "Kd 1 is capped");
     assert!(m.notes.iter().any(|n| n.contains("capped")), "{:?}", m.notes);
 
-    // without its MTL: a note, and the default material
+    // without its MTL: an error naming it (its materials, the emitter too, would be lost)
     std::fs::remove_file(d.path().join("room.mtl")).unwrap();
-    let m = read_model(&d.path().join("room.obj")).unwrap();
-    assert!(m.notes.iter().any(|n| n.contains("room.mtl")), "{:?}", m.notes);
-    assert!(m.parts.iter().all(|p| p.material.is_none()));
+    let e = read_model(&d.path().join("room.obj")).unwrap_err().to_string();
+    assert!(
+        e.contains("room.obj: material library `room.mtl` cannot be read") && e.contains("remove the `mtllib` line"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -553,9 +555,52 @@ fn mitsuba_export_writes_the_scene_with_radiance_e_over_pi() {
     assert!((area - want).abs() < 1e-5 * want);
 }
 
+/// Whether `xml` is well-formed as far as this export can go wrong: only characters XML allows,
+/// comments without `--`, attribute values without `<` or a bare `&`, and balanced elements.
+fn assert_well_formed_xml(xml: &str) {
+    let allowed =
+        |c: char| matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{D7FF}' | '\u{E000}'..='\u{FFFD}' | '\u{10000}'..);
+    assert!(xml.chars().all(allowed), "a character XML does not allow: {xml:?}");
+    let mut open: Vec<&str> = Vec::new();
+    let mut rest = xml;
+    while let Some(at) = rest.find('<') {
+        rest = &rest[at..];
+        if let Some(after) = rest.strip_prefix("<!--") {
+            let end = after.find("-->").expect("an unclosed comment");
+            let body = &after[..end];
+            assert!(!body.contains("--") && !body.ends_with('-'), "comment {body:?}");
+            rest = &after[end + 3..];
+            continue;
+        }
+        let end = rest.find('>').expect("an unclosed tag");
+        let tag = &rest[1..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('?') {
+            continue;
+        }
+        for (k, value) in tag.split('"').enumerate().filter(|(k, _)| k % 2 == 1) {
+            assert!(!value.contains('<'), "attribute {k} of <{tag}>");
+            for amp in value.split('&').skip(1) {
+                let entity = amp.split(';').next().unwrap();
+                assert!(
+                    ["amp", "lt", "gt", "quot", "apos"].contains(&entity),
+                    "a bare & in <{tag}>"
+                );
+            }
+        }
+        let name = tag.trim_start_matches('/').split([' ', '/']).next().unwrap();
+        if let Some(closing) = tag.strip_prefix('/') {
+            assert_eq!(open.pop(), Some(closing.trim()), "unbalanced </{closing}>");
+        } else if !tag.ends_with('/') {
+            open.push(name);
+        }
+    }
+    assert!(open.is_empty(), "unclosed {open:?}");
+}
+
 /// A two-sided emitter emits from both sides in the exported scene too: Mitsuba's area emitter
-/// emits from the front of a shape only, so it is written twice, back to back; and a name with
-/// `--` in it does not break the XML comment that names the shape.
+/// emits from the front of a shape only, so it is written twice, back to back; and names with
+/// `--`, markup and control characters in them leave the XML well-formed.
 #[test]
 fn mitsuba_export_writes_a_two_sided_emitter_as_two_emitting_meshes() {
     let text = r#"
@@ -565,11 +610,11 @@ look_at = [0, 0, 0]
 fov = 40
 resolution = [16, 16]
 [materials]
-panel = { reflectance = 0.5, emission = 2, two_sided = true }
+"pa<&\"\u0001nel--" = { reflectance = 0.5, emission = 2, two_sided = true }
 [[objects]]
-name = "a--panel-"
+name = "a--<!-- x -->panel-\u0002"
 type = "polygon"
-material = "panel"
+material = "pa<&\"\u0001nel--"
 vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
 "#;
     let scene = radiosity::scene::parse_str(text, "panel.toml", None).unwrap();
@@ -579,10 +624,8 @@ vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
         .unwrap();
     assert_eq!((r.meshes, r.emitters), (2, 2));
     let xml = std::fs::read_to_string(d.path().join("scene.xml")).unwrap();
-    for comment in xml.split("<!--").skip(1) {
-        let body = comment.split("-->").next().unwrap();
-        assert!(!body.contains("--") && !body.ends_with('-'), "{body:?}");
-    }
+    assert_well_formed_xml(&xml);
+    assert!(xml.contains("- -<!- - x - ->panel-\u{FFFD}"), "{xml}");
     // the second mesh faces the other way, just behind the first
     let mut normals = Vec::new();
     let mut depth = Vec::new();

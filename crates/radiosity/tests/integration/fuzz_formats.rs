@@ -7,7 +7,7 @@
 
 use proptest::prelude::*;
 use radiosity::io::export::{glb_container, write_mesh, ExportMesh};
-use radiosity::io::model::{read_model_bytes, ModelFormat};
+use radiosity::io::model::{read_model_bytes, ModelFormat, ReferencedFiles};
 use radiosity::modeling::trimesh::TriMesh;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -126,7 +126,7 @@ fn mutate(seed: &[u8], ops: &[(prop::sample::Index, u8, u8)]) -> Vec<u8> {
 
 /// Reads `bytes` as a model; the property is only that it returns (no panic).
 fn read(bytes: &[u8], format: ModelFormat, base: &Path) {
-    let _ = read_model_bytes(bytes, format, Path::new("fuzz"), base);
+    let _ = read_model_bytes(bytes, format, Path::new("fuzz"), base, ReferencedFiles::default());
 }
 
 fn numeric_paths(v: &Value, path: &mut Vec<Value>, out: &mut Vec<Vec<Value>>) {

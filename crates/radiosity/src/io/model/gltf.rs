@@ -5,17 +5,25 @@
 //! `KHR_materials_emissive_strength` (times the mean of `emissiveTexture`); `doubleSided` makes
 //! the material two-sided. `COLOR_0` is read (linear, as the format defines it), and the first
 //! perspective camera, if any, is kept. What the gltf crate indexes unchecked is checked first,
-//! so that a broken file is an error, never a panic.
+//! so that a broken file is an error, never a panic: a GLB's header and chunk lengths, the
+//! accessors and buffer views; the node hierarchy is walked without recursion, to a depth of
+//! [`MAX_NODE_DEPTH`]. The files that buffers and images name are read here (the gltf crate is
+//! given no folder to read from), where [`files`](super::files) allows.
 
+use super::files::{self, ReferencedFiles};
 use super::{bad, srgb_decode, Faces, FileModel, FilePart, ModelCamera, ModelMaterial};
 use crate::error::Result;
 use crate::modeling::trimesh::TriMesh;
 use glam::{DMat4, DVec3};
 use std::path::Path;
 
+/// Deepest node hierarchy read (the root's children are at depth 1).
+pub const MAX_NODE_DEPTH: usize = 256;
+
 /// Reads a glTF 2.0 or GLB file: a part per primitive of each node's mesh, in world space.
-pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel> {
+pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFiles) -> Result<FileModel> {
     let err = |m: String| bad(label, m);
+    check_glb(bytes).map_err(|m| err(format!("not a valid GLB (binary glTF) file: {m}")))?;
     // parse, check what the gltf crate's own validation indexes unchecked, then validate
     let unchecked =
         gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
@@ -23,59 +31,11 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
     let blob = unchecked.blob;
     let document = gltf::Document::from_json(unchecked.document.into_json())
         .map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
-    let buffers =
-        gltf::import_buffers(&document, Some(base), blob).map_err(|e| err(format!("cannot load its buffers: {e}")))?;
+    let buffers = read_buffers(&document, base, files, blob).map_err(err)?;
     check_views(&document, &buffers).map_err(err)?;
 
-    // Step: materials (texture means decoded once per image)
-    let mut image_means: Vec<Option<Option<[f64; 3]>>> = vec![None; document.images().len()];
-    let mut texture_mean = |tex: gltf::texture::Texture, model_notes: &mut Vec<String>| -> Result<Option<[f64; 3]>> {
-        let img = tex.source();
-        let k = img.index();
-        if let Some(m) = image_means[k] {
-            return Ok(m);
-        }
-        let mean = match gltf::image::Data::from_source(img.source(), Some(base), &buffers) {
-            Ok(data) => image_mean(&data),
-            Err(e) => {
-                model_notes.push(format!("image {k} cannot be decoded ({e}); its factor alone is used"));
-                None
-            }
-        };
-        image_means[k] = Some(mean);
-        Ok(mean)
-    };
     let mut model = FileModel::default();
-    let mut notes = Vec::new();
-    for (k, m) in document.materials().enumerate() {
-        let pbr = m.pbr_metallic_roughness();
-        let f = pbr.base_color_factor();
-        let mut rho = [f[0] as f64, f[1] as f64, f[2] as f64];
-        if let Some(info) = pbr.base_color_texture() {
-            if let Some(mean) = texture_mean(info.texture(), &mut notes)? {
-                for c in 0..3 {
-                    rho[c] *= mean[c];
-                }
-            }
-        }
-        let strength = m.emissive_strength().unwrap_or(1.0) as f64;
-        let e = m.emissive_factor();
-        let mut radiance = [e[0] as f64 * strength, e[1] as f64 * strength, e[2] as f64 * strength];
-        if let Some(info) = m.emissive_texture() {
-            if let Some(mean) = texture_mean(info.texture(), &mut notes)? {
-                for c in 0..3 {
-                    radiance[c] *= mean[c];
-                }
-            }
-        }
-        model.materials.push(ModelMaterial {
-            name: m.name().map_or(format!("material{k}"), str::to_string),
-            reflectance: rho,
-            radiance,
-            two_sided: m.double_sided(),
-        });
-    }
-    model.notes = notes;
+    (model.materials, model.notes) = read_materials(&document, base, files, &buffers).map_err(err)?;
     // glTF's default material (for primitives without one): white, one-sided
     let default_material = model.materials.len();
     let mut uses_default = false;
@@ -87,13 +47,22 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
         None => document.nodes().collect(),
     };
     // depth first, in document order (pushed in reverse)
-    let mut stack: Vec<(gltf::Node, DMat4, usize)> = roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY, 0)).collect();
+    // (node, parent's world transform, depth, parent)
+    let mut stack: Vec<(gltf::Node, DMat4, usize, Option<usize>)> =
+        roots.into_iter().rev().map(|n| (n, DMat4::IDENTITY, 0, None)).collect();
     let mut visited = vec![false; document.nodes().len()];
-    while let Some((node, parent, depth)) = stack.pop() {
-        if std::mem::replace(&mut visited[node.index()], true) || depth > 256 {
+    // the parent each node was first reached from, to tell a cycle from a node with two parents
+    let mut parent_of: Vec<Option<usize>> = vec![None; document.nodes().len()];
+    while let Some((node, parent, depth, from)) = stack.pop() {
+        if std::mem::replace(&mut visited[node.index()], true) {
+            return Err(err(reached_twice(node.index(), from, &parent_of)));
+        }
+        parent_of[node.index()] = from;
+        if depth >= MAX_NODE_DEPTH {
             return Err(err(format!(
-                "node {} is reached twice: the node hierarchy has a cycle",
-                node.index()
+                "node {} is nested {} levels deep, deeper than the {MAX_NODE_DEPTH} levels read",
+                node.index(),
+                depth + 1
             )));
         }
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
@@ -150,7 +119,7 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
         }
         let children: Vec<gltf::Node> = node.children().collect();
         for child in children.into_iter().rev() {
-            stack.push((child, world, depth + 1));
+            stack.push((child, world, depth + 1, Some(node.index())));
         }
     }
     if uses_default {
@@ -162,6 +131,228 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
         });
     }
     Ok(model)
+}
+
+/// A result whose error is a message (the caller names the file).
+type Maybe<T> = std::result::Result<T, String>;
+
+/// The materials (texture means decoded once per image), and notes on images that do not
+/// decode.
+fn read_materials(
+    document: &gltf::Document,
+    base: &Path,
+    files: ReferencedFiles,
+    buffers: &[gltf::buffer::Data],
+) -> Maybe<(Vec<ModelMaterial>, Vec<String>)> {
+    let mut image_means: Vec<Option<Option<[f64; 3]>>> = vec![None; document.images().len()];
+    let mut texture_mean = |tex: gltf::texture::Texture, model_notes: &mut Vec<String>| -> Maybe<Option<[f64; 3]>> {
+        let img = tex.source();
+        let k = img.index();
+        if let Some(m) = image_means[k] {
+            return Ok(m);
+        }
+        let mean = match read_image(&img, base, files, buffers)? {
+            Ok(data) => image_mean(&data),
+            Err(e) => {
+                model_notes.push(format!("image {k} cannot be decoded ({e}); its factor alone is used"));
+                None
+            }
+        };
+        image_means[k] = Some(mean);
+        Ok(mean)
+    };
+    let mut materials = Vec::new();
+    let mut notes = Vec::new();
+    for (k, m) in document.materials().enumerate() {
+        let pbr = m.pbr_metallic_roughness();
+        let f = pbr.base_color_factor();
+        let mut rho = [f[0] as f64, f[1] as f64, f[2] as f64];
+        if let Some(info) = pbr.base_color_texture() {
+            if let Some(mean) = texture_mean(info.texture(), &mut notes)? {
+                for c in 0..3 {
+                    rho[c] *= mean[c];
+                }
+            }
+        }
+        let strength = m.emissive_strength().unwrap_or(1.0) as f64;
+        let e = m.emissive_factor();
+        let mut radiance = [e[0] as f64 * strength, e[1] as f64 * strength, e[2] as f64 * strength];
+        if let Some(info) = m.emissive_texture() {
+            if let Some(mean) = texture_mean(info.texture(), &mut notes)? {
+                for c in 0..3 {
+                    radiance[c] *= mean[c];
+                }
+            }
+        }
+        materials.push(ModelMaterial {
+            name: m.name().map_or(format!("material{k}"), str::to_string),
+            reflectance: rho,
+            radiance,
+            two_sided: m.double_sided(),
+        });
+    }
+    Ok((materials, notes))
+}
+
+/// Why node `k` is reached a second time, now from `from`: it is an ancestor of `from` (a
+/// cycle), or it has two parents (glTF allows one). `parent_of` holds the parent each node was
+/// first reached from (a tree, so the walk up ends).
+fn reached_twice(k: usize, from: Option<usize>, parent_of: &[Option<usize>]) -> String {
+    let mut at = from;
+    while let Some(p) = at {
+        if p == k {
+            return format!("node {k} is its own ancestor: the node hierarchy has a cycle");
+        }
+        at = parent_of[p];
+    }
+    format!("node {k} is reached twice (it has two parents, or is listed twice): each node may have one parent")
+}
+
+/// A GLB's header and chunks (glTF 2.0, section 4.4): the header's `length` is the file's
+/// length, and the chunks' lengths add up to it. The gltf crate trusts the header's `length`.
+fn check_glb(bytes: &[u8]) -> Maybe<()> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let word = |at: usize| {
+        bytes
+            .get(at..at + 4)
+            .map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+    };
+    let (Some(version), Some(length)) = (word(4), word(8)) else {
+        return Err(format!(
+            "its 12-byte header is cut short: the file has {} bytes",
+            bytes.len()
+        ));
+    };
+    if version != 2 {
+        return Err(format!(
+            "the header's `version` field is {version}; this reads GLB version 2 (glTF 2.0)"
+        ));
+    }
+    if length as usize != bytes.len() {
+        return Err(format!(
+            "the header's `length` field (bytes 8–11) is {length}, but the file has {} bytes",
+            bytes.len()
+        ));
+    }
+    let mut at = 12usize;
+    let mut chunk = 0;
+    while at < bytes.len() {
+        let kind = if chunk == 0 { "JSON" } else { "BIN" };
+        let Some(len) = word(at).filter(|_| bytes.len() - at >= 8) else {
+            return Err(format!(
+                "chunk {chunk} starts at byte {at} but its 8-byte header does not fit in the {} bytes of the file",
+                bytes.len()
+            ));
+        };
+        let left = bytes.len() - at - 8;
+        if len as usize > left {
+            return Err(format!(
+                "the `chunkLength` field of chunk {chunk} ({kind}, at byte {at}) is {len}, but {left} bytes follow its header"
+            ));
+        }
+        at += 8 + len as usize;
+        chunk += 1;
+    }
+    if chunk == 0 {
+        return Err("it has no JSON chunk after its header".into());
+    }
+    Ok(())
+}
+
+/// The data of every buffer: the GLB's BIN chunk, a `data:` URI, or a file in the model's
+/// folder (as `files` allows), at least the buffer's `byteLength` long.
+fn read_buffers(
+    document: &gltf::Document,
+    base: &Path,
+    files: ReferencedFiles,
+    mut blob: Option<Vec<u8>>,
+) -> Maybe<Vec<gltf::buffer::Data>> {
+    let mut out = Vec::with_capacity(document.buffers().len());
+    for b in document.buffers() {
+        let what = format!("buffer {}", b.index());
+        let external = match b.source() {
+            gltf::buffer::Source::Uri(uri) => files::uri_path(base, uri, files, &what)?,
+            gltf::buffer::Source::Bin => None,
+        };
+        let data = match external {
+            Some(path) => {
+                let mut bytes = files::read_named(&path, &what)?;
+                // as the gltf crate pads the buffers it reads
+                bytes.resize(bytes.len().next_multiple_of(4), 0);
+                gltf::buffer::Data(bytes)
+            }
+            // a BIN chunk or a data: URI: no file is read (no folder is given)
+            None => gltf::buffer::Data::from_source_and_blob(b.source(), None, &mut blob)
+                .map_err(|e| format!("cannot load {what}: {e}"))?,
+        };
+        if data.len() < b.length() {
+            return Err(format!(
+                "{what} has {} bytes, fewer than its byteLength of {}",
+                data.len(),
+                b.length()
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// An image's pixels: from a buffer view, a `data:` URI, or a file in the model's folder (as
+/// `files` allows). A file that is refused or cannot be read is an error; bytes that do not
+/// decode are the inner error (a note: the factor alone is used).
+fn read_image(
+    img: &gltf::Image,
+    base: &Path,
+    files: ReferencedFiles,
+    buffers: &[gltf::buffer::Data],
+) -> Maybe<Maybe<gltf::image::Data>> {
+    let what = format!("image {}", img.index());
+    let gltf::image::Source::Uri { uri, mime_type } = img.source() else {
+        return Ok(gltf::image::Data::from_source(img.source(), Some(base), buffers).map_err(|e| e.to_string()));
+    };
+    let Some(path) = files::uri_path(base, uri, files, &what)? else {
+        // a data: URI; the folder is given only because gltf asks for one, and is not read
+        return Ok(gltf::image::Data::from_source(img.source(), Some(base), buffers).map_err(|e| e.to_string()));
+    };
+    let bytes = files::read_named(&path, &what)?;
+    let format = match mime_type {
+        Some("image/png") => Some(image::ImageFormat::Png),
+        Some("image/jpeg") => Some(image::ImageFormat::Jpeg),
+        _ => image::ImageFormat::from_path(&path).ok(),
+    };
+    let decoded = match format {
+        Some(f) => image::load_from_memory_with_format(&bytes, f),
+        None => image::load_from_memory(&bytes),
+    };
+    Ok(decoded.map_err(|e| e.to_string()).and_then(image_data))
+}
+
+/// A decoded image as the gltf crate holds one.
+fn image_data(image: image::DynamicImage) -> Maybe<gltf::image::Data> {
+    use gltf::image::Format;
+    use image::DynamicImage as D;
+    let format = match image {
+        D::ImageLuma8(_) => Format::R8,
+        D::ImageLumaA8(_) => Format::R8G8,
+        D::ImageRgb8(_) => Format::R8G8B8,
+        D::ImageRgba8(_) => Format::R8G8B8A8,
+        D::ImageLuma16(_) => Format::R16,
+        D::ImageLumaA16(_) => Format::R16G16,
+        D::ImageRgb16(_) => Format::R16G16B16,
+        D::ImageRgba16(_) => Format::R16G16B16A16,
+        D::ImageRgb32F(_) => Format::R32G32B32FLOAT,
+        D::ImageRgba32F(_) => Format::R32G32B32A32FLOAT,
+        _ => return Err("its pixel format is not one glTF textures have".into()),
+    };
+    let (width, height) = (image.width(), image.height());
+    Ok(gltf::image::Data {
+        pixels: image.into_bytes(),
+        format,
+        width,
+        height,
+    })
 }
 
 type PrimitiveData = Option<(TriMesh, Option<Vec<[f32; 3]>>)>;

@@ -15,11 +15,16 @@
 //! 1), which is noted in [`Model::notes`]. Every error names the file and the place in it (line,
 //! face, accessor, node).
 //!
+//! The files a model names (an OBJ's MTL, a glTF's buffers and images) must lie in the model's
+//! folder or below unless [`ReferencedFiles::Anywhere`] is given, and every file read is a
+//! regular file of at most [`MAX_FILE_BYTES`] (`files.rs`).
+//!
 //! Each format has one parser, which gives the faces as the file has them (`FileModel`, checked
 //! here: finite vertices, indices in range); models triangulate them here (OBJ polygons as the
 //! fans tobj makes, PLY polygons by ear clipping), and the view-factor meshes of
 //! [`super::mesh`] keep them whole.
 
+mod files;
 mod gltf;
 mod obj;
 mod ply;
@@ -30,6 +35,9 @@ use crate::geometry::polygon::triangulate;
 use crate::modeling::trimesh::TriMesh;
 use glam::DVec3;
 use std::path::{Path, PathBuf};
+
+pub(crate) use files::read_regular;
+pub use files::{ReferencedFiles, MAX_FILE_BYTES};
 
 /// Largest reflectance an imported material gets: radiosity needs ρ < 1 for the solution to
 /// exist, and files often hold 1 (pure white).
@@ -114,20 +122,26 @@ fn bad(path: &Path, message: impl Into<String>) -> Error {
     }
 }
 
-/// The bytes of a model file.
-pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
-    if path.is_dir() {
-        return Err(bad(path, "is a directory, not a model file"));
-    }
-    std::fs::read(path).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        message: format!("cannot read: {e}"),
-        source: Some(e),
+/// The bytes of a model file: a regular file of at most [`MAX_FILE_BYTES`].
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    files::read_regular(path).map_err(|e| {
+        let message = format!("cannot read: {e}");
+        Error::Io {
+            path: path.to_path_buf(),
+            message,
+            source: e.into_os(),
+        }
     })
 }
 
-/// Reads a model by its extension (.obj, .gltf, .glb, .ply, .stl).
+/// Reads a model by its extension (.obj, .gltf, .glb, .ply, .stl); the files it names must be
+/// in its folder or below.
 pub fn read_model(path: &Path) -> Result<Model> {
+    read_model_with(path, ReferencedFiles::default())
+}
+
+/// [`read_model`], with the files the model names taken as `files` says.
+pub fn read_model_with(path: &Path, files: ReferencedFiles) -> Result<Model> {
     let Some(format) = ModelFormat::from_path(path) else {
         return Err(Error::Invalid {
             message: format!("cannot tell the model format of '{}'", path.display()),
@@ -135,7 +149,7 @@ pub fn read_model(path: &Path) -> Result<Model> {
         });
     };
     let bytes = read_bytes(path)?;
-    read_model_bytes(&bytes, format, path, &folder(path))
+    read_model_bytes(&bytes, format, path, &folder(path), files)
 }
 
 /// The folder of a model file, which the files it refers to are taken from.
@@ -209,10 +223,16 @@ pub(crate) struct FileModel {
 
 /// Reads a file's faces with the format's parser, and checks them: finite vertices, indices in
 /// range, a colour per vertex.
-pub(crate) fn read_file_model(bytes: &[u8], format: ModelFormat, label: &Path, base: &Path) -> Result<FileModel> {
+pub(crate) fn read_file_model(
+    bytes: &[u8],
+    format: ModelFormat,
+    label: &Path,
+    base: &Path,
+    files: ReferencedFiles,
+) -> Result<FileModel> {
     let model = match format {
-        ModelFormat::Obj => obj::read(bytes, label, base)?,
-        ModelFormat::Gltf | ModelFormat::Glb => gltf::read(bytes, label, base)?,
+        ModelFormat::Obj => obj::read(bytes, label, base, files)?,
+        ModelFormat::Gltf | ModelFormat::Glb => gltf::read(bytes, label, base, files)?,
         ModelFormat::Ply => ply::read(bytes, label)?,
         ModelFormat::Stl => stl::read(bytes, label)?,
     };
@@ -257,9 +277,15 @@ pub(crate) fn read_file_model(bytes: &[u8], format: ModelFormat, label: &Path, b
 }
 
 /// Reads a model from bytes; `label` names it in errors and `base` is the folder that files it
-/// refers to (MTL, glTF buffers and images) are taken from.
-pub fn read_model_bytes(bytes: &[u8], format: ModelFormat, label: &Path, base: &Path) -> Result<Model> {
-    let file = read_file_model(bytes, format, label, base)?;
+/// refers to (MTL, glTF buffers and images) are taken from, where `files` allows.
+pub fn read_model_bytes(
+    bytes: &[u8],
+    format: ModelFormat,
+    label: &Path,
+    base: &Path,
+    files: ReferencedFiles,
+) -> Result<Model> {
+    let file = read_file_model(bytes, format, label, base, files)?;
     let mut model = Model {
         parts: file
             .parts

@@ -1,8 +1,11 @@
 //! Wavefront OBJ with its MTL (tobj): every `o`/`g` (and every material change inside one, as
 //! tobj splits them) is a part named after it; `Kd` is the reflectance, `Ke` the emitted
 //! radiance; `v x y z r g b` vertex colours (sRGB, as MeshLab and Blender write them) are read as
-//! well. Errors name the line of the OBJ or MTL file.
+//! well. Errors name the line of the OBJ or MTL file. An `mtllib` must name a file in the OBJ's
+//! folder or below (unless [`ReferencedFiles::Anywhere`]); one that is refused, missing or
+//! unreadable is an error (its materials, emitters included, would be lost).
 
+use super::files::{self, ReferencedFiles};
 use super::{bad, srgb_decode, stem, Faces, FileModel, FilePart, ModelMaterial};
 use crate::error::Result;
 use glam::DVec3;
@@ -127,7 +130,7 @@ fn fill_colours(data: &[u8]) -> std::result::Result<Vec<u8>, String> {
 
 /// Reads an OBJ file and its MTL: a part per object, group and material change, the faces as
 /// polygons.
-pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel> {
+pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFiles) -> Result<FileModel> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
         bad(
             label,
@@ -143,21 +146,32 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
         ignore_points: true,
         ignore_lines: true,
     };
+    // the first material library that fails (tobj keeps a later library's materials and drops
+    // the error of an earlier one)
     let mtl_error: std::cell::RefCell<Option<String>> = std::cell::RefCell::new(None);
+    let fail = |m: String| {
+        mtl_error.borrow_mut().get_or_insert(m);
+    };
     let mut reader = LineCounter::new(text.as_bytes());
     let result = tobj::load_obj_buf(&mut reader, &options, |mtl: &Path| {
+        let what = format!("material library `{}`", mtl.display());
+        let data = files::confine(base, mtl, files, &what)
+            .and_then(|p| files::read_named(&p, &what))
+            .map_err(|m| {
+                fail(format!(
+                    "{m}; put the MTL in the OBJ's folder, or remove the `mtllib` line to give every face the \
+                     default material"
+                ));
+                tobj::LoadError::OpenFileFailed
+            })?;
         let p = base.join(mtl);
-        let data = std::fs::read(&p).map_err(|e| {
-            *mtl_error.borrow_mut() = Some(format!("material library {} cannot be read ({e})", p.display()));
-            tobj::LoadError::OpenFileFailed
-        })?;
         let data = fill_colours(&data).map_err(|m| {
-            *mtl_error.borrow_mut() = Some(format!("material library {}, {m}", p.display()));
+            fail(format!("material library {}, {m}", p.display()));
             tobj::LoadError::MaterialParseError
         })?;
         let mut r = LineCounter::new(&data);
         tobj::load_mtl_buf(&mut r).inspect_err(|e| {
-            *mtl_error.borrow_mut() = Some(format!("material library {}, line {}: {e}", p.display(), r.line()));
+            fail(format!("material library {}, line {}: {e}", p.display(), r.line()));
         })
     });
     let (models, materials) = match result {
@@ -174,6 +188,11 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
             return Err(bad(label, format!("{at}{e}")));
         }
     };
+    // a material library that is refused, missing or broken is an error: its materials (emitters
+    // too) would be lost
+    if let Some(m) = mtl_error.take() {
+        return Err(bad(label, m));
+    }
     let mut model = FileModel::default();
     match materials {
         Ok(mats) => {
@@ -188,15 +207,7 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path) -> Result<FileModel>
                 });
             }
         }
-        Err(e) => {
-            if let Some(m) = mtl_error.take() {
-                // a broken MTL is an error; a missing one only a note (OBJ files travel alone)
-                if !matches!(e, tobj::LoadError::OpenFileFailed) {
-                    return Err(bad(label, m));
-                }
-                model.notes.push(format!("{m}; its faces get the default material"));
-            }
-        }
+        Err(e) => return Err(bad(label, format!("its material library cannot be read ({e})"))),
     }
     for m in models {
         let mesh = &m.mesh;

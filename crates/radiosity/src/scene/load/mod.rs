@@ -25,7 +25,7 @@
 use super::format::SceneFile;
 use super::Scene;
 use crate::error::SceneError;
-use crate::io::model::Model;
+use crate::io::model::{Model, ReferencedFiles};
 use messages::syntax_error;
 use std::cell::RefCell;
 use std::ops::Range;
@@ -37,8 +37,13 @@ use toml::Spanned;
 const DOCS: &str = "docs/scene-format.md";
 
 /// Reads and validates the scene file at `path`. Relative mesh paths are resolved against the
-/// file's folder.
+/// file's folder; the files that mesh files name must be in the mesh file's folder or below.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_with(path, ReferencedFiles::default())
+}
+
+/// [`load`], with the files that mesh files name taken as `files` says.
+pub fn load_with(path: &Path, files: ReferencedFiles) -> Result<Scene, SceneError> {
     let label = path.display().to_string();
     if path.is_dir() {
         return Err(SceneError::file_level(
@@ -74,12 +79,22 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    parse_str(&text, &label, Some(base_dir))
+    parse_str_with(&text, &label, Some(base_dir), files)
 }
 
 /// Parses and validates scene text. `file_label` names the text in errors; `base_dir` is the
 /// folder that relative mesh paths are resolved against (the current directory if `None`).
 pub fn parse_str(text: &str, file_label: &str, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
+    parse_str_with(text, file_label, base_dir, ReferencedFiles::default())
+}
+
+/// [`parse_str`], with the files that mesh files name taken as `files` says.
+pub fn parse_str_with(
+    text: &str,
+    file_label: &str,
+    base_dir: Option<&Path>,
+    files: ReferencedFiles,
+) -> Result<Scene, SceneError> {
     // Nested objects (csg operands) deserialize recursively through a large object type: parse on
     // a thread with a stack of its own so that deep nesting works from any caller's thread
     // (test and worker threads get 2 MiB).
@@ -87,23 +102,29 @@ pub fn parse_str(text: &str, file_label: &str, base_dir: Option<&Path>) -> Resul
         std::thread::Builder::new()
             .name("scene-parser".into())
             .stack_size(PARSER_STACK)
-            .spawn_scoped(s, || parse_on_this_thread(text, file_label, base_dir))
+            .spawn_scoped(s, || parse_on_this_thread(text, file_label, base_dir, files))
             .map(|h| h.join())
     })
-    .unwrap_or_else(|_| Ok(parse_on_this_thread(text, file_label, base_dir)))
+    .unwrap_or_else(|_| Ok(parse_on_this_thread(text, file_label, base_dir, files)))
     .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
 }
 
 /// Stack of the parser's thread.
 const PARSER_STACK: usize = 64 << 20;
 
-fn parse_on_this_thread(text: &str, file_label: &str, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
+fn parse_on_this_thread(
+    text: &str,
+    file_label: &str,
+    base_dir: Option<&Path>,
+    files: ReferencedFiles,
+) -> Result<Scene, SceneError> {
     let doc = DeTable::parse(text).map_err(|e| syntax_error(text, file_label, &e))?;
     let cx = Cx {
         text,
         file: file_label,
         doc: &doc,
         base_dir,
+        files,
         models: RefCell::new(Vec::new()),
     };
     cx.check_version()?;
@@ -209,6 +230,8 @@ struct Cx<'a> {
     file: &'a str,
     doc: &'a Spanned<DeTable<'a>>,
     base_dir: Option<&'a Path>,
+    /// Where the files that mesh files name may be.
+    files: ReferencedFiles,
     /// Models read for mesh objects, by object index: split into parts after validation.
     models: RefCell<Vec<(usize, Model)>>,
 }

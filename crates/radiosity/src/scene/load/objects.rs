@@ -327,19 +327,16 @@ impl Cx<'_> {
                 "give the path of a .obj, .gltf, .glb, .ply or .stl file",
             ));
         }
-        let bytes = std::fs::read(&resolved).map_err(|e| {
-            let hint = match e.kind() {
-                std::io::ErrorKind::NotFound => relative_hint(),
-                _ => "check that the file exists and can be read".to_string(),
+        let bytes = model::read_regular(&resolved).map_err(|e| {
+            let message = format!("cannot read mesh file `{shown}` of object `{name}`: {e}");
+            let hint = match e.into_os().map(|e| e.kind()) {
+                Some(std::io::ErrorKind::NotFound) => relative_hint(),
+                _ => "give a regular file that exists and can be read".to_string(),
             };
-            self.at(
-                &fp,
-                format!("cannot read mesh file `{shown}` of object `{name}`: {e}"),
-                hint,
-            )
+            self.at(&fp, message, hint)
         })?;
         let folder = resolved.parent().unwrap_or(Path::new("."));
-        let model = model::read_model_bytes(&bytes, format, &resolved, folder).map_err(|e| {
+        let model = model::read_model_bytes(&bytes, format, &resolved, folder, self.files).map_err(|e| {
             let detail = match e {
                 crate::Error::Io { message, .. } => message,
                 other => other.to_string(),
