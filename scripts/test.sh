@@ -34,7 +34,9 @@ export PATH="$PWD/$VENV/bin:$PATH"
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation ./crates/radiosity-py
 
 echo "== pytest tests/python"
-"$VENV/bin/python" -m pytest -q tests/python
+# no __pycache__ beside the tests (pytest.ini turns off .pytest_cache): the tests write only
+# into their temporary folders
+PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -q tests/python
 
 echo "== viewer end to end in headless Chromium (web/tests/e2e.mjs)"
 if ! command -v node >/dev/null 2>&1; then

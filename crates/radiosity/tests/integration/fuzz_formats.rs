@@ -184,7 +184,9 @@ proptest! {
 
     #[test]
     fn obj_never_panics(ops in mutations()) {
-        let seed = b"# seed\nmtllib none.mtl\nv 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 0 0 1\nvt 0 0\nvn 0 0 1\n\
+        // no `mtllib`: a library that cannot be read is an error, which would stop most
+        // mutations before the faces are checked (mtl_never_panics reads one)
+        let seed = b"# seed\nv 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 0 0 1\nvt 0 0\nvn 0 0 1\n\
             o first\nusemtl m\nf 1/1/1 2/1/1 3/1/1\ng second\nf -4 -2 -1\nf 1 2 3 4\n";
         read(&mutate(seed, &ops), ModelFormat::Obj, Path::new("/nonexistent"));
     }
