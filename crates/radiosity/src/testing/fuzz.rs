@@ -4,10 +4,10 @@
 //! return without a panic, an abort or unbounded work: an error is a fine answer.
 //!
 //! Invariants: no target reads a file its input names (models are read with an empty folder as
-//! their base, so a reference to another file fails to resolve there), and none writes outside
-//! a temporary folder of its own.
+//! their base and confined to it, so a reference to another file fails), and none writes
+//! outside a temporary folder of its own.
 
-use crate::io::model::{read_model_bytes, ModelFormat};
+use crate::io::model::{read_model_bytes, ModelFormat, ReferencedFiles};
 use crate::modeling::expr::Expr;
 use std::path::Path;
 
@@ -54,7 +54,13 @@ pub fn expr(data: &[u8]) {
 
 /// A model file of one format.
 pub fn model(data: &[u8], format: ModelFormat) {
-    let _ = read_model_bytes(data, format, Path::new("fuzz-model"), empty_folder());
+    let _ = read_model_bytes(
+        data,
+        format,
+        Path::new("fuzz-model"),
+        empty_folder(),
+        ReferencedFiles::InModelFolder,
+    );
 }
 
 /// A material library, read through an OBJ that names it (the MTL is written into a temporary
@@ -65,7 +71,13 @@ pub fn mtl(data: &[u8]) {
         return;
     }
     let obj = b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n";
-    let _ = read_model_bytes(obj, ModelFormat::Obj, Path::new("fuzz.obj"), dir.path());
+    let _ = read_model_bytes(
+        obj,
+        ModelFormat::Obj,
+        Path::new("fuzz.obj"),
+        dir.path(),
+        ReferencedFiles::InModelFolder,
+    );
 }
 
 /// CSV text as the height-field grid and the fitted curve's points read it.
