@@ -51,6 +51,14 @@ pub fn compare(a: &Image, r: &Image, mask: Option<&Image>, epsilon: f64) -> Resu
             });
         }
     }
+    for (image, what) in [(a, "the image"), (r, "the reference")] {
+        if let Some(pixel) = non_finite_pixel(image) {
+            return Err(Error::Invalid {
+                message: format!("{what} has {pixel}: its metrics would be NaN"),
+                hint: "compare finite images (re-render or re-export the one with NaN or infinite pixels)".into(),
+            });
+        }
+    }
     if !(epsilon >= 0.0 && epsilon.is_finite()) {
         return Err(Error::Invalid {
             message: format!("epsilon {epsilon} is not a non-negative number"),
@@ -105,9 +113,36 @@ pub fn compare(a: &Image, r: &Image, mask: Option<&Image>, epsilon: f64) -> Resu
     })
 }
 
+/// The first pixel with a value that is not finite, described (`pixel (3, 0) (x, y from the top
+/// left), green NaN`), or `None`.
+pub fn non_finite_pixel(image: &Image) -> Option<String> {
+    let k = image.rgb.iter().position(|v| !v.is_finite())?;
+    let p = k / 3;
+    let w = image.width.max(1) as usize;
+    let channel = ["red", "green", "blue"][k % 3];
+    Some(format!(
+        "a value that is not finite at pixel ({}, {}) (x, y from the top left): {channel} {}",
+        p % w,
+        p / w,
+        image.rgb[k]
+    ))
+}
+
 /// Reads an image as linear RGB: PFM and EXR as they are, PNG (and other 8/16-bit images)
-/// decoded from sRGB.
+/// decoded from sRGB. An image with a NaN or infinite value is an error naming its pixel.
 pub fn read_image(path: &Path) -> Result<Image> {
+    let image = read_any_image(path)?;
+    match non_finite_pixel(&image) {
+        None => Ok(image),
+        Some(pixel) => Err(Error::Io {
+            path: path.to_path_buf(),
+            message: format!("{pixel}; the error metrics need finite values"),
+            source: None,
+        }),
+    }
+}
+
+fn read_any_image(path: &Path) -> Result<Image> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

@@ -101,6 +101,7 @@ impl Expr {
             at: 0,
             vars,
             out: String::new(),
+            depth: 0,
         };
         if tokens.is_empty() {
             return Err(p.error_at_end("the expression is empty", "write a formula, e.g. \"sin(t)\""));
@@ -230,6 +231,13 @@ fn lex(text: &str, vars: &[&str]) -> Result<Vec<Token>, ExprError> {
                     "write numbers as 2, 0.5, .5 or 1e-3",
                 )
             })?;
+            if !v.is_finite() {
+                return Err(err(
+                    i,
+                    format!("`{s}` is too large for a number"),
+                    "numbers go up to about 1.8e308",
+                ));
+            }
             i = j;
             Tok::Num(v)
         } else if is_ident_start(c) {
@@ -294,6 +302,21 @@ struct Parser<'a> {
     at: usize,
     vars: &'a [&'a str],
     out: String,
+    /// Levels of nesting entered so far (see [`MAX_DEPTH`]).
+    depth: usize,
+}
+
+/// The deepest nesting of parentheses, function calls, signs and powers an expression may have.
+/// The parser is recursive: the limit keeps it (and the evaluator's parser) far from the end of
+/// the stack, and no real formula comes near it.
+pub const MAX_DEPTH: usize = 200;
+
+/// Appends a literal in a form the evaluator reads back as the same value: plain decimal
+/// digits, because exmex's numbers have no exponent (`1e-5` would be read as `1`, `e`, `-5`).
+/// Rust's `Display` writes the shortest digits that round-trip, without an exponent.
+fn push_literal(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    let _ = write!(out, "{v}");
 }
 
 impl Parser<'_> {
@@ -359,7 +382,25 @@ impl Parser<'_> {
     }
 
     // unary := ('-' | '+') unary | power
+    //
+    // Every level of recursion (a parenthesis, a function's argument, a sign, an exponent)
+    // passes through here, so this is where the depth is counted.
     fn unary(&mut self) -> Result<(), ExprError> {
+        if self.depth >= MAX_DEPTH {
+            let t = self.expect_operand()?.clone();
+            return Err(self.error(
+                &t,
+                &format!("the expression nests more than {MAX_DEPTH} levels deep here (parentheses, function calls, signs or powers)"),
+                "write it with fewer nested levels, e.g. as a sum of simpler terms",
+            ));
+        }
+        self.depth += 1;
+        let r = self.unary_level();
+        self.depth -= 1;
+        r
+    }
+
+    fn unary_level(&mut self) -> Result<(), ExprError> {
         match self.peek() {
             Some(Tok::Op('-')) => {
                 self.at += 1;
@@ -394,7 +435,7 @@ impl Parser<'_> {
         self.at += 1;
         match &t.kind {
             Tok::Num(v) => {
-                self.out.push_str(&format!("{v:?}"));
+                push_literal(&mut self.out, *v);
                 Ok(())
             }
             Tok::Open => {
@@ -409,7 +450,7 @@ impl Parser<'_> {
             }
             Tok::Ident(name) => {
                 if let Some((_, v)) = CONSTANTS.iter().find(|(n, _)| n == name) {
-                    self.out.push_str(&format!("{v:?}"));
+                    push_literal(&mut self.out, *v);
                     return Ok(());
                 }
                 if self.vars.contains(&name.as_str()) {
@@ -522,6 +563,54 @@ mod tests {
         assert!((ev("sin(pi/2) + cos(0) + e", 0.0) - (2.0 + std::f64::consts::E)).abs() < 1e-15);
         assert_eq!(ev("sign(-x)", 2.0), -1.0);
         assert!(ev("sqrt(x)", -1.0).is_nan());
+    }
+
+    #[test]
+    fn literals_of_every_size_evaluate() {
+        assert_eq!(ev("1e-5*x", 2.0), 2e-5);
+        assert_eq!(ev("0.00001*x", 2.0), 2e-5);
+        assert_eq!(ev("1e16*x", 2.0), 2e16);
+        assert_eq!(ev("1.7976931348623157e308", 0.0), f64::MAX);
+        assert_eq!(ev("5e-324", 0.0), 5e-324);
+        assert_eq!(ev("4.", 0.0), 4.0);
+        let e = Expr::compile("x + 1e400", &["x"]).unwrap_err();
+        assert_eq!(e.position, 4, "{e}");
+        assert!(e.message.contains("too large"), "{e}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn literals_round_trip(bits in proptest::num::u64::ANY) {
+            let v = f64::from_bits(bits).abs();
+            proptest::prop_assume!(v.is_finite());
+            for text in [format!("{v:?}"), format!("{v:e}"), format!("{v:E}"), format!("{v}")] {
+                let e = Expr::compile(&format!("{text} * x"), &["x"]).unwrap();
+                proptest::prop_assert_eq!(e.eval(&[1.0]).to_bits(), v.to_bits(), "{}", text);
+            }
+        }
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_crash() {
+        let n = 100_000;
+        let text = format!("{}x{}", "(".repeat(n), ")".repeat(n));
+        let e = Expr::compile(&text, &["x"]).unwrap_err();
+        assert_eq!(e.position, MAX_DEPTH, "{e}");
+        assert!(e.message.contains("levels deep"), "{e}");
+        for text in [
+            format!("{}x", "-".repeat(n)),
+            format!("{}x{}", "sin(".repeat(n), ")".repeat(n)),
+            format!("x{}", "^x".repeat(n)),
+        ] {
+            let e = Expr::compile(&text, &["x"]).unwrap_err();
+            assert!(e.message.contains("levels deep"), "{e}");
+        }
+        // the limit itself is fine, for the front parser and the evaluator
+        let d = MAX_DEPTH - 1;
+        let text = format!("{}x{}", "(".repeat(d), ")".repeat(d));
+        assert_eq!(Expr::compile(&text, &["x"]).unwrap().eval(&[2.0]), 2.0);
+        let text = format!("{}x{}", "sin(".repeat(d / 2), ")".repeat(d / 2));
+        assert!(Expr::compile(&text, &["x"]).unwrap().eval(&[2.0]).is_finite());
     }
 
     #[test]

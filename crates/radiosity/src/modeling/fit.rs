@@ -45,9 +45,26 @@ pub struct Fit {
     pub max: f64,
 }
 
+/// Whether a smoothing factor can be met: a finite sum of squared distances, 0 or more. The
+/// message says what is wrong with it.
+pub fn check_smoothing(s: f64) -> Result<(), String> {
+    if s >= 0.0 && s.is_finite() {
+        Ok(())
+    } else if s.is_nan() {
+        Err("smoothing is not a number (NaN)".into())
+    } else if s < 0.0 {
+        Err(format!("smoothing {s} is negative"))
+    } else {
+        Err(format!("smoothing {s} is not finite"))
+    }
+}
+
 /// Fits a B-spline to `points` (at least `degree + 1` of them, and more than the control
 /// points).
 pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String> {
+    if let Some(s) = options.smoothing {
+        check_smoothing(s)?;
+    }
     let p = options.degree;
     if !(1..=5).contains(&p) {
         return Err(format!("degree {p} is not from 1 to 5"));
@@ -226,11 +243,26 @@ fn closest_param(c: &BSpline, mut u: f64, p: DVec3, periodic: bool) -> f64 {
 /// error: the line and column, and what is wrong.
 pub fn read_points_csv(text: &str) -> Result<Vec<DVec3>, CsvError> {
     let mut out = Vec::new();
+    // the line and count of the first point: every point has as many coordinates
+    let mut first: Option<(usize, usize)> = None;
     for row in csv::rows(text) {
         let row = row?;
         let v = &row.values;
         if v.len() != 2 && v.len() != 3 {
             return Err(row.error(0, format!("{} numbers; a point has 2 (x, y) or 3 (x, y, z)", v.len())));
+        }
+        match first {
+            None => first = Some((row.line, v.len())),
+            Some((line, n)) if n != v.len() => {
+                return Err(row.error(
+                    0,
+                    format!(
+                        "{} numbers, but the first point (line {line}) has {n}: every point has 2 (x, y) or every point 3 (x, y, z)",
+                        v.len()
+                    ),
+                ))
+            }
+            Some(_) => {}
         }
         if let Some(e) = row.non_finite("a coordinate is not finite") {
             return Err(e);
@@ -246,10 +278,15 @@ mod tests {
 
     #[test]
     fn csv_points() {
-        let p = read_points_csv("x,y\n0,1\n# note\n2 3 4\n\n").unwrap();
-        assert_eq!(p, vec![DVec3::new(0.0, 1.0, 0.0), DVec3::new(2.0, 3.0, 4.0)]);
+        let p = read_points_csv("x,y\n0,1\n# note\n2 3\n\n").unwrap();
+        assert_eq!(p, vec![DVec3::new(0.0, 1.0, 0.0), DVec3::new(2.0, 3.0, 0.0)]);
+        let p = read_points_csv("0;1;2\n2 3 4\n").unwrap();
+        assert_eq!(p, vec![DVec3::new(0.0, 1.0, 2.0), DVec3::new(2.0, 3.0, 4.0)]);
         assert_eq!(read_points_csv("0,1\n1,a\n").unwrap_err().line, 2);
         assert_eq!(read_points_csv("0,1,2,3\n").unwrap_err().line, 1);
+        let e = read_points_csv("# points\n0,1\n1,2\n2,3,4\n").unwrap_err();
+        assert_eq!(e.line, 4);
+        assert!(e.message.contains("line 2"), "{}", e.message);
     }
 
     #[test]

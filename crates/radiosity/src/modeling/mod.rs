@@ -81,6 +81,13 @@ impl Surfaces {
 /// two-sidedness, `element_size` the scene-wide element size (`None`: 1/20 of the bounding
 /// diagonal).
 pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f64>) -> Result<Surfaces> {
+    if objects.is_empty() {
+        return Err(Error::Invalid {
+            message: "the scene has no objects: there is nothing to light".into(),
+            hint: "add an [[objects]] table (docs/scene-format.md), e.g. a box and a polygon with an emitting material"
+                .into(),
+        });
+    }
     // Step: evaluate shapes into world-space polygons per object
     let mut polys: Vec<(usize, Vec<DVec3>)> = Vec::new();
     for (oi, obj) in objects.iter().enumerate() {
@@ -134,6 +141,7 @@ pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f6
         objects: objects.iter().map(|o| o.name.clone()).collect(),
         ..Default::default()
     };
+    let mut produced = vec![false; objects.len()];
     for (oi, poly) in polys {
         let obj = &objects[oi];
         let Some(normal) = unit_normal(&poly) else {
@@ -178,6 +186,7 @@ pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f6
             back: false,
         };
         out.surfaces.push(front);
+        produced[oi] = true;
         if let Some(rev) = back {
             out.surfaces.push(Surface {
                 object: oi,
@@ -190,7 +199,27 @@ pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f6
             });
         }
     }
+    // a part of an imported model may be all slivers (real assets have them): not an error
+    let empty = (0..objects.len()).find(|&oi| !produced[oi] && !matches!(objects[oi].shape, Shape::Mesh { .. }));
+    if let Some(oi) = empty {
+        return Err(no_surface(&objects[oi]));
+    }
     Ok(out)
+}
+
+/// The error of an object that gave no surface of non-zero area, with what to check.
+fn no_surface(obj: &Object) -> Error {
+    let hint = match &obj.shape {
+        Shape::Implicit { .. } => "its field has no zero inside its bounds (or is NaN there): check the field and `bounds`",
+        Shape::Csg { .. } => "the operation's result is empty (an intersection of solids that do not overlap, a difference that removes everything)",
+        Shape::Generated { .. } => "its expressions give NaN or infinite points, or a surface of zero area: check the expressions, ranges and sizes",
+        Shape::Polygon { .. } | Shape::Box { .. } | Shape::Mesh { .. } => "check the transform's scale",
+    };
+    Error::Object {
+        object: obj.name.clone(),
+        message: "the object gives no surface: nothing of it would be lit or seen".into(),
+        hint: hint.into(),
+    }
 }
 
 /// The closed triangle mesh of object `index` of the scene, in world space (its transform

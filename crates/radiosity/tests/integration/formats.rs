@@ -642,6 +642,20 @@ fn compare_gives_known_rmse_and_relative_error() {
     let back = radiosity::compare::read_image(&p).unwrap();
     let step = srgb_decode(188.0 / 255.0) - srgb_decode(187.0 / 255.0);
     assert!((back.rgb[1] as f64 - 0.5).abs() < step, "{:?}", back.rgb);
+    // a NaN or infinite pixel is an error naming the image and the pixel, not NaN metrics
+    let mut bad = r.clone();
+    bad.rgb[4] = f32::NAN;
+    let e = radiosity::compare::compare(&a, &bad, None, 0.01)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("the reference") && e.contains("pixel (1, 0)") && e.contains("green NaN"),
+        "{e}"
+    );
+    let p = d.path().join("nan.pfm");
+    radiosity::io::write_image(&p, &bad, 0.0, radiosity::scene::ToneMapping::Clamp).unwrap();
+    let e = radiosity::compare::read_image(&p).unwrap_err().to_string();
+    assert!(e.contains("nan.pfm") && e.contains("pixel (1, 0)"), "{e}");
 }
 
 // ------------------------------------------------------------------------------------------------

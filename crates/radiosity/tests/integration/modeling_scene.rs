@@ -280,3 +280,92 @@ fn geometry_errors_name_the_object() {
     let e = radiosity::pipeline::surfaces(&s).unwrap_err().to_string();
     assert!(e.contains("crossing") && e.contains("axis"), "{e}");
 }
+
+#[test]
+fn deep_nesting_is_a_located_error_not_a_crash() {
+    // 100,000 nested parentheses in an expression: an error at the parenthesis past the limit
+    let n = 100_000;
+    let deep = format!("{}x{}", "(".repeat(n), ")".repeat(n));
+    let body = format!("[[objects]]\ntype = \"heightfield\"\nmaterial = \"white\"\nz = \"y + {deep}\"\nx_range = [0, 1]\ny_range = [0, 1]\n");
+    let e = parse(&body).unwrap_err();
+    assert_eq!(e.line, 11, "{e}");
+    let limit = radiosity::modeling::expr::MAX_DEPTH;
+    // `z = "` is 5 characters, `y + ` 4 more, then the parentheses
+    assert_eq!(e.column, 5 + 4 + limit + 1, "{e}");
+    assert!(e.message.contains("levels deep"), "{e}");
+    // TOML nested 100,000 deep (arrays, inline tables, dotted keys) and csg operands nested
+    // 1,000 deep (the innermost has no operand): located errors, not a crash
+    let texts = [
+        format!("a = {}1{}\n", "[".repeat(n), "]".repeat(n)),
+        format!("a = {}1{}\n", "{ b = ".repeat(n), " }".repeat(n)),
+        format!("{} = 1\n", vec!["k"; n].join(".")),
+        format!(
+            "[[objects]]\ntype = \"csg\"\nmaterial = \"white\"\noperation = \"union\"\nobjects = [{}{}]\n",
+            "{ type = \"csg\", operation = \"union\", objects = [".repeat(1000),
+            "]}".repeat(1000)
+        ),
+    ];
+    for t in texts {
+        let e = parse(&t).unwrap_err();
+        assert!(e.line > 0, "{e}");
+    }
+}
+
+#[test]
+fn objects_that_give_no_surface_are_named() {
+    for (name, body, hint) in [
+        (
+            "nowhere",
+            "type = \"implicit\"\nshape = \"expression\"\nf = \"1 + x*x\"\nbounds = [[-1, -1, -1], [1, 1, 1]]\n",
+            "gives no surface",
+        ),
+        (
+            "undefined",
+            "type = \"implicit\"\nshape = \"expression\"\nf = \"sqrt(-1 - x*x)\"\nbounds = [[-1, -1, -1], [1, 1, 1]]\n",
+            "no zero",
+        ),
+        (
+            "flat",
+            "type = \"parametric\"\nx = \"s\"\ny = \"0\"\nz = \"0\"\ns_range = [0, 1]\nt_range = [0, 1]\n",
+            "zero area",
+        ),
+        (
+            "nan",
+            // found by the tessellation already, at its first point
+            "type = \"parametric\"\nx = \"sqrt(-1)\"\ny = \"t\"\nz = \"s\"\ns_range = [0, 1]\nt_range = [0, 1]\n",
+            "not finite at s = 0, t = 0",
+        ),
+    ] {
+        let s = parse(&format!("[[objects]]\nname = \"{name}\"\nmaterial = \"white\"\n{body}")).unwrap();
+        let e = radiosity::pipeline::surfaces(&s).unwrap_err().to_string();
+        assert!(e.contains(&format!("'{name}'")) && e.contains(hint), "{e}");
+    }
+    let e = radiosity::pipeline::surfaces(&parse("").unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no objects"), "{e}");
+}
+
+#[test]
+fn a_name_used_twice_is_an_error_naming_both_lines() {
+    let box_at = |name: &str| {
+        format!(
+            "[[objects]]\nname = \"{name}\"\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n"
+        )
+    };
+    let body = format!("{}{}{}", box_at("crate"), box_at("shelf"), box_at("crate"));
+    // the first `crate` is on line 9, the second on line 21
+    let e = parse(&body).unwrap_err();
+    assert_eq!(e.line, 21, "{e}");
+    assert!(
+        e.message.contains("objects[2]") && e.message.contains("objects[0] on line 9"),
+        "{e}"
+    );
+    // a default name counts too
+    let body = format!(
+        "{}[[objects]]\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n",
+        box_at("box1")
+    );
+    let e = parse(&body).unwrap_err();
+    assert!(e.message.contains("default name"), "{e}");
+}

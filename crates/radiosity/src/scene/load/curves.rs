@@ -361,11 +361,11 @@ impl Cx<'_> {
             ));
         }
         if let Some(s) = c.smoothing {
-            if s < 0.0 {
+            if let Err(m) = crate::modeling::fit::check_smoothing(s) {
                 return Err(self.at(
                     &p("smoothing"),
-                    format!("{owner}: smoothing {s} is negative"),
-                    "a sum of squared distances is 0 or more",
+                    format!("{owner}: {m}"),
+                    "a sum of squared distances: a finite number, 0 or more",
                 ));
             }
         }

@@ -373,6 +373,7 @@ impl<'a> Cx<'a> {
             .enumerate()
             .map(|(i, o)| self.object(i, o, &names, &f.meshing))
             .collect::<Result<Vec<_>, _>>()?;
+        self.unique_names(&objects)?;
         self.split_meshes(f, &mut objects, &mut materials, &mut bands)?;
         let element_size = match f.meshing.element_size {
             Some(s) => Some(self.element_size(&path!["meshing", "element_size"], s)?),

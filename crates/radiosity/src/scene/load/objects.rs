@@ -25,6 +25,44 @@ impl Cx<'_> {
         self.object_at(&base, name, o, materials, None, Some(index), meshing)
     }
 
+    /// Every object's name is its own (outputs and view-factor groups are named by them): a name
+    /// used twice is an error at the second, naming the line of the first.
+    pub(super) fn unique_names(&self, objects: &[Object]) -> Result<(), SceneError> {
+        let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+        let place = |i: usize| {
+            let named = path!["objects", i, "name"].to_vec();
+            if self.exists(&named) {
+                named
+            } else {
+                path!["objects", i].to_vec()
+            }
+        };
+        for (i, o) in objects.iter().enumerate() {
+            if let Some(&first) = seen.get(o.name.as_str()) {
+                let (line, _) = crate::error::line_column(self.text, self.locate(&place(first)).span.start);
+                let given = |k: usize| {
+                    if self.exists(&path!["objects", k, "name"]) {
+                        ""
+                    } else {
+                        " (its default name)"
+                    }
+                };
+                return Err(self.at(
+                    &place(i),
+                    format!(
+                        "objects[{i}] is named `{}`{}, like objects[{first}] on line {line}{}",
+                        o.name,
+                        given(i),
+                        given(first)
+                    ),
+                    "give every object a name of its own (outputs and view-factor groups are named after objects)",
+                ));
+            }
+            seen.insert(&o.name, i);
+        }
+        Ok(())
+    }
+
     /// An object at `base`: a top-level one (`parent` None) or an operand of the csg object
     /// `parent` = (name, material).
     pub(super) fn object_at(
