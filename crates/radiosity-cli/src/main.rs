@@ -2,6 +2,7 @@
 
 mod converge;
 mod formats;
+mod interrupt;
 mod report;
 mod viewfactors;
 
@@ -58,8 +59,9 @@ enum Command {
         /// Number of control points (else the fewest that meet --smoothing).
         #[arg(long)]
         control_points: Option<usize>,
-        /// Largest sum of squared distances, when --control-points is not given.
-        #[arg(long)]
+        /// Largest sum of squared distances, when --control-points is not given (a finite
+        /// number, 0 or more).
+        #[arg(long, allow_negative_numbers = true)]
         smoothing: Option<f64>,
         /// Degree of the spline.
         #[arg(long, default_value_t = 3)]
@@ -292,6 +294,7 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    interrupt::install();
     match cli.command {
         Command::Render(args) => render(args),
         Command::Bake(mut args) => {
@@ -520,10 +523,10 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
     let mut scene = formats::load_input(args.scene.as_deref(), args.quiet)?;
     apply_overrides(&mut scene, args);
     let bars = Arc::new(Bars::new(args.quiet));
-    {
+    let mut stop = Some({
         let b = bars.clone();
-        let _ = ctrlc::set_handler(move || b.cancel());
-    }
+        interrupt::stop_with(move || b.cancel())
+    });
     if let Ok(v) = std::env::var("RADIOSITY_STOP_AFTER_ITERATIONS") {
         // for tests of an interrupted solve: behave as if Ctrl-C came after this many iterations
         bars.stop_after(v.parse().unwrap_or(0));
@@ -536,11 +539,17 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
     }
     // a stopped solve still gives an image: render it without letting the stop cancel that too
     let stopped = solved.solution.cancelled;
+    if stopped {
+        // the stop is spent: another signal ends the program (removing any unfinished file)
+        stop = None;
+    }
     let quiet_bars = Bars::new(true);
     let render_progress: &dyn radiosity::progress::Progress = if stopped { &quiet_bars } else { bars.as_ref() };
     let wants_image = args.output.is_some() || args.linear.is_some() || snapshots.is_some();
     if wants_image {
         let image = radiosity::pipeline::render_solved(&scene, &mut solved, render_progress)?;
+        // the files: a signal while they are written removes the unfinished one and ends the run
+        stop = None;
         if let Some(o) = &args.output {
             radiosity::io::write_image(o, &image, scene.render.exposure, scene.render.tone_mapping)?;
         }
@@ -551,6 +560,7 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
             obs.write_final(&image)?;
         }
     }
+    drop(stop);
     formats::write_exports(&args.export, &scene, &solved, args.quiet)?;
     if stopped {
         report::summary(&scene, &solved, args, started.elapsed().as_secs_f64());
@@ -578,7 +588,14 @@ fn run_fit(
     closed: bool,
     output: Option<&std::path::Path>,
 ) -> Result<(), Error> {
-    use radiosity::modeling::fit::{fit_bspline, read_points_csv, FitOptions};
+    use radiosity::modeling::fit::{check_smoothing, fit_bspline, read_points_csv, FitOptions};
+    if let Some(s) = smoothing {
+        check_smoothing(s).map_err(|m| Error::Invalid {
+            message: format!("--smoothing: {m}"),
+            hint: "give the largest sum of squared distances from the points to the curve, e.g. --smoothing 0.01"
+                .into(),
+        })?;
+    }
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
         path: path.to_path_buf(),
         message: format!("cannot read the points: {e}"),
@@ -638,8 +655,7 @@ fn serve(args: &ServeArgs) -> Result<(), Error> {
         eprintln!("radiosity: {n}");
     }
     let stopper = server.stopper();
-    // a second Ctrl-C handler cannot be set: serve is the only command of the process
-    let _ = ctrlc::set_handler(move || stopper.stop());
+    let _stop = interrupt::stop_with(move || stopper.stop());
     println!("radiosity: serving {} at {}", args.scene.display(), server.url());
     println!("radiosity: press Ctrl-C to stop");
     use std::io::Write as _;

@@ -128,6 +128,8 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
         sol.history.last().map_or(0.0, |h| h.residual),
         if sol.converged {
             ""
+        } else if sol.cancelled {
+            " (interrupted before it converged)"
         } else {
             " (NOT converged: raise solver.max_iterations)"
         }

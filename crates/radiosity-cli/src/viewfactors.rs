@@ -66,10 +66,10 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
 
     // Step: the facet matrix, then groups and corrections
     let bars = Arc::new(Bars::new(a.quiet));
-    {
+    let stop = {
         let b = bars.clone();
-        let _ = ctrlc::set_handler(move || b.cancel());
-    }
+        crate::interrupt::stop_with(move || b.cancel())
+    };
     let started = std::time::Instant::now();
     let (mut vf, stats) = options.compute(&facets, settings, bars.as_ref())?;
     if let Some((group, groups)) = &labels {
@@ -89,7 +89,8 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         None
     };
 
-    // Step: stream the rows to the output
+    // Step: stream the rows to the output (a signal now removes the unfinished file)
+    drop(stop);
     let m = &vf;
     write_matrix(&a.output, &vf.names, a.threshold, &|i, buf| m.row(i, buf))?;
     if !a.quiet {

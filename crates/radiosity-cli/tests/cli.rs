@@ -383,6 +383,11 @@ fn an_interrupted_solve_writes_the_solution_so_far_and_no_partial_file() {
             "{solver}: {}",
             stderr(&o)
         );
+        assert!(
+            stderr(&o).contains("interrupted before it converged") && !stderr(&o).contains("NOT converged"),
+            "{solver}: {}",
+            stderr(&o)
+        );
         let bytes = std::fs::read(&out).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
         let left: Vec<_> = std::fs::read_dir(d.path())
@@ -430,4 +435,90 @@ fn converge_writes_a_chart_and_a_csv_for_every_solver() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
+}
+
+/// The names in a folder, sorted.
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_signal_during_a_write_removes_the_unfinished_file() {
+    for signal in ["INT", "TERM", "HUP"] {
+        let d = tmpdir();
+        let scene = d.path().join("scene.toml");
+        std::fs::write(&scene, GOOD).unwrap();
+        let child = bin()
+            .arg("mesh")
+            .arg(&scene)
+            .arg("-o")
+            .arg(d.path().join("out.ply"))
+            .arg("--quiet")
+            // every write waits a minute with its temporary file made: the signal comes then
+            .env("RADIOSITY_TEST_PAUSE_WRITES_MS", "60000")
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let tmp = format!(".radiosity-{}-", child.id());
+        let t = std::time::Instant::now();
+        while !names_in(d.path()).iter().any(|n| n.starts_with(&tmp)) {
+            assert!(
+                t.elapsed().as_secs() < 60,
+                "{signal}: no temporary file: {:?}",
+                names_in(d.path())
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let killed = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(130), "{signal}: {}", stderr(&o));
+        assert!(stderr(&o).contains("interrupted"), "{signal}: {}", stderr(&o));
+        assert_eq!(names_in(d.path()), ["scene.toml"], "{signal}");
+    }
+}
+
+#[test]
+fn a_write_removes_the_stale_temporary_files_of_dead_processes() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let an_hour_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(3600);
+    // a process id above Linux's largest (2^22) was never alive; this test's own process is
+    let dead = ".radiosity-4194999999-aB3dEf.tmp";
+    let live = format!(".radiosity-{}-aB3dEf.tmp", std::process::id());
+    let young = ".radiosity-4194999998-aB3dEf.tmp";
+    let other = ".radiosity-aB3dEf.tmp";
+    for (name, old) in [(dead, true), (live.as_str(), true), (young, false), (other, true)] {
+        let f = std::fs::File::create(d.path().join(name)).unwrap();
+        if old {
+            f.set_modified(an_hour_ago).unwrap();
+        }
+    }
+    let o = bin()
+        .arg("mesh")
+        .arg(&scene)
+        .arg("-o")
+        .arg(d.path().join("out.ply"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut expected = vec![
+        other.to_string(),
+        young.to_string(),
+        live,
+        "out.ply".into(),
+        "scene.toml".into(),
+    ];
+    expected.sort();
+    assert_eq!(names_in(d.path()), expected);
 }

@@ -152,3 +152,52 @@ fn bad_format_inputs_fail_cleanly() {
         .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }
+
+#[test]
+fn fit_refuses_a_smoothing_it_cannot_meet_and_points_of_mixed_sizes() {
+    let d = tempfile::tempdir().unwrap();
+    let points: String = (0..40).map(|k| format!("{},{}\n", k, (k as f64 * 0.3).sin())).collect();
+    std::fs::write(d.path().join("p.csv"), &points).unwrap();
+    for (s, what) in [("nan", "NaN"), ("-1", "negative"), ("inf", "not finite")] {
+        let o = run(&["fit", "p.csv", "--smoothing", s, "-o", "curve.csv"], d.path());
+        assert_eq!(o.status.code(), Some(1), "{s}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("--smoothing") && stderr(&o).contains(what),
+            "{s}: {}",
+            stderr(&o)
+        );
+    }
+    let o = run(&["fit", "p.csv", "--smoothing", "0.5"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(d.path().join("mixed.csv"), format!("{points}1,2,3\n")).unwrap();
+    let o = run(&["fit", "mixed.csv"], d.path());
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("mixed.csv:41:") && stderr(&o).contains("line 1"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.path().join("curve.csv").exists());
+}
+
+#[test]
+fn compare_refuses_an_image_with_nan_pixels() {
+    let d = tempfile::tempdir().unwrap();
+    let pfm = |v: f32| {
+        let mut b = b"PF\n2 1\n-1.0\n".to_vec();
+        for k in 0..6 {
+            b.extend_from_slice(&(if k == 4 { v } else { 0.5f32 }).to_le_bytes());
+        }
+        b
+    };
+    std::fs::write(d.path().join("good.pfm"), pfm(0.5)).unwrap();
+    std::fs::write(d.path().join("nan.pfm"), pfm(f32::NAN)).unwrap();
+    let o = run(&["compare", "nan.pfm", "good.pfm"], d.path());
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("nan.pfm") && stderr(&o).contains("pixel (1, 0)"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(run(&["compare", "good.pfm", "good.pfm"], d.path()).status.success());
+}

@@ -11,6 +11,7 @@ pub mod matrix;
 pub mod mesh;
 pub mod mitsuba;
 pub mod model;
+pub mod temporary;
 
 use crate::error::{Error, Result};
 use crate::render::Image;
@@ -53,7 +54,9 @@ impl ImageFormat {
     }
 }
 
-/// Writes `bytes` produced by `write` to `path` atomically (temporary file, then rename).
+/// Writes `bytes` produced by `write` to `path` atomically (temporary file, then rename). The
+/// temporary file is named and registered as [`temporary`] describes; after
+/// [`temporary::abandon_writes`] every write fails with [`Error::Cancelled`].
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -64,13 +67,11 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
         message: format!("{what}: {e}"),
         source: Some(e),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".radiosity-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
+    let mut tmp = temporary::create(&dir)
+        .ok_or(Error::Cancelled)?
         .map_err(|e| io_err(e, "cannot create a file in that directory"))?;
     {
-        let mut buf = std::io::BufWriter::new(tmp.as_file_mut());
+        let mut buf = std::io::BufWriter::new(tmp.file());
         write(&mut buf).map_err(|e| io_err(e, "cannot write"))?;
         buf.flush().map_err(|e| io_err(e, "cannot write"))?;
     }
@@ -78,8 +79,9 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
+        let _ = tmp.file().set_permissions(std::fs::Permissions::from_mode(0o644));
     }
+    temporary::test_pause();
     tmp.persist(path)
         .map_err(|e| io_err(e.error, "cannot move the finished file into place"))?;
     Ok(())
