@@ -75,7 +75,7 @@ async fn guard(State(app): State<App>, req: Request, next: Next) -> Response {
         return error(
             StatusCode::FORBIDDEN,
             format!("this server does not answer for host '{host}'"),
-            "open the URL the server printed (127.0.0.1 or localhost with its port)",
+            "open the URL the server printed (its address or localhost, with its port)",
         );
     }
     if let Some(origin) = req.headers().get(header::ORIGIN).and_then(|o| o.to_str().ok()) {

@@ -194,8 +194,15 @@ pub fn start(options: Options) -> Result<Server, Error> {
         None
     };
     let hosts = if options.host.is_loopback() {
+        // the printed URL's own host (any of 127/8 or ::1), and the usual names of loopback
         let p = addr.port();
-        vec![format!("127.0.0.1:{p}"), format!("localhost:{p}"), format!("[::1]:{p}")]
+        let mut hosts = vec![addr.to_string(), format!("localhost:{p}")];
+        for h in [format!("127.0.0.1:{p}"), format!("[::1]:{p}")] {
+            if !hosts.contains(&h) {
+                hosts.push(h);
+            }
+        }
+        hosts
     } else {
         Vec::new()
     };

@@ -479,6 +479,24 @@ fn saving_the_scene_file_reloads_it_and_a_broken_file_keeps_the_last_good_scene(
     assert!(message.contains("room.toml:") && message.contains("fov"), "{message}");
     assert_eq!(scene["generation"].as_u64().unwrap(), g, "the last good scene stays");
     assert_eq!(get(a, "/api/frame").0, 200);
+    // an expression of 100,000 nested parentheses: a located error, the server goes on
+    let n = 100_000;
+    let deep = format!(
+        "{}[[objects]]\ntype = \"heightfield\"\nmaterial = \"white\"\nz = \"{}x{}\"\nx_range = [0, 1]\ny_range = [0, 1]\n",
+        room(30.0),
+        "(".repeat(n),
+        ")".repeat(n)
+    );
+    std::fs::write(&fx.path, deep).unwrap();
+    let scene = wait_scene(a, |s| {
+        s["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("levels deep"))
+    });
+    let message = scene["error"]["message"].as_str().unwrap();
+    assert!(message.contains("room.toml:"), "{message}");
+    assert_eq!(scene["generation"].as_u64().unwrap(), g, "the last good scene stays");
+    assert_eq!(get(a, "/api/frame").0, 200);
 }
 
 #[test]
@@ -540,6 +558,35 @@ fn a_bad_scene_or_a_network_address_fails_before_serving() {
     .err()
     .unwrap();
     assert!(e.to_string().contains("--open-to-network"), "{e}");
+}
+
+#[test]
+fn any_loopback_address_serves_the_url_it_prints() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("room.toml");
+    std::fs::write(&path, room(1.0)).unwrap();
+    let server = radiosity_web::start(radiosity_web::Options {
+        scene: path,
+        host: "127.0.0.2".parse().unwrap(),
+        port: 0,
+        watch: false,
+        ..Default::default()
+    })
+    .unwrap();
+    let a = server.addr;
+    let url = server.url();
+    let host = url.trim_start_matches("http://").trim_end_matches('/');
+    assert_eq!(host, format!("127.0.0.2:{}", a.port()));
+    let request = |host: &str| {
+        format!("GET /api/scene HTTP/1.1\r\nHost: {host}\r\nOrigin: http://{host}\r\nConnection: close\r\n\r\n")
+    };
+    let (s, text) = raw(a, request(host).as_bytes());
+    assert_eq!(s, 200, "{text}");
+    let (s, text) = raw(a, request(&format!("localhost:{}", a.port())).as_bytes());
+    assert_eq!(s, 200, "{text}");
+    let (s, _) = raw(a, request(&format!("127.0.0.3:{}", a.port())).as_bytes());
+    assert_eq!(s, 403, "another address than the one served is refused");
+    server.stop().unwrap();
 }
 
 #[test]
