@@ -96,3 +96,24 @@ def test_tqdm_adapter():
 def test_not_callable():
     with pytest.raises(TypeError, match="progress must be a callable"):
         closed_room().solve(progress=3)
+
+
+def test_the_scene_can_change_during_a_solve():
+    # the scene is copied when solve starts: changing it from the callback (the calling thread)
+    # or from another thread raises nothing, and the running solve keeps the scene it started with
+    scene = closed_room(element_size=0.5)
+    changed = []
+
+    def progress(stage, done, total):
+        if not changed:
+            scene.set_meshing(element_size=0.25)
+            worker = threading.Thread(target=lambda: scene.add_material("late", reflectance=0.1))
+            worker.start()
+            worker.join()
+            changed.append(stage)
+
+    solution = scene.solve(progress=progress)
+    assert changed
+    assert "late" in scene.to_toml()
+    assert solution.n_elements == closed_room(element_size=0.5).solve().n_elements
+    assert scene.solve().n_elements > solution.n_elements

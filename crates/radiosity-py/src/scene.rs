@@ -432,11 +432,13 @@ impl Scene {
 
     /// Builds, meshes, computes form factors and solves; the keywords override the scene's
     /// settings for this call (`method`: form factors, `solver`: solver method). `progress` is
-    /// called as progress(stage, done, total). Ctrl-C raises KeyboardInterrupt.
+    /// called as progress(stage, done, total). Ctrl-C raises KeyboardInterrupt. The scene is
+    /// copied when the call starts: changing it meanwhile (from another thread or the progress
+    /// callback) is allowed and changes the next solve, not this one.
     #[pyo3(signature = (method = None, solver = None, *, element_size = None, tolerance = None,
         max_iterations = None, relaxation = None, seed = None, progress = None))]
     fn solve(
-        &self,
+        slf: &Bound<'_, Self>,
         py: Python<'_>,
         method: Option<&Bound<'_, PyAny>>,
         solver: Option<&Bound<'_, PyAny>>,
@@ -447,7 +449,8 @@ impl Scene {
         seed: Option<&Bound<'_, PyAny>>,
         progress: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Solution> {
-        let scene = self.resolved(
+        // the borrow of the Scene ends here, before the long part
+        let scene = slf.borrow().resolved(
             py,
             &[
                 ("form_factors", "method", opt("method", method)?),
@@ -463,10 +466,11 @@ impl Scene {
         Ok(Solution::new(scene, solved))
     }
 
-    /// Builds, meshes and computes form factors once, to solve with several solvers.
+    /// Builds, meshes and computes form factors once, to solve with several solvers. The scene
+    /// is copied when the call starts, as for `solve`.
     #[pyo3(signature = (method = None, *, element_size = None, seed = None, progress = None))]
     fn prepare(
-        &self,
+        slf: &Bound<'_, Self>,
         py: Python<'_>,
         method: Option<&Bound<'_, PyAny>>,
         element_size: Option<&Bound<'_, PyAny>>,
@@ -478,9 +482,12 @@ impl Scene {
             ("meshing", "element_size", opt("element_size", element_size)?),
             ("form_factors", "seed", opt("seed", seed)?),
         ];
-        let scene = self.resolved(py, &overrides)?;
+        // copies of the Scene: the borrow ends before the long part
+        let (scene, mut source) = {
+            let this = slf.borrow();
+            (this.resolved(py, &overrides)?, this.clone())
+        };
         let prepared = progress::run(py, progress, |p| radiosity::pipeline::prepare(&scene, p))?;
-        let mut source = self.clone();
         for (section, key, value) in overrides {
             if let Some(v) = value {
                 set_key(&mut source.doc, section, key, v);
@@ -492,12 +499,13 @@ impl Scene {
 
     /// A quick render for Jupyter: the whole pipeline at most 256 pixels wide or high, one
     /// sample per pixel. `None` while the scene has no camera.
-    fn _repr_png_<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyBytes>>> {
-        let Some(core) = &self.core else { return Ok(None) };
-        let (w, h) = (core.camera.width, core.camera.height);
+    fn _repr_png_<'py>(slf: &Bound<'py, Self>, py: Python<'py>) -> PyResult<Option<Bound<'py, PyBytes>>> {
+        let Some(mut scene) = slf.borrow().core.clone() else {
+            return Ok(None);
+        };
+        let (w, h) = (scene.camera.width, scene.camera.height);
         let k = (PREVIEW_SIZE as f64 / w.max(h) as f64).min(1.0);
         let size = |x: u32| ((x as f64 * k).round() as u32).max(1);
-        let mut scene = core.clone();
         scene.camera.width = size(w);
         scene.camera.height = size(h);
         scene.render.samples_per_pixel = 1;

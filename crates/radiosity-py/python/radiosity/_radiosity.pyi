@@ -112,7 +112,10 @@ class Scene:
         relaxation: Optional[float] = None,
         seed: Optional[int] = None,
         progress: Optional[_Progress] = None,
-    ) -> Solution: ...
+    ) -> Solution:
+        """Solves a copy of the scene made when the call starts: the Scene may be changed
+        meanwhile (another thread, the progress callback), which changes the next solve only."""
+        ...
     def prepare(
         self,
         method: Optional[str] = None,
@@ -120,7 +123,9 @@ class Scene:
         element_size: Optional[float] = None,
         seed: Optional[int] = None,
         progress: Optional[_Progress] = None,
-    ) -> Prepared: ...
+    ) -> Prepared:
+        """Like solve, on a copy of the scene made when the call starts."""
+        ...
     def _repr_png_(self) -> Optional[bytes]: ...
 
 @final
