@@ -432,7 +432,8 @@ transform = {{ translate = [3.4, 0.4, 4.2] }}
         for j in 0..k {
             let (x, z) = (0.4 + i as f64 * s, 1.0 + j as f64 * s);
             text += &format!(
-                "[[objects]]\nname = \"cube\"\ntype = \"box\"\nmaterial = \"wall\"\nmin = [{x}, 0, {z}]\nmax = [{}, {}, {}]\n",
+                "[[objects]]\nname = \"cube{}\"\ntype = \"box\"\nmaterial = \"wall\"\nmin = [{x}, 0, {z}]\nmax = [{}, {}, {}]\n",
+                i * k + j,
                 x + 0.6 * s,
                 0.6 * s,
                 z + 0.6 * s
