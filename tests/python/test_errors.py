@@ -112,3 +112,16 @@ def test_other_errors(room, tmp_path):
     assert "gauss-seidel" in info.value.hint
     with pytest.raises(radiosity.InvalidArgument, match="over the memory budget of 2 MiB"):
         room.prepare(element_size=0.1)
+
+
+def test_sizes_and_counts_past_their_bounds(room):
+    # the core's bounds (16384 pixels a side, 65536 samples), as in the CLI and scene files
+    sol = room.solve()
+    with pytest.raises(radiosity.InvalidArgument, match="outside 1 to 16384"):
+        sol.render(65536, 65536)
+    with pytest.raises(radiosity.InvalidArgument, match="more than 65536"):
+        sol.render(8, 8, samples_per_pixel=4294967295)
+    with pytest.raises(radiosity.SceneError, match="more than 65536"):
+        room.set_form_factors(visibility_rays=4294967295)
+    with pytest.raises(radiosity.InvalidArgument, match="more than 65536"):
+        radiosity.view_factors(room, rays=4294967295)

@@ -165,7 +165,7 @@ fn draw(series: &Series, elements: u64) -> Result<Vec<u8>, Error> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
         .map_err(|_| fail("font".into()))?;
     let (w, h) = (1200u32, 500u32);
-    let mut buf = vec![0u8; (w * h * 3) as usize];
+    let mut buf = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;

@@ -6,7 +6,7 @@ mod report;
 mod viewfactors;
 
 use clap::{Parser, Subcommand};
-use radiosity::scene::{FormFactorMethod, RenderMode, Scene, SolverMethod, ToneMapping};
+use radiosity::scene::{FormFactorMethod, RenderMode, RenderSettings, Scene, SolverMethod, ToneMapping, MAX_THREADS};
 use radiosity::viewfactor::{Correction, ViewFactorOptions};
 use radiosity::Error;
 use report::{print_error, Bars};
@@ -151,17 +151,18 @@ struct ViewFactorArgs {
     /// Cut facets into elements of at most this size first (more accurate for close facets).
     #[arg(long)]
     element_size: Option<f64>,
-    /// Rays per facet pair (analytic, exact, monte-carlo; 256) or per facet (hemisphere; 4096).
+    /// Rays per facet pair (analytic, exact, monte-carlo; 256, at most 65536) or per facet
+    /// (hemisphere; 4096, at most 16777216).
     #[arg(long)]
     rays: Option<u32>,
-    /// Hemicube resolution.
+    /// Hemicube resolution: an even number from 2 to 2048.
     #[arg(long)]
     resolution: Option<u32>,
     /// Receiver quadrature accuracy of the analytic method (1: about 1e-3 per factor, as for
     /// images; above 1: tolerance 1e-3 / q³; 3, the default here: within 1e-4 of the exact value).
     #[arg(long, default_value_t = ViewFactorOptions::DEFAULT.quadrature)]
     quadrature: f64,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// No progress bars and no summary.
@@ -226,13 +227,13 @@ struct RenderArgs {
     /// Image mode (overrides render.mode).
     #[arg(long, value_enum)]
     mode: Option<RenderMode>,
-    /// Camera samples per pixel (overrides render.samples_per_pixel).
+    /// Camera samples per pixel, 1 to 65536 (overrides render.samples_per_pixel).
     #[arg(long)]
     spp: Option<u32>,
     /// Extra samples for pixels an edge crosses, 0 for none (overrides render.edge_samples).
     #[arg(long)]
     edge_samples: Option<u32>,
-    /// Image size WIDTHxHEIGHT (overrides camera.resolution).
+    /// Image size WIDTHxHEIGHT, each 1 to 16384 (overrides camera.resolution).
     #[arg(long, value_parser = parse_resolution)]
     resolution: Option<(u32, u32)>,
     /// Exposure in stops (overrides render.exposure).
@@ -241,7 +242,7 @@ struct RenderArgs {
     /// Tone mapping (overrides render.tone_mapping).
     #[arg(long, value_enum)]
     tone_mapping: Option<ToneMapping>,
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Write intermediate images into this folder while solving (progressive display).
@@ -282,12 +283,12 @@ fn parse_every(s: &str) -> Result<Every, String> {
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or("expected WIDTHxHEIGHT, e.g. 512x512")?;
-    let w: u32 = w.trim().parse().map_err(|_| "width is not a whole number")?;
-    let h: u32 = h.trim().parse().map_err(|_| "height is not a whole number")?;
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err("width and height must be between 1 and 16384".into());
+    let w: u64 = w.trim().parse().map_err(|_| "width is not a whole number")?;
+    let h: u64 = h.trim().parse().map_err(|_| "height is not a whole number")?;
+    if let Some(problem) = radiosity::scene::Camera::size_problem(w, h) {
+        return Err(problem);
     }
-    Ok((w, h))
+    Ok((w as u32, h as u32))
 }
 
 fn main() -> ExitCode {
@@ -459,12 +460,16 @@ fn check_args(a: &RenderArgs) -> Result<(), Error> {
             "use --spp 1 or more",
         );
     }
-    if a.threads == Some(0) {
-        return bad(
-            "--threads 0".into(),
-            "use --threads 1 or more, or leave it out to use every core",
-        );
+    let max = RenderSettings::MAX_SAMPLES;
+    for (flag, v) in [("--spp", a.spp), ("--edge-samples", a.edge_samples)] {
+        if let Some(v) = v.filter(|&v| v > max) {
+            return bad(
+                format!("{flag} {v} is more than {max}, the most it takes"),
+                "the render's work grows with it; a few to a few hundred samples are usual",
+            );
+        }
     }
+    check_threads(a.threads)?;
     if let Some(e) = a.exposure {
         if !e.is_finite() {
             return bad(
@@ -497,6 +502,17 @@ fn check_args(a: &RenderArgs) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// `--threads`: from 1 to [`MAX_THREADS`].
+pub(crate) fn check_threads(threads: Option<usize>) -> Result<(), Error> {
+    match threads {
+        Some(t) if t == 0 || t > MAX_THREADS => Err(Error::Invalid {
+            message: format!("--threads {t} is outside 1 to {MAX_THREADS}"),
+            hint: "use --threads 1 or more (about the machine's cores), or leave it out to use every core".into(),
+        }),
+        _ => Ok(()),
+    }
 }
 
 fn render(args: RenderArgs) -> ExitCode {

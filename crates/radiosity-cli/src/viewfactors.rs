@@ -30,12 +30,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         corrections: a.enforce.clone(),
     };
     options.check(Spelling::Flags)?;
-    if a.threads == Some(0) {
-        return Err(invalid(
-            "--threads 0".into(),
-            "use --threads 1 or more, or leave it out to use every core",
-        ));
-    }
+    crate::check_threads(a.threads)?;
     if let Some(t) = a.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
     }

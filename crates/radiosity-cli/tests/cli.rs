@@ -300,6 +300,46 @@ fn zero_resolution() {
 }
 
 #[test]
+fn image_sizes_and_counts_past_their_bounds() {
+    for size in ["[4294967295, 4294967295]", "[65536, 65536]", "[100000, 100000]"] {
+        bad(
+            &GOOD.replace("resolution = [24, 16]", &format!("resolution = {size}")),
+            &["scene.toml:", "resolution", "16384"],
+        );
+    }
+    bad(
+        &format!("{GOOD}\n[form_factors]\nvisibility_rays = 4294967295\n"),
+        &["scene.toml:", "visibility_rays", "65536"],
+    );
+    bad(
+        &format!("{GOOD}\n[render]\nsamples_per_pixel = 4294967295\n"),
+        &["scene.toml:", "samples_per_pixel", "65536"],
+    );
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = d.path().join("out.png");
+    for (flag, value, needle) in [
+        ("--resolution", "65536x65536", "16384"),
+        ("--spp", "4294967295", "--spp 4294967295 is more than 65536"),
+        ("--threads", "100000", "--threads 100000 is outside 1 to 1024"),
+    ] {
+        let o = bin()
+            .arg("render")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .args([flag, value])
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert!(!o.status.success() && !err.contains("panicked"), "{flag}: {err}");
+        assert!(err.contains(needle), "{flag}: {err}");
+        assert!(!out.exists());
+    }
+}
+
+#[test]
 fn missing_obj_file() {
     let text = format!("{GOOD}\n[[objects]]\ntype = \"mesh\"\nfile = \"missing.obj\"\nmaterial = \"wall\"\n");
     bad(&text, &["scene.toml:", "missing.obj"]);

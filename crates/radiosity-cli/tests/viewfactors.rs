@@ -228,6 +228,18 @@ fn bad_viewfactor_inputs() {
     let o = out.to_str().unwrap();
     let bad_index = write(d.path(), "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
     let labels = write(d.path(), "labels.txt", "a\nb\n");
+    let hemicube = |r| {
+        vec![
+            "viewfactors",
+            obj.as_str(),
+            "-o",
+            o,
+            "--method",
+            "hemicube",
+            "--resolution",
+            r,
+        ]
+    };
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["viewfactors", "missing.obj", "-o", o], "missing.obj"),
         (vec!["viewfactors", &obj, "-o", "x.bmp"], ".npy"),
@@ -241,20 +253,18 @@ fn bad_viewfactor_inputs() {
             vec!["viewfactors", &obj, "-o", o, "--method", "hemicube", "--no-obstruction"],
             "no-obstruction",
         ),
-        (
-            vec![
-                "viewfactors",
-                &obj,
-                "-o",
-                o,
-                "--method",
-                "hemicube",
-                "--resolution",
-                "7",
-            ],
-            "even",
-        ),
+        (hemicube("7"), "even"),
         (vec!["viewfactors", &obj, "-o", o, "--threshold", "-1"], "threshold"),
+        // counts that would wrap or run without end are refused, not computed
+        (
+            vec!["viewfactors", &obj, "-o", o, "--rays", "4294967295"],
+            "--rays 4294967295 is more than 65536",
+        ),
+        (
+            vec!["viewfactors", &obj, "-o", o, "--threads", "100000"],
+            "--threads 100000 is outside 1 to 1024",
+        ),
+        (hemicube("8192"), "from 2 to 2048"),
     ];
     for (args, needle) in cases {
         let r = run(&args);

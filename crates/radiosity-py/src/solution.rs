@@ -11,7 +11,7 @@ use pyo3::types::{PyBytes, PyDict};
 use radiosity::names::Named;
 use radiosity::pipeline::{Solved, Timings};
 use radiosity::render::Image;
-use radiosity::scene::{RenderMode, Scene as CoreScene, ToneMapping};
+use radiosity::scene::{Camera, RenderMode, RenderSettings, Scene as CoreScene, ToneMapping};
 use std::path::PathBuf;
 
 /// The longest side of the image `_repr_png_` renders.
@@ -81,11 +81,11 @@ impl Solution {
             (None, Some(h)) => (((h as f64 * w0 as f64 / h0 as f64).round() as u32).max(1), h),
             (None, None) => (w0, h0),
         };
-        if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+        if let Some(problem) = Camera::size_problem(w as u64, h as u64) {
             return Err(invalid(
                 py,
-                format!("image size {w} × {h} is outside 1 to 16384 pixels"),
-                "give width and height between 1 and 16384",
+                problem,
+                &format!("give width and height from 1 to {}", Camera::MAX_SIDE),
             ));
         }
         scene.camera.width = w;
@@ -96,6 +96,16 @@ impl Solution {
                     py,
                     "samples_per_pixel = 0: an image needs at least one sample per pixel".into(),
                     "use 1 or more",
+                ));
+            }
+            if s > RenderSettings::MAX_SAMPLES {
+                return Err(invalid(
+                    py,
+                    format!(
+                        "samples_per_pixel = {s} is more than {}, the most it takes",
+                        RenderSettings::MAX_SAMPLES
+                    ),
+                    "the render's work grows with it; a few to a few hundred samples are usual",
                 ));
             }
             scene.render.samples_per_pixel = s;

@@ -482,6 +482,24 @@ fn saving_the_scene_file_reloads_it_and_a_broken_file_keeps_the_last_good_scene(
 }
 
 #[test]
+fn a_saved_scene_that_cannot_fit_keeps_the_last_good_scene() {
+    // a sphere at tessellation tolerance 1e-9 asks for a grid of billions of points: refused
+    // before it allocates, with the figure, and the viewer goes on with the last good scene
+    let fx = Fixture::new(true);
+    let a = fx.addr();
+    wait_frame(a, |f| f["converged"] == true && f["generation"] == 1);
+    let ball = "[[objects]]\nname = \"ball\"\ntype = \"sphere\"\nradius = 0.1\nmaterial = \"white\"\n\
+                transform = { translate = [0.5, 0.3, 0.5] }\n";
+    let text = room(30.0).replace("element_size = 0.25", "element_size = 0.25\ntolerance = 1e-9") + ball;
+    std::fs::write(&fx.path, text).unwrap();
+    let scene = wait_scene(a, |s| !s["error"].is_null());
+    let message = scene["error"]["message"].as_str().unwrap();
+    assert!(message.contains("ball") && message.contains("grid of"), "{message}");
+    assert_eq!(scene["generation"].as_u64().unwrap(), 1, "the last good scene stays");
+    assert_eq!(get(a, "/api/frame").0, 200);
+}
+
+#[test]
 fn the_live_socket_sends_the_latest_frame_first() {
     use futures_util::StreamExt;
     let fx = Fixture::new(false);

@@ -57,7 +57,7 @@ pub fn compare(a: &Image, r: &Image, mask: Option<&Image>, epsilon: f64) -> Resu
             hint: "the default is 0.01 (radiance units)".into(),
         });
     }
-    let n = (a.width * a.height) as usize;
+    let n = a.width as usize * a.height as usize;
     let mut sq = [0.0f64; 3];
     let mut rel = [0.0f64; 3];
     let mut sa = [0.0f64; 3];

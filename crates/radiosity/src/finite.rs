@@ -55,9 +55,55 @@ pub fn check_image(stage: &str, image: &Image) -> Result<()> {
     }
 }
 
+/// The object of element `i`.
+fn object_of(i: usize, el: &Elements, surfaces: &Surfaces) -> String {
+    surfaces
+        .surfaces
+        .get(el.surface[i] as usize)
+        .and_then(|s| surfaces.objects.get(s.object))
+        .map_or_else(|| "?".to_string(), Clone::clone)
+}
+
+/// The first input of the elements that no stage can compute with, as the error to give
+/// instead of the stage's: an element whose area, centroid or normal is not finite (coordinates
+/// too large, or degenerate geometry), or whose emitted power E·A overflows.
+pub fn input_cause(el: &Elements, surfaces: &Surfaces) -> Option<Error> {
+    let bands = el.bands.max(1);
+    (0..el.len()).find_map(|i| {
+        let power = (0..bands)
+            .map(|b| el.emission.get(i * bands + b).copied().unwrap_or(0.0) * el.area[i])
+            .fold(0.0, f64::max);
+        let what = if !(el.area[i].is_finite() && el.centroid[i].is_finite() && el.normal[i].is_finite()) {
+            format!(
+                "its element {i} has area {:e} and centroid {:?}: its geometry is too large or degenerate to \
+                 compute with",
+                el.area[i],
+                el.centroid[i].to_array()
+            )
+        } else if !power.is_finite() || power > f64::MAX / (el.len() as f64 + 1.0) {
+            format!("its element {i} emits {power:e} (emission × area), a power too large to sum without overflow")
+        } else {
+            return None;
+        };
+        Some(Error::Object {
+            object: object_of(i, el, surfaces),
+            message: what,
+            hint: "rescale the scene's units (coordinates, transform scale) or lower the material's emission \
+                   so that emission × area stays far below 1e300"
+                .into(),
+        })
+    })
+}
+
 /// `e` with its element named by object, when it is an [`Error::NonFinite`] that knows only
-/// the element; any other error as it is.
+/// the element; any other error as it is. A non-finite value whose cause is an input (see
+/// [`input_cause`]) is reported as that input instead, whatever the stage or method.
 pub fn name_element(e: Error, el: &Elements, surfaces: &Surfaces) -> Error {
+    if matches!(e, Error::NonFinite { .. }) {
+        if let Some(cause) = input_cause(el, surfaces) {
+            return cause;
+        }
+    }
     match e {
         Error::NonFinite {
             stage,
@@ -66,11 +112,7 @@ pub fn name_element(e: Error, el: &Elements, surfaces: &Surfaces) -> Error {
             hint,
             element: Some(i),
         } if i < el.len() => {
-            let object = surfaces
-                .surfaces
-                .get(el.surface[i] as usize)
-                .and_then(|s| surfaces.objects.get(s.object))
-                .map_or_else(|| "?".to_string(), Clone::clone);
+            let object = object_of(i, el, surfaces);
             Error::NonFinite {
                 stage,
                 place: format!("{place} of object '{object}' (element {i})"),

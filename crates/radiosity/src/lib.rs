@@ -16,6 +16,7 @@
 pub mod names;
 
 pub mod bake;
+pub mod budget;
 pub mod compare;
 pub mod error;
 pub mod finite;

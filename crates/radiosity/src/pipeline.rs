@@ -7,6 +7,7 @@
 //! solutions). One that runs the dense solve in its own steps (the viewer, warm-starting as
 //! materials change) takes the stages apart: [`stage`], its own solve, then [`refine`].
 
+use crate::budget::{show_bytes, show_count, Budget};
 use crate::error::Result;
 use crate::finite;
 use crate::formfactor::{self, FormFactors};
@@ -58,18 +59,20 @@ pub const AUTO_DENSE_LIMIT: u64 = 10_000;
 /// hierarchical radiosity otherwise.
 pub fn choose(scene: &Scene, surfaces: &Surfaces) -> Choice {
     let n = mesh::estimate_count(surfaces);
-    let mib = (n as f64) * (n as f64) * 4.0 / 1048576.0;
+    let bytes = n * n * 4.0;
+    let fits = Budget::new(scene.solver.memory_budget_mib).bytes() >= bytes;
+    let (count, matrix) = (show_count(n), show_bytes(bytes));
     match scene.solver.method {
-        SolverMethod::Auto if n > AUTO_DENSE_LIMIT || mib > scene.solver.memory_budget_mib as f64 => Choice {
+        SolverMethod::Auto if n > AUTO_DENSE_LIMIT as f64 || !fits => Choice {
             method: SolverMethod::Hierarchical,
             reason: format!(
-                "{n} elements at the element size would need a {mib:.0} MiB form-factor matrix; \
+                "{count} elements at the element size would need a {matrix} form-factor matrix; \
                  hierarchical radiosity links only the pairs that matter"
             ),
         },
         SolverMethod::Auto => Choice {
             method: SolverMethod::GaussSeidel,
-            reason: format!("{n} elements: the dense form-factor matrix ({mib:.0} MiB) is small"),
+            reason: format!("{count} elements: the dense form-factor matrix ({matrix}) is small"),
         },
         m => Choice {
             method: m,
@@ -86,6 +89,7 @@ pub fn surfaces(scene: &Scene) -> Result<Surfaces> {
 
 /// The surfaces cut into elements with the scene's materials ([`mesh::discretize`]).
 pub fn elements(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
+    mesh::check_count(surfaces, scene.bands, &Budget::new(scene.solver.memory_budget_mib))?;
     mesh::discretize(surfaces, &scene.materials, scene.bands)
 }
 
@@ -373,9 +377,12 @@ pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> R
     let t = Instant::now();
     let surfaces = surfaces(scene)?;
     let modeling = t.elapsed().as_secs_f64();
+    // more elements at the element size than any mesh can index: refused whichever the solver
+    mesh::check_count(&surfaces, scene.bands, &Budget::unlimited())?;
     let choice = choose(scene, &surfaces);
     hooks.chosen(scene, &choice, &surfaces, progress)?;
     if choice.method == SolverMethod::Hierarchical {
+        warn_long_hierarchical(&surfaces, progress);
         let mut none = solve::NoObserver;
         let observer = hooks.observer().unwrap_or(&mut none);
         return solve_hierarchical_observed(scene, surfaces, modeling, progress, observer)
@@ -384,6 +391,25 @@ pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> R
     let p = prepare_surfaces(scene, surfaces, modeling, progress)?;
     hooks.prepared(&p)?;
     Ok(Staged::Prepared(Box::new(p)))
+}
+
+/// Leaves at the element size above which a hierarchical solve is said to be long.
+pub const LONG_HIERARCHICAL_ELEMENTS: f64 = 2e6;
+
+/// Warns through `progress` that a hierarchical solve over more than
+/// [`LONG_HIERARCHICAL_ELEMENTS`] leaves at the element size will take long (the leaves and the
+/// root patches it starts from: refinement and its links grow with them).
+fn warn_long_hierarchical(surfaces: &Surfaces, progress: &dyn Progress) {
+    let n = mesh::estimate_count(surfaces);
+    if n > LONG_HIERARCHICAL_ELEMENTS {
+        progress.message(&format!(
+            "warning: hierarchical radiosity down to about {} elements at the element size ({} surfaces): \
+             expect a long solve (minutes to hours; its time and memory grow with the elements and links); \
+             a larger meshing.element_size or hierarchical.tolerance makes it faster",
+            show_count(n),
+            show_count(surfaces.surfaces.len() as f64)
+        ));
+    }
 }
 
 /// The whole solve, for every front end: builds the surfaces, chooses dense or hierarchical

@@ -470,12 +470,34 @@ impl ViewFactorOptions {
                 "leave them out for the defaults".into(),
             );
         }
+        let max_rays = match self.method {
+            FormFactorMethod::Hemisphere => FormFactorSettings::MAX_HEMISPHERE_RAYS,
+            _ => FormFactorSettings::MAX_VISIBILITY_RAYS,
+        };
+        if let Some(r) = self.rays.filter(|&r| r > max_rays) {
+            return invalid(
+                format!(
+                    "{} is more than {max_rays}, the most the {} method takes",
+                    spelling.given("rays", r),
+                    self.method.as_str()
+                ),
+                format!(
+                    "the work grows with the rays; leave it out for {} (hemisphere: {})",
+                    Self::PAIR_RAYS,
+                    Self::HEMISPHERE_RAYS
+                ),
+            );
+        }
         if self
             .resolution
             .is_some_and(|r| !FormFactorSettings::valid_hemicube_resolution(r))
         {
             return invalid(
-                format!("{} must be an even number from 2 to 8192", spelling.name("resolution")),
+                format!(
+                    "{} must be an even number from 2 to {}",
+                    spelling.name("resolution"),
+                    FormFactorSettings::MAX_HEMICUBE_RESOLUTION
+                ),
                 format!("e.g. {}", spelling.given("resolution", 256)),
             );
         }

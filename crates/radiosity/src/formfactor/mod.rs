@@ -30,7 +30,7 @@ mod rows;
 
 use crate::error::{Error, Result};
 use crate::geometry::burial::{burial_mask, MASK};
-use crate::geometry::sampling::grid_side;
+use crate::geometry::sampling::grid_count;
 use crate::geometry::Bvh;
 use crate::mesh::Elements;
 use crate::modeling::Surfaces;
@@ -179,17 +179,25 @@ pub fn compute(
 /// The settings' own checks and the memory budget of an n × n matrix.
 fn check_settings(settings: &FormFactorSettings, n: usize, memory_budget_mib: u64) -> Result<()> {
     let r = settings.hemicube_resolution;
-    if settings.method == FormFactorMethod::Hemicube && (!(2..=8192).contains(&r) || !r.is_multiple_of(2)) {
+    if settings.method == FormFactorMethod::Hemicube && !FormFactorSettings::valid_hemicube_resolution(r) {
         return Err(Error::Invalid {
-            message: format!("hemicube resolution {r} must be an even number from 2 to 8192"),
+            message: format!(
+                "hemicube resolution {r} must be an even number from 2 to {}",
+                FormFactorSettings::MAX_HEMICUBE_RESOLUTION
+            ),
             hint: "e.g. 128 (the default) or 256".into(),
         });
     }
-    if settings.visibility_rays == 0 || settings.hemisphere_rays == 0 || settings.monte_carlo_samples == 0 {
-        return Err(Error::Invalid {
-            message: "ray and sample counts must be at least 1".into(),
-            hint: "leave them at their defaults (16 visibility rays, 1024 hemisphere rays, 64 samples)".into(),
-        });
+    for (name, value, max) in settings.counts() {
+        if let Some(message) = crate::scene::count_problem(&format!("form_factors.{name}"), value as u64, max as u64) {
+            return Err(Error::Invalid {
+                message,
+                hint: format!(
+                    "give form_factors.{name} from 1 to {max}; the defaults are 16 visibility rays, 1024 \
+                     hemisphere rays, 64 samples"
+                ),
+            });
+        }
     }
     let bytes = (n as u128) * (n as u128) * 4;
     if bytes > memory_budget_mib as u128 * 1024 * 1024 {
@@ -299,8 +307,8 @@ impl<'a> Context<'a> {
             candidates,
             geometry_count: gcount,
             eps,
-            rays: grid_side(settings.visibility_rays).pow(2),
-            samples: grid_side(settings.monte_carlo_samples).pow(2),
+            rays: grid_count(settings.visibility_rays),
+            samples: grid_count(settings.monte_carlo_samples),
             quadrature: settings.quadrature.max(1e-3),
             obstruction,
             seed: settings.seed,

@@ -78,6 +78,13 @@ pub fn grid_side(n: u32) -> u32 {
     ((n as f64).sqrt().ceil() as u32).max(1)
 }
 
+/// Samples of the square grid for `n` requested: `grid_side(n)²`, saturating at `u32::MAX`
+/// (the grid of `u32::MAX` is 65536², one more).
+pub fn grid_count(n: u32) -> u32 {
+    let s = grid_side(n) as u64;
+    (s * s).min(u32::MAX as u64) as u32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,7 @@
 
 pub mod adaptive;
 
+use crate::budget::{show_count, Budget};
 use crate::error::{Error, Result};
 use crate::geometry::polygon::{bilinear, is_convex, polygon_area, triangulate};
 use crate::modeling::Surfaces;
@@ -124,6 +125,7 @@ impl Elements {
 /// Cuts every surface into elements no larger than its element size, each with its material's
 /// reflectance and emission (`bands` values each).
 pub fn discretize(surfaces: &Surfaces, materials: &[Material], bands: usize) -> Result<Elements> {
+    check_count(surfaces, bands, &Budget::machine())?;
     let mut el = Elements {
         bands,
         ..Default::default()
@@ -152,14 +154,6 @@ pub fn discretize(surfaces: &Surfaces, materials: &[Material], bands: usize) -> 
             };
             lattice_triangles(&surf.polygon, &tris, size)
         };
-        let count = cells.len() as u64 * (verts.len() as u64 + 1);
-        if count > u32::MAX as u64 {
-            return Err(Error::Object {
-                object: surfaces.objects[surf.object].clone(),
-                message: "too many elements".into(),
-                hint: "use a larger element_size".into(),
-            });
-        }
         el.vertices.extend(verts);
         // Step: per-element attributes
         let mat = &materials[surf.material];
@@ -183,35 +177,97 @@ pub fn discretize(surfaces: &Surfaces, materials: &[Material], bands: usize) -> 
     Ok(el)
 }
 
-/// The number of elements [`discretize`] would make, without making them.
-pub fn estimate_count(surfaces: &Surfaces) -> u64 {
+/// Bytes an element holds once meshed, with `bands` colour bands: its corners, area, normal,
+/// centroid, surface and polygon ids, reflectance and emission, and about one shared vertex.
+pub fn element_bytes(bands: usize) -> f64 {
+    (16 + 8 + 24 + 24 + 4 + 4 + 16 * bands + 24) as f64
+}
+
+/// The number of elements [`discretize`] would make, without making them (in f64: an
+/// estimate that cannot overflow, at most a few times too high for a polygon whose
+/// triangulation has shorter edges than its longest diagonal).
+pub fn estimate_count(surfaces: &Surfaces) -> f64 {
     surfaces
         .surfaces
         .iter()
-        .map(|s| {
-            let q = &s.polygon;
-            let size = s.element_size;
-            if !(size > 0.0 && size.is_finite()) {
-                return 0;
-            }
-            if q.len() == 4 && is_convex(q) {
-                let nu = (((q[1] - q[0]).length().max((q[2] - q[3]).length())) / size)
-                    .ceil()
-                    .max(1.0);
-                let nv = (((q[3] - q[0]).length().max((q[2] - q[1]).length())) / size)
-                    .ceil()
-                    .max(1.0);
-                (nu * nv) as u64
-            } else {
-                let tris = q.len().saturating_sub(2) as u64;
-                let longest = (0..q.len())
-                    .map(|k| (q[(k + 1) % q.len()] - q[k]).length())
-                    .fold(0.0, f64::max);
-                let k = (longest / size).ceil().max(1.0) as u64;
-                tris * k * k
-            }
-        })
+        .map(|s| surface_estimate(&s.polygon, s.element_size))
         .sum()
+}
+
+/// The elements [`discretize`] makes of polygon `q` at element size `size`: a convex quad's
+/// grid, or k² per triangle for k the longest edge a triangle of it may have over the size.
+fn surface_estimate(q: &[DVec3], size: f64) -> f64 {
+    if !(size > 0.0 && size.is_finite()) {
+        return 0.0;
+    }
+    let steps = |len: f64| (len / size).ceil().max(1.0);
+    if q.len() == 4 && is_convex(q) {
+        let nu = steps((q[1] - q[0]).length().max((q[2] - q[3]).length()));
+        let nv = steps((q[3] - q[0]).length().max((q[2] - q[1]).length()));
+        nu * nv
+    } else {
+        let k = steps(longest_chord(q));
+        q.len().saturating_sub(2) as f64 * k * k
+    }
+}
+
+/// The longest segment between two vertices of `q` (every edge of a triangulation is one), or
+/// for many vertices the diagonal of their bounding box (at least as long).
+fn longest_chord(q: &[DVec3]) -> f64 {
+    if q.len() <= 256 {
+        let mut best = 0.0f64;
+        for (i, a) in q.iter().enumerate() {
+            for b in &q[i + 1..] {
+                best = best.max((*b - *a).length());
+            }
+        }
+        best
+    } else {
+        let lo = q.iter().fold(DVec3::INFINITY, |m, p| m.min(*p));
+        let hi = q.iter().fold(DVec3::NEG_INFINITY, |m, p| m.max(*p));
+        (hi - lo).length()
+    }
+}
+
+/// Refuses, before anything is allocated, a mesh over `u32::MAX` elements (its indices) or
+/// over `budget`: names the object whose surfaces make the most elements, and the count.
+pub fn check_count(surfaces: &Surfaces, bands: usize, budget: &Budget) -> Result<()> {
+    let counts: Vec<f64> = surfaces
+        .surfaces
+        .iter()
+        .map(|s| surface_estimate(&s.polygon, s.element_size))
+        .collect();
+    let total: f64 = counts.iter().sum();
+    let bytes = total * element_bytes(bands);
+    if total <= u32::MAX as f64 && bytes <= budget.bytes() {
+        return Ok(());
+    }
+    // the object with the most elements is the one to change
+    let mut per_object = vec![0.0f64; surfaces.objects.len()];
+    for (s, c) in surfaces.surfaces.iter().zip(&counts) {
+        per_object[s.object] += c;
+    }
+    let (worst, most) = per_object
+        .iter()
+        .enumerate()
+        .fold((0, -1.0), |b, (i, &c)| if c > b.1 { (i, c) } else { b });
+    let object = surfaces.objects.get(worst).map(String::as_str);
+    let what = || {
+        format!(
+            "meshing into about {} elements ({} of them this object's)",
+            show_count(total),
+            show_count(most)
+        )
+    };
+    let hint = "use a larger element_size (elements fall as its square), for this object or in meshing.element_size";
+    if total > u32::MAX as f64 {
+        return Err(Error::Object {
+            object: object.unwrap_or("?").to_string(),
+            message: format!("{}: more than the {} elements a mesh can hold", what(), u32::MAX),
+            hint: hint.into(),
+        });
+    }
+    budget.check(bytes, object, what, hint)
 }
 
 /// One element to be: a convex quad, or a triangle (its last corner repeats the third).

@@ -7,6 +7,7 @@
 //! `s` (Dierckx 1993), found by bisection over the count (up to half the number of points).
 
 use super::curves::BSpline;
+use crate::budget::{show_bytes, Budget};
 use crate::io::csv::{self, CsvError};
 use faer::linalg::solvers::SolveLstsq;
 use glam::DVec3;
@@ -77,7 +78,9 @@ pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String
                 let f = fit_n(points, p, n, options.closed)?;
                 Ok((f.rms * f.rms * m as f64 <= s, f))
             };
-            let max_ctrl = (m / 2).max(min_ctrl);
+            // at most half the points, and no more than the system's budget takes
+            let fitting = (system_budget() / (SYSTEM_BYTES * 2.0 * m as f64)) as usize;
+            let max_ctrl = (m / 2).min(fitting).max(min_ctrl);
             let (good_hi, fit_hi) = ok(max_ctrl)?;
             if !good_hi {
                 return Ok(fit_hi);
@@ -108,8 +111,39 @@ pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String
     }
 }
 
+/// Bytes per entry of the dense least-squares system: the design matrix and its QR factors.
+const SYSTEM_BYTES: f64 = 16.0;
+
+/// The most bytes the dense least-squares system may take (the machine's share where less):
+/// its QR takes time in proportion to points × control points², so a larger system would run for
+/// hours before it ran out of memory.
+pub const MAX_SYSTEM_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
+
+/// The bytes the system may take here: [`MAX_SYSTEM_BYTES`], or the machine's share where less.
+fn system_budget() -> f64 {
+    Budget::machine().bytes().min(MAX_SYSTEM_BYTES)
+}
+
+/// Refuses, before it is allocated, a least-squares system of `m` points and `n` control
+/// points over [`system_budget`], with the figure it would need.
+fn check_system(m: usize, n: usize) -> Result<(), String> {
+    let bytes = (m as f64 + n as f64) * n as f64 * SYSTEM_BYTES;
+    let limit = system_budget();
+    if bytes <= limit {
+        return Ok(());
+    }
+    Err(format!(
+        "the least-squares fit of {m} points to {n} control points would need about {}, over the {} a fit \
+         may take; fit fewer points (every k-th) or fewer control points (at most about {} for {m} points)",
+        show_bytes(bytes),
+        show_bytes(limit),
+        ((limit / (SYSTEM_BYTES * m as f64)) as usize).max(1)
+    ))
+}
+
 fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, String> {
     let m = points.len();
+    check_system(m, n)?;
     // Step: chord-length parameters in [0, 1) (closed) or [0, 1] (open)
     let mut chord = vec![0.0; m];
     for k in 1..m {

@@ -123,6 +123,24 @@ pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f6
         }
     }
 
+    // Step: coordinates every later stage can compute with
+    for (oi, poly) in &polys {
+        let c = crate::geometry::largest_coordinate(poly);
+        if c > crate::geometry::MAX_COORDINATE {
+            return Err(Error::Object {
+                object: objects[*oi].name.clone(),
+                message: format!(
+                    "a face reaches the coordinate {c:e} after the transform, beyond the {:e} areas and \
+                     form factors can be computed with",
+                    crate::geometry::MAX_COORDINATE
+                ),
+                hint: "check the object's coordinates and its transform's scale and translate; rescale the \
+                       scene's units if it is really this large"
+                    .into(),
+            });
+        }
+    }
+
     // Step: bounds and default element size
     let all: Vec<DVec3> = polys.iter().flat_map(|(_, p)| p.iter().copied()).collect();
     let diagonal = if all.is_empty() { 0.0 } else { bounding_diagonal(&all) };

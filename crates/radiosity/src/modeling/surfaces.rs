@@ -5,13 +5,16 @@
 //! (no duplicated seam) and edges that collapse to a point become one vertex.
 
 use super::expr::Expr;
-use super::tessellate::{adapt, diagonal, orient_outward, span_needs_split, uniform, Grid, Resolved, TessError};
+use super::tessellate::{
+    adapt_at_most, check_grid, diagonal, orient_outward, span_needs_split, uniform, Grid, Resolved, TessError,
+    MAX_GRID, MAX_SAMPLES,
+};
 use super::trimesh::TriMesh;
 use crate::io::csv::{self, CsvError};
 use glam::DVec3;
 
-/// Most points one surface grid may have.
-const MAX_GRID: usize = 1 << 23;
+/// Lines refined alone before a direction is refined against all of them.
+const PROBES: usize = 5;
 
 /// Rows of initial intervals for each direction before refinement.
 const INITIAL: usize = 8;
@@ -25,29 +28,53 @@ pub fn adapt_grid(
     tol: &Resolved,
 ) -> Result<(Vec<f64>, Vec<f64>), TessError> {
     if let Some([nu, nv]) = tol.segments {
+        check_grid(nu as usize + 1, nv as usize + 1)?;
         return Ok((uniform(&u, nu.max(1) as usize), uniform(&v, nv.max(1) as usize)));
     }
+    // each direction is refined against every line of the other, so the grid's points bound
+    // the work as well as the memory: refinement stops as soon as the grid would pass them.
+    // A few lines are refined alone first: refined against every line, a direction gets at least
+    // the samples of any one, so a line that passes the bound ends it before the whole sweep
     let mut vs = uniform(&v, INITIAL);
     let mut us = Vec::new();
     for _pass in 0..2 {
-        us = adapt(&u, INITIAL, &mut |a, b| {
+        let most = (MAX_GRID / vs.len().max(1)).min(MAX_SAMPLES);
+        for k in 0..PROBES {
+            let t = vs[k * (vs.len() - 1) / (PROBES - 1)];
+            adapt_at_most(&u, INITIAL, most, &mut |a, b| span_needs_split(&|s| f(s, t), a, b, tol))
+                .map_err(|e| grid_error(e, most, most + 1, vs.len()))?;
+        }
+        us = adapt_at_most(&u, INITIAL, most, &mut |a, b| {
             vs.iter().any(|&t| span_needs_split(&|s| f(s, t), a, b, tol))
-        })?;
-        vs = adapt(&v, INITIAL, &mut |a, b| {
+        })
+        .map_err(|e| grid_error(e, most, most + 1, vs.len()))?;
+        let most = (MAX_GRID / us.len().max(1)).min(MAX_SAMPLES);
+        for k in 0..PROBES {
+            let s = us[k * (us.len() - 1) / (PROBES - 1)];
+            adapt_at_most(&v, INITIAL, most, &mut |a, b| span_needs_split(&|t| f(s, t), a, b, tol))
+                .map_err(|e| grid_error(e, most, us.len(), most + 1))?;
+        }
+        vs = adapt_at_most(&v, INITIAL, most, &mut |a, b| {
             us.iter().any(|&s| span_needs_split(&|t| f(s, t), a, b, tol))
-        })?;
+        })
+        .map_err(|e| grid_error(e, most, us.len(), most + 1))?;
     }
     Ok((us, vs))
 }
 
+/// The error of refinement stopped at `most` samples in one direction: past [`MAX_SAMPLES`]
+/// its own, else the grid's `nu` × `nv` points.
+fn grid_error(e: TessError, most: usize, nu: usize, nv: usize) -> TessError {
+    if most == MAX_SAMPLES {
+        e
+    } else {
+        TessError::grid_refined(nu, nv)
+    }
+}
+
 /// Evaluates `f` on the samples and checks the values.
 fn grid_of(f: &dyn Fn(f64, f64) -> DVec3, us: &[f64], vs: &[f64]) -> Result<Vec<DVec3>, TessError> {
-    if us.len().saturating_mul(vs.len()) > MAX_GRID {
-        return Err(TessError::new(
-            format!("the tolerance asks for a grid of {} × {} points", us.len(), vs.len()),
-            "raise `tolerance` or `angle_tolerance`, or give `segments`",
-        ));
-    }
+    check_grid(us.len(), vs.len())?;
     let mut points = Vec::with_capacity(us.len() * vs.len());
     for &t in vs {
         for &s in us {

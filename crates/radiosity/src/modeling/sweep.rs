@@ -16,7 +16,7 @@
 //! [`super::tessellate::Grid`], closed results facing outward.
 
 use super::curves::Curve;
-use super::tessellate::{orient_outward, span_turn, Grid, Resolved, TessError};
+use super::tessellate::{check_grid, orient_outward, span_turn, Grid, Resolved, TessError};
 use super::trimesh::TriMesh;
 use glam::{DQuat, DVec3};
 
@@ -100,6 +100,7 @@ pub fn extrude(
         return Err(caps_error("extrusion"));
     }
     let nu = pts.len();
+    check_grid(nu, steps + 1)?;
     let mut points = Vec::with_capacity(nu * (steps + 1));
     for j in 0..=steps {
         let t = j as f64 / steps as f64;
@@ -186,6 +187,7 @@ pub fn revolve(profile: &Curve, degrees: f64, caps: Caps, tol: &Resolved) -> Res
     };
     let nv = if full { steps } else { steps + 1 };
     let nu = pts.len();
+    check_grid(nu, nv)?;
     let mut points = Vec::with_capacity(nu * nv);
     for j in 0..nv {
         let (s, c) = (total * j as f64 / steps as f64).sin_cos();
@@ -368,6 +370,7 @@ pub fn sweep(
     }
     let nu = pts.len();
     let nv = frames.len();
+    check_grid(nu, nv)?;
     let mut points = Vec::with_capacity(nu * nv);
     for (f, &t) in frames.iter().zip(&ts) {
         let lambda = (t - a) / (b - a);

@@ -99,11 +99,58 @@ impl TessError {
     }
 }
 
-fn too_many() -> TessError {
+fn too_many(max: usize) -> TessError {
     TessError::new(
-        format!("the tolerance asks for more than {MAX_SAMPLES} samples in one direction"),
+        format!("the tolerance asks for more than {max} samples in one direction"),
         "raise `tolerance` or `angle_tolerance`, or give `segments`",
     )
+}
+
+/// Most points one tessellated grid may have (a parametric surface, a height field, a
+/// revolution, an extrusion or a sweep): 8.4 million, about 16 million triangles.
+pub const MAX_GRID: usize = 1 << 23;
+
+/// Bytes one grid point comes to by the end of meshing: its position, class and id while the
+/// grid is meshed, two triangles and their edges, and the surfaces and elements made of them.
+pub const GRID_POINT_BYTES: f64 = 600.0;
+
+/// Refuses, before it is allocated, a grid of `nu` × `nv` points over [`MAX_GRID`] or over the
+/// machine's memory ([`crate::budget::Budget::machine`]), with the figure it would need.
+pub fn check_grid(nu: usize, nv: usize) -> Result<(), TessError> {
+    let points = nu as f64 * nv as f64;
+    let bytes = points * GRID_POINT_BYTES;
+    let budget = crate::budget::Budget::machine();
+    if points <= MAX_GRID as f64 && bytes <= budget.bytes() {
+        return Ok(());
+    }
+    TessError::grid(nu as f64, nv as f64, Some(&budget))
+}
+
+impl TessError {
+    /// The error of a grid over [`MAX_GRID`] points (`budget`: and over it too).
+    fn grid(nu: f64, nv: f64, budget: Option<&crate::budget::Budget>) -> Result<(), TessError> {
+        let bytes = nu * nv * GRID_POINT_BYTES;
+        let over = match budget {
+            Some(b) if bytes > b.bytes() => format!(", over the memory budget of {}", b.limit()),
+            _ => String::new(),
+        };
+        Err(TessError::new(
+            format!(
+                "the tolerance asks for a grid of {} × {} points (about {}{over}); at most {} points are taken",
+                crate::budget::show_count(nu),
+                crate::budget::show_count(nv),
+                crate::budget::show_bytes(bytes),
+                crate::budget::show_count(MAX_GRID as f64)
+            ),
+            "raise `tolerance` or `angle_tolerance`, or give `segments`",
+        ))
+    }
+
+    /// The error of an adapted grid that passed [`MAX_GRID`] points while it was refined
+    /// (`nu` × `nv` so far).
+    pub fn grid_refined(nu: usize, nv: usize) -> TessError {
+        TessError::grid(nu as f64, nv as f64, None).unwrap_err()
+    }
 }
 
 /// Distance from `p` to the segment `a`–`b`.
@@ -150,6 +197,16 @@ pub fn adapt(
     min_per_span: usize,
     split: &mut dyn FnMut(f64, f64) -> bool,
 ) -> Result<Vec<f64>, TessError> {
+    adapt_at_most(breaks, min_per_span, MAX_SAMPLES, split)
+}
+
+/// [`adapt`] with at most `max` samples (an error past them).
+pub fn adapt_at_most(
+    breaks: &[f64],
+    min_per_span: usize,
+    max: usize,
+    split: &mut dyn FnMut(f64, f64) -> bool,
+) -> Result<Vec<f64>, TessError> {
     let mut out = vec![breaks[0]];
     for w in breaks.windows(2) {
         let (a, b) = (w[0], w[1]);
@@ -173,8 +230,8 @@ pub fn adapt(
                     stack.push((s0, m, depth + 1));
                 } else {
                     out.push(s1);
-                    if out.len() > MAX_SAMPLES {
-                        return Err(too_many());
+                    if out.len() > max {
+                        return Err(too_many(max));
                     }
                 }
             }

@@ -324,6 +324,20 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
             hint: "give reflectance and emission as one value or three (RGB)".into(),
         });
     }
+    if let Some(message) = Camera::size_problem(input.camera.width as u64, input.camera.height as u64) {
+        return Err(Error::Invalid {
+            message,
+            hint: format!("give a width and height from 1 to {} pixels", Camera::MAX_SIDE),
+        });
+    }
+    for (name, value, max) in input.settings.counts() {
+        if let Some(message) = crate::scene::count_problem(&format!("render.{name}"), value as u64, max as u64) {
+            return Err(Error::Invalid {
+                message,
+                hint: format!("give render.{name} from 1 to {max}"),
+            });
+        }
+    }
     let cam = CameraRays::new(input.camera)?;
     let lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
     let (w, h) = (input.camera.width, input.camera.height);

@@ -10,7 +10,8 @@ pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
 pub use from_model::{load_scene_or_model, scene_from_model, DEFAULT_REFLECTANCE};
 pub use load::{check_material, json_schema, load, parse_str, MaterialError, MaterialProperty};
 pub use settings::{
-    AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings, CLUSTER_ROOTS,
+    count_problem, AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings,
+    CLUSTER_ROOTS, MAX_THREADS,
 };
 
 use glam::{DAffine3, DVec3};

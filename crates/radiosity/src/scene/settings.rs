@@ -2,6 +2,7 @@
 //! once validated, and what each stage of the pipeline takes (never the whole scene).
 
 use super::format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
+use super::Camera;
 
 /// Form-factor settings with defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,9 +41,45 @@ impl Default for FormFactorSettings {
 }
 
 impl FormFactorSettings {
-    /// Whether `r` is a hemicube resolution the hemicube takes: an even number from 2 to 8192.
+    /// Most visibility rays per element pair (and Monte Carlo point pairs): 256 × 256.
+    pub const MAX_VISIBILITY_RAYS: u32 = 65_536;
+    /// Most hemisphere rays per element.
+    pub const MAX_HEMISPHERE_RAYS: u32 = 1 << 24;
+    /// Largest hemicube resolution: each worker's z-buffer of 2 × resolution² pixels stays near
+    /// 64 MiB and the delta factors take about a second to compute.
+    pub const MAX_HEMICUBE_RESOLUTION: u32 = 2048;
+
+    /// Whether `r` is a hemicube resolution the hemicube takes: an even number from 2 to
+    /// [`Self::MAX_HEMICUBE_RESOLUTION`].
     pub fn valid_hemicube_resolution(r: u32) -> bool {
-        (2..=8192).contains(&r) && r.is_multiple_of(2)
+        (2..=Self::MAX_HEMICUBE_RESOLUTION).contains(&r) && r.is_multiple_of(2)
+    }
+
+    /// The counts of these settings, each with its scene-file name and bound.
+    pub fn counts(&self) -> [(&'static str, u32, u32); 3] {
+        [
+            ("visibility_rays", self.visibility_rays, Self::MAX_VISIBILITY_RAYS),
+            ("hemisphere_rays", self.hemisphere_rays, Self::MAX_HEMISPHERE_RAYS),
+            (
+                "monte_carlo_samples",
+                self.monte_carlo_samples,
+                Self::MAX_VISIBILITY_RAYS,
+            ),
+        ]
+    }
+}
+
+/// The most worker threads a front end starts (`--threads`).
+pub const MAX_THREADS: usize = 1024;
+
+/// Why `value` of the count `name` is not from 1 to `max`; `None` when it is.
+pub fn count_problem(name: &str, value: u64, max: u64) -> Option<String> {
+    if value == 0 {
+        Some(format!("{name} must be at least 1"))
+    } else if value > max {
+        Some(format!("{name} = {value} is more than {max}, the most it takes"))
+    } else {
+        None
     }
 }
 
@@ -71,6 +108,19 @@ impl Default for SolverSettings {
     }
 }
 
+impl Camera {
+    /// The most pixels along either side of an image.
+    pub const MAX_SIDE: u32 = 16_384;
+
+    /// Why a `width` × `height` image is refused (a side of 0 or over [`Self::MAX_SIDE`]);
+    /// `None` when it is taken.
+    pub fn size_problem(width: u64, height: u64) -> Option<String> {
+        let max = Self::MAX_SIDE as u64;
+        (!(1..=max).contains(&width) || !(1..=max).contains(&height))
+            .then(|| format!("image size {width} × {height} is outside 1 to {max} pixels a side"))
+    }
+}
+
 /// Render settings with defaults filled in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderSettings {
@@ -81,6 +131,21 @@ pub struct RenderSettings {
     pub gather_rays: u32,
     /// Extra camera rays for a pixel whose first samples disagree (an edge crosses it); 0: none.
     pub edge_samples: u32,
+}
+
+impl RenderSettings {
+    /// Most camera rays per pixel, edge samples per pixel and gather rays per camera sample.
+    pub const MAX_SAMPLES: u32 = 65_536;
+
+    /// The counts of these settings, each with its scene-file name and bound (0 edge samples is
+    /// allowed: none).
+    pub fn counts(&self) -> [(&'static str, u32, u32); 3] {
+        [
+            ("samples_per_pixel", self.samples_per_pixel, Self::MAX_SAMPLES),
+            ("gather_rays", self.gather_rays, Self::MAX_SAMPLES),
+            ("edge_samples", self.edge_samples.max(1), Self::MAX_SAMPLES),
+        ]
+    }
 }
 
 impl Default for RenderSettings {
@@ -126,6 +191,11 @@ pub struct HierarchicalSettings {
 pub const CLUSTER_ROOTS: usize = 20_000;
 
 impl HierarchicalSettings {
+    /// Most visibility rays per link.
+    pub const MAX_VISIBILITY_RAYS: u32 = 4096;
+    /// Most refinement passes.
+    pub const MAX_REFINEMENTS: u32 = 64;
+
     /// Whether a scene of `roots` root patches is solved with clusters.
     pub fn clusters_for(&self, roots: usize) -> bool {
         self.clusters.unwrap_or(roots > CLUSTER_ROOTS)

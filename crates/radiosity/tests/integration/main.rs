@@ -12,6 +12,7 @@ mod fuzz_formats;
 mod hemicube;
 mod hierarchical;
 mod known_answers;
+mod limits;
 mod modeling_csg;
 mod modeling_generators;
 mod modeling_implicit;

@@ -35,6 +35,10 @@ use std::path::{Path, PathBuf};
 /// exist, and files often hold 1 (pure white).
 pub const MAX_REFLECTANCE: f64 = 0.99;
 
+/// Most corners one face of a model may have: a face becomes at least corners − 2 triangles,
+/// each at least one element, and form factors take time as the square of the elements.
+pub const MAX_FACE_CORNERS: usize = 4096;
+
 /// A diffuse material read from a model file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelMaterial {
@@ -236,6 +240,24 @@ pub(crate) fn read_file_model(bytes: &[u8], format: ModelFormat, label: &Path, b
                     "part `{}`: {kind} {} refers to a vertex past the {n} it has",
                     part.name,
                     t + 1
+                ),
+            ));
+        }
+        if let Some((f, corners)) = part
+            .faces
+            .each()
+            .map(<[u32]>::len)
+            .enumerate()
+            .find(|(_, c)| *c > MAX_FACE_CORNERS)
+        {
+            return Err(bad(
+                label,
+                format!(
+                    "part `{}`: face {} has {corners} corners, more than the {MAX_FACE_CORNERS} a face may have \
+                     (split it into smaller faces: each is cut into corners − 2 triangles or more, and form \
+                     factors take time as the square of the triangles)",
+                    part.name,
+                    f + 1
                 ),
             ));
         }

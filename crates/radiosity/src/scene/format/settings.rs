@@ -77,7 +77,7 @@ pub struct FormFactorsFile {
     /// Visibility rays per element pair (analytic, exact, monte-carlo), rounded up to a square;
     /// 16 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 16, "minimum" = 1, "maximum" = 65536))]
     pub visibility_rays: Option<u32>,
     /// Whether surfaces block each other; `true` if omitted. Off: every pair sees each other
     /// whole (the unobstructed view factor of thermal engineering).
@@ -86,7 +86,7 @@ pub struct FormFactorsFile {
     pub obstruction: Option<bool>,
     /// Hemicube resolution: pixels along the edge of the top face; 128 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 128, "minimum" = 2))]
+    #[schemars(with = "u32", extend("default" = 128, "minimum" = 2, "maximum" = 2048))]
     pub hemicube_resolution: Option<u32>,
     /// Rotate each receiver's hemicube by a random angle about its normal (against aliasing);
     /// `true` if omitted.
@@ -95,11 +95,11 @@ pub struct FormFactorsFile {
     pub hemicube_rotate: Option<bool>,
     /// Hemisphere method: rays per element; 1024 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 1024, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 1024, "minimum" = 1, "maximum" = 16777216))]
     pub hemisphere_rays: Option<u32>,
     /// Monte-Carlo method: point pairs per element pair, rounded up to a square; 64 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 64, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 64, "minimum" = 1, "maximum" = 65536))]
     pub monte_carlo_samples: Option<u32>,
     /// Seed of the stratified jitter; results are identical for a seed whatever the thread count.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -155,12 +155,12 @@ pub struct HierarchicalFile {
     /// Visibility rays per link where a shadow could make the oracle refine it, rounded up to a
     /// square; 9 if omitted (other links get half as many per side, rounded up: 4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 9, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 9, "minimum" = 1, "maximum" = 4096))]
     pub visibility_rays: Option<u32>,
     /// Refinement passes, each followed by a solve (the first refines by an estimate of the
     /// radiosity, the later ones by the solved radiosity); 2 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 2, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 2, "minimum" = 1, "maximum" = 64))]
     pub refinements: Option<u32>,
     /// Whether refinement starts from volume clusters above the surfaces (the whole scene linked
     /// with itself, split where the error needs it), so that time grows about linearly with the
@@ -254,7 +254,7 @@ pub struct RenderFile {
     pub mode: Option<RenderMode>,
     /// Camera rays per pixel (stratified); 4 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 4, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 4, "minimum" = 1, "maximum" = 65536))]
     pub samples_per_pixel: Option<u32>,
     /// Exposure in stops: pixel values are multiplied by 2^exposure; 0 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -266,12 +266,12 @@ pub struct RenderFile {
     pub tone_mapping: Option<ToneMapping>,
     /// Gather mode: hemisphere rays per camera sample for the indirect bounce; 16 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 16, "minimum" = 1))]
+    #[schemars(with = "u32", extend("default" = 16, "minimum" = 1, "maximum" = 65536))]
     pub gather_rays: Option<u32>,
     /// Extra camera rays (stratified) for a pixel whose first samples' luminance spreads by more
     /// than a tenth of the largest: an edge, a silhouette or a shadow boundary crosses it; 0
     /// turns it off; 16 if omitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "u32", extend("default" = 16, "minimum" = 0))]
+    #[schemars(with = "u32", extend("default" = 16, "minimum" = 0, "maximum" = 65536))]
     pub edge_samples: Option<u32>,
 }

@@ -19,12 +19,23 @@ impl Cx<'_> {
             ));
         }
         for (i, (&r, what)) in c.resolution.iter().zip(["width", "height"]).enumerate() {
-            if r == 0 {
+            if r == 0 || r > Camera::MAX_SIDE {
+                let problem = if r == 0 {
+                    format!("camera `resolution` has a zero {what}")
+                } else {
+                    format!(
+                        "camera `resolution` has a {what} of {r}, more than {}",
+                        Camera::MAX_SIDE
+                    )
+                };
                 return Err(self.at(
                     &join(&base, path!["resolution", i]),
-                    format!("camera `resolution` has a zero {what}"),
-                    "`resolution` is the image size in pixels, [width, height], each at least \
-                     1; e.g. [512, 512]",
+                    problem,
+                    format!(
+                        "`resolution` is the image size in pixels, [width, height], each from 1 to {}; \
+                         e.g. [512, 512]",
+                        Camera::MAX_SIDE
+                    ),
                 ));
             }
         }

@@ -128,7 +128,10 @@ pub fn check_material(
         ),
         MaterialProperty::Emission | MaterialProperty::Radiance => (
             format!("{key} {v} of material `{name}`{at} is negative"),
-            format!("`{key}` must be 0 or more in every band; leave it out for a surface that does not emit"),
+            format!(
+                "`{key}` must be a finite number, 0 or more and at most {MAX_EMISSION:e}, in every band; leave \
+                 it out for a surface that does not emit"
+            ),
         ),
     };
     Err(MaterialError { band, message, hint })

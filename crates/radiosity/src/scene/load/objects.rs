@@ -6,6 +6,7 @@ use super::messages::{closest, example, sig};
 use super::{join, place, Cx, Seg, DOCS};
 use crate::error::SceneError;
 use crate::geometry::polygon::{bounding_diagonal, planarity_deviation, unit_normal, vertex_mean, PLANARITY_TOLERANCE};
+use crate::geometry::{largest_coordinate, MAX_COORDINATE};
 use crate::io::model::{self, Model, ModelFormat};
 use crate::scene::format::{MeshMaterials, MeshingFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile};
 use crate::scene::{Material, Object, Shape};
@@ -203,6 +204,16 @@ impl Cx<'_> {
                  vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]",
             ));
         }
+        if let Some(i) = verts.iter().position(|v| largest_coordinate(&[*v]) > MAX_COORDINATE) {
+            return Err(self.at(
+                &join(&vp, path![i]),
+                format!(
+                    "polygon `{name}`: vertex {i} has a coordinate beyond {:e}",
+                    MAX_COORDINATE
+                ),
+                "areas and form factors overflow beyond it; rescale the scene's units if it is really this large",
+            ));
+        }
         let Some(normal) = unit_normal(&verts) else {
             return Err(self.at(
                 &vp,
@@ -261,6 +272,32 @@ impl Cx<'_> {
                  scaling)",
             )
         };
+        let huge = |p: Vec<Seg>, what: &str, v: f64| {
+            self.at(
+                &p,
+                format!(
+                    "object `{name}` has a {what} of {v:e}, beyond the {:e} coordinates may reach",
+                    MAX_COORDINATE
+                ),
+                "areas and form factors overflow beyond it; rescale the scene's units if it is really this large",
+            )
+        };
+        let scales: Vec<(Vec<Seg>, f64)> = match &t.scale {
+            None => vec![],
+            Some(Scale::Uniform(s)) => vec![(join(&tp, path!["scale"]), *s)],
+            Some(Scale::PerAxis(a)) => (0..3).map(|i| (join(&tp, path!["scale", i]), a[i])).collect(),
+        };
+        if let Some((p, s)) = scales.into_iter().find(|(_, s)| s.is_nan() || s.abs() > MAX_COORDINATE) {
+            return Err(huge(p, "scale factor", s));
+        }
+        if let Some((i, v)) = t.translate.and_then(|a| {
+            a.iter()
+                .copied()
+                .enumerate()
+                .find(|(_, v)| v.is_nan() || v.abs() > MAX_COORDINATE)
+        }) {
+            return Err(huge(join(&tp, path!["translate", i]), "translation", v));
+        }
         let scale = match &t.scale {
             None => DVec3::ONE,
             Some(Scale::Uniform(s)) => {

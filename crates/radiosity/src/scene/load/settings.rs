@@ -5,7 +5,7 @@
 use super::{place, Cx, Seg};
 use crate::error::SceneError;
 use crate::scene::format::{FormFactorsFile, HierarchicalFile, MeshingFile, RenderFile, SolverFile};
-use crate::scene::HierarchicalSettings;
+use crate::scene::{count_problem, HierarchicalSettings};
 use crate::scene::{AdaptiveSettings, FormFactorSettings, RenderSettings, SolverSettings};
 
 impl Cx<'_> {
@@ -15,8 +15,9 @@ impl Cx<'_> {
         Ok(FormFactorSettings {
             method: ff.method.unwrap_or(defaults.method),
             visibility_rays: self
-                .at_least_one(
+                .count(
                     &path!["form_factors", "visibility_rays"],
+                    FormFactorSettings::MAX_VISIBILITY_RAYS,
                     ff.visibility_rays.map(u64::from),
                     &format!(
                         "the number of shadow rays per element pair; {} if omitted",
@@ -29,7 +30,10 @@ impl Cx<'_> {
                 Some(r) if !FormFactorSettings::valid_hemicube_resolution(r) => {
                     return Err(self.at(
                         &path!["form_factors", "hemicube_resolution"],
-                        format!("`form_factors.hemicube_resolution` = {r} must be an even number from 2 to 8192"),
+                        format!(
+                            "`form_factors.hemicube_resolution` = {r} must be an even number from 2 to {}",
+                            FormFactorSettings::MAX_HEMICUBE_RESOLUTION
+                        ),
                         format!(
                             "pixels along the hemicube's top face (the side faces are half as tall); {} if omitted",
                             defaults.hemicube_resolution
@@ -41,8 +45,9 @@ impl Cx<'_> {
             },
             hemicube_rotate: ff.hemicube_rotate.unwrap_or(defaults.hemicube_rotate),
             hemisphere_rays: self
-                .at_least_one(
+                .count(
                     &path!["form_factors", "hemisphere_rays"],
+                    FormFactorSettings::MAX_HEMISPHERE_RAYS,
                     ff.hemisphere_rays.map(u64::from),
                     &format!(
                         "rays per element for the hemisphere method; {} if omitted",
@@ -51,8 +56,9 @@ impl Cx<'_> {
                 )?
                 .map_or(defaults.hemisphere_rays, |v| v as u32),
             monte_carlo_samples: self
-                .at_least_one(
+                .count(
                     &path!["form_factors", "monte_carlo_samples"],
+                    FormFactorSettings::MAX_VISIBILITY_RAYS,
                     ff.monte_carlo_samples.map(u64::from),
                     &format!(
                         "point pairs per element pair for the monte-carlo method; {} if omitted",
@@ -139,15 +145,17 @@ impl Cx<'_> {
             tolerance: h.tolerance.unwrap_or(defaults.tolerance),
             root_size: h.root_size.or(defaults.root_size),
             visibility_rays: self
-                .at_least_one(
+                .count(
                     &path!["hierarchical", "visibility_rays"],
+                    HierarchicalSettings::MAX_VISIBILITY_RAYS,
                     h.visibility_rays.map(u64::from),
                     &format!("visibility rays per link; {} if omitted", defaults.visibility_rays),
                 )?
                 .map_or(defaults.visibility_rays, |v| v as u32),
             refinements: self
-                .at_least_one(
+                .count(
                     &path!["hierarchical", "refinements"],
+                    HierarchicalSettings::MAX_REFINEMENTS,
                     h.refinements.map(u64::from),
                     &format!("refinement passes; {} if omitted", defaults.refinements),
                 )?
@@ -195,8 +203,9 @@ impl Cx<'_> {
         Ok(RenderSettings {
             mode: r.mode.unwrap_or(defaults.mode),
             samples_per_pixel: self
-                .at_least_one(
+                .count(
                     &path!["render", "samples_per_pixel"],
+                    RenderSettings::MAX_SAMPLES,
                     r.samples_per_pixel.map(u64::from),
                     &format!("camera rays per pixel; {} if omitted", defaults.samples_per_pixel),
                 )?
@@ -204,8 +213,9 @@ impl Cx<'_> {
             exposure: r.exposure.unwrap_or(defaults.exposure),
             tone_mapping: r.tone_mapping.unwrap_or(defaults.tone_mapping),
             gather_rays: self
-                .at_least_one(
+                .count(
                     &path!["render", "gather_rays"],
+                    RenderSettings::MAX_SAMPLES,
                     r.gather_rays.map(u64::from),
                     &format!(
                         "hemisphere rays per camera sample in gather mode; {} if omitted",
@@ -213,8 +223,37 @@ impl Cx<'_> {
                     ),
                 )?
                 .map_or(defaults.gather_rays, |v| v as u32),
-            edge_samples: r.edge_samples.unwrap_or(defaults.edge_samples),
+            edge_samples: match r.edge_samples {
+                Some(0) => 0,
+                e => self
+                    .count(
+                        &path!["render", "edge_samples"],
+                        RenderSettings::MAX_SAMPLES,
+                        e.map(u64::from),
+                        &format!(
+                            "extra camera rays for a pixel an edge crosses, 0 for none; {} if omitted",
+                            defaults.edge_samples
+                        ),
+                    )?
+                    .map_or(defaults.edge_samples, |v| v as u32),
+            },
         })
+    }
+
+    /// A count that must be from 1 to `max` when given ([`count_problem`]); the hint says what
+    /// it means and, over the bound, that the work grows with it.
+    fn count(&self, path: &[Seg], max: u32, value: Option<u64>, meaning: &str) -> Result<Option<u64>, SceneError> {
+        match value.and_then(|v| count_problem(&place(path), v, max as u64).map(|m| (v, m))) {
+            Some((v, message)) => {
+                let hint = if v == 0 {
+                    meaning.to_string()
+                } else {
+                    format!("{meaning}; the work grows with it, so it takes at most {max}")
+                };
+                Err(self.at(path, message, hint))
+            }
+            None => Ok(value),
+        }
     }
 
     /// A count that must be at least 1 when given.

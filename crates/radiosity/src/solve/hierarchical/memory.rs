@@ -6,17 +6,15 @@
 //! growing until the kernel ends the process.
 //!
 //! The budget is `solver.memory_budget_mib`, and never more than nine tenths of the machine's
-//! physical memory where the system says how much that is (Linux: /proc/meminfo).
+//! physical memory where the system says how much that is ([`crate::budget`]).
 
 use super::links::{Candidate, EndFactors};
 use super::oracle::Decision;
 use super::tree::Node;
 use super::visibility::Few;
+use crate::budget::{physical_memory_bytes, MACHINE_SHARE};
 use crate::error::{Error, Result};
 use std::mem::size_of;
-
-/// The share of the machine's physical memory a solve may take at most.
-const MACHINE_SHARE: f64 = 0.9;
 
 /// The bytes budget of one solve, and where it comes from.
 #[derive(Debug, Clone, Copy)]
@@ -104,14 +102,6 @@ impl Budget {
             },
         })
     }
-}
-
-/// The machine's physical memory, where the system says (Linux's /proc/meminfo `MemTotal`).
-fn physical_memory_bytes() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
 }
 
 #[cfg(test)]

@@ -200,6 +200,9 @@ pub fn solve_observed(
         let own = s.element_size;
         s.element_size = hs.root_size.unwrap_or(8.0 * own).max(own);
     }
+    // the roots are held whole from the start: within the solver's budget
+    let budget = crate::budget::Budget::new(input.solver.memory_budget_mib);
+    mesh::check_count(&root_surfaces, bands, &budget)?;
     let roots_el = mesh::discretize(&root_surfaces, input.materials, bands)?;
     let nroots = roots_el.len();
     let (tris, tags) = surfaces.triangles();
@@ -344,11 +347,24 @@ fn check_settings(hs: &HierarchicalSettings) -> Result<()> {
             hint: "e.g. hierarchical.tolerance = 0.05".into(),
         });
     }
-    if hs.visibility_rays == 0 {
-        return Err(Error::Invalid {
-            message: "hierarchical visibility rays must be at least 1".into(),
-            hint: "leave hierarchical.visibility_rays at its default (9)".into(),
-        });
+    for (name, value, max) in [
+        (
+            "visibility_rays",
+            hs.visibility_rays,
+            HierarchicalSettings::MAX_VISIBILITY_RAYS,
+        ),
+        (
+            "refinements",
+            hs.refinements.max(1),
+            HierarchicalSettings::MAX_REFINEMENTS,
+        ),
+    ] {
+        if let Some(message) = crate::scene::count_problem(&format!("hierarchical.{name}"), value as u64, max as u64) {
+            return Err(Error::Invalid {
+                message,
+                hint: format!("give hierarchical.{name} from 1 to {max}; leave it out for the default"),
+            });
+        }
     }
     Ok(())
 }
