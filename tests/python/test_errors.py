@@ -165,3 +165,16 @@ def test_models_name_files_outside_their_folder_only_when_allowed(tmp_path):
     with pytest.raises(radiosity.SceneError, match="climbs out"):
         radiosity.Scene.from_toml(text, base_dir=tmp_path)
     radiosity.Scene.from_toml(text, base_dir=tmp_path, allow_outside_files=True).set_meshing(element_size=0.5)
+
+
+def test_sizes_and_counts_past_their_bounds(room):
+    # the core's bounds (16384 pixels a side, 65536 samples), as in the CLI and scene files
+    sol = room.solve()
+    with pytest.raises(radiosity.InvalidArgument, match="outside 1 to 16384"):
+        sol.render(65536, 65536)
+    with pytest.raises(radiosity.InvalidArgument, match="more than 65536"):
+        sol.render(8, 8, samples_per_pixel=4294967295)
+    with pytest.raises(radiosity.SceneError, match="more than 65536"):
+        room.set_form_factors(visibility_rays=4294967295)
+    with pytest.raises(radiosity.InvalidArgument, match="more than 65536"):
+        radiosity.view_factors(room, rays=4294967295)

@@ -12,7 +12,8 @@ pub use load::{
     check_material, json_schema, load, load_with, parse_str, parse_str_with, MaterialError, MaterialProperty,
 };
 pub use settings::{
-    AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings, CLUSTER_ROOTS,
+    count_problem, AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings,
+    CLUSTER_ROOTS, MAX_THREADS,
 };
 
 use glam::{DAffine3, DVec3};

@@ -13,6 +13,7 @@ mod fuzz_formats;
 mod hemicube;
 mod hierarchical;
 mod known_answers;
+mod limits;
 mod model_files;
 mod modeling_csg;
 mod modeling_generators;
