@@ -26,12 +26,6 @@ use crate::modeling::Surfaces;
 use glam::DVec3;
 use std::collections::HashMap;
 
-/// The crease angle used when a scene gives none, in degrees: facets meeting at less are
-/// shaded as one smooth surface. Generated shapes turn by at most their `angle_tolerance`
-/// between facets (15° by default; the gallery's coarse 45° stays under it); a box's or a
-/// cylinder's rims, 90°, stay sharp.
-pub const DEFAULT_CREASE_ANGLE: f64 = 60.0;
-
 /// The neighbours of every element vertex and the smooth shading normals.
 #[derive(Debug, Clone, Default)]
 pub struct Smoothing {

@@ -167,7 +167,10 @@ impl Default for RenderSettings {
             tone_mapping: ToneMapping::Clamp,
             gather_rays: 16,
             edge_samples: 16,
-            crease_angle: crate::render::smooth::DEFAULT_CREASE_ANGLE,
+            // generated shapes turn by at most their `angle_tolerance` between facets (15° by
+            // default; the gallery's coarse 45° stays under it); a box's or a cylinder's rims,
+            // 90°, stay sharp
+            crease_angle: 60.0,
         }
     }
 }
