@@ -12,7 +12,7 @@ SECONDS_EACH="${1:-60}"
 shift || true
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-  TARGETS=(scene expr obj mtl gltf glb ply stl csv)
+  TARGETS=(scene expr obj mtl gltf glb ply stl csv web_edit)
 fi
 if ! rustup run nightly rustc --version >/dev/null 2>&1; then
   echo "installing the nightly toolchain (cargo fuzz needs it for the sanitizers)"
@@ -22,6 +22,8 @@ if ! cargo fuzz --version >/dev/null 2>&1; then
   echo "installing cargo-fuzz"
   cargo install cargo-fuzz --locked
 fi
+# the viewer crate is a dependency of the target web_edit: its page is not needed
+export RADIOSITY_SKIP_WEB_BUILD=1
 cargo +nightly fuzz build
 status=0
 for t in "${TARGETS[@]}"; do

@@ -2,7 +2,8 @@
 //! WebSocket of frames, behind a Host/Origin check and a body limit.
 
 use crate::assets::{Assets, Refused};
-use crate::profile::{self, Kind};
+use crate::edits;
+use crate::profile;
 use crate::session::{Command, Shared};
 use axum::body::{Body, Bytes};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -13,8 +14,7 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
 use radiosity::bake;
-use radiosity::scene::format::Bands;
-use radiosity::scene::{self, MaterialProperty, ToneMapping};
+use radiosity::scene::ToneMapping;
 use serde::Deserialize;
 use std::sync::Arc;
 use tokio::sync::broadcast::error::RecvError;
@@ -150,15 +150,8 @@ async fn frame(State(app): State<App>) -> Response {
     json(app.shared.frame.read().expect("frame lock").clone())
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MaterialEdit {
-    name: String,
-    reflectance: Option<Bands>,
-    emission: Option<Bands>,
-}
-
-fn parse<T: serde::de::DeserializeOwned>(headers: &HeaderMap, body: &Bytes) -> Result<T, Response> {
+/// The body, if the request says it is JSON.
+fn json_body<'a>(headers: &HeaderMap, body: &'a Bytes) -> Result<&'a [u8], Response> {
     let is_json = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
@@ -170,71 +163,33 @@ fn parse<T: serde::de::DeserializeOwned>(headers: &HeaderMap, body: &Bytes) -> R
             "send Content-Type: application/json",
         ));
     }
-    serde_json::from_slice(body).map_err(|e| {
-        error(
-            StatusCode::BAD_REQUEST,
-            format!("malformed JSON at line {}, column {}: {e}", e.line(), e.column()),
-            "see docs/viewer.md for the request bodies",
-        )
-    })
+    Ok(body)
 }
 
 async fn material(State(app): State<App>, headers: HeaderMap, body: Bytes) -> Response {
-    let edit: MaterialEdit = match parse(&headers, &body) {
-        Ok(e) => e,
+    let body = match json_body(&headers, &body) {
+        Ok(b) => b,
         Err(r) => return r,
     };
     let meta = app.shared.meta.read().expect("meta lock").clone();
-    if !meta.materials.contains(&edit.name) {
-        return error(
-            StatusCode::BAD_REQUEST,
-            format!("no material '{}'", edit.name),
-            format!("the scene's materials: {}", meta.materials.join(", ")),
-        );
-    }
-    // the scene loader's rules for each value
-    let check = |property: MaterialProperty, value: Option<Bands>| {
-        value
-            .map(|v| scene::check_material(&edit.name, property, &v, meta.bands))
-            .transpose()
-            .map_err(|e| error(StatusCode::BAD_REQUEST, e.message, e.hint))
+    let change = match edits::material(body, &meta.materials, meta.bands) {
+        Ok(c) => c,
+        Err((m, h)) => return error(StatusCode::BAD_REQUEST, m, h),
     };
-    let reflectance = match check(MaterialProperty::Reflectance, edit.reflectance) {
-        Ok(v) => v,
-        Err(r) => return r,
-    };
-    let emission = match check(MaterialProperty::Emission, edit.emission) {
-        Ok(v) => v,
-        Err(r) => return r,
-    };
-    if reflectance.is_none() && emission.is_none() {
-        return error(
-            StatusCode::BAD_REQUEST,
-            "nothing to change",
-            "send reflectance and/or emission",
-        );
-    }
     app.shared.send(Command::Material {
-        name: edit.name,
-        reflectance,
-        emission,
+        name: change.name,
+        reflectance: change.reflectance,
+        emission: change.emission,
     });
     json(Arc::from(r#"{"ok":true}"#))
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ProfileEdit {
-    kind: Kind,
-    points: Vec<[f64; 2]>,
-}
-
 async fn profile_put(State(app): State<App>, headers: HeaderMap, body: Bytes) -> Response {
-    let edit: ProfileEdit = match parse(&headers, &body) {
-        Ok(e) => e,
+    let body = match json_body(&headers, &body) {
+        Ok(b) => b,
         Err(r) => return r,
     };
-    let spec = match profile::check(edit.kind, &edit.points) {
+    let spec = match edits::profile(body) {
         Ok(s) => s,
         Err((m, h)) => return error(StatusCode::BAD_REQUEST, m, h),
     };

@@ -8,6 +8,7 @@
 
 pub mod api;
 pub mod assets;
+pub mod edits;
 pub mod profile;
 pub mod session;
 

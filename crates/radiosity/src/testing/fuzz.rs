@@ -1,4 +1,5 @@
-//! The bodies of the fuzz targets (`fuzz/fuzz_targets/*.rs`, run by `cargo fuzz`) in one place,
+//! The bodies of the fuzz targets of the core's parsers (`fuzz/fuzz_targets/*.rs`, run by
+//! `cargo fuzz`; the viewer's JSON edits are `radiosity_web::edits::fuzz_edit`) in one place,
 //! so that the libFuzzer binaries and the test suite's replay of the corpus
 //! (`tests/integration/fuzz_corpus.rs`) call the same code. Each takes arbitrary bytes and must
 //! return without a panic, an abort or unbounded work: an error is a fine answer.

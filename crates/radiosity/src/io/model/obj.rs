@@ -137,6 +137,14 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFil
             format!("not UTF-8 text (invalid byte at offset {})", e.valid_up_to()),
         )
     })?;
+    // indices checked before tobj sees them: an index 0 or past the vertices overflowed its
+    // arithmetic (tobj 4.0.5, `add_vertex_multi_index`; found by the fuzz target `obj`)
+    if let Some(line) = out_of_bounds_line(text) {
+        return Err(bad(
+            label,
+            format!("line {line}: a face refers to a vertex, texture coordinate or normal that does not exist (indices count from 1, or back from -1)"),
+        ));
+    }
     let options = tobj::LoadOptions {
         // polygons whole (models cut them as the fans tobj would)
         triangulate: false,
@@ -277,6 +285,25 @@ mod tests {
         assert_eq!(
             out_of_bounds_line("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n"),
             Some(5)
+        );
+    }
+
+    /// A texture coordinate index 0 overflowed tobj's index arithmetic (fuzz target `obj`).
+    #[test]
+    fn an_index_zero_is_refused_before_tobj_reads_it() {
+        let text = b"v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nf 1/0/1 2/1/1 3/1/1\n";
+        let Err(e) = read(
+            text,
+            Path::new("zero.obj"),
+            Path::new("."),
+            ReferencedFiles::InModelFolder,
+        ) else {
+            panic!("index 0 accepted");
+        };
+        let e = e.to_string();
+        assert!(
+            e.contains("zero.obj") && e.contains("line 5") && e.contains("does not exist"),
+            "{e}"
         );
     }
 }
