@@ -162,6 +162,11 @@ struct ViewFactorArgs {
     /// Hemicube resolution: an even number from 2 to 2048.
     #[arg(long)]
     resolution: Option<u32>,
+    /// How the analytic and exact methods account for what blocks a pair: clip (exact: each
+    /// receiver point sees the source clipped by its occluders; the default) or rays (the
+    /// visible fraction of --rays rays per pair; the default when --rays is given).
+    #[arg(long, value_enum)]
+    visibility: Option<radiosity::scene::Visibility>,
     /// Receiver quadrature accuracy of the analytic method (1: about 1e-3 per factor, as for
     /// images; above 1: tolerance 1e-3 / q³; 3, the default here: within 1e-4 of the exact value).
     #[arg(long, default_value_t = ViewFactorOptions::DEFAULT.quadrature)]

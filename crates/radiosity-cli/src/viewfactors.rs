@@ -3,6 +3,7 @@
 use crate::report::Bars;
 use crate::ViewFactorArgs;
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
+use radiosity::scene::FormFactorMethod;
 use radiosity::viewfactor::{Facets, Spelling, Summary, ViewFactorOptions};
 use radiosity::Error;
 use std::sync::Arc;
@@ -27,6 +28,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         quadrature: a.quadrature,
         rays: a.rays,
         resolution: a.resolution,
+        visibility: a.visibility,
         corrections: a.enforce.clone(),
     };
     options.check(Spelling::Flags)?;
@@ -100,7 +102,13 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             vf.len(),
             vf.len(),
             options.method,
-            if a.no_obstruction { ", no obstruction" } else { "" },
+            if a.no_obstruction {
+                String::from(", no obstruction")
+            } else if matches!(options.method, FormFactorMethod::Analytic | FormFactorMethod::Exact) {
+                format!(", visibility {}", options.effective_visibility().as_str())
+            } else {
+                String::new()
+            },
             started.elapsed().as_secs_f64(),
             stats.pairs,
             stats.rays

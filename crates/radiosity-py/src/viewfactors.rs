@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use radiosity::io::mesh::MeshData;
 use radiosity::names::Named;
-use radiosity::scene::{FormFactorMethod, FormFactorSettings};
+use radiosity::scene::{FormFactorMethod, FormFactorSettings, Visibility};
 use radiosity::viewfactor::{self, Correction, Facets, Spelling, Summary, ViewFactorOptions};
 use std::path::PathBuf;
 
@@ -152,15 +152,16 @@ fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Fac
 
 /// View factors between the faces of a mesh file (.obj, .stl, .ply), the objects of a scene
 /// (a `Scene` or a .toml path), or polygons (a list of (k, 3) arrays). Defaults (the core's, as
-/// for `radiosity viewfactors`): the analytic method with 256 visibility rays per pair
-/// (hemisphere: 4096), receiver quadrature 3 (within about 1e-4 of the exact factor), one
-/// element per face.
+/// for `radiosity viewfactors`): the analytic method with exact visibility (`visibility="clip"`:
+/// each receiver point sees the source clipped by its occluders; `"rays"`, or giving `rays`,
+/// samples 256 rays per pair instead; hemisphere: 4096 rays), receiver quadrature 3 (within
+/// about 1e-4 of the exact factor), one element per face.
 /// `groups=True` sums faces into their groups (OBJ groups, scene objects); `enforce` takes
 /// "reciprocity" and/or "closure". `allow_outside_files=True` lets a model name files outside
 /// its folder (trusted models only).
 #[pyfunction]
 #[pyo3(signature = (source, *, names = None, method = None, obstruction = true, element_size = None,
-    quadrature = None, rays = None, resolution = None, groups = false, enforce = Vec::new(), progress = None,
+    quadrature = None, rays = None, resolution = None, visibility = None, groups = false, enforce = Vec::new(), progress = None,
     allow_outside_files = false))]
 pub fn view_factors(
     py: Python<'_>,
@@ -172,6 +173,7 @@ pub fn view_factors(
     quadrature: Option<f64>,
     rays: Option<u32>,
     resolution: Option<u32>,
+    visibility: Option<&str>,
     groups: bool,
     enforce: Vec<String>,
     progress: Option<&Bound<'_, PyAny>>,
@@ -205,6 +207,10 @@ pub fn view_factors(
         quadrature: quadrature.unwrap_or(defaults.quadrature),
         rays,
         resolution,
+        visibility: match visibility {
+            Some(v) => Some(crate::solution::parse_enum::<Visibility>(py, "visibility", v)?),
+            None => None,
+        },
         corrections,
     };
     options.check(Spelling::Keywords).map_err(|e| errors::to_py(py, e))?;

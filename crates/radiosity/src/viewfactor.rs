@@ -14,7 +14,7 @@ use crate::geometry::polygon::{is_planar, polygon_area, unit_normal};
 use crate::io::mesh::MeshData;
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
-use crate::scene::{FormFactorMethod, FormFactorSettings};
+use crate::scene::{FormFactorMethod, FormFactorSettings, Visibility};
 use glam::DVec3;
 use std::fmt::Display;
 
@@ -417,6 +417,9 @@ pub struct ViewFactorOptions {
     pub rays: Option<u32>,
     /// Hemicube resolution; `None`: the base settings' own.
     pub resolution: Option<u32>,
+    /// How the analytic and exact methods account for what blocks a pair; `None`: exact
+    /// clipping ([`Visibility::Clip`]), or sampled rays when `rays` is given.
+    pub visibility: Option<Visibility>,
     /// Corrections applied to the matrix, in any order.
     pub corrections: Vec<Correction>,
 }
@@ -437,6 +440,7 @@ impl ViewFactorOptions {
         quadrature: 3.0,
         rays: None,
         resolution: None,
+        visibility: None,
         corrections: Vec::new(),
     };
 
@@ -501,6 +505,35 @@ impl ViewFactorOptions {
                 format!("e.g. {}", spelling.given("resolution", 256)),
             );
         }
+        if let Some(v) = self.visibility {
+            if !matches!(self.method, FormFactorMethod::Analytic | FormFactorMethod::Exact) {
+                return invalid(
+                    format!(
+                        "{} does not apply to {}: only the analytic and exact methods have a choice of visibility",
+                        spelling.given("visibility", v.as_str()),
+                        self.method.as_str()
+                    ),
+                    format!(
+                        "leave {} out, or use the analytic or exact method",
+                        spelling.name("visibility")
+                    ),
+                );
+            }
+            if v == Visibility::Clip && self.rays.is_some() {
+                return invalid(
+                    format!(
+                        "{} casts no rays, so {} has no effect",
+                        spelling.given("visibility", "clip"),
+                        spelling.name("rays")
+                    ),
+                    format!(
+                        "leave {} out, or give {} for sampled visibility",
+                        spelling.name("rays"),
+                        spelling.given("visibility", "rays")
+                    ),
+                );
+            }
+        }
         if !self.obstruction && matches!(self.method, FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere) {
             let (off, methods) = match spelling {
                 Spelling::Flags => ("--no-obstruction", "--method analytic or exact"),
@@ -517,11 +550,22 @@ impl ViewFactorOptions {
         Ok(())
     }
 
+    /// The visibility the analytic and exact methods use: as given, else exact clipping, or rays
+    /// when a ray count is given.
+    pub fn effective_visibility(&self) -> Visibility {
+        self.visibility.unwrap_or(if self.rays.is_some() {
+            Visibility::Rays
+        } else {
+            Visibility::Clip
+        })
+    }
+
     /// `base` (a scene's settings, or the defaults) with these options.
     pub fn settings(&self, mut base: FormFactorSettings) -> FormFactorSettings {
         base.method = self.method;
         base.quadrature = self.quadrature;
         base.obstruction = self.obstruction;
+        base.visibility = self.effective_visibility();
         let r = self.rays.unwrap_or(Self::PAIR_RAYS);
         base.visibility_rays = r;
         base.monte_carlo_samples = r;

@@ -20,6 +20,7 @@
 //! with one visibility ray, for comparison.
 
 pub mod analytic;
+mod clipped;
 pub mod closed_form;
 pub mod exact;
 pub mod hemicube;
@@ -27,6 +28,7 @@ pub mod hemisphere;
 mod occluders;
 mod pairs;
 mod rows;
+pub mod visible;
 
 use crate::error::{Error, Result};
 use crate::geometry::burial::{burial_mask, MASK};
@@ -35,7 +37,7 @@ use crate::geometry::Bvh;
 use crate::mesh::Elements;
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
-use crate::scene::{FormFactorMethod, FormFactorSettings};
+use crate::scene::{FormFactorMethod, FormFactorSettings, Visibility};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -123,6 +125,7 @@ struct Context<'a> {
     samples: u32,
     quadrature: f64,
     obstruction: bool,
+    visibility: Visibility,
     seed: u64,
 }
 
@@ -311,6 +314,7 @@ impl<'a> Context<'a> {
             samples: grid_count(settings.monte_carlo_samples),
             quadrature: settings.quadrature.max(1e-3),
             obstruction,
+            visibility: settings.visibility,
             seed: settings.seed,
         }
     }

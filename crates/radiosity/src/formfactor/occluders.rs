@@ -41,7 +41,7 @@ pub(super) fn geometry_pair_candidates(
 }
 
 /// Conservative test: may triangle `t` meet the convex hull of polygons `a` and `b`?
-fn may_block(t: &[DVec3; 3], a: &[DVec3], na: DVec3, b: &[DVec3], nb: DVec3, eps: f64) -> bool {
+pub(super) fn may_block(t: &[DVec3; 3], a: &[DVec3], na: DVec3, b: &[DVec3], nb: DVec3, eps: f64) -> bool {
     // Step: axis-aligned slabs
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);

@@ -7,6 +7,7 @@ use super::{analytic, exact, Context};
 use crate::geometry::burial::buried;
 use crate::geometry::polygon::bilinear;
 use crate::geometry::sampling::{gauss_legendre_unit, Rng};
+use crate::scene::Visibility;
 use analytic::LANES;
 use glam::DVec3;
 
@@ -85,6 +86,11 @@ impl Context<'_> {
         }
         if !self.obstruction {
             return (unoccluded, true, 0);
+        }
+        if self.visibility == Visibility::Clip {
+            if let Some(g) = self.clipped_coupling(i, j, r, s, unoccluded, exact_factor) {
+                return (g, true, 0);
+            }
         }
         let (vis, cast) = self.visible_fraction(i, j, r, s);
         (unoccluded * vis, true, cast)

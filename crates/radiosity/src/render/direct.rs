@@ -20,6 +20,9 @@
 //!    factor of each outer contour minus the factors of its holes (Lambert's contour integral
 //!    is additive over regions).
 //!
+//! Steps 3 and 4 are [`PlanarSource::clipped_factor`], which the pair methods' exact
+//! visibility shares.
+//!
 //! Invariants: with no occluder in the pyramid the result is the closed form bit for bit; a
 //! point whose view of the polygon is wholly blocked gets zero; the visible factor never
 //! exceeds the unoccluded one (it is clamped to it). Results do not depend on thread count or
@@ -36,14 +39,11 @@
 //! triangles (a sphere lamp, an emissive mesh) is as many luminaires here: its cost grows with
 //! its triangle count.
 
-use crate::formfactor::analytic::point_to_polygon;
+use crate::formfactor::visible::{ClipScratch, PlanarSource};
 use crate::geometry::sampling::Rng;
 use crate::geometry::Bvh;
 use crate::modeling::Surfaces;
 use glam::DVec3;
-use i_overlay::core::fill_rule::FillRule;
-use i_overlay::core::overlay_rule::OverlayRule;
-use i_overlay::float::single::SingleFloatOverlay;
 
 /// The most emitting polygons the direct mode takes: each costs a closed form, an occluder query
 /// and maybe a 2D boolean at every shading point, so a scene with more (a sphere lamp of
@@ -60,31 +60,17 @@ pub const MAX_OCCLUDERS: usize = 8;
 /// Shadow rays per point and luminaire where the occluders are too many to clip by.
 pub const SHADOW_RAYS: usize = 16;
 
-/// One emitting polygon and the frame of its plane.
+/// One emitting polygon.
 #[derive(Debug, Clone)]
 pub struct Luminaire {
-    /// Vertices, counter-clockwise about `normal`.
-    pub polygon: Vec<DVec3>,
-    pub normal: DVec3,
+    /// The polygon (counter-clockwise about its normal) and the frame of its plane.
+    pub source: PlanarSource,
     /// Geometry id of the polygon (its own triangles do not shadow it).
     pub geometry: u32,
     /// Surface index.
     pub surface: u32,
     /// Emitted radiosity per RGB band.
     pub emission: [f64; 3],
-    /// The plane frame: origin and in-plane axes with u × v = normal.
-    origin: DVec3,
-    u: DVec3,
-    v: DVec3,
-    /// The polygon in (u, v), counter-clockwise, and its bounding rectangle.
-    outline: Vec<[f64; 2]>,
-    lo2: [f64; 2],
-    hi2: [f64; 2],
-    /// Bounding box in space.
-    lo: DVec3,
-    hi: DVec3,
-    /// Whether the polygon is convex (then the pyramid's side planes bound what can shadow it).
-    convex: bool,
     /// A fan of triangles over the polygon and their cumulative area shares (shadow rays).
     fan: Vec<[DVec3; 3]>,
     cdf: Vec<f64>,
@@ -100,44 +86,10 @@ impl Luminaire {
         surface: u32,
         emission: [f64; 3],
     ) -> Option<Luminaire> {
-        if polygon.len() < 3 || !normal.is_finite() || normal.length_squared() == 0.0 {
-            return None;
-        }
-        let origin = polygon[0];
-        let u = polygon
-            .iter()
-            .map(|p| *p - origin)
-            .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))?
-            .reject_from_normalized(normal)
-            .normalize_or_zero();
-        if u == DVec3::ZERO {
-            return None;
-        }
-        let v = normal.cross(u);
-        let outline: Vec<[f64; 2]> = polygon
-            .iter()
-            .map(|p| [(*p - origin).dot(u), (*p - origin).dot(v)])
-            .collect();
-        let mut lo2 = [f64::INFINITY; 2];
-        let mut hi2 = [f64::NEG_INFINITY; 2];
-        for p in &outline {
-            for a in 0..2 {
-                lo2[a] = lo2[a].min(p[a]);
-                hi2[a] = hi2[a].max(p[a]);
-            }
-        }
-        let (lo, hi) = polygon
-            .iter()
-            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), p| {
-                (l.min(*p), h.max(*p))
-            });
-        let m = outline.len();
-        let turn = |k: usize| {
-            let (a, b, c) = (outline[k], outline[(k + 1) % m], outline[(k + 2) % m]);
-            (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-        };
-        let convex = (0..m).all(|k| turn(k) >= 0.0);
-        let fan: Vec<[DVec3; 3]> = match crate::geometry::polygon::triangulate(&polygon) {
+        let source = PlanarSource::new(polygon, normal)?;
+        let polygon = &source.polygon;
+        let m = polygon.len();
+        let fan: Vec<[DVec3; 3]> = match crate::geometry::polygon::triangulate(polygon) {
             Some(t) => t
                 .iter()
                 .map(|t| [polygon[t[0]], polygon[t[1]], polygon[t[2]]])
@@ -158,20 +110,10 @@ impl Luminaire {
             })
             .collect();
         Some(Luminaire {
-            polygon,
-            normal,
+            source,
             geometry,
             surface,
             emission,
-            origin,
-            u,
-            v,
-            outline,
-            lo2,
-            hi2,
-            lo,
-            hi,
-            convex,
             fan,
             cdf,
         })
@@ -184,27 +126,13 @@ impl Luminaire {
         let su = u1.sqrt();
         t[0] * (1.0 - su) + t[1] * (su * (1.0 - u2)) + t[2] * (su * u2)
     }
-
-    /// Signed distance of y from the luminaire's plane (positive in front).
-    #[inline]
-    fn height(&self, y: DVec3) -> f64 {
-        (y - self.origin).dot(self.normal)
-    }
-
-    /// The point of the plane (u, v) back in space.
-    #[inline]
-    fn lift(&self, p: [f64; 2]) -> DVec3 {
-        self.origin + self.u * p[0] + self.v * p[1]
-    }
 }
 
 /// Reusable buffers of [`DirectLight::irradiance`] (one per thread).
 #[derive(Debug, Default)]
 pub struct Scratch {
     tris: Vec<[DVec3; 3]>,
-    shadows: Vec<Vec<[f64; 2]>>,
-    a: Vec<DVec3>,
-    b: Vec<DVec3>,
+    clip: ClipScratch,
 }
 
 /// The luminaires of a scene and the triangles that shadow them.
@@ -280,67 +208,22 @@ impl DirectLight {
 
     /// The factor from the point x (normal n, on geometry `own`) to the part of `lum` it sees.
     pub fn visible_factor(&self, lum: &Luminaire, x: DVec3, n: DVec3, own: u32, scratch: &mut Scratch) -> f64 {
-        let sx = lum.height(x);
-        if sx <= 0.0 {
+        let src = &lum.source;
+        let Some((sx, whole)) = src.seen_from(x, n) else {
             return 0.0;
-        }
-        let whole = point_to_polygon(x, n, &lum.polygon, lum.normal);
-        if whole <= 0.0 {
-            return 0.0;
-        }
+        };
         // Step: the occluders, by box and by the pyramid's side planes
-        let lo = lum.lo.min(x);
-        let hi = lum.hi.max(x);
+        let lo = src.lo.min(x);
+        let hi = src.hi.max(x);
         let size = (hi - lo).length();
         let tol = 1e-12 * size;
-        let sides: Vec<(DVec3, f64)> = if lum.convex {
-            let m = lum.polygon.len();
-            (0..m)
-                .filter_map(|k| {
-                    let (a, b) = (lum.polygon[k], lum.polygon[(k + 1) % m]);
-                    // inward normal of the plane through x, a, b (the polygon is on its positive side)
-                    let nn = (a - x).cross(b - x).normalize_or_zero();
-                    (nn != DVec3::ZERO).then(|| {
-                        let nn = if (lum.polygon[(k + 2) % m] - x).dot(nn) < 0.0 {
-                            -nn
-                        } else {
-                            nn
-                        };
-                        (nn, nn.dot(x))
-                    })
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let sides = src.side_planes(x);
         let ignore = [own, lum.geometry];
-        let Scratch { tris, shadows, a, b } = scratch;
+        let Scratch { tris, clip } = scratch;
         let few = self.bvh.region_vertices(
             &ignore,
-            |bl, bh| {
-                if !(bl.cmple(hi).all() && bh.cmpge(lo).all()) {
-                    return false;
-                }
-                let corners = (0..8).map(|k| {
-                    DVec3::new(
-                        if k & 1 == 0 { bl.x } else { bh.x },
-                        if k & 2 == 0 { bl.y } else { bh.y },
-                        if k & 4 == 0 { bl.z } else { bh.z },
-                    )
-                });
-                let outside = |f: &dyn Fn(DVec3) -> bool| corners.clone().all(f);
-                !(outside(&|c| lum.height(c) <= tol)
-                    || outside(&|c| (c - x).dot(n) <= tol)
-                    || sides.iter().any(|&(nn, d)| outside(&|c| nn.dot(c) - d < -tol)))
-            },
-            |t| {
-                let below = |y: DVec3| lum.height(y) <= tol;
-                let behind = |y: DVec3| (y - x).dot(n) <= tol;
-                if t.iter().all(|&y| below(y)) || t.iter().all(|&y| behind(y)) {
-                    return false;
-                }
-                !sides.iter().any(|&(nn, d)| t.iter().all(|y| nn.dot(*y) - d < -tol))
-            },
+            |bl, bh| src.box_may_shadow(bl, bh, lo, hi, x, n, &sides, tol),
+            |t| src.triangle_may_shadow(t, x, n, &sides, tol),
             MAX_OCCLUDERS,
             tris,
         );
@@ -350,64 +233,8 @@ impl DirectLight {
         if !few {
             return whole * self.shadow_rays(lum, x, n, &ignore);
         }
-        // Step: each occluder clipped to the slab and x's front, projected onto the plane
-        shadows.clear();
-        let margin = 1e-6 * ((lum.hi2[0] - lum.lo2[0]) + (lum.hi2[1] - lum.lo2[1]));
-        let (blo, bhi) = (
-            [lum.lo2[0] - margin, lum.lo2[1] - margin],
-            [lum.hi2[0] + margin, lum.hi2[1] + margin],
-        );
-        let top = sx * (1.0 - 1e-9);
-        for t in tris.iter() {
-            a.clear();
-            a.extend_from_slice(t);
-            clip3(a, b, |y| lum.height(y) - tol);
-            clip3(a, b, |y| top - lum.height(y));
-            clip3(a, b, |y| (y - x).dot(n) - tol);
-            if a.len() < 3 {
-                continue;
-            }
-            let mut poly: Vec<[f64; 2]> = a
-                .iter()
-                .map(|&y| {
-                    let s = lum.height(y);
-                    let p = x + (y - x) * (sx / (sx - s));
-                    [(p - lum.origin).dot(lum.u), (p - lum.origin).dot(lum.v)]
-                })
-                .collect();
-            clip_rect(&mut poly, blo, bhi);
-            if poly.len() < 3 {
-                continue;
-            }
-            let area = signed_area(&poly);
-            if area.abs() <= 1e-18 * (bhi[0] - blo[0]) * (bhi[1] - blo[1]) {
-                continue;
-            }
-            if area < 0.0 {
-                poly.reverse();
-            }
-            shadows.push(poly);
-        }
-        if shadows.is_empty() {
-            return whole;
-        }
-        // Step: the polygon minus the shadows, and the factor of what is left
-        let left = lum
-            .outline
-            .overlay(&*shadows, OverlayRule::Difference, FillRule::NonZero);
-        let mut f = 0.0;
-        for shape in &left {
-            for (k, contour) in shape.iter().enumerate() {
-                let mut c: Vec<DVec3> = contour.iter().map(|&p| lum.lift(p)).collect();
-                if k == 0 {
-                    f += point_to_polygon(x, n, &c, lum.normal);
-                } else {
-                    c.reverse();
-                    f -= point_to_polygon(x, n, &c, lum.normal);
-                }
-            }
-        }
-        f.clamp(0.0, whole)
+        // Step: the polygon minus the occluders' shadows, in closed form
+        src.clipped_factor(x, n, sx, whole, tol, tris, clip)
     }
 }
 
@@ -429,7 +256,7 @@ impl DirectLight {
             let y = lum.sample(u0, rng.next_f64(), rng.next_f64());
             let d = y - x;
             let r2 = d.length_squared();
-            let w = n.dot(d).max(0.0) * (-lum.normal.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
+            let w = n.dot(d).max(0.0) * (-lum.source.normal.dot(d)).max(0.0) / (r2 * r2).max(1e-300);
             if w <= 0.0 {
                 continue;
             }
@@ -444,66 +271,6 @@ impl DirectLight {
             0.0
         }
     }
-}
-
-/// Sutherland–Hodgman: keeps the part of polygon `a` where `side(y) >= 0` (`b` is scratch).
-fn clip3(a: &mut Vec<DVec3>, b: &mut Vec<DVec3>, side: impl Fn(DVec3) -> f64) {
-    if a.is_empty() {
-        return;
-    }
-    b.clear();
-    let m = a.len();
-    for k in 0..m {
-        let (p, q) = (a[k], a[(k + 1) % m]);
-        let (sp, sq) = (side(p), side(q));
-        if sp >= 0.0 {
-            b.push(p);
-        }
-        if (sp >= 0.0) != (sq >= 0.0) {
-            b.push(p + (q - p) * (sp / (sp - sq)));
-        }
-    }
-    std::mem::swap(a, b);
-}
-
-/// Clips a 2D polygon to the rectangle [lo, hi].
-fn clip_rect(poly: &mut Vec<[f64; 2]>, lo: [f64; 2], hi: [f64; 2]) {
-    for axis in 0..2 {
-        for (bound, keep_above) in [(lo[axis], true), (hi[axis], false)] {
-            if poly.is_empty() {
-                return;
-            }
-            let side = |p: &[f64; 2]| if keep_above { p[axis] - bound } else { bound - p[axis] };
-            let m = poly.len();
-            let mut out = Vec::with_capacity(m + 2);
-            for k in 0..m {
-                let (p, q) = (poly[k], poly[(k + 1) % m]);
-                let (sp, sq) = (side(&p), side(&q));
-                if sp >= 0.0 {
-                    out.push(p);
-                }
-                if (sp >= 0.0) != (sq >= 0.0) {
-                    let t = sp / (sp - sq);
-                    let mut r = [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t];
-                    r[axis] = bound;
-                    out.push(r);
-                }
-            }
-            *poly = out;
-        }
-    }
-}
-
-/// The signed area of a 2D polygon (positive counter-clockwise).
-fn signed_area(p: &[[f64; 2]]) -> f64 {
-    let m = p.len();
-    (0..m)
-        .map(|k| {
-            let (a, b) = (p[k], p[(k + 1) % m]);
-            a[0] * b[1] - a[1] * b[0]
-        })
-        .sum::<f64>()
-        * 0.5
 }
 
 #[cfg(test)]

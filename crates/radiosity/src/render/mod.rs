@@ -514,7 +514,7 @@ fn gather_sample(
         if em.surface == surf {
             continue;
         }
-        let f = point_to_polygon(x, n, &em.polygon, em.normal);
+        let f = point_to_polygon(x, n, &em.source.polygon, em.source.normal);
         if f <= 0.0 {
             continue;
         }
@@ -524,7 +524,7 @@ fn gather_sample(
             let y = em.sample(u0, rng.next_f64(), rng.next_f64());
             let dy = y - x;
             let r2 = dy.length_squared();
-            let w = (n.dot(dy)).max(0.0) * (-em.normal.dot(dy)).max(0.0) / (r2 * r2).max(1e-300);
+            let w = (n.dot(dy)).max(0.0) * (-em.source.normal.dot(dy)).max(0.0) / (r2 * r2).max(1e-300);
             if w <= 0.0 {
                 continue;
             }

@@ -6,7 +6,7 @@ mod from_model;
 mod load;
 mod settings;
 
-pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
+pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping, Visibility};
 pub use from_model::{load_scene_or_model, load_scene_or_model_with, scene_from_model, DEFAULT_REFLECTANCE};
 pub use load::{
     check_material, json_schema, load, load_with, parse_str, parse_str_with, MaterialError, MaterialProperty,

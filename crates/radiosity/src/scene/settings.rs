@@ -1,7 +1,7 @@
 //! The settings of each stage, with defaults filled in: what the scene file's sections become
 //! once validated, and what each stage of the pipeline takes (never the whole scene).
 
-use super::format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping};
+use super::format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping, Visibility};
 use super::Camera;
 
 /// Form-factor settings with defaults filled in.
@@ -10,6 +10,8 @@ pub struct FormFactorSettings {
     pub method: FormFactorMethod,
     /// Rays per element pair for the pair methods (rounded up to a square).
     pub visibility_rays: u32,
+    /// How the pair methods account for occluders: sampled rays or exact clipping.
+    pub visibility: Visibility,
     /// Whether surfaces block each other.
     pub obstruction: bool,
     pub hemicube_resolution: u32,
@@ -29,6 +31,7 @@ impl Default for FormFactorSettings {
         Self {
             method: FormFactorMethod::Analytic,
             visibility_rays: 16,
+            visibility: Visibility::Rays,
             obstruction: true,
             hemicube_resolution: 128,
             hemicube_rotate: true,

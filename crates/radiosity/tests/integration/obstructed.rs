@@ -115,3 +115,52 @@ fn receiver_row_methods_see_both_sides_of_the_partition() {
         &[Group::Partition],
     );
 }
+
+/// Exact visibility (`visibility = "clip"`) where elements straddle the partition's shadow: one
+/// element per face (the floor is cut by the partition's foot, the ceiling by its top) and
+/// elements of 1/3 (the middle column straddles). Rays are off by up to ±28% (one element) and
+/// 0.37% (1/3, 256 rays) there; clipping reaches the unobstructed tables' 1e-4.
+#[test]
+fn clipped_visibility_is_exact_where_elements_straddle_the_partition() {
+    use radiosity::testing::room::{Part, Room, CEILING, FLOOR};
+    let c11 = howell_c11(0.5, 1.0, 1.0);
+    let side = howell_c14(1.0, 0.5, 1.0);
+    let front = howell_c14(0.5, 1.0, 1.0);
+    let wall = |n: glam::DVec3| Part::Room(n, None);
+    let mut failures = Vec::new();
+    for h in [1.0, 1.0 / 3.0] {
+        for method in [FormFactorMethod::Analytic, FormFactorMethod::Exact] {
+            let t = std::time::Instant::now();
+            let room = Room::new(
+                h,
+                FormFactorSettings {
+                    method,
+                    visibility: Visibility::Clip,
+                    quadrature: 3.0,
+                    ..Default::default()
+                },
+            );
+            let cases = [
+                ("floor->ceiling", room.factor(FLOOR, CEILING), c11),
+                ("floor->wall x=0", room.factor(FLOOR, wall(glam::DVec3::X)), 0.5 * side),
+                (
+                    "floor->wall x=1",
+                    room.factor(FLOOR, wall(glam::DVec3::NEG_X)),
+                    0.5 * side,
+                ),
+                ("floor->front", room.factor(FLOOR, wall(glam::DVec3::Z)), front),
+                ("floor->partition", room.factor(FLOOR, Part::Partition), side),
+            ];
+            let mut line = format!("h={h:.3} {method:?} ({:.2} s):", t.elapsed().as_secs_f64());
+            for (name, got, want) in cases {
+                let err = (got - want) / want;
+                line += &format!(" {name} {err:+.2e};");
+                if err.abs() > 1e-4 {
+                    failures.push(format!("h={h} {method:?} {name}: {got} vs {want} ({err:+.3e})"));
+                }
+            }
+            println!("{line}");
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

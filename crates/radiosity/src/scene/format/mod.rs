@@ -17,7 +17,7 @@ pub use objects::{
 };
 pub use settings::{
     FormFactorMethod, FormFactorsFile, HierarchicalFile, MeshingFile, RenderFile, RenderMode, SolverFile, SolverMethod,
-    ToneMapping,
+    ToneMapping, Visibility,
 };
 
 use schemars::JsonSchema;

@@ -66,6 +66,27 @@ named!(FormFactorMethod {
     Exact => "exact",
 });
 
+/// How the pair methods (analytic, exact) find how much of one element another sees where
+/// something may block them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Visibility {
+    /// The unoccluded factor times the kernel-weighted visible fraction of `visibility_rays`
+    /// stratified rays between the two elements: fast, with a sampling error where an element
+    /// straddles a shadow boundary.
+    #[default]
+    Rays,
+    /// Exact: at each receiver point the source clipped by its occluders projected from the point
+    /// (Nishita & Nakamae 1985), integrated adaptively over the receiver after splitting it where
+    /// occluders touch it. No rays, no sampling error.
+    Clip,
+}
+
+named!(Visibility {
+    Rays => "rays",
+    Clip => "clip",
+});
+
 /// How form factors are computed.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -79,6 +100,11 @@ pub struct FormFactorsFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u32", extend("default" = 16, "minimum" = 1, "maximum" = 65536))]
     pub visibility_rays: Option<u32>,
+    /// How the analytic and exact methods account for what blocks a pair: `rays` (sampled,
+    /// `visibility_rays` per pair) or `clip` (exact); `rays` if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Visibility", extend("default" = "rays"))]
+    pub visibility: Option<Visibility>,
     /// Whether surfaces block each other; `true` if omitted. Off: every pair sees each other
     /// whole (the unobstructed view factor of thermal engineering).
     #[serde(default, skip_serializing_if = "Option::is_none")]

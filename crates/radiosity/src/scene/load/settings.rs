@@ -25,6 +25,7 @@ impl Cx<'_> {
                     ),
                 )?
                 .map_or(defaults.visibility_rays, |v| v as u32),
+            visibility: ff.visibility.unwrap_or(defaults.visibility),
             obstruction: ff.obstruction.unwrap_or(defaults.obstruction),
             hemicube_resolution: match ff.hemicube_resolution {
                 Some(r) if !FormFactorSettings::valid_hemicube_resolution(r) => {
