@@ -26,6 +26,7 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod modeling;
+pub mod photometry;
 pub mod pipeline;
 pub mod progress;
 pub mod render;

@@ -87,10 +87,27 @@ pub fn surfaces(scene: &Scene) -> Result<Surfaces> {
     modeling::build(&scene.objects, &scene.materials, scene.element_size)
 }
 
-/// The surfaces cut into elements with the scene's materials ([`mesh::discretize`]).
+/// The surfaces cut into elements with the scene's materials ([`mesh::discretize`]), lit by
+/// the scene's luminaires ([`light_elements`]).
 pub fn elements(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
     mesh::check_count(surfaces, scene.bands, &Budget::new(scene.solver.memory_budget_mib))?;
-    mesh::discretize(surfaces, &scene.materials, scene.bands)
+    let mut el = mesh::discretize(surfaces, &scene.materials, scene.bands)?;
+    light_elements(scene, surfaces, &mut el);
+    Ok(el)
+}
+
+/// The first shot of the scene's photometric luminaires onto `el` (their irradiance per
+/// element, [`crate::photometry::luminaire::first_shot`], shadowed by the surfaces), which the
+/// solvers add, times ρ, to the emission; nothing when the scene has no luminaire.
+pub fn light_elements(scene: &Scene, surfaces: &Surfaces, el: &mut Elements) {
+    let luminaires = &scene.photometric.luminaires;
+    if luminaires.is_empty() {
+        el.first_shot.clear();
+        return;
+    }
+    let (tris, tags) = surfaces.triangles();
+    let bvh = crate::geometry::Bvh::build(&tris, &tags);
+    el.first_shot = crate::photometry::luminaire::first_shot(luminaires, el, &bvh);
 }
 
 /// What hierarchical radiosity reads of a scene and its surfaces.
@@ -256,7 +273,8 @@ pub fn refine(
     // Step: cut them in four, mesh, form factors, and the parents' radiosity to start from
     let t = Instant::now();
     let (cells, parent) = mesh::adaptive::refine(elements, &marked);
-    let refined = mesh::from_cells(surfaces, &scene.materials, scene.bands, &cells)?;
+    let mut refined = mesh::from_cells(surfaces, &scene.materials, scene.bands, &cells)?;
+    light_elements(scene, surfaces, &mut refined);
     timings.meshing += t.elapsed().as_secs_f64();
     let t = Instant::now();
     let form_factors = formfactor::compute(
@@ -295,6 +313,18 @@ pub fn solve_hierarchical_observed(
     progress: &dyn Progress,
     observer: &mut dyn crate::solve::Observer,
 ) -> Result<Solved> {
+    if !scene.photometric.luminaires.is_empty() {
+        return Err(crate::Error::Solver {
+            message: format!(
+                "the scene's {} photometric luminaire(s) light the dense solvers' elements only; hierarchical \
+                 radiosity does not take them yet",
+                scene.photometric.luminaires.len()
+            ),
+            hint: "set solver.method to \"gauss-seidel\", \"jacobi\", \"shooting\" or \"direct\" (with `auto` this \
+                   scene has too many elements for a dense matrix: raise meshing.element_size)"
+                .into(),
+        });
+    }
     let h = hierarchical::solve_observed(&hierarchical_input(scene, &surfaces), progress, observer)?;
     finite::check_solution("solve (hierarchical)", &h.solution.radiosity, &h.elements, &surfaces)?;
     let area: Vec<f64> = h.elements.area.iter().zip(&h.exposed).map(|(a, x)| a * x).collect();
@@ -455,6 +485,7 @@ pub fn render_values(
         radiosity: display,
         exposed,
         surface_emission,
+        luminaires: &scene.photometric.luminaires,
         indirect,
         seed: scene.form_factors.seed,
     };

@@ -40,8 +40,12 @@ pub struct Elements {
     pub geometry: Vec<u32>,
     /// ρ per element and band, element-major (`i * bands + b`).
     pub reflectance: Vec<f64>,
-    /// E per element and band, element-major.
+    /// E per element and band, element-major: the light the element emits by itself.
     pub emission: Vec<f64>,
+    /// The irradiance from the scene's photometric luminaires per element and band
+    /// ([`crate::photometry::luminaire::first_shot`]); empty when there are none. The solvers
+    /// take E + ρ × it as the element's own light ([`Elements::source`]).
+    pub first_shot: Vec<f64>,
     /// First element of each surface, and one past the last (length surfaces + 1).
     pub surface_start: Vec<u32>,
     /// Hanging vertices of adaptive or hierarchical meshes: `[v, a, b]` says that vertex v lies
@@ -59,6 +63,23 @@ impl Elements {
     /// Whether there are no elements.
     pub fn is_empty(&self) -> bool {
         self.area.is_empty()
+    }
+
+    /// E + ρ × the luminaires' irradiance per element and band: the light an element sends
+    /// out before any interreflection, which every dense solver starts from (just E when the
+    /// scene has no photometric luminaire).
+    pub fn source(&self) -> std::borrow::Cow<'_, [f64]> {
+        if self.first_shot.len() != self.emission.len() {
+            return std::borrow::Cow::Borrowed(&self.emission);
+        }
+        let s = self
+            .emission
+            .iter()
+            .zip(&self.reflectance)
+            .zip(&self.first_shot)
+            .map(|((e, r), h)| e + r * h)
+            .collect();
+        std::borrow::Cow::Owned(s)
     }
 
     /// Whether element `i` is a triangle (its last two corners coincide).

@@ -211,6 +211,8 @@ pub struct Scratch {
 pub struct DirectLight {
     luminaires: Vec<Luminaire>,
     bvh: Bvh,
+    /// Photometric luminaires (point sources from IES or EULUMDAT files), shadowed by one ray.
+    photometric: Vec<crate::photometry::luminaire::Luminaire>,
 }
 
 impl DirectLight {
@@ -232,17 +234,28 @@ impl DirectLight {
         DirectLight {
             luminaires,
             bvh: Bvh::build(&tris, &tags),
+            photometric: Vec::new(),
         }
+    }
+
+    /// The same, with the scene's photometric luminaires too.
+    pub fn with_photometric(mut self, luminaires: &[crate::photometry::luminaire::Luminaire]) -> DirectLight {
+        self.photometric = luminaires.to_vec();
+        self
     }
 
     /// Luminaires given directly, shadowed by `bvh` (triangles tagged by geometry id).
     pub fn from_parts(luminaires: Vec<Luminaire>, bvh: Bvh) -> DirectLight {
-        DirectLight { luminaires, bvh }
+        DirectLight {
+            luminaires,
+            bvh,
+            photometric: Vec::new(),
+        }
     }
 
-    /// Whether the scene has no luminaire.
+    /// Whether the scene has no luminaire (emitting polygon or photometric).
     pub fn is_empty(&self) -> bool {
-        self.luminaires.is_empty()
+        self.luminaires.is_empty() && self.photometric.is_empty()
     }
 
     /// The number of luminaires (emitting polygons).
@@ -261,9 +274,15 @@ impl DirectLight {
     }
 
     /// Irradiance per RGB band at x (unit normal n) on geometry `own` of surface `surface`:
-    /// Σ over luminaires of emission × visible factor (a luminaire does not light itself).
+    /// Σ over luminaires of emission × visible factor (a luminaire does not light itself), plus
+    /// the photometric luminaires' I cos θ / d² where a shadow ray reaches them.
     pub fn irradiance(&self, x: DVec3, n: DVec3, own: u32, surface: u32, scratch: &mut Scratch) -> [f64; 3] {
-        let mut h = [0.0; 3];
+        let e: f64 = self
+            .photometric
+            .iter()
+            .map(|l| l.irradiance(x, n, own, Some(&self.bvh)))
+            .sum();
+        let mut h = [e; 3];
         for lum in &self.luminaires {
             if lum.surface == surface {
                 continue;

@@ -314,6 +314,8 @@ pub struct RenderInput<'a> {
     pub exposed: &'a [f64],
     /// Emission per surface and band (for the direct and gather modes' direct light).
     pub surface_emission: Vec<Vec<f64>>,
+    /// The scene's photometric luminaires (for the direct and gather modes' direct light).
+    pub luminaires: &'a [crate::photometry::luminaire::Luminaire],
     /// The irradiance from reflected light per element and band, F (B − E), for the direct
     /// mode ([`crate::solve::Solution::indirect_irradiance`]); `None` estimates it per element
     /// from the values, as (B − E) / ρ less the direct light at the element's centre.
@@ -353,11 +355,11 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let (w, h) = (input.camera.width, input.camera.height);
     let spp = input.settings.samples_per_pixel.max(1);
     let edge = input.settings.edge_samples;
-    let gather =
-        (input.settings.mode == RenderMode::Gather).then(|| DirectLight::new(input.surfaces, &input.surface_emission));
+    let gather = (input.settings.mode == RenderMode::Gather)
+        .then(|| DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires));
     let mut direct = None;
     if input.settings.mode == RenderMode::Direct {
-        let light = DirectLight::new(input.surfaces, &input.surface_emission);
+        let light = DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires);
         if light.len() > MAX_LUMINAIRES {
             progress.message(&format!(
                 "render: {} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead",

@@ -106,6 +106,24 @@ pub struct Scene {
     /// Adaptive subdivision for the dense solvers.
     pub adaptive: AdaptiveSettings,
     pub render: RenderSettings,
+    /// The unit of length and the photometric luminaires.
+    pub photometric: Photometric,
+}
+
+/// A scene's photometric part: the unit of its lengths and its luminaires.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Photometric {
+    /// The unit the scene states (`unit = "mm"`), if any.
+    pub unit: Option<format::LengthUnit>,
+    /// Luminaires from photometric files, placed.
+    pub luminaires: Vec<crate::photometry::luminaire::Luminaire>,
+}
+
+impl Photometric {
+    /// Metres in one scene unit: the stated unit's, else 1 (scene units taken as metres).
+    pub fn metres_per_unit(&self) -> f64 {
+        self.unit.map_or(1.0, |u| u.metres())
+    }
 }
 
 /// One-sided grey polygons as objects (one each, material 0) and their one material: what the
@@ -157,6 +175,7 @@ impl Scene {
             hierarchical: Default::default(),
             adaptive: Default::default(),
             render: RenderSettings::default(),
+            photometric: Default::default(),
         }
     }
 

@@ -33,6 +33,7 @@ pub(super) fn direct(
     }
     progress.start("solve (direct LU)", bands as u64);
     let mut b = vec![0.0; n * bands];
+    let src = el.source();
     for k in 0..bands {
         if progress.cancelled() {
             return Err(Error::Cancelled);
@@ -47,7 +48,7 @@ pub(super) fn direct(
                 v
             }
         });
-        let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| el.emission[i * bands + k]);
+        let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| src[i * bands + k]);
         // Step: LU with partial pivoting, then solve
         let lu = m.partial_piv_lu();
         let x = lu.solve(&rhs);

@@ -14,12 +14,13 @@ use std::time::Instant;
 pub fn residual(el: &Elements, ff: &FormFactors, b: &[f64]) -> f64 {
     let bands = el.bands;
     let n = el.len();
+    let src = el.source();
     let mut max_r: f64 = 0.0;
     let mut gathered = vec![0.0; bands];
     for i in 0..n {
         gather_row(ff, i, b, bands, &mut gathered);
         for k in 0..bands {
-            let r = el.emission[i * bands + k] + el.reflectance[i * bands + k] * gathered[k] - b[i * bands + k];
+            let r = src[i * bands + k] + el.reflectance[i * bands + k] * gathered[k] - b[i * bands + k];
             max_r = max_r.max(r.abs());
         }
     }
@@ -58,8 +59,9 @@ pub(super) fn gather_row(ff: &FormFactors, i: usize, b: &[f64], bands: usize, ou
 
 pub(super) fn emitted_power(el: &Elements, ff: &FormFactors) -> f64 {
     let bands = el.bands;
+    let src = el.source();
     (0..el.len())
-        .map(|i| ff.area[i] * (0..bands).map(|k| el.emission[i * bands + k]).sum::<f64>())
+        .map(|i| ff.area[i] * (0..bands).map(|k| src[i * bands + k]).sum::<f64>())
         .sum()
 }
 
@@ -76,7 +78,8 @@ pub(super) fn gather(
     let bands = el.bands;
     let n = el.len();
     let cap = settings.max_iterations.unwrap_or(10_000);
-    let mut b = initial.map_or_else(|| el.emission.clone(), <[f64]>::to_vec);
+    let src = el.source();
+    let mut b = initial.map_or_else(|| src.to_vec(), <[f64]>::to_vec);
     let mut next = b.clone();
     let mut history = Vec::new();
     let mut converged = false;
@@ -104,7 +107,7 @@ pub(super) fn gather(
         for i in 0..n {
             gather_row(ff, i, &b, bands, &mut g);
             for k in 0..bands {
-                let gathered = el.emission[i * bands + k] + el.reflectance[i * bands + k] * g[k];
+                let gathered = src[i * bands + k] + el.reflectance[i * bands + k] * g[k];
                 let d = gathered - b[i * bands + k];
                 // successive over-relaxation (Gauss–Seidel only; ω = 1 is the plain sweep)
                 let v = if in_place {

@@ -152,8 +152,9 @@ pub(super) fn shooting(
 fn start(el: &Elements, ff: &FormFactors, initial: Option<&[f64]>) -> (Vec<f64>, Vec<f64>) {
     let bands = el.bands;
     let n = el.len();
+    let src = el.source();
     let (b, mut unshot) = match initial {
-        None => (el.emission.clone(), el.emission.clone()),
+        None => (src.to_vec(), src.to_vec()),
         Some(b0) => {
             // shoot the residual r of the start: B₀ + (I − ρF)⁻¹ r = (I − ρF)⁻¹ E. As in a cold
             // start (B = E, unshot = E), B holds what was received, unshot what is not yet
@@ -164,7 +165,7 @@ fn start(el: &Elements, ff: &FormFactors, initial: Option<&[f64]>) -> (Vec<f64>,
                 gather_row(ff, i, b0, bands, &mut g);
                 for k in 0..bands {
                     let at = i * bands + k;
-                    r[at] = el.emission[at] + el.reflectance[at] * g[k] - b0[at];
+                    r[at] = src[at] + el.reflectance[at] * g[k] - b0[at];
                 }
             }
             (b0.iter().zip(&r).map(|(b, r)| b + r).collect(), r)

@@ -13,7 +13,9 @@ use crate::modeling::expr::Expr;
 use std::path::Path;
 
 /// The fuzz targets, by the name of their folder under `fuzz/corpus/`.
-pub const TARGETS: [&str; 9] = ["scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv"];
+pub const TARGETS: [&str; 11] = [
+    "scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv", "ies", "ldt",
+];
 
 /// Runs target `name` on `data`; `false` for a name that is not one of [`TARGETS`].
 pub fn run(name: &str, data: &[u8]) -> bool {
@@ -27,6 +29,8 @@ pub fn run(name: &str, data: &[u8]) -> bool {
         "ply" => model(data, ModelFormat::Ply),
         "stl" => model(data, ModelFormat::Stl),
         "csv" => csv(data),
+        "ies" => photometric(data, crate::photometry::Format::Ies),
+        "ldt" => photometric(data, crate::photometry::Format::Eulumdat),
         _ => return false,
     }
     true
@@ -86,6 +90,23 @@ pub fn csv(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let _ = crate::modeling::surfaces::read_height_csv(text);
     let _ = crate::modeling::fit::read_points_csv(text);
+}
+
+/// A photometric file (IES LM-63 or EULUMDAT), read as the scene loader reads it (bytes as
+/// lossy UTF-8); a table it gives is integrated and looked up in a few directions, so the
+/// model's arithmetic runs on whatever the parser lets through.
+pub fn photometric(data: &[u8], format: crate::photometry::Format) {
+    let text = String::from_utf8_lossy(data);
+    let parsed = match format {
+        crate::photometry::Format::Ies => crate::photometry::ies::parse(&text),
+        crate::photometry::Format::Eulumdat => crate::photometry::ldt::parse(&text),
+    };
+    if let Ok(p) = parsed {
+        let _ = p.flux();
+        for d in [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.3, -0.5, 0.2], [0.0, 0.0, 1.0]] {
+            let _ = p.intensity_towards(glam::DVec3::from_array(d));
+        }
+    }
 }
 
 /// A folder that holds nothing, made once per process.

@@ -20,6 +20,7 @@ mod modeling_generators;
 mod modeling_implicit;
 mod modeling_scene;
 mod obstructed;
+mod photometry;
 mod robustness;
 mod scene_format;
 mod viewfactor_enclosures;

@@ -58,6 +58,81 @@ pub struct SceneFile {
     /// How the image is made.
     #[serde(default)]
     pub render: RenderFile,
+    /// The unit of every length in the scene: `"mm"`, `"cm"`, `"m"`, `"in"` or `"ft"`. With a
+    /// unit, photometric quantities are in SI: luminaires give lux, `luminance` is in cd/m².
+    /// If omitted, lengths are in scene units, taken as metres where a luminaire's 1/d² needs
+    /// metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "LengthUnit")]
+    pub unit: Option<LengthUnit>,
+    /// Luminaires from photometric files (IES LM-63, EULUMDAT), each a point source.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub luminaires: Vec<LuminaireFile>,
+}
+
+/// A unit of length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum LengthUnit {
+    /// Millimetres.
+    #[serde(rename = "mm")]
+    Millimetre,
+    /// Centimetres.
+    #[serde(rename = "cm")]
+    Centimetre,
+    /// Metres.
+    #[serde(rename = "m")]
+    Metre,
+    /// Inches (25.4 mm).
+    #[serde(rename = "in")]
+    Inch,
+    /// Feet (0.3048 m).
+    #[serde(rename = "ft")]
+    Foot,
+}
+
+impl LengthUnit {
+    /// Metres in one unit.
+    pub fn metres(self) -> f64 {
+        match self {
+            LengthUnit::Millimetre => 0.001,
+            LengthUnit::Centimetre => 0.01,
+            LengthUnit::Metre => 1.0,
+            LengthUnit::Inch => 0.0254,
+            LengthUnit::Foot => 0.3048,
+        }
+    }
+}
+
+/// A luminaire: a photometric file's distribution placed at a point and aimed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LuminaireFile {
+    /// Name used in messages; `luminaire<index>` if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// The photometric file: IES LM-63 (`.ies`) or EULUMDAT (`.ldt`); a relative path is taken
+    /// from the scene file's folder.
+    pub file: String,
+    /// Where the light leaves (the photometric centre), in scene units.
+    pub position: [f64; 3],
+    /// The direction of the luminaire's nadir (γ = 0); `[0, -1, 0]` (straight down) if omitted.
+    #[serde(default = "default_aim")]
+    pub aim: [f64; 3],
+    /// Degrees about the aim (right-handed), turning the C0 plane away from the scene's +x.
+    #[serde(default)]
+    pub rotation: f64,
+    /// Factor on the file's intensities (a maintenance factor, or a lamp flux over the
+    /// file's); 1 if omitted.
+    #[serde(default = "default_flux_scale")]
+    pub flux_scale: f64,
+}
+
+pub(crate) fn default_aim() -> [f64; 3] {
+    [0.0, -1.0, 0.0]
+}
+
+pub(crate) fn default_flux_scale() -> f64 {
+    1.0
 }
 
 /// A pinhole camera.

@@ -176,6 +176,7 @@ macro_rules! path {
 mod camera;
 mod curves;
 mod generators;
+mod luminaires;
 mod materials;
 mod messages;
 mod objects;
@@ -287,6 +288,36 @@ impl<'a> Cx<'a> {
             }
         }
         loc
+    }
+
+    /// The path a scene's `file` key names: a relative one from the scene file's folder (from
+    /// the current directory for text without a folder). The scene's own paths are its
+    /// author's and taken as written.
+    fn resolve(&self, file: &str) -> std::path::PathBuf {
+        let rel = Path::new(file);
+        match self.base_dir {
+            Some(dir) if rel.is_relative() => dir.join(rel),
+            _ => rel.to_path_buf(),
+        }
+    }
+
+    /// The bytes of the regular file at `resolved` that the key at `path` names (`what`: "mesh
+    /// file `a.obj` of object `b`"), through [`crate::io::model::read_regular`].
+    fn read_named(&self, path: &[Seg], resolved: &Path, what: &str) -> Result<Vec<u8>, SceneError> {
+        crate::io::model::read_regular(resolved).map_err(|e| {
+            let message = format!("cannot read {what}: {e}");
+            let hint = match (e.into_os().map(|e| e.kind()), self.base_dir) {
+                (Some(std::io::ErrorKind::NotFound), Some(dir)) => format!(
+                    "a relative path is taken from the scene file's folder ({})",
+                    dir.display()
+                ),
+                (Some(std::io::ErrorKind::NotFound), None) => {
+                    "a relative path is taken from the current directory".to_string()
+                }
+                _ => "give a regular file that exists and can be read".to_string(),
+            };
+            self.at(path, message, hint)
+        })
     }
 
     fn exists(&self, path: &[Seg]) -> bool {
@@ -407,6 +438,7 @@ impl<'a> Cx<'a> {
         let hierarchical = self.hierarchical(&f.hierarchical)?;
         let adaptive = self.adaptive(&f.meshing)?;
         let render = self.render(&f.render)?;
+        let photometric = self.photometric(f)?;
         Ok(Scene {
             camera,
             bands,
@@ -418,6 +450,7 @@ impl<'a> Cx<'a> {
             hierarchical,
             adaptive,
             render,
+            photometric,
         })
     }
 }

@@ -11,7 +11,7 @@ use crate::io::model::{self, Model, ModelFormat};
 use crate::scene::format::{MeshMaterials, MeshingFile, ObjectFile, ObjectType, Scale, SceneFile, TransformFile};
 use crate::scene::{Material, Object, Shape};
 use glam::{DAffine3, DQuat, DVec3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 impl Cx<'_> {
     pub(super) fn object(
@@ -375,19 +375,8 @@ impl Cx<'_> {
     /// never split into parts).
     fn mesh(&self, index: Option<usize>, base: &[Seg], name: &str, file: &str) -> Result<Shape, SceneError> {
         let fp = join(base, path!["file"]);
-        let rel = Path::new(file);
-        let resolved: PathBuf = match self.base_dir {
-            Some(dir) if rel.is_relative() => dir.join(rel),
-            _ => rel.to_path_buf(),
-        };
+        let resolved = self.resolve(file);
         let shown = resolved.display().to_string();
-        let relative_hint = || match self.base_dir {
-            Some(dir) => format!(
-                "a relative mesh path is taken from the scene file's folder ({})",
-                dir.display()
-            ),
-            None => "a relative mesh path is taken from the current directory".to_string(),
-        };
         let Some(format) = ModelFormat::from_path(&resolved) else {
             return Err(self.at(
                 &fp,
@@ -402,14 +391,7 @@ impl Cx<'_> {
                 "give the path of a .obj, .gltf, .glb, .ply or .stl file",
             ));
         }
-        let bytes = model::read_regular(&resolved).map_err(|e| {
-            let message = format!("cannot read mesh file `{shown}` of object `{name}`: {e}");
-            let hint = match e.into_os().map(|e| e.kind()) {
-                Some(std::io::ErrorKind::NotFound) => relative_hint(),
-                _ => "give a regular file that exists and can be read".to_string(),
-            };
-            self.at(&fp, message, hint)
-        })?;
+        let bytes = self.read_named(&fp, &resolved, &format!("mesh file `{shown}` of object `{name}`"))?;
         let folder = resolved.parent().unwrap_or(Path::new("."));
         let model = model::read_model_bytes(&bytes, format, &resolved, folder, self.files).map_err(|e| {
             let detail = match e {

@@ -1,0 +1,142 @@
+//! A photometric distribution placed in a scene, and its light on the elements: the first shot.
+//!
+//! The luminaire's frame (see [`super`]): its −z axis is the aim; its +x axis (the C0 plane) is
+//! the scene's +x axis made perpendicular to the aim (the scene's +z axis when the aim is
+//! within 8° of ±x), turned by `rotation` degrees about the aim (right-handed about the aim
+//! direction); +y = z × x. A point opening: the light leaves the luminaire's position.
+//!
+//! The first shot ([`first_shot`]) is the one place where a luminaire lights the mesh: the
+//! irradiance E = I(direction) · cos θ / d² at Gauss–Legendre points over each element (more
+//! points for an element large against its distance), each point seen from the luminaire
+//! through a shadow ray, averaged by area. The solvers add ρ·E to the element's emission, so
+//! the light the element reflects at first enters the solve like emitted light
+//! ([`crate::mesh::Elements::source`]); the per-pixel direct light of the image takes the same
+//! [`Luminaire::irradiance`].
+
+use super::Photometry;
+use crate::geometry::Bvh;
+use crate::mesh::Elements;
+use glam::{DQuat, DVec3};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// A luminaire placed in a scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Luminaire {
+    /// Its name in messages.
+    pub name: String,
+    pub photometry: Arc<Photometry>,
+    /// Where its light leaves, in scene units.
+    pub position: DVec3,
+    /// Its frame in the scene: +x (C0), +y (C90), +z (against the aim), unit vectors.
+    pub frame: [DVec3; 3],
+    /// The factor on every intensity (maintenance factor, or lamp flux over the file's).
+    pub flux_scale: f64,
+    /// Metres per scene unit: distances in 1/d² are in metres, so irradiance is in lux.
+    pub metres_per_unit: f64,
+}
+
+impl Luminaire {
+    /// A luminaire at `position` aimed along `aim`, turned by `rotation` degrees about it;
+    /// `None` when `aim` is zero or not finite.
+    pub fn new(
+        name: String,
+        photometry: Arc<Photometry>,
+        position: DVec3,
+        aim: DVec3,
+        rotation: f64,
+        flux_scale: f64,
+        metres_per_unit: f64,
+    ) -> Option<Luminaire> {
+        let a = aim.try_normalize()?;
+        let reference = if a.x.abs() > 0.99 { DVec3::Z } else { DVec3::X };
+        let x0 = reference.reject_from_normalized(a).normalize();
+        let x = DQuat::from_axis_angle(a, rotation.to_radians()) * x0;
+        let z = -a;
+        let y = z.cross(x);
+        Some(Luminaire {
+            name,
+            photometry,
+            position,
+            frame: [x, y, z],
+            flux_scale,
+            metres_per_unit,
+        })
+    }
+
+    /// The intensity in candela towards the scene direction `d` (scaled by `flux_scale`).
+    pub fn intensity_towards(&self, d: DVec3) -> f64 {
+        let [x, y, z] = self.frame;
+        self.flux_scale
+            * self
+                .photometry
+                .intensity_towards(DVec3::new(d.dot(x), d.dot(y), d.dot(z)))
+    }
+
+    /// The luminaire's flux in lumens: the table's integral times `flux_scale`.
+    pub fn flux(&self) -> f64 {
+        self.flux_scale * self.photometry.flux()
+    }
+
+    /// The irradiance in lux at the point p (unit normal n, on geometry `own`): I cos θ / d²,
+    /// zero behind p's surface or where `bvh` blocks the segment to the luminaire.
+    pub fn irradiance(&self, p: DVec3, n: DVec3, own: u32, bvh: Option<&Bvh>) -> f64 {
+        let v = self.position - p;
+        let d2 = v.length_squared();
+        if d2 <= 0.0 {
+            return 0.0;
+        }
+        let cos = n.dot(v) / d2.sqrt();
+        if cos <= 0.0 {
+            return 0.0;
+        }
+        if let Some(b) = bvh {
+            if b.occluded(p, v, 1e-9, 1.0 - 1e-9, &[own]) {
+                return 0.0;
+            }
+        }
+        self.intensity_towards(-v) * cos / (d2 * self.metres_per_unit * self.metres_per_unit)
+    }
+}
+
+/// The irradiance from every luminaire, per element and band (the same in every band: the
+/// light is white), averaged over each element; empty when there is no luminaire.
+pub fn first_shot(luminaires: &[Luminaire], el: &Elements, bvh: &Bvh) -> Vec<f64> {
+    if luminaires.is_empty() {
+        return Vec::new();
+    }
+    let bands = el.bands;
+    let mut out = vec![0.0; el.len() * bands];
+    out.par_chunks_mut(bands).enumerate().for_each(|(i, e)| {
+        let c = el.corners[i].map(|k| el.vertices[k as usize]);
+        let diameter = (0..4)
+            .flat_map(|a| (a + 1..4).map(move |b| (a, b)))
+            .map(|(a, b)| c[a].distance(c[b]))
+            .fold(0.0, f64::max);
+        let mut total = 0.0;
+        for lum in luminaires {
+            let r = lum.position.distance(el.centroid[i]).max(1e-300);
+            let m = ((4.0 * diameter / r).ceil() as usize + 2).clamp(3, 12);
+            let rule = crate::geometry::sampling::gauss_legendre_unit(m);
+            let (mut sum, mut area) = (0.0, 0.0);
+            for &(s, ws) in rule {
+                for &(t, wt) in rule {
+                    let p = c[0] * ((1.0 - s) * (1.0 - t))
+                        + c[1] * (s * (1.0 - t))
+                        + c[2] * (s * t)
+                        + c[3] * ((1.0 - s) * t);
+                    let ds = (c[1] - c[0]) * (1.0 - t) + (c[2] - c[3]) * t;
+                    let dt = (c[3] - c[0]) * (1.0 - s) + (c[2] - c[1]) * s;
+                    let w = ws * wt * ds.cross(dt).length();
+                    sum += w * lum.irradiance(p, el.normal[i], el.geometry[i], Some(bvh));
+                    area += w;
+                }
+            }
+            if area > 0.0 {
+                total += sum / area;
+            }
+        }
+        e.fill(total);
+    });
+    out
+}

@@ -1,0 +1,533 @@
+//! Photometric files and luminaires with known answers: the luminous flux integrated from files
+//! written from known distributions (isotropic 4πI₀, Lambertian πI₀, cosⁿ 2πI₀/(n + 1)) in
+//! every symmetry of IES LM-63 and EULUMDAT, the flux each file states, the CIE 171:2006 test
+//! case 1 (a point source over a plane, E = I cos³θ / h²) through the first shot onto the
+//! elements, the flux a closed room receives, and the bad inputs each with its line.
+//! docs/validation-photometry.md lists what these verify.
+
+use radiosity::photometry::{ies, ldt, Photometry, System};
+use radiosity::pipeline;
+use radiosity::progress::Silent;
+use radiosity::scene;
+use radiosity::testing::photometry::{angles, ies_text, ldt_text, Distribution};
+use std::f64::consts::PI;
+
+const DISTRIBUTIONS: [Distribution; 5] = [
+    Distribution::Isotropic,
+    Distribution::Lambertian,
+    Distribution::CosPower(2),
+    Distribution::CosPower(5),
+    Distribution::CosPower(20),
+];
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs().max(1e-300)
+}
+
+/// The horizontal-angle sets of every IES type C symmetry.
+fn ies_symmetries() -> Vec<(&'static str, Vec<f64>)> {
+    vec![
+        ("rotational (0°)", vec![0.0]),
+        ("quadrant (0°–90°)", angles(0.0, 90.0, 22.5)),
+        ("bilateral (0°–180°)", angles(0.0, 180.0, 30.0)),
+        ("bilateral (90°–270°)", angles(90.0, 270.0, 45.0)),
+        ("none (0°–360°)", angles(0.0, 360.0, 15.0)),
+    ]
+}
+
+#[test]
+fn ies_files_of_known_distributions_integrate_to_their_flux_in_every_symmetry() {
+    let i0 = 1000.0;
+    for header in ["IESNA:LM-63-1995", "IESNA:LM-63-2002", "IES:LM-63-2019", ""] {
+        for d in DISTRIBUTIONS {
+            for (name, horizontal) in ies_symmetries() {
+                let exact = d.flux(i0);
+                let text = ies_text(header, 1, exact, 2.0, &angles(0.0, 180.0, 1.0), &horizontal, |_, v| {
+                    d.at(v, i0)
+                });
+                let p = ies::parse(&text).unwrap_or_else(|e| panic!("{header} {d:?} {name}: {e}"));
+                assert_eq!(p.system, System::C);
+                assert!(
+                    close(p.flux(), exact, 1e-3),
+                    "{header} {d:?} {name}: {} vs {exact}",
+                    p.flux()
+                );
+                // the stated flux (lamps × lumens) is the integral's, for these bare lamps
+                assert!(close(p.flux(), p.stated_flux.unwrap(), 1e-3), "{d:?} {name}");
+                // the multiplier was applied: the peak is I0
+                assert!(close(p.peak(), i0, 1e-12), "{d:?} {name}: peak {}", p.peak());
+            }
+        }
+    }
+}
+
+#[test]
+fn a_lower_hemisphere_table_is_zero_above_its_last_angle() {
+    let d = Distribution::CosPower(3);
+    let text = ies_text(
+        "IESNA:LM-63-2002",
+        1,
+        -1.0,
+        1.0,
+        &angles(0.0, 90.0, 0.5),
+        &[0.0],
+        |_, v| d.at(v, 500.0),
+    );
+    let p = ies::parse(&text).unwrap();
+    assert!(close(p.flux(), d.flux(500.0), 1e-3));
+    assert_eq!(p.stated_flux, None, "absolute photometry states no flux");
+    assert_eq!(p.intensity(0.0, 120.0), 0.0);
+}
+
+/// Asymmetric in C, each symmetric as its file says: the mirrored planes carry the values.
+#[test]
+fn symmetric_files_expand_to_the_planes_they_imply() {
+    let gammas = angles(0.0, 180.0, 5.0);
+    type Shape = fn(f64) -> f64;
+    let lambert = |c: f64, g: f64, shape: Shape| 100.0 * shape(c) * g.to_radians().cos().max(0.0);
+    let cases: [(u32, Shape); 3] = [
+        (2, |c| 1.0 + 0.5 * c.to_radians().cos()),         // about C0–C180
+        (3, |c| 1.0 + 0.5 * c.to_radians().sin()),         // about C90–C270
+        (4, |c| 1.0 + 0.5 * (2.0 * c.to_radians()).cos()), // both
+    ];
+    for (isym, shape) in cases {
+        let text = ldt_text(isym, 72, &gammas, 1000.0, 100.0, |c, g| lambert(c, g, shape));
+        let p = ldt::parse(&text).unwrap_or_else(|e| panic!("Isym {isym}: {e}"));
+        assert_eq!(p.planes.len(), 72, "Isym {isym}");
+        for c in [0.0, 35.0, 95.0, 200.0, 275.0, 340.0] {
+            let want = lambert(c, 30.0, shape);
+            // 5° planes: linear interpolation of the shape's cosine within 0.2%
+            assert!(
+                close(p.intensity(c, 30.0), want, 2e-3),
+                "Isym {isym} C {c}: {} vs {want}",
+                p.intensity(c, 30.0)
+            );
+        }
+        // the C-dependent part integrates to zero over the circle: Φ = π I0 (cd/klm × 1000 lm / 1000)
+        assert!(close(p.flux(), PI * 100.0, 1e-3), "Isym {isym}: {}", p.flux());
+    }
+    // the same file with IES bilateral symmetry (0°–180°) and its mirror
+    let shape = cases[0].1;
+    let text = ies_text(
+        "IESNA:LM-63-2002",
+        1,
+        -1.0,
+        1.0,
+        &gammas,
+        &angles(0.0, 180.0, 5.0),
+        |h, v| lambert(h, v, shape),
+    );
+    let p = ies::parse(&text).unwrap();
+    assert!(close(p.intensity(290.0, 30.0), lambert(70.0, 30.0, shape), 1e-9));
+}
+
+#[test]
+fn eulumdat_files_of_known_distributions_integrate_to_their_stated_flux() {
+    let (lamp, lorl) = (2000.0, 80.0);
+    let stated = lamp * lorl / 100.0;
+    for d in DISTRIBUTIONS {
+        // cd/klm such that the luminaire gives LORL × the lamp flux
+        let i0 = 1000.0 * stated / d.flux(lamp);
+        for isym in 0..=4 {
+            let text = ldt_text(isym, 24, &angles(0.0, 180.0, 1.0), lamp, lorl, |_, g| d.at(g, i0));
+            let p = ldt::parse(&text).unwrap_or_else(|e| panic!("{d:?} Isym {isym}: {e}"));
+            assert!(close(p.stated_flux.unwrap(), stated, 1e-12));
+            assert!(
+                close(p.flux(), stated, 1e-3),
+                "{d:?} Isym {isym}: {} vs {stated}",
+                p.flux()
+            );
+        }
+    }
+}
+
+/// Type B (floodlights): I = I0 cos(angle from the aim) over the front half is Lambertian about
+/// the aim, Φ = π I0; horizontal angles 0°–90° are mirrored.
+#[test]
+fn type_b_files_integrate_and_face_their_aim() {
+    let i0 = 300.0;
+    let f = |h: f64, v: f64| i0 * (h.to_radians().cos() * v.to_radians().cos()).max(0.0);
+    for horizontal in [angles(-90.0, 90.0, 1.0), angles(0.0, 90.0, 1.0)] {
+        let text = ies_text(
+            "IESNA:LM-63-2002",
+            2,
+            -1.0,
+            1.0,
+            &angles(-90.0, 90.0, 1.0),
+            &horizontal,
+            f,
+        );
+        let p = ies::parse(&text).unwrap();
+        assert_eq!(p.system, System::B);
+        assert!(close(p.flux(), PI * i0, 1e-3), "{}", p.flux());
+        assert!(close(p.intensity_towards(glam::DVec3::new(0.0, 0.0, -1.0)), i0, 1e-12));
+        let d = glam::DVec3::new(0.3, -0.4, -0.8).normalize();
+        assert!(close(
+            p.intensity_towards(d),
+            i0 * 0.8 / 0.3f64.hypot(0.4).hypot(0.8),
+            1e-3
+        ));
+    }
+}
+
+/// A floor 10 m × 10 m, a luminaire `h` above its centre aimed down, and an optional block.
+fn plane_scene(dir: &std::path::Path, file: &str, h: f64, extra: &str) -> scene::Scene {
+    let text = format!(
+        r#"
+unit = "m"
+[camera]
+eye = [0, 8, 8]
+look_at = [0, 0, 0]
+fov = 50
+resolution = [16, 16]
+[materials]
+floor = {{ reflectance = 0.5 }}
+[meshing]
+element_size = 0.5
+[solver]
+method = "gauss-seidel"
+[[objects]]
+name = "floor"
+type = "polygon"
+material = "floor"
+vertices = [[-5, 0, 5], [5, 0, 5], [5, 0, -5], [-5, 0, -5]]
+{extra}
+[[luminaires]]
+name = "down"
+file = "{file}"
+position = [0, {h}, 0]
+aim = [0, -1, 0]
+"#
+    );
+    scene::parse_str(&text, "plane.toml", Some(dir)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) {
+    std::fs::write(dir.join(name), text).unwrap();
+}
+
+/// CIE 171:2006, test case 1 (a point source over a plane): E = I(θ) cos³θ / h² at ten points
+/// A–J on the floor (our own layout along a diagonal and an axis, not the standard's
+/// coordinates), within 0.1%; and each element's first-shot irradiance against its analytic
+/// mean over the element (a 40 × 40 midpoint rule of the same formula), within 0.1%.
+#[test]
+fn cie_171_test_case_1_point_source_over_a_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    let h = 3.0;
+    for (d, i0) in [(Distribution::Isotropic, 1000.0), (Distribution::CosPower(2), 2500.0)] {
+        let text = ies_text(
+            "IESNA:LM-63-2002",
+            1,
+            -1.0,
+            1.0,
+            &angles(0.0, 180.0, 0.5),
+            &[0.0],
+            |_, v| d.at(v, i0),
+        );
+        write(dir.path(), "source.ies", &text);
+        let s = plane_scene(dir.path(), "source.ies", h, "");
+        let lum = &s.photometric.luminaires[0];
+        let exact = |x: f64, z: f64| {
+            let cos = h / (x * x + h * h + z * z).sqrt();
+            d.at(cos.acos().to_degrees(), i0) * cos.powi(3) / (h * h)
+        };
+        let points = [
+            (0.0, 0.0),
+            (0.5, 0.0),
+            (1.0, 0.0),
+            (2.0, 0.0),
+            (4.0, 0.0),
+            (1.0, 1.0),
+            (2.0, 2.0),
+            (3.0, 3.0),
+            (4.5, 4.5),
+            (0.0, -3.0),
+        ];
+        for (k, (x, z)) in points.iter().enumerate() {
+            let e = lum.irradiance(glam::DVec3::new(*x, 0.0, *z), glam::DVec3::Y, u32::MAX, None);
+            let name = (b'A' + k as u8) as char;
+            assert!(
+                close(e, exact(*x, *z), 1e-3),
+                "{d:?} point {name}: {e} vs {}",
+                exact(*x, *z)
+            );
+        }
+        let surfaces = pipeline::surfaces(&s).unwrap();
+        let el = pipeline::elements(&s, &surfaces).unwrap();
+        assert_eq!(el.first_shot.len(), el.len());
+        for i in 0..el.len() {
+            let q = el.corners[i].map(|c| el.vertices[c as usize]);
+            let (lo, hi) = (
+                q.iter().fold(glam::DVec3::INFINITY, |a, b| a.min(*b)),
+                q.iter().fold(glam::DVec3::NEG_INFINITY, |a, b| a.max(*b)),
+            );
+            let m = 40;
+            let mut mean = 0.0;
+            for a in 0..m {
+                for b in 0..m {
+                    let x = lo.x + (hi.x - lo.x) * (a as f64 + 0.5) / m as f64;
+                    let z = lo.z + (hi.z - lo.z) * (b as f64 + 0.5) / m as f64;
+                    mean += exact(x, z) / (m * m) as f64;
+                }
+            }
+            assert!(
+                close(el.first_shot[i], mean, 1e-3),
+                "{d:?} element {i}: {} vs {mean}",
+                el.first_shot[i]
+            );
+        }
+        // the lone floor sees nothing: its solved radiosity is ρE exactly
+        let solved = pipeline::solve_scene(&s, &Silent).unwrap();
+        for i in 0..solved.elements.len() {
+            let want = 0.5 * solved.elements.first_shot[i];
+            assert!(close(solved.solution.radiosity[i], want, 1e-9), "element {i}");
+        }
+    }
+}
+
+#[test]
+fn a_block_between_the_luminaire_and_the_floor_casts_a_shadow() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = ies_text(
+        "IESNA:LM-63-2002",
+        1,
+        -1.0,
+        1.0,
+        &angles(0.0, 180.0, 5.0),
+        &[0.0],
+        |_, _| 100.0,
+    );
+    write(dir.path(), "iso.ies", &text);
+    let block = r#"
+[[objects]]
+name = "shade"
+type = "box"
+material = "floor"
+min = [-1, 1.5, -1]
+max = [1, 1.6, 1]
+"#;
+    let s = plane_scene(dir.path(), "iso.ies", 3.0, block);
+    let surfaces = pipeline::surfaces(&s).unwrap();
+    let el = pipeline::elements(&s, &surfaces).unwrap();
+    let at = |x: f64, z: f64| {
+        (0..el.len())
+            .find(|&i| {
+                el.normal[i].y > 0.9
+                    && el.centroid[i].y.abs() < 1e-9
+                    && (el.centroid[i].x - x).abs() < 0.26
+                    && (el.centroid[i].z - z).abs() < 0.26
+            })
+            .map(|i| el.first_shot[i])
+            .unwrap()
+    };
+    assert_eq!(at(0.25, 0.25), 0.0, "under the block");
+    assert!(at(4.25, 4.25) > 0.0, "beyond its shadow");
+}
+
+/// Every lumen of a luminaire inside a closed room lands on the room: Σ E A = Φ (areas in m²,
+/// so the unit counts), within 0.1%.
+#[test]
+fn a_closed_room_receives_the_luminaires_whole_flux_in_any_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = Distribution::CosPower(1);
+    let i0 = 800.0;
+    // cd per 1000 lm of a 4000 lm lamp: I = 4 × the value
+    let text = ldt_text(
+        1,
+        1,
+        &angles(0.0, 180.0, 1.0),
+        4000.0,
+        100.0 * d.flux(i0) / 4000.0,
+        |_, g| d.at(g, i0 / 4.0),
+    );
+    write(dir.path(), "lamp.ldt", &text);
+    for (unit, k) in [("m", 1.0), ("mm", 1000.0), ("ft", 1.0 / 0.3048)] {
+        let scene_text = format!(
+            r#"
+unit = "{unit}"
+[camera]
+eye = [0, {e}, 0]
+look_at = [1, {e}, 0]
+fov = 50
+resolution = [8, 8]
+[materials]
+wall = {{ reflectance = 0.5 }}
+[meshing]
+element_size = {size}
+[[objects]]
+type = "box"
+material = "wall"
+min = [{lo}, 0, {lo}]
+max = [{hi}, {top}, {hi}]
+inward = true
+[[luminaires]]
+file = "lamp.ldt"
+position = [0.3, {y}, -0.2]
+aim = [0.2, -1, 0.1]
+rotation = 30
+flux_scale = 0.8
+"#,
+            e = 1.0 * k,
+            size = 0.4 * k,
+            lo = -2.0 * k,
+            hi = 2.0 * k,
+            top = 2.5 * k,
+            y = 2.0 * k,
+        );
+        let s = scene::parse_str(&scene_text, "room.toml", Some(dir.path())).unwrap_or_else(|e| panic!("{e}"));
+        let surfaces = pipeline::surfaces(&s).unwrap();
+        let el = pipeline::elements(&s, &surfaces).unwrap();
+        let m2 = (1.0 / k) * (1.0 / k);
+        let received: f64 = (0..el.len()).map(|i| el.first_shot[i] * el.area[i] * m2).sum();
+        let flux = 0.8 * d.flux(i0);
+        assert!(close(s.photometric.luminaires[0].flux(), flux, 1e-3));
+        assert!(close(received, flux, 1e-3), "unit {unit}: {received} lm of {flux}");
+    }
+}
+
+fn ies_error(text: &str) -> String {
+    ies::parse(text).unwrap_err().to_string()
+}
+
+#[test]
+fn bad_ies_files_are_refused_with_their_line() {
+    let good = ies_text(
+        "IESNA:LM-63-2002",
+        1,
+        1000.0,
+        1.0,
+        &[0.0, 45.0, 90.0],
+        &[0.0],
+        |_, _| 10.0,
+    );
+    assert!(ies::parse(&good).is_ok());
+    let lines: Vec<&str> = good.lines().collect();
+    // truncated: the last line cut off
+    let truncated = lines[..lines.len() - 1].join("\n");
+    let e = ies_error(&truncated);
+    assert!(e.contains("counts disagree") && e.contains("line "), "{e}");
+    // missing TILT
+    let e = ies_error(&good.replace("TILT=NONE\n", ""));
+    assert!(e.contains("TILT") && e.starts_with("line "), "{e}");
+    // TILT=INCLUDE
+    let e = ies_error(&good.replace("TILT=NONE", "TILT=INCLUDE"));
+    assert!(e.contains("line 4:") && e.contains("not supported"), "{e}");
+    // negative candela on the last line
+    let neg = good.replace("10 10 10\n", "10 -10 10\n");
+    let e = ies_error(&neg);
+    assert!(
+        e.contains(&format!("line {}:", lines.len())) && e.contains("negative candela"),
+        "{e}"
+    );
+    // unknown units (the line after TILT: `1 1000 1 3 1 1 2 0 0 0`)
+    let e = ies_error(&good.replace(" 1 2 0 0 0", " 1 7 0 0 0"));
+    assert!(e.contains("line 5:") && e.contains("unknown units"), "{e}");
+    // type A
+    let e = ies_error(&good.replace(" 1 2 0 0 0", " 3 2 0 0 0"));
+    assert!(e.contains("type A"), "{e}");
+    // a count that disagrees (4 vertical angles declared, 3 given)
+    let e = ies_error(&good.replace("1 1000 1 3 1", "1 1000 1 4 1"));
+    assert!(e.contains("counts disagree"), "{e}");
+    // a word among the numbers
+    let e = ies_error(&good.replace("0 45 90", "0 4x5 90"));
+    assert!(e.contains("`4x5` is not a number"), "{e}");
+}
+
+#[test]
+fn bad_eulumdat_files_are_refused_with_their_line() {
+    let good = ldt_text(1, 1, &[0.0, 45.0, 90.0], 1000.0, 80.0, |_, _| 100.0);
+    assert!(ldt::parse(&good).is_ok());
+    let lines: Vec<&str> = good.lines().collect();
+    let e = ldt::parse(&lines[..20].join("\n")).unwrap_err().to_string();
+    assert!(e.contains("truncated") && e.contains("line 20"), "{e}");
+    let e = ldt::parse(&lines[..lines.len() - 1].join("\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("counts disagree"), "{e}");
+    let mut neg = lines.clone();
+    let last = neg.len() - 1;
+    neg[last] = "-5";
+    let e = ldt::parse(&neg.join("\n")).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("line {}:", lines.len())) && e.contains("negative intensity"),
+        "{e}"
+    );
+    let mut sym = lines.clone();
+    sym[2] = "7";
+    let e = ldt::parse(&sym.join("\n")).unwrap_err().to_string();
+    assert!(e.starts_with("line 3:") && e.contains("Isym"), "{e}");
+}
+
+#[test]
+fn scene_luminaire_errors_name_the_scene_line_and_the_files_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = |file: &str, aim: &str| {
+        format!(
+            "[camera]\neye = [0, 1, 5]\nlook_at = [0, 0, 0]\nfov = 40\nresolution = [8, 8]\n\
+             [[luminaires]]\nfile = \"{file}\"\nposition = [0, 2, 0]\naim = {aim}\n"
+        )
+    };
+    let parse = |t: &str| scene::parse_str(t, "s.toml", Some(dir.path())).unwrap_err();
+    let e = parse(&base("ok.ies", "[0, 0, 0]"));
+    // the file is read before the aim is checked: give it a file
+    assert!(e.message.contains("cannot read photometric file"), "{}", e.message);
+    write(
+        dir.path(),
+        "ok.ies",
+        &ies_text("", 1, -1.0, 1.0, &[0.0, 90.0], &[0.0], |_, _| 1.0),
+    );
+    let e = parse(&base("ok.ies", "[0, 0, 0]"));
+    assert!(
+        e.message.contains("aimed at a zero vector") && e.line == 9,
+        "{}:{}",
+        e.line,
+        e.message
+    );
+    write(
+        dir.path(),
+        "bad.ies",
+        "IESNA:LM-63-2002\n[TEST] x\nTILT=NONE\n1 -1 1 2 1 1 9 0 0 0\n1 1 1\n0 90\n0\n1 1\n",
+    );
+    let e = parse(&base("bad.ies", "[0, -1, 0]"));
+    assert!(
+        e.line == 7 && e.message.contains("bad.ies") && e.message.contains("line 4: unknown units"),
+        "{}:{}",
+        e.line,
+        e.message
+    );
+    assert!(e.hint.unwrap().contains("feet"));
+    let e = parse(&base("lamp.txt", "[0, -1, 0]"));
+    assert!(e.message.contains("neither .ies nor .ldt"), "{}", e.message);
+}
+
+#[test]
+fn hierarchical_radiosity_refuses_luminaires_it_cannot_take() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "iso.ies",
+        &ies_text("", 1, -1.0, 1.0, &[0.0, 180.0], &[0.0], |_, _| 1.0),
+    );
+    let mut s = plane_scene(dir.path(), "iso.ies", 2.0, "");
+    s.solver.method = scene::SolverMethod::Hierarchical;
+    let e = pipeline::solve_scene(&s, &Silent).unwrap_err().to_string();
+    assert!(e.contains("photometric luminaire") && e.contains("gauss-seidel"), "{e}");
+}
+
+/// The table model itself: bilinear between angles, periodic in C.
+#[test]
+fn intensity_is_bilinear_and_periodic_in_c() {
+    let p = Photometry::new(
+        System::C,
+        vec![0.0, 90.0, 180.0, 270.0],
+        vec![0.0, 90.0],
+        vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0],
+        None,
+        [0.0; 3],
+    )
+    .unwrap();
+    assert_eq!(p.intensity(45.0, 45.0), 0.5 * (5.0 + 25.0));
+    // between 270° and 360° = 0°
+    assert_eq!(p.intensity(315.0, 0.0), 0.5 * (60.0 + 0.0));
+    assert_eq!(p.intensity(-45.0, 0.0), 30.0);
+}
