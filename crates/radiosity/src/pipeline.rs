@@ -13,6 +13,7 @@ use crate::finite;
 use crate::formfactor::{self, FormFactors};
 use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
+use crate::photometry::luminaire::{first_shot, Patch};
 use crate::progress::Progress;
 use crate::render::{self, Image, RenderInput};
 use crate::scene::{RenderMode, Scene, SolverMethod};
@@ -97,7 +98,7 @@ pub fn elements(scene: &Scene, surfaces: &Surfaces) -> Result<Elements> {
 }
 
 /// The first shot of the scene's photometric luminaires onto `el` (their irradiance per
-/// element, [`crate::photometry::luminaire::first_shot`], shadowed by the surfaces), which the
+/// element, [`first_shot`], shadowed by the surfaces), which the
 /// solvers add, times ρ, to the emission; nothing when the scene has no luminaire.
 pub fn light_elements(scene: &Scene, surfaces: &Surfaces, el: &mut Elements) {
     let luminaires = &scene.photometric.luminaires;
@@ -107,7 +108,16 @@ pub fn light_elements(scene: &Scene, surfaces: &Surfaces, el: &mut Elements) {
     }
     let (tris, tags) = surfaces.triangles();
     let bvh = crate::geometry::Bvh::build(&tris, &tags);
-    el.first_shot = crate::photometry::luminaire::first_shot(luminaires, el, &bvh);
+    let patches: Vec<Patch> = (0..el.len())
+        .map(|i| Patch {
+            corners: el.corners[i].map(|k| el.vertices[k as usize]),
+            normal: el.normal[i],
+            centroid: el.centroid[i],
+            geometry: el.geometry[i],
+        })
+        .collect();
+    let e = first_shot(luminaires, &patches, &bvh);
+    el.first_shot = e.iter().flat_map(|&v| std::iter::repeat_n(v, el.bands)).collect();
 }
 
 /// What hierarchical radiosity reads of a scene and its surfaces.

@@ -10,12 +10,11 @@
 //! points for an element large against its distance), each point seen from the luminaire
 //! through a shadow ray, averaged by area. The solvers add ρ·E to the element's emission, so
 //! the light the element reflects at first enters the solve like emitted light
-//! ([`crate::mesh::Elements::source`]); the per-pixel direct light of the image takes the same
+//! (`Elements::source` in `mesh`); the per-pixel direct light of the image takes the same
 //! [`Luminaire::irradiance`].
 
 use super::Photometry;
 use crate::geometry::Bvh;
-use crate::mesh::Elements;
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -99,44 +98,53 @@ impl Luminaire {
     }
 }
 
-/// The irradiance from every luminaire, per element and band (the same in every band: the
-/// light is white), averaged over each element; empty when there is no luminaire.
-pub fn first_shot(luminaires: &[Luminaire], el: &Elements, bvh: &Bvh) -> Vec<f64> {
+/// One element as the first shot sees it: its four corners (a triangle repeats its third),
+/// unit normal, centroid and geometry id (its own polygon does not shadow it).
+#[derive(Debug, Clone, Copy)]
+pub struct Patch {
+    pub corners: [DVec3; 4],
+    pub normal: DVec3,
+    pub centroid: DVec3,
+    pub geometry: u32,
+}
+
+/// The irradiance in lux from every luminaire on each patch, averaged over the patch (the light
+/// is white: the same in every band); empty when there is no luminaire.
+pub fn first_shot(luminaires: &[Luminaire], patches: &[Patch], bvh: &Bvh) -> Vec<f64> {
     if luminaires.is_empty() {
         return Vec::new();
     }
-    let bands = el.bands;
-    let mut out = vec![0.0; el.len() * bands];
-    out.par_chunks_mut(bands).enumerate().for_each(|(i, e)| {
-        let c = el.corners[i].map(|k| el.vertices[k as usize]);
-        let diameter = (0..4)
-            .flat_map(|a| (a + 1..4).map(move |b| (a, b)))
-            .map(|(a, b)| c[a].distance(c[b]))
-            .fold(0.0, f64::max);
-        let mut total = 0.0;
-        for lum in luminaires {
-            let r = lum.position.distance(el.centroid[i]).max(1e-300);
-            let m = ((4.0 * diameter / r).ceil() as usize + 2).clamp(3, 12);
-            let rule = crate::geometry::sampling::gauss_legendre_unit(m);
-            let (mut sum, mut area) = (0.0, 0.0);
-            for &(s, ws) in rule {
-                for &(t, wt) in rule {
-                    let p = c[0] * ((1.0 - s) * (1.0 - t))
-                        + c[1] * (s * (1.0 - t))
-                        + c[2] * (s * t)
-                        + c[3] * ((1.0 - s) * t);
-                    let ds = (c[1] - c[0]) * (1.0 - t) + (c[2] - c[3]) * t;
-                    let dt = (c[3] - c[0]) * (1.0 - s) + (c[2] - c[1]) * s;
-                    let w = ws * wt * ds.cross(dt).length();
-                    sum += w * lum.irradiance(p, el.normal[i], el.geometry[i], Some(bvh));
-                    area += w;
-                }
-            }
-            if area > 0.0 {
-                total += sum / area;
-            }
+    patches
+        .par_iter()
+        .map(|patch| luminaires.iter().map(|l| mean_irradiance(l, patch, bvh)).sum())
+        .collect()
+}
+
+/// One luminaire's irradiance averaged over a patch: m × m Gauss–Legendre points of its
+/// bilinear map, m from 3 to 12 by the patch's diameter over its distance.
+fn mean_irradiance(lum: &Luminaire, patch: &Patch, bvh: &Bvh) -> f64 {
+    let c = patch.corners;
+    let diameter = (0..4)
+        .flat_map(|a| (a + 1..4).map(move |b| (a, b)))
+        .map(|(a, b)| c[a].distance(c[b]))
+        .fold(0.0, f64::max);
+    let r = lum.position.distance(patch.centroid).max(1e-300);
+    let m = ((4.0 * diameter / r).ceil() as usize + 2).clamp(3, 12);
+    let rule = crate::geometry::sampling::gauss_legendre_unit(m);
+    let (mut sum, mut area) = (0.0, 0.0);
+    for &(s, ws) in rule {
+        for &(t, wt) in rule {
+            let p = c[0] * ((1.0 - s) * (1.0 - t)) + c[1] * (s * (1.0 - t)) + c[2] * (s * t) + c[3] * ((1.0 - s) * t);
+            let ds = (c[1] - c[0]) * (1.0 - t) + (c[2] - c[3]) * t;
+            let dt = (c[3] - c[0]) * (1.0 - s) + (c[2] - c[1]) * s;
+            let w = ws * wt * ds.cross(dt).length();
+            sum += w * lum.irradiance(p, patch.normal, patch.geometry, Some(bvh));
+            area += w;
         }
-        e.fill(total);
-    });
-    out
+    }
+    if area > 0.0 {
+        sum / area
+    } else {
+        0.0
+    }
 }

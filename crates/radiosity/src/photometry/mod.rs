@@ -28,6 +28,20 @@ pub mod luminaire;
 use glam::DVec3;
 use std::f64::consts::PI;
 
+/// The weights of the linear Rec. 709 primaries in the luminance Y (CIE 1931, D65 white): the
+/// photometric value of an RGB triple is Y = 0.2126 R + 0.7152 G + 0.0722 B.
+pub const REC709_Y: [f64; 3] = [0.2126, 0.7152, 0.0722];
+
+/// The photometric value Y of one value per band: the Rec. 709 weighted sum for three bands,
+/// the value itself for one, the mean for another count.
+pub fn luminance_y(bands: &[f64]) -> f64 {
+    match bands {
+        [r, g, b] => REC709_Y[0] * r + REC709_Y[1] * g + REC709_Y[2] * b,
+        [v] => *v,
+        v => v.iter().sum::<f64>() / v.len().max(1) as f64,
+    }
+}
+
 /// A photometric file's fault: its line (1-based; 0 for the file as a whole), what is wrong and
 /// what to do.
 #[derive(Debug, Clone, PartialEq)]

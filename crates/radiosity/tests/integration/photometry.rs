@@ -342,38 +342,13 @@ fn a_closed_room_receives_the_luminaires_whole_flux_in_any_unit() {
     );
     write(dir.path(), "lamp.ldt", &text);
     for (unit, k) in [("m", 1.0), ("mm", 1000.0), ("ft", 1.0 / 0.3048)] {
-        let scene_text = format!(
-            r#"
-unit = "{unit}"
-[camera]
-eye = [0, {e}, 0]
-look_at = [1, {e}, 0]
-fov = 50
-resolution = [8, 8]
-[materials]
-wall = {{ reflectance = 0.5 }}
-[meshing]
-element_size = {size}
-[[objects]]
-type = "box"
-material = "wall"
-min = [{lo}, 0, {lo}]
-max = [{hi}, {top}, {hi}]
-inward = true
-[[luminaires]]
-file = "lamp.ldt"
-position = [0.3, {y}, -0.2]
-aim = [0.2, -1, 0.1]
-rotation = 30
-flux_scale = 0.8
-"#,
-            e = 1.0 * k,
-            size = 0.4 * k,
-            lo = -2.0 * k,
-            hi = 2.0 * k,
-            top = 2.5 * k,
-            y = 2.0 * k,
-        );
+        // the emitter scene's 6 m room, its panel dark, with the luminaire below the panel
+        let scene_text = emitter_scene(unit, k, "emission = 0", false)
+            + &format!(
+                "[[luminaires]]\nfile = \"lamp.ldt\"\nposition = [0.3, {y}, -0.2]\naim = [0.2, -1, 0.1]\n\
+                 rotation = 30\nflux_scale = 0.8\n",
+                y = 2.0 * k
+            );
         let s = scene::parse_str(&scene_text, "room.toml", Some(dir.path())).unwrap_or_else(|e| panic!("{e}"));
         let surfaces = pipeline::surfaces(&s).unwrap();
         let el = pipeline::elements(&s, &surfaces).unwrap();
@@ -530,4 +505,142 @@ fn intensity_is_bilinear_and_periodic_in_c() {
     // between 270° and 360° = 0°
     assert_eq!(p.intensity(315.0, 0.0), 0.5 * (60.0 + 0.0));
     assert_eq!(p.intensity(-45.0, 0.0), 30.0);
+}
+
+/// The head of a scene in `unit` with a 6 × 6 inward room (scaled by `k` units per metre) and
+/// the materials `lamp` (the given keys) and `wall`; objects follow.
+fn emitter_scene(unit: &str, k: f64, lamp: &str, two_sided: bool) -> String {
+    format!(
+        r#"
+unit = "{unit}"
+[camera]
+eye = [0, {e}, 0]
+look_at = [1, {e}, 0]
+fov = 50
+resolution = [8, 8]
+[materials]
+wall = {{ reflectance = 0.5 }}
+lamp = {{ reflectance = 0.5, two_sided = {two_sided}, {lamp} }}
+[meshing]
+element_size = {size}
+[[objects]]
+name = "room"
+type = "box"
+material = "wall"
+min = [{lo}, 0, {lo}]
+max = [{hi}, {hi}, {hi}]
+inward = true
+[[objects]]
+name = "panel"
+type = "polygon"
+material = "lamp"
+vertices = [[{a}, {y}, {a}], [{b}, {y}, {a}], [{b}, {y}, {b}], [{a}, {y}, {b}]]
+transform = {{ scale = [2, 1, 1] }}
+"#,
+        e = 1.0 * k,
+        size = 0.5 * k,
+        lo = -3.0 * k,
+        hi = 3.0 * k,
+        a = -0.25 * k,
+        b = 0.25 * k,
+        y = 2.5 * k,
+    )
+}
+
+/// Σ over the elements of Y(E) · A in lm (areas in m²).
+fn emitted_lumens(s: &scene::Scene, metres: f64) -> f64 {
+    let surfaces = pipeline::surfaces(s).unwrap();
+    let el = pipeline::elements(s, &surfaces).unwrap();
+    (0..el.len())
+        .map(|i| {
+            radiosity::photometry::luminance_y(&el.emission[i * el.bands..(i + 1) * el.bands])
+                * el.area[i]
+                * metres
+                * metres
+        })
+        .sum()
+}
+
+/// A white emitter of 1,000 lm puts 1,000 lm into the scene, in any unit, one- or two-sided,
+/// white or coloured (its Y is the flux); a luminance L gives the exitance πL.
+#[test]
+fn an_emitter_of_1000_lm_puts_1000_lm_into_the_scene() {
+    for (unit, k) in [("m", 1.0), ("mm", 1000.0), ("in", 1.0 / 0.0254)] {
+        for two_sided in [false, true] {
+            for lamp in ["luminous_flux = 1000", "luminous_flux = 1000, color = [1, 0.8, 0.5]"] {
+                let text = emitter_scene(unit, k, lamp, two_sided);
+                let s = scene::parse_str(&text, "lamp.toml", None).unwrap_or_else(|e| panic!("{e}"));
+                let lm = emitted_lumens(&s, 1.0 / k);
+                assert!(close(lm, 1000.0, 1e-9), "{unit} {two_sided} {lamp}: {lm} lm");
+            }
+        }
+    }
+    let s = scene::parse_str(&emitter_scene("m", 1.0, "luminance = 1000", false), "l.toml", None).unwrap();
+    let lamp = s.materials.iter().find(|m| m.name == "lamp").unwrap();
+    assert!(
+        lamp.emission.iter().all(|e| close(*e, PI * 1000.0, 1e-12)),
+        "{:?}",
+        lamp.emission
+    );
+    let s = scene::parse_str(
+        &emitter_scene("m", 1.0, "luminance = 1000, color = [1, 0.5, 0.25]", false),
+        "l.toml",
+        None,
+    )
+    .unwrap();
+    let lamp = s.materials.iter().find(|m| m.name == "lamp").unwrap();
+    assert!(close(
+        radiosity::photometry::luminance_y(&lamp.emission),
+        PI * 1000.0,
+        1e-12
+    ));
+    // the panel is 1 m × 0.5 m (scaled by 2 in x): 1000 lm over 0.5 m² is 2000 lm/m²
+    let s = scene::parse_str(&emitter_scene("m", 1.0, "luminous_flux = 1000", false), "l.toml", None).unwrap();
+    let lamp = s.materials.iter().find(|m| m.name == "lamp").unwrap();
+    assert!(close(lamp.emission[0], 2000.0, 1e-12), "{:?}", lamp.emission);
+}
+
+#[test]
+fn photometric_emitter_errors_are_located() {
+    let err = |lamp: &str| scene::parse_str(&emitter_scene("m", 1.0, lamp, false), "l.toml", None).unwrap_err();
+    let e = err("luminance = 10, emission = 3");
+    assert!(
+        e.message.contains("gives both `emission` and `luminance`"),
+        "{}",
+        e.message
+    );
+    let e = err("color = [1, 1, 1]");
+    assert!(
+        e.message.contains("neither `luminance` nor `luminous_flux`") && e.line == 10,
+        "{}:{}",
+        e.line,
+        e.message
+    );
+    let e = err("luminous_flux = 100, color = [0, 0, 0]");
+    assert!(e.message.contains("Y = 0"), "{}", e.message);
+    let e = err("luminance = -4");
+    assert!(
+        e.message.contains("`luminance` of material `lamp` is -4"),
+        "{}",
+        e.message
+    );
+    let unused = emitter_scene("m", 1.0, "reflectance = 0.1", false).replace(
+        "[meshing]",
+        "spare = { reflectance = 0.5, luminous_flux = 10 }\n[meshing]",
+    );
+    let unused = unused.replacen(
+        "lamp = { reflectance = 0.5, two_sided = false, reflectance = 0.1 }",
+        "lamp = { reflectance = 0.1 }",
+        1,
+    );
+    let e = scene::parse_str(&unused, "l.toml", None).unwrap_err();
+    assert!(e.message.contains("no object uses material `spare`"), "{}", e.message);
+    let sphere = emitter_scene("m", 1.0, "luminous_flux = 10", false)
+        + "[[objects]]\nname = \"bulb\"\ntype = \"sphere\"\nmaterial = \"lamp\"\nradius = 0.1\n";
+    let e = scene::parse_str(&sphere, "l.toml", None).unwrap_err();
+    assert!(
+        e.message.contains("object `bulb` is a generated shape"),
+        "{}",
+        e.message
+    );
 }

@@ -214,6 +214,22 @@ pub struct MaterialFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "Bands")]
     pub radiance: Option<Bands>,
+    /// Emitted luminance in cd/m² (one number, its colour from `color`); the exitance per band
+    /// is π·L·c_b / Y(c).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", range(min = 0))]
+    pub luminance: Option<f64>,
+    /// Luminous flux in lm that the material's surfaces emit together, spread evenly over their
+    /// area (polygons, boxes and meshes; the area in m² through the scene's `unit`); its colour
+    /// from `color`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", range(min = 0))]
+    pub luminous_flux: Option<f64>,
+    /// The colour of `luminance` or `luminous_flux` per band (scaled so that its photometric
+    /// value Y = 0.2126 R + 0.7152 G + 0.0722 B is the luminance or flux); white if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Bands")]
+    pub color: Option<Bands>,
     /// Whether both sides of a surface reflect (and emit). Default: only the front, the side
     /// from which the vertices run counter-clockwise.
     #[serde(default)]

@@ -24,6 +24,8 @@ pub enum MaterialProperty {
     Emission,
     /// The emitted radiance L (E = π·L), from 0 to 1e30 (`MAX_EMISSION`).
     Radiance,
+    /// The colour of a luminance or luminous flux, from 0 to 1e30.
+    Color,
 }
 
 impl MaterialProperty {
@@ -33,13 +35,16 @@ impl MaterialProperty {
             MaterialProperty::Reflectance => "reflectance",
             MaterialProperty::Emission => "emission",
             MaterialProperty::Radiance => "radiance",
+            MaterialProperty::Color => "color",
         }
     }
 
     fn allows(self, v: f64) -> bool {
         match self {
             MaterialProperty::Reflectance => (0.0..1.0).contains(&v),
-            MaterialProperty::Emission | MaterialProperty::Radiance => (0.0..=MAX_EMISSION).contains(&v),
+            MaterialProperty::Emission | MaterialProperty::Radiance | MaterialProperty::Color => {
+                (0.0..=MAX_EMISSION).contains(&v)
+            }
         }
     }
 }
@@ -119,14 +124,14 @@ pub fn check_material(
                 .to_string(),
         ),
         // NaN and infinities are refused by the number parser before this
-        MaterialProperty::Emission | MaterialProperty::Radiance if v > MAX_EMISSION => (
+        MaterialProperty::Emission | MaterialProperty::Radiance | MaterialProperty::Color if v > MAX_EMISSION => (
             format!("{key} {v} of material `{name}`{at} is too large"),
             format!(
                 "`{key}` must be at most {MAX_EMISSION:e}: a larger value overflows the emitted power; \
                  rescale the scene's units"
             ),
         ),
-        MaterialProperty::Emission | MaterialProperty::Radiance => (
+        MaterialProperty::Emission | MaterialProperty::Radiance | MaterialProperty::Color => (
             format!("{key} {v} of material `{name}`{at} is negative"),
             format!(
                 "`{key}` must be a finite number, 0 or more and at most {MAX_EMISSION:e}, in every band; leave \
@@ -139,11 +144,12 @@ pub fn check_material(
 
 impl Cx<'_> {
     pub(super) fn materials(&self, m: &BTreeMap<String, MaterialFile>) -> Result<(usize, Vec<Material>), SceneError> {
-        fn lists(mat: &MaterialFile) -> [(&'static str, Option<&Bands>); 3] {
+        fn lists(mat: &MaterialFile) -> [(&'static str, Option<&Bands>); 4] {
             [
                 ("reflectance", Some(&mat.reflectance)),
                 ("emission", mat.emission.as_ref()),
                 ("radiance", mat.radiance.as_ref()),
+                ("color", mat.color.as_ref()),
             ]
         }
         // The scene's band count: the longest list (a single number broadcasts).
@@ -199,12 +205,22 @@ impl Cx<'_> {
                 })
             };
             let reflectance = check(MaterialProperty::Reflectance, &mat.reflectance)?;
-            if mat.emission.is_some() && mat.radiance.is_some() {
+            let given: Vec<&str> = [
+                ("emission", mat.emission.is_some()),
+                ("radiance", mat.radiance.is_some()),
+                ("luminance", mat.luminance.is_some()),
+                ("luminous_flux", mat.luminous_flux.is_some()),
+            ]
+            .iter()
+            .filter(|g| g.1)
+            .map(|g| g.0)
+            .collect();
+            if given.len() > 1 {
                 return Err(self.at_key(
-                    &join(&base, path!["radiance"]),
-                    format!("material `{name}` gives both `emission` and `radiance`"),
+                    &join(&base, path![given[1]]),
+                    format!("material `{name}` gives both `{}` and `{}`", given[0], given[1]),
                     "give only one of them: `emission` is the radiant exitance E, `radiance` the \
-                     radiance L, and E = π·L",
+                     radiance L (E = π·L), `luminance` cd/m², `luminous_flux` lm",
                 ));
             }
             let emission = match (&mat.emission, &mat.radiance) {
@@ -213,7 +229,7 @@ impl Cx<'_> {
                     .into_iter()
                     .map(|l| std::f64::consts::PI * l)
                     .collect(),
-                (None, None) => vec![0.0; bands],
+                (None, None) => self.photometric_emission(name, mat, bands, &check)?,
             };
             out.push(Material {
                 name: name.clone(),

@@ -175,6 +175,7 @@ macro_rules! path {
 // The sections, after `path!` so that they can use it.
 mod camera;
 mod curves;
+mod emitters;
 mod generators;
 mod luminaires;
 mod materials;
@@ -429,6 +430,7 @@ impl<'a> Cx<'a> {
             .collect::<Result<Vec<_>, _>>()?;
         self.unique_names(&objects)?;
         self.split_meshes(f, &mut objects, &mut materials, &mut bands)?;
+        self.spread_luminous_flux(f, &mut materials, &objects)?;
         let element_size = match f.meshing.element_size {
             Some(s) => Some(self.element_size(&path!["meshing", "element_size"], s)?),
             None => None,
