@@ -345,6 +345,38 @@ fn missing_obj_file() {
     bad(&text, &["scene.toml:", "missing.obj"]);
 }
 
+/// A luminaire renders; a damaged photometric file and a zero aim exit 1 naming the file's line
+/// (or the scene's), with no output.
+#[test]
+fn luminaires_render_and_bad_photometric_files_are_refused() {
+    let d = tmpdir();
+    let ies = "IESNA:LM-63-2002\n[TEST] t\nTILT=NONE\n1 -1 1 3 1 1 2 0 0 0\n1 1 1\n0 45 90\n0\n5 4 0\n";
+    std::fs::write(d.path().join("down.ies"), ies).unwrap();
+    std::fs::write(d.path().join("broken.ies"), ies.replace("5 4 0", "5 -4 0")).unwrap();
+    let lum = |file: &str, aim: &str| {
+        format!("unit = \"m\"\n{GOOD}\n[[luminaires]]\nfile = \"{file}\"\nposition = [0.5, 0.9, 0.5]\naim = {aim}\n")
+    };
+    let (o, out) = run_scene(d.path(), &lum("down.ies", "[0, -1, 0]"), "lit.png");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.exists());
+    for (text, needles) in [
+        (
+            lum("broken.ies", "[0, -1, 0]"),
+            ["broken.ies", "line 8: negative candela"],
+        ),
+        (lum("down.ies", "[0, 0, 0]"), ["scene.toml:", "aimed at a zero vector"]),
+    ] {
+        let (o, out) = run_scene(d.path(), &text, "bad.png");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            needles.iter().all(|n| err.contains(n)) && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}
+
 #[test]
 fn malformed_obj_file() {
     let d = tmpdir();

@@ -202,6 +202,20 @@ aim = [0, -1, 0]
     scene::parse_str(&text, "plane.toml", Some(dir)).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// An IES file (LM-63-2002, absolute photometry) of a rotationally symmetric distribution
+/// `f(γ)`, γ every `step` degrees.
+fn rotational_ies(step: f64, f: impl Fn(f64) -> f64) -> String {
+    ies_text(
+        "IESNA:LM-63-2002",
+        1,
+        -1.0,
+        1.0,
+        &angles(0.0, 180.0, step),
+        &[0.0],
+        |_, v| f(v),
+    )
+}
+
 fn write(dir: &std::path::Path, name: &str, text: &str) {
     std::fs::write(dir.join(name), text).unwrap();
 }
@@ -215,15 +229,7 @@ fn cie_171_test_case_1_point_source_over_a_plane() {
     let dir = tempfile::tempdir().unwrap();
     let h = 3.0;
     for (d, i0) in [(Distribution::Isotropic, 1000.0), (Distribution::CosPower(2), 2500.0)] {
-        let text = ies_text(
-            "IESNA:LM-63-2002",
-            1,
-            -1.0,
-            1.0,
-            &angles(0.0, 180.0, 0.5),
-            &[0.0],
-            |_, v| d.at(v, i0),
-        );
+        let text = rotational_ies(0.5, |v| d.at(v, i0));
         write(dir.path(), "source.ies", &text);
         let s = plane_scene(dir.path(), "source.ies", h, "");
         let lum = &s.photometric.luminaires[0];
@@ -288,15 +294,7 @@ fn cie_171_test_case_1_point_source_over_a_plane() {
 #[test]
 fn a_block_between_the_luminaire_and_the_floor_casts_a_shadow() {
     let dir = tempfile::tempdir().unwrap();
-    let text = ies_text(
-        "IESNA:LM-63-2002",
-        1,
-        -1.0,
-        1.0,
-        &angles(0.0, 180.0, 5.0),
-        &[0.0],
-        |_, _| 100.0,
-    );
+    let text = rotational_ies(5.0, |_| 100.0);
     write(dir.path(), "iso.ies", &text);
     let block = r#"
 [[objects]]
@@ -643,4 +641,140 @@ fn photometric_emitter_errors_are_located() {
         "{}",
         e.message
     );
+}
+
+/// CIE 171:2006's interreflection case in its exact form: in a closed room of one reflectance
+/// ρ, the light reflected again and again sums to ρΦ/(1 − ρ), so the area-weighted mean of the
+/// indirect illuminance F B is ρΦ / (A (1 − ρ)) whatever the room's shape (for the integrating
+/// sphere it is the same at every point). Within 1%.
+#[test]
+fn interreflections_in_a_closed_room_of_one_reflectance() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = Distribution::Isotropic;
+    let text = rotational_ies(5.0, |v| d.at(v, 100.0));
+    write(dir.path(), "iso.ies", &text);
+    // the 6 m room and its panel, two-sided: every surface reflects 0.5 on every side
+    let scene_text = emitter_scene("m", 1.0, "emission = 0", true)
+        + "[[luminaires]]\nfile = \"iso.ies\"\nposition = [0.3, 1.5, -0.2]\n";
+    let mut s = scene::parse_str(&scene_text, "room.toml", Some(dir.path())).unwrap();
+    s.solver.tolerance = 1e-10;
+    let solved = pipeline::solve_scene(&s, &Silent).unwrap();
+    let (el, b) = (&solved.elements, &solved.solution.radiosity);
+    let rho = 0.5;
+    // F B = B / ρ − E_direct for every element (nothing emits by itself)
+    let area: f64 = el.area.iter().sum();
+    let indirect: f64 = (0..el.len())
+        .map(|i| el.area[i] * (b[i] / rho - el.first_shot[i]))
+        .sum::<f64>()
+        / area;
+    let direct: f64 = (0..el.len()).map(|i| el.area[i] * el.first_shot[i]).sum();
+    let phi = d.flux(100.0);
+    assert!(close(direct, phi, 1e-3), "{direct} lm of {phi}");
+    let want = rho * phi / (area * (1.0 - rho));
+    assert!(close(indirect, want, 1e-2), "{indirect} lx vs {want}");
+}
+
+/// The image's direct light takes the luminaire's distribution: rendered `direct` (per pixel)
+/// the lone floor's mean pixel is ρE/π averaged over the view (within 0.2%); `interpolate`
+/// (from the elements' radiosity) within 5%.
+#[test]
+fn the_direct_mode_lights_pixels_by_the_luminaires_distribution() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = Distribution::CosPower(2);
+    let text = rotational_ies(1.0, |v| d.at(v, 900.0));
+    write(dir.path(), "spot.ies", &text);
+    let mut s = plane_scene(dir.path(), "spot.ies", 3.0, "");
+    s.camera = scene::Camera {
+        eye: glam::DVec3::new(0.0, 6.0, 0.0),
+        look_at: glam::DVec3::ZERO,
+        up: glam::DVec3::new(0.0, 0.0, -1.0),
+        fov_y_deg: 30.0,
+        width: 24,
+        height: 24,
+    };
+    let mut means = Vec::new();
+    for mode in [scene::RenderMode::Direct, scene::RenderMode::Interpolate] {
+        s.render.mode = mode;
+        let mut solved = pipeline::solve_scene(&s, &Silent).unwrap();
+        let image = pipeline::render_solved(&s, &mut solved, &Silent).unwrap();
+        means.push(image.rgb.iter().map(|v| *v as f64).sum::<f64>() / image.rgb.len() as f64);
+    }
+    // the analytic mean: ρ E / π over the floor the 30° square view sees from 6 m (the spot and
+    // the view are symmetric, so the image's orientation does not matter), 8 × 8 rays a pixel
+    let (n, tan) = (24 * 8, (15.0f64).to_radians().tan());
+    let mut want = 0.0;
+    for a in 0..n {
+        for b in 0..n {
+            let u = (2.0 * (a as f64 + 0.5) / n as f64 - 1.0) * tan;
+            let v = (2.0 * (b as f64 + 0.5) / n as f64 - 1.0) * tan;
+            let (x, z) = (6.0 * u, 6.0 * v);
+            let cos = 3.0 / (x * x + z * z + 9.0).sqrt();
+            want += 0.5 * d.at(cos.acos().to_degrees(), 900.0) * cos.powi(3) / 9.0 / PI / (n * n) as f64;
+        }
+    }
+    assert!(close(means[0], want, 2e-3), "direct {} vs {want}", means[0]);
+    // the interpolated element values (0.5 m elements under a narrow spot) are coarser
+    assert!(close(means[1], want, 0.05), "interpolate {} vs {want}", means[1]);
+}
+
+/// The differential-to-rectangle factors of the closed forms (Howell's catalogue, B-3 and
+/// B-4): a point under a corner of a parallel a × b rectangle at distance c, and a point whose
+/// plane is perpendicular to an a × b rectangle (a along the planes' common direction, b
+/// away from the point's plane) at distance c, in line with a corner.
+fn parallel_corner(a: f64, b: f64, c: f64) -> f64 {
+    let (x, y) = (a / c, b / c);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * PI)
+}
+
+fn perpendicular_corner(a: f64, b: f64, c: f64) -> f64 {
+    let (x, y) = (b / a, c / a);
+    let r = (x * x + y * y).sqrt();
+    ((1.0 / y).atan() - y / r * (1.0 / r).atan()) / (2.0 * PI)
+}
+
+/// CIE 171:2006's area-source cases: a Lambertian rectangle of luminance L (cd/m²) lights a
+/// point at E = π L F, F the closed-form factor, on a parallel and on a perpendicular plane;
+/// the direct light of the image (`render::direct`) within 0.1%.
+#[test]
+fn cie_171_lambertian_rectangle_to_parallel_and_perpendicular_planes() {
+    use radiosity::render::direct::{DirectLight, Scratch};
+    let l = 1000.0;
+    for (a, b, c) in [(2.0, 1.5, 0.8), (1.0, 1.0, 2.0), (4.0, 0.5, 1.0)] {
+        // parallel: the rectangle at y = c facing down, its corner above the origin;
+        // perpendicular: the rectangle in the plane x = c facing −x, over the origin's plane
+        let cases = [
+            (
+                format!("[[0, {c}, 0], [{a}, {c}, 0], [{a}, {c}, {b}], [0, {c}, {b}]]"),
+                glam::DVec3::Y,
+                parallel_corner(a, b, c),
+            ),
+            (
+                format!("[[{c}, 0, 0], [{c}, 0, {b}], [{c}, {a}, {b}], [{c}, {a}, 0]]"),
+                glam::DVec3::Z,
+                perpendicular_corner(a, b, c),
+            ),
+        ];
+        for (vertices, normal, f) in cases {
+            let text = format!(
+                "unit = \"m\"\n[camera]\neye = [0, -5, 0]\nlook_at = [0, 0, 0]\nup = [0, 0, 1]\nfov = 40\nresolution = [8, 8]\n\
+                 [materials]\nsource = {{ reflectance = 0, luminance = {l} }}\n\
+                 [[objects]]\nname = \"source\"\ntype = \"polygon\"\nmaterial = \"source\"\nvertices = {vertices}\n"
+            );
+            let s = scene::parse_str(&text, "area.toml", None).unwrap_or_else(|e| panic!("{e}"));
+            let surfaces = pipeline::surfaces(&s).unwrap();
+            let emission: Vec<Vec<f64>> = surfaces
+                .surfaces
+                .iter()
+                .map(|x| s.materials[x.material].emission.clone())
+                .collect();
+            let light = DirectLight::new(&surfaces, &emission);
+            let e = light.irradiance(glam::DVec3::ZERO, normal, u32::MAX, u32::MAX, &mut Scratch::default())[0];
+            let want = PI * l * f;
+            assert!(
+                close(e, want, 1e-3),
+                "{a} × {b} at {c}, normal {normal}: {e} vs {want} lx"
+            );
+        }
+    }
 }
