@@ -1,5 +1,6 @@
 //! Validation of the `materials` table: the scene's band count (the longest per-band list; a
-//! single number broadcasts), reflectances in [0, 1), and emission or radiance (E = π·L).
+//! single number broadcasts), reflectances in [0, 1), and emission or radiance (E = π·L), or
+//! luminance or luminous flux (`emitters.rs`).
 //!
 //! [`check_material`] holds the rules of one value, for the scene loader and for front ends that
 //! edit materials (the viewer).

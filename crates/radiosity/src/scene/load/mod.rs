@@ -15,7 +15,9 @@
 //! This file holds the entry points, key paths, the context `Cx` with its span lookups, passes
 //! 1½ (version, non-finite numbers) and the top of pass 3. The sections are validated in
 //! `settings.rs` (meshing, form factors, solver, hierarchical, adaptive, render), `camera.rs`,
-//! `materials.rs` and `objects.rs` (objects, polygons, transforms, mesh files and their parts),
+//! `materials.rs` (with `emitters.rs`: luminance and luminous flux), `luminaires.rs` (the unit
+//! and the photometric luminaires) and `objects.rs` (objects, polygons, transforms, mesh files
+//! and their parts),
 //! the modeling kit's generated shapes in `generators.rs` with their curves in `curves.rs`, the
 //! implicit and csg objects in `solids.rs`; `messages.rs` turns TOML and serde errors into
 //! located messages with hints.
