@@ -15,7 +15,9 @@
 //! This file holds the entry points, key paths, the context `Cx` with its span lookups, passes
 //! 1½ (version, non-finite numbers) and the top of pass 3. The sections are validated in
 //! `settings.rs` (meshing, form factors, solver, hierarchical, adaptive, render), `camera.rs`,
-//! `materials.rs` and `objects.rs` (objects, polygons, transforms, mesh files and their parts),
+//! `materials.rs` (with `emitters.rs`: luminance and luminous flux), `luminaires.rs` (the unit
+//! and the photometric luminaires) and `objects.rs` (objects, polygons, transforms, mesh files
+//! and their parts),
 //! the modeling kit's generated shapes in `generators.rs` with their curves in `curves.rs`, the
 //! implicit and csg objects in `solids.rs`; `messages.rs` turns TOML and serde errors into
 //! located messages with hints.
@@ -175,7 +177,9 @@ macro_rules! path {
 // The sections, after `path!` so that they can use it.
 mod camera;
 mod curves;
+mod emitters;
 mod generators;
+mod luminaires;
 mod materials;
 mod messages;
 mod objects;
@@ -289,6 +293,36 @@ impl<'a> Cx<'a> {
         loc
     }
 
+    /// The path a scene's `file` key names: a relative one from the scene file's folder (from
+    /// the current directory for text without a folder). The scene's own paths are its
+    /// author's and taken as written.
+    fn resolve(&self, file: &str) -> std::path::PathBuf {
+        let rel = Path::new(file);
+        match self.base_dir {
+            Some(dir) if rel.is_relative() => dir.join(rel),
+            _ => rel.to_path_buf(),
+        }
+    }
+
+    /// The bytes of the regular file at `resolved` that the key at `path` names (`what`: "mesh
+    /// file `a.obj` of object `b`"), through [`crate::io::model::read_regular`].
+    fn read_named(&self, path: &[Seg], resolved: &Path, what: &str) -> Result<Vec<u8>, SceneError> {
+        crate::io::model::read_regular(resolved).map_err(|e| {
+            let message = format!("cannot read {what}: {e}");
+            let hint = match (e.into_os().map(|e| e.kind()), self.base_dir) {
+                (Some(std::io::ErrorKind::NotFound), Some(dir)) => format!(
+                    "a relative path is taken from the scene file's folder ({})",
+                    dir.display()
+                ),
+                (Some(std::io::ErrorKind::NotFound), None) => {
+                    "a relative path is taken from the current directory".to_string()
+                }
+                _ => "give a regular file that exists and can be read".to_string(),
+            };
+            self.at(path, message, hint)
+        })
+    }
+
     fn exists(&self, path: &[Seg]) -> bool {
         self.locate(path).found
     }
@@ -398,6 +432,7 @@ impl<'a> Cx<'a> {
             .collect::<Result<Vec<_>, _>>()?;
         self.unique_names(&objects)?;
         self.split_meshes(f, &mut objects, &mut materials, &mut bands)?;
+        self.spread_luminous_flux(f, &mut materials, &objects)?;
         let element_size = match f.meshing.element_size {
             Some(s) => Some(self.element_size(&path!["meshing", "element_size"], s)?),
             None => None,
@@ -407,6 +442,7 @@ impl<'a> Cx<'a> {
         let hierarchical = self.hierarchical(&f.hierarchical)?;
         let adaptive = self.adaptive(&f.meshing)?;
         let render = self.render(&f.render)?;
+        let photometric = self.photometric(f)?;
         Ok(Scene {
             camera,
             bands,
@@ -418,6 +454,7 @@ impl<'a> Cx<'a> {
             hierarchical,
             adaptive,
             render,
+            photometric,
         })
     }
 }
