@@ -33,6 +33,7 @@ pub mod scene;
 pub mod solve;
 #[doc(hidden)]
 pub mod testing;
+pub mod thermal;
 pub mod viewfactor;
 
 pub use error::{Error, Result, SceneError};

@@ -22,4 +22,5 @@ mod modeling_scene;
 mod obstructed;
 mod robustness;
 mod scene_format;
+mod thermal;
 mod viewfactor_enclosures;
