@@ -87,6 +87,7 @@ fn main() {
         hierarchical: Default::default(),
         adaptive: Default::default(),
         render: RenderSettings::default(),
+        thermal: Default::default(),
     };
     println!(
         "| form factors | elements | worst row-sum error | solver | worst furnace error (B vs E/(1−ρ)) | iterations |"

@@ -486,3 +486,72 @@ pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress
     solved.timings.render = t.elapsed().as_secs_f64();
     Ok(image)
 }
+
+/// The thermal problem of a scene (`radiosity thermal`, Python's `thermal`): every object's
+/// facets (`viewfactor::Facets::from_surfaces`) with their material's emissivity and the
+/// object's boundary condition, the view factors between them by `options` over the scene's
+/// form-factor settings, and the scene's ambient; grouped by object. Objects without a boundary
+/// condition, materials without an emissivity and a scene with no fixed temperature and no
+/// ambient are refused before the factors are computed.
+pub fn thermal_problem(
+    scene: &Scene,
+    options: &crate::viewfactor::ViewFactorOptions,
+    progress: &dyn Progress,
+) -> Result<(crate::thermal::ThermalProblem, formfactor::FormFactorStats)> {
+    use crate::error::Error;
+    use crate::thermal::ThermalProblem;
+    // Step: the model is complete, before any work
+    let t = &scene.thermal;
+    let boundary = |i: usize| t.boundary.get(i).copied().flatten();
+    let missing: Vec<String> = (0..scene.objects.len())
+        .filter(|&i| boundary(i).is_none())
+        .map(|i| format!("`{}` (objects[{i}])", scene.objects[i].name))
+        .collect();
+    if !missing.is_empty() {
+        let more = missing.len().saturating_sub(4);
+        return Err(Error::Invalid {
+            message: format!(
+                "{} {} no thermal boundary condition{}",
+                missing[..missing.len().min(4)].join(", "),
+                if missing.len() == 1 { "has" } else { "have" },
+                if more > 0 { format!(" (and {more} more objects)") } else { String::new() }
+            ),
+            hint: "give every object one: `temperature` (K), `temperature_c` (°C), `heat_flux` (W/m²) or `adiabatic = true`"
+                .into(),
+        });
+    }
+    if t.ambient.is_none() && !(0..scene.objects.len()).any(|i| boundary(i).and_then(|b| b.temperature()).is_some()) {
+        return Err(Error::Invalid {
+            message: "no object has a fixed temperature and the scene has no ambient: the temperatures are not determined".into(),
+            hint: "fix the temperature of at least one object (`temperature`, `temperature_c`), or set `thermal.ambient_temperature` for an open enclosure".into(),
+        });
+    }
+    let surfaces = surfaces(scene)?;
+    let mut emissivity = Vec::with_capacity(surfaces.surfaces.len());
+    for s in &surfaces.surfaces {
+        let Some(e) = t.emissivity.get(s.material).copied().flatten() else {
+            let m = &scene.materials[s.material].name;
+            return Err(Error::Invalid {
+                message: format!(
+                    "material `{m}` of object `{}` has no emissivity",
+                    scene.objects[s.object].name
+                ),
+                hint: format!(
+                    "add e.g. `emissivity = 0.9` to `materials.{m}` (a model file's own materials have none: use `materials = \"scene\"` on the object)"
+                ),
+            });
+        };
+        emissivity.push(e);
+    }
+    // Step: the facets' view factors, then the problem grouped by object
+    let facets = crate::viewfactor::Facets::from_surfaces(&surfaces);
+    let (vf, stats) = options.compute(&facets, scene.form_factors.clone(), progress)?;
+    let boundaries: Vec<crate::scene::Boundary> = surfaces
+        .surfaces
+        .iter()
+        .map(|s| boundary(s.object).unwrap_or(crate::scene::Boundary::Adiabatic))
+        .collect();
+    let problem = ThermalProblem::from_view_factors(&vf, &emissivity, &boundaries, t.ambient)?
+        .grouped(&facets.group, &facets.groups)?;
+    Ok((problem, stats))
+}

@@ -114,6 +114,7 @@ pub fn scene_from_model(model: &Model, source: &Path) -> Result<(Scene, Vec<Stri
             hierarchical: Default::default(),
             adaptive: Default::default(),
             render: Default::default(),
+            thermal: Default::default(),
         },
         notes,
     ))

@@ -12,8 +12,8 @@ pub use load::{
     check_material, json_schema, load, load_with, parse_str, parse_str_with, MaterialError, MaterialProperty,
 };
 pub use settings::{
-    count_problem, AdaptiveSettings, FormFactorSettings, HierarchicalSettings, RenderSettings, SolverSettings,
-    CLUSTER_ROOTS, MAX_THREADS,
+    count_problem, emissivity_problem, AdaptiveSettings, Boundary, FormFactorSettings, HierarchicalSettings,
+    RenderSettings, SolverSettings, ThermalSettings, CELSIUS_OFFSET, CLUSTER_ROOTS, MAX_THREADS,
 };
 
 use glam::{DAffine3, DVec3};
@@ -106,6 +106,8 @@ pub struct Scene {
     /// Adaptive subdivision for the dense solvers.
     pub adaptive: AdaptiveSettings,
     pub render: RenderSettings,
+    /// The thermal model (`radiosity thermal`).
+    pub thermal: ThermalSettings,
 }
 
 /// One-sided grey polygons as objects (one each, material 0) and their one material: what the
@@ -157,6 +159,7 @@ impl Scene {
             hierarchical: Default::default(),
             adaptive: Default::default(),
             render: RenderSettings::default(),
+            thermal: ThermalSettings::default(),
         }
     }
 

@@ -248,3 +248,77 @@ impl Default for AdaptiveSettings {
         }
     }
 }
+
+/// The offset of the Celsius scale: T [K] = t [°C] + 273.15.
+pub const CELSIUS_OFFSET: f64 = 273.15;
+
+/// The thermal boundary condition of one object or surface (`radiosity thermal`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Boundary {
+    /// A fixed temperature, K (at least 0).
+    Temperature(f64),
+    /// A fixed net radiative heat flux q leaving the surface, W/m²: positive when the surface
+    /// gives off more than it absorbs (a heater must supply q), negative when it is heated by
+    /// the others (a cooler must take −q away).
+    HeatFlux(f64),
+    /// Re-radiating (insulated): the net radiative flux is 0, the temperature follows.
+    Adiabatic,
+}
+
+impl Boundary {
+    /// The fixed temperature, K, if the boundary gives one.
+    pub fn temperature(&self) -> Option<f64> {
+        match *self {
+            Boundary::Temperature(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// The fixed net flux, W/m² (0 for adiabatic), if the boundary gives one.
+    pub fn net_flux(&self) -> Option<f64> {
+        match *self {
+            Boundary::Temperature(_) => None,
+            Boundary::HeatFlux(q) => Some(q),
+            Boundary::Adiabatic => Some(0.0),
+        }
+    }
+
+    /// What is wrong with the value, if anything: (message, hint); `what` names its owner
+    /// ("`lid`", "object `lid`").
+    pub fn problem(&self, what: &str) -> Option<(String, String)> {
+        match *self {
+            Boundary::Temperature(t) if !(t >= 0.0 && t.is_finite()) => Some((
+                format!("temperature {t} K of {what} is below absolute zero or not finite"),
+                "temperatures are absolute, in kelvin (20 °C is 293.15 K)".into(),
+            )),
+            Boundary::HeatFlux(q) if !q.is_finite() => Some((
+                format!("heat flux {q} W/m² of {what} is not a finite number"),
+                "give the net flux the surface gives off, in W/m²".into(),
+            )),
+            _ => None,
+        }
+    }
+}
+
+/// What is wrong with an emissivity, if anything: (message, hint); `what` names its owner.
+pub fn emissivity_problem(e: f64, what: &str) -> Option<(String, String)> {
+    (!(e > 0.0 && e <= 1.0)).then(|| {
+        (
+            format!("emissivity {e} of {what} is outside (0, 1]"),
+            "a grey surface has 0 < ε ≤ 1 (1: a black body); ε = 0 would neither emit nor absorb".into(),
+        )
+    })
+}
+
+/// The thermal model of a scene (`radiosity thermal`): what the loader read, each value checked.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ThermalSettings {
+    /// Temperature of the black ambient that open enclosures see through 1 − ΣF, K; `None`:
+    /// the objects form a closed enclosure.
+    pub ambient: Option<f64>,
+    /// Emissivity of each material (by index into `Scene::materials`), if it gives one
+    /// (materials read from model files do not).
+    pub emissivity: Vec<Option<f64>>,
+    /// Boundary condition of each object (by index into `Scene::objects`), if it gives one.
+    pub boundary: Vec<Option<Boundary>>,
+}

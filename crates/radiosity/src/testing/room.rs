@@ -66,6 +66,7 @@ pub fn partitioned_room(element_size: f64, settings: FormFactorSettings) -> Scen
         hierarchical: Default::default(),
         adaptive: Default::default(),
         render: Default::default(),
+        thermal: Default::default(),
     }
 }
 

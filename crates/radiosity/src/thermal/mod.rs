@@ -26,12 +26,10 @@ mod model;
 mod script_f;
 mod solve;
 
-pub use model::{Boundary, Conditioning, ThermalProblem, ThermalSurface, MAX_OPEN_FRACTION};
+pub use crate::scene::{Boundary, CELSIUS_OFFSET};
+pub use model::{Conditioning, ThermalProblem, ThermalSurface, MAX_OPEN_FRACTION};
 pub use script_f::{script_f, ScriptF};
-pub use solve::{GroupResult, ThermalSolution};
+pub use solve::{GroupResult, ThermalSolution, AMBIENT_ANCHOR};
 
 /// The Stefan–Boltzmann constant σ, W/(m² K⁴) (CODATA 2018, exact in the SI).
 pub const STEFAN_BOLTZMANN: f64 = 5.670374419e-8;
-
-/// The offset of the Celsius scale: T [K] = t [°C] + 273.15.
-pub const CELSIUS_OFFSET: f64 = 273.15;

@@ -2,39 +2,8 @@
 //! between them (conditioned in f64: reciprocal, and closed in an enclosure) and the ambient.
 
 use crate::error::{Error, Result};
+use crate::scene::{emissivity_problem, Boundary};
 use crate::viewfactor::ViewFactors;
-
-/// The boundary condition of one surface.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Boundary {
-    /// A fixed temperature, K (at least 0).
-    Temperature(f64),
-    /// A fixed net radiative heat flux q leaving the surface, W/m²: positive when the surface
-    /// gives off more than it absorbs (a heater must supply q), negative when it is heated by
-    /// the others (a cooler must take −q away).
-    HeatFlux(f64),
-    /// Re-radiating (insulated): the net radiative flux is 0, the temperature follows.
-    Adiabatic,
-}
-
-impl Boundary {
-    /// The fixed temperature, K, if the boundary gives one.
-    pub fn temperature(&self) -> Option<f64> {
-        match *self {
-            Boundary::Temperature(t) => Some(t),
-            _ => None,
-        }
-    }
-
-    /// The fixed net flux, W/m² (0 for adiabatic), if the boundary gives one.
-    pub fn net_flux(&self) -> Option<f64> {
-        match *self {
-            Boundary::Temperature(_) => None,
-            Boundary::HeatFlux(q) => Some(q),
-            Boundary::Adiabatic => Some(0.0),
-        }
-    }
-}
 
 /// One grey, diffuse, opaque surface.
 #[derive(Debug, Clone, PartialEq)]
@@ -226,11 +195,9 @@ impl ThermalProblem {
 }
 
 fn check_surface(s: &ThermalSurface) -> Result<()> {
-    if !(s.emissivity > 0.0 && s.emissivity <= 1.0) {
-        return Err(invalid(
-            format!("emissivity {} of `{}` is outside (0, 1]", s.emissivity, s.name),
-            "a grey surface has 0 < ε ≤ 1 (1: a black body); ε = 0 would neither emit nor absorb",
-        ));
+    let what = format!("`{}`", s.name);
+    if let Some((message, hint)) = emissivity_problem(s.emissivity, &what).or_else(|| s.boundary.problem(&what)) {
+        return Err(Error::Invalid { message, hint });
     }
     if !(s.area >= 0.0 && s.area.is_finite()) {
         return Err(invalid(
@@ -238,17 +205,7 @@ fn check_surface(s: &ThermalSurface) -> Result<()> {
             "check the surface's geometry",
         ));
     }
-    match s.boundary {
-        Boundary::Temperature(t) if !(t >= 0.0 && t.is_finite()) => Err(invalid(
-            format!("temperature {t} K of `{}` is below absolute zero or not finite", s.name),
-            "temperatures are absolute, in kelvin: 20 °C is 293.15 K",
-        )),
-        Boundary::HeatFlux(q) if !q.is_finite() => Err(invalid(
-            format!("heat flux {q} W/m² of `{}` is not a finite number", s.name),
-            "give the net flux the surface gives off, in W/m²",
-        )),
-        _ => Ok(()),
-    }
+    Ok(())
 }
 
 /// Reciprocity (averaging), then a symmetric scaling D (AF) D to the target row sums (1 in a

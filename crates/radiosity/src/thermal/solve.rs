@@ -1,9 +1,10 @@
 //! The exchange solved: one dense LU for the radiosities J, then G, q, Q and the unknown
 //! temperatures; each group's (object's) totals and means.
 
-use super::model::{Boundary, ThermalProblem};
+use super::model::ThermalProblem;
 use super::STEFAN_BOLTZMANN;
 use crate::error::{Error, Result};
+use crate::scene::Boundary;
 
 /// The solved exchange, per surface (SI units when the geometry is in metres).
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +46,12 @@ pub struct GroupResult {
     /// Area-weighted mean G, W/m².
     pub irradiation: f64,
 }
+
+/// The share of a set of surfaces' view that must reach the ambient for the ambient to fix
+/// their temperatures when none is fixed: below, the opening is within the error of the view
+/// factors (a closed room's rows with a small obstacle miss 1 by up to about 0.5% by default),
+/// and the temperatures it gave would be the factors' error.
+pub const AMBIENT_ANCHOR: f64 = 0.01;
 
 impl ThermalProblem {
     /// Solves the exchange. Errors: surfaces whose temperatures no fixed temperature or ambient
@@ -171,15 +178,18 @@ impl ThermalProblem {
                 }
             }
         }
-        let mut anchored = vec![false; n];
+        // a set is anchored by a fixed temperature, or by a view of the ambient larger than the
+        // factors' own error
+        let (mut fixed, mut open, mut area) = (vec![false; n], vec![0.0; n], vec![0.0; n]);
         for i in 0..n {
             let s = &self.surfaces[i];
-            if s.boundary.temperature().is_some() || self.ambient_factor(i) > 1e-12 || s.area <= 0.0 {
-                let r = root(&mut parent, i);
-                anchored[r] = true;
-            }
+            let r = root(&mut parent, i);
+            fixed[r] |= s.boundary.temperature().is_some() || s.area <= 0.0;
+            open[r] += s.area * self.ambient_factor(i);
+            area[r] += s.area;
         }
-        let loose: Vec<usize> = (0..n).filter(|&i| !anchored[root(&mut parent, i)]).collect();
+        let anchored = |r: usize| fixed[r] || open[r] > AMBIENT_ANCHOR * area[r];
+        let loose: Vec<usize> = (0..n).filter(|&i| !anchored(root(&mut parent, i))).collect();
         if loose.is_empty() {
             return Ok(());
         }
@@ -191,6 +201,14 @@ impl ThermalProblem {
                 names.push(g);
             }
         }
+        let sees = if self.ambient.is_some() {
+            format!(
+                "they see the ambient through only {:.2}% of their view, within the view factors' error",
+                100.0 * open[first] / area[first]
+            )
+        } else {
+            "they see no ambient".to_string()
+        };
         let shown: Vec<String> = names.iter().take(6).map(|s| format!("`{s}`")).collect();
         let more = if names.len() > 6 {
             format!(" and {} more", names.len() - 6)
@@ -199,7 +217,7 @@ impl ThermalProblem {
         };
         Err(Error::Invalid {
             message: format!(
-                "the temperatures of {}{more} are not determined: none of them has a fixed temperature and they see no ambient",
+                "the temperatures of {}{more} are not determined: none of them has a fixed temperature and {sees}",
                 shown.join(", ")
             ),
             hint: "with only heat fluxes and adiabatic surfaces every temperature could rise alike: fix the temperature of one of them, or give the open enclosure an ambient temperature".into(),

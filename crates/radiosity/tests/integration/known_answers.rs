@@ -50,6 +50,7 @@ fn scene(materials: Vec<Material>, objects: Vec<Object>, element_size: f64, meth
         hierarchical: Default::default(),
         adaptive: Default::default(),
         render: RenderSettings::default(),
+        thermal: Default::default(),
     }
 }
 

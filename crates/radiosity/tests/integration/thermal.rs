@@ -473,3 +473,157 @@ fn an_open_set_of_surfaces_without_an_ambient_is_refused() {
         "{e}"
     );
 }
+
+/// A scene with a thermal model: a ball at 600 K (ε 0.8) in a box room at 26.85 °C (ε 0.5).
+const ROOM: &str = r#"
+[camera]
+eye = [0, 0, 0.9]
+look_at = [0, 0, 0]
+fov = 60
+resolution = [8, 8]
+
+[materials]
+wall = { reflectance = 0.5, emissivity = 0.5 }
+hot = { reflectance = 0.2, emissivity = 0.8 }
+
+[[objects]]
+name = "room"
+type = "box"
+material = "wall"
+min = [-1, -1, -1]
+max = [1, 1, 1]
+inward = true
+temperature_c = 26.85
+
+[[objects]]
+name = "ball"
+type = "sphere"
+material = "hot"
+radius = 0.3
+icosphere = true
+segments = 1
+temperature = 600
+"#;
+
+fn scene_problem(text: &str) -> radiosity::Result<ThermalProblem> {
+    let scene = radiosity::scene::parse_str(text, "room.toml", None)?;
+    // the default 256 rays per pair: 16 miss the ball between opposite walls (rows 1.037)
+    let (p, _) = radiosity::pipeline::thermal_problem(&scene, &ViewFactorOptions::default(), &Silent)?;
+    Ok(p)
+}
+
+#[test]
+fn a_scene_gives_each_object_its_material_emissivity_and_boundary() {
+    let p = scene_problem(ROOM).unwrap();
+    let s = p.solve().unwrap();
+    let g = s.groups(&p);
+    assert_eq!(g.iter().map(|r| r.name.as_str()).collect::<Vec<_>>(), ["room", "ball"]);
+    assert!((g[0].temperature - 300.0).abs() < 1e-12 && g[1].temperature == 600.0);
+    assert!((g[0].emissivity - 0.5).abs() < 1e-15 && (g[1].emissivity - 0.8).abs() < 1e-15);
+    // the ball (convex, F = 1 to the room) against the two-surface enclosure
+    let expected = two_surface(600.0, 300.0, 0.8, 0.5, g[1].area / g[0].area);
+    assert!(relative(g[1].flux, expected) < 5e-3, "{} vs {expected}", g[1].flux);
+    assert!(relative(g[0].heat, -g[1].heat) < 1e-9 && s.balance < 1e-9);
+}
+
+#[test]
+fn thermal_keys_are_checked_where_they_are_written() {
+    // the error's line, and the line of the replacement's last line
+    let bad = |from: &str, to: &str| {
+        let text = ROOM.replacen(from, to, 1);
+        let e = radiosity::scene::parse_str(&text, "room.toml", None).unwrap_err();
+        let last = to.lines().last().unwrap();
+        let at = text.lines().position(|l| l.contains(last)).map_or(0, |k| k + 1);
+        (e.line == at, e.to_string())
+    };
+    let (line, e) = bad("emissivity = 0.8", "emissivity = 1.5");
+    assert!(
+        e.contains("emissivity 1.5 of material `hot` is outside (0, 1]") && line,
+        "{e}"
+    );
+    let (_, e) = bad("emissivity = 0.5", "emissivity = 0");
+    assert!(e.contains("emissivity 0 of material `wall`"), "{e}");
+    let (line, e) = bad("temperature = 600", "temperature = -4");
+    assert!(
+        e.contains("temperature -4 K of object `ball` is below absolute zero") && line,
+        "{e}"
+    );
+    let (_, e) = bad("temperature_c = 26.85", "temperature_c = -300");
+    assert!(
+        e.contains("temperature -300 °C of object `room` is below absolute zero"),
+        "{e}"
+    );
+    let (line, e) = bad("temperature = 600", "temperature = 600\nheat_flux = 20");
+    assert!(
+        e.contains("object `ball` gives two boundary conditions, `temperature` and `heat_flux`") && line,
+        "{e}"
+    );
+    assert!(e.contains("hint: an object has one boundary condition"), "{e}");
+    let (_, e) = bad("temperature_c = 26.85", "temperature_c = 26.85\nadiabatic = true");
+    assert!(e.contains("`temperature_c` and `adiabatic`"), "{e}");
+    // `adiabatic = false` is no condition
+    assert!(radiosity::scene::parse_str(
+        &ROOM.replacen("temperature = 600", "temperature = 600\nadiabatic = false", 1),
+        "r",
+        None
+    )
+    .is_ok());
+    let (_, e) = bad(
+        "[[objects]]\nname = \"room\"",
+        "[thermal]\nambient_temperature = 1\nambient_temperature_c = 2\n[[objects]]\nname = \"room\"",
+    );
+    assert!(
+        e.contains("gives both `ambient_temperature` and `ambient_temperature_c`"),
+        "{e}"
+    );
+    let (_, e) = bad(
+        "[[objects]]\nname = \"room\"",
+        "[thermal]\nambient_temperature = -1\n[[objects]]\nname = \"room\"",
+    );
+    assert!(
+        e.contains("temperature -1 K of the ambient is below absolute zero"),
+        "{e}"
+    );
+    let csg = "[[objects]]\nname = \"part\"\ntype = \"csg\"\nmaterial = \"hot\"\noperation = \"union\"\nobjects = [{ type = \"box\", min = [0, 0, 0], max = [0.1, 0.1, 0.1], heat_flux = 3 }]\n";
+    let e = radiosity::scene::parse_str(&format!("{ROOM}{csg}"), "r", None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("an operand of csg `part` gives `heat_flux`"), "{e}");
+}
+
+#[test]
+fn an_incomplete_thermal_model_is_refused_before_any_work() {
+    let err = |text: String| scene_problem(&text).unwrap_err().to_string();
+    let e = err(ROOM.replacen("temperature = 600\n", "", 1));
+    assert!(
+        e.contains("`ball` (objects[1]) has no thermal boundary condition")
+            && e.contains("hint: give every object one"),
+        "{e}"
+    );
+    let e = err(ROOM.replacen(", emissivity = 0.8", "", 1));
+    assert!(e.contains("material `hot` of object `ball` has no emissivity"), "{e}");
+    let e = err(ROOM.replacen("temperature = 600", "heat_flux = 100", 1).replacen(
+        "temperature_c = 26.85",
+        "adiabatic = true",
+        1,
+    ));
+    assert!(
+        e.contains("no object has a fixed temperature and the scene has no ambient"),
+        "{e}"
+    );
+    // with an ambient but a closed room, the loose set is found in the factors
+    let open = ROOM
+        .replacen("temperature = 600", "heat_flux = 100", 1)
+        .replacen("temperature_c = 26.85", "adiabatic = true", 1)
+        .replacen(
+            "[[objects]]\nname = \"room\"",
+            "[thermal]\nambient_temperature = 280\n[[objects]]\nname = \"room\"",
+            1,
+        );
+    let e = scene_problem(&open).unwrap().solve().unwrap_err().to_string();
+    assert!(
+        e.contains("the temperatures of `room`, `ball` are not determined")
+            && e.contains("within the view factors' error"),
+        "{e}"
+    );
+}

@@ -12,12 +12,12 @@ mod settings;
 
 pub use curves::{CurveFile, CurveType, Segments};
 pub use objects::{
-    CsgOperation, ImplicitPartFile, ImplicitShape, MeshMaterials, ObjectFile, ObjectType, PartShape,
+    CsgOperation, ImplicitPartFile, ImplicitShape, MeshMaterials, ObjectFile, ObjectType, PartShape, BOUNDARY_KEYS,
     OBJECT_COMMON_KEYS, OBJECT_SHAPE_KEYS,
 };
 pub use settings::{
     FormFactorMethod, FormFactorsFile, HierarchicalFile, MeshingFile, RenderFile, RenderMode, SolverFile, SolverMethod,
-    ToneMapping,
+    ThermalFile, ToneMapping,
 };
 
 use schemars::JsonSchema;
@@ -58,6 +58,9 @@ pub struct SceneFile {
     /// How the image is made.
     #[serde(default)]
     pub render: RenderFile,
+    /// The thermal model's scene-wide settings (`radiosity thermal`).
+    #[serde(default)]
+    pub thermal: ThermalFile,
 }
 
 /// A pinhole camera.
@@ -143,6 +146,11 @@ pub struct MaterialFile {
     /// from which the vertices run counter-clockwise.
     #[serde(default)]
     pub two_sided: bool,
+    /// Hemispherical total emissivity ε in (0, 1] of a grey, opaque surface, for
+    /// `radiosity thermal` (its thermal reflectance is 1 − ε; `reflectance` stays the light's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("exclusiveMinimum" = 0, "maximum" = 1))]
+    pub emissivity: Option<f64>,
 }
 
 /// Scale, then rotate, then translate.

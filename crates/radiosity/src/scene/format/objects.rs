@@ -205,7 +205,21 @@ impl ObjectType {
 }
 
 /// Keys every object accepts, whatever its `type`.
-pub const OBJECT_COMMON_KEYS: [&str; 5] = ["name", "type", "material", "transform", "element_size"];
+pub const OBJECT_COMMON_KEYS: [&str; 9] = [
+    "name",
+    "type",
+    "material",
+    "transform",
+    "element_size",
+    // the thermal boundary condition (`radiosity thermal`): at most one of these
+    "temperature",
+    "temperature_c",
+    "heat_flux",
+    "adiabatic",
+];
+
+/// The keys of an object's thermal boundary condition, of which it gives at most one.
+pub const BOUNDARY_KEYS: [&str; 4] = ["temperature", "temperature_c", "heat_flux", "adiabatic"];
 
 /// Keys that belong to some object types only.
 pub const OBJECT_SHAPE_KEYS: [&str; 39] = [
@@ -381,6 +395,25 @@ pub struct ObjectFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "f64", extend("exclusiveMinimum" = 0))]
     pub element_size: Option<f64>,
+    /// Thermal boundary condition (`radiosity thermal`; give at most one of `temperature`,
+    /// `temperature_c`, `heat_flux`, `adiabatic`): a fixed temperature in kelvin, at least 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("minimum" = 0))]
+    pub temperature: Option<f64>,
+    /// Thermal boundary condition: a fixed temperature in degrees Celsius, at least −273.15.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("minimum" = -273.15))]
+    pub temperature_c: Option<f64>,
+    /// Thermal boundary condition: a fixed net radiative heat flux leaving the surface, W/m²
+    /// (positive: the surface must be heated by this much; negative: cooled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64")]
+    pub heat_flux: Option<f64>,
+    /// Thermal boundary condition: `true` for an adiabatic (re-radiating, insulated) surface,
+    /// whose net radiative flux is 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "bool")]
+    pub adiabatic: Option<bool>,
     /// `polygon` only (required): the vertices in order, at least 3, all in one plane,
     /// counter-clockwise seen from the front.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -564,6 +597,23 @@ pub struct ObjectFile {
 }
 
 impl ObjectFile {
+    /// The thermal boundary keys given in this object (in the order of [`BOUNDARY_KEYS`]);
+    /// `adiabatic = false` counts as not given.
+    pub fn present_boundary_keys(&self) -> Vec<&'static str> {
+        let present = [
+            self.temperature.is_some(),
+            self.temperature_c.is_some(),
+            self.heat_flux.is_some(),
+            self.adiabatic == Some(true),
+        ];
+        BOUNDARY_KEYS
+            .iter()
+            .zip(present)
+            .filter(|(_, p)| *p)
+            .map(|(k, _)| *k)
+            .collect()
+    }
+
     /// The shape keys given in this object (in the order of [`OBJECT_SHAPE_KEYS`]).
     pub fn present_shape_keys(&self) -> Vec<&'static str> {
         let present = [

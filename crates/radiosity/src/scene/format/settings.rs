@@ -1,5 +1,5 @@
 //! The file format of the scene-wide settings: the `meshing`, `form_factors`, `solver`,
-//! `hierarchical` and `render` tables and their method names.
+//! `hierarchical`, `render` and `thermal` tables and their method names.
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -280,4 +280,21 @@ pub struct RenderFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "f64", extend("default" = 60.0, "minimum" = 0.0, "maximum" = 180.0))]
     pub crease_angle: Option<f64>,
+}
+
+/// The thermal model's scene-wide settings (`radiosity thermal`). Without an ambient the
+/// objects must form a closed enclosure.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalFile {
+    /// Temperature of the black ambient (sky, surroundings) that an open enclosure sees through
+    /// the part of each surface's view its objects leave, 1 − ΣF, in kelvin. Give at most one
+    /// of `ambient_temperature` and `ambient_temperature_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("minimum" = 0))]
+    pub ambient_temperature: Option<f64>,
+    /// The ambient temperature in degrees Celsius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "f64", extend("minimum" = -273.15))]
+    pub ambient_temperature_c: Option<f64>,
 }

@@ -181,6 +181,7 @@ mod messages;
 mod objects;
 mod settings;
 mod solids;
+mod thermal;
 
 pub use materials::{check_material, MaterialError, MaterialProperty};
 
@@ -407,6 +408,7 @@ impl<'a> Cx<'a> {
         let hierarchical = self.hierarchical(&f.hierarchical)?;
         let adaptive = self.adaptive(&f.meshing)?;
         let render = self.render(&f.render)?;
+        let thermal = self.thermal(f, &objects)?;
         Ok(Scene {
             camera,
             bands,
@@ -418,6 +420,7 @@ impl<'a> Cx<'a> {
             hierarchical,
             adaptive,
             render,
+            thermal,
         })
     }
 }
