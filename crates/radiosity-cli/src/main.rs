@@ -4,6 +4,7 @@ mod converge;
 mod formats;
 mod interrupt;
 mod report;
+mod thermal;
 mod viewfactors;
 
 use clap::{Parser, Subcommand};
@@ -44,6 +45,10 @@ enum Command {
     Compare(formats::CompareArgs),
     /// View factors between the faces of a mesh (OBJ, STL, PLY, glTF) or the polygons of a scene.
     Viewfactors(ViewFactorArgs),
+    /// Radiative heat exchange between the grey surfaces of a scene: each object's temperature,
+    /// net heat flux and heat, radiosity and irradiation (CSV); optionally Hottel's total
+    /// exchange factors (script-F).
+    Thermal(ThermalArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
     Converge(ConvergeArgs),
     /// Write a generated scene file (for benchmarks and demos).
@@ -134,12 +139,8 @@ struct ViewFactorArgs {
     /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
     #[arg(short, long)]
     output: PathBuf,
-    /// Form-factor method.
-    #[arg(long, value_enum, default_value_t = ViewFactorOptions::DEFAULT.method)]
-    method: FormFactorMethod,
-    /// Ignore obstruction: every pair of facets sees each other whole.
-    #[arg(long)]
-    no_obstruction: bool,
+    #[command(flatten)]
+    factors: FactorArgs,
     /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
     #[arg(long)]
     groups: bool,
@@ -152,6 +153,25 @@ struct ViewFactorArgs {
     /// NPZ only: drop factors at or below this value.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     threshold: f64,
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+    #[command(flatten)]
+    files: formats::FilesArg,
+}
+
+/// How view factors are computed: the options `viewfactors` and `thermal` share.
+#[derive(clap::Args)]
+struct FactorArgs {
+    /// Form-factor method.
+    #[arg(long, value_enum, default_value_t = ViewFactorOptions::DEFAULT.method)]
+    method: FormFactorMethod,
+    /// Ignore obstruction: every pair of facets sees each other whole.
+    #[arg(long)]
+    no_obstruction: bool,
     /// Cut facets into elements of at most this size first (more accurate for close facets).
     #[arg(long)]
     element_size: Option<f64>,
@@ -166,6 +186,42 @@ struct ViewFactorArgs {
     /// images; above 1: tolerance 1e-3 / q³; 3, the default here: within 1e-4 of the exact value).
     #[arg(long, default_value_t = ViewFactorOptions::DEFAULT.quadrature)]
     quadrature: f64,
+}
+
+impl FactorArgs {
+    /// The options with `corrections`, checked and named as flags.
+    fn options(&self, corrections: Vec<Correction>) -> Result<ViewFactorOptions, Error> {
+        let options = ViewFactorOptions {
+            method: self.method,
+            obstruction: !self.no_obstruction,
+            element_size: self.element_size,
+            quadrature: self.quadrature,
+            rays: self.rays,
+            resolution: self.resolution,
+            corrections,
+        };
+        options.check(radiosity::viewfactor::Spelling::Flags)?;
+        Ok(options)
+    }
+}
+
+#[derive(clap::Args)]
+struct ThermalArgs {
+    /// The scene (.toml) with its thermal model: `emissivity` per material, one boundary
+    /// condition per object, `[thermal]` ambient (docs/scene-format.md).
+    scene: PathBuf,
+    /// Results (.csv): per object name, area, emissivity, T [K], q [W/m²], Q [W], J, G [W/m²].
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write Hottel's total exchange factors between the objects (script-F, View3D's
+    /// `emit = 1`): .csv, .npy or .npz.
+    #[arg(long)]
+    script_f: Option<PathBuf>,
+    /// One row per facet (`<object>/<k>`) instead of per object, in the results and script-F.
+    #[arg(long)]
+    facets: bool,
+    #[command(flatten)]
+    factors: FactorArgs,
     /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -341,17 +397,8 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Command::Viewfactors(args) => match viewfactors::run(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(Error::Cancelled) => {
-                eprintln!("radiosity: cancelled; nothing was written");
-                ExitCode::from(130)
-            }
-            Err(e) => {
-                print_error(&e);
-                ExitCode::FAILURE
-            }
-        },
+        Command::Thermal(args) => all_or_nothing(thermal::run(&args)),
+        Command::Viewfactors(args) => all_or_nothing(viewfactors::run(&args)),
         Command::Generate {
             kind:
                 GenerateKind::Office {
@@ -410,6 +457,21 @@ fn main() -> ExitCode {
                     }
                 },
             }
+        }
+    }
+}
+
+/// The exit of a command that writes nothing when cancelled (130) or failed (1).
+fn all_or_nothing(r: Result<(), Error>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Error::Cancelled) => {
+            eprintln!("radiosity: cancelled; nothing was written");
+            ExitCode::from(130)
+        }
+        Err(e) => {
+            print_error(&e);
+            ExitCode::FAILURE
         }
     }
 }

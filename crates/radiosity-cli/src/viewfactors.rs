@@ -3,7 +3,7 @@
 use crate::report::Bars;
 use crate::ViewFactorArgs;
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
-use radiosity::viewfactor::{Facets, Spelling, Summary, ViewFactorOptions};
+use radiosity::viewfactor::{Facets, Summary};
 use radiosity::Error;
 use std::sync::Arc;
 
@@ -20,16 +20,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             "e.g. --threshold 1e-6",
         ));
     }
-    let options = ViewFactorOptions {
-        method: a.method,
-        obstruction: !a.no_obstruction,
-        element_size: a.element_size,
-        quadrature: a.quadrature,
-        rays: a.rays,
-        resolution: a.resolution,
-        corrections: a.enforce.clone(),
-    };
-    options.check(Spelling::Flags)?;
+    let options = a.factors.options(a.enforce.clone())?;
     crate::check_threads(a.threads)?;
     if let Some(t) = a.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
@@ -100,7 +91,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             vf.len(),
             vf.len(),
             options.method,
-            if a.no_obstruction { ", no obstruction" } else { "" },
+            if a.factors.no_obstruction {
+                ", no obstruction"
+            } else {
+                ""
+            },
             started.elapsed().as_secs_f64(),
             stats.pairs,
             stats.rays

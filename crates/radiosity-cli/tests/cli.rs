@@ -562,3 +562,169 @@ fn a_write_removes_the_stale_temporary_files_of_dead_processes() {
     expected.sort();
     assert_eq!(names_in(d.path()), expected);
 }
+
+/// A heater (a small box) at 500 °C (ε 0.9) in a box room at 300 K (ε 0.6), with an adiabatic
+/// block (ε 0.3).
+const THERMAL: &str = r#"
+[camera]
+eye = [0.5, 0.5, 0.02]
+look_at = [0.5, 0.5, 0.5]
+fov = 40
+resolution = [8, 8]
+
+[materials]
+wall = { reflectance = 0.5, emissivity = 0.6 }
+hot = { reflectance = 0.2, emissivity = 0.9 }
+block = { reflectance = 0.5, emissivity = 0.3 }
+
+[[objects]]
+name = "room"
+type = "box"
+min = [0, 0, 0]
+max = [1, 1, 1]
+inward = true
+material = "wall"
+temperature = 300
+
+[[objects]]
+name = "heater"
+type = "box"
+material = "hot"
+min = [0.4, 0.1, 0.4]
+max = [0.6, 0.3, 0.6]
+temperature_c = 500
+
+[[objects]]
+name = "block"
+type = "box"
+material = "block"
+min = [0.1, 0.6, 0.1]
+max = [0.3, 0.8, 0.3]
+adiabatic = true
+"#;
+
+fn run_thermal(dir: &Path, text: &str, extra: &[&str]) -> (Output, PathBuf) {
+    let scene = dir.join("thermal.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("results.csv");
+    let o = bin()
+        .arg("thermal")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .unwrap();
+    (o, out)
+}
+
+#[test]
+fn thermal_writes_each_objects_exchange_and_script_f() {
+    let d = tmpdir();
+    let f = d.path().join("F.csv");
+    let (o, out) = run_thermal(d.path(), THERMAL, &["--script-f", f.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("energy balance") && err.contains("wrote"), "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "name,area,emissivity,temperature_K,heat_flux_W_m2,heat_W,radiosity_W_m2,irradiation_W_m2"
+    );
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
+    let num = |r: usize, c: usize| rows[r][c].parse::<f64>().unwrap();
+    assert_eq!(
+        rows.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(),
+        ["room", "heater", "block"]
+    );
+    assert_eq!(num(1, 3), 773.15);
+    assert!((num(1, 1) - 0.24).abs() < 1e-12 && num(1, 2) == 0.9);
+    // the heater heats the room; the block passes on all it gets; the heat balances
+    assert!(num(1, 5) > 0.0 && num(0, 5) < 0.0);
+    assert!(num(2, 5).abs() < 1e-9 * num(1, 5), "{}", num(2, 5));
+    assert!(num(2, 3) > 300.0 && num(2, 3) < 773.15);
+    let total: f64 = (0..3).map(|r| num(r, 5)).sum();
+    assert!(total.abs() < 1e-9 * num(1, 5), "{total}");
+    // script-F: a 3 × 3 table with names, reciprocal
+    let table = std::fs::read_to_string(&f).unwrap();
+    let t: Vec<Vec<&str>> = table.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(t[0], ["from\\to", "room", "heater", "block"]);
+    let sf = |i: usize, j: usize| t[i + 1][j + 1].parse::<f64>().unwrap();
+    let area = [num(0, 1), num(1, 1), num(2, 1)];
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((area[i] * sf(i, j) - area[j] * sf(j, i)).abs() < 1e-9 * area[i] * sf(i, j).max(1e-12));
+        }
+    }
+    // per facet: the room's six faces are rows of their own
+    let (o, out) = run_thermal(d.path(), THERMAL, &["--facets", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&out).unwrap().lines().count() > 7);
+}
+
+/// A bad thermal scene: exit 1, every needle in the message, no results file.
+fn bad_thermal(text: &str, extra: &[&str], needles: &[&str]) {
+    let d = tmpdir();
+    let (o, out) = run_thermal(d.path(), text, extra);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "missing '{n}' in:\n{err}");
+    }
+    assert!(!out.exists(), "an output file was written");
+}
+
+#[test]
+fn thermal_refuses_bad_models_with_the_place_and_a_hint() {
+    bad_thermal(
+        &THERMAL.replacen("emissivity = 0.9", "emissivity = 1.3", 1),
+        &[],
+        &[
+            "thermal.toml:10:",
+            "emissivity 1.3 of material `hot` is outside (0, 1]",
+            "help: a grey surface has 0 < ε ≤ 1",
+        ],
+    );
+    bad_thermal(
+        &THERMAL.replacen("temperature = 300", "temperature = -20", 1),
+        &[],
+        &["thermal.toml:20:", "below absolute zero", "temperature_c"],
+    );
+    bad_thermal(
+        &THERMAL.replacen("adiabatic = true", "adiabatic = true\nheat_flux = 50", 1),
+        &[],
+        &[
+            "gives two boundary conditions, `heat_flux` and `adiabatic`",
+            "help: an object has one",
+        ],
+    );
+    bad_thermal(
+        &THERMAL.replacen("temperature = 300", "adiabatic = true", 1).replacen(
+            "temperature_c = 500",
+            "heat_flux = 1000",
+            1,
+        ),
+        &[],
+        &["no object has a fixed temperature", "hint: fix the temperature"],
+    );
+    bad_thermal(
+        &THERMAL.replacen("adiabatic = true\n", "", 1),
+        &[],
+        &["`block` (objects[2]) has no thermal boundary condition"],
+    );
+    bad_thermal(THERMAL, &["--script-f", "F.txt"], &["cannot tell the matrix format"]);
+    let d = tmpdir();
+    let scene = d.path().join("thermal.toml");
+    std::fs::write(&scene, THERMAL).unwrap();
+    let o = bin()
+        .arg("thermal")
+        .arg(&scene)
+        .arg("-o")
+        .arg(d.path().join("r.json"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("is not a .csv file"), "{}", stderr(&o));
+}

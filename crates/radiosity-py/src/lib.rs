@@ -14,6 +14,7 @@ mod errors;
 mod progress;
 mod scene;
 mod solution;
+mod thermal;
 mod value;
 mod viewfactors;
 
@@ -59,6 +60,7 @@ fn _radiosity(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(schema, m)?)?;
     m.add_function(wrap_pyfunction!(viewfactors::view_factors, m)?)?;
+    m.add_function(wrap_pyfunction!(thermal::thermal, m)?)?;
     m.add_function(wrap_pyfunction!(solution::write_image, m)?)?;
     m.add_function(wrap_pyfunction!(parallel_rectangles, m)?)?;
     m.add_function(wrap_pyfunction!(perpendicular_rectangles, m)?)?;

@@ -285,8 +285,9 @@ impl Scene {
     }
 
     /// A Lambertian material: `reflectance` ρ per band (a number or one per band), and at most
-    /// one of `emission` (exitance E) and `radiance` (E = π L). Replaces a material of that name.
-    #[pyo3(signature = (name, reflectance, emission = None, radiance = None, two_sided = None))]
+    /// one of `emission` (exitance E) and `radiance` (E = π L); `emissivity` ε in (0, 1] for
+    /// `thermal`. Replaces a material of that name.
+    #[pyo3(signature = (name, reflectance, emission = None, radiance = None, two_sided = None, emissivity = None))]
     fn add_material(
         &mut self,
         py: Python<'_>,
@@ -295,11 +296,18 @@ impl Scene {
         emission: Option<&Bound<'_, PyAny>>,
         radiance: Option<&Bound<'_, PyAny>>,
         two_sided: Option<&Bound<'_, PyAny>>,
+        emissivity: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let key = |k: &str| format!("materials.{name}.{k}");
         let mut t = Table::new();
         t.insert("reflectance".into(), to_toml(&key("reflectance"), reflectance)?);
-        for (k, v) in [("emission", emission), ("radiance", radiance), ("two_sided", two_sided)] {
+        let optional = [
+            ("emission", emission),
+            ("radiance", radiance),
+            ("two_sided", two_sided),
+            ("emissivity", emissivity),
+        ];
+        for (k, v) in optional {
             if let Some(v) = opt(&key(k), v)? {
                 t.insert(k.into(), v);
             }
@@ -419,6 +427,12 @@ impl Scene {
     #[pyo3(signature = (**kw))]
     fn set_render(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
         self.section_update(py, "render", kw)
+    }
+
+    /// Keys of `[thermal]` (`ambient_temperature`, `ambient_temperature_c`).
+    #[pyo3(signature = (**kw))]
+    fn set_thermal(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        self.section_update(py, "thermal", kw)
     }
 
     /// The materials, by name, as dicts of their keys.

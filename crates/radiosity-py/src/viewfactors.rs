@@ -121,6 +121,79 @@ impl ViewFactors {
     }
 }
 
+/// The view-factor keywords `view_factors` and `thermal` share.
+pub struct FactorArgs<'a> {
+    pub method: Option<&'a str>,
+    pub obstruction: bool,
+    pub element_size: Option<f64>,
+    pub quadrature: Option<f64>,
+    pub rays: Option<u32>,
+    pub resolution: Option<u32>,
+}
+
+impl FactorArgs<'_> {
+    /// The core's options with the corrections named in `enforce`, checked (defaults and
+    /// checks: the core's, named as keywords).
+    pub fn options(&self, py: Python<'_>, enforce: &[String]) -> PyResult<ViewFactorOptions> {
+        let defaults = ViewFactorOptions::DEFAULT;
+        let method = match self.method {
+            Some(m) => crate::solution::parse_enum::<FormFactorMethod>(py, "method", m)?,
+            None => defaults.method,
+        };
+        let mut corrections = Vec::new();
+        for e in enforce {
+            match Correction::from_name(e) {
+                Some(c) => corrections.push(c),
+                None => {
+                    let list: Vec<String> = Correction::names().iter().map(|n| format!("\"{n}\"")).collect();
+                    return Err(invalid(
+                        py,
+                        format!("unknown value \"{e}\" in `enforce`"),
+                        &format!("the possible values are {}", list.join(", ")),
+                    ));
+                }
+            }
+        }
+        let options = ViewFactorOptions {
+            method,
+            obstruction: self.obstruction,
+            element_size: self.element_size,
+            quadrature: self.quadrature.unwrap_or(defaults.quadrature),
+            rays: self.rays,
+            resolution: self.resolution,
+            corrections,
+        };
+        options.check(Spelling::Keywords).map_err(|e| errors::to_py(py, e))?;
+        Ok(options)
+    }
+}
+
+/// The core scene of `source` if it is a `Scene` or the path of a .toml file; `None` for other
+/// sources.
+pub fn scene_of(
+    py: Python<'_>,
+    source: &Bound<'_, PyAny>,
+    files: radiosity::io::model::ReferencedFiles,
+) -> PyResult<Option<radiosity::scene::Scene>> {
+    if let Ok(scene) = source.cast::<Scene>() {
+        return scene.borrow().core(py).map(Some);
+    }
+    if !(source.is_instance_of::<PyString>() || source.hasattr("__fspath__")?) {
+        return Ok(None);
+    }
+    let path: PathBuf = source.extract()?;
+    let is_scene = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if !is_scene {
+        return Ok(None);
+    }
+    radiosity::scene::load_with(&path, files)
+        .map(Some)
+        .map_err(|e| errors::scene_error(py, &e))
+}
+
 /// Facets from polygons given as (k, 3) arrays, one facet each.
 fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Facets> {
     let mut mesh = MeshData {
@@ -179,59 +252,27 @@ pub fn view_factors(
 ) -> PyResult<ViewFactors> {
     let files = radiosity::io::model::ReferencedFiles::allowing_outside(allow_outside_files);
     // Step: arguments (defaults and checks: the core's)
-    let defaults = ViewFactorOptions::DEFAULT;
-    let method = match method {
-        Some(m) => crate::solution::parse_enum::<FormFactorMethod>(py, "method", m)?,
-        None => defaults.method,
-    };
-    let mut corrections = Vec::new();
-    for e in &enforce {
-        match Correction::from_name(e) {
-            Some(c) => corrections.push(c),
-            None => {
-                let list: Vec<String> = Correction::names().iter().map(|n| format!("\"{n}\"")).collect();
-                return Err(invalid(
-                    py,
-                    format!("unknown value \"{e}\" in `enforce`"),
-                    &format!("the possible values are {}", list.join(", ")),
-                ));
-            }
-        }
-    }
-    let options = ViewFactorOptions {
+    let args = FactorArgs {
         method,
         obstruction,
         element_size,
-        quadrature: quadrature.unwrap_or(defaults.quadrature),
+        quadrature,
         rays,
         resolution,
-        corrections,
     };
-    options.check(Spelling::Keywords).map_err(|e| errors::to_py(py, e))?;
+    let options = args.options(py, &enforce)?;
+    let method = options.method;
 
     // Step: facets from a scene, a file or polygons
-    let (mut facets, settings) = if let Ok(scene) = source.cast::<Scene>() {
-        let core = scene.borrow().core(py)?;
+    let (mut facets, settings) = if let Some(core) = scene_of(py, source, files)? {
         (
             Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
             core.form_factors.clone(),
         )
     } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
         let path: PathBuf = source.extract()?;
-        let is_scene = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        if is_scene {
-            let core = radiosity::scene::load_with(&path, files).map_err(|e| errors::scene_error(py, &e))?;
-            (
-                Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
-                core.form_factors.clone(),
-            )
-        } else {
-            let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
-            (Facets::from_mesh(&mesh), FormFactorSettings::default())
-        }
+        let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
+        (Facets::from_mesh(&mesh), FormFactorSettings::default())
     } else {
         (facets_of_polygons(py, source)?, FormFactorSettings::default())
     };

@@ -490,7 +490,8 @@ pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress
 /// The thermal problem of a scene (`radiosity thermal`, Python's `thermal`): every object's
 /// facets (`viewfactor::Facets::from_surfaces`) with their material's emissivity and the
 /// object's boundary condition, the view factors between them by `options` over the scene's
-/// form-factor settings, and the scene's ambient; grouped by object. Objects without a boundary
+/// form-factor settings (facets cut into elements of `options.element_size`, else of the
+/// scene's `meshing.element_size` if it gives one), and the scene's ambient; grouped by object. Objects without a boundary
 /// condition, materials without an emissivity and a scene with no fixed temperature and no
 /// ambient are refused before the factors are computed.
 pub fn thermal_problem(
@@ -545,6 +546,10 @@ pub fn thermal_problem(
     }
     // Step: the facets' view factors, then the problem grouped by object
     let facets = crate::viewfactor::Facets::from_surfaces(&surfaces);
+    let options = crate::viewfactor::ViewFactorOptions {
+        element_size: options.element_size.or(scene.element_size),
+        ..options.clone()
+    };
     let (vf, stats) = options.compute(&facets, scene.form_factors.clone(), progress)?;
     let boundaries: Vec<crate::scene::Boundary> = surfaces
         .surfaces

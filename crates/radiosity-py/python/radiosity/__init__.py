@@ -18,6 +18,7 @@ from ._radiosity import (
     __version__,
     load,
     schema,
+    thermal,
     view_factors,
     write_image,
 )
@@ -40,6 +41,7 @@ __all__ = [
     "load",
     "schema",
     "view_factors",
+    "thermal",
     "write_image",
     "closed_form",
     "errors",

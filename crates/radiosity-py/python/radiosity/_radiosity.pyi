@@ -51,6 +51,21 @@ def view_factors(
     allow_outside_files: bool = False,
 ) -> ViewFactors: ...
 
+def thermal(
+    source: Union[_PathLike, Scene],
+    *,
+    facets: bool = False,
+    script_f: bool = False,
+    method: Optional[str] = None,
+    obstruction: bool = True,
+    element_size: Optional[float] = None,
+    quadrature: Optional[float] = None,
+    rays: Optional[int] = None,
+    resolution: Optional[int] = None,
+    progress: Optional[_Progress] = None,
+    allow_outside_files: bool = False,
+) -> Dict[str, Any]: ...
+
 @final
 class Scene:
     def __init__(self) -> None: ...
@@ -82,6 +97,7 @@ class Scene:
         emission: Optional[Union[float, _ArrayLike]] = None,
         radiance: Optional[Union[float, _ArrayLike]] = None,
         two_sided: Optional[bool] = None,
+        emissivity: Optional[float] = None,
     ) -> None: ...
     def add_object(
         self,
@@ -100,6 +116,7 @@ class Scene:
     def set_form_factors(self, **kw: Any) -> None: ...
     def set_solver(self, **kw: Any) -> None: ...
     def set_render(self, **kw: Any) -> None: ...
+    def set_thermal(self, **kw: Any) -> None: ...
     @property
     def materials(self) -> Dict[str, Dict[str, Any]]: ...
     @property

@@ -13,6 +13,7 @@ pub mod mesh;
 pub mod mitsuba;
 pub mod model;
 pub mod temporary;
+pub mod thermal;
 
 use crate::error::{Error, Result};
 use crate::render::Image;

@@ -275,7 +275,19 @@ impl ThermalSolution {
                 .filter(|(_, &g)| g == k)
                 .map(|(s, _)| if s.area > 0.0 { s.area } else { 1e-300 })
                 .sum::<f64>();
-            o.emissivity /= w;
+            // one emissivity for the whole group is kept exactly
+            let mut eps = problem
+                .surfaces
+                .iter()
+                .zip(group)
+                .filter(|(_, &g)| g == k)
+                .map(|(s, _)| s.emissivity);
+            let first = eps.next().unwrap_or(0.0);
+            o.emissivity = if eps.all(|e| e == first) {
+                first
+            } else {
+                o.emissivity / w
+            };
             o.radiosity /= w;
             o.irradiation /= w;
             o.flux = if o.area > 0.0 { o.heat / o.area } else { 0.0 };
@@ -285,5 +297,26 @@ impl ThermalSolution {
             };
         }
         out
+    }
+}
+
+impl ThermalSolution {
+    /// The results of each surface (facet) as rows like [`ThermalSolution::groups`]'.
+    pub fn surfaces(&self, problem: &ThermalProblem) -> Vec<GroupResult> {
+        problem
+            .surfaces
+            .iter()
+            .enumerate()
+            .map(|(i, s)| GroupResult {
+                name: s.name.clone(),
+                area: s.area,
+                emissivity: s.emissivity,
+                temperature: self.temperature[i],
+                flux: self.flux[i],
+                heat: self.heat[i],
+                radiosity: self.radiosity[i],
+                irradiation: self.irradiation[i],
+            })
+            .collect()
     }
 }

@@ -1,0 +1,89 @@
+//! `radiosity thermal`: the radiative exchange of a scene's thermal model.
+
+use crate::report::Bars;
+use crate::ThermalArgs;
+use radiosity::io::matrix::{write_matrix, MatrixFormat};
+use radiosity::thermal::script_f;
+use radiosity::Error;
+use std::sync::Arc;
+
+pub fn run(a: &ThermalArgs) -> Result<(), Error> {
+    // Step: check arguments and outputs before any work
+    radiosity::io::thermal::check_results_path(&a.output)?;
+    if let Some(p) = &a.script_f {
+        MatrixFormat::from_path(p)?;
+    }
+    let options = a.factors.options(Vec::new())?;
+    crate::check_threads(a.threads)?;
+    if let Some(t) = a.threads {
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
+    }
+    let outputs: Vec<&std::path::Path> = std::iter::once(a.output.as_path())
+        .chain(a.script_f.as_deref())
+        .collect();
+    radiosity::io::inputs::check_outputs(&outputs, &[a.scene.as_path()])?;
+    let scene = radiosity::scene::load_with(&a.scene, a.files.files())?;
+    crate::formats::check_outputs(&outputs, None, &scene)?;
+
+    // Step: the facets' view factors, the problem, the solve
+    let bars = Arc::new(Bars::new(a.quiet));
+    let stop = {
+        let b = bars.clone();
+        crate::interrupt::stop_with(move || b.cancel())
+    };
+    let started = std::time::Instant::now();
+    let (problem, stats) = radiosity::pipeline::thermal_problem(&scene, &options, bars.as_ref())?;
+    let factors_seconds = started.elapsed().as_secs_f64();
+    let solution = problem.solve()?;
+    let exchange = match &a.script_f {
+        Some(_) => {
+            let f = script_f(&problem)?;
+            Some(if a.facets { f } else { f.grouped(&problem) })
+        }
+        None => None,
+    };
+    let rows = if a.facets {
+        solution.surfaces(&problem)
+    } else {
+        solution.groups(&problem)
+    };
+
+    // Step: the outputs (each written atomically; a signal now removes an unfinished file)
+    drop(stop);
+    if let (Some(path), Some(f)) = (&a.script_f, &exchange) {
+        write_matrix(path, &f.names, 0.0, &|i, buf| {
+            buf.clear();
+            buf.extend((0..f.len()).map(|j| f.get(i, j)));
+        })?;
+    }
+    radiosity::io::thermal::write_results(&a.output, &rows)?;
+    if !a.quiet {
+        let c = &problem.conditioning;
+        eprintln!(
+            "  {} objects, {} facets: view factors in {factors_seconds:.3}s ({} facet pairs, {} rays)",
+            problem.groups().0.len(),
+            problem.len(),
+            stats.pairs,
+            stats.rays
+        );
+        eprintln!(
+            "  view factors as computed: row sums {:.6}..{:.6}; {} (largest change of a factor {:.2e})",
+            c.row_sum_min,
+            c.row_sum_max,
+            if c.closed {
+                "closed and made reciprocal"
+            } else {
+                "made reciprocal, the rest seen as the ambient"
+            },
+            c.largest_change
+        );
+        if let Some(t) = problem.ambient {
+            eprintln!("  the ambient at {t} K gains {:.6e} W", solution.ambient_heat);
+        }
+        eprintln!("  energy balance: {:.1e} of the heat exchanged", solution.balance);
+        for w in [&a.script_f, &Some(a.output.clone())].into_iter().flatten() {
+            eprintln!("  wrote {}", w.display());
+        }
+    }
+    Ok(())
+}
