@@ -16,6 +16,7 @@ __all__ = [
     "load",
     "schema",
     "view_factors",
+    "thermal",
     "write_image",
     "parallel_rectangles",
     "perpendicular_rectangles",
