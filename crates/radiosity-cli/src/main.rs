@@ -172,7 +172,9 @@ struct FactorArgs {
     /// Ignore obstruction: every pair of facets sees each other whole.
     #[arg(long)]
     no_obstruction: bool,
-    /// Cut facets into elements of at most this size first (more accurate for close facets).
+    /// Cut facets into elements of at most this size first (more accurate for close facets and
+    /// facets with obstacles between them; `thermal`: the scene's `meshing.element_size` if it
+    /// gives one).
     #[arg(long)]
     element_size: Option<f64>,
     /// Rays per facet pair (analytic, exact, monte-carlo; 256, at most 65536) or per facet

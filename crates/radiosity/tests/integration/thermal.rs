@@ -303,6 +303,11 @@ fn black_cube_with_one_hot_face_exchanges_through_the_view_factors() {
     let p = problem(CUBE, None, &bc, None);
     let s = p.solve().unwrap();
     let d = SIGMA * (900f64.powi(4) - 300f64.powi(4));
+    let opposite = parallel_rectangles(1.0, 1.0, 1.0) * d;
+    println!(
+        "black cube: q hot {} ({d}), q opposite {} ({opposite})",
+        s.flux[0], -s.flux[1]
+    );
     assert!(relative(s.flux[0], d) < 1e-9, "{} vs {d}", s.flux[0]);
     assert!(relative(-s.flux[1], parallel_rectangles(1.0, 1.0, 1.0) * d) < 1e-3);
     for k in 2..6 {
@@ -522,6 +527,10 @@ fn a_scene_gives_each_object_its_material_emissivity_and_boundary() {
     assert!((g[0].emissivity - 0.5).abs() < 1e-15 && (g[1].emissivity - 0.8).abs() < 1e-15);
     // the ball (convex, F = 1 to the room) against the two-surface enclosure
     let expected = two_surface(600.0, 300.0, 0.8, 0.5, g[1].area / g[0].area);
+    println!(
+        "ball in a room: q {} ({expected}), balance {:.1e}",
+        g[1].flux, s.balance
+    );
     assert!(relative(g[1].flux, expected) < 5e-3, "{} vs {expected}", g[1].flux);
     assert!(relative(g[0].heat, -g[1].heat) < 1e-9 && s.balance < 1e-9);
 }
