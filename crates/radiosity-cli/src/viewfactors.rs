@@ -4,7 +4,7 @@ use crate::report::Bars;
 use crate::ViewFactorArgs;
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
 use radiosity::scene::FormFactorMethod;
-use radiosity::viewfactor::{Facets, Spelling, Summary, ViewFactorOptions};
+use radiosity::viewfactor::{Facets, Summary};
 use radiosity::Error;
 use std::sync::Arc;
 
@@ -21,17 +21,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             "e.g. --threshold 1e-6",
         ));
     }
-    let options = ViewFactorOptions {
-        method: a.method,
-        obstruction: !a.no_obstruction,
-        element_size: a.element_size,
-        quadrature: a.quadrature,
-        rays: a.rays,
-        resolution: a.resolution,
-        visibility: a.visibility,
-        corrections: a.enforce.clone(),
-    };
-    options.check(Spelling::Flags)?;
+    let options = a.factors.options(a.enforce.clone())?;
     crate::check_threads(a.threads)?;
     if let Some(t) = a.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
@@ -102,7 +92,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             vf.len(),
             vf.len(),
             options.method,
-            if a.no_obstruction {
+            if a.factors.no_obstruction {
                 String::from(", no obstruction")
             } else if matches!(options.method, FormFactorMethod::Analytic | FormFactorMethod::Exact) {
                 format!(", visibility {}", options.effective_visibility().as_str())

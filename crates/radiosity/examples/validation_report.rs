@@ -87,6 +87,7 @@ fn main() {
         hierarchical: Default::default(),
         adaptive: Default::default(),
         render: RenderSettings::default(),
+        thermal: Default::default(),
         photometric: Default::default(),
     };
     println!(

@@ -16,6 +16,7 @@ __all__ = [
     "load",
     "schema",
     "view_factors",
+    "thermal",
     "write_image",
     "parallel_rectangles",
     "perpendicular_rectangles",
@@ -45,11 +46,28 @@ def view_factors(
     quadrature: Optional[float] = None,
     rays: Optional[int] = None,
     resolution: Optional[int] = None,
+    visibility: Optional[str] = None,
     groups: bool = False,
     enforce: Sequence[str] = ...,
     progress: Optional[_Progress] = None,
     allow_outside_files: bool = False,
 ) -> ViewFactors: ...
+
+def thermal(
+    source: Union[_PathLike, Scene],
+    *,
+    facets: bool = False,
+    script_f: bool = False,
+    method: Optional[str] = None,
+    obstruction: bool = True,
+    element_size: Optional[float] = None,
+    quadrature: Optional[float] = None,
+    rays: Optional[int] = None,
+    resolution: Optional[int] = None,
+    visibility: Optional[str] = None,
+    progress: Optional[_Progress] = None,
+    allow_outside_files: bool = False,
+) -> Dict[str, Any]: ...
 
 @final
 class Scene:
@@ -82,6 +100,7 @@ class Scene:
         emission: Optional[Union[float, _ArrayLike]] = None,
         radiance: Optional[Union[float, _ArrayLike]] = None,
         two_sided: Optional[bool] = None,
+        emissivity: Optional[float] = None,
     ) -> None: ...
     def add_object(
         self,
@@ -100,6 +119,7 @@ class Scene:
     def set_form_factors(self, **kw: Any) -> None: ...
     def set_solver(self, **kw: Any) -> None: ...
     def set_render(self, **kw: Any) -> None: ...
+    def set_thermal(self, **kw: Any) -> None: ...
     @property
     def materials(self) -> Dict[str, Dict[str, Any]]: ...
     @property

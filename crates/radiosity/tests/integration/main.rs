@@ -23,4 +23,5 @@ mod obstructed;
 mod photometry;
 mod robustness;
 mod scene_format;
+mod thermal;
 mod viewfactor_enclosures;

@@ -185,6 +185,7 @@ mod messages;
 mod objects;
 mod settings;
 mod solids;
+mod thermal;
 
 pub use materials::{check_material, MaterialError, MaterialProperty};
 
@@ -442,6 +443,7 @@ impl<'a> Cx<'a> {
         let hierarchical = self.hierarchical(&f.hierarchical)?;
         let adaptive = self.adaptive(&f.meshing)?;
         let render = self.render(&f.render)?;
+        let thermal = self.thermal(f, &objects)?;
         let photometric = self.photometric(f)?;
         Ok(Scene {
             camera,
@@ -454,6 +456,7 @@ impl<'a> Cx<'a> {
             hierarchical,
             adaptive,
             render,
+            thermal,
             photometric,
         })
     }
