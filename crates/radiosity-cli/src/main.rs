@@ -42,8 +42,12 @@ enum Command {
     /// Image error metrics of an image against a reference (RMSE, mean relative error, per
     /// channel, optional mask).
     Compare(formats::CompareArgs),
-    /// View factors between the faces of a mesh (OBJ, STL, PLY, glTF) or the polygons of a scene.
+    /// View factors between the faces of a mesh (OBJ, STL, PLY, glTF) or the polygons of a scene
+    /// (--rows START:END: one shard of rows, for `viewfactors-merge`).
     Viewfactors(ViewFactorArgs),
+    /// Merge view-factor shards (written by `viewfactors --rows`) into the whole matrix; refuses
+    /// shards of another mesh or other options, overlaps and gaps. Groups and corrections run here.
+    ViewfactorsMerge(MergeArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
     Converge(ConvergeArgs),
     /// Write a generated scene file (for benchmarks and demos).
@@ -140,18 +144,12 @@ struct ViewFactorArgs {
     /// Ignore obstruction: every pair of facets sees each other whole.
     #[arg(long)]
     no_obstruction: bool,
-    /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
-    #[arg(long)]
-    groups: bool,
-    /// A label per face, one per line, in face order: aggregate into these named surfaces.
-    #[arg(long)]
-    labels: Option<PathBuf>,
-    /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
-    #[arg(long, value_delimiter = ',')]
-    enforce: Vec<Correction>,
-    /// NPZ only: drop factors at or below this value.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    threshold: f64,
+    #[command(flatten)]
+    matrix: MatrixArgs,
+    /// Compute only rows START:END (0-based, END excluded; END may be left out) and write them
+    /// as a shard (.npz) for `radiosity viewfactors-merge`.
+    #[arg(long, value_name = "START:END")]
+    rows: Option<String>,
     /// Cut facets into elements of at most this size first (more accurate for close facets).
     #[arg(long)]
     element_size: Option<f64>,
@@ -174,6 +172,38 @@ struct ViewFactorArgs {
     quiet: bool,
     #[command(flatten)]
     files: formats::FilesArg,
+}
+
+/// What is done to the whole facet matrix: groups, corrections, the threshold of NPZ output.
+#[derive(clap::Args)]
+struct MatrixArgs {
+    /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
+    #[arg(long)]
+    groups: bool,
+    /// A label per face, one per line, in face order: aggregate into these named surfaces.
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
+    #[arg(long, value_delimiter = ',')]
+    enforce: Vec<Correction>,
+    /// NPZ only: drop factors at or below this value.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    threshold: f64,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The shard files (.npz), in any order.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    matrix: MatrixArgs,
+    /// No summary.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -341,17 +371,8 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Command::Viewfactors(args) => match viewfactors::run(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(Error::Cancelled) => {
-                eprintln!("radiosity: cancelled; nothing was written");
-                ExitCode::from(130)
-            }
-            Err(e) => {
-                print_error(&e);
-                ExitCode::FAILURE
-            }
-        },
+        Command::Viewfactors(args) => cancellable(viewfactors::run(&args)),
+        Command::ViewfactorsMerge(args) => cancellable(viewfactors::merge(&args)),
         Command::Generate {
             kind:
                 GenerateKind::Office {
@@ -411,6 +432,17 @@ fn main() -> ExitCode {
                 },
             }
         }
+    }
+}
+
+/// Exit 130 with a note when cancelled, else as [`simple`].
+fn cancellable(r: Result<(), Error>) -> ExitCode {
+    match r {
+        Err(Error::Cancelled) => {
+            eprintln!("radiosity: cancelled; nothing was written");
+            ExitCode::from(130)
+        }
+        r => simple(r),
     }
 }
 

@@ -1,25 +1,23 @@
-//! `radiosity viewfactors`: view-factor matrices for engineers.
+//! `radiosity viewfactors`: view-factor matrices for engineers, whole or in shards of rows
+//! (`--rows`), and `radiosity viewfactors-merge`, which assembles the shards.
 
 use crate::report::Bars;
-use crate::ViewFactorArgs;
+use crate::{MergeArgs, ViewFactorArgs};
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
-use radiosity::viewfactor::{Facets, Spelling, Summary, ViewFactorOptions};
+use radiosity::viewfactor::{Facets, Finished, Shard, Spelling, Summary, ViewFactorOptions};
 use radiosity::Error;
+use std::path::Path;
 use std::sync::Arc;
 
 pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     // Step: check arguments before any work
-    MatrixFormat::from_path(&a.output)?;
-    let invalid = |message: String, hint: &str| Error::Invalid {
-        message,
-        hint: hint.into(),
-    };
-    if !(a.threshold >= 0.0 && a.threshold.is_finite()) {
-        return Err(invalid(
-            format!("--threshold {} is not a non-negative number", a.threshold),
-            "e.g. --threshold 1e-6",
-        ));
+    let rows = a.rows.as_deref().map(parse_rows).transpose()?;
+    if rows.is_some() {
+        check_shard_args(a)?;
+    } else {
+        MatrixFormat::from_path(&a.output)?;
     }
+    check_threshold(a.matrix.threshold)?;
     let options = ViewFactorOptions {
         method: a.method,
         obstruction: !a.no_obstruction,
@@ -27,7 +25,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         quadrature: a.quadrature,
         rays: a.rays,
         resolution: a.resolution,
-        corrections: a.enforce.clone(),
+        corrections: a.matrix.enforce.clone(),
     };
     options.check(Spelling::Flags)?;
     crate::check_threads(a.threads)?;
@@ -36,8 +34,8 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     }
 
     // Step: facets from a mesh or a scene
-    let inputs: Vec<&std::path::Path> = std::iter::once(&a.input)
-        .chain(&a.labels)
+    let inputs: Vec<&Path> = std::iter::once(&a.input)
+        .chain(&a.matrix.labels)
         .map(|p| p.as_path())
         .collect();
     radiosity::io::inputs::check_outputs(&[&a.output], &inputs)?;
@@ -57,7 +55,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         let mesh = radiosity::io::mesh::read_mesh_with(&a.input, a.files.files())?;
         (Facets::from_mesh(&mesh), Default::default())
     };
-    let labels = match &a.labels {
+    let labels = match &a.matrix.labels {
         None => None,
         Some(p) => Some(read_labels(p, facets.len())?),
     };
@@ -65,54 +63,169 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         eprintln!("warning: {w}");
     }
 
-    // Step: the facet matrix, then groups and corrections
+    // Step: the facet matrix (or one shard of its rows)
     let bars = Arc::new(Bars::new(a.quiet));
     let stop = {
         let b = bars.clone();
         crate::interrupt::stop_with(move || b.cancel())
     };
     let started = std::time::Instant::now();
-    let (mut vf, stats) = options.compute(&facets, settings, bars.as_ref())?;
-    if let Some((group, groups)) = &labels {
-        vf = vf.grouped(group, groups);
-    } else if a.groups {
-        vf = vf.grouped(&facets.group, &facets.groups);
+    if let Some((start, end)) = rows {
+        let end = end.unwrap_or(facets.len());
+        if start > end || end > facets.len() {
+            return Err(Error::Invalid {
+                message: format!("--rows {start}:{end} is not within the {} facets", facets.len()),
+                hint: format!("give --rows START:END with 0 <= START <= END <= {}", facets.len()),
+            });
+        }
+        let shard = options.compute_shard(&facets, settings, start..end, bars.as_ref())?;
+        drop(stop);
+        shard.write(&a.output)?;
+        if !a.quiet {
+            eprintln!(
+                "  rows {start}:{end} of {} × {} view factors ({:?}) in {:.3}s: {} stored, {} facet pairs, {} rays",
+                facets.len(),
+                facets.len(),
+                options.method,
+                started.elapsed().as_secs_f64(),
+                shard.data.len(),
+                shard.meta.pairs,
+                shard.meta.rays
+            );
+            eprintln!(
+                "  wrote the shard {} (merge with `radiosity viewfactors-merge`)",
+                a.output.display()
+            );
+        }
+        return Ok(());
     }
-    let before = if a.quiet && a.enforce.is_empty() {
-        None
-    } else {
-        Some(vf.summary())
-    };
-    let change = options.correct(&mut vf);
-    let after = if change.is_some() && !a.quiet {
-        Some(vf.summary())
-    } else {
-        None
-    };
-
-    // Step: stream the rows to the output (a signal now removes the unfinished file)
+    let (vf, stats) = options.compute(&facets, settings, bars.as_ref())?;
+    let grouping = grouping(&labels, a.matrix.groups, &facets.group, &facets.groups);
+    let done = radiosity::viewfactor::finish(vf, grouping, &options.corrections, !a.quiet);
     drop(stop);
-    let m = &vf;
-    write_matrix(&a.output, &vf.names, a.threshold, &|i, buf| m.row(i, buf))?;
-    if !a.quiet {
-        eprintln!(
-            "  {} × {} view factors ({:?}{}) in {:.3}s: {} facet pairs, {} rays",
-            vf.len(),
-            vf.len(),
-            options.method,
-            if a.no_obstruction { ", no obstruction" } else { "" },
-            started.elapsed().as_secs_f64(),
-            stats.pairs,
-            stats.rays
-        );
-        if let Some(b) = &before {
+    let what = format!(
+        "({:?}{}) in {:.3}s: {} facet pairs, {} rays",
+        options.method,
+        if a.no_obstruction { ", no obstruction" } else { "" },
+        started.elapsed().as_secs_f64(),
+        stats.pairs,
+        stats.rays
+    );
+    write_finished(&done, &a.output, a.matrix.threshold, a.quiet, &what)
+}
+
+/// Writes a finished matrix (a signal now removes the unfinished file) and its summary.
+fn write_finished(done: &Finished, output: &Path, threshold: f64, quiet: bool, what: &str) -> Result<(), Error> {
+    let vf = &done.vf;
+    write_matrix(output, &vf.names, threshold, &|i, buf| vf.sparse_row(i, buf))?;
+    if !quiet {
+        eprintln!("  {} × {} view factors {what}", vf.len(), vf.len());
+        if let Some(b) = &done.before {
             print_summary("as computed", b);
         }
-        if let (Some(c), Some(after)) = (change, &after) {
+        if let (Some(c), Some(after)) = (done.change, &done.after) {
             print_summary("after --enforce", after);
             eprintln!("  largest change of a factor: {c:.3e}");
         }
-        eprintln!("  wrote {}", a.output.display());
+        eprintln!("  wrote {}", output.display());
+    }
+    Ok(())
+}
+
+/// `radiosity viewfactors-merge`: shards into the whole matrix, then groups and corrections.
+pub fn merge(a: &MergeArgs) -> Result<(), Error> {
+    // Step: check arguments before any work
+    MatrixFormat::from_path(&a.output)?;
+    check_threshold(a.matrix.threshold)?;
+    let inputs: Vec<&Path> = a.shards.iter().chain(&a.matrix.labels).map(|p| p.as_path()).collect();
+    radiosity::io::inputs::check_outputs(&[&a.output], &inputs)?;
+    // Step: read and check every shard, then merge
+    let started = std::time::Instant::now();
+    let mut shards = Vec::with_capacity(a.shards.len());
+    for p in &a.shards {
+        shards.push((p.display().to_string(), Shard::read(p)?));
+    }
+    let merged = radiosity::viewfactor::merge(shards)?;
+    let labels = match &a.matrix.labels {
+        None => None,
+        Some(p) => Some(read_labels(p, merged.vf.len())?),
+    };
+    let grouping = grouping(&labels, a.matrix.groups, &merged.group, &merged.groups);
+    let done = radiosity::viewfactor::finish(merged.vf, grouping, &a.matrix.enforce, !a.quiet);
+    let what = format!(
+        "merged from {} shard(s) in {:.3}s (computing them took {:.3}s: {} facet pairs, {} rays)",
+        a.shards.len(),
+        started.elapsed().as_secs_f64(),
+        merged.stats.seconds,
+        merged.stats.pairs,
+        merged.stats.rays
+    );
+    write_finished(&done, &a.output, a.matrix.threshold, a.quiet, &what)
+}
+
+/// The groups to sum into: the labels' when given, else the facets' own with --groups.
+fn grouping<'a>(
+    labels: &'a Option<(Vec<u32>, Vec<String>)>,
+    groups: bool,
+    group: &'a [u32],
+    names: &'a [String],
+) -> Option<(&'a [u32], &'a [String])> {
+    match labels {
+        Some((group, groups)) => Some((&group[..], &groups[..])),
+        None => groups.then_some((group, names)),
+    }
+}
+
+fn check_threshold(threshold: f64) -> Result<(), Error> {
+    if !(threshold >= 0.0 && threshold.is_finite()) {
+        return Err(Error::Invalid {
+            message: format!("--threshold {threshold} is not a non-negative number"),
+            hint: "e.g. --threshold 1e-6".into(),
+        });
+    }
+    Ok(())
+}
+
+/// `--rows START:END` (END may be left out: to the last facet).
+fn parse_rows(text: &str) -> Result<(usize, Option<usize>), Error> {
+    let bad = || Error::Invalid {
+        message: format!("--rows {text} is not a row range"),
+        hint: "give --rows START:END, e.g. --rows 0:1000 (rows START to END - 1, from 0); END may be left out".into(),
+    };
+    let (s, e) = text.split_once(':').ok_or_else(bad)?;
+    let start = s.trim().parse::<usize>().map_err(|_| bad())?;
+    let end = match e.trim() {
+        "" => None,
+        e => Some(e.parse::<usize>().map_err(|_| bad())?),
+    };
+    Ok((start, end))
+}
+
+/// With `--rows`: a shard is written (.npz); grouping, corrections and the threshold belong to
+/// the merge.
+fn check_shard_args(a: &ViewFactorArgs) -> Result<(), Error> {
+    let is_npz = a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("npz"));
+    if !is_npz {
+        return Err(Error::Invalid {
+            message: format!("--rows writes a shard (.npz), not '{}'", a.output.display()),
+            hint: "name the output e.g. -o rows-0.npz, then merge the shards with `radiosity viewfactors-merge`".into(),
+        });
+    }
+    let later = [
+        ("--groups", a.matrix.groups),
+        ("--labels", a.matrix.labels.is_some()),
+        ("--enforce", !a.matrix.enforce.is_empty()),
+        ("--threshold", a.matrix.threshold != 0.0),
+    ];
+    if let Some((flag, _)) = later.iter().find(|(_, given)| *given) {
+        return Err(Error::Invalid {
+            message: format!("{flag} does not apply to --rows: a shard holds its rows as computed"),
+            hint: format!("give {flag} to `radiosity viewfactors-merge`, which runs it after the merge"),
+        });
     }
     Ok(())
 }
@@ -125,7 +238,7 @@ fn print_summary(label: &str, s: &Summary) {
 }
 
 /// A label per face, one per line; faces with the same label form one group.
-fn read_labels(path: &std::path::Path, faces: usize) -> Result<(Vec<u32>, Vec<String>), Error> {
+fn read_labels(path: &Path, faces: usize) -> Result<(Vec<u32>, Vec<String>), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
         path: path.to_path_buf(),
         message: format!("cannot read the label file: {e}"),

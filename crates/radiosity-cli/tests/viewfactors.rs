@@ -297,3 +297,121 @@ fn a_scene_gives_factors_between_its_objects() {
     }
     assert!(rows.iter().filter(|r| r.iter().sum::<f64>() < 0.99).count() > 8);
 }
+
+/// Writes shards `cuts` of `obj` with `extra` flags into `dir`; returns their paths.
+fn shards(dir: &Path, obj: &str, cuts: &[&str], extra: &[&str]) -> Vec<String> {
+    cuts.iter()
+        .map(|rows| {
+            let p = dir
+                .join(format!("rows-{}.npz", rows.replace(':', "-")))
+                .to_str()
+                .unwrap()
+                .to_string();
+            let mut args = vec!["viewfactors", obj, "-o", &p, "--rows", rows, "-q"];
+            args.extend(extra);
+            let o = run(&args);
+            assert!(o.status.success(), "{args:?}: {}", err(&o));
+            p
+        })
+        .collect()
+}
+
+#[test]
+fn shards_merged_are_bit_for_bit_the_single_run() {
+    let d = tempfile::tempdir().unwrap();
+    let obj = write(d.path(), "cube.obj", CUBE_OBJ);
+    for (flags, out) in [
+        (vec!["--rays", "16"], "f.npz"),
+        (vec!["--rays", "16", "--element-size", "0.5"], "e.npz"),
+        (vec!["--method", "hemisphere", "--rays", "256"], "h.csv"),
+    ] {
+        let (compute, merge): (Vec<&str>, Vec<&str>) =
+            (flags.clone(), vec!["--groups", "--enforce", "reciprocity,closure"]);
+        let single = d.path().join(out);
+        let mut args = vec!["viewfactors", &obj, "-o", single.to_str().unwrap(), "-q"];
+        args.extend(&compute);
+        args.extend(&merge);
+        assert!(run(&args).status.success());
+        let parts = shards(d.path(), &obj, &["4:", "0:1", "1:4"], &compute);
+        let merged = d.path().join(format!("merged-{out}"));
+        let mut args = vec!["viewfactors-merge", "-o", merged.to_str().unwrap()];
+        args.extend(parts.iter().map(String::as_str));
+        args.extend(&merge);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", err(&o));
+        assert!(err(&o).contains("merged from 3 shard(s)"), "{}", err(&o));
+        assert_eq!(
+            std::fs::read(&merged).unwrap(),
+            std::fs::read(&single).unwrap(),
+            "{flags:?}"
+        );
+    }
+}
+
+#[test]
+fn mismatched_overlapping_and_gappy_merges_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let obj = write(d.path(), "cube.obj", CUBE_OBJ);
+    let moved = write(d.path(), "moved.obj", &CUBE_OBJ.replacen("v 0 0 0", "v 0 0 -0.5", 1));
+    let a = shards(d.path(), &obj, &["0:3", "3:6", "2:5", "0:2"], &["--rays", "16"]);
+    let other = shards(&d.path().join(""), &obj, &["3:"], &["--rays", "64"]);
+    std::fs::rename(&other[0], d.path().join("other.npz")).unwrap();
+    let b = shards(d.path(), &moved, &["3:"], &["--rays", "16"]);
+    std::fs::rename(&b[0], d.path().join("moved.npz")).unwrap();
+    let p = |name: &str| d.path().join(name).to_str().unwrap().to_string();
+    let out = d.path().join("m.npz");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![a[0].clone(), p("other.npz")],
+            "other.npz: the shard's settings differ",
+        ),
+        (
+            vec![a[0].clone(), p("moved.npz")],
+            "moved.npz: the shard is of another mesh",
+        ),
+        (
+            vec![a[0].clone(), a[1].clone(), a[2].clone()],
+            "rows-2-5.npz: rows 2:5 overlap",
+        ),
+        (vec![a[3].clone(), a[1].clone()], "rows 2:3 are in no shard"),
+        (vec![a[0].clone()], "rows 3:6 are in no shard"),
+        (vec![p("cube.obj")], "cube.obj: not an NPZ"),
+    ];
+    for (parts, needle) in cases {
+        let mut args = vec![
+            "viewfactors-merge".to_string(),
+            "-o".into(),
+            out.to_str().unwrap().into(),
+        ];
+        args.extend(parts);
+        let r = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {}", err(&r));
+        assert!(
+            err(&r).contains(needle) && err(&r).contains("hint:"),
+            "{args:?}: {}",
+            err(&r)
+        );
+        assert!(!out.exists());
+    }
+    // flags that belong to the merge, and outputs that are not shards, are refused with --rows
+    for (extra, needle) in [
+        (vec!["--groups"], "--groups does not apply to --rows"),
+        (vec!["--enforce", "closure"], "--enforce does not apply"),
+        (vec!["--rows", "x"], "--rows x is not a row range"),
+        (vec!["--rows", "5:2"], "--rows 5:2 is not within the 6 facets"),
+    ] {
+        let o = out.to_str().unwrap();
+        let mut args = vec!["viewfactors", obj.as_str(), "-o", o];
+        if !extra.contains(&"--rows") {
+            args.extend(["--rows", "0:2"]);
+        }
+        args.extend(&extra);
+        let r = run(&args);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {}", err(&r));
+        assert!(err(&r).contains(needle), "{args:?}: {}", err(&r));
+        assert!(!out.exists());
+    }
+    let csv = d.path().join("s.csv");
+    let r = run(&["viewfactors", &obj, "-o", csv.to_str().unwrap(), "--rows", "0:2"]);
+    assert!(err(&r).contains("--rows writes a shard (.npz)") && !csv.exists());
+}

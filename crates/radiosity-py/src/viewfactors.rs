@@ -52,11 +52,11 @@ impl ViewFactors {
         unsafe { view(slf.as_any(), &v.area, [v.len()]) }
     }
 
-    /// The coupling G_ab = A_a F_ab, shape (n, n), float32 (a read-only view).
+    /// The coupling G_ab = A_a F_ab, shape (n, n), float32 (a dense copy of the sparse matrix).
     #[getter]
-    fn coupling<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let v = &slf.get().vf;
-        unsafe { view(slf.as_any(), &v.coupling, [v.len(), v.len()]) }
+    fn coupling<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let n = self.vf.len();
+        crate::arrays::owned(py, self.vf.dense_coupling(), [n, n])
     }
 
     /// The view factors F_ab, a dense float64 (n, n) array.
@@ -68,7 +68,7 @@ impl ViewFactors {
     /// The view factors above `threshold` as a scipy.sparse CSR array (needs scipy).
     #[pyo3(signature = (threshold = 0.0))]
     fn to_sparse<'py>(&self, py: Python<'py>, threshold: f64) -> PyResult<Bound<'py, PyAny>> {
-        factor_matrix(py, self.vf.len(), |a, b| self.vf.f(a, b), true, threshold)
+        sparse_factors(py, &self.vf, threshold)
     }
 
     /// Row sums (min, max, mean) and the largest reciprocity error.
@@ -103,7 +103,7 @@ impl ViewFactors {
     #[pyo3(signature = (path, threshold = 0.0))]
     fn save(&self, py: Python<'_>, path: PathBuf, threshold: f64) -> PyResult<()> {
         let vf = &self.vf;
-        radiosity::io::matrix::write_matrix(&path, &vf.names, threshold, &|i, buf| vf.row(i, buf))
+        radiosity::io::matrix::write_matrix(&path, &vf.names, threshold, &|i, buf| vf.sparse_row(i, buf))
             .map_err(|e| errors::to_py(py, e))
     }
 
@@ -119,6 +119,39 @@ impl ViewFactors {
             crate::solution::enum_name(&self.method)
         )
     }
+}
+
+/// F as a scipy.sparse CSR array of the entries above `threshold`, straight from the sparse
+/// coupling (never dense).
+pub fn sparse_factors<'py>(
+    py: Python<'py>,
+    vf: &viewfactor::ViewFactors,
+    threshold: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let scipy = py.import("scipy.sparse").map_err(|e| {
+        pyo3::exceptions::PyImportError::new_err(format!(
+            "sparse matrices need scipy ({e}); install it with `pip install scipy`"
+        ))
+    })?;
+    let n = vf.len();
+    let (mut indptr, mut indices, mut data) = (vec![0i64], Vec::new(), Vec::new());
+    let mut row = Vec::new();
+    for a in 0..n {
+        vf.sparse_row(a, &mut row);
+        for &(b, v) in row.iter().filter(|e| e.1.abs() > threshold) {
+            indices.push(b as i64);
+            data.push(v);
+        }
+        indptr.push(indices.len() as i64);
+    }
+    let parts = (
+        crate::arrays::owned1(py, data),
+        crate::arrays::owned1(py, indices),
+        crate::arrays::owned1(py, indptr),
+    );
+    let kw = PyDict::new(py);
+    kw.set_item("shape", (n, n))?;
+    scipy.getattr("csr_array")?.call((parts,), Some(&kw))
 }
 
 /// Facets from polygons given as (k, 3) arrays, one facet each.

@@ -147,15 +147,9 @@ pub fn compute(
 
     let pairs = AtomicU64::new(0);
     let mut coupling = vec![0f32; n * n];
-    let symmetric = !matches!(
-        settings.method,
-        FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere
-    );
-    if symmetric {
-        pair_rows(&ctx, settings.method, &mut coupling, progress, &pairs, &rays_cast)?;
-    } else {
-        receiver_rows(&ctx, settings, &mut coupling, progress, &pairs, &rays_cast)?;
-    }
+    let kind = RowKind::new(&ctx, settings);
+    let symmetric = kind.upper();
+    dense_rows(&ctx, &kind, &mut coupling, progress, &pairs, &rays_cast)?;
     let area: Vec<f64> = (0..n).map(|i| el.area[i] * ctx.exposed[i]).collect();
     if let Some(k) = coupling.par_iter().position_first(|g| !g.is_finite()) {
         let (i, j) = (k / n.max(1), k % n.max(1));
@@ -178,6 +172,22 @@ pub fn compute(
 
 /// The settings' own checks and the memory budget of an n × n matrix.
 fn check_settings(settings: &FormFactorSettings, n: usize, memory_budget_mib: u64) -> Result<()> {
+    check_method_settings(settings)?;
+    let bytes = (n as u128) * (n as u128) * 4;
+    if bytes > memory_budget_mib as u128 * 1024 * 1024 {
+        return Err(Error::Invalid {
+            message: format!(
+                "{n} elements need a {:.0} MiB form-factor matrix, over the memory budget of {memory_budget_mib} MiB",
+                bytes as f64 / 1048576.0
+            ),
+            hint: "use a larger meshing.element_size, or raise solver.memory_budget_mib".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The settings' own checks (the resolution of the hemicube, the counts).
+fn check_method_settings(settings: &FormFactorSettings) -> Result<()> {
     let r = settings.hemicube_resolution;
     if settings.method == FormFactorMethod::Hemicube && !FormFactorSettings::valid_hemicube_resolution(r) {
         return Err(Error::Invalid {
@@ -198,16 +208,6 @@ fn check_settings(settings: &FormFactorSettings, n: usize, memory_budget_mib: u6
                 ),
             });
         }
-    }
-    let bytes = (n as u128) * (n as u128) * 4;
-    if bytes > memory_budget_mib as u128 * 1024 * 1024 {
-        return Err(Error::Invalid {
-            message: format!(
-                "{n} elements need a {:.0} MiB form-factor matrix, over the memory budget of {memory_budget_mib} MiB",
-                bytes as f64 / 1048576.0
-            ),
-            hint: "use a larger meshing.element_size, or raise solver.memory_budget_mib".into(),
-        });
     }
     Ok(())
 }
@@ -287,14 +287,7 @@ impl<'a> Context<'a> {
             diam,
             back: (0..n).map(|i| surfaces.surfaces[el.surface[i] as usize].back).collect(),
             two_sided: &surfaces.two_sided,
-            twin: (0..surfaces.surfaces.len())
-                .map(|k| {
-                    let g = surfaces.surfaces[k].geometry;
-                    (0..surfaces.surfaces.len())
-                        .find(|&m| m != k && surfaces.surfaces[m].geometry == g)
-                        .map(|m| m as u32)
-                })
-                .collect(),
+            twin: twins(surfaces),
             radius,
             lo,
             hi,
@@ -316,86 +309,258 @@ impl<'a> Context<'a> {
     }
 }
 
-/// The symmetric pair methods: the upper triangle of the coupling matrix, one row per task,
-/// mirrored into the lower.
-fn pair_rows(
+/// For each surface, the first other surface of the same geometry (the other side of a
+/// two-sided polygon): one pass over the surfaces, not one per pair.
+fn twins(surfaces: &Surfaces) -> Vec<Option<u32>> {
+    let mut by_geometry: std::collections::HashMap<u32, Vec<u32>> = std::collections::HashMap::new();
+    for (k, s) in surfaces.surfaces.iter().enumerate() {
+        by_geometry.entry(s.geometry).or_default().push(k as u32);
+    }
+    (0..surfaces.surfaces.len())
+        .map(|k| {
+            by_geometry[&surfaces.surfaces[k].geometry]
+                .iter()
+                .copied()
+                .find(|&m| m as usize != k)
+        })
+        .collect()
+}
+
+/// How the rows of a computation are made: the pair methods' upper parts (j > i, the lower
+/// part being their mirror), or a receiver-row method's whole rows.
+enum RowKind {
+    Pairs(FormFactorMethod),
+    Receiver(Box<rows::RowMethod>),
+}
+
+/// One thread's scratch space for [`RowKind::row`].
+#[derive(Default)]
+struct RowScratch {
+    hemicube: hemicube::HemicubeScratch,
+    visible: Vec<(u32, [DVec3; 4])>,
+    out: Vec<(u32, f64)>,
+}
+
+impl RowKind {
+    fn new(ctx: &Context, settings: &FormFactorSettings) -> RowKind {
+        match settings.method {
+            FormFactorMethod::Hemicube | FormFactorMethod::Hemisphere => {
+                RowKind::Receiver(Box::new(rows::RowMethod::new(ctx, settings)))
+            }
+            m => RowKind::Pairs(m),
+        }
+    }
+
+    /// Whether rows hold only their upper part (the matrix is symmetric).
+    fn upper(&self) -> bool {
+        matches!(self, RowKind::Pairs(_))
+    }
+
+    /// The work of row `i` of `n` in progress units (pairs for the pair methods).
+    fn weight(&self, i: usize, n: usize) -> u64 {
+        if self.upper() {
+            (n - 1 - i) as u64
+        } else {
+            1
+        }
+    }
+
+    /// Row i's non-zero couplings (j, G_ij), sorted by j: for the pair methods only j > i.
+    /// A row depends on i alone (its random streams are keyed by the element indices), never on
+    /// which other rows are computed; returns (pairs evaluated, rays cast).
+    fn row(&self, ctx: &Context, i: usize, scratch: &mut RowScratch, entries: &mut Vec<(u32, f32)>) -> (u64, u64) {
+        entries.clear();
+        match self {
+            RowKind::Pairs(method) => {
+                let (mut pairs, mut rays) = (0u64, 0u64);
+                for j in i + 1..ctx.el.len() {
+                    let (g, evaluated, cast) = match method {
+                        FormFactorMethod::Differential => ctx.differential_pair(i, j),
+                        FormFactorMethod::MonteCarlo => ctx.monte_carlo_pair(i, j),
+                        FormFactorMethod::Exact => ctx.pair(i, j, true),
+                        _ => ctx.pair(i, j, false),
+                    };
+                    let g = g as f32;
+                    if g != 0.0 {
+                        entries.push((j as u32, g));
+                    }
+                    pairs += evaluated as u64;
+                    rays += cast as u64;
+                }
+                (pairs, rays)
+            }
+            RowKind::Receiver(method) => {
+                let RowScratch { hemicube, visible, out } = scratch;
+                let rays = method.row(ctx, i, hemicube, visible, out);
+                let a = ctx.el.area[i] * ctx.exposed[i];
+                entries.extend(out.iter().map(|&(j, f)| (j, (a * f) as f32)).filter(|&(_, g)| g != 0.0));
+                (out.len() as u64, rays)
+            }
+        }
+    }
+}
+
+/// Every row into the dense matrix (pair methods: the upper triangle, then its mirror).
+fn dense_rows(
     ctx: &Context,
-    method: FormFactorMethod,
+    kind: &RowKind,
     coupling: &mut [f32],
     progress: &dyn Progress,
     pairs: &AtomicU64,
     rays_cast: &AtomicU64,
 ) -> Result<()> {
     let n = ctx.el.len();
-    // Step: upper triangle of the coupling matrix, one row per task
-    progress.start("form factors", (n as u64) * (n as u64).saturating_sub(1) / 2);
-    coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each(|(i, row)| {
-        if progress.cancelled() {
-            return Err(Error::Cancelled);
-        }
-        let mut local_pairs = 0u64;
-        let mut local_rays = 0u64;
-        for j in i + 1..n {
-            let (g, evaluated, rays) = match method {
-                FormFactorMethod::Differential => ctx.differential_pair(i, j),
-                FormFactorMethod::MonteCarlo => ctx.monte_carlo_pair(i, j),
-                FormFactorMethod::Exact => ctx.pair(i, j, true),
-                _ => ctx.pair(i, j, false),
-            };
-            row[j] = g as f32;
-            local_pairs += evaluated as u64;
-            local_rays += rays as u64;
-        }
-        pairs.fetch_add(local_pairs, Ordering::Relaxed);
-        rays_cast.fetch_add(local_rays, Ordering::Relaxed);
-        progress.advance((n - 1 - i) as u64);
-        Ok(())
-    })?;
+    progress.start("form factors", (0..n).map(|i| kind.weight(i, n)).sum());
+    coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each_init(
+        || (RowScratch::default(), Vec::new()),
+        |(scratch, entries), (i, row)| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            let (p, r) = kind.row(ctx, i, scratch, entries);
+            for &(j, g) in entries.iter() {
+                row[j as usize] = g;
+            }
+            pairs.fetch_add(p, Ordering::Relaxed);
+            rays_cast.fetch_add(r, Ordering::Relaxed);
+            progress.advance(kind.weight(i, n));
+            Ok(())
+        },
+    )?;
     progress.finish();
-
-    // Step: mirror into the lower triangle
-    for i in 0..n {
-        for j in i + 1..n {
-            coupling[j * n + i] = coupling[i * n + j];
+    if kind.upper() {
+        // Step: mirror into the lower triangle
+        for i in 0..n {
+            for j in i + 1..n {
+                coupling[j * n + i] = coupling[i * n + j];
+            }
         }
     }
     Ok(())
 }
 
-/// The receiver-row methods: one row per receiver (hemicube or hemisphere at the element's
-/// centre).
-fn receiver_rows(
-    ctx: &Context,
+/// Rows `start..end` of the element coupling matrix, sparse (CSR, non-zeros only).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CouplingRows {
+    /// The rows held, `start..end`.
+    pub rows: std::ops::Range<usize>,
+    /// Number of elements (columns).
+    pub n: usize,
+    /// Whether each row holds only its part right of the diagonal (j > i): the pair methods,
+    /// whose matrix is symmetric, the rest being the mirror of other rows.
+    pub upper: bool,
+    /// Row r's entries are `indptr[r]..indptr[r + 1]` of `indices` and `data`.
+    pub indptr: Vec<u64>,
+    /// Column of each entry, increasing within a row.
+    pub indices: Vec<u32>,
+    /// G_ij = A_i F_ij of each entry.
+    pub data: Vec<f32>,
+    /// Exposed area of every element (all n).
+    pub area: Vec<f64>,
+    /// Work done.
+    pub stats: FormFactorStats,
+}
+
+/// Rows `rows` of the coupling matrix, non-zeros only: memory in proportion to the non-zeros
+/// and the element count, never n² (the non-zeros held are at most `memory_budget_mib`). Each row is the one [`compute`] makes (bit for bit),
+/// whichever rows are computed together.
+pub fn compute_rows(
+    el: &Elements,
+    surfaces: &Surfaces,
     settings: &FormFactorSettings,
-    coupling: &mut [f32],
+    rows: std::ops::Range<usize>,
+    memory_budget_mib: u64,
     progress: &dyn Progress,
-    pairs: &AtomicU64,
-    rays_cast: &AtomicU64,
-) -> Result<()> {
-    let el = ctx.el;
+) -> Result<CouplingRows> {
+    let started = Instant::now();
     let n = el.len();
-    // Step: one row per receiver (hemicube or hemisphere at the element's centre)
-    let rows = rows::RowMethod::new(ctx, settings);
-    progress.start("form factors", n as u64);
-    coupling.par_chunks_mut(n.max(1)).enumerate().try_for_each_init(
-        || (hemicube::HemicubeScratch::new(), Vec::new(), Vec::new()),
-        |(scratch, visible, out), (i, row)| {
-            if progress.cancelled() {
-                return Err(Error::Cancelled);
-            }
-            let rays = rows.row(ctx, i, scratch, visible, out);
-            let a = el.area[i] * ctx.exposed[i];
-            for &(j, f) in out.iter() {
-                row[j as usize] = (a * f) as f32;
-            }
-            pairs.fetch_add(out.len() as u64, Ordering::Relaxed);
-            rays_cast.fetch_add(rays, Ordering::Relaxed);
-            progress.advance(1);
-            Ok(())
-        },
-    )?;
+    check_method_settings(settings)?;
+    if rows.start > rows.end || rows.end > n {
+        return Err(Error::Invalid {
+            message: format!("rows {}:{} are not within the {n} rows", rows.start, rows.end),
+            hint: format!("give START:END with 0 <= START <= END <= {n}"),
+        });
+    }
+    let (tris, tri_tag) = surfaces.triangles();
+    let bvh = Bvh::build(&tris, &tri_tag);
+    let eps = 1e-7 * surfaces.diagonal.max(1e-300);
+    let rays_cast = AtomicU64::new(0);
+    let ctx = Context::new(el, surfaces, settings, &bvh, &tris, &tri_tag, eps, &rays_cast, progress);
+    let kind = RowKind::new(&ctx, settings);
+    let pairs = AtomicU64::new(0);
+    // Step: each row's entries, in parallel (one vector per row: the non-zeros only), a block
+    // of rows at a time so that the non-zeros held are checked against the budget as they grow
+    progress.start("form factors", rows.clone().map(|i| kind.weight(i, n)).sum());
+    let budget = memory_budget_mib as u128 * 1024 * 1024;
+    let mut per_row: Vec<Vec<(u32, f32)>> = Vec::with_capacity(rows.len());
+    let mut held: u128 = 0;
+    let block = 1024.max(4 * rayon::current_num_threads());
+    for first in rows.clone().step_by(block) {
+        let part: Vec<Vec<(u32, f32)>> = (first..(first + block).min(rows.end))
+            .into_par_iter()
+            .map_init(RowScratch::default, |scratch, i| {
+                if progress.cancelled() {
+                    return Err(Error::Cancelled);
+                }
+                let mut entries = Vec::new();
+                let (p, r) = kind.row(&ctx, i, scratch, &mut entries);
+                entries.shrink_to_fit();
+                pairs.fetch_add(p, Ordering::Relaxed);
+                rays_cast.fetch_add(r, Ordering::Relaxed);
+                progress.advance(kind.weight(i, n));
+                Ok(entries)
+            })
+            .collect::<Result<_>>()?;
+        held += part.iter().map(|r| (r.len() * 8 + 24) as u128).sum::<u128>();
+        per_row.extend(part);
+        if held > budget {
+            return Err(Error::Invalid {
+                message: format!(
+                    "the non-zero factors of rows {}:{} take {:.0} MiB, over the memory budget of {memory_budget_mib} MiB",
+                    rows.start,
+                    first + block,
+                    held as f64 / 1048576.0
+                ),
+                hint: "compute fewer rows at a time (`--rows START:END` shards, merged afterwards)".into(),
+            });
+        }
+    }
     progress.finish();
-    Ok(())
+    // Step: CSR
+    let nnz: usize = per_row.iter().map(Vec::len).sum();
+    let mut out = CouplingRows {
+        rows: rows.clone(),
+        n,
+        upper: kind.upper(),
+        indptr: Vec::with_capacity(per_row.len() + 1),
+        indices: Vec::with_capacity(nnz),
+        data: Vec::with_capacity(nnz),
+        area: (0..n).map(|i| el.area[i] * ctx.exposed[i]).collect(),
+        stats: FormFactorStats::default(),
+    };
+    out.indptr.push(0);
+    for (r, entries) in per_row.into_iter().enumerate() {
+        for (j, g) in entries {
+            if !g.is_finite() {
+                let place = format!("the coupling toward element {j} of");
+                return Err(crate::finite::error(
+                    "form factors",
+                    place,
+                    g as f64,
+                    Some(rows.start + r),
+                ));
+            }
+            out.indices.push(j);
+            out.data.push(g);
+        }
+        out.indptr.push(out.indices.len() as u64);
+    }
+    out.stats = FormFactorStats {
+        pairs: pairs.into_inner(),
+        rays: rays_cast.into_inner(),
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok(out)
 }
 
 /// The form factor from polygon `first` to polygon `second` (each counter-clockwise about its

@@ -13,7 +13,9 @@ use crate::modeling::expr::Expr;
 use std::path::Path;
 
 /// The fuzz targets, by the name of their folder under `fuzz/corpus/`.
-pub const TARGETS: [&str; 9] = ["scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv"];
+pub const TARGETS: [&str; 10] = [
+    "scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv", "shard",
+];
 
 /// Runs target `name` on `data`; `false` for a name that is not one of [`TARGETS`].
 pub fn run(name: &str, data: &[u8]) -> bool {
@@ -27,6 +29,7 @@ pub fn run(name: &str, data: &[u8]) -> bool {
         "ply" => model(data, ModelFormat::Ply),
         "stl" => model(data, ModelFormat::Stl),
         "csv" => csv(data),
+        "shard" => shard(data),
         _ => return false,
     }
     true
@@ -82,6 +85,19 @@ pub fn mtl(data: &[u8]) {
 }
 
 /// CSV text as the height-field grid and the fitted curve's points read it.
+/// A view-factor shard (NPZ): read and checked, then merged alone and summarized, as
+/// `radiosity viewfactors-merge` does.
+pub fn shard(data: &[u8]) {
+    let Ok(shard) = crate::viewfactor::Shard::from_bytes(data, "fuzz.npz") else {
+        return;
+    };
+    let Ok(merged) = crate::viewfactor::merge(vec![("fuzz.npz".into(), shard)]) else {
+        return;
+    };
+    let grouping = Some((&merged.group[..], &merged.groups[..]));
+    let _ = crate::viewfactor::finish(merged.vf, grouping, &[crate::viewfactor::Correction::Reciprocity], true);
+}
+
 pub fn csv(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let _ = crate::modeling::surfaces::read_height_csv(text);

@@ -23,3 +23,4 @@ mod obstructed;
 mod robustness;
 mod scene_format;
 mod viewfactor_enclosures;
+mod viewfactor_shards;

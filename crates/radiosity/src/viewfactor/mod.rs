@@ -1,17 +1,26 @@
 //! View factors between named surfaces, for engineers: facets (mesh faces or scene polygons),
 //! aggregation into groups, reciprocity and closure enforcement, and a summary.
 //!
-//! The facet matrix is kept as the coupling G_ab = A_a F_ab in f32 (as [`FormFactors`]); F is
-//! formed row by row when written, so a large matrix is held once.
+//! The facet matrix is kept as the coupling G_ab = A_a F_ab in f32, sparse ([`ViewFactors`]:
+//! memory in proportion to the non-zeros, never n²); F is formed row by row when written. Rows
+//! can be computed apart, as shards, and merged ([`shard`]): the merge is bit for bit the
+//! single run.
 //!
 //! [`ViewFactorOptions`] holds the options every front end offers, their defaults (facets are
 //! usually far larger than render elements: more rays per pair, and a finer receiver quadrature,
 //! than for images) and their checks.
 
+mod shard;
+mod sparse;
+
+pub use shard::{check, compute_shard, merge, mesh_hash, Merged, Shard, ShardMeta, SHARD_FORMAT};
+pub use sparse::{Csr, Summary, ViewFactors};
+
 use crate::error::{Error, Result};
-use crate::formfactor::{self, FormFactorStats, FormFactors};
+use crate::formfactor::FormFactorStats;
 use crate::geometry::polygon::{is_planar, polygon_area, unit_normal};
 use crate::io::mesh::MeshData;
+use crate::mesh::Elements;
 use crate::modeling::Surfaces;
 use crate::progress::Progress;
 use crate::scene::{FormFactorMethod, FormFactorSettings};
@@ -137,169 +146,10 @@ fn split_face(poly: &[DVec3], f: usize, nonplanar: &mut Vec<usize>, degenerate: 
     tris
 }
 
-/// A view-factor matrix between facets (or groups).
-#[derive(Debug, Clone)]
-pub struct ViewFactors {
-    pub names: Vec<String>,
-    /// Area of each row.
-    pub area: Vec<f64>,
-    /// G_ab = A_a F_ab, row-major.
-    pub coupling: Vec<f32>,
-}
-
-impl ViewFactors {
-    /// Number of rows.
-    pub fn len(&self) -> usize {
-        self.names.len()
-    }
-
-    /// Whether the matrix is empty.
-    pub fn is_empty(&self) -> bool {
-        self.names.is_empty()
-    }
-
-    /// F_ab.
-    pub fn f(&self, a: usize, b: usize) -> f64 {
-        if self.area[a] > 0.0 {
-            self.coupling[a * self.len() + b] as f64 / self.area[a]
-        } else {
-            0.0
-        }
-    }
-
-    /// Row a of F into `out`.
-    pub fn row(&self, a: usize, out: &mut Vec<f64>) {
-        out.clear();
-        out.extend((0..self.len()).map(|b| self.f(a, b)));
-    }
-
-    /// Row sums, and the largest reciprocity error |A_a F_ab − A_b F_ba| / max(A_a F_ab, A_b F_ba)
-    /// over pairs whose factor exceeds 1e-6.
-    pub fn summary(&self) -> Summary {
-        let n = self.len();
-        let rows: Vec<f64> = (0..n)
-            .filter(|&a| self.area[a] > 0.0)
-            .map(|a| (0..n).map(|b| self.f(a, b)).sum())
-            .collect();
-        let mut recip: f64 = 0.0;
-        for a in 0..n {
-            for b in a + 1..n {
-                let (x, y) = (self.coupling[a * n + b] as f64, self.coupling[b * n + a] as f64);
-                let m = x.max(y);
-                if m > 0.0 && (self.f(a, b) > 1e-6 || self.f(b, a) > 1e-6) {
-                    recip = recip.max((x - y).abs() / m);
-                }
-            }
-        }
-        Summary {
-            rows: n,
-            row_sum_min: rows.iter().copied().fold(f64::INFINITY, f64::min),
-            row_sum_max: rows.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            row_sum_mean: rows.iter().sum::<f64>() / rows.len().max(1) as f64,
-            reciprocity_error: recip,
-        }
-    }
-
-    /// Aggregates rows and columns into groups: G_AB = Σ_{a∈A, b∈B} G_ab.
-    pub fn grouped(&self, group: &[u32], groups: &[String]) -> ViewFactors {
-        let (n, m) = (self.len(), groups.len());
-        let mut coupling = vec![0f64; m * m];
-        let mut area = vec![0f64; m];
-        for a in 0..n {
-            let ga = group[a] as usize;
-            area[ga] += self.area[a];
-            for b in 0..n {
-                coupling[ga * m + group[b] as usize] += self.coupling[a * n + b] as f64;
-            }
-        }
-        ViewFactors {
-            names: groups.to_vec(),
-            area,
-            coupling: coupling.into_iter().map(|g| g as f32).collect(),
-        }
-    }
-
-    /// Makes A_a F_ab = A_b F_ba by averaging; returns the largest change of a factor.
-    pub fn enforce_reciprocity(&mut self) -> f64 {
-        let n = self.len();
-        let mut change: f64 = 0.0;
-        for a in 0..n {
-            for b in a + 1..n {
-                let (x, y) = (self.coupling[a * n + b], self.coupling[b * n + a]);
-                let mean = 0.5 * (x + y);
-                if self.area[a] > 0.0 {
-                    change = change.max(((mean - x) as f64 / self.area[a]).abs());
-                }
-                if self.area[b] > 0.0 {
-                    change = change.max(((mean - y) as f64 / self.area[b]).abs());
-                }
-                self.coupling[a * n + b] = mean;
-                self.coupling[b * n + a] = mean;
-            }
-        }
-        change
-    }
-
-    /// Scales every row with a positive sum to sum to 1 (for closed enclosures); returns the
-    /// largest change of a factor.
-    pub fn enforce_closure(&mut self) -> f64 {
-        let n = self.len();
-        let mut change: f64 = 0.0;
-        for a in 0..n {
-            let row = &mut self.coupling[a * n..(a + 1) * n];
-            let sum: f64 = row.iter().map(|&g| g as f64).sum();
-            if sum <= 0.0 || self.area[a] <= 0.0 {
-                continue;
-            }
-            let k = self.area[a] / sum;
-            for g in row.iter_mut() {
-                let new = (*g as f64 * k) as f32;
-                change = change.max(((new - *g) as f64 / self.area[a]).abs());
-                *g = new;
-            }
-        }
-        change
-    }
-
-    /// Both: alternate closure and reciprocity (iterative proportional fitting) until the rows
-    /// sum to 1 within 1e-6 and the matrix is reciprocal; returns the largest total change.
-    pub fn enforce_both(&mut self) -> f64 {
-        let before = self.coupling.clone();
-        for _ in 0..200 {
-            self.enforce_closure();
-            self.enforce_reciprocity();
-            let s = self.summary();
-            if (s.row_sum_max - 1.0).abs() < 1e-6 && (s.row_sum_min - 1.0).abs() < 1e-6 {
-                break;
-            }
-        }
-        let n = self.len();
-        (0..n * n)
-            .map(|k| ((self.coupling[k] - before[k]) as f64 / self.area[k / n].max(1e-300)).abs())
-            .filter(|x| x.is_finite())
-            .fold(0.0, f64::max)
-    }
-}
-
-/// Row sums and reciprocity of a matrix.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Summary {
-    pub rows: usize,
-    pub row_sum_min: f64,
-    pub row_sum_max: f64,
-    pub row_sum_mean: f64,
-    pub reciprocity_error: f64,
-}
-
-/// Computes the facet view-factor matrix; facets are cut into elements of at most
-/// `element_size` first if given (one element per facet otherwise).
-pub fn compute(
-    facets: &Facets,
-    settings: &FormFactorSettings,
-    element_size: Option<f64>,
-    memory_budget_mib: u64,
-    progress: &dyn Progress,
-) -> Result<(ViewFactors, FormFactorStats)> {
+/// The facets as elements: their surfaces, the elements (made facet by facet, so each facet's
+/// elements are consecutive) and each element's facet. Facets are cut into elements of at most
+/// `element_size` if given (one element per facet piece otherwise).
+fn elements(facets: &Facets, element_size: Option<f64>) -> Result<(Surfaces, Elements, Vec<usize>)> {
     // Step: a scene of one-sided polygons, one object per facet piece
     let mut objects = Vec::new();
     let mut piece_facet = Vec::new();
@@ -324,40 +174,79 @@ pub fn compute(
         Some(element_size.unwrap_or(10.0 * diag.max(1e-300))),
     )?;
     let el = crate::mesh::discretize(&surfaces, &materials, 1)?;
-    let ff: FormFactors = formfactor::compute(&el, &surfaces, settings, memory_budget_mib, progress)?;
-    let stats = ff.stats;
-
-    // Step: elements → facets (reusing the element matrix when they are one to one)
-    let n = facets.len();
     let element_facet: Vec<usize> = (0..el.len())
         .map(|i| piece_facet[surfaces.surfaces[el.surface[i] as usize].object])
         .collect();
-    let mut area = vec![0f64; n];
-    for i in 0..el.len() {
-        area[element_facet[i]] += ff.area[i];
+    debug_assert!(element_facet.windows(2).all(|w| w[0] <= w[1]));
+    Ok((surfaces, el, element_facet))
+}
+
+/// Computes the facet view-factor matrix; facets are cut into elements of at most
+/// `element_size` first if given (one element per facet otherwise). It is the one shard of
+/// every row ([`compute_shard`]), merged: memory in proportion to the non-zeros (at most
+/// `memory_budget_mib` of them), never n².
+pub fn compute(
+    facets: &Facets,
+    settings: &FormFactorSettings,
+    element_size: Option<f64>,
+    memory_budget_mib: u64,
+    progress: &dyn Progress,
+) -> Result<(ViewFactors, FormFactorStats)> {
+    let shard = compute_shard(
+        facets,
+        settings,
+        element_size,
+        0..facets.len(),
+        memory_budget_mib,
+        progress,
+    )?;
+    let merged = merge(vec![("the matrix".into(), shard)])?;
+    Ok((merged.vf, merged.stats))
+}
+
+/// The stage after the facet matrix, the same for a single run and a merge of shards: groups
+/// (`grouping`: each facet's group and the group names), then `corrections`.
+pub fn finish(
+    mut vf: ViewFactors,
+    grouping: Option<(&[u32], &[String])>,
+    corrections: &[Correction],
+    summarize: bool,
+) -> Finished {
+    if let Some((group, groups)) = grouping {
+        vf = vf.grouped(group, groups);
     }
-    let one_to_one = el.len() == n && element_facet.iter().enumerate().all(|(i, &f)| i == f);
-    let coupling = if one_to_one {
-        ff.coupling
-    } else {
-        let mut c = vec![0f64; n * n];
-        let m = el.len();
-        for i in 0..m {
-            let fi = element_facet[i];
-            for j in 0..m {
-                c[fi * n + element_facet[j]] += ff.coupling[i * m + j] as f64;
-            }
-        }
-        c.into_iter().map(|g| g as f32).collect()
-    };
-    Ok((
-        ViewFactors {
-            names: facets.names.clone(),
-            area,
-            coupling,
-        },
-        stats,
-    ))
+    let before = (summarize || !corrections.is_empty()).then(|| vf.summary());
+    let change = correct(&mut vf, corrections);
+    let after = (summarize && change.is_some()).then(|| vf.summary());
+    Finished {
+        vf,
+        before,
+        change,
+        after,
+    }
+}
+
+/// What [`finish`] made: the matrix, its summary before and after the corrections, and the
+/// corrections' largest change of a factor (`None` without corrections).
+#[derive(Debug, Clone)]
+pub struct Finished {
+    pub vf: ViewFactors,
+    pub before: Option<Summary>,
+    pub change: Option<f64>,
+    pub after: Option<Summary>,
+}
+
+/// Applies `corrections` (both: [`ViewFactors::enforce_both`]); the largest change of a
+/// factor, or `None` without corrections.
+pub fn correct(vf: &mut ViewFactors, corrections: &[Correction]) -> Option<f64> {
+    let reciprocity = corrections.contains(&Correction::Reciprocity);
+    let closure = corrections.contains(&Correction::Closure);
+    match (reciprocity, closure) {
+        (true, true) => Some(vf.enforce_both()),
+        (true, false) => Some(vf.enforce_reciprocity()),
+        (false, true) => Some(vf.enforce_closure()),
+        (false, false) => None,
+    }
 }
 
 /// A correction of a view-factor matrix.
@@ -551,14 +440,25 @@ impl ViewFactorOptions {
     /// Applies the corrections (both: [`ViewFactors::enforce_both`]); the largest change of a
     /// factor, or `None` without corrections.
     pub fn correct(&self, vf: &mut ViewFactors) -> Option<f64> {
-        let reciprocity = self.corrections.contains(&Correction::Reciprocity);
-        let closure = self.corrections.contains(&Correction::Closure);
-        match (reciprocity, closure) {
-            (true, true) => Some(vf.enforce_both()),
-            (true, false) => Some(vf.enforce_reciprocity()),
-            (false, true) => Some(vf.enforce_closure()),
-            (false, false) => None,
-        }
+        correct(vf, &self.corrections)
+    }
+
+    /// Rows `rows` of the facet matrix ([`compute_shard`]) with these options over `base`.
+    pub fn compute_shard(
+        &self,
+        facets: &Facets,
+        base: FormFactorSettings,
+        rows: std::ops::Range<usize>,
+        progress: &dyn Progress,
+    ) -> Result<Shard> {
+        compute_shard(
+            facets,
+            &self.settings(base),
+            self.element_size,
+            rows,
+            Self::MEMORY_BUDGET_MIB,
+            progress,
+        )
     }
 }
 

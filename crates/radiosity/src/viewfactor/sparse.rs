@@ -1,0 +1,383 @@
+//! The view-factor matrix, sparse: the coupling G_ab = A_a F_ab as CSR in f32 (non-zeros
+//! only, so a large matrix takes memory in proportion to its non-zeros, never n²), with its
+//! summary, aggregation into groups and the reciprocity and closure corrections.
+
+/// A square sparse matrix in CSR: row a's entries are `indptr[a]..indptr[a + 1]` of `indices`
+/// (increasing) and `data`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Csr {
+    /// Rows (and columns).
+    pub n: usize,
+    pub indptr: Vec<u64>,
+    pub indices: Vec<u32>,
+    pub data: Vec<f32>,
+}
+
+impl Csr {
+    /// An n × n matrix from rows of (column, value) entries sorted by column.
+    pub fn from_rows(n: usize, rows: impl IntoIterator<Item = Vec<(u32, f32)>>) -> Csr {
+        let mut m = Csr {
+            n,
+            indptr: vec![0],
+            ..Default::default()
+        };
+        for row in rows {
+            for (j, g) in row {
+                m.indices.push(j);
+                m.data.push(g);
+            }
+            m.indptr.push(m.indices.len() as u64);
+        }
+        m
+    }
+
+    /// Row a's range in `indices` and `data`.
+    #[inline]
+    pub fn range(&self, a: usize) -> std::ops::Range<usize> {
+        self.indptr[a] as usize..self.indptr[a + 1] as usize
+    }
+
+    /// Row a's entries (column, value).
+    pub fn row(&self, a: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+        let r = self.range(a);
+        self.indices[r.clone()]
+            .iter()
+            .zip(&self.data[r])
+            .map(|(&j, &g)| (j as usize, g))
+    }
+
+    /// The entry (a, b), 0 when absent.
+    pub fn get(&self, a: usize, b: usize) -> f32 {
+        let r = self.range(a);
+        match self.indices[r.clone()].binary_search(&(b as u32)) {
+            Ok(k) => self.data[r.start + k],
+            Err(_) => 0.0,
+        }
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.data.len()
+    }
+
+    /// The transpose (rows sorted by column, as CSR is).
+    pub fn transpose(&self) -> Csr {
+        let mut count = vec![0u64; self.n + 1];
+        for &j in &self.indices {
+            count[j as usize + 1] += 1;
+        }
+        for k in 0..self.n {
+            count[k + 1] += count[k];
+        }
+        let mut next = count.clone();
+        let mut indices = vec![0u32; self.nnz()];
+        let mut data = vec![0f32; self.nnz()];
+        for a in 0..self.n {
+            for (j, g) in self.row(a) {
+                let k = next[j] as usize;
+                indices[k] = a as u32;
+                data[k] = g;
+                next[j] += 1;
+            }
+        }
+        Csr {
+            n: self.n,
+            indptr: count,
+            indices,
+            data,
+        }
+    }
+}
+
+/// The union of two sorted rows: (column, left value or 0, right value or 0).
+fn union<'a>(
+    left: impl Iterator<Item = (usize, f32)> + 'a,
+    right: impl Iterator<Item = (usize, f32)> + 'a,
+) -> impl Iterator<Item = (usize, f32, f32)> + 'a {
+    let (mut l, mut r) = (left.peekable(), right.peekable());
+    std::iter::from_fn(move || match (l.peek().copied(), r.peek().copied()) {
+        (Some((a, x)), Some((b, y))) if a == b => {
+            l.next();
+            r.next();
+            Some((a, x, y))
+        }
+        (Some((a, x)), Some((b, _))) if a < b => {
+            l.next();
+            Some((a, x, 0.0))
+        }
+        (Some(_), Some((b, y))) => {
+            r.next();
+            Some((b, 0.0, y))
+        }
+        (Some((a, x)), None) => {
+            l.next();
+            Some((a, x, 0.0))
+        }
+        (None, Some((b, y))) => {
+            r.next();
+            Some((b, 0.0, y))
+        }
+        (None, None) => None,
+    })
+}
+
+/// Sums (column, value) entries with equal columns in f64, in their order (a stable sort by
+/// column first), into a sorted f32 row without zeros.
+pub(super) fn sum_by_column(mut entries: Vec<(u32, f64)>, scale_diagonal: Option<(u32, f64)>) -> Vec<(u32, f32)> {
+    entries.sort_by_key(|e| e.0);
+    let mut out: Vec<(u32, f32)> = Vec::new();
+    let mut k = 0;
+    while k < entries.len() {
+        let j = entries[k].0;
+        let mut sum = 0f64;
+        while k < entries.len() && entries[k].0 == j {
+            sum += entries[k].1;
+            k += 1;
+        }
+        if let Some((d, factor)) = scale_diagonal {
+            if d == j {
+                sum *= factor;
+            }
+        }
+        let g = sum as f32;
+        if g != 0.0 {
+            out.push((j, g));
+        }
+    }
+    out
+}
+
+/// A view-factor matrix between facets (or groups).
+#[derive(Debug, Clone)]
+pub struct ViewFactors {
+    pub names: Vec<String>,
+    /// Area of each row.
+    pub area: Vec<f64>,
+    /// G_ab = A_a F_ab, sparse.
+    pub coupling: Csr,
+}
+
+impl ViewFactors {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Whether the matrix is empty.
+    pub fn is_empty(&self) -> bool {
+        self.names.is_empty()
+    }
+
+    /// F_ab.
+    pub fn f(&self, a: usize, b: usize) -> f64 {
+        if self.area[a] > 0.0 {
+            self.coupling.get(a, b) as f64 / self.area[a]
+        } else {
+            0.0
+        }
+    }
+
+    /// Row a of F, its non-zeros (column, F_ab) into `out`.
+    pub fn sparse_row(&self, a: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        if self.area[a] > 0.0 {
+            out.extend(self.coupling.row(a).map(|(b, g)| (b, g as f64 / self.area[a])));
+        }
+    }
+
+    /// Row a of F, dense, into `out`.
+    pub fn row(&self, a: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.resize(self.len(), 0.0);
+        if self.area[a] > 0.0 {
+            for (b, g) in self.coupling.row(a) {
+                out[b] = g as f64 / self.area[a];
+            }
+        }
+    }
+
+    /// The dense coupling, row-major (n² values: for small matrices).
+    pub fn dense_coupling(&self) -> Vec<f32> {
+        let n = self.len();
+        let mut out = vec![0f32; n * n];
+        for a in 0..n {
+            for (b, g) in self.coupling.row(a) {
+                out[a * n + b] = g;
+            }
+        }
+        out
+    }
+
+    /// Row sums, and the largest reciprocity error |A_a F_ab − A_b F_ba| / max(A_a F_ab, A_b F_ba)
+    /// over pairs whose factor exceeds 1e-6.
+    pub fn summary(&self) -> Summary {
+        let n = self.len();
+        let rows: Vec<f64> = (0..n)
+            .filter(|&a| self.area[a] > 0.0)
+            .map(|a| self.coupling.row(a).map(|(_, g)| g as f64).sum::<f64>() / self.area[a])
+            .collect();
+        let mut recip: f64 = 0.0;
+        for a in 0..n {
+            for (b, g) in self.coupling.row(a) {
+                // each pair once: from its upper entry, or from the lower one when the upper is absent
+                let upper = self.coupling.get(b, a);
+                if b == a || (b < a && upper != 0.0) {
+                    continue;
+                }
+                let (x, y) = (g as f64, upper as f64);
+                let m = x.max(y);
+                if m > 0.0 && (self.f(a, b) > 1e-6 || self.f(b, a) > 1e-6) {
+                    recip = recip.max((x - y).abs() / m);
+                }
+            }
+        }
+        Summary {
+            rows: n,
+            row_sum_min: rows.iter().copied().fold(f64::INFINITY, f64::min),
+            row_sum_max: rows.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            row_sum_mean: rows.iter().sum::<f64>() / rows.len().max(1) as f64,
+            reciprocity_error: recip,
+        }
+    }
+
+    /// Aggregates rows and columns into groups: G_AB = Σ_{a∈A, b∈B} G_ab (summed in f64, rows
+    /// and columns in order).
+    pub fn grouped(&self, group: &[u32], groups: &[String]) -> ViewFactors {
+        let m = groups.len();
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); m];
+        let mut area = vec![0f64; m];
+        for a in 0..self.len() {
+            members[group[a] as usize].push(a);
+            area[group[a] as usize] += self.area[a];
+        }
+        let rows = members.iter().map(|rows| {
+            let entries: Vec<(u32, f64)> = rows
+                .iter()
+                .flat_map(|&a| self.coupling.row(a).map(|(b, g)| (group[b], g as f64)))
+                .collect();
+            sum_by_column(entries, None)
+        });
+        ViewFactors {
+            names: groups.to_vec(),
+            coupling: Csr::from_rows(m, rows),
+            area,
+        }
+    }
+
+    /// Makes A_a F_ab = A_b F_ba by averaging; returns the largest change of a factor.
+    pub fn enforce_reciprocity(&mut self) -> f64 {
+        let n = self.len();
+        let t = self.coupling.transpose();
+        let mut change: f64 = 0.0;
+        let rows: Vec<Vec<(u32, f32)>> = (0..n)
+            .map(|a| {
+                union(self.coupling.row(a), t.row(a))
+                    .map(|(b, x, y)| {
+                        if b == a {
+                            return (b as u32, x);
+                        }
+                        let mean = 0.5 * (x + y);
+                        if self.area[a] > 0.0 {
+                            change = change.max(((mean - x) as f64 / self.area[a]).abs());
+                        }
+                        (b as u32, mean)
+                    })
+                    .filter(|e| e.1 != 0.0)
+                    .collect()
+            })
+            .collect();
+        self.coupling = Csr::from_rows(n, rows);
+        change
+    }
+
+    /// Scales every row with a positive sum to sum to 1 (for closed enclosures); returns the
+    /// largest change of a factor.
+    pub fn enforce_closure(&mut self) -> f64 {
+        let mut change: f64 = 0.0;
+        for a in 0..self.len() {
+            let r = self.coupling.range(a);
+            let row = &mut self.coupling.data[r];
+            let sum: f64 = row.iter().map(|&g| g as f64).sum();
+            if sum <= 0.0 || self.area[a] <= 0.0 {
+                continue;
+            }
+            let k = self.area[a] / sum;
+            for g in row.iter_mut() {
+                let new = (*g as f64 * k) as f32;
+                change = change.max(((new - *g) as f64 / self.area[a]).abs());
+                *g = new;
+            }
+        }
+        change
+    }
+
+    /// Both: alternate closure and reciprocity (iterative proportional fitting) until the rows
+    /// sum to 1 within 1e-6 and the matrix is reciprocal; returns the largest total change.
+    pub fn enforce_both(&mut self) -> f64 {
+        let before = self.coupling.clone();
+        for _ in 0..200 {
+            self.enforce_closure();
+            self.enforce_reciprocity();
+            let s = self.summary();
+            if (s.row_sum_max - 1.0).abs() < 1e-6 && (s.row_sum_min - 1.0).abs() < 1e-6 {
+                break;
+            }
+        }
+        (0..self.len())
+            .flat_map(|a| {
+                let area = self.area[a].max(1e-300);
+                union(self.coupling.row(a), before.row(a)).map(move |(_, new, old)| ((new - old) as f64 / area).abs())
+            })
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Row sums and reciprocity of a matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    pub rows: usize,
+    pub row_sum_min: f64,
+    pub row_sum_max: f64,
+    pub row_sum_mean: f64,
+    pub reciprocity_error: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dense(n: usize, v: &[f32]) -> Csr {
+        Csr::from_rows(
+            n,
+            (0..n).map(|a| {
+                (0..n)
+                    .filter(|&b| v[a * n + b] != 0.0)
+                    .map(|b| (b as u32, v[a * n + b]))
+                    .collect()
+            }),
+        )
+    }
+
+    #[test]
+    fn reciprocity_fills_the_missing_side_and_closure_scales_rows() {
+        let mut vf = ViewFactors {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            area: vec![1.0, 2.0, 1.0],
+            coupling: dense(3, &[0.0, 0.4, 0.0, 0.2, 0.0, 0.0, 0.1, 0.0, 0.0]),
+        };
+        assert!((vf.summary().reciprocity_error - 1.0).abs() < 1e-12);
+        vf.enforce_reciprocity();
+        let want = [0.0, 0.3, 0.05, 0.3, 0.0, 0.0, 0.05, 0.0, 0.0];
+        for (k, w) in want.iter().enumerate() {
+            assert!((vf.coupling.get(k / 3, k % 3) - w).abs() < 1e-7, "entry {k}");
+        }
+        assert_eq!(vf.coupling.nnz(), 4);
+        assert_eq!(vf.coupling.transpose(), vf.coupling);
+        vf.enforce_closure();
+        assert!((vf.summary().row_sum_max - 1.0).abs() < 1e-6);
+        let g = vf.grouped(&[0, 0, 1], &["ab".into(), "c".into()]);
+        assert_eq!(g.area, vec![3.0, 1.0]);
+        assert!((g.coupling.get(0, 1) - vf.coupling.get(0, 2)).abs() < 1e-7);
+    }
+}
