@@ -13,6 +13,7 @@ mod arrays;
 mod errors;
 mod progress;
 mod scene;
+mod shards;
 mod solution;
 mod value;
 mod viewfactors;
@@ -56,6 +57,10 @@ fn _radiosity(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Prepared>()?;
     m.add_class::<solution::Solution>()?;
     m.add_class::<viewfactors::ViewFactors>()?;
+    m.add_class::<shards::Facets>()?;
+    m.add_function(wrap_pyfunction!(shards::shard_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(shards::view_factor_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(shards::merge_view_factor_shards, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(schema, m)?)?;
     m.add_function(wrap_pyfunction!(viewfactors::view_factors, m)?)?;

@@ -9,7 +9,7 @@ use crate::progress;
 use crate::solution::{self, Solution};
 use crate::value::{table_to_py, to_toml};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 use radiosity::io::model::ReferencedFiles;
 use radiosity::scene::Scene as CoreScene;
 use radiosity::SceneError;
@@ -224,6 +224,28 @@ impl Scene {
         let core = radiosity::scene::parse_str_with(&text, name, base_dir.as_deref(), files)
             .map_err(|e| errors::scene_error(py, &e))?;
         Scene::from_text(text, name, base_dir, files, core).map_err(|e| errors::scene_error(py, &e))
+    }
+
+    /// Pickles as its scene text, label, folder and `allow_outside_files` (a complete scene: one
+    /// with a camera), so a scene can be sent to the workers of a cluster.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let s = slf.borrow();
+        let from_toml = py.get_type::<Scene>().getattr("_from_state")?;
+        let anywhere = s.files == ReferencedFiles::Anywhere;
+        let args = (s.to_toml(), s.label.clone(), s.base_dir.clone(), anywhere).into_pyobject(py)?;
+        PyTuple::new(py, [from_toml.into_any(), args.into_any()])
+    }
+
+    /// The scene `__reduce__` describes.
+    #[staticmethod]
+    fn _from_state(
+        py: Python<'_>,
+        text: String,
+        name: &str,
+        base_dir: Option<PathBuf>,
+        allow_outside_files: bool,
+    ) -> PyResult<Scene> {
+        Scene::from_toml(py, text, name, base_dir, allow_outside_files)
     }
 
     /// The measured Cornell box (examples/cornell-box.toml), built into the library.

@@ -12,7 +12,6 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use radiosity::io::mesh::MeshData;
-use radiosity::names::Named;
 use radiosity::scene::{FormFactorMethod, FormFactorSettings};
 use radiosity::viewfactor::{self, Correction, Facets, Spelling, Summary, ViewFactorOptions};
 use std::path::PathBuf;
@@ -20,11 +19,11 @@ use std::path::PathBuf;
 /// A view-factor matrix between named facets or groups.
 #[pyclass(module = "radiosity", frozen)]
 pub struct ViewFactors {
-    vf: viewfactor::ViewFactors,
-    stats: radiosity::formfactor::FormFactorStats,
-    warnings: Vec<String>,
-    change: Option<f64>,
-    method: FormFactorMethod,
+    pub vf: viewfactor::ViewFactors,
+    pub stats: radiosity::formfactor::FormFactorStats,
+    pub warnings: Vec<String>,
+    pub change: Option<f64>,
+    pub method: FormFactorMethod,
 }
 
 fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
@@ -154,6 +153,93 @@ pub fn sparse_factors<'py>(
     scipy.getattr("csr_array")?.call((parts,), Some(&kw))
 }
 
+/// The options of a view-factor computation from keywords (defaults and checks: the core's).
+#[allow(clippy::too_many_arguments)]
+pub fn parse_options(
+    py: Python<'_>,
+    method: Option<&str>,
+    obstruction: bool,
+    element_size: Option<f64>,
+    quadrature: Option<f64>,
+    rays: Option<u32>,
+    resolution: Option<u32>,
+    enforce: &[String],
+) -> PyResult<ViewFactorOptions> {
+    let defaults = ViewFactorOptions::DEFAULT;
+    let method = match method {
+        Some(m) => crate::solution::parse_enum::<FormFactorMethod>(py, "method", m)?,
+        None => defaults.method,
+    };
+    let options = ViewFactorOptions {
+        method,
+        obstruction,
+        element_size,
+        quadrature: quadrature.unwrap_or(defaults.quadrature),
+        rays,
+        resolution,
+        corrections: parse_corrections(py, enforce)?,
+    };
+    options.check(Spelling::Keywords).map_err(|e| errors::to_py(py, e))?;
+    Ok(options)
+}
+
+/// `enforce`'s names as corrections.
+pub fn parse_corrections(py: Python<'_>, enforce: &[String]) -> PyResult<Vec<Correction>> {
+    enforce
+        .iter()
+        .map(|e| crate::solution::parse_enum::<Correction>(py, "enforce", e))
+        .collect()
+}
+
+/// Facets and the base settings from a scene, a file, polygons or [`crate::shards::Facets`];
+/// `names` replace the facets' names.
+pub fn source_facets(
+    py: Python<'_>,
+    source: &Bound<'_, PyAny>,
+    names: Option<Vec<String>>,
+    files: radiosity::io::model::ReferencedFiles,
+) -> PyResult<(Facets, FormFactorSettings)> {
+    let (mut facets, settings) = if let Ok(f) = source.cast::<crate::shards::Facets>() {
+        let f = f.get();
+        (f.facets.clone(), f.settings.clone())
+    } else if let Ok(scene) = source.cast::<Scene>() {
+        let core = scene.borrow().core(py)?;
+        (
+            Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
+            core.form_factors.clone(),
+        )
+    } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
+        let path: PathBuf = source.extract()?;
+        let is_scene = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        if is_scene {
+            let core = radiosity::scene::load_with(&path, files).map_err(|e| errors::scene_error(py, &e))?;
+            (
+                Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
+                core.form_factors.clone(),
+            )
+        } else {
+            let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
+            (Facets::from_mesh(&mesh), FormFactorSettings::default())
+        }
+    } else {
+        (facets_of_polygons(py, source)?, FormFactorSettings::default())
+    };
+    if let Some(n) = names {
+        if n.len() != facets.len() {
+            return Err(invalid(
+                py,
+                format!("{} names for {} faces", n.len(), facets.len()),
+                "give one name per face, or leave `names` out",
+            ));
+        }
+        facets.names = n;
+    }
+    Ok((facets, settings))
+}
+
 /// Facets from polygons given as (k, 3) arrays, one facet each.
 fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Facets> {
     let mut mesh = MeshData {
@@ -211,84 +297,27 @@ pub fn view_factors(
     allow_outside_files: bool,
 ) -> PyResult<ViewFactors> {
     let files = radiosity::io::model::ReferencedFiles::allowing_outside(allow_outside_files);
-    // Step: arguments (defaults and checks: the core's)
-    let defaults = ViewFactorOptions::DEFAULT;
-    let method = match method {
-        Some(m) => crate::solution::parse_enum::<FormFactorMethod>(py, "method", m)?,
-        None => defaults.method,
-    };
-    let mut corrections = Vec::new();
-    for e in &enforce {
-        match Correction::from_name(e) {
-            Some(c) => corrections.push(c),
-            None => {
-                let list: Vec<String> = Correction::names().iter().map(|n| format!("\"{n}\"")).collect();
-                return Err(invalid(
-                    py,
-                    format!("unknown value \"{e}\" in `enforce`"),
-                    &format!("the possible values are {}", list.join(", ")),
-                ));
-            }
-        }
-    }
-    let options = ViewFactorOptions {
+    // Step: arguments (defaults and checks: the core's), then facets
+    let options = parse_options(
+        py,
         method,
         obstruction,
         element_size,
-        quadrature: quadrature.unwrap_or(defaults.quadrature),
+        quadrature,
         rays,
         resolution,
-        corrections,
-    };
-    options.check(Spelling::Keywords).map_err(|e| errors::to_py(py, e))?;
-
-    // Step: facets from a scene, a file or polygons
-    let (mut facets, settings) = if let Ok(scene) = source.cast::<Scene>() {
-        let core = scene.borrow().core(py)?;
-        (
-            Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
-            core.form_factors.clone(),
-        )
-    } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
-        let path: PathBuf = source.extract()?;
-        let is_scene = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-        if is_scene {
-            let core = radiosity::scene::load_with(&path, files).map_err(|e| errors::scene_error(py, &e))?;
-            (
-                Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
-                core.form_factors.clone(),
-            )
-        } else {
-            let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
-            (Facets::from_mesh(&mesh), FormFactorSettings::default())
-        }
-    } else {
-        (facets_of_polygons(py, source)?, FormFactorSettings::default())
-    };
-    if let Some(n) = names {
-        if n.len() != facets.len() {
-            return Err(invalid(
-                py,
-                format!("{} names for {} faces", n.len(), facets.len()),
-                "give one name per face, or leave `names` out",
-            ));
-        }
-        facets.names = n;
-    }
+        &enforce,
+    )?;
+    let (facets, settings) = source_facets(py, source, names, files)?;
     // Step: the matrix, groups and corrections
-    let (mut vf, stats) = progress::run(py, progress, |p| options.compute(&facets, settings, p))?;
-    if groups {
-        vf = vf.grouped(&facets.group, &facets.groups);
-    }
-    let change = options.correct(&mut vf);
+    let (vf, stats) = progress::run(py, progress, |p| options.compute(&facets, settings, p))?;
+    let grouping = groups.then_some((&facets.group[..], &facets.groups[..]));
+    let done = viewfactor::finish(vf, grouping, &options.corrections, false);
     Ok(ViewFactors {
-        vf,
+        vf: done.vf,
         stats,
         warnings: facets.warnings.clone(),
-        change,
-        method,
+        change: done.change,
+        method: options.method,
     })
 }

@@ -6,11 +6,13 @@
 >>> image = solution.render(width=256)          # float32 (H, W, 3), linear radiance
 >>> solution.save_image("cornell.png")
 
-See docs/python.md for the whole API.
+See docs/python.md for the whole API, and docs/distributed.md for `radiosity.distributed`
+(view factors and scene sweeps on a Dask cluster: `pip install "./crates/radiosity-py[distributed]"`).
 """
 
 from . import closed_form, errors, progress
 from ._radiosity import (
+    Facets,
     Prepared,
     Scene,
     Solution,
@@ -37,6 +39,7 @@ __all__ = [
     "Prepared",
     "Solution",
     "ViewFactors",
+    "Facets",
     "load",
     "schema",
     "view_factors",

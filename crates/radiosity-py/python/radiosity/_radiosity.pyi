@@ -1,7 +1,7 @@
 # Type stubs of the native module (src/*.rs); tests/python/test_stubs.py checks them against the
 # module with mypy's stubtest.
 import os
-from typing import Any, Callable, Dict, List, Optional, Sequence, Union, final
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -13,6 +13,10 @@ __all__ = [
     "Prepared",
     "Solution",
     "ViewFactors",
+    "Facets",
+    "shard_rows",
+    "view_factor_shard",
+    "merge_view_factor_shards",
     "load",
     "schema",
     "view_factors",
@@ -36,7 +40,7 @@ def write_image(
     tone_mapping: str = "clamp",
 ) -> None: ...
 def view_factors(
-    source: Union[_PathLike, Scene, Sequence[_ArrayLike]],
+    source: Union[_PathLike, Scene, Facets, Sequence[_ArrayLike]],
     *,
     names: Optional[Sequence[str]] = None,
     method: Optional[str] = None,
@@ -257,3 +261,41 @@ class ViewFactors:
     def stats(self) -> Dict[str, float]: ...
     def save(self, path: _PathLike, threshold: float = 0.0) -> None: ...
     def __len__(self) -> int: ...
+
+@final
+class Facets:
+    def __new__(
+        cls,
+        source: Union[_PathLike, Scene, Facets, Sequence[_ArrayLike]],
+        *,
+        names: Optional[Sequence[str]] = None,
+        allow_outside_files: bool = False,
+    ) -> Facets: ...
+    @property
+    def names(self) -> List[str]: ...
+    @property
+    def mesh_hash(self) -> str: ...
+    @property
+    def warnings(self) -> List[str]: ...
+    def to_bytes(self) -> bytes: ...
+    @staticmethod
+    def from_bytes(data: bytes) -> Facets: ...
+    def __reduce__(self) -> Any: ...
+    def __len__(self) -> int: ...
+
+def shard_rows(n: int, rows_per_task: int, method: Optional[str] = None) -> List[Tuple[int, int]]: ...
+def view_factor_shard(
+    facets: Facets,
+    start: int,
+    end: int,
+    *,
+    method: Optional[str] = None,
+    obstruction: bool = True,
+    element_size: Optional[float] = None,
+    quadrature: Optional[float] = None,
+    rays: Optional[int] = None,
+    resolution: Optional[int] = None,
+) -> bytes: ...
+def merge_view_factor_shards(
+    shards: Sequence[bytes], *, groups: bool = False, enforce: Sequence[str] = ...
+) -> ViewFactors: ...

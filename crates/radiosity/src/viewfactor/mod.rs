@@ -12,8 +12,9 @@
 
 mod shard;
 mod sparse;
+pub mod wire;
 
-pub use shard::{check, compute_shard, merge, mesh_hash, Merged, Shard, ShardMeta, SHARD_FORMAT};
+pub use shard::{balanced_rows, check, compute_shard, merge, mesh_hash, Merged, Shard, ShardMeta, SHARD_FORMAT};
 pub use sparse::{Csr, Summary, ViewFactors};
 
 use crate::error::{Error, Result};

@@ -447,3 +447,25 @@ impl Shard {
         Shard::from_bytes(&bytes, &path.display().to_string())
     }
 }
+
+/// About `n / rows_per_task` row ranges covering `0..n`, of about equal work for `method`: the
+/// pair methods' shards hold the rows' parts right of the diagonal (row a costs n − 1 − a
+/// pairs), so their first ranges are shorter; the receiver-row methods' rows cost the same.
+pub fn balanced_rows(n: usize, rows_per_task: usize, method: crate::scene::FormFactorMethod) -> Vec<Range<usize>> {
+    use crate::scene::FormFactorMethod::{Hemicube, Hemisphere};
+    let tasks = n.div_ceil(rows_per_task.max(1)).max(1);
+    let upper = !matches!(method, Hemicube | Hemisphere);
+    let work = |a: usize| if upper { (n - a) as f64 } else { 1.0 };
+    let total: f64 = (0..n).map(work).sum();
+    let mut out = Vec::with_capacity(tasks);
+    let (mut start, mut done) = (0, 0.0);
+    for a in 0..n {
+        done += work(a);
+        if done >= total * (out.len() + 1) as f64 / tasks as f64 && out.len() + 1 < tasks {
+            out.push(start..a + 1);
+            start = a + 1;
+        }
+    }
+    out.push(start..n);
+    out
+}

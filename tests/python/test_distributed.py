@@ -1,0 +1,169 @@
+"""radiosity.distributed on a real LocalCluster of 2 worker processes: sharded view factors are
+the single-process matrix bit for bit, also when a worker is killed mid-run; merges of
+mismatched, overlapping or gappy shards are refused; a sweep of 4 variants equals 4 separate
+solves. Skipped where Dask is not installed (the extra `[distributed]`); the message without it
+is tested always."""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import radiosity
+
+
+def box(lo, hi, inward):
+    """The six faces of a box as polygons (counter-clockwise seen from outside, or inside)."""
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    faces = [
+        [[x0, y0, z0], [x0, y0, z1], [x0, y1, z1], [x0, y1, z0]],
+        [[x1, y0, z0], [x1, y1, z0], [x1, y1, z1], [x1, y0, z1]],
+        [[x0, y0, z0], [x1, y0, z0], [x1, y0, z1], [x0, y0, z1]],
+        [[x0, y1, z0], [x0, y1, z1], [x1, y1, z1], [x1, y1, z0]],
+        [[x0, y0, z0], [x0, y1, z0], [x1, y1, z0], [x1, y0, z0]],
+        [[x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]],
+    ]
+    return [f[::-1] for f in faces] if inward else faces
+
+
+def grid_room(k):
+    """A room whose faces are cut into k × k facets, with a block in it: obstruction."""
+    polygons = []
+    for face in box([0, 0, 0], [4, 3, 5], inward=True):
+        a, b, _, d = (np.array(p, float) for p in face)
+        u, v = (b - a) / k, (d - a) / k
+        for i in range(k):
+            for j in range(k):
+                o = a + i * u + j * v
+                polygons.append([o, o + u, o + u + v, o + v])
+    return polygons + box([1, 0, 1], [2, 1, 3], inward=False)
+
+
+def test_without_dask_the_message_names_the_extra():
+    code = "import sys; sys.modules['dask'] = None; import radiosity.distributed"
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode != 0
+    assert "ImportError" in run.stderr and "[distributed]" in run.stderr, run.stderr
+
+
+def test_merges_of_bad_shard_sets_are_refused():
+    facets = radiosity.Facets(grid_room(2))
+    n = len(facets)
+    shard = lambda a, b, **kw: radiosity._radiosity.view_factor_shard(facets, a, b, rays=4, **kw)  # noqa: E731
+    merge = radiosity._radiosity.merge_view_factor_shards
+    with pytest.raises(radiosity.InvalidArgument, match="shard 1: rows 5:9 overlap the rows of shard 0"):
+        merge([shard(0, 6), shard(5, 9), shard(9, n)])
+    with pytest.raises(radiosity.InvalidArgument, match="rows 6:9 are in no shard"):
+        merge([shard(0, 6), shard(9, n)])
+    with pytest.raises(radiosity.InvalidArgument, match="shard 1: the shard's settings differ"):
+        merge([shard(0, 6), radiosity._radiosity.view_factor_shard(facets, 6, n, rays=16)])
+    other = radiosity.Facets(grid_room(2)[:-1] + [box([1, 0, 1], [2, 1.5, 3], False)[-1]])
+    with pytest.raises(radiosity.InvalidArgument, match="shard 1: the shard is of another mesh"):
+        merge([shard(0, 6), radiosity._radiosity.view_factor_shard(other, 6, n, rays=4)])
+    # and a whole set merges to the single run
+    whole = radiosity.view_factors(facets, rays=4)
+    merged = merge([shard(9, n), shard(0, 9)])
+    np.testing.assert_array_equal(merged.coupling, whole.coupling)
+
+
+def test_facets_pickle_bit_for_bit():
+    import pickle
+
+    facets = radiosity.Facets(grid_room(2))
+    back = pickle.loads(pickle.dumps(facets))
+    assert back.to_bytes() == facets.to_bytes() and back.mesh_hash == facets.mesh_hash
+
+
+@pytest.fixture(scope="module")
+def client():
+    pytest.importorskip("scipy")
+    pytest.importorskip("dask")
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", worker_dashboard_address=":0"
+    )
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def same_csr(a, b):
+    a, b = a.tocsr(), b.tocsr()
+    assert a.shape == b.shape
+    np.testing.assert_array_equal(a.indptr, b.indptr)
+    np.testing.assert_array_equal(a.indices, b.indices)
+    assert a.data.tobytes() == b.data.tobytes()
+
+
+@pytest.mark.parametrize("method", ["analytic", "hemisphere"])
+def test_sharded_equals_single_bit_for_bit(client, method):
+    import radiosity.distributed as rd
+
+    mesh = grid_room(2)
+    rays = 16 if method == "analytic" else 256
+    F = rd.viewfactors(mesh, client, rows_per_task=7, method=method, rays=rays, progress=False)
+    single = radiosity.view_factors(mesh, method=method, rays=rays).to_sparse()
+    same_csr(F, single)
+    grouped = rd.viewfactors(mesh, client, rows_per_task=5, groups=True, enforce=["closure"], rays=rays, method=method, progress=False)
+    same_csr(grouped, radiosity.view_factors(mesh, method=method, rays=rays, groups=True, enforce=["closure"]).to_sparse())
+
+
+def test_a_worker_killed_mid_run_still_gives_the_whole_matrix(client):
+    import radiosity.distributed as rd
+
+    mesh = grid_room(5)  # 156 facets, about 40 tasks
+    single = radiosity.view_factors(mesh, rays=16).to_sparse()
+    before = set(client.scheduler_info()["workers"])
+    out = {}
+    run = threading.Thread(
+        target=lambda: out.setdefault("F", rd.viewfactors(mesh, client, rows_per_task=4, rays=16, progress=False))
+    )
+    run.start()
+    # wait until tasks run, then kill one worker process outright (its nanny starts a new one)
+    deadline = time.time() + 60
+    while time.time() < deadline and not any(client.processing().values()):
+        time.sleep(0.01)
+    victim = sorted(before)[0]
+    os.kill(client.run(os.getpid, workers=[victim])[victim], signal.SIGKILL)
+    run.join(timeout=300)
+    assert "F" in out, "the run did not finish"
+    same_csr(out["F"], single)
+    assert victim not in client.scheduler_info()["workers"]
+
+
+def test_a_sweep_of_four_variants_equals_four_separate_solves(client):
+    import radiosity.distributed as rd
+
+    scene = radiosity.Scene.cornell_box()
+    scene.set_meshing(element_size=150)
+    variations = [
+        {},
+        {"materials": {"white": {"reflectance": 0.3}}},
+        {"materials": {"light": {"radiance": [30, 20, 8]}}},
+        {"camera": {"eye": [278, 273, -600], "look_at": [278, 273, 0], "fov": 50, "resolution": [24, 24]}},
+    ]
+    for v in variations:
+        v["image"] = {"width": 24}
+    results = rd.sweep(scene, variations, client, progress=False)
+    assert len(results) == 4
+    for v, r in zip(variations, results):
+        alone = rd.solve_variant(scene, v)
+        assert r["image"].tobytes() == alone["image"].tobytes()
+        assert r["objects"].keys() == alone["objects"].keys()
+        for name in r["objects"]:
+            assert r["objects"][name].tobytes() == alone["objects"][name].tobytes()
+    # a variant is the scene changed and solved: the darker walls give a darker image
+    assert results[1]["image"].mean() < results[0]["image"].mean()
+    # and the same as changing the scene by hand
+    manual = radiosity.Scene.cornell_box()
+    manual.set_meshing(element_size=150)
+    manual.add_material("white", **{**manual.materials["white"], "reflectance": 0.3})
+    assert manual.solve().render(width=24).tobytes() == results[1]["image"].tobytes()
+    with pytest.raises(ValueError, match="variation 0: unknown key"):
+        rd.sweep(scene, [{"colour": 1}], client, progress=False)
