@@ -129,6 +129,19 @@ enum GenerateKind {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// A city for view-factor benchmarks: a grid of blocks (four wings of 3 to 10 storeys
+    /// around a courtyard) between 20 m streets, faces cut into panels, as an OBJ mesh.
+    City {
+        /// About this many facets (panels), from 100 to 2000000 (10000 to 1000000 for scale runs).
+        #[arg(long, default_value_t = 20_000)]
+        facets: u64,
+        /// Seed of the wing heights.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Mesh file to write (.obj).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 #[derive(clap::Args)]
@@ -387,6 +400,23 @@ fn main() -> ExitCode {
             match written {
                 Ok(()) => {
                     eprintln!("wrote an office of {rooms} rooms to {}", output.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    print_error(&e);
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Command::Generate {
+            kind: GenerateKind::City { facets, seed, output },
+        } => {
+            let written = radiosity::generate::city(facets, seed).and_then(|(text, count)| {
+                radiosity::io::write_atomic(&output, |w| w.write_all(text.as_bytes())).map(|()| count)
+            });
+            match written {
+                Ok(count) => {
+                    eprintln!("wrote a city of {count} facets to {}", output.display());
                     ExitCode::SUCCESS
                 }
                 Err(e) => {

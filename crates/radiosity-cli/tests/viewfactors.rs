@@ -415,3 +415,44 @@ fn mismatched_overlapping_and_gappy_merges_are_refused() {
     let r = run(&["viewfactors", &obj, "-o", csv.to_str().unwrap(), "--rows", "0:2"]);
     assert!(err(&r).contains("--rows writes a shard (.npz)") && !csv.exists());
 }
+
+#[test]
+fn a_generated_city_has_the_facets_asked_for_and_shards_like_any_mesh() {
+    let d = tempfile::tempdir().unwrap();
+    let city = d.path().join("city.obj");
+    let c = city.to_str().unwrap();
+    let o = run(&["generate", "city", "--facets", "400", "--seed", "3", "-o", c]);
+    assert!(o.status.success(), "{}", err(&o));
+    let text = std::fs::read_to_string(&city).unwrap();
+    let faces = text.lines().filter(|l| l.starts_with("f ")).count();
+    assert!((200..=400).contains(&faces), "{faces} faces");
+    assert!(err(&o).contains(&format!("wrote a city of {faces} facets")));
+    // streets, a courtyard and four wings; every facet sees something but not a closed hemisphere
+    let single = d.path().join("g.csv");
+    let o = run(&[
+        "viewfactors",
+        c,
+        "-o",
+        single.to_str().unwrap(),
+        "--rays",
+        "4",
+        "--groups",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let (names, rows) = read_csv(&single);
+    assert_eq!(names.len(), 6, "{names:?}");
+    for (n, r) in names.iter().zip(&rows) {
+        let sum: f64 = r.iter().sum();
+        assert!(sum > 0.05 && sum < 0.95, "{n}: {sum}");
+    }
+    let parts = shards(d.path(), c, &["0:150", "150:"], &["--rays", "4"]);
+    let merged = d.path().join("m.csv");
+    let mut args = vec!["viewfactors-merge", "-o", merged.to_str().unwrap(), "--groups", "-q"];
+    args.extend(parts.iter().map(String::as_str));
+    assert!(run(&args).status.success());
+    assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&single).unwrap());
+    let r = run(&["generate", "city", "--facets", "5", "-o", c]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(err(&r).contains("--facets from 100"), "{}", err(&r));
+}

@@ -1,5 +1,10 @@
-//! Generated scenes for benchmarks and demos, written as scene-file text (so that what is
-//! benchmarked is exactly what a user can load, edit and render).
+//! Generated scenes for benchmarks and demos, written as scene-file text or, for the city of
+//! the view-factor benchmarks ([`city`]), an OBJ mesh: what is benchmarked is exactly what a
+//! user can load, edit and render.
+
+mod city;
+
+pub use city::{city, MAX_FACETS as CITY_MAX_FACETS, MIN_FACETS as CITY_MIN_FACETS};
 
 use crate::error::{Error, Result};
 use crate::geometry::sampling::Rng;
