@@ -43,8 +43,12 @@ enum Command {
     /// Image error metrics of an image against a reference (RMSE, mean relative error, per
     /// channel, optional mask).
     Compare(formats::CompareArgs),
-    /// View factors between the faces of a mesh (OBJ, STL, PLY, glTF) or the polygons of a scene.
+    /// View factors between the faces of a mesh (OBJ, STL, PLY, glTF) or the polygons of a scene
+    /// (--rows START:END: one shard of rows, for `viewfactors-merge`).
     Viewfactors(ViewFactorArgs),
+    /// Merge view-factor shards (written by `viewfactors --rows`) into the whole matrix; refuses
+    /// shards of another mesh or other options, overlaps and gaps. Groups and corrections run here.
+    ViewfactorsMerge(MergeArgs),
     /// Radiative heat exchange between the grey surfaces of a scene: each object's temperature,
     /// net heat flux and heat, radiosity and irradiation (CSV); optionally Hottel's total
     /// exchange factors (script-F).
@@ -130,6 +134,19 @@ enum GenerateKind {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// A city for view-factor benchmarks: a grid of blocks (four wings of 3 to 10 storeys
+    /// around a courtyard) between 20 m streets, faces cut into panels, as an OBJ mesh.
+    City {
+        /// About this many facets (panels), from 100 to 2000000 (10000 to 1000000 for scale runs).
+        #[arg(long, default_value_t = 20_000)]
+        facets: u64,
+        /// Seed of the wing heights.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Mesh file to write (.obj).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 #[derive(clap::Args)]
@@ -141,18 +158,12 @@ struct ViewFactorArgs {
     output: PathBuf,
     #[command(flatten)]
     factors: FactorArgs,
-    /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
-    #[arg(long)]
-    groups: bool,
-    /// A label per face, one per line, in face order: aggregate into these named surfaces.
-    #[arg(long)]
-    labels: Option<PathBuf>,
-    /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
-    #[arg(long, value_delimiter = ',')]
-    enforce: Vec<Correction>,
-    /// NPZ only: drop factors at or below this value.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    threshold: f64,
+    #[command(flatten)]
+    matrix: MatrixArgs,
+    /// Compute only rows START:END (0-based, END excluded; END may be left out) and write them
+    /// as a shard (.npz) for `radiosity viewfactors-merge`.
+    #[arg(long, value_name = "START:END")]
+    rows: Option<String>,
     /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -238,6 +249,38 @@ struct ThermalArgs {
     quiet: bool,
     #[command(flatten)]
     files: formats::FilesArg,
+}
+
+/// What is done to the whole facet matrix: groups, corrections, the threshold of NPZ output.
+#[derive(clap::Args)]
+struct MatrixArgs {
+    /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
+    #[arg(long)]
+    groups: bool,
+    /// A label per face, one per line, in face order: aggregate into these named surfaces.
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
+    #[arg(long, value_delimiter = ',')]
+    enforce: Vec<Correction>,
+    /// NPZ only: drop factors at or below this value.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    threshold: f64,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The shard files (.npz), in any order.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    matrix: MatrixArgs,
+    /// No summary.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -405,8 +448,9 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Command::Thermal(args) => all_or_nothing(thermal::run(&args)),
-        Command::Viewfactors(args) => all_or_nothing(viewfactors::run(&args)),
+        Command::Thermal(args) => cancellable(thermal::run(&args)),
+        Command::Viewfactors(args) => cancellable(viewfactors::run(&args)),
+        Command::ViewfactorsMerge(args) => cancellable(viewfactors::merge(&args)),
         Command::Generate {
             kind:
                 GenerateKind::Office {
@@ -421,6 +465,23 @@ fn main() -> ExitCode {
             match written {
                 Ok(()) => {
                     eprintln!("wrote an office of {rooms} rooms to {}", output.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    print_error(&e);
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Command::Generate {
+            kind: GenerateKind::City { facets, seed, output },
+        } => {
+            let written = radiosity::generate::city(facets, seed).and_then(|(text, count)| {
+                radiosity::io::write_atomic(&output, |w| w.write_all(text.as_bytes())).map(|()| count)
+            });
+            match written {
+                Ok(count) => {
+                    eprintln!("wrote a city of {count} facets to {}", output.display());
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
@@ -469,18 +530,14 @@ fn main() -> ExitCode {
     }
 }
 
-/// The exit of a command that writes nothing when cancelled (130) or failed (1).
-fn all_or_nothing(r: Result<(), Error>) -> ExitCode {
+/// Exit 130 with a note when cancelled, else as [`simple`].
+fn cancellable(r: Result<(), Error>) -> ExitCode {
     match r {
-        Ok(()) => ExitCode::SUCCESS,
         Err(Error::Cancelled) => {
             eprintln!("radiosity: cancelled; nothing was written");
             ExitCode::from(130)
         }
-        Err(e) => {
-            print_error(&e);
-            ExitCode::FAILURE
-        }
+        r => simple(r),
     }
 }
 

@@ -53,7 +53,7 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
     if let (Some(path), Some(f)) = (&a.script_f, &exchange) {
         write_matrix(path, &f.names, 0.0, &|i, buf| {
             buf.clear();
-            buf.extend((0..f.len()).map(|j| f.get(i, j)));
+            buf.extend((0..f.len()).map(|j| (j, f.get(i, j))).filter(|e| e.1 != 0.0));
         })?;
     }
     radiosity::io::thermal::write_results(&a.output, &rows)?;

@@ -20,11 +20,11 @@ use std::path::PathBuf;
 /// A view-factor matrix between named facets or groups.
 #[pyclass(module = "radiosity", frozen)]
 pub struct ViewFactors {
-    vf: viewfactor::ViewFactors,
-    stats: radiosity::formfactor::FormFactorStats,
-    warnings: Vec<String>,
-    change: Option<f64>,
-    method: FormFactorMethod,
+    pub vf: viewfactor::ViewFactors,
+    pub stats: radiosity::formfactor::FormFactorStats,
+    pub warnings: Vec<String>,
+    pub change: Option<f64>,
+    pub method: FormFactorMethod,
 }
 
 fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
@@ -52,11 +52,11 @@ impl ViewFactors {
         unsafe { view(slf.as_any(), &v.area, [v.len()]) }
     }
 
-    /// The coupling G_ab = A_a F_ab, shape (n, n), float32 (a read-only view).
+    /// The coupling G_ab = A_a F_ab, shape (n, n), float32 (a dense copy of the sparse matrix).
     #[getter]
-    fn coupling<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let v = &slf.get().vf;
-        unsafe { view(slf.as_any(), &v.coupling, [v.len(), v.len()]) }
+    fn coupling<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let n = self.vf.len();
+        crate::arrays::owned(py, self.vf.dense_coupling(), [n, n])
     }
 
     /// The view factors F_ab, a dense float64 (n, n) array.
@@ -68,7 +68,7 @@ impl ViewFactors {
     /// The view factors above `threshold` as a scipy.sparse CSR array (needs scipy).
     #[pyo3(signature = (threshold = 0.0))]
     fn to_sparse<'py>(&self, py: Python<'py>, threshold: f64) -> PyResult<Bound<'py, PyAny>> {
-        factor_matrix(py, self.vf.len(), |a, b| self.vf.f(a, b), true, threshold)
+        sparse_factors(py, &self.vf, threshold)
     }
 
     /// Row sums (min, max, mean) and the largest reciprocity error.
@@ -103,7 +103,7 @@ impl ViewFactors {
     #[pyo3(signature = (path, threshold = 0.0))]
     fn save(&self, py: Python<'_>, path: PathBuf, threshold: f64) -> PyResult<()> {
         let vf = &self.vf;
-        radiosity::io::matrix::write_matrix(&path, &vf.names, threshold, &|i, buf| vf.row(i, buf))
+        radiosity::io::matrix::write_matrix(&path, &vf.names, threshold, &|i, buf| vf.sparse_row(i, buf))
             .map_err(|e| errors::to_py(py, e))
     }
 
@@ -199,6 +199,107 @@ pub fn scene_of(
         .map_err(|e| errors::scene_error(py, &e))
 }
 
+/// F as a scipy.sparse CSR array of the entries above `threshold`, straight from the sparse
+/// coupling (never dense).
+pub fn sparse_factors<'py>(
+    py: Python<'py>,
+    vf: &viewfactor::ViewFactors,
+    threshold: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    let scipy = py.import("scipy.sparse").map_err(|e| {
+        pyo3::exceptions::PyImportError::new_err(format!(
+            "sparse matrices need scipy ({e}); install it with `pip install scipy`"
+        ))
+    })?;
+    let n = vf.len();
+    let (mut indptr, mut indices, mut data) = (vec![0i64], Vec::new(), Vec::new());
+    let mut row = Vec::new();
+    for a in 0..n {
+        vf.sparse_row(a, &mut row);
+        for &(b, v) in row.iter().filter(|e| e.1.abs() > threshold) {
+            indices.push(b as i64);
+            data.push(v);
+        }
+        indptr.push(indices.len() as i64);
+    }
+    let parts = (
+        crate::arrays::owned1(py, data),
+        crate::arrays::owned1(py, indices),
+        crate::arrays::owned1(py, indptr),
+    );
+    let kw = PyDict::new(py);
+    kw.set_item("shape", (n, n))?;
+    scipy.getattr("csr_array")?.call((parts,), Some(&kw))
+}
+
+/// The options of a view-factor computation from keywords (defaults and checks: the core's).
+#[allow(clippy::too_many_arguments)]
+pub fn parse_options(
+    py: Python<'_>,
+    method: Option<&str>,
+    obstruction: bool,
+    element_size: Option<f64>,
+    quadrature: Option<f64>,
+    rays: Option<u32>,
+    resolution: Option<u32>,
+    enforce: &[String],
+) -> PyResult<ViewFactorOptions> {
+    let args = FactorArgs {
+        method,
+        obstruction,
+        element_size,
+        quadrature,
+        rays,
+        resolution,
+        visibility: None,
+    };
+    args.options(py, enforce)
+}
+
+/// `enforce`'s names as corrections.
+pub fn parse_corrections(py: Python<'_>, enforce: &[String]) -> PyResult<Vec<Correction>> {
+    enforce
+        .iter()
+        .map(|e| crate::solution::parse_enum::<Correction>(py, "enforce", e))
+        .collect()
+}
+
+/// Facets and the base settings from a scene, a file, polygons or [`crate::shards::Facets`];
+/// `names` replace the facets' names.
+pub fn source_facets(
+    py: Python<'_>,
+    source: &Bound<'_, PyAny>,
+    names: Option<Vec<String>>,
+    files: radiosity::io::model::ReferencedFiles,
+) -> PyResult<(Facets, FormFactorSettings)> {
+    let (mut facets, settings) = if let Ok(f) = source.cast::<crate::shards::Facets>() {
+        let f = f.get();
+        (f.facets.clone(), f.settings.clone())
+    } else if let Some(core) = scene_of(py, source, files)? {
+        (
+            Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
+            core.form_factors.clone(),
+        )
+    } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
+        let path: PathBuf = source.extract()?;
+        let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
+        (Facets::from_mesh(&mesh), FormFactorSettings::default())
+    } else {
+        (facets_of_polygons(py, source)?, FormFactorSettings::default())
+    };
+    if let Some(n) = names {
+        if n.len() != facets.len() {
+            return Err(invalid(
+                py,
+                format!("{} names for {} faces", n.len(), facets.len()),
+                "give one name per face, or leave `names` out",
+            ));
+        }
+        facets.names = n;
+    }
+    Ok((facets, settings))
+}
+
 /// Facets from polygons given as (k, 3) arrays, one facet each.
 fn facets_of_polygons(py: Python<'_>, source: &Bound<'_, PyAny>) -> PyResult<Facets> {
     let mut mesh = MeshData {
@@ -258,7 +359,7 @@ pub fn view_factors(
     allow_outside_files: bool,
 ) -> PyResult<ViewFactors> {
     let files = radiosity::io::model::ReferencedFiles::allowing_outside(allow_outside_files);
-    // Step: arguments (defaults and checks: the core's)
+    // Step: arguments (defaults and checks: the core's), then facets
     let args = FactorArgs {
         method,
         obstruction,
@@ -269,42 +370,16 @@ pub fn view_factors(
         visibility,
     };
     let options = args.options(py, &enforce)?;
-    let method = options.method;
-
-    // Step: facets from a scene, a file or polygons
-    let (mut facets, settings) = if let Some(core) = scene_of(py, source, files)? {
-        (
-            Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
-            core.form_factors.clone(),
-        )
-    } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
-        let path: PathBuf = source.extract()?;
-        let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
-        (Facets::from_mesh(&mesh), FormFactorSettings::default())
-    } else {
-        (facets_of_polygons(py, source)?, FormFactorSettings::default())
-    };
-    if let Some(n) = names {
-        if n.len() != facets.len() {
-            return Err(invalid(
-                py,
-                format!("{} names for {} faces", n.len(), facets.len()),
-                "give one name per face, or leave `names` out",
-            ));
-        }
-        facets.names = n;
-    }
+    let (facets, settings) = source_facets(py, source, names, files)?;
     // Step: the matrix, groups and corrections
-    let (mut vf, stats) = progress::run(py, progress, |p| options.compute(&facets, settings, p))?;
-    if groups {
-        vf = vf.grouped(&facets.group, &facets.groups);
-    }
-    let change = options.correct(&mut vf);
+    let (vf, stats) = progress::run(py, progress, |p| options.compute(&facets, settings, p))?;
+    let grouping = groups.then_some((&facets.group[..], &facets.groups[..]));
+    let done = viewfactor::finish(vf, grouping, &options.corrections, false);
     Ok(ViewFactors {
-        vf,
+        vf: done.vf,
         stats,
         warnings: facets.warnings.clone(),
-        change,
-        method,
+        change: done.change,
+        method: options.method,
     })
 }

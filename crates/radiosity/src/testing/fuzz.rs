@@ -13,8 +13,8 @@ use crate::modeling::expr::Expr;
 use std::path::Path;
 
 /// The fuzz targets, by the name of their folder under `fuzz/corpus/`.
-pub const TARGETS: [&str; 11] = [
-    "scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv", "ies", "ldt",
+pub const TARGETS: [&str; 12] = [
+    "scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv", "ies", "ldt", "shard",
 ];
 
 /// Runs target `name` on `data`; `false` for a name that is not one of [`TARGETS`].
@@ -31,6 +31,7 @@ pub fn run(name: &str, data: &[u8]) -> bool {
         "csv" => csv(data),
         "ies" => photometric(data, crate::photometry::Format::Ies),
         "ldt" => photometric(data, crate::photometry::Format::Eulumdat),
+        "shard" => shard(data),
         _ => return false,
     }
     true
@@ -86,6 +87,19 @@ pub fn mtl(data: &[u8]) {
 }
 
 /// CSV text as the height-field grid and the fitted curve's points read it.
+/// A view-factor shard (NPZ): read and checked, then merged alone and summarized, as
+/// `radiosity viewfactors-merge` does.
+pub fn shard(data: &[u8]) {
+    let Ok(shard) = crate::viewfactor::Shard::from_bytes(data, "fuzz.npz") else {
+        return;
+    };
+    let Ok(merged) = crate::viewfactor::merge(vec![("fuzz.npz".into(), shard)]) else {
+        return;
+    };
+    let grouping = Some((&merged.group[..], &merged.groups[..]));
+    let _ = crate::viewfactor::finish(merged.vf, grouping, &[crate::viewfactor::Correction::Reciprocity], true);
+}
+
 pub fn csv(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let _ = crate::modeling::surfaces::read_height_csv(text);

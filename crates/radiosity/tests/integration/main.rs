@@ -25,3 +25,4 @@ mod robustness;
 mod scene_format;
 mod thermal;
 mod viewfactor_enclosures;
+mod viewfactor_shards;
