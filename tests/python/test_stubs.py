@@ -3,6 +3,7 @@
 mypy runs in the test's temporary folder with its cache there (it writes `.mypy_cache` into
 the current directory otherwise: the repository)."""
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -19,7 +20,13 @@ def mypy(args, tmp_path):
 
 def test_stubtest(tmp_path):
     pytest.importorskip("mypy")
-    run = mypy(["mypy.stubtest", "radiosity", "--concise"], tmp_path)
+    args = ["mypy.stubtest", "radiosity", "--concise"]
+    if importlib.util.find_spec("dask") is None:
+        # radiosity.distributed needs Dask, an optional extra: without it, it cannot be imported
+        allow = tmp_path / "allowlist.txt"
+        allow.write_text("radiosity.distributed\n")
+        args += ["--allowlist", str(allow), "--ignore-unused-allowlist"]
+    run = mypy(args, tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
 
 

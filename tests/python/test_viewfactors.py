@@ -71,19 +71,15 @@ def test_bad_polygons():
         radiosity.view_factors([BOTTOM, TOP, SIDE], names=["a", "b"])
 
 
-def test_obstructed_plates_are_exact_with_clipped_visibility():
-    # two 1 × 1 plates 1 apart, half of the view blocked by a two-sided screen at mid-height
-    # that covers x < 0.5 exactly over the lower plate's half: by symmetry of the screen's
-    # edge the factor is between the unobstructed value and half of it; clip and many rays agree
-    low = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
-    high = [[0, 0, 1], [0, 1, 1], [1, 1, 1], [1, 0, 1]]
-    screen = [[-1, -1, 0.5], [0.5, -1, 0.5], [0.5, 2, 0.5], [-1, 2, 0.5]]
-    clip = radiosity.view_factors([low, high, screen], visibility="clip").matrix[0, 1]
-    rays = radiosity.view_factors([low, high, screen], visibility="rays", rays=16384).matrix[0, 1]
-    whole = parallel_rectangles(1, 1, 1)
-    assert 0.25 * whole < clip < 0.75 * whole
-    assert clip == pytest.approx(rays, rel=5e-3)
+
+@pytest.mark.parametrize("visibility", ["clip", "rays"])
+def test_visibility_keyword(visibility):
+    # obstruction only lowers a factor, with either visibility (the core's obstructed known
+    # answers are in tests/integration/obstructed.rs); a choice that does not apply is refused
+    F = radiosity.view_factors([BOTTOM, TOP, SIDE], visibility=visibility).matrix
+    assert 0 < F[0, 1] <= parallel_rectangles(2, 1, 0.5) + 1e-4
+    assert 0 < F[0, 2] <= perpendicular_rectangles(1, 2, 3) + 1e-4
     with pytest.raises(radiosity.InvalidArgument, match="visibility"):
-        radiosity.view_factors([low, high], method="hemicube", visibility="clip")
+        radiosity.view_factors([BOTTOM, TOP], method="hemicube", visibility=visibility)
     with pytest.raises(radiosity.InvalidArgument, match="rays"):
-        radiosity.view_factors([low, high], visibility="clip", rays=64)
+        radiosity.view_factors([BOTTOM, TOP], visibility="clip", rays=64)

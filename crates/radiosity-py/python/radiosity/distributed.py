@@ -20,8 +20,8 @@ from __future__ import annotations
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 try:
-    import dask  # noqa: F401
-    from dask import distributed as _distributed
+    import dask  # type: ignore[import-not-found, unused-ignore]  # noqa: F401
+    from dask import distributed as _distributed  # type: ignore[import-not-found, unused-ignore]
 except ImportError as _error:  # pragma: no cover - exercised without dask
     raise ImportError(
         "radiosity.distributed needs Dask: install the extra with "
