@@ -1,0 +1,142 @@
+//! The arguments of the view-factor commands (`viewfactors`, `viewfactors-merge`) and of
+//! `thermal`, which shares their view-factor options.
+
+use crate::formats;
+use radiosity::scene::FormFactorMethod;
+use radiosity::viewfactor::{Correction, ViewFactorOptions};
+use radiosity::Error;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(crate) struct ViewFactorArgs {
+    /// A mesh (.obj, .stl, .ply, .gltf, .glb) or a scene (.toml).
+    pub(crate) input: PathBuf,
+    /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) factors: FactorArgs,
+    #[command(flatten)]
+    pub(crate) matrix: MatrixArgs,
+    /// Compute only rows START:END (0-based, END excluded; END may be left out) and write them
+    /// as a shard (.npz) for `radiosity viewfactors-merge`.
+    #[arg(long, value_name = "START:END")]
+    pub(crate) rows: Option<String>,
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+    #[command(flatten)]
+    pub(crate) files: formats::FilesArg,
+}
+
+/// How view factors are computed: the options `viewfactors` and `thermal` share.
+#[derive(clap::Args)]
+pub(crate) struct FactorArgs {
+    /// Form-factor method.
+    #[arg(long, value_enum, default_value_t = ViewFactorOptions::DEFAULT.method)]
+    pub(crate) method: FormFactorMethod,
+    /// Ignore obstruction: every pair of facets sees each other whole.
+    #[arg(long)]
+    pub(crate) no_obstruction: bool,
+    /// Cut facets into elements of at most this size first (more accurate for close facets and
+    /// facets with obstacles between them; `thermal`: the scene's `meshing.element_size` if it
+    /// gives one).
+    #[arg(long)]
+    pub(crate) element_size: Option<f64>,
+    /// Rays per facet pair (analytic, exact, monte-carlo; 256, at most 65536) or per facet
+    /// (hemisphere; 4096, at most 16777216).
+    #[arg(long)]
+    pub(crate) rays: Option<u32>,
+    /// Hemicube resolution: an even number from 2 to 2048.
+    #[arg(long)]
+    pub(crate) resolution: Option<u32>,
+    /// How the analytic and exact methods account for what blocks a pair: clip (exact: each
+    /// receiver point sees the source clipped by its occluders; the default) or rays (the
+    /// visible fraction of --rays rays per pair; the default when --rays is given).
+    #[arg(long, value_enum)]
+    pub(crate) visibility: Option<radiosity::scene::Visibility>,
+    /// Receiver quadrature accuracy of the analytic method (1: about 1e-3 per factor, as for
+    /// images; above 1: tolerance 1e-3 / q³; 3, the default here: within 1e-4 of the exact value).
+    #[arg(long, default_value_t = ViewFactorOptions::DEFAULT.quadrature)]
+    pub(crate) quadrature: f64,
+}
+
+impl FactorArgs {
+    /// The options with `corrections`, checked and named as flags.
+    pub(crate) fn options(&self, corrections: Vec<Correction>) -> Result<ViewFactorOptions, Error> {
+        let options = ViewFactorOptions {
+            method: self.method,
+            obstruction: !self.no_obstruction,
+            element_size: self.element_size,
+            quadrature: self.quadrature,
+            rays: self.rays,
+            resolution: self.resolution,
+            visibility: self.visibility,
+            corrections,
+        };
+        options.check(radiosity::viewfactor::Spelling::Flags)?;
+        Ok(options)
+    }
+}
+
+#[derive(clap::Args)]
+pub(crate) struct ThermalArgs {
+    /// The scene (.toml) with its thermal model: `emissivity` per material, one boundary
+    /// condition per object, `[thermal]` ambient (docs/scene-format.md).
+    pub(crate) scene: PathBuf,
+    /// Results (.csv): per object name, area, emissivity, T [K], q [W/m²], Q [W], J, G [W/m²].
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// Also write Hottel's total exchange factors between the objects (script-F, View3D's
+    /// `emit = 1`): .csv, .npy or .npz.
+    #[arg(long)]
+    pub(crate) script_f: Option<PathBuf>,
+    /// One row per facet (`<object>/<k>`) instead of per object, in the results and script-F.
+    #[arg(long)]
+    pub(crate) facets: bool,
+    #[command(flatten)]
+    pub(crate) factors: FactorArgs,
+    /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+    #[command(flatten)]
+    pub(crate) files: formats::FilesArg,
+}
+
+/// What is done to the whole facet matrix: groups, corrections, the threshold of NPZ output.
+#[derive(clap::Args)]
+pub(crate) struct MatrixArgs {
+    /// Aggregate facets into named surfaces (OBJ groups and objects, scene objects).
+    #[arg(long)]
+    pub(crate) groups: bool,
+    /// A label per face, one per line, in face order: aggregate into these named surfaces.
+    #[arg(long)]
+    pub(crate) labels: Option<PathBuf>,
+    /// Correct the matrix: `reciprocity`, `closure`, or both (`reciprocity,closure`).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) enforce: Vec<Correction>,
+    /// NPZ only: drop factors at or below this value.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub(crate) threshold: f64,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct MergeArgs {
+    /// The shard files (.npz), in any order.
+    #[arg(required = true)]
+    pub(crate) shards: Vec<PathBuf>,
+    /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) matrix: MatrixArgs,
+    /// No summary.
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+}
