@@ -195,11 +195,25 @@ impl Smoothing {
 /// the angle at p between v_i and v_{i+1}; exact at the corners and linear along the edges.
 fn mean_value_interpolate(poly: &[DVec3], normal: DVec3, at: &[DVec3], p: DVec3) -> DVec3 {
     let m = poly.len();
-    let d: Vec<DVec3> = poly.iter().map(|&v| v - p).collect();
-    let r: Vec<f64> = d.iter().map(|v| v.length()).collect();
+    // the buffers live on the stack for the facets of tessellated surfaces (triangles, quads;
+    // this runs at every camera sample on a curved facet), on the heap for larger polygons
+    const STACK: usize = 8;
+    let (mut d_stack, mut r_stack, mut t_stack) = ([DVec3::ZERO; STACK], [0.0f64; STACK], [0.0f64; STACK]);
+    let (mut d_heap, mut r_heap, mut t_heap) = (Vec::new(), Vec::new(), Vec::new());
+    let (d, r, tan_half): (&mut [DVec3], &mut [f64], &mut [f64]) = if m <= STACK {
+        (&mut d_stack[..m], &mut r_stack[..m], &mut t_stack[..m])
+    } else {
+        d_heap.resize(m, DVec3::ZERO);
+        r_heap.resize(m, 0.0);
+        t_heap.resize(m, 0.0);
+        (&mut d_heap[..], &mut r_heap[..], &mut t_heap[..])
+    };
+    for i in 0..m {
+        d[i] = poly[i] - p;
+        r[i] = d[i].length();
+    }
     let scale = r.iter().fold(0.0f64, |a, &b| a.max(b));
     // tan(α_i / 2) = |d_i × d_{i+1}| / (r_i r_{i+1} + d_i · d_{i+1}), signed by the normal
-    let mut tan_half = vec![0.0; m];
     for i in 0..m {
         let j = (i + 1) % m;
         if r[i] <= 1e-12 * scale {
