@@ -12,7 +12,6 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use radiosity::io::mesh::MeshData;
-use radiosity::names::Named;
 use radiosity::scene::{FormFactorMethod, FormFactorSettings, Visibility};
 use radiosity::viewfactor::{self, Correction, Facets, Spelling, Summary, ViewFactorOptions};
 use std::path::PathBuf;
@@ -141,20 +140,7 @@ impl FactorArgs<'_> {
             Some(m) => crate::solution::parse_enum::<FormFactorMethod>(py, "method", m)?,
             None => defaults.method,
         };
-        let mut corrections = Vec::new();
-        for e in enforce {
-            match Correction::from_name(e) {
-                Some(c) => corrections.push(c),
-                None => {
-                    let list: Vec<String> = Correction::names().iter().map(|n| format!("\"{n}\"")).collect();
-                    return Err(invalid(
-                        py,
-                        format!("unknown value \"{e}\" in `enforce`"),
-                        &format!("the possible values are {}", list.join(", ")),
-                    ));
-                }
-            }
-        }
+        let corrections = parse_corrections(py, enforce)?;
         let options = ViewFactorOptions {
             method,
             obstruction: self.obstruction,

@@ -72,6 +72,7 @@ struct Integrand<'a> {
     normal: DVec3,
     occluders: &'a [[DVec3; 3]],
     local: Vec<[DVec3; 3]>,
+    sides: Vec<(DVec3, f64)>,
     scratch: ClipScratch,
     /// Points evaluated so far.
     points: usize,
@@ -85,12 +86,13 @@ impl Integrand<'_> {
             return 0.0;
         };
         let tol = 1e-12 * (src.hi.max(x) - src.lo.min(x)).length();
-        let sides = src.side_planes(x);
+        src.side_planes(x, &mut self.sides);
         self.local.clear();
+        let sides = &self.sides;
         let keep = self
             .occluders
             .iter()
-            .filter(|t| src.triangle_may_shadow(t, x, n, &sides, tol));
+            .filter(|t| src.triangle_may_shadow(t, x, n, sides, tol));
         self.local.extend(keep);
         if self.local.is_empty() {
             return whole;
@@ -268,6 +270,7 @@ impl Context<'_> {
             normal: nr,
             occluders,
             local: Vec::new(),
+            sides: Vec::new(),
             scratch: ClipScratch::default(),
             points: 0,
         };

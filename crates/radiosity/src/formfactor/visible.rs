@@ -149,28 +149,28 @@ impl PlanarSource {
         self.origin + self.u * p[0] + self.v * p[1]
     }
 
-    /// The inward side planes (normal, offset) of the pyramid from x over the polygon, when the
-    /// polygon is convex (else none: only the slab bounds what can shadow it).
-    pub fn side_planes(&self, x: DVec3) -> Vec<(DVec3, f64)> {
+    /// The inward side planes (normal, offset) of the pyramid from x over the polygon into
+    /// `out` (cleared first), when the polygon is convex (else none: only the slab bounds what
+    /// can shadow it).
+    pub fn side_planes(&self, x: DVec3, out: &mut Vec<(DVec3, f64)>) {
+        out.clear();
         if !self.convex {
-            return Vec::new();
+            return;
         }
         let m = self.polygon.len();
-        (0..m)
-            .filter_map(|k| {
-                let (a, b) = (self.polygon[k], self.polygon[(k + 1) % m]);
-                // inward normal of the plane through x, a, b (the polygon is on its positive side)
-                let nn = (a - x).cross(b - x).normalize_or_zero();
-                (nn != DVec3::ZERO).then(|| {
-                    let nn = if (self.polygon[(k + 2) % m] - x).dot(nn) < 0.0 {
-                        -nn
-                    } else {
-                        nn
-                    };
-                    (nn, nn.dot(x))
-                })
+        out.extend((0..m).filter_map(|k| {
+            let (a, b) = (self.polygon[k], self.polygon[(k + 1) % m]);
+            // inward normal of the plane through x, a, b (the polygon is on its positive side)
+            let nn = (a - x).cross(b - x).normalize_or_zero();
+            (nn != DVec3::ZERO).then(|| {
+                let nn = if (self.polygon[(k + 2) % m] - x).dot(nn) < 0.0 {
+                    -nn
+                } else {
+                    nn
+                };
+                (nn, nn.dot(x))
             })
-            .collect()
+        }));
     }
 
     /// Whether the box [bl, bh] may hold a triangle that shadows the polygon from x (normal n):

@@ -132,6 +132,7 @@ impl Luminaire {
 #[derive(Debug, Default)]
 pub struct Scratch {
     tris: Vec<[DVec3; 3]>,
+    sides: Vec<(DVec3, f64)>,
     clip: ClipScratch,
 }
 
@@ -236,13 +237,14 @@ impl DirectLight {
         let hi = src.hi.max(x);
         let size = (hi - lo).length();
         let tol = 1e-12 * size;
-        let sides = src.side_planes(x);
         let ignore = [own, lum.geometry];
-        let Scratch { tris, clip } = scratch;
+        let Scratch { tris, sides, clip } = scratch;
+        src.side_planes(x, sides);
+        let sides = &sides[..];
         let few = self.bvh.region_vertices(
             &ignore,
-            |bl, bh| src.box_may_shadow(bl, bh, lo, hi, x, n, &sides, tol),
-            |t| src.triangle_may_shadow(t, x, n, &sides, tol),
+            |bl, bh| src.box_may_shadow(bl, bh, lo, hi, x, n, sides, tol),
+            |t| src.triangle_may_shadow(t, x, n, sides, tol),
             MAX_OCCLUDERS,
             tris,
         );
