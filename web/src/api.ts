@@ -119,6 +119,32 @@ export function bakedGlbUrl(exposure: number, tone: ToneMapping): string {
   return `api/baked.glb?exposure=${encodeURIComponent(exposure.toFixed(2))}&tone=${tone}`;
 }
 
+/** A camera for the server's renderer (the image download). */
+export interface ImageCamera {
+  eye: Vec3;
+  look_at: Vec3;
+  up: Vec3;
+  fov: number;
+  width: number;
+  height: number;
+}
+
+/** The current light rendered by the core from `camera` (GET /api/image.png). */
+export function imageUrl(camera: ImageCamera, exposure: number, tone: ToneMapping): string {
+  const v = (p: Vec3) => p.map((x) => x.toPrecision(9)).join(",");
+  const q = new URLSearchParams({
+    eye: v(camera.eye),
+    look_at: v(camera.look_at),
+    up: v(camera.up),
+    fov: camera.fov.toPrecision(9),
+    width: String(camera.width),
+    height: String(camera.height),
+    exposure: exposure.toFixed(2),
+    tone,
+  });
+  return `api/image.png?${q.toString()}`;
+}
+
 /** ws(s)://host/api/live, next to the page. */
 export function liveUrl(): string {
   const u = new URL("api/live", window.location.href);

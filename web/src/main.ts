@@ -2,7 +2,7 @@
 // WebSocket and wires the controls (docs/viewer.md).
 
 import "./style.css";
-import { ApiError, api, bakedGlbUrl, liveUrl, type FrameMessage, type SceneInfo, type ServerMessage, type ToneMapping } from "./api";
+import { ApiError, api, bakedGlbUrl, imageUrl, liveUrl, type FrameMessage, type SceneInfo, type ServerMessage, type ToneMapping } from "./api";
 import { ConvergenceChart } from "./chart";
 import { Legend, formatValue } from "./legend";
 import { Live } from "./live";
@@ -131,7 +131,7 @@ $select("false-scale").addEventListener("change", () => {
   applyDisplay();
 });
 $("reset-view").addEventListener("click", () => view.resetView());
-$("download-png").addEventListener("click", downloadPng);
+$("download-png").addEventListener("click", () => void downloadPng());
 $("panel-toggle").addEventListener("click", () => {
   document.body.classList.toggle("panel-collapsed");
   $("panel-toggle").setAttribute("aria-expanded", String(!document.body.classList.contains("panel-collapsed")));
@@ -152,11 +152,21 @@ window.addEventListener("keydown", (e) => {
   e.preventDefault();
 });
 
-function downloadPng(): void {
-  view.invalidate();
-  canvas.toBlob((blob) => {
-    if (!blob) return;
-    const url = URL.createObjectURL(blob);
+/** Downloads the current light as the core renders it from the view's camera (the image
+ *  `radiosity render` makes: direct light per pixel by default); the page's own view
+ *  interpolates the elements' colours instead. */
+async function downloadPng(): Promise<void> {
+  const button = $("download-png") as HTMLButtonElement;
+  button.disabled = true;
+  setStatus("rendering the image…");
+  try {
+    const res = await fetch(imageUrl(view.imageCamera(4096), exposure, tone));
+    if (!res.ok) {
+      const body = (await res.json().catch(() => ({}))) as { error?: string; hint?: string };
+      showBanner(`image: ${body.error ?? res.statusText}`, body.hint ?? "");
+      return;
+    }
+    const url = URL.createObjectURL(await res.blob());
     const a = document.createElement("a");
     a.href = url;
     a.download = "radiosity.png";
@@ -164,7 +174,12 @@ function downloadPng(): void {
     a.click();
     a.remove();
     setTimeout(() => URL.revokeObjectURL(url), 10_000);
-  }, "image/png");
+    setStatus("image downloaded");
+  } catch (e) {
+    showBanner(`image: ${String(e)}`, "check that radiosity serve is still running");
+  } finally {
+    button.disabled = false;
+  }
 }
 
 // Step: messages and status

@@ -2,7 +2,7 @@
 
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
-import type { MeshInfo, SceneInfo, ToneMapping } from "./api";
+import type { ImageCamera, MeshInfo, SceneInfo, ToneMapping } from "./api";
 import {
   backFragmentShader,
   backVertexShader,
@@ -161,6 +161,24 @@ export class View {
     this.diagonal = Math.max(min.distanceTo(max), 1e-6);
     if (first || resetCamera) this.resetView();
     this.dirty = true;
+  }
+
+  /** The camera of the view for the server's renderer: the canvas's drawing size, scaled down
+   *  to `maxSide` pixels on its longer side. */
+  imageCamera(maxSide: number): ImageCamera {
+    const size = this.renderer.getDrawingBufferSize(new THREE.Vector2());
+    const scale = Math.min(1, maxSide / Math.max(size.x, size.y, 1));
+    const target = this.controls ? this.controls.target : this.center;
+    const p = this.camera.position;
+    const u = this.camera.up;
+    return {
+      eye: [p.x, p.y, p.z],
+      look_at: [target.x, target.y, target.z],
+      up: [u.x, u.y, u.z],
+      fov: this.camera.fov,
+      width: Math.max(1, Math.round(size.x * scale)),
+      height: Math.max(1, Math.round(size.y * scale)),
+    };
   }
 
   /** Back to the scene's camera (also the first view). */

@@ -1,5 +1,5 @@
-//! HTTP routes (docs/viewer.md): the page's files, the JSON API, the GLB download and the
-//! WebSocket of frames, behind a Host/Origin check and a body limit.
+//! HTTP routes (docs/viewer.md): the page's files, the JSON API, the GLB and PNG downloads and
+//! the WebSocket of frames, behind a Host/Origin check and a body limit.
 
 use crate::assets::{Assets, Refused};
 use crate::edits;
@@ -28,6 +28,8 @@ pub struct App {
     pub assets: Arc<Assets>,
     /// Host header values accepted; empty: any (the server was opened to the network).
     pub hosts: Arc<Vec<String>>,
+    /// One image download renders at a time ([`crate::image`]).
+    pub rendering: Arc<tokio::sync::Semaphore>,
 }
 
 /// The router of the whole server.
@@ -39,6 +41,7 @@ pub fn router(app: App) -> Router {
         .route("/api/material", axum::routing::post(material))
         .route("/api/profile", axum::routing::post(profile_put).delete(profile_delete))
         .route("/api/baked.glb", get(baked))
+        .route("/api/image.png", get(crate::image::image))
         .route("/api/live", get(live))
         .fallback(asset)
         .layer(middleware::from_fn_with_state(app.clone(), guard))
@@ -46,7 +49,7 @@ pub fn router(app: App) -> Router {
         .with_state(app)
 }
 
-fn error(status: StatusCode, message: impl Into<String>, hint: impl Into<String>) -> Response {
+pub(crate) fn error(status: StatusCode, message: impl Into<String>, hint: impl Into<String>) -> Response {
     let body = serde_json::json!({"error": message.into(), "hint": hint.into()}).to_string();
     (status, [(header::CONTENT_TYPE, "application/json")], body).into_response()
 }

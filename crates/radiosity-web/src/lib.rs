@@ -9,6 +9,7 @@
 pub mod api;
 pub mod assets;
 pub mod edits;
+pub mod image;
 pub mod profile;
 pub mod session;
 
@@ -215,6 +216,7 @@ pub fn start(options: Options) -> Result<Server, Error> {
         shared: shared.clone(),
         assets: Arc::new(assets),
         hosts: Arc::new(hosts),
+        rendering: Arc::new(tokio::sync::Semaphore::new(1)),
     };
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let thread = std::thread::Builder::new()

@@ -110,6 +110,24 @@ fn get(addr: SocketAddr, path: &str) -> (u16, String) {
     )
 }
 
+/// A GET whose body is bytes: the head as text and the body.
+fn download(addr: SocketAddr, path: &str) -> (String, Vec<u8>) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nConnection: close\r\n\r\n",
+        addr.port()
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    s.read_to_end(&mut out).unwrap();
+    let split = out.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
+    (
+        String::from_utf8_lossy(&out[..split]).into_owned(),
+        out[split..].to_vec(),
+    )
+}
+
 fn post(addr: SocketAddr, path: &str, body: &str) -> (u16, String) {
     raw(
         addr,
@@ -267,20 +285,10 @@ fn the_baked_download_is_a_glb_of_the_current_light() {
     let fx = Fixture::new(false);
     let a = fx.addr();
     wait_frame(a, |f| f["converged"] == true);
-    let mut s = TcpStream::connect(a).unwrap();
-    write!(
-        s,
-        "GET /api/baked.glb?exposure=1&tone=reinhard HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nConnection: close\r\n\r\n",
-        a.port()
-    )
-    .unwrap();
-    let mut out = Vec::new();
-    s.read_to_end(&mut out).unwrap();
-    let split = out.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
-    let head = String::from_utf8_lossy(&out[..split]);
+    let (head, glb) = download(a, "/api/baked.glb?exposure=1&tone=reinhard");
     assert!(head.starts_with("HTTP/1.1 200"), "{head}");
     assert!(head.contains("model/gltf-binary"));
-    let glb = &out[split..];
+    let glb = &glb[..];
     assert_eq!(&glb[..4], b"glTF");
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("baked.glb");
@@ -290,6 +298,47 @@ fn the_baked_download_is_a_glb_of_the_current_light() {
     assert!(triangles > 100, "{triangles} triangles");
     assert_eq!(get(a, "/api/baked.glb?tone=sepia").0, 400);
     assert_eq!(get(a, "/api/baked.glb?exposure=nan").0, 400);
+}
+
+/// The image download is the core's render of the current light from the asked camera: a lit
+/// PNG of the asked size; bad cameras, sizes, exposures and tone curves are refused with 400
+/// and a hint.
+#[test]
+fn the_image_download_is_the_renderers_image_from_the_pages_camera() {
+    let fx = Fixture::new(false);
+    let a = fx.addr();
+    wait_frame(a, |f| f["converged"] == true);
+    // a camera inside the room (the scene's own looks at the back of the near wall)
+    let query = "eye=0.5,0.5,0.05&look_at=0.5,0.5,1&up=0,1,0&fov=80&width=48&height=32&exposure=0&tone=clamp";
+    let (head, body) = download(a, &format!("/api/image.png?{query}"));
+    assert!(head.starts_with("HTTP/1.1 200"), "{head}");
+    assert!(head.contains("image/png"), "{head}");
+    let png = image::load_from_memory(&body).unwrap().to_rgb8();
+    assert_eq!((png.width(), png.height()), (48, 32));
+    // lit: the room is not black
+    let mean: f64 = png
+        .pixels()
+        .map(|p| p.0.iter().map(|&c| c as f64).sum::<f64>())
+        .sum::<f64>()
+        / (48.0 * 32.0 * 3.0);
+    assert!(mean > 5.0, "mean pixel {mean}");
+    for bad in [
+        "eye=0,0&look_at=0,0,1&fov=40&width=8&height=8",
+        "eye=0,0,0&look_at=0,0,1&fov=180&width=8&height=8",
+        "eye=0,0,0&look_at=0,0,1&fov=40&width=0&height=8",
+        "eye=0,0,0&look_at=0,0,1&fov=40&width=5000&height=8",
+        "eye=0,0,0&look_at=0,0,0&fov=40&width=8&height=8",
+        "eye=nan,0,0&look_at=0,0,1&fov=40&width=8&height=8",
+        "eye=0,0,0&look_at=0,0,1&fov=40&width=8&height=8&exposure=99",
+        "eye=0,0,0&look_at=0,0,1&fov=40&width=8&height=8&tone=sepia",
+    ] {
+        let (status, text) = get(a, &format!("/api/image.png?{bad}"));
+        assert_eq!(status, 400, "{bad}: {text}");
+        assert!(
+            body_json(&text)["hint"].as_str().is_some_and(|h| !h.is_empty()),
+            "{bad}: {text}"
+        );
+    }
 }
 
 #[test]

@@ -1,9 +1,18 @@
 //! Burial: whether points of a surface lie inside a closed object (under a block's foot, behind
 //! the lowered light), so that the buried part of an element neither receives nor sends light.
 //! A point is buried when most of three rays along and around the normal first meet the back
-//! of a one-sided polygon (the third is cast only when the first two disagree). This stands in
-//! for discontinuity meshing along contact lines; it needs closed objects to be one-sided
+//! of a one-sided polygon (the third is cast only when the first two disagree), and four grazing
+//! rays, 80° from the normal on both sides of both tangents, do too. This stands in for
+//! discontinuity meshing along contact lines; it needs closed objects to be one-sided
 //! (two-sided materials opt out).
+//!
+//! Invariant: only a closed one-sided shell buries. A point under an open one-sided surface (a
+//! screen between two plates, a shelf) sees past its edges along the grazing rays, so it stays
+//! exposed and merely shadowed: without the grazing rays it was counted buried, the element's
+//! exposed area shrank, and its view factors came out non-reciprocal (0.110 from the lower of
+//! two unit plates against 0.092 back, under a one-sided half screen). A closed shell in contact
+//! with a surface (the blocks on the floor, whose bottom is the floor itself) meets every grazing
+//! ray from the inside. The grazing rays are cast only where the first votes say buried.
 
 use super::bvh::Bvh;
 use super::polygon::{bilinear, plane_basis};
@@ -12,32 +21,59 @@ use glam::DVec3;
 /// Resolution of the burial mask of an element, per parameter direction.
 pub const MASK: usize = 6;
 
-/// The three burial directions at a surface with normal `n`: the normal and two tilted by 60°.
-pub fn burial_directions(n: DVec3) -> [DVec3; 3] {
-    let (u, _) = plane_basis(n);
-    [
-        n,
-        n * 0.5 + u * 0.866_025_403_784_438_6,
-        n * 0.5 - u * 0.866_025_403_784_438_6,
-    ]
+/// The rays that decide burial at a surface with normal n: three votes (the normal and two
+/// tilted by 60°) and four grazing confirmations (80° from the normal towards ±u and ±v).
+#[derive(Clone, Copy, Debug)]
+pub struct BurialRays {
+    vote: [DVec3; 3],
+    confirm: [DVec3; 4],
 }
 
-/// Whether the point x is buried inside a closed object: the majority of three rays
-/// ([`burial_directions`]) first meet the back of a one-sided polygon (`own` ignored). The third
-/// ray is cast only when the first two disagree. Returns the verdict and the rays cast.
-pub fn buried_at(bvh: &Bvh, two_sided: &[bool], x: DVec3, dirs: &[DVec3; 3], own: u32, eps: f64) -> (bool, u64) {
-    let vote = |d: DVec3| {
+/// The burial rays at a surface with normal `n` ([`BurialRays`]).
+pub fn burial_directions(n: DVec3) -> BurialRays {
+    const SIN60: f64 = 0.866_025_403_784_438_6;
+    // cos 80°, sin 80°
+    const COS80: f64 = 0.173_648_177_666_930_35;
+    const SIN80: f64 = 0.984_807_753_012_208_1;
+    let (u, v) = plane_basis(n);
+    BurialRays {
+        vote: [n, n * 0.5 + u * SIN60, n * 0.5 - u * SIN60],
+        confirm: [
+            n * COS80 + u * SIN80,
+            n * COS80 - u * SIN80,
+            n * COS80 + v * SIN80,
+            n * COS80 - v * SIN80,
+        ],
+    }
+}
+
+/// Whether the point x is buried inside a closed object: the majority of the three votes of
+/// [`burial_directions`] and all four grazing rays first meet the back of a one-sided polygon
+/// (`own` ignored). The third vote is cast only when the first two disagree, the grazing rays
+/// only when the votes say buried. Returns the verdict and the rays cast.
+pub fn buried_at(bvh: &Bvh, two_sided: &[bool], x: DVec3, rays: &BurialRays, own: u32, eps: f64) -> (bool, u64) {
+    let back_of_one_sided = |d: DVec3| {
         bvh.closest_hit(x, d, eps, f64::INFINITY, &[own]).is_some_and(|h| {
             let tag = bvh.tag(h.prim) as usize;
             !h.front && !two_sided.get(tag).copied().unwrap_or(false)
         })
     };
-    let (a, b) = (vote(dirs[0]), vote(dirs[1]));
-    if a == b {
+    let (a, b) = (back_of_one_sided(rays.vote[0]), back_of_one_sided(rays.vote[1]));
+    let (voted, mut cast) = if a == b {
         (a, 2)
     } else {
-        (vote(dirs[2]), 3)
+        (back_of_one_sided(rays.vote[2]), 3)
+    };
+    if !voted {
+        return (false, cast);
     }
+    for &d in &rays.confirm {
+        cast += 1;
+        if !back_of_one_sided(d) {
+            return (false, cast);
+        }
+    }
+    (true, cast)
 }
 
 /// Which of a MASK × MASK grid of points of an element are buried inside a closed object

@@ -348,8 +348,10 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     }
     let cam = CameraRays::new(input.camera)?;
     let mut lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
-    let smooth = Smoothing::new(el, input.surfaces, input.settings.crease_angle);
-    if input.settings.mode == RenderMode::Interpolate {
+    // the gather mode shades flat: no smoothing to build there
+    let smooth = (input.settings.mode != RenderMode::Gather)
+        .then(|| Smoothing::new(el, input.surfaces, input.settings.crease_angle));
+    if let (RenderMode::Interpolate, Some(smooth)) = (input.settings.mode, &smooth) {
         lookup.vertex = smooth.values(el, &lookup.vertex);
     }
     let (w, h) = (input.camera.width, input.camera.height);
@@ -358,7 +360,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let gather = (input.settings.mode == RenderMode::Gather)
         .then(|| DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires));
     let mut direct = None;
-    if input.settings.mode == RenderMode::Direct {
+    if let (RenderMode::Direct, Some(smooth)) = (input.settings.mode, &smooth) {
         let light = DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires);
         if light.len() > MAX_LUMINAIRES {
             progress.message(&format!(
@@ -379,7 +381,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
                 &lookup.bvh,
                 &lookup.prim_element,
             );
-            direct = Some((light, smooth.values(el, &values)));
+            direct = Some((light, smooth.values(el, &values), smooth));
         }
     }
 
@@ -389,16 +391,8 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
         if let Some(light) = &gather {
             gather_sample(&lookup, light, input, o, d, rng)
-        } else if let Some((light, vertex_indirect)) = &direct {
-            direct_sample(
-                &lookup,
-                light,
-                vertex_indirect,
-                (&smooth, input.surfaces),
-                o,
-                d,
-                scratch,
-            )
+        } else if let Some((light, vertex_indirect, smooth)) = &direct {
+            direct_sample(&lookup, light, vertex_indirect, (smooth, input.surfaces), o, d, scratch)
         } else {
             match lookup.hit(o, d, &[]) {
                 Some((e, _, wts)) => {

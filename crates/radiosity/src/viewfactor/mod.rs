@@ -41,6 +41,9 @@ pub struct Facets {
     pub groups: Vec<String>,
     /// Notes about faces whose factors are uncertain (non-planar, zero area).
     pub warnings: Vec<String>,
+    /// Whether each facet is the back side of the facet before it: one two-sided polygon, whose
+    /// sides are two rows and columns but one obstacle (empty: none is).
+    pub back: Vec<bool>,
 }
 
 impl Facets {
@@ -80,6 +83,10 @@ impl Facets {
             });
             out.group.push(s.object as u32);
             out.pieces.push(vec![s.polygon.clone()]);
+            out.back.push(s.back);
+        }
+        if !out.back.iter().any(|&b| b) {
+            out.back.clear();
         }
         // single-face objects keep the plain object name
         for (i, s) in surfaces.surfaces.iter().enumerate() {
@@ -128,6 +135,44 @@ impl Facets {
     pub fn is_empty(&self) -> bool {
         self.names.is_empty()
     }
+
+    /// Whether facet `f` is the back side of facet f − 1 ([`Facets::back`]).
+    pub fn is_back(&self, f: usize) -> bool {
+        self.back.get(f).copied().unwrap_or(false)
+    }
+
+    /// Checks that each back facet follows a front one of one piece and mirrors it.
+    pub fn check_sides(&self) -> Result<()> {
+        if self.back.is_empty() {
+            return Ok(());
+        }
+        let bad = |f: usize, why: &str| {
+            Err(Error::Invalid {
+                message: format!("facet {} ('{}') is marked as a back side, but {why}", f, self.names[f]),
+                hint: "a back facet follows its front facet and has its vertices in reverse order".into(),
+            })
+        };
+        if self.back.len() != self.len() {
+            return Err(Error::Invalid {
+                message: format!("{} back-side flags for {} facets", self.back.len(), self.len()),
+                hint: "give one flag per facet, or none".into(),
+            });
+        }
+        for f in (0..self.len()).filter(|&f| self.back[f]) {
+            if f == 0 || self.back[f - 1] {
+                return bad(f, "the facet before it is not a front side");
+            }
+            let (front, back) = (&self.pieces[f - 1], &self.pieces[f]);
+            let mirrored = front.len() == 1
+                && back.len() == 1
+                && front[0].len() == back[0].len()
+                && front[0].iter().rev().all(|v| back[0].contains(v));
+            if !mirrored {
+                return bad(f, "its polygon is not the front facet's, reversed");
+            }
+        }
+        Ok(())
+    }
 }
 
 fn split_face(poly: &[DVec3], f: usize, nonplanar: &mut Vec<usize>, degenerate: &mut Vec<usize>) -> Vec<Vec<DVec3>> {
@@ -151,13 +196,21 @@ fn split_face(poly: &[DVec3], f: usize, nonplanar: &mut Vec<usize>, degenerate: 
 /// elements are consecutive) and each element's facet. Facets are cut into elements of at most
 /// `element_size` if given (one element per facet piece otherwise).
 fn elements(facets: &Facets, element_size: Option<f64>) -> Result<(Surfaces, Elements, Vec<usize>)> {
-    // Step: a scene of one-sided polygons, one object per facet piece
+    // Step: a scene of polygons, one object per facet piece; a front facet whose back side
+    // is the next facet is one two-sided polygon (its sides share one obstacle, so neither
+    // blocks the other's pairs), the others one-sided
+    facets.check_sides()?;
     let mut objects = Vec::new();
     let mut piece_facet = Vec::new();
+    let mut two_sided = Vec::new();
     for (f, pieces) in facets.pieces.iter().enumerate() {
+        if facets.is_back(f) {
+            continue;
+        }
         for p in pieces {
             objects.push((facets.names[f].clone(), p.clone()));
             piece_facet.push(f);
+            two_sided.push(facets.is_back(f + 1));
         }
     }
     if objects.is_empty() {
@@ -168,7 +221,15 @@ fn elements(facets: &Facets, element_size: Option<f64>) -> Result<(Surfaces, Ele
     }
     let all: Vec<DVec3> = facets.pieces.iter().flatten().flatten().copied().collect();
     let diag = crate::geometry::polygon::bounding_diagonal(&all);
-    let (objects, materials) = crate::scene::polygon_objects(objects);
+    let (mut objects, mut materials) = crate::scene::polygon_objects(objects);
+    if two_sided.iter().any(|&t| t) {
+        let mut both = materials[0].clone();
+        both.two_sided = true;
+        materials.push(both);
+        for (o, &t) in objects.iter_mut().zip(&two_sided) {
+            o.material = usize::from(t);
+        }
+    }
     let surfaces = crate::modeling::build(
         &objects,
         &materials,
@@ -176,7 +237,10 @@ fn elements(facets: &Facets, element_size: Option<f64>) -> Result<(Surfaces, Ele
     )?;
     let el = crate::mesh::discretize(&surfaces, &materials, 1)?;
     let element_facet: Vec<usize> = (0..el.len())
-        .map(|i| piece_facet[surfaces.surfaces[el.surface[i] as usize].object])
+        .map(|i| {
+            let s = &surfaces.surfaces[el.surface[i] as usize];
+            piece_facet[s.object] + usize::from(s.back)
+        })
         .collect();
     debug_assert!(element_facet.windows(2).all(|w| w[0] <= w[1]));
     Ok((surfaces, el, element_facet))

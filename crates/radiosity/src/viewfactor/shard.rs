@@ -105,6 +105,9 @@ pub fn mesh_hash(facets: &Facets) -> String {
             }
         }
     }
+    for &b in &facets.back {
+        eat(u64::from(b));
+    }
     format!("{h:016x}")
 }
 

@@ -16,6 +16,9 @@ struct Header {
     group: Vec<u32>,
     groups: Vec<String>,
     warnings: Vec<String>,
+    /// Which facets are back sides ([`Facets::back`]; empty: none).
+    #[serde(default)]
+    back: Vec<bool>,
     /// Vertex count of each piece of each facet.
     pieces: Vec<Vec<u32>>,
     method: String,
@@ -38,6 +41,7 @@ pub fn encode(facets: &Facets, settings: &FormFactorSettings) -> Vec<u8> {
         group: facets.group.clone(),
         groups: facets.groups.clone(),
         warnings: facets.warnings.clone(),
+        back: facets.back.clone(),
         pieces: facets
             .pieces
             .iter()
@@ -123,6 +127,8 @@ pub fn decode(bytes: &[u8]) -> Result<(Facets, FormFactorSettings)> {
         group: h.group,
         groups: h.groups,
         warnings: h.warnings,
+        back: h.back,
     };
+    facets.check_sides().map_err(|_| bad("back sides"))?;
     Ok((facets, settings))
 }

@@ -164,3 +164,121 @@ fn clipped_visibility_is_exact_where_elements_straddle_the_partition() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The view factors of `facets` with the tables' default options, facets cut into elements of
+/// `element_size` if given.
+fn default_factors(
+    facets: &radiosity::viewfactor::Facets,
+    element_size: Option<f64>,
+) -> radiosity::viewfactor::ViewFactors {
+    use radiosity::viewfactor::ViewFactorOptions;
+    let options = ViewFactorOptions {
+        element_size,
+        ..ViewFactorOptions::DEFAULT
+    };
+    let (vf, _) = options
+        .compute(facets, FormFactorSettings::default(), &radiosity::progress::Silent)
+        .unwrap();
+    vf
+}
+
+/// An open one-sided surface shadows; it does not bury. Two unit plates one apart face each
+/// other, and a one-sided screen at mid-height, facing up, covers the half x < ½. A line from
+/// (x₁, 0) to (x₂, 1) crosses the screen where (x₁ + x₂)/2 < ½, and x ↦ 1 − x swaps the hidden
+/// lines with the seen ones, so the screen hides exactly half: F = ½ F_C11(1, 1, 1) both ways.
+/// Counting the lower plate's part under the screen as buried (inside a closed object) shrank its
+/// exposed area and gave 0.110 up against 0.092 down.
+#[test]
+fn an_open_one_sided_screen_shadows_without_burying() {
+    use glam::DVec3;
+    use radiosity::viewfactor::Facets;
+    let quad = |z: f64, x1: f64, up: bool| {
+        let mut q = vec![
+            DVec3::new(0.0, 0.0, z),
+            DVec3::new(x1, 0.0, z),
+            DVec3::new(x1, 1.0, z),
+            DVec3::new(0.0, 1.0, z),
+        ];
+        if !up {
+            q.reverse();
+        }
+        vec![q]
+    };
+    let facets = Facets {
+        pieces: vec![quad(0.0, 1.0, true), quad(1.0, 1.0, false), quad(0.5, 0.5, true)],
+        names: vec!["lower".into(), "upper".into(), "screen".into()],
+        group: vec![0, 1, 2],
+        groups: vec!["lower".into(), "upper".into(), "screen".into()],
+        ..Default::default()
+    };
+    let want = 0.5 * howell_c11(1.0, 1.0, 1.0);
+    for element_size in [None, Some(0.25)] {
+        let vf = default_factors(&facets, element_size);
+        for (a, b) in [(0, 1), (1, 0)] {
+            let got = vf.f(a, b);
+            assert!(
+                ((got - want) / want).abs() < 1e-4,
+                "element size {element_size:?}: F({a}→{b}) = {got}, want {want}"
+            );
+        }
+    }
+}
+
+/// The two sides of a two-sided polygon are two rows and columns but one obstacle. A box's top
+/// (0.6 m square) faces a two-sided panel of the same size 0.2 m above it: the top sees the
+/// panel's lower side by the closed form F_C11(0.6, 0.6, 0.2) = 0.547382 and its upper side not
+/// at all, both ways (equal areas). When the sides were two coincident one-sided polygons, each
+/// blocked the other: 0.543 up against 0.498 down, and with 0.1 m elements factors above one.
+#[test]
+fn the_sides_of_a_two_sided_panel_do_not_block_each_other() {
+    use radiosity::viewfactor::Facets;
+    let text = r#"
+[camera]
+eye = [0, 1, 4]
+look_at = [0, 0, 0]
+fov = 40
+resolution = [8, 8]
+[materials]
+grey = { reflectance = 0.5 }
+panel = { reflectance = 0.5, two_sided = true }
+[[objects]]
+name = "box"
+type = "box"
+material = "grey"
+min = [-0.3, 0, -0.3]
+max = [0.3, 0.6, 0.3]
+[[objects]]
+name = "panel"
+type = "polygon"
+material = "panel"
+vertices = [[-0.3, 0.8, -0.3], [0.3, 0.8, -0.3], [0.3, 0.8, 0.3], [-0.3, 0.8, 0.3]]
+"#;
+    let scene = radiosity::scene::parse_str(text, "panel.toml", None).unwrap();
+    let facets = Facets::from_surfaces(&radiosity::pipeline::surfaces(&scene).unwrap());
+    let index = |name: &str| facets.names.iter().position(|n| n == name).unwrap();
+    let (top, lower, upper) = (index("box/3"), index("panel/0"), index("panel/1-back"));
+    assert!(facets.is_back(upper) && !facets.is_back(lower));
+    let want = howell_c11(0.6, 0.6, 0.2);
+    for element_size in [None, Some(0.1)] {
+        let vf = default_factors(&facets, element_size);
+        for (a, b) in [(top, lower), (lower, top)] {
+            let got = vf.f(a, b);
+            assert!(
+                ((got - want) / want).abs() < 1e-4,
+                "element size {element_size:?}: F({}→{}) = {got}, want {want}",
+                facets.names[a],
+                facets.names[b]
+            );
+        }
+        assert_eq!(vf.f(top, upper), 0.0);
+        assert_eq!(vf.f(upper, top), 0.0);
+        for a in 0..facets.len() {
+            let sum: f64 = (0..facets.len()).map(|b| vf.f(a, b)).sum();
+            assert!(
+                sum <= 1.0 + 1e-4,
+                "element size {element_size:?}: row {} sums to {sum}",
+                facets.names[a]
+            );
+        }
+    }
+}

@@ -98,7 +98,13 @@ fn sharded_equals_single_bit_for_bit_for_every_method() {
 #[test]
 fn the_sparse_facet_matrix_is_symmetric_and_closed() {
     let facets = Facets::from_mesh(&boxes());
-    let s = settings(FormFactorMethod::Analytic);
+    // exact visibility, the tables' default: with 16 sampled rays per pair the floor's row
+    // sum is off by a ray or two in sixteen (0.877) where the block's foot crosses the cells
+    // of the floor's burial mask, which the rays then find blocked
+    let s = FormFactorSettings {
+        visibility: radiosity::scene::Visibility::Clip,
+        ..settings(FormFactorMethod::Analytic)
+    };
     let (vf, _) = compute(&facets, &s, None, 1024, &Silent).unwrap();
     let dense = vf.dense_coupling();
     let n = vf.len();
@@ -109,7 +115,8 @@ fn the_sparse_facet_matrix_is_symmetric_and_closed() {
     }
     let row_sums: Vec<f64> = (0..6).map(|a| (0..n).map(|b| vf.f(a, b)).sum()).collect();
     for (a, r) in row_sums.iter().enumerate() {
-        // 16 visibility rays per pair of large faces: a coarse answer
+        // one element per face: the burial mask resolves the block's foot to a sixth of the
+        // floor's side (the floor's row sums to 0.972)
         assert!((r - 1.0).abs() < 0.1, "room face {a} sees {r} of its hemisphere");
     }
 }
