@@ -9,11 +9,23 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub(crate) struct ViewFactorArgs {
-    /// A mesh (.obj, .stl, .ply, .gltf, .glb) or a scene (.toml).
+    /// A mesh (.obj, .stl, .ply, .gltf, .glb), a scene (.toml) or a View3D file (.vs3: its
+    /// surfaces by name, combined as it says, obstructions blocking only; encl=1 makes the
+    /// matrix reciprocal and closed unless --enforce is given).
     pub(crate) input: PathBuf,
-    /// Output: .csv (with names), .npy (dense float64) or .npz (sparse COO for scipy).
+    /// Output: .csv (with names), .npy (dense float64), .npz (sparse COO for scipy), .idf
+    /// (EnergyPlus), or any name with --format.
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// Write View3D's text view-factor file (view3d: header, areas, rows, emissivities;
+    /// script-F when the .vs3 has emit=1) or EnergyPlus ZoneProperty:UserViewFactors:BySurfaceName
+    /// (energyplus; the default for .idf) instead of the format the extension names.
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<radiosity::io::view3d::output::View3dFormat>,
+    /// The EnergyPlus zone the factors belong to (default: the input's file name without its
+    /// extension).
+    #[arg(long)]
+    pub(crate) zone: Option<String>,
     #[command(flatten)]
     pub(crate) factors: FactorArgs,
     #[command(flatten)]
@@ -85,8 +97,22 @@ impl FactorArgs {
 #[derive(clap::Args)]
 pub(crate) struct ThermalArgs {
     /// The scene (.toml) with its thermal model: `emissivity` per material, one boundary
-    /// condition per object, `[thermal]` ambient (docs/scene-format.md).
+    /// condition per object, `[thermal]` ambient (docs/scene-format.md). Or a View3D file
+    /// (.vs3) with its emissivities: each surface's boundary condition by --temperature,
+    /// --heat-flux or --adiabatic, the ambient by --ambient.
     pub(crate) scene: PathBuf,
+    /// .vs3 only: fix a surface's temperature, NAME=KELVIN (repeat for each surface).
+    #[arg(long, value_name = "NAME=K")]
+    pub(crate) temperature: Vec<String>,
+    /// .vs3 only: fix a surface's net radiative heat flux, NAME=W/m² (positive: it gives off heat).
+    #[arg(long, value_name = "NAME=W/m²", allow_hyphen_values = true)]
+    pub(crate) heat_flux: Vec<String>,
+    /// .vs3 only: a re-radiating surface (net flux 0), by name.
+    #[arg(long, value_name = "NAME")]
+    pub(crate) adiabatic: Vec<String>,
+    /// .vs3 only: the temperature of the black ambient an open enclosure sees, K.
+    #[arg(long, value_name = "K")]
+    pub(crate) ambient: Option<f64>,
     /// Results (.csv): per object name, area, emissivity, T [K], q [W/m²], Q [W], J, G [W/m²].
     #[arg(short, long)]
     pub(crate) output: PathBuf,

@@ -3,6 +3,7 @@
 use crate::report::Bars;
 use crate::ThermalArgs;
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
+use radiosity::scene::Boundary;
 use radiosity::thermal::script_f;
 use radiosity::Error;
 use std::sync::Arc;
@@ -22,8 +23,23 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
         .chain(a.script_f.as_deref())
         .collect();
     radiosity::io::inputs::check_outputs(&outputs, &[a.scene.as_path()])?;
-    let scene = radiosity::scene::load_with(&a.scene, a.files.files())?;
-    crate::formats::check_outputs(&outputs, None, &scene)?;
+    let is_vs3 = a
+        .scene
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("vs3"));
+    let boundaries = boundaries(a, is_vs3)?;
+    let (vs3, scene) = if is_vs3 {
+        let v = radiosity::io::view3d::read_vs3(&a.scene)?;
+        for w in v.warnings() {
+            eprintln!("warning: {w}");
+        }
+        (Some(v), None)
+    } else {
+        let scene = radiosity::scene::load_with(&a.scene, a.files.files())?;
+        crate::formats::check_outputs(&outputs, None, &scene)?;
+        (None, Some(scene))
+    };
 
     // Step: the facets' view factors, the problem, the solve
     let bars = Arc::new(Bars::new(a.quiet));
@@ -32,7 +48,11 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
         crate::interrupt::stop_with(move || b.cancel())
     };
     let started = std::time::Instant::now();
-    let (problem, stats) = radiosity::pipeline::thermal_problem(&scene, &options, bars.as_ref())?;
+    let (problem, stats) = match (&vs3, &scene) {
+        (Some(v), _) => radiosity::pipeline::thermal_problem_vs3(v, &boundaries, a.ambient, &options, bars.as_ref())?,
+        (_, Some(s)) => radiosity::pipeline::thermal_problem(s, &options, bars.as_ref())?,
+        _ => unreachable!("a scene or a View3D file"),
+    };
     let factors_seconds = started.elapsed().as_secs_f64();
     let solution = problem.solve()?;
     let exchange = match &a.script_f {
@@ -86,4 +106,43 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// The boundary conditions given by flags (a .vs3 file's), by surface name.
+fn boundaries(a: &ThermalArgs, is_vs3: bool) -> Result<Vec<(String, Boundary)>, Error> {
+    let given = !a.temperature.is_empty() || !a.heat_flux.is_empty() || !a.adiabatic.is_empty() || a.ambient.is_some();
+    if !is_vs3 {
+        if given {
+            return Err(Error::Invalid {
+                message: "--temperature, --heat-flux, --adiabatic and --ambient apply to a View3D file (.vs3) only".into(),
+                hint: "a scene gives its boundary conditions per object and its ambient in [thermal] (docs/scene-format.md)".into(),
+            });
+        }
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    for (flag, values, make) in [
+        (
+            "--temperature",
+            &a.temperature,
+            Boundary::Temperature as fn(f64) -> Boundary,
+        ),
+        ("--heat-flux", &a.heat_flux, Boundary::HeatFlux as fn(f64) -> Boundary),
+    ] {
+        for v in values {
+            let parsed = v
+                .rsplit_once('=')
+                .and_then(|(name, x)| Some((name.trim(), x.trim().parse::<f64>().ok()?)))
+                .filter(|(name, _)| !name.is_empty());
+            let Some((name, x)) = parsed else {
+                return Err(Error::Invalid {
+                    message: format!("{flag} {v} is not NAME=NUMBER"),
+                    hint: format!("e.g. {flag} floor=300 (the surface's name in the .vs3 file)"),
+                });
+            };
+            out.push((name.to_string(), make(x)));
+        }
+    }
+    out.extend(a.adiabatic.iter().map(|n| (n.clone(), Boundary::Adiabatic)));
+    Ok(out)
 }

@@ -4,6 +4,8 @@
 use crate::report::Bars;
 use crate::{MergeArgs, ViewFactorArgs};
 use radiosity::io::matrix::{write_matrix, MatrixFormat};
+use radiosity::io::view3d::output::View3dFormat;
+use radiosity::io::view3d::Vs3;
 use radiosity::scene::FormFactorMethod;
 use radiosity::viewfactor::{Facets, Finished, Shard, Summary};
 use radiosity::Error;
@@ -13,13 +15,14 @@ use std::sync::Arc;
 pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     // Step: check arguments before any work
     let rows = a.rows.as_deref().map(parse_rows).transpose()?;
+    let format = View3dFormat::choose(&a.output, a.format);
     if rows.is_some() {
         check_shard_args(a)?;
-    } else {
+    } else if format.is_none() {
         MatrixFormat::from_path(&a.output)?;
     }
     check_threshold(a.matrix.threshold)?;
-    let options = a.factors.options(a.matrix.enforce.clone())?;
+    let mut options = a.factors.options(a.matrix.enforce.clone())?;
     crate::check_threads(a.threads)?;
     if let Some(t) = a.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
@@ -36,7 +39,18 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
-    let (facets, settings) = if is_scene {
+    let vs3 = has_extension(&a.input, "vs3")
+        .then(|| radiosity::io::view3d::read_vs3(&a.input))
+        .transpose()?;
+    let (facets, settings) = if let Some(v) = &vs3 {
+        for w in v.warnings() {
+            eprintln!("warning: {w}");
+        }
+        if a.matrix.enforce.is_empty() {
+            options.corrections = v.corrections();
+        }
+        (Facets::from_vs3(v), Default::default())
+    } else if is_scene {
         let scene = radiosity::scene::load_with(&a.input, a.files.files())?;
         crate::formats::check_outputs(&[&a.output], None, &scene)?;
         (
@@ -49,7 +63,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     };
     let labels = match &a.matrix.labels {
         None => None,
-        Some(p) => Some(read_labels(p, facets.len())?),
+        Some(p) => Some(read_labels(p, facets.rows())?),
     };
     for w in &facets.warnings {
         eprintln!("warning: {w}");
@@ -63,11 +77,11 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
     };
     let started = std::time::Instant::now();
     if let Some((start, end)) = rows {
-        let end = end.unwrap_or(facets.len());
-        if start > end || end > facets.len() {
+        let end = end.unwrap_or(facets.rows());
+        if start > end || end > facets.rows() {
             return Err(Error::Invalid {
-                message: format!("--rows {start}:{end} is not within the {} facets", facets.len()),
-                hint: format!("give --rows START:END with 0 <= START <= END <= {}", facets.len()),
+                message: format!("--rows {start}:{end} is not within the {} facets", facets.rows()),
+                hint: format!("give --rows START:END with 0 <= START <= END <= {}", facets.rows()),
             });
         }
         let shard = options.compute_shard(&facets, settings, start..end, bars.as_ref())?;
@@ -76,8 +90,8 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         if !a.quiet {
             eprintln!(
                 "  rows {start}:{end} of {} × {} view factors ({:?}) in {:.3}s: {} stored, {} facet pairs, {} rays",
-                facets.len(),
-                facets.len(),
+                facets.rows(),
+                facets.rows(),
                 options.method,
                 started.elapsed().as_secs_f64(),
                 shard.data.len(),
@@ -92,7 +106,8 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         return Ok(());
     }
     let (vf, stats) = options.compute(&facets, settings, bars.as_ref())?;
-    let grouping = grouping(&labels, a.matrix.groups, &facets.group, &facets.groups);
+    let combine = vs3.as_ref().is_some_and(Vs3::combines);
+    let grouping = grouping(&labels, a.matrix.groups || combine, &facets.group, &facets.groups);
     let done = radiosity::viewfactor::finish(vf, grouping, &options.corrections, !a.quiet);
     drop(stop);
     let what = format!(
@@ -109,13 +124,42 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         stats.pairs,
         stats.rays
     );
-    write_finished(&done, &a.output, a.matrix.threshold, a.quiet, &what)
+    let target = Target {
+        path: &a.output,
+        format,
+        vs3: vs3.as_ref(),
+        zone: a.zone.clone().unwrap_or_else(|| {
+            a.input
+                .file_stem()
+                .map_or_else(|| "zone".into(), |s| s.to_string_lossy().into_owned())
+        }),
+    };
+    write_finished(&done, &target, a.matrix.threshold, a.quiet, &what)
+}
+
+/// Where and how a finished matrix is written.
+struct Target<'a> {
+    path: &'a Path,
+    /// View3D's or EnergyPlus' format; `None`: the matrix format of the extension.
+    format: Option<View3dFormat>,
+    vs3: Option<&'a Vs3>,
+    zone: String,
+}
+
+fn has_extension(path: &Path, ext: &str) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
 /// Writes a finished matrix (a signal now removes the unfinished file) and its summary.
-fn write_finished(done: &Finished, output: &Path, threshold: f64, quiet: bool, what: &str) -> Result<(), Error> {
+fn write_finished(done: &Finished, target: &Target, threshold: f64, quiet: bool, what: &str) -> Result<(), Error> {
     let vf = &done.vf;
-    write_matrix(output, &vf.names, threshold, &|i, buf| vf.sparse_row(i, buf))?;
+    let output = target.path;
+    match target.format {
+        Some(f) => radiosity::pipeline::write_view3d_output(output, f, vf, target.vs3, &target.zone)?,
+        None => write_matrix(output, &vf.names, threshold, &|i, buf| vf.sparse_row(i, buf))?,
+    }
     if !quiet {
         eprintln!("  {} × {} view factors {what}", vf.len(), vf.len());
         if let Some(b) = &done.before {
@@ -158,7 +202,13 @@ pub fn merge(a: &MergeArgs) -> Result<(), Error> {
         merged.stats.pairs,
         merged.stats.rays
     );
-    write_finished(&done, &a.output, a.matrix.threshold, a.quiet, &what)
+    let target = Target {
+        path: &a.output,
+        format: None,
+        vs3: None,
+        zone: String::new(),
+    };
+    write_finished(&done, &target, a.matrix.threshold, a.quiet, &what)
 }
 
 /// The groups to sum into: the labels' when given, else the facets' own with --groups.
@@ -214,6 +264,7 @@ fn check_shard_args(a: &ViewFactorArgs) -> Result<(), Error> {
         });
     }
     let later = [
+        ("--format", a.format.is_some()),
         ("--groups", a.matrix.groups),
         ("--labels", a.matrix.labels.is_some()),
         ("--enforce", !a.matrix.enforce.is_empty()),

@@ -14,6 +14,7 @@ pub mod mitsuba;
 pub mod model;
 pub mod temporary;
 pub mod thermal;
+pub mod view3d;
 
 use crate::error::{Error, Result};
 use crate::render::Image;

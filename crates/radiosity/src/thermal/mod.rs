@@ -28,7 +28,7 @@ mod solve;
 
 pub use crate::scene::{Boundary, CELSIUS_OFFSET};
 pub use model::{Conditioning, ThermalProblem, ThermalSurface, MAX_OPEN_FRACTION};
-pub use script_f::{script_f, ScriptF};
+pub use script_f::{script_f, script_f_of, ScriptF};
 pub use solve::{GroupResult, ThermalSolution, AMBIENT_ANCHOR};
 
 /// The Stefan–Boltzmann constant σ, W/(m² K⁴) (CODATA 2018, exact in the SI).

@@ -58,6 +58,15 @@ pub fn script_f(problem: &ThermalProblem) -> Result<ScriptF> {
     })
 }
 
+/// The total exchange factors of a view-factor matrix whose rows have emissivities
+/// `emissivity`: a closed enclosure (rows made to sum to 1), or open (`closed = false`: each
+/// row's rest goes to a black ambient, 𝓕_i,amb).
+pub fn script_f_of(vf: &crate::viewfactor::ViewFactors, emissivity: &[f64], closed: bool) -> Result<ScriptF> {
+    let adiabatic = vec![crate::scene::Boundary::Adiabatic; vf.len()];
+    let ambient = (!closed).then_some(0.0);
+    script_f(&ThermalProblem::from_view_factors(vf, emissivity, &adiabatic, ambient)?)
+}
+
 impl ScriptF {
     /// Number of rows.
     pub fn len(&self) -> usize {

@@ -41,6 +41,9 @@ pub struct Facets {
     pub groups: Vec<String>,
     /// Notes about faces whose factors are uncertain (non-planar, zero area).
     pub warnings: Vec<String>,
+    /// How many of the facets, the last ones, only block views (View3D's obstruction
+    /// surfaces): they have no row or column in the matrix.
+    pub obstructions: usize,
 }
 
 impl Facets {
@@ -57,6 +60,34 @@ impl Facets {
             out.names.push(format!("{}/{}", mesh.groups[g as usize], f));
             out.group.push(g);
             out.pieces.push(split_face(&poly, f, &mut nonplanar, &mut degenerate));
+        }
+        out.note(nonplanar, degenerate);
+        out
+    }
+
+    /// Facets from a View3D file: each radiating surface by its name, grouped as the file
+    /// combines them (`cmb`); the obstruction surfaces last, blocking views only.
+    pub fn from_vs3(vs3: &crate::io::view3d::Vs3) -> Facets {
+        let (group, groups) = vs3.groups();
+        let radiating = group.len();
+        let mut out = Facets {
+            groups,
+            group,
+            obstructions: vs3.surfaces.len() - radiating,
+            ..Default::default()
+        };
+        let (mut nonplanar, mut degenerate) = (Vec::new(), Vec::new());
+        for (f, s) in vs3.surfaces.iter().enumerate() {
+            out.names.push(if s.name.is_empty() {
+                format!("obstruction {}", f + 1)
+            } else {
+                s.name.clone()
+            });
+            if f >= radiating {
+                out.group.push(0);
+            }
+            out.pieces
+                .push(split_face(&vs3.polygon(f), f, &mut nonplanar, &mut degenerate));
         }
         out.note(nonplanar, degenerate);
         out
@@ -119,9 +150,14 @@ impl Facets {
         }
     }
 
-    /// Number of facets.
+    /// Number of facets (obstructions included).
     pub fn len(&self) -> usize {
         self.names.len()
+    }
+
+    /// Number of rows (and columns) of the matrix: the facets that are not only obstructions.
+    pub fn rows(&self) -> usize {
+        self.len() - self.obstructions.min(self.len())
     }
 
     /// Whether there are no facets.
@@ -197,7 +233,7 @@ pub fn compute(
         facets,
         settings,
         element_size,
-        0..facets.len(),
+        0..facets.rows(),
         memory_budget_mib,
         progress,
     )?;

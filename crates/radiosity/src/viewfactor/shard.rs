@@ -94,6 +94,9 @@ pub fn mesh_hash(facets: &Facets) -> String {
         }
     };
     eat(facets.len() as u64);
+    if facets.obstructions > 0 {
+        eat(u64::MAX - facets.obstructions as u64);
+    }
     for pieces in &facets.pieces {
         eat(pieces.len() as u64);
         for p in pieces {
@@ -114,8 +117,9 @@ fn settings_text(settings: &FormFactorSettings, element_size: Option<f64>) -> St
 }
 
 /// Rows `rows` of the facet matrix as a shard; facets are cut into elements of at most
-/// `element_size` first if given. Memory: the facets, their elements and the rows' non-zeros
-/// (at most `memory_budget_mib` of them).
+/// `element_size` first if given. Obstruction-only facets block views and have no row or
+/// column. Memory: the facets, their elements and the rows' non-zeros (at most
+/// `memory_budget_mib` of them).
 pub fn compute_shard(
     facets: &Facets,
     settings: &FormFactorSettings,
@@ -124,7 +128,7 @@ pub fn compute_shard(
     memory_budget_mib: u64,
     progress: &dyn Progress,
 ) -> Result<Shard> {
-    let n = facets.len();
+    let n = facets.rows();
     if rows.start > rows.end || rows.end > n {
         return Err(Error::Invalid {
             message: format!("rows {}:{} are not within the {n} facets", rows.start, rows.end),
@@ -136,7 +140,7 @@ pub fn compute_shard(
     let e0 = element_facet.partition_point(|&f| f < rows.start);
     let e1 = element_facet.partition_point(|&f| f < rows.end);
     let cr = formfactor::compute_rows(&el, &surfaces, settings, e0..e1, memory_budget_mib, progress)?;
-    let one_to_one = el.len() == n && element_facet.iter().enumerate().all(|(i, &f)| i == f);
+    let one_to_one = el.len() == facets.len() && element_facet.iter().enumerate().all(|(i, &f)| i == f);
 
     // Step: element rows → facet rows (as they are when one to one)
     let mut area = vec![0f64; rows.len()];
@@ -164,7 +168,7 @@ pub fn compute_shard(
         indices: Vec::new(),
         data: Vec::new(),
     };
-    if one_to_one {
+    if one_to_one && n == facets.len() {
         out.indptr = cr.indptr;
         out.indices = cr.indices;
         out.data = cr.data;
@@ -181,6 +185,7 @@ pub fn compute_shard(
                     .zip(&cr.data[k])
                     .map(|(&j, &g)| (element_facet[j as usize] as u32, g as f64))
             })
+            .filter(|&(j, _)| (j as usize) < n)
             .collect();
         // upper rows hold each pair of one facet's elements once: the diagonal counts it twice
         let diagonal = cr.upper.then_some((f as u32, 2.0));

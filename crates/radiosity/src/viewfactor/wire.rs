@@ -16,6 +16,8 @@ struct Header {
     group: Vec<u32>,
     groups: Vec<String>,
     warnings: Vec<String>,
+    #[serde(default)]
+    obstructions: usize,
     /// Vertex count of each piece of each facet.
     pieces: Vec<Vec<u32>>,
     method: String,
@@ -38,6 +40,7 @@ pub fn encode(facets: &Facets, settings: &FormFactorSettings) -> Vec<u8> {
         group: facets.group.clone(),
         groups: facets.groups.clone(),
         warnings: facets.warnings.clone(),
+        obstructions: facets.obstructions,
         pieces: facets
             .pieces
             .iter()
@@ -119,6 +122,7 @@ pub fn decode(bytes: &[u8]) -> Result<(Facets, FormFactorSettings)> {
     };
     let facets = Facets {
         pieces,
+        obstructions: h.obstructions.min(h.names.len()),
         names: h.names,
         group: h.group,
         groups: h.groups,

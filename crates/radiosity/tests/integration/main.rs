@@ -24,5 +24,6 @@ mod photometry;
 mod robustness;
 mod scene_format;
 mod thermal;
+mod view3d;
 mod viewfactor_enclosures;
 mod viewfactor_shards;
