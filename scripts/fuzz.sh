@@ -12,7 +12,7 @@ SECONDS_EACH="${1:-60}"
 shift || true
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-  TARGETS=(scene expr obj mtl gltf glb ply stl csv web_edit)
+  TARGETS=(scene expr obj mtl gltf glb ply stl csv web_edit vs3)
 fi
 if ! rustup run nightly rustc --version >/dev/null 2>&1; then
   echo "installing the nightly toolchain (cargo fuzz needs it for the sanitizers)"

@@ -456,3 +456,140 @@ fn a_generated_city_has_the_facets_asked_for_and_shards_like_any_mesh() {
     assert_eq!(r.status.code(), Some(1));
     assert!(err(&r).contains("--facets from 100"), "{}", err(&r));
 }
+
+/// View3D's example cube (crates/radiosity/tests/data/view3d/).
+fn view3d_data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../radiosity/tests/data/view3d")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn a_vs3_file_gives_view3ds_output_energyplus_objects_and_a_csv() {
+    let d = tempfile::tempdir().unwrap();
+    let cube = view3d_data("cube.vs3");
+    let txt = d.path().join("cube.out");
+    let o = run(&["viewfactors", &cube, "-o", txt.to_str().unwrap(), "--format", "view3d"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let text = std::fs::read_to_string(&txt).unwrap();
+    assert!(
+        text.starts_with("View3D 4.0.0 0 1 0 6          \n1 1 1 1 1 1\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\n0.000000 0.200044 0.200044 0.199825 0.200044 0.200044\n"),
+        "{text}"
+    );
+    assert!(text.ends_with("\n0.500 0.500 0.500 0.500 0.500 0.500\n"));
+    // .idf: EnergyPlus objects named by the surfaces, the zone by --zone
+    let idf = d.path().join("cube.idf");
+    let o = run(&[
+        "viewfactors",
+        &cube,
+        "-o",
+        idf.to_str().unwrap(),
+        "--zone",
+        "ROOM 1",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let text = std::fs::read_to_string(&idf).unwrap();
+    assert!(
+        text.starts_with("ZoneProperty:UserViewFactors:BySurfaceName,\n  ROOM 1,"),
+        "{text}"
+    );
+    assert_eq!(text.matches("!- View Factor").count(), 36);
+    // the obstructed squares as CSV: the obstruction has no row or column
+    let csv = d.path().join("sq.csv");
+    let o = run(&[
+        "viewfactors",
+        &view3d_data("square-obstruction.vs3"),
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let (names, rows) = read_csv(&csv);
+    assert_eq!(names, ["zeq0.0", "zeq1.0"]);
+    assert!((rows[0][1] - 0.75 * 0.199_824_896).abs() < 1e-5, "{rows:?}");
+}
+
+#[test]
+fn a_bad_vs3_file_exits_1_with_its_place_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let bad = write(
+        d.path(),
+        "bad.vs3",
+        "T bad\nF 3\nV 1 0 0 0\nV 2 1 0 0\nS 1 1 2 7 0 0 0 0.5 a\n",
+    );
+    let out = d.path().join("out.csv");
+    for args in [
+        vec!["viewfactors", &bad, "-o", out.to_str().unwrap()],
+        vec!["thermal", &bad, "-o", out.to_str().unwrap()],
+    ] {
+        let o = run(&args);
+        let e = err(&o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert!(
+            e.contains("bad.vs3:5:9") && e.contains("names vertex 7, but the file has 2 vertices"),
+            "{e}"
+        );
+        assert!(!e.contains("panicked") && !out.exists(), "{e}");
+    }
+}
+
+#[test]
+fn thermal_on_a_vs3_file_takes_boundaries_by_surface_name() {
+    let d = tempfile::tempdir().unwrap();
+    let cube = view3d_data("cube.vs3");
+    let out = d.path().join("t.csv");
+    let f = d.path().join("F.csv");
+    let mut args = vec![
+        "thermal",
+        &cube,
+        "-o",
+        out.to_str().unwrap(),
+        "--script-f",
+        f.to_str().unwrap(),
+    ];
+    args.extend([
+        "--temperature",
+        "zeq0=1000",
+        "--temperature",
+        "zeq1=300",
+        "--heat-flux",
+        "xeq0=0",
+    ]);
+    args.extend([
+        "--adiabatic",
+        "yeq0",
+        "--adiabatic",
+        "xeq1",
+        "--adiabatic",
+        "yeq1",
+        "-q",
+    ]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", err(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().count(), 7, "{text}");
+    let hot: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(hot[..4], ["zeq0", "1.0", "0.5", "1000.0"], "{text}");
+    // two grey plates (ε = 0.5) facing across the cube, four re-radiating walls between them:
+    // q = σ(T₁⁴ − T₂⁴) / (1/ε₁ + 1/ε₂ − 2 + 1/(F₁₂ + F₁R/2)), F₁R = 1 − F₁₂ (Incropera 13.3)
+    let f12 = 0.199_824_896;
+    let q = 5.670374419e-8 * (1000f64.powi(4) - 300f64.powi(4)) / (2.0 + 1.0 / (f12 + (1.0 - f12) / 2.0));
+    let got: f64 = hot[4].parse().unwrap();
+    assert!((got - q).abs() < 1e-5 * q, "q = {got}, closed form {q}");
+    // a surface left out, and the flags on a scene
+    let o = run(&args[..args.len() - 3]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("yeq1 have no boundary condition"), "{}", err(&o));
+    let scene = write(d.path(), "s.toml", "");
+    let o = run(&["thermal", &scene, "-o", out.to_str().unwrap(), "--ambient", "300"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("apply to a View3D file (.vs3) only"), "{}", err(&o));
+    let o = run(&["thermal", &cube, "-o", out.to_str().unwrap(), "--temperature", "zeq0"]);
+    assert!(err(&o).contains("--temperature zeq0 is not NAME=NUMBER"), "{}", err(&o));
+}

@@ -13,8 +13,8 @@ use crate::modeling::expr::Expr;
 use std::path::Path;
 
 /// The fuzz targets, by the name of their folder under `fuzz/corpus/`.
-pub const TARGETS: [&str; 12] = [
-    "scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv", "ies", "ldt", "shard",
+pub const TARGETS: [&str; 13] = [
+    "scene", "expr", "obj", "mtl", "gltf", "glb", "ply", "stl", "csv", "ies", "ldt", "shard", "vs3",
 ];
 
 /// Runs target `name` on `data`; `false` for a name that is not one of [`TARGETS`].
@@ -32,6 +32,7 @@ pub fn run(name: &str, data: &[u8]) -> bool {
         "ies" => photometric(data, crate::photometry::Format::Ies),
         "ldt" => photometric(data, crate::photometry::Format::Eulumdat),
         "shard" => shard(data),
+        "vs3" => vs3(data),
         _ => return false,
     }
     true
@@ -86,7 +87,6 @@ pub fn mtl(data: &[u8]) {
     );
 }
 
-/// CSV text as the height-field grid and the fitted curve's points read it.
 /// A view-factor shard (NPZ): read and checked, then merged alone and summarized, as
 /// `radiosity viewfactors-merge` does.
 pub fn shard(data: &[u8]) {
@@ -100,6 +100,22 @@ pub fn shard(data: &[u8]) {
     let _ = crate::viewfactor::finish(merged.vf, grouping, &[crate::viewfactor::Correction::Reciprocity], true);
 }
 
+/// A View3D file: parsed, made into facets, and written back, which must read as the same file
+/// (every number unchanged).
+pub fn vs3(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(vs3) = crate::io::view3d::parse_vs3(text, "fuzz.vs3") else {
+        return;
+    };
+    let facets = crate::viewfactor::Facets::from_vs3(&vs3);
+    assert_eq!(facets.rows(), vs3.radiating());
+    let _ = (vs3.groups(), vs3.group_emissivities(), vs3.warnings());
+    let back = crate::io::view3d::vs3_text(&vs3);
+    let again = crate::io::view3d::parse_vs3(&back, "fuzz.vs3").expect("a written .vs3 reads back");
+    assert_eq!(again, vs3, "a .vs3 written back reads the same");
+}
+
+/// CSV text as the height-field grid and the fitted curve's points read it.
 pub fn csv(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let _ = crate::modeling::surfaces::read_height_csv(text);
