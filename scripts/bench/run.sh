@@ -35,6 +35,7 @@ BENCHMARKS=(
   "bvh-embree|BVH against Embree 4 (embreex), same rays, same threads (3 rounds)|scripts/bench/bvh_vs_embree.py --rounds 3"
   "viewfactors|view-factor matrix of an icosphere against pyviewfactor 1.1.0|scripts/bench/viewfactors_vs_pyviewfactor.py 3 --reps 5"
   "viewfactors-city|view factors of a generated city in 1 process and on Dask with 1 and 2 workers|scripts/bench/viewfactors_city.py 2000 --reps 3"
+  "view3d|obstructed view factors of a furnished room against View3D 4.0 built from source (alternating, medians)|scripts/bench/view3d_side_by_side.py --facets 5000 --repeats 3"
   "modeling|marching cubes against scikit-image, CSG against manifold3d|scripts/bench/modeling_vs_peers.py 5"
   "python|the Python package against the CLI on the Cornell box|scripts/bench/python_overhead.py 5"
   "viewer|live viewer: edit to converged frame|scripts/bench/viewer_latency.py examples/cornell-box.toml 8"
@@ -145,6 +146,10 @@ case $name in
       target/python-venv/bin/python -m pip install -q --disable-pip-version-check dask distributed scipy
     [ $# -gt 0 ] || set -- 2000 --reps 3
     target/python-venv/bin/python scripts/bench/viewfactors_city.py "$@" ;;
+  view3d)
+    cli
+    [ $# -gt 0 ] || set -- --facets 5000 --repeats 3
+    python3 scripts/bench/view3d_side_by_side.py "$@" ;;
   modeling)
     venv scripts/bench/.venv-modeling "import numpy, skimage, manifold3d" numpy scikit-image manifold3d
     cargo build --release -p radiosity --example bench_modeling
