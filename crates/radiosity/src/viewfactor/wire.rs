@@ -19,6 +19,8 @@ struct Header {
     /// Which facets are back sides ([`Facets::back`]; empty: none).
     #[serde(default)]
     back: Vec<bool>,
+    #[serde(default)]
+    obstructions: usize,
     /// Vertex count of each piece of each facet.
     pieces: Vec<Vec<u32>>,
     method: String,
@@ -42,6 +44,7 @@ pub fn encode(facets: &Facets, settings: &FormFactorSettings) -> Vec<u8> {
         groups: facets.groups.clone(),
         warnings: facets.warnings.clone(),
         back: facets.back.clone(),
+        obstructions: facets.obstructions,
         pieces: facets
             .pieces
             .iter()
@@ -123,6 +126,7 @@ pub fn decode(bytes: &[u8]) -> Result<(Facets, FormFactorSettings)> {
     };
     let facets = Facets {
         pieces,
+        obstructions: h.obstructions.min(h.names.len()),
         names: h.names,
         group: h.group,
         groups: h.groups,
