@@ -107,6 +107,8 @@ pub fn run_mesh(a: &MeshArgs) -> Result<(), Error> {
         Some(p) if ModelFormat::from_path(p).is_some() => {
             radiosity::io::inputs::check_outputs(&[&a.output], &[p])?;
             let model = radiosity::io::model::read_model_with(p, a.files.files())?;
+            let named: Vec<&Path> = model.files.iter().map(PathBuf::as_path).collect();
+            radiosity::io::inputs::check_outputs(&[&a.output], &named)?;
             radiosity::io::export::ExportMesh::of_model(&model)
         }
         path => {

@@ -7,7 +7,7 @@ use radiosity::io::matrix::{write_matrix, MatrixFormat};
 use radiosity::scene::FormFactorMethod;
 use radiosity::viewfactor::{Facets, Finished, Shard, Summary};
 use radiosity::Error;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
@@ -45,6 +45,8 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         )
     } else {
         let mesh = radiosity::io::mesh::read_mesh_with(&a.input, a.files.files())?;
+        let named: Vec<&Path> = mesh.files.iter().map(PathBuf::as_path).collect();
+        radiosity::io::inputs::check_outputs(&[&a.output], &named)?;
         (Facets::from_mesh(&mesh), Default::default())
     };
     let labels = match &a.matrix.labels {

@@ -300,3 +300,53 @@ fn compare_refuses_an_image_with_nan_pixels() {
     );
     assert!(run(&["compare", "good.pfm", "good.pfm"], d.path()).status.success());
 }
+
+/// A glTF triangle whose positions are in the file `buffer` and whose base colour texture is
+/// the file `texture`, in `dir`.
+fn gltf_naming(dir: &Path, buffer: &str, texture: &str) {
+    let positions: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        .iter()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    std::fs::write(dir.join(buffer), positions).unwrap();
+    std::fs::write(dir.join(texture), "not an image").unwrap();
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+        "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "material": 0}}]}}],
+        "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}}}],
+        "textures": [{{"source": 0}}], "images": [{{"uri": "{texture}"}}],
+        "buffers": [{{"byteLength": 36, "uri": "{buffer}"}}],
+        "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+        "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "min": [0, 0, 0], "max": [1, 1, 0]}}]}}"#
+    );
+    std::fs::write(dir.join("m.gltf"), gltf).unwrap();
+}
+
+#[test]
+fn an_output_that_is_a_file_the_model_names_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    gltf_naming(d.path(), "buf.glb", "tex.png");
+    std::fs::write(d.path().join("s.toml"), mesh_scene("m.gltf")).unwrap();
+    for args in [
+        vec!["render", "m.gltf", "-o", "tex.png"],
+        vec!["render", "s.toml", "-o", "tex.png"],
+        vec!["render", "s.toml", "-o", "x.png", "--export", "buf.glb"],
+        vec!["mesh", "m.gltf", "-o", "buf.glb"],
+        vec!["mesh", "s.toml", "-o", "./buf.glb"],
+    ] {
+        let o = run(&args, d.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("would replace the input"), "{args:?}: {err}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(d.path().join("tex.png")).unwrap(),
+        "not an image"
+    );
+    assert_eq!(std::fs::metadata(d.path().join("buf.glb")).unwrap().len(), 36);
+    assert!(!d.path().join("x.png").exists());
+    // another output name is written
+    let o = run(&["mesh", "m.gltf", "-o", "out.glb"], d.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+}

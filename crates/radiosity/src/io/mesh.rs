@@ -6,7 +6,7 @@
 use super::model::{self, ModelFormat, ReferencedFiles};
 use crate::error::{Error, Result};
 use glam::DVec3;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A polygon mesh with named face groups.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -19,6 +19,9 @@ pub struct MeshData {
     /// Group names: OBJ objects or groups, glTF nodes; one group named after the file for STL
     /// and PLY.
     pub groups: Vec<String>,
+    /// The files the model file names that its reader opened (an OBJ's MTL, a glTF's buffers
+    /// and images): inputs that an output must not replace.
+    pub files: Vec<PathBuf>,
 }
 
 impl MeshData {
@@ -44,7 +47,10 @@ pub fn read_mesh_with(path: &Path, files: ReferencedFiles) -> Result<MeshData> {
     };
     let bytes = model::read_bytes(path)?;
     let file = model::read_file_model(&bytes, format, path, &model::folder(path), files)?;
-    let mut out = MeshData::default();
+    let mut out = MeshData {
+        files: file.files,
+        ..MeshData::default()
+    };
     for part in file.parts.into_iter().filter(|p| !p.faces.is_empty()) {
         let first = out.positions.len() as u32;
         let g = out.groups.len() as u32;

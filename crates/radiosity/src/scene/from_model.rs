@@ -68,6 +68,7 @@ pub fn scene_from_model(model: &Model, source: &Path) -> Result<(Scene, Vec<Stri
             material,
             shape: Shape::Mesh {
                 source: source.to_path_buf(),
+                named_files: model.files.clone(),
                 positions: part.mesh.positions.clone(),
                 triangles: part.mesh.triangles.clone(),
             },

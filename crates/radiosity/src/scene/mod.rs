@@ -52,6 +52,9 @@ pub enum Shape {
     /// Triangle mesh (already read from its file); triangles counter-clockwise seen from the front.
     Mesh {
         source: PathBuf,
+        /// The files the mesh file names that its reader opened (an OBJ's MTL, a glTF's buffers
+        /// and images): inputs too.
+        named_files: Vec<PathBuf>,
         positions: Vec<DVec3>,
         triangles: Vec<[u32; 3]>,
     },
@@ -182,14 +185,20 @@ impl Scene {
         }
     }
 
-    /// The mesh files its objects were read from, once each (the inputs that an output must
-    /// not replace: [`crate::io::inputs`]).
+    /// The mesh files its objects were read from and the files those name that were opened
+    /// (an OBJ's MTL, a glTF's buffers and images), once each: the inputs that an output must
+    /// not replace ([`crate::io::inputs`]).
     pub fn mesh_files(&self) -> Vec<&std::path::Path> {
         let mut files: Vec<&std::path::Path> = Vec::new();
         for o in &self.objects {
-            if let Shape::Mesh { source, .. } = &o.shape {
-                if !files.contains(&source.as_path()) {
-                    files.push(source);
+            if let Shape::Mesh {
+                source, named_files, ..
+            } = &o.shape
+            {
+                for f in std::iter::once(source).chain(named_files) {
+                    if !files.contains(&f.as_path()) {
+                        files.push(f);
+                    }
                 }
             }
         }

@@ -320,3 +320,43 @@ fn a_deep_node_chain_is_told_from_a_cycle() {
     let e = read(gltf_nodes(shared, &[0, 1])).unwrap_err();
     assert!(e.contains("node 2 is reached twice"), "{e}");
 }
+
+#[test]
+fn the_files_a_model_names_are_inputs_an_output_must_not_replace() {
+    use radiosity::io::inputs::check_outputs;
+    let (d, _outside, model) = layout();
+    std::fs::write(model.join("in.bin"), triangle_bin()).unwrap();
+    std::fs::write(model.join("tex.png"), b"not an image").unwrap();
+    let gltf = model.join("m.gltf");
+    std::fs::write(&gltf, gltf_with("in.bin", Some("tex.png"))).unwrap();
+    let m = read_model(&gltf).unwrap();
+    assert_eq!(m.files.len(), 2, "{:?}", m.files);
+    assert!(
+        m.files[0].ends_with("in.bin") && m.files[1].ends_with("tex.png"),
+        "{:?}",
+        m.files
+    );
+    let mtl = model.join("lib.mtl");
+    std::fs::write(&mtl, "newmtl lamp\nKd 0.5 0.5 0.5\n").unwrap();
+    let obj = model.join("m.obj");
+    std::fs::write(
+        &obj,
+        "mtllib lib.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl lamp\nf 1 2 3\n",
+    )
+    .unwrap();
+    assert!(read_model(&obj).unwrap().files[0].ends_with("lib.mtl"));
+    assert!(read_mesh_with(&gltf, ReferencedFiles::default()).unwrap().files.len() == 2);
+    // a scene's mesh objects: the files their models name are inputs, by any path
+    let scene = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 40\nresolution = [8, 8]\n[materials]\n\
+                 g = { reflectance = 0.5 }\n[[objects]]\ntype = \"mesh\"\nmaterial = \"g\"\nfile = \"model/m.gltf\"\n\
+                 [[objects]]\ntype = \"mesh\"\nmaterial = \"g\"\nfile = \"model/m.obj\"\n";
+    let s = parse_str(scene, "s.toml", Some(d.path())).unwrap();
+    let inputs = s.mesh_files();
+    assert_eq!(inputs.len(), 5, "{inputs:?}");
+    for name in ["in.bin", "tex.png", "lib.mtl"] {
+        let by_other_path = d.path().join("model/./").join(name);
+        let e = check_outputs(&[&by_other_path], &inputs).unwrap_err().to_string();
+        assert!(e.contains("would replace the input"), "{e}");
+    }
+    assert!(check_outputs(&[&model.join("new.png")], &inputs).is_ok());
+}

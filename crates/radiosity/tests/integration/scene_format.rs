@@ -133,6 +133,7 @@ fn load_reads_a_file_and_resolves_meshes_beside_it() {
         source,
         positions,
         triangles,
+        ..
     } = &tile.shape
     else {
         panic!("not a mesh: {:?}", tile.shape)
@@ -762,6 +763,7 @@ fn mesh_loads_from_an_obj_file() {
         source,
         positions,
         triangles,
+        ..
     } = &s.objects[0].shape
     else {
         panic!("not a mesh")

@@ -116,12 +116,7 @@ fn mesh_problem(
     bc: &dyn Fn(&str) -> (f64, Boundary),
     ambient: Option<f64>,
 ) -> (ThermalProblem, Vec<DVec3>) {
-    let mut mesh = MeshData {
-        positions: Vec::new(),
-        faces: Vec::new(),
-        face_group: Vec::new(),
-        groups: Vec::new(),
-    };
+    let mut mesh = MeshData::default();
     for (g, (name, m, inward)) in parts.iter().enumerate() {
         let base = mesh.positions.len() as u32;
         mesh.positions.extend(&m.positions);

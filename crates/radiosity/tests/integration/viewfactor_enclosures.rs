@@ -15,6 +15,7 @@ fn icosphere(level: u32) -> MeshData {
         faces: f.iter().map(|&[a, b, c]| vec![a, c, b]).collect(),
         face_group: (0..n as u32).map(|k| k % 2).collect(),
         groups: vec!["even".into(), "odd".into()],
+        ..Default::default()
     }
 }
 

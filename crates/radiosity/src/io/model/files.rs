@@ -188,6 +188,13 @@ pub(crate) fn read_named(path: &Path, what: &str) -> Result<Vec<u8>, String> {
     read_regular(path).map_err(|e| format!("{what} cannot be read ({}: {e})", path.display()))
 }
 
+/// Adds `path` to the files a reader opened, once.
+pub(crate) fn note_opened(opened: &mut Vec<PathBuf>, path: PathBuf) {
+    if !opened.contains(&path) {
+        opened.push(path);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,7 +15,7 @@ use super::{bad, srgb_decode, Faces, FileModel, FilePart, ModelCamera, ModelMate
 use crate::error::Result;
 use crate::modeling::trimesh::TriMesh;
 use glam::{DMat4, DVec3};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Deepest node hierarchy read (the root's children are at depth 1).
 pub const MAX_NODE_DEPTH: usize = 256;
@@ -31,11 +31,10 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFil
     let blob = unchecked.blob;
     let document = gltf::Document::from_json(unchecked.document.into_json())
         .map_err(|e| err(format!("not a valid glTF 2.0 file: {e}")))?;
-    let buffers = read_buffers(&document, base, files, blob).map_err(err)?;
-    check_views(&document, &buffers).map_err(err)?;
-
     let mut model = FileModel::default();
-    (model.materials, model.notes) = read_materials(&document, base, files, &buffers).map_err(err)?;
+    let buffers = read_buffers(&document, base, files, blob, &mut model.files).map_err(err)?;
+    check_views(&document, &buffers).map_err(err)?;
+    (model.materials, model.notes) = read_materials(&document, base, files, &buffers, &mut model.files).map_err(err)?;
     // glTF's default material (for primitives without one): white, one-sided
     let default_material = model.materials.len();
     let mut uses_default = false;
@@ -137,12 +136,13 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFil
 type Maybe<T> = std::result::Result<T, String>;
 
 /// The materials (texture means decoded once per image), and notes on images that do not
-/// decode.
+/// decode; the image files read are added to `opened`.
 fn read_materials(
     document: &gltf::Document,
     base: &Path,
     files: ReferencedFiles,
     buffers: &[gltf::buffer::Data],
+    opened: &mut Vec<PathBuf>,
 ) -> Maybe<(Vec<ModelMaterial>, Vec<String>)> {
     let mut image_means: Vec<Option<Option<[f64; 3]>>> = vec![None; document.images().len()];
     let mut texture_mean = |tex: gltf::texture::Texture, model_notes: &mut Vec<String>| -> Maybe<Option<[f64; 3]>> {
@@ -151,7 +151,7 @@ fn read_materials(
         if let Some(m) = image_means[k] {
             return Ok(m);
         }
-        let mean = match read_image(&img, base, files, buffers)? {
+        let mean = match read_image(&img, base, files, buffers, opened)? {
             Ok(data) => image_mean(&data),
             Err(e) => {
                 model_notes.push(format!("image {k} cannot be decoded ({e}); its factor alone is used"));
@@ -262,12 +262,14 @@ fn check_glb(bytes: &[u8]) -> Maybe<()> {
 }
 
 /// The data of every buffer: the GLB's BIN chunk, a `data:` URI, or a file in the model's
-/// folder (as `files` allows), at least the buffer's `byteLength` long.
+/// folder (as `files` allows), at least the buffer's `byteLength` long; the files read are
+/// added to `opened`.
 fn read_buffers(
     document: &gltf::Document,
     base: &Path,
     files: ReferencedFiles,
     mut blob: Option<Vec<u8>>,
+    opened: &mut Vec<PathBuf>,
 ) -> Maybe<Vec<gltf::buffer::Data>> {
     let mut out = Vec::with_capacity(document.buffers().len());
     for b in document.buffers() {
@@ -279,6 +281,7 @@ fn read_buffers(
         let data = match external {
             Some(path) => {
                 let mut bytes = files::read_named(&path, &what)?;
+                files::note_opened(opened, path);
                 // as the gltf crate pads the buffers it reads
                 bytes.resize(bytes.len().next_multiple_of(4), 0);
                 gltf::buffer::Data(bytes)
@@ -301,12 +304,14 @@ fn read_buffers(
 
 /// An image's pixels: from a buffer view, a `data:` URI, or a file in the model's folder (as
 /// `files` allows). A file that is refused or cannot be read is an error; bytes that do not
-/// decode are the inner error (a note: the factor alone is used).
+/// decode are the inner error (a note: the factor alone is used). A file read is added to
+/// `opened`.
 fn read_image(
     img: &gltf::Image,
     base: &Path,
     files: ReferencedFiles,
     buffers: &[gltf::buffer::Data],
+    opened: &mut Vec<PathBuf>,
 ) -> Maybe<Maybe<gltf::image::Data>> {
     let what = format!("image {}", img.index());
     let gltf::image::Source::Uri { uri, mime_type } = img.source() else {
@@ -322,6 +327,7 @@ fn read_image(
         Some("image/jpeg") => Some(image::ImageFormat::Jpeg),
         _ => image::ImageFormat::from_path(&path).ok(),
     };
+    files::note_opened(opened, path);
     let decoded = match format {
         Some(f) => image::load_from_memory_with_format(&bytes, f),
         None => image::load_from_memory(&bytes),

@@ -91,6 +91,10 @@ pub struct Model {
     /// Things the reader changed or left out (a missing MTL, capped reflectances), to tell the
     /// user.
     pub notes: Vec<String>,
+    /// The files the reader opened besides the model file itself (an OBJ's MTL, a glTF's
+    /// buffers and images), once each: inputs that an output must not replace
+    /// ([`crate::io::inputs`]).
+    pub files: Vec<PathBuf>,
 }
 
 /// Model formats, by extension.
@@ -223,6 +227,8 @@ pub(crate) struct FileModel {
     pub materials: Vec<ModelMaterial>,
     pub camera: Option<ModelCamera>,
     pub notes: Vec<String>,
+    /// The files the reader opened (as [`Model::files`]).
+    pub files: Vec<PathBuf>,
 }
 
 /// Reads a file's faces with the format's parser, and checks them: finite vertices, indices in
@@ -325,6 +331,7 @@ pub fn read_model_bytes(
         materials: file.materials,
         camera: file.camera,
         notes: file.notes,
+        files: file.files,
     };
     finish(&mut model, label)?;
     Ok(model)

@@ -160,11 +160,13 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFil
     let fail = |m: String| {
         mtl_error.borrow_mut().get_or_insert(m);
     };
+    // the material libraries opened (inputs that an output must not replace)
+    let opened: std::cell::RefCell<Vec<std::path::PathBuf>> = std::cell::RefCell::new(Vec::new());
     let mut reader = LineCounter::new(text.as_bytes());
     let result = tobj::load_obj_buf(&mut reader, &options, |mtl: &Path| {
         let what = format!("material library `{}`", mtl.display());
         let data = files::confine(base, mtl, files, &what)
-            .and_then(|p| files::read_named(&p, &what))
+            .and_then(|p| files::read_named(&p, &what).inspect(|_| files::note_opened(&mut opened.borrow_mut(), p)))
             .map_err(|m| {
                 fail(format!(
                     "{m}; put the MTL in the OBJ's folder, or remove the `mtllib` line to give every face the \
@@ -201,7 +203,10 @@ pub(super) fn read(bytes: &[u8], label: &Path, base: &Path, files: ReferencedFil
     if let Some(m) = mtl_error.take() {
         return Err(bad(label, m));
     }
-    let mut model = FileModel::default();
+    let mut model = FileModel {
+        files: opened.take(),
+        ..FileModel::default()
+    };
     match materials {
         Ok(mats) => {
             for m in mats {

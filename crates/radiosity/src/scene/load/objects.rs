@@ -427,11 +427,13 @@ impl Cx<'_> {
             positions.extend_from_slice(&part.mesh.positions);
             triangles.extend(part.mesh.triangles.iter().map(|t| t.map(|k| k + offset)));
         }
+        let named_files = model.files.clone();
         if let Some(index) = index {
             self.models.borrow_mut().push((index, model));
         }
         Ok(Shape::Mesh {
             source: resolved,
+            named_files,
             positions,
             triangles,
         })
@@ -456,7 +458,13 @@ impl Cx<'_> {
         }
         let mut out = Vec::with_capacity(objects.len());
         for (i, obj) in std::mem::take(objects).into_iter().enumerate() {
-            let (Some(model), Shape::Mesh { source, .. }) = (by_index[i].take(), &obj.shape) else {
+            let (
+                Some(model),
+                Shape::Mesh {
+                    source, named_files, ..
+                },
+            ) = (by_index[i].take(), &obj.shape)
+            else {
                 out.push(obj);
                 continue;
             };
@@ -513,6 +521,7 @@ impl Cx<'_> {
                     material: part.material.and_then(|k| material_of[k]).unwrap_or(obj.material),
                     shape: Shape::Mesh {
                         source: source.clone(),
+                        named_files: named_files.clone(),
                         positions: part.mesh.positions.clone(),
                         triangles: part.mesh.triangles.clone(),
                     },
