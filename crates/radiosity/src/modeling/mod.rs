@@ -11,6 +11,7 @@ pub mod expr;
 pub mod fit;
 pub mod generator;
 pub mod implicit;
+mod lstsq;
 pub mod primitives;
 pub mod surfaces;
 pub mod sweep;
@@ -217,9 +218,8 @@ pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f6
             });
         }
     }
-    // a part of an imported model may be all slivers (real assets have them): not an error
-    let empty = (0..objects.len()).find(|&oi| !produced[oi] && !matches!(objects[oi].shape, Shape::Mesh { .. }));
-    if let Some(oi) = empty {
+    // an imported part made only of zero-area triangles is one too: it could not be lit or seen
+    if let Some(oi) = produced.iter().position(|p| !p) {
         return Err(no_surface(&objects[oi]));
     }
     Ok(out)
@@ -231,11 +231,20 @@ fn no_surface(obj: &Object) -> Error {
         Shape::Implicit { .. } => "its field has no zero inside its bounds (or is NaN there): check the field and `bounds`",
         Shape::Csg { .. } => "the operation's result is empty (an intersection of solids that do not overlap, a difference that removes everything)",
         Shape::Generated { .. } => "its expressions give NaN or infinite points, or a surface of zero area: check the expressions, ranges and sizes",
-        Shape::Polygon { .. } | Shape::Box { .. } | Shape::Mesh { .. } => "check the transform's scale",
+        Shape::Mesh { .. } => "remove the part from the model file (or give its triangles an area), and check the transform's scale",
+        Shape::Polygon { .. } | Shape::Box { .. } => "check the transform's scale",
+    };
+    let message = match &obj.shape {
+        Shape::Mesh { source, .. } => format!(
+            "the object gives no surface: every triangle of its mesh (from `{}`) has zero area, so nothing of it \
+             would be lit or seen",
+            source.display()
+        ),
+        _ => "the object gives no surface: nothing of it would be lit or seen".into(),
     };
     Error::Object {
         object: obj.name.clone(),
-        message: "the object gives no surface: nothing of it would be lit or seen".into(),
+        message,
         hint: hint.into(),
     }
 }

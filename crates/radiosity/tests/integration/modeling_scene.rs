@@ -347,6 +347,27 @@ fn objects_that_give_no_surface_are_named() {
 }
 
 #[test]
+fn a_mesh_part_of_zero_area_triangles_alone_is_named() {
+    let d = tempfile::tempdir().unwrap();
+    // `lit` is a real triangle; `sliver` has only triangles whose corners are on a line
+    let obj = "o lit\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no sliver\nv 0 0 1\nv 1 0 1\nv 2 0 1\nf 4 5 6\nf 6 5 4\n";
+    std::fs::write(d.path().join("m.obj"), obj).unwrap();
+    let text =
+        format!("{HEAD}[[objects]]\nname = \"model\"\ntype = \"mesh\"\nmaterial = \"white\"\nfile = \"m.obj\"\n");
+    let s = parse_str(&text, "test.toml", Some(d.path())).unwrap();
+    let e = radiosity::pipeline::surfaces(&s).unwrap_err().to_string();
+    assert!(
+        e.contains("'model/sliver'") && e.contains("gives no surface") && e.contains("zero area"),
+        "{e}"
+    );
+    assert!(e.contains("m.obj") && e.contains("remove the part"), "{e}");
+    // without the sliver part: surfaces
+    std::fs::write(d.path().join("m.obj"), &obj[..obj.find("o sliver").unwrap()]).unwrap();
+    let s = parse_str(&text, "test.toml", Some(d.path())).unwrap();
+    assert!(radiosity::pipeline::surfaces(&s).is_ok());
+}
+
+#[test]
 fn a_name_used_twice_is_an_error_naming_both_lines() {
     let box_at = |name: &str| {
         format!(
