@@ -27,6 +27,8 @@ BENCHMARKS=(
   "converge|every solver on the Cornell box: residual against time and sweeps|radiosity converge -o docs/images/convergence-cornell.png"
   "relaxation|over-relaxed Gauss-Seidel and shooting on the Cornell box|radiosity converge -o $OUT/sor.png --relaxation 1.1,1.2,1.3,1.5"
   "hierarchical|hierarchical radiosity on a generated office: 1m (default), 100k, 49 or cornell|radiosity render office.toml --solver hierarchical, under /usr/bin/time"
+  "hierarchical-rate|the hierarchical solver's leaves per CPU-second (one thread), behind the long-solve warning's expected time|scripts/bench/hierarchical_rate.sh"
+  "fit|a least-squares B-spline fit of 2 million points to 5,000 control points|radiosity fit points.csv --control-points 5000, under /usr/bin/time"
   "clusters|hierarchical radiosity with and without clusters on a ball or a field of cubes in a room|scripts/bench/clusters.py: roots, pairs, links and seconds per setting"
   "bvh-rays|our BVH's any-hit rate on the exported ray sets, without Embree|example bvh_rays $OUT/bvh_rays --scene all"
   "gallery|adaptive tessellation of examples/gallery.toml (11 runs)|example gallery_tessellation"
@@ -123,6 +125,15 @@ case $name in
     [ $# -gt 0 ] || set -- -o "$OUT/sor.png" --relaxation 1.1,1.2,1.3,1.5
     cli && mkdir -p "$OUT" && "$BIN" converge "$@" ;;
   hierarchical) hierarchical "$@" ;;
+  hierarchical-rate) cli && BIN=$BIN scripts/bench/hierarchical_rate.sh "$OUT/hierarchical-rate" ;;
+  fit)
+    cli && mkdir -p "$OUT"
+    python3 -c 'import math
+with open("'"$OUT"'/points2m.csv", "w") as f:
+    for i in range(2000000):
+        t = i / 2e6
+        f.write("%.9f,%.9f\n" % (t, math.sin(6 * t) + 0.001 * math.sin(1000 * t)))'
+    timed "$BIN" fit "$OUT/points2m.csv" --control-points 5000 ;;
   clusters) cli && python3 scripts/bench/clusters.py --bin "$BIN" "$@" ;;
   bvh-rays)
     [ $# -gt 0 ] || set -- "$OUT/bvh_rays" --scene all

@@ -193,7 +193,12 @@ struct RenderArgs {
     /// Also write the linear radiance image here (.exr or .pfm).
     #[arg(long)]
     linear: Option<PathBuf>,
-    /// Solver (overrides the scene's solver.method).
+    /// Solver (overrides the scene's solver.method). Every solver is held to the memory budget,
+    /// the scene's solver.memory_budget_mib: 8192 MiB by default and never more than nine
+    /// tenths of this machine's memory (a fixed default, not the whole machine: the estimate
+    /// leaves out the rest of the run and other programs, and a scene is refused or run alike
+    /// on every machine of 9 GiB or more); a solve that would need more is refused before it
+    /// allocates, with the figure it needs.
     #[arg(long, value_enum)]
     solver: Option<SolverMethod>,
     /// Form-factor method (overrides form_factors.method).

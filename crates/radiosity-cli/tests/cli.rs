@@ -568,8 +568,18 @@ fn a_write_removes_the_stale_temporary_files_of_dead_processes() {
     let dead = ".radiosity-4194999999-aB3dEf.tmp";
     let live = format!(".radiosity-{}-aB3dEf.tmp", std::process::id());
     let young = ".radiosity-4194999998-aB3dEf.tmp";
-    let other = ".radiosity-aB3dEf.tmp";
-    for (name, old) in [(dead, true), (live.as_str(), true), (young, false), (other, true)] {
+    // the names of earlier versions (no process id): removed once old too
+    let old_style = ".radiosity-aB3dEf.tmp";
+    let young_old_style = ".radiosity-Zz9yX8.tmp";
+    let other = ".radiosity-notes.tmp";
+    for (name, old) in [
+        (dead, true),
+        (live.as_str(), true),
+        (young, false),
+        (old_style, true),
+        (young_old_style, false),
+        (other, true),
+    ] {
         let f = std::fs::File::create(d.path().join(name)).unwrap();
         if old {
             f.set_modified(an_hour_ago).unwrap();
@@ -586,6 +596,7 @@ fn a_write_removes_the_stale_temporary_files_of_dead_processes() {
     assert!(o.status.success(), "{}", stderr(&o));
     let mut expected = vec![
         other.to_string(),
+        young_old_style.to_string(),
         young.to_string(),
         live,
         "out.ply".into(),
@@ -759,4 +770,18 @@ fn thermal_refuses_bad_models_with_the_place_and_a_hint() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("is not a .csv file"), "{}", stderr(&o));
+}
+
+#[test]
+fn the_help_states_the_memory_budgets_default_and_why() {
+    let o = bin().args(["render", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&o.stdout)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    assert!(
+        help.contains("solver.memory_budget_mib: 8192 MiB by default and never more than nine tenths"),
+        "{help}"
+    );
+    assert!(help.contains("not the whole machine"), "{help}");
 }

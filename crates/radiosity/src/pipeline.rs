@@ -422,7 +422,7 @@ pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> R
     let choice = choose(scene, &surfaces);
     hooks.chosen(scene, &choice, &surfaces, progress)?;
     if choice.method == SolverMethod::Hierarchical {
-        warn_long_hierarchical(&surfaces, progress);
+        warn_long_hierarchical(&surfaces, scene.hierarchical.tolerance, progress);
         let mut none = solve::NoObserver;
         let observer = hooks.observer().unwrap_or(&mut none);
         return solve_hierarchical_observed(scene, surfaces, modeling, progress, observer)
@@ -436,19 +436,60 @@ pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> R
 /// Leaves at the element size above which a hierarchical solve is said to be long.
 pub const LONG_HIERARCHICAL_ELEMENTS: f64 = 2e6;
 
-/// Warns through `progress` that a hierarchical solve over more than
-/// [`LONG_HIERARCHICAL_ELEMENTS`] leaves at the element size will take long (the leaves and the
-/// root patches it starts from: refinement and its links grow with them).
-fn warn_long_hierarchical(surfaces: &Surfaces, progress: &dyn Progress) {
+/// Leaves at the element size that hierarchical radiosity solves per CPU-second at the default
+/// tolerance 0.05, as measured by `scripts/bench/hierarchical_rate.sh` on the project's shared
+/// 2-core x86-64 machine (one thread, a generated office of 4 rooms: 3,186 at 0.4 m, 21,411
+/// leaves; 3,039 at 0.28 m, 39,930 leaves; docs/performance.md). Other machines, scenes and
+/// settings differ: the time it gives is an estimate.
+pub const HIERARCHICAL_LEAVES_PER_CPU_SECOND: f64 = 3000.0;
+
+/// How the rate grows with `hierarchical.tolerance`: as tolerance^0.75, between the rates
+/// measured at 0.05 and 0.2 (6,858 and 10,387 leaves per CPU-second by the same script: fewer
+/// links per leaf).
+const RATE_TOLERANCE_EXPONENT: f64 = 0.75;
+
+/// The expected seconds of a hierarchical solve down to `leaves` leaves at the element size at
+/// `tolerance` on `threads` threads: an estimate from [`HIERARCHICAL_LEAVES_PER_CPU_SECOND`],
+/// taking the threads to share the work evenly.
+pub fn expected_hierarchical_seconds(leaves: f64, tolerance: f64, threads: usize) -> f64 {
+    let rate = HIERARCHICAL_LEAVES_PER_CPU_SECOND * (tolerance / 0.05).powf(RATE_TOLERANCE_EXPONENT);
+    leaves / rate / threads.max(1) as f64
+}
+
+/// The warning of a hierarchical solve down to more than [`LONG_HIERARCHICAL_ELEMENTS`]
+/// leaves at the element size (from `surfaces` surfaces), with its expected time on `threads`
+/// threads ([`expected_hierarchical_seconds`]); `None` below it.
+pub fn long_hierarchical_warning(leaves: f64, surfaces: usize, tolerance: f64, threads: usize) -> Option<String> {
+    if leaves <= LONG_HIERARCHICAL_ELEMENTS {
+        return None;
+    }
+    let seconds = expected_hierarchical_seconds(leaves, tolerance, threads);
+    let time = if seconds < 90.0 {
+        format!("{seconds:.0} seconds")
+    } else if seconds < 90.0 * 60.0 {
+        format!("{:.0} minutes", seconds / 60.0)
+    } else {
+        format!("{:.1} hours", seconds / 3600.0)
+    };
+    Some(format!(
+        "warning: hierarchical radiosity down to about {} elements at the element size ({} surfaces): \
+         expected about {time} on {threads} thread{} (an estimate, from about {} elements per CPU-second \
+         measured at tolerance 0.05 on a 2-core machine; the machine and the scene change it), and its memory \
+         grows with the elements and links; a larger meshing.element_size or hierarchical.tolerance makes it faster",
+        show_count(leaves),
+        show_count(surfaces as f64),
+        if threads == 1 { "" } else { "s" },
+        show_count(HIERARCHICAL_LEAVES_PER_CPU_SECOND),
+    ))
+}
+
+/// Warns through `progress` that a hierarchical solve will take long
+/// ([`long_hierarchical_warning`], on the threads of the current pool).
+fn warn_long_hierarchical(surfaces: &Surfaces, tolerance: f64, progress: &dyn Progress) {
     let n = mesh::estimate_count(surfaces);
-    if n > LONG_HIERARCHICAL_ELEMENTS {
-        progress.message(&format!(
-            "warning: hierarchical radiosity down to about {} elements at the element size ({} surfaces): \
-             expect a long solve (minutes to hours; its time and memory grow with the elements and links); \
-             a larger meshing.element_size or hierarchical.tolerance makes it faster",
-            show_count(n),
-            show_count(surfaces.surfaces.len() as f64)
-        ));
+    let threads = rayon::current_num_threads();
+    if let Some(w) = long_hierarchical_warning(n, surfaces.surfaces.len(), tolerance, threads) {
+        progress.message(&w);
     }
 }
 

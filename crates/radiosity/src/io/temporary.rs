@@ -6,7 +6,8 @@
 //! stop further writes ([`abandon_writes`]); the core itself handles no signal. A run that was
 //! killed (SIGKILL, a power cut) cannot clean up: the first write of a later run into the same
 //! folder removes the temporary files whose process is gone and which are older than
-//! [`STALE_AFTER`].
+//! [`STALE_AFTER`]. Earlier versions named them `.radiosity-<random>.tmp` (six letters or
+//! digits, no process id): those are removed once older than [`STALE_AFTER`] too.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -112,8 +113,9 @@ pub fn abandon_writes() -> usize {
 }
 
 /// Removes the temporary files in `dir` of processes that are gone, once they are older than
-/// `age`; returns how many. Files of a running process, and files whose process cannot be told
-/// (not Linux), are kept unless they are a day old.
+/// `age`, and those of earlier versions' names (no process id) older than `age`; returns how
+/// many. Files of a running process, and files whose process cannot be told (not Linux), are
+/// kept unless they are a day old.
 pub fn remove_stale(dir: &Path, age: Duration) -> usize {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
@@ -121,7 +123,7 @@ pub fn remove_stale(dir: &Path, age: Duration) -> usize {
     let mut removed = 0;
     for e in entries.flatten() {
         let name = e.file_name();
-        let Some(pid) = name.to_str().and_then(owner) else {
+        let Some(maker) = name.to_str().and_then(maker) else {
             continue;
         };
         let old = |limit: Duration| {
@@ -131,10 +133,13 @@ pub fn remove_stale(dir: &Path, age: Duration) -> usize {
                 .and_then(|t| t.elapsed().ok())
                 .is_some_and(|a| a >= limit)
         };
-        let stale = match alive(pid) {
-            Some(true) => false,
-            Some(false) => old(age),
-            None => old(Duration::from_secs(24 * 3600)),
+        let stale = match maker {
+            Maker::Process(pid) => match alive(pid) {
+                Some(true) => false,
+                Some(false) => old(age),
+                None => old(Duration::from_secs(24 * 3600)),
+            },
+            Maker::Unnamed => old(age),
         };
         if stale && e.file_type().is_ok_and(|t| t.is_file()) && std::fs::remove_file(e.path()).is_ok() {
             removed += 1;
@@ -143,14 +148,27 @@ pub fn remove_stale(dir: &Path, age: Duration) -> usize {
     removed
 }
 
-/// The process id in a temporary file's name, `None` for any other name.
-fn owner(name: &str) -> Option<u32> {
+/// Who made a temporary file, as its name tells.
+#[derive(Debug, PartialEq, Eq)]
+enum Maker {
+    /// `.radiosity-<pid>-<random>.tmp`.
+    Process(u32),
+    /// `.radiosity-<random>.tmp`, the name of earlier versions: six letters or digits (the
+    /// tempfile crate's default), no process id.
+    Unnamed,
+}
+
+/// Who made a temporary file, by its name; `None` for any other name.
+fn maker(name: &str) -> Option<Maker> {
     let rest = name.strip_prefix(PREFIX)?.strip_suffix(SUFFIX)?;
-    let (pid, random) = rest.split_once('-')?;
+    let Some((pid, random)) = rest.split_once('-') else {
+        let old_style = rest.len() == 6 && rest.bytes().all(|b| b.is_ascii_alphanumeric());
+        return old_style.then_some(Maker::Unnamed);
+    };
     if random.is_empty() || pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
         return None;
     }
-    pid.parse().ok()
+    pid.parse().ok().map(Maker::Process)
 }
 
 /// Whether process `pid` is running, where that can be told.
@@ -185,14 +203,16 @@ mod tests {
 
     #[test]
     fn names_tell_their_process() {
-        assert_eq!(owner(".radiosity-123-aB9xQz.tmp"), Some(123));
+        assert_eq!(maker(".radiosity-123-aB9xQz.tmp"), Some(Maker::Process(123)));
+        assert_eq!(maker(".radiosity-aB9xQz.tmp"), Some(Maker::Unnamed));
         for other in [
-            ".radiosity-aB9xQz.tmp",
+            ".radiosity-aB9xQ.tmp",
+            ".radiosity-aB9x_z.tmp",
             ".radiosity-12-.tmp",
             "radiosity-1-a.tmp",
             ".radiosity-1-a.png",
         ] {
-            assert_eq!(owner(other), None, "{other}");
+            assert_eq!(maker(other), None, "{other}");
         }
         assert_eq!(alive(std::process::id()), Some(true));
     }

@@ -83,11 +83,25 @@ impl BSpline {
 
     /// The `degree + 1` non-zero basis functions at `u` in span `span` (Piegl & Tiller A2.2).
     pub fn basis(&self, span: usize, u: f64) -> Vec<f64> {
+        let mut n = vec![0.0; self.degree + 1];
+        self.basis_into(span, u, &mut n);
+        n
+    }
+
+    /// [`Self::basis`] into `n` (`degree + 1` long), without allocating up to degree
+    /// [`STACK_DEGREE`].
+    pub(crate) fn basis_into(&self, span: usize, u: f64, n: &mut [f64]) {
         let p = self.degree;
+        let (mut left_stack, mut right_stack) = ([0.0; STACK_DEGREE + 1], [0.0; STACK_DEGREE + 1]);
+        let (mut left_heap, mut right_heap) = (Vec::new(), Vec::new());
+        let (left, right): (&mut [f64], &mut [f64]) = if p <= STACK_DEGREE {
+            (&mut left_stack[..=p], &mut right_stack[..=p])
+        } else {
+            left_heap.resize(p + 1, 0.0);
+            right_heap.resize(p + 1, 0.0);
+            (&mut left_heap, &mut right_heap)
+        };
         let k = &self.knots;
-        let mut n = vec![0.0; p + 1];
-        let mut left = vec![0.0; p + 1];
-        let mut right = vec![0.0; p + 1];
         n[0] = 1.0;
         for j in 1..=p {
             left[j] = u - k[span + 1 - j];
@@ -101,15 +115,23 @@ impl BSpline {
             }
             n[j] = saved;
         }
-        n
     }
 
     pub fn point(&self, u: f64) -> DVec3 {
         let (a, b) = self.domain();
         let u = u.clamp(a, b);
         let s = self.span(u);
-        let n = self.basis(s, u);
-        (0..=self.degree).map(|r| self.points[s - self.degree + r] * n[r]).sum()
+        let p = self.degree;
+        let mut stack = [0.0; STACK_DEGREE + 1];
+        let mut heap = Vec::new();
+        let n: &mut [f64] = if p <= STACK_DEGREE {
+            &mut stack[..=p]
+        } else {
+            heap.resize(p + 1, 0.0);
+            &mut heap
+        };
+        self.basis_into(s, u, n);
+        (0..=p).map(|r| self.points[s - p + r] * n[r]).sum()
     }
 
     /// Distinct knots inside the domain, ends included: the pieces are polynomials between them.
@@ -125,6 +147,9 @@ impl BSpline {
         out
     }
 }
+
+/// The largest degree whose basis functions are computed without allocating.
+const STACK_DEGREE: usize = 7;
 
 /// Clamped uniform knots for `n` control points of degree `p`, over [0, 1].
 pub fn clamped_knots(n: usize, p: usize) -> Vec<f64> {

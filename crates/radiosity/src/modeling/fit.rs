@@ -1,6 +1,8 @@
 //! Least-squares B-spline fitting of measured points (say a laser range scan): Piegl & Tiller,
-//! *The NURBS Book*, §9.4.1 (chord-length parameters, uniform knots, the normal equations
-//! solved here by QR of the design matrix, which is better conditioned), followed by nine rounds
+//! *The NURBS Book*, §9.4.1 (chord-length parameters, uniform knots, the least-squares system
+//! solved here by a QR factorisation of the design matrix rather than by the normal equations,
+//! which are worse conditioned: Givens rotations into a band, as FITPACK does, so that time and
+//! memory grow with points × degree² and control points × degree, [`super::lstsq`]), followed by nine rounds
 //! of parameter correction (each point's parameter moved to its closest point on the fitted
 //! curve, Hoschek 1988). With a smoothing factor instead of a control-point count, the count is
 //! the smallest for which the sum of squared distances is at most the factor, as in FITPACK's
@@ -9,8 +11,8 @@
 use super::curves::BSpline;
 use crate::budget::{show_bytes, Budget};
 use crate::io::csv::{self, CsvError};
-use faer::linalg::solvers::SolveLstsq;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// How to fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,9 +97,8 @@ pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String
                 let f = fit_n(points, p, n, options.closed)?;
                 Ok((f.rms * f.rms * m as f64 <= s, f))
             };
-            // at most half the points, and no more than the system's budget takes
-            let fitting = (system_budget() / (SYSTEM_BYTES * 2.0 * m as f64)) as usize;
-            let max_ctrl = (m / 2).min(fitting).max(min_ctrl);
+            // at most half the points
+            let max_ctrl = (m / 2).max(min_ctrl);
             let (good_hi, fit_hi) = ok(max_ctrl)?;
             if !good_hi {
                 return Ok(fit_hi);
@@ -128,12 +129,9 @@ pub fn fit_bspline(points: &[DVec3], options: &FitOptions) -> Result<Fit, String
     }
 }
 
-/// Bytes per entry of the dense least-squares system: the design matrix and its QR factors.
-const SYSTEM_BYTES: f64 = 16.0;
-
-/// The most bytes the dense least-squares system may take (the machine's share where less):
-/// its QR takes time in proportion to points × control points², so a larger system would run for
-/// hours before it ran out of memory.
+/// The most bytes the least-squares system may take (the machine's share where less). The
+/// banded system takes about (4 (degree + 1) + 3) × 8 bytes per control point and 16 per point
+/// (the rows' order), so this is reached only by fits far larger than any scan.
 pub const MAX_SYSTEM_BYTES: f64 = 4.0 * (1u64 << 30) as f64;
 
 /// The bytes the system may take here: [`MAX_SYSTEM_BYTES`], or the machine's share where less.
@@ -142,25 +140,25 @@ fn system_budget() -> f64 {
 }
 
 /// Refuses, before it is allocated, a least-squares system of `m` points and `n` control
-/// points over [`system_budget`], with the figure it would need.
-fn check_system(m: usize, n: usize) -> Result<(), String> {
-    let bytes = (m as f64 + n as f64) * n as f64 * SYSTEM_BYTES;
+/// points of degree `p` over [`system_budget`], with the figure it would need.
+fn check_system(m: usize, n: usize, p: usize, closed: bool) -> Result<(), String> {
+    let bandwidth = system_bandwidth(p, closed);
+    let bytes = super::lstsq::BandedLstsq::bytes(n, bandwidth) + 16.0 * (m as f64 + n as f64);
     let limit = system_budget();
     if bytes <= limit {
         return Ok(());
     }
     Err(format!(
         "the least-squares fit of {m} points to {n} control points would need about {}, over the {} a fit \
-         may take; fit fewer points (every k-th) or fewer control points (at most about {} for {m} points)",
+         may take; fit fewer points (every k-th) or fewer control points",
         show_bytes(bytes),
         show_bytes(limit),
-        ((limit / (SYSTEM_BYTES * m as f64)) as usize).max(1)
     ))
 }
 
 fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, String> {
     let m = points.len();
-    check_system(m, n)?;
+    check_system(m, n, p, closed)?;
     // Step: chord-length parameters in [0, 1) (closed) or [0, 1] (open)
     let mut chord = vec![0.0; m];
     for k in 1..m {
@@ -184,27 +182,7 @@ fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, Stri
     const ROUNDS: usize = 10;
     for round in 0..ROUNDS {
         // Step: least squares for the control points (columns folded modulo n when periodic)
-        // (below the data rows, a faint second-difference penalty, 1e-6, so that knot spans
-        // without points are bridged smoothly instead of leaving the system singular)
-        let penalty = if closed { n } else { n.saturating_sub(2) };
-        let mut design = faer::Mat::<f64>::zeros(m + penalty, n);
-        for (row, &u) in params.iter().enumerate() {
-            let s = spline.span(u);
-            let basis = spline.basis(s, u);
-            for (r, w) in basis.iter().enumerate() {
-                let col = (s - p + r) % n;
-                design[(row, col)] += *w;
-            }
-        }
-        const LAMBDA: f64 = 1e-6;
-        for k in 0..penalty {
-            for (d, w) in [1.0, -2.0, 1.0].iter().enumerate() {
-                design[(m + k, (k + d) % n)] += LAMBDA * w;
-            }
-        }
-        let rhs = faer::Mat::<f64>::from_fn(m + penalty, 3, |i, k| if i < m { points[i][k] } else { 0.0 });
-        let x = design.qr().solve_lstsq(&rhs);
-        let ctrl: Vec<DVec3> = (0..n).map(|i| DVec3::new(x[(i, 0)], x[(i, 1)], x[(i, 2)])).collect();
+        let ctrl = solve_control_points(&spline, &params, points, n, closed);
         if !ctrl.iter().all(|c| c.is_finite()) {
             return Err("the fit is singular (too few points between some knots)".into());
         }
@@ -213,19 +191,24 @@ fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, Stri
         } else {
             BSpline::clamped(ctrl, p)
         };
-        // Step: move each parameter to its closest point (Newton on |C(u) − P|²)
+        // Step: move each parameter to its closest point (Newton on |C(u) − P|²; each point on
+        // its own, so the same whatever the threads)
         if round + 1 < ROUNDS {
-            for (u, pt) in params.iter_mut().zip(points) {
+            params.par_iter_mut().zip(points).for_each(|(u, pt)| {
                 *u = closest_param(&spline, *u, *pt, closed);
-            }
+            });
         }
     }
     // Step: distances to the curve
+    let distances: Vec<f64> = params
+        .par_iter()
+        .zip(points)
+        .map(|(u, pt)| (spline.point(closest_param(&spline, *u, *pt, closed)) - *pt).length())
+        .collect();
+    // summed in order: the same whatever the threads
     let mut sum = 0.0;
     let mut max: f64 = 0.0;
-    for (u, pt) in params.iter().zip(points) {
-        let u = closest_param(&spline, *u, *pt, closed);
-        let d = (spline.point(u) - *pt).length();
+    for d in distances {
         sum += d * d;
         max = max.max(d);
     }
@@ -235,6 +218,78 @@ fn fit_n(points: &[DVec3], p: usize, n: usize, closed: bool) -> Result<Fit, Stri
         rms: (sum / m as f64).sqrt(),
         max,
     })
+}
+
+/// Weight of the rows of the second-difference penalty below the data rows: faint, so that knot
+/// spans without points are bridged smoothly instead of leaving the system singular.
+const PENALTY: f64 = 1e-6;
+
+/// The control points of the least-squares fit at parameters `params`: each point's row has the
+/// degree + 1 basis values of its span (columns folded modulo `n` when periodic), then a row of
+/// the second-difference penalty per control point (or inner one), solved by Givens rotations
+/// into a band ([`lstsq`](super::lstsq); a periodic fit's columns reordered to make them banded).
+fn solve_control_points(spline: &BSpline, params: &[f64], points: &[DVec3], n: usize, closed: bool) -> Vec<DVec3> {
+    let p = spline.degree;
+    let m = points.len();
+    let penalty = if closed { n } else { n.saturating_sub(2) };
+    let order: Vec<usize> = if closed {
+        super::lstsq::periodic_order(n)
+    } else {
+        (0..n).collect()
+    };
+    let bandwidth = system_bandwidth(p, closed);
+    // row i < m: point i (its span's p + 1 columns); row m + k: the penalty at control point k
+    let columns = |i: usize, span: usize| -> (usize, [usize; 6]) {
+        let mut cols = [0usize; 6];
+        let (start, len) = if i < m { (span + n - p, p + 1) } else { (i - m, 3) };
+        for (d, c) in cols[..len].iter_mut().enumerate() {
+            *c = order[(start + d) % n];
+        }
+        (len, cols)
+    };
+    let span = |i: usize| if i < m { spline.span(params[i]) } else { 0 };
+    let mut rows: Vec<(usize, u32)> = (0..m + penalty)
+        .map(|i| {
+            let (len, cols) = columns(i, span(i));
+            (*cols[..len].iter().min().expect("a row has columns"), i as u32)
+        })
+        .collect();
+    // in the order of the first column (ties by row): the fill stays in the band
+    rows.sort_unstable();
+    let mut ls = super::lstsq::BandedLstsq::new(n, bandwidth);
+    let mut values = vec![0.0; bandwidth + 1];
+    let mut weights = [0.0; 6];
+    for &(first, i) in &rows {
+        let i = i as usize;
+        let s = span(i);
+        let (len, cols) = columns(i, s);
+        if i < m {
+            spline.basis_into(s, params[i], &mut weights[..len]);
+        } else {
+            weights[..3].copy_from_slice(&[PENALTY, -2.0 * PENALTY, PENALTY]);
+        }
+        values.fill(0.0);
+        let mut end = 0;
+        for (c, w) in cols[..len].iter().zip(&weights) {
+            values[c - first] += *w;
+            end = end.max(c - first + 1);
+        }
+        let rhs = if i < m { points[i].to_array() } else { [0.0; 3] };
+        ls.add(first, &values[..end], rhs);
+    }
+    let x = ls.solve();
+    order.iter().map(|&k| DVec3::from_array(x[k])).collect()
+}
+
+/// The bandwidth of the fit's system: the basis functions of a point span degree + 1 columns,
+/// the penalty's 3; a periodic fit's reordering doubles it.
+fn system_bandwidth(p: usize, closed: bool) -> usize {
+    let w = p.max(2);
+    if closed {
+        2 * w + 1
+    } else {
+        w
+    }
 }
 
 /// Newton's method for the parameter of the point of `c` closest to `p`, from `u`.
@@ -321,6 +376,63 @@ mod tests {
         let e = read_points_csv("# points\n0,1\n1,2\n2,3,4\n").unwrap_err();
         assert_eq!(e.line, 4);
         assert!(e.message.contains("line 2"), "{}", e.message);
+    }
+
+    /// The control points by a dense QR of the whole design matrix (what the banded solve
+    /// replaces).
+    fn dense_control_points(spline: &BSpline, params: &[f64], points: &[DVec3], n: usize, closed: bool) -> Vec<DVec3> {
+        use faer::linalg::solvers::SolveLstsq;
+        let (p, m) = (spline.degree, points.len());
+        let penalty = if closed { n } else { n - 2 };
+        let mut design = faer::Mat::<f64>::zeros(m + penalty, n);
+        for (row, &u) in params.iter().enumerate() {
+            let s = spline.span(u);
+            for (r, w) in spline.basis(s, u).iter().enumerate() {
+                design[(row, (s - p + r) % n)] += *w;
+            }
+        }
+        for k in 0..penalty {
+            for (d, w) in [1.0, -2.0, 1.0].iter().enumerate() {
+                design[(m + k, (k + d) % n)] += PENALTY * w;
+            }
+        }
+        let rhs = faer::Mat::<f64>::from_fn(m + penalty, 3, |i, k| if i < m { points[i][k] } else { 0.0 });
+        let x = design.qr().solve_lstsq(&rhs);
+        (0..n).map(|i| DVec3::new(x[(i, 0)], x[(i, 1)], x[(i, 2)])).collect()
+    }
+
+    #[test]
+    fn the_banded_solve_equals_the_dense_qr() {
+        // a noisy closed and open curve, points unevenly spread (a gap with no point at all,
+        // bridged by the penalty), every degree, and a periodic fit with few control points
+        let points: Vec<DVec3> = (0..400)
+            .map(|k| k as f64 / 400.0)
+            .filter(|t| !(0.3..0.33).contains(t))
+            .map(|t| {
+                let a = std::f64::consts::TAU * t;
+                DVec3::new(a.cos(), (2.0 * a).sin() * 0.5, 0.01 * (37.0 * a).sin())
+            })
+            .collect();
+        for closed in [false, true] {
+            for (p, n) in [(1, 30), (2, 17), (3, 40), (3, 5), (4, 25), (5, 12), (5, 6)] {
+                if n <= p || (!closed && n < p + 1) {
+                    continue;
+                }
+                let spline = if closed {
+                    BSpline::periodic(vec![DVec3::ZERO; n], p)
+                } else {
+                    BSpline::clamped(vec![DVec3::ZERO; n], p)
+                };
+                let (a, b) = spline.domain();
+                let m = points.len() as f64;
+                let params: Vec<f64> = (0..points.len()).map(|k| a + (b - a) * (k as f64 + 0.5) / m).collect();
+                let banded = solve_control_points(&spline, &params, &points, n, closed);
+                let dense = dense_control_points(&spline, &params, &points, n, closed);
+                for (x, y) in banded.iter().zip(&dense) {
+                    assert!((*x - *y).length() < 1e-9, "closed {closed}, degree {p}, {n}: {x} {y}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -484,3 +484,23 @@ fn with_clusters_pairs_and_links_grow_about_linearly_in_the_input_polygons() {
         );
     }
 }
+
+#[test]
+fn a_long_hierarchical_solve_is_announced_with_its_expected_time() {
+    let rate = pipeline::HIERARCHICAL_LEAVES_PER_CPU_SECOND;
+    // at the measured rate: 3,000 leaves per CPU-second at tolerance 0.05, shared by the threads
+    assert!((pipeline::expected_hierarchical_seconds(6e6, 0.05, 2) - 3e6 / rate).abs() < 1e-6);
+    // a larger tolerance is faster
+    assert!(
+        pipeline::expected_hierarchical_seconds(6e6, 0.2, 2) < pipeline::expected_hierarchical_seconds(6e6, 0.05, 2)
+    );
+    assert_eq!(pipeline::long_hierarchical_warning(1.9e6, 10, 0.05, 2), None);
+    // 24 million elements on 2 threads: 4,000 s, about 67 minutes
+    let w = pipeline::long_hierarchical_warning(24e6, 1200, 0.05, 2).unwrap();
+    assert!(w.contains("24,000,000 elements") && w.contains("1,200 surfaces"), "{w}");
+    assert!(w.contains("expected about 67 minutes on 2 threads (an estimate"), "{w}");
+    let w = pipeline::long_hierarchical_warning(3e6, 10, 0.05, 16).unwrap();
+    assert!(w.contains("expected about 62 seconds on 16 threads"), "{w}");
+    let w = pipeline::long_hierarchical_warning(1e9, 10, 0.05, 1).unwrap();
+    assert!(w.contains("expected about 92.6 hours on 1 thread "), "{w}");
+}

@@ -167,10 +167,13 @@ fn tessellation_that_cannot_fit_is_refused_with_its_figure() {
 }
 
 #[test]
-fn a_fit_that_cannot_fit_is_refused_before_its_system_is_made() {
-    let points: Vec<glam::DVec3> = (0..2_000_000)
+fn a_fit_of_many_points_to_many_control_points_runs_in_a_band() {
+    // 60,000 points to 5,000 control points: a dense system of 4.8 GiB, refused before; the
+    // banded one takes about 1 MiB
+    let m = 60_000;
+    let points: Vec<glam::DVec3> = (0..m)
         .map(|i| {
-            let t = i as f64 / 2e6;
+            let t = i as f64 / m as f64;
             glam::DVec3::new(t, (6.0 * t).sin(), 0.0)
         })
         .collect();
@@ -178,11 +181,9 @@ fn a_fit_that_cannot_fit_is_refused_before_its_system_is_made() {
         control_points: Some(5000),
         ..Default::default()
     };
-    let e = fit_bspline(&points, &options).unwrap_err();
-    assert!(
-        e.contains("2000000 points to 5000 control points") && e.contains("GiB"),
-        "{e}"
-    );
+    let f = fit_bspline(&points, &options).unwrap();
+    assert_eq!(f.control_points, 5000);
+    assert!(f.max < 1e-6, "{}", f.max);
 }
 
 #[test]
@@ -250,7 +251,7 @@ impl radiosity::progress::Progress for Stopped {
 }
 
 #[test]
-fn a_long_hierarchical_solve_is_announced_with_its_counts() {
+fn a_long_hierarchical_solve_is_announced_with_its_counts_and_time() {
     // a box at element size 0.00166: 6 × 603² = 2,181,654 leaves
     let text = format!(
         "{HEAD}[[objects]]\nname = \"big\"\ntype = \"box\"\nmaterial = \"white\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n\
@@ -261,7 +262,9 @@ fn a_long_hierarchical_solve_is_announced_with_its_counts() {
     let _ = pipeline::solve_scene(&s, &p);
     let said = p.0.lock().unwrap().join("\n");
     assert!(
-        said.contains("warning: hierarchical radiosity down to about 2,181,654 elements") && said.contains("long"),
+        said.contains("warning: hierarchical radiosity down to about 2,181,654 elements")
+            && said.contains("expected about")
+            && said.contains("(an estimate"),
         "{said}"
     );
 }

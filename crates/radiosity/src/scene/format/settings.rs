@@ -218,7 +218,9 @@ pub struct SolverFile {
     pub max_iterations: Option<u64>,
     /// Largest memory a solve may use for its form factors (the dense matrix, or hierarchical
     /// radiosity's nodes and links), in MiB, and never more than nine tenths of the machine's
-    /// memory; 8192 if omitted. A solve that would need more is refused before it allocates.
+    /// memory; 8192 if omitted (a fixed figure, not the whole machine: the estimates leave out
+    /// the rest of the run and other programs, and a scene is refused or run alike on every
+    /// machine of 9 GiB or more). A solve that would need more is refused before it allocates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "u64", extend("default" = 8192, "minimum" = 1))]
     pub memory_budget_mib: Option<u64>,
