@@ -36,6 +36,7 @@ BENCHMARKS=(
   "viewfactors|view-factor matrix of an icosphere against pyviewfactor 1.1.0|scripts/bench/viewfactors_vs_pyviewfactor.py 3 --reps 5"
   "viewfactors-city|view factors of a generated city in 1 process and on Dask with 1 and 2 workers|scripts/bench/viewfactors_city.py 2000 --reps 3"
   "modeling|marching cubes against scikit-image, CSG against manifold3d|scripts/bench/modeling_vs_peers.py 5"
+  "office-lighting|the illuminance report of examples/office-lighting.toml on 2 threads (median of 5), Em/Emin/U0 against 0.25 m elements|scripts/bench/office_lighting.py --runs 5 --threads 2"
   "python|the Python package against the CLI on the Cornell box|scripts/bench/python_overhead.py 5"
   "viewer|live viewer: edit to converged frame|scripts/bench/viewer_latency.py examples/cornell-box.toml 8"
   "mitsuba|Cornell box against the Mitsuba 3 path tracer at equal error|scripts/validation/mitsuba_cornell.py --ref-spp 4096 --spp 16,64,256,1024 --ours 56,28,14 --gather-spp 0 --no-rr-spp 0 --repeats 2"
@@ -150,6 +151,9 @@ case $name in
     cargo build --release -p radiosity --example bench_modeling
     [ $# -gt 0 ] || set -- 5
     scripts/bench/.venv-modeling/bin/python scripts/bench/modeling_vs_peers.py "$@" ;;
+  office-lighting)
+    [ $# -gt 0 ] || set -- --runs 5 --threads 2
+    cli && python3 scripts/bench/office_lighting.py "$@" ;;
   python)
     cli && python_package
     [ $# -gt 0 ] || set -- 5

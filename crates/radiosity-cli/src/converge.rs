@@ -164,8 +164,7 @@ fn draw(series: &Series, elements: u64) -> Result<Vec<u8>, Error> {
         message: format!("cannot draw the chart: {e}"),
         hint: "write the CSV only".into(),
     };
-    plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
-        .map_err(|_| fail("font".into()))?;
+    crate::plot::register_font().map_err(fail)?;
     let (w, h) = (1200u32, 500u32);
     let mut buf = vec![0u8; w as usize * h as usize * 3];
     {
@@ -232,12 +231,5 @@ fn draw(series: &Series, elements: u64) -> Result<Vec<u8>, Error> {
         }
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let mut png = Vec::new();
-    {
-        use image::ImageEncoder;
-        image::codecs::png::PngEncoder::new(&mut png)
-            .write_image(&buf, w, h, image::ExtendedColorType::Rgb8)
-            .map_err(|e| fail(e.to_string()))?;
-    }
-    Ok(png)
+    crate::plot::png(&buf, w, h).map_err(fail)
 }

@@ -3,7 +3,9 @@
 mod converge;
 mod factor_args;
 mod formats;
+mod illuminance;
 mod interrupt;
+mod plot;
 mod report;
 mod thermal;
 mod viewfactors;
@@ -54,6 +56,10 @@ enum Command {
     /// net heat flux and heat, radiosity and irradiation (CSV); optionally Hottel's total
     /// exchange factors (script-F).
     Thermal(ThermalArgs),
+    /// Illuminance at a scene's calculation grids (`[[grids]]`): horizontal and vertical, direct
+    /// and indirect, per point (CSV, JSON), EN 12464-1's statistics (summary table) and an iso-lux
+    /// plot (PNG) per work plane, into a folder: `radiosity illuminance office.toml -o report/`.
+    Illuminance(illuminance::IlluminanceArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
     Converge(ConvergeArgs),
     /// Write a generated scene file (for benchmarks and demos).
@@ -316,6 +322,7 @@ fn main() -> ExitCode {
             }
         },
         Command::Thermal(args) => cancellable(thermal::run(&args)),
+        Command::Illuminance(args) => cancellable(illuminance::run(&args)),
         Command::Viewfactors(args) => cancellable(viewfactors::run(&args)),
         Command::ViewfactorsMerge(args) => cancellable(viewfactors::merge(&args)),
         Command::Generate {

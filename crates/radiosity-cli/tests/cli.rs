@@ -760,3 +760,66 @@ fn thermal_refuses_bad_models_with_the_place_and_a_hint() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("is not a .csv file"), "{}", stderr(&o));
 }
+
+#[test]
+fn illuminance_writes_a_report_and_refuses_bad_grids() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    let report = d.path().join("report");
+    let run = |grid: &str| {
+        std::fs::write(&scene, format!("unit = \"m\"\n{GOOD}\n[[grids]]\n{grid}")).unwrap();
+        bin()
+            .arg("illuminance")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&report)
+            .arg("--quiet")
+            .output()
+            .unwrap()
+    };
+    // the grid's first key is on line 32
+    let o = run("name = \"desk top\"\nheight = 0.5\nextent = [[0, 0], [1, 1]]\nspacing = 0.25\n");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        table.contains("Em [lx]") && table.contains("desk top  work plane") && table.contains("U0"),
+        "{table}"
+    );
+    let csv = std::fs::read_to_string(report.join("desk_top.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 17);
+    assert!(csv.starts_with("x,y,z,u,v,eh,eh_direct,eh_indirect,ev,"));
+    assert_eq!(std::fs::read_to_string(report.join("summary.txt")).unwrap(), table);
+    assert!(std::fs::read(report.join("desk_top.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    let json = std::fs::read_to_string(report.join("grids.json")).unwrap();
+    assert!(json.contains("\"eh_indirect\"") && json.contains("\"u0\""));
+    std::fs::remove_dir_all(&report).unwrap();
+    for (grid, needles) in [
+        (
+            "height = 5\nextent = [[0, 0], [1, 1]]\n",
+            &["scene.toml:32:1", "outside the scene", "help:"][..],
+        ),
+        (
+            "height = 0.5\nextent = [[0, 0], [2, 1]]\n",
+            &["scene.toml:33:1", "reaches outside the scene"][..],
+        ),
+        (
+            "height = 0.5\nextent = [[0, 0], [1, 1]]\nspacing = 0\n",
+            &["scene.toml:34:1", "spacing of 0", "EN 12464-1"][..],
+        ),
+        (
+            "surface = \"rom\"\n",
+            &["scene.toml:32:1", "no object has that name", "did you mean `room`"][..],
+        ),
+    ] {
+        let o = run(grid);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            needles.iter().all(|n| err.contains(n)) && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(!report.exists(), "a report was written");
+    }
+}

@@ -426,6 +426,41 @@ impl Scene {
         self.add_object_kw(py, "mesh", material, &kw)
     }
 
+    /// A luminaire from a photometric file (`[[luminaires]]`): `file` (.ies or .ldt; a relative
+    /// path from the scene's folder), `position`, and as keywords `aim`, `rotation` (degrees),
+    /// `flux_scale` and `name`.
+    #[pyo3(signature = (file, position, **kw))]
+    fn add_luminaire(
+        &mut self,
+        py: Python<'_>,
+        file: &Bound<'_, PyAny>,
+        position: &Bound<'_, PyAny>,
+        kw: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let kw = with_item(py, kw, &[("file", file), ("position", position)])?;
+        self.push_table(py, "luminaires", Some(&kw))
+    }
+
+    /// A calculation grid (`[[grids]]`), by keywords: a work plane (`height`, `extent`) or a
+    /// `surface` (an object's name), with `spacing`, `facing` and `name`.
+    #[pyo3(signature = (**kw))]
+    fn add_grid(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        self.push_table(py, "grids", kw)
+    }
+
+    /// The unit of every length: "mm", "cm", "m", "in" or "ft"; `None` removes it.
+    #[pyo3(signature = (unit))]
+    fn set_unit(&mut self, py: Python<'_>, unit: Option<&str>) -> PyResult<()> {
+        let unit = unit.map(|u| Value::String(u.to_string()));
+        self.mutate(py, |doc| {
+            match unit {
+                Some(u) => doc.insert("unit".into(), u),
+                None => doc.remove("unit"),
+            };
+            Ok(())
+        })
+    }
+
     /// Keys of `[meshing]` (`element_size`, `tolerance`, `adaptive_levels`, `adaptive_threshold`, ...);
     /// `None` removes a key (its default applies).
     #[pyo3(signature = (**kw))]
@@ -611,6 +646,24 @@ impl Scene {
             element_size.as_ref(),
             Some(kw),
         )
+    }
+
+    /// Appends a table of the keywords `kw` to the list `section` (`[[luminaires]]`, `[[grids]]`).
+    fn push_table(&mut self, py: Python<'_>, section: &str, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let index = self.doc.get(section).and_then(|o| o.as_array()).map_or(0, |a| a.len());
+        let mut t = Table::new();
+        for (k, v) in kwargs_pairs(kw)? {
+            if let Some(v) = opt(&format!("{section}[{index}].{k}"), Some(&v))? {
+                t.insert(k, v);
+            }
+        }
+        self.mutate(py, |doc| {
+            let list = doc.entry(section).or_insert_with(|| Value::Array(Vec::new()));
+            if let Some(a) = list.as_array_mut() {
+                a.push(Value::Table(t));
+            }
+            Ok(())
+        })
     }
 
     /// The validated scene, or the core's error for a scene without camera.

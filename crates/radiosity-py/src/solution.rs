@@ -420,6 +420,59 @@ impl Solution {
         Ok(d)
     }
 
+    /// The scene's calculation grids (`[[grids]]`, `Scene.add_grid`), by name: per grid a dict
+    /// of `kind` ("work plane" or "surface"), `points` (n, 3), `uv` (n, 2: x and z on a work
+    /// plane), `shape` (a work plane's points along x and z, x running fastest; None for a
+    /// surface), `spacing`, `facing`, the illuminance in lx as float64 arrays (n,): `eh`,
+    /// `eh_direct`, `eh_indirect` (on the grid's plane: horizontal on a work plane), `ev`,
+    /// `ev_direct`, `ev_indirect` (vertical, facing `facing`), and `statistics`:
+    /// {"horizontal": {...}, "vertical": {...}} of `mean`, `min`, `max`, `u0`, `min_over_max`.
+    #[pyo3(signature = (*, progress = None))]
+    fn illuminance<'py>(&self, py: Python<'py>, progress: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+        let grids = progress::run(py, progress, |p| {
+            radiosity::pipeline::illuminance(&self.scene, &self.solved, p)
+        })?;
+        let out = PyDict::new(py);
+        for g in grids {
+            let d = PyDict::new(py);
+            let l = &g.layout;
+            let n = l.points.len();
+            d.set_item("kind", g.kind)?;
+            d.set_item(
+                "points",
+                owned(py, l.points.iter().flat_map(|p| p.to_array()).collect(), [n, 3])?,
+            )?;
+            d.set_item("uv", owned(py, l.uv.iter().flatten().copied().collect(), [n, 2])?)?;
+            d.set_item("shape", l.shape.map(|[a, b]| (a, b)))?;
+            d.set_item("spacing", (l.spacing[0], l.spacing[1]))?;
+            d.set_item("facing", g.facing.to_array())?;
+            let (h, v) = g.statistics();
+            d.set_item("eh", owned1(py, g.horizontal.total()))?;
+            d.set_item("ev", owned1(py, g.vertical.total()))?;
+            d.set_item("eh_direct", owned1(py, g.horizontal.direct))?;
+            d.set_item("eh_indirect", owned1(py, g.horizontal.indirect))?;
+            d.set_item("ev_direct", owned1(py, g.vertical.direct))?;
+            d.set_item("ev_indirect", owned1(py, g.vertical.indirect))?;
+            let stats = PyDict::new(py);
+            for (key, s) in [("horizontal", h), ("vertical", v)] {
+                let t = PyDict::new(py);
+                for (k, x) in [
+                    ("mean", s.mean),
+                    ("min", s.min),
+                    ("max", s.max),
+                    ("u0", s.u0),
+                    ("min_over_max", s.min_over_max),
+                ] {
+                    t.set_item(k, x)?;
+                }
+                stats.set_item(key, t)?;
+            }
+            d.set_item("statistics", stats)?;
+            out.set_item(g.name, d)?;
+        }
+        Ok(out)
+    }
+
     /// Renders with the scene's camera: a float32 array (height, width, 3) of linear radiance.
     /// `width`/`height` (one keeps the aspect ratio), `samples_per_pixel` and `mode`
     /// ("direct", "interpolate" or "gather") override the scene's settings.

@@ -23,6 +23,7 @@ pub mod finite;
 pub mod formfactor;
 pub mod generate;
 pub mod geometry;
+pub mod grids;
 pub mod io;
 pub mod mesh;
 pub mod modeling;

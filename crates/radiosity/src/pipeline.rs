@@ -11,6 +11,7 @@ use crate::budget::{show_bytes, show_count, Budget};
 use crate::error::Result;
 use crate::finite;
 use crate::formfactor::{self, FormFactors};
+use crate::grids;
 use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
 use crate::photometry::luminaire::{first_shot, Patch};
@@ -472,6 +473,47 @@ pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
     run(scene, progress, &mut NoHooks)
 }
 
+/// The emission per surface and band: what the direct light of the image and the grids takes
+/// from the emitting polygons.
+pub fn surface_emission(scene: &Scene, surfaces: &Surfaces) -> Vec<Vec<f64>> {
+    surfaces
+        .surfaces
+        .iter()
+        .map(|s| scene.materials[s.material].emission.clone())
+        .collect()
+}
+
+/// Lays out the scene's grids over its surfaces without solving: a grid that does not fit the
+/// scene (outside it, too many points) is refused before a front end spends a solve on it.
+pub fn check_grids(scene: &Scene) -> Result<()> {
+    if scene.photometric.grids.is_empty() {
+        return Ok(());
+    }
+    let surfaces = surfaces(scene)?;
+    let lights: Vec<glam::DVec3> = scene.photometric.luminaires.iter().map(|l| l.position).collect();
+    for g in &scene.photometric.grids {
+        grids::layout(g, &surfaces, &lights, scene.photometric.metres_per_unit())?;
+    }
+    Ok(())
+}
+
+/// The scene's calculation grids (`[[grids]]`) over a solved scene: each point's horizontal and
+/// vertical illuminance, direct and indirect ([`grids::evaluate`]); a grid that does not fit the
+/// scene is refused at its place in the scene file.
+pub fn illuminance(scene: &Scene, solved: &Solved, progress: &dyn Progress) -> Result<Vec<grids::GridValues>> {
+    let display = solved.solution.display_radiosity(&solved.elements);
+    let emission = surface_emission(scene, &solved.surfaces);
+    let input = grids::GridInput {
+        surfaces: &solved.surfaces,
+        elements: &solved.elements,
+        display: &display,
+        surface_emission: &emission,
+        luminaires: &scene.photometric.luminaires,
+        metres_per_unit: scene.photometric.metres_per_unit(),
+    };
+    grids::evaluate(&input, &scene.photometric.grids, progress)
+}
+
 /// Renders `display` values (per element and band) of a scene with its camera and settings.
 pub fn render_values(
     scene: &Scene,
@@ -482,11 +524,7 @@ pub fn render_values(
     indirect: Option<&[f64]>,
     progress: &dyn Progress,
 ) -> Result<Image> {
-    let surface_emission = surfaces
-        .surfaces
-        .iter()
-        .map(|s| scene.materials[s.material].emission.clone())
-        .collect();
+    let surface_emission = surface_emission(scene, surfaces);
     let input = RenderInput {
         camera: &scene.camera,
         settings: &scene.render,

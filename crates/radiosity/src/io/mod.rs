@@ -7,6 +7,7 @@
 
 pub mod csv;
 pub mod export;
+pub mod grids;
 pub mod inputs;
 pub mod matrix;
 pub mod mesh;

@@ -3,11 +3,13 @@
 
 pub mod format;
 mod from_model;
+mod grid;
 mod load;
 mod settings;
 
 pub use format::{FormFactorMethod, RenderMode, SolverMethod, ToneMapping, Visibility};
 pub use from_model::{load_scene_or_model, load_scene_or_model_with, scene_from_model, DEFAULT_REFLECTANCE};
+pub use grid::{Grid, GridKind};
 pub use load::{
     check_material, json_schema, load, load_with, parse_str, parse_str_with, MaterialError, MaterialProperty,
 };
@@ -119,6 +121,8 @@ pub struct Photometric {
     pub unit: Option<format::LengthUnit>,
     /// Luminaires from photometric files, placed.
     pub luminaires: Vec<crate::photometry::luminaire::Luminaire>,
+    /// Calculation grids (`[[grids]]`), reported by `radiosity illuminance`.
+    pub grids: Vec<Grid>,
 }
 
 impl Photometric {

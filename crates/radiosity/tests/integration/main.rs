@@ -10,6 +10,7 @@ mod exact_formfactor;
 mod formats;
 mod fuzz_corpus;
 mod fuzz_formats;
+mod grids;
 mod hemicube;
 mod hierarchical;
 mod known_answers;

@@ -204,7 +204,7 @@ aim = [0, -1, 0]
 
 /// An IES file (LM-63-2002, absolute photometry) of a rotationally symmetric distribution
 /// `f(γ)`, γ every `step` degrees.
-fn rotational_ies(step: f64, f: impl Fn(f64) -> f64) -> String {
+pub(crate) fn rotational_ies(step: f64, f: impl Fn(f64) -> f64) -> String {
     ies_text(
         "IESNA:LM-63-2002",
         1,
@@ -216,7 +216,7 @@ fn rotational_ies(step: f64, f: impl Fn(f64) -> f64) -> String {
     )
 }
 
-fn write(dir: &std::path::Path, name: &str, text: &str) {
+pub(crate) fn write(dir: &std::path::Path, name: &str, text: &str) {
     std::fs::write(dir.join(name), text).unwrap();
 }
 

@@ -7,10 +7,12 @@
 //! form-factor, solver, hierarchical and render tables in `settings.rs`.
 
 mod curves;
+mod grids;
 mod objects;
 mod settings;
 
 pub use curves::{CurveFile, CurveType, Segments};
+pub use grids::GridFile;
 pub use objects::{
     CsgOperation, ImplicitPartFile, ImplicitShape, MeshMaterials, ObjectFile, ObjectType, PartShape, BOUNDARY_KEYS,
     OBJECT_COMMON_KEYS, OBJECT_SHAPE_KEYS,
@@ -71,6 +73,10 @@ pub struct SceneFile {
     /// Luminaires from photometric files (IES LM-63, EULUMDAT), each a point source.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub luminaires: Vec<LuminaireFile>,
+    /// Calculation grids: work planes or named surfaces where `radiosity illuminance` reports
+    /// the illuminance.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub grids: Vec<GridFile>,
 }
 
 /// A unit of length.
@@ -94,6 +100,17 @@ pub enum LengthUnit {
 }
 
 impl LengthUnit {
+    /// The name the scene file gives it (`"mm"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LengthUnit::Millimetre => "mm",
+            LengthUnit::Centimetre => "cm",
+            LengthUnit::Metre => "m",
+            LengthUnit::Inch => "in",
+            LengthUnit::Foot => "ft",
+        }
+    }
+
     /// Metres in one unit.
     pub fn metres(self) -> f64 {
         match self {

@@ -16,6 +16,7 @@ impl Cx<'_> {
         let mut p = Photometric {
             unit: f.unit,
             luminaires: Vec::with_capacity(f.luminaires.len()),
+            grids: Vec::new(),
         };
         let metres = p.metres_per_unit();
         for (i, l) in f.luminaires.iter().enumerate() {

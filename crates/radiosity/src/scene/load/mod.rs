@@ -16,9 +16,8 @@
 //! 1½ (version, non-finite numbers) and the top of pass 3. The sections are validated in
 //! `settings.rs` (meshing, form factors, solver, hierarchical, adaptive, render), `camera.rs`,
 //! `materials.rs` (with `emitters.rs`: luminance and luminous flux), `luminaires.rs` (the unit
-//! and the photometric luminaires) and `objects.rs` (objects, polygons, transforms, mesh files
-//! and their parts),
-//! the modeling kit's generated shapes in `generators.rs` with their curves in `curves.rs`, the
+//! and the photometric luminaires), `grids.rs` (the calculation grids) and `objects.rs`
+//! (objects, polygons, transforms, mesh files and their parts), the modeling kit's generated shapes in `generators.rs` with their curves in `curves.rs`, the
 //! implicit and csg objects in `solids.rs`; `messages.rs` turns TOML and serde errors into
 //! located messages with hints.
 
@@ -179,6 +178,7 @@ mod camera;
 mod curves;
 mod emitters;
 mod generators;
+mod grids;
 mod luminaires;
 mod materials;
 mod messages;
@@ -444,7 +444,8 @@ impl<'a> Cx<'a> {
         let adaptive = self.adaptive(&f.meshing)?;
         let render = self.render(&f.render)?;
         let thermal = self.thermal(f, &objects)?;
-        let photometric = self.photometric(f)?;
+        let mut photometric = self.photometric(f)?;
+        photometric.grids = self.grids(f, &objects)?;
         Ok(Scene {
             camera,
             bands,
