@@ -2,6 +2,7 @@
 //! every point and an iso-lux plot (PNG, work planes), all grids in one JSON, and the summary
 //! table (printed and written).
 
+use crate::plot::{band_colour, legend_bands, levels};
 use crate::report::Bars;
 use plotters::prelude::*;
 use radiosity::grids::GridValues;
@@ -107,44 +108,6 @@ pub(crate) fn run(a: &IlluminanceArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Iso-lux levels from `lo` to `hi`: a round step (1, 2 or 5 × 10^k) giving 5 to 12 bands.
-fn levels(lo: f64, hi: f64) -> Vec<f64> {
-    let span = (hi - lo).max(hi.abs() * 1e-6).max(1e-9);
-    let mut step = 10f64.powf((span / 8.0).log10().floor());
-    for m in [1.0, 2.0, 5.0, 10.0] {
-        if span / (step * m) <= 10.0 {
-            step *= m;
-            break;
-        }
-    }
-    let first = (lo / step).floor() * step;
-    let mut out = vec![first];
-    while *out.last().unwrap() < hi {
-        out.push(first + out.len() as f64 * step);
-    }
-    if out.len() < 2 {
-        out.push(first + step);
-    }
-    out
-}
-
-/// The colour of band k of n (a perceptually ordered ramp, dark blue to yellow).
-fn band_colour(k: usize, n: usize) -> RGBColor {
-    const RAMP: [(f64, f64, f64); 5] = [
-        (0.27, 0.00, 0.33),
-        (0.23, 0.32, 0.55),
-        (0.13, 0.57, 0.55),
-        (0.37, 0.79, 0.38),
-        (0.99, 0.91, 0.14),
-    ];
-    let t = if n > 1 { k as f64 / (n - 1) as f64 } else { 0.5 } * 4.0;
-    let i = (t.floor() as usize).min(3);
-    let f = t - i as f64;
-    let mix = |a: f64, b: f64| ((a + (b - a) * f) * 255.0).round() as u8;
-    let (a, b) = (RAMP[i], RAMP[i + 1]);
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
-}
-
 /// Iso-lux plot of a work plane's horizontal illuminance: each cell filled by its band, the
 /// iso-lux lines (marching squares between the points), and a legend of the bands in lx.
 fn iso_lux(g: &GridValues, [nx, nz]: [usize; 2]) -> Result<Vec<u8>, Error> {
@@ -213,45 +176,8 @@ fn iso_lux(g: &GridValues, [nx, nz]: [usize; 2]) -> Result<Vec<u8>, Error> {
             }
             chart.draw_series(segments).map_err(|e| fail(e.to_string()))?;
         }
-        // the legend: one swatch per band, its range in lx
-        let style = ("sans-serif", 16).into_font();
-        legend
-            .draw(&Text::new("lx", (20, 40), style.clone()))
-            .map_err(|e| fail(e.to_string()))?;
-        for k in 0..bands {
-            let y = 70 + (bands - 1 - k) as i32 * 28;
-            legend
-                .draw(&Rectangle::new([(20, y), (44, y + 22)], band_colour(k, bands).filled()))
-                .map_err(|e| fail(e.to_string()))?;
-            let label = format!("{} – {}", show(lv[k]), show(lv[k + 1]));
-            legend
-                .draw(&Text::new(label, (52, y + 3), style.clone()))
-                .map_err(|e| fail(e.to_string()))?;
-        }
+        legend_bands(&legend, "lx", &lv, false).map_err(fail)?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     crate::plot::png(&buf, w, h).map_err(fail)
-}
-
-/// A level in lx, without needless decimals.
-fn show(v: f64) -> String {
-    let r = (v * 1000.0).round() / 1000.0;
-    if r == r.trunc() {
-        format!("{r:.0}")
-    } else {
-        format!("{r}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn levels_are_round_and_cover_the_range() {
-        let l = super::levels(212.0, 687.0);
-        assert_eq!(
-            l,
-            vec![200.0, 250.0, 300.0, 350.0, 400.0, 450.0, 500.0, 550.0, 600.0, 650.0, 700.0]
-        );
-        assert_eq!(super::levels(5.0, 5.0).len(), 2);
-    }
 }

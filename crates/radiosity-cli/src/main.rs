@@ -2,6 +2,7 @@
 
 mod converge;
 mod factor_args;
+mod false_colour;
 mod formats;
 mod illuminance;
 mod interrupt;
@@ -196,9 +197,14 @@ struct RenderArgs {
     /// area, normal, centroid, B per band). Colours get the image's exposure and tone mapping.
     #[arg(long)]
     export: Vec<PathBuf>,
-    /// Also write the linear radiance image here (.exr or .pfm).
+    /// Also write the linear radiance image here (.exr or .pfm; cd/m² per band when the scene
+    /// states its `unit` and its light in lighting units).
     #[arg(long)]
     linear: Option<PathBuf>,
+    /// Write the -o image (.png) as false colour of the luminance (cd/m²) or the illuminance
+    /// (lx) of what each pixel sees, with a legend.
+    #[arg(long, value_enum, value_name = "QUANTITY")]
+    false_colour: Option<false_colour::FalseColour>,
     /// Solver (overrides the scene's solver.method).
     #[arg(long, value_enum)]
     solver: Option<SolverMethod>,
@@ -495,6 +501,19 @@ fn check_args(a: &RenderArgs) -> Result<(), Error> {
             );
         }
     }
+    if a.false_colour.is_some() {
+        let png = a
+            .output
+            .as_ref()
+            .and_then(|o| o.extension())
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        if !png {
+            return bad(
+                "--false-colour needs a PNG output: -o map.png".into(),
+                "the false-colour image is a PNG with a legend; --linear writes the values (.exr)",
+            );
+        }
+    }
     check_threads(a.threads)?;
     if let Some(e) = a.exposure {
         if !e.is_finite() {
@@ -597,8 +616,10 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         let image = radiosity::pipeline::render_solved(&scene, &mut solved, render_progress)?;
         // the files: a signal while they are written removes the unfinished one and ends the run
         stop = None;
-        if let Some(o) = &args.output {
-            radiosity::io::write_image(o, &image, scene.render.exposure, scene.render.tone_mapping)?;
+        match (&args.output, args.false_colour) {
+            (Some(o), Some(q)) => false_colour::write(o, &scene, &solved, q, render_progress)?,
+            (Some(o), None) => radiosity::io::write_image(o, &image, scene.render.exposure, scene.render.tone_mapping)?,
+            _ => {}
         }
         if let Some(l) = &args.linear {
             radiosity::io::write_image(l, &image, 0.0, ToneMapping::Clamp)?;

@@ -823,3 +823,33 @@ fn illuminance_writes_a_report_and_refuses_bad_grids() {
         assert!(!report.exists(), "a report was written");
     }
 }
+
+#[test]
+fn false_colour_images_in_lux_and_candela_with_a_legend() {
+    let d = tmpdir();
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, format!("unit = \"m\"\n{GOOD}")).unwrap();
+    for q in ["illuminance", "luminance"] {
+        let out = d.path().join(format!("{q}.png"));
+        let o = bin()
+            .args(["render", "--quiet", "--false-colour", q, "-o"])
+            .arg(&out)
+            .arg(&scene)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let png = std::fs::read(&out).unwrap();
+        assert!(png.starts_with(b"\x89PNG"));
+        // the image's 24 pixels and the legend's 200
+        assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 224);
+    }
+    let o = bin()
+        .args(["render", "--quiet", "--false-colour", "luminance", "-o"])
+        .arg(d.path().join("map.exr"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("needs a PNG output"), "{}", stderr(&o));
+    assert!(!d.path().join("map.exr").exists());
+}

@@ -566,6 +566,85 @@ pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress
     Ok(image)
 }
 
+/// What a photometric image shows at each pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PixelQuantity {
+    /// The luminance of the surface seen, cd/m² (Y of the image's radiance).
+    Luminance,
+    /// The illuminance on the surface seen, lx (direct light per pixel plus the solution's
+    /// indirect irradiance, as the `direct` image mode computes them before the reflectance).
+    Illuminance,
+}
+
+/// The photometric value Y of every pixel (row by row from the top), in cd/m² or lx when the
+/// scene states its unit and its light in lighting units, with the image's width and height.
+/// Illuminance is rendered in the `direct` mode with every reflectance taken as 1 and no
+/// emission, over the reflected radiosity, so each pixel is the irradiance there.
+pub fn pixel_values(
+    scene: &Scene,
+    solved: &Solved,
+    quantity: PixelQuantity,
+    progress: &dyn Progress,
+) -> Result<(u32, u32, Vec<f64>)> {
+    let display = solved.solution.display_radiosity(&solved.elements);
+    let indirect = solved
+        .solution
+        .indirect_irradiance(&solved.elements, &solved.form_factors);
+    let (image, scale) = match quantity {
+        PixelQuantity::Luminance => {
+            let direct = scene.render.mode == RenderMode::Direct;
+            let indirect = if direct { indirect.as_deref() } else { None };
+            let image = render_values(
+                scene,
+                &solved.surfaces,
+                &solved.elements,
+                &solved.form_factors.exposed,
+                &display,
+                indirect,
+                progress,
+            )?;
+            (image, 1.0)
+        }
+        PixelQuantity::Illuminance => {
+            let max = render::direct::MAX_LUMINAIRES;
+            let emitting = surface_emission(scene, &solved.surfaces)
+                .iter()
+                .filter(|e| e.iter().any(|&v| v > 0.0))
+                .count();
+            if emitting > max {
+                return Err(crate::error::Error::Invalid {
+                    message: format!(
+                        "an illuminance image takes at most {max} emitting polygons (the direct mode's), and this scene has {emitting}"
+                    ),
+                    hint: "report the illuminance at [[grids]] instead (`radiosity illuminance`), or use fewer emitting polygons".into(),
+                });
+            }
+            let mut el = solved.elements.clone();
+            let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
+            el.reflectance.fill(1.0);
+            el.emission.fill(0.0);
+            let mut s = scene.clone();
+            s.render.mode = RenderMode::Direct;
+            let image = render_values(
+                &s,
+                &solved.surfaces,
+                &el,
+                &solved.form_factors.exposed,
+                &reflected,
+                indirect.as_deref(),
+                progress,
+            )?;
+            (image, std::f64::consts::PI)
+        }
+    };
+    let values = image
+        .rgb
+        .chunks_exact(3)
+        .map(|p| scale * crate::photometry::luminance_y(&[p[0] as f64, p[1] as f64, p[2] as f64]))
+        .collect();
+    Ok((image.width, image.height, values))
+}
+
 /// The thermal problem of a scene (`radiosity thermal`, Python's `thermal`): every object's
 /// facets (`viewfactor::Facets::from_surfaces`) with their material's emissivity and the
 /// object's boundary condition, the view factors between them by `options` over the scene's

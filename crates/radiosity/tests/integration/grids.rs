@@ -201,3 +201,31 @@ fn bad_grids_are_refused_at_their_key() {
     let e = solve("height = 1\nextent = [[-5, -5], [5, 5]]\nspacing = 0.001\n");
     assert!(e.line == 22 && e.message.contains("points"), "{e}");
 }
+
+/// The photometric images: looking straight down at the lit floor of ρ = 0.5, the middle pixel's
+/// illuminance is I / h² and its luminance ρ I / (π h²), within 0.5%.
+#[test]
+fn pixels_in_lux_and_candela_per_square_metre() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "source.ies", &rotational_ies(5.0, |_| 1000.0));
+    let mut s = floor_scene(dir.path(), 0.5, "");
+    s.camera = scene::Camera {
+        eye: glam::DVec3::new(0.0, 6.0, 0.0),
+        look_at: glam::DVec3::ZERO,
+        up: glam::DVec3::new(0.0, 0.0, -1.0),
+        fov_y_deg: 30.0,
+        width: 25,
+        height: 25,
+    };
+    let solved = pipeline::solve_scene(&s, &Silent).unwrap();
+    let e = 1000.0 / (3.8 * 3.8);
+    for (q, want) in [
+        (pipeline::PixelQuantity::Illuminance, e),
+        (pipeline::PixelQuantity::Luminance, 0.5 * e / std::f64::consts::PI),
+    ] {
+        let (w, h, v) = pipeline::pixel_values(&s, &solved, q, &Silent).unwrap();
+        assert_eq!((w, h, v.len()), (25, 25, 625));
+        let middle = v[12 * 25 + 12];
+        assert!(close(middle, want, 5e-3), "{q:?}: {middle} vs {want}");
+    }
+}

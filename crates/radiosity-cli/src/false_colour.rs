@@ -1,0 +1,70 @@
+//! `render --false-colour`: the image as a false-colour map of the luminance (cd/m²) or the
+//! illuminance (lx) of what each pixel sees, banded on round levels, with a legend.
+
+use crate::plot::{band_colour, legend_bands, levels};
+use plotters::prelude::*;
+use radiosity::pipeline::{PixelQuantity, Solved};
+use radiosity::progress::Progress;
+use radiosity::scene::Scene;
+use radiosity::Error;
+use std::path::Path;
+
+/// What `--false-colour` shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum FalseColour {
+    /// The luminance of the surface each pixel sees, cd/m².
+    Luminance,
+    /// The illuminance on the surface each pixel sees, lx.
+    Illuminance,
+}
+
+/// Writes the false-colour PNG of `scene`'s solved image to `path`.
+pub(crate) fn write(
+    path: &Path,
+    scene: &Scene,
+    solved: &Solved,
+    which: FalseColour,
+    progress: &dyn Progress,
+) -> Result<(), Error> {
+    let (quantity, unit) = match which {
+        FalseColour::Luminance => (PixelQuantity::Luminance, "cd/m²"),
+        FalseColour::Illuminance => (PixelQuantity::Illuminance, "lx"),
+    };
+    let (w, h, values) = radiosity::pipeline::pixel_values(scene, solved, quantity, progress)?;
+    let png = draw(w, h, &values, unit).map_err(|e| Error::Invalid {
+        message: format!("cannot draw the false-colour image: {e}"),
+        hint: "this is a defect: please report it with the scene file".into(),
+    })?;
+    radiosity::io::write_atomic(path, |o| o.write_all(&png))
+}
+
+/// The pixels coloured by band (the scale from the least value to the 99th percentile, brighter
+/// pixels in the top band) beside a legend.
+fn draw(w: u32, h: u32, values: &[f64], unit: &str) -> Result<Vec<u8>, String> {
+    crate::plot::register_font()?;
+    let mut sorted: Vec<f64> = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let lo = sorted.first().copied().unwrap_or(0.0).max(0.0);
+    let hi = sorted[((sorted.len() as f64 * 0.99) as usize).min(sorted.len() - 1)];
+    let lv = levels(lo, hi.max(lo));
+    let bands = lv.len() - 1;
+    let legend_width = 200u32;
+    let (bw, bh) = (w + legend_width, h.max(90 + 28 * bands as u32));
+    let mut buf = vec![255u8; (bw * bh * 3) as usize];
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let v = values[y * w as usize + x];
+            let k = lv.partition_point(|&l| l <= v).saturating_sub(1).min(bands - 1);
+            let c = band_colour(k, bands);
+            let i = 3 * (y * bw as usize + x);
+            buf[i..i + 3].copy_from_slice(&[c.0, c.1, c.2]);
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (bw, bh)).into_drawing_area();
+        let (_, legend) = root.split_horizontally(w);
+        legend_bands(&legend, unit, &lv, true)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    crate::plot::png(&buf, bw, bh)
+}
