@@ -590,21 +590,9 @@ pub fn pixel_values(
     let indirect = solved
         .solution
         .indirect_irradiance(&solved.elements, &solved.form_factors);
-    let (image, scale) = match quantity {
-        PixelQuantity::Luminance => {
-            let direct = scene.render.mode == RenderMode::Direct;
-            let indirect = if direct { indirect.as_deref() } else { None };
-            let image = render_values(
-                scene,
-                &solved.surfaces,
-                &solved.elements,
-                &solved.form_factors.exposed,
-                &display,
-                indirect,
-                progress,
-            )?;
-            (image, 1.0)
-        }
+    let mut s = std::borrow::Cow::Borrowed(scene);
+    let (elements, values, scale) = match quantity {
+        PixelQuantity::Luminance => (std::borrow::Cow::Borrowed(&solved.elements), display, 1.0),
         PixelQuantity::Illuminance => {
             let max = render::direct::MAX_LUMINAIRES;
             let emitting = surface_emission(scene, &solved.surfaces)
@@ -623,20 +611,20 @@ pub fn pixel_values(
             let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
             el.reflectance.fill(1.0);
             el.emission.fill(0.0);
-            let mut s = scene.clone();
-            s.render.mode = RenderMode::Direct;
-            let image = render_values(
-                &s,
-                &solved.surfaces,
-                &el,
-                &solved.form_factors.exposed,
-                &reflected,
-                indirect.as_deref(),
-                progress,
-            )?;
-            (image, std::f64::consts::PI)
+            s.to_mut().render.mode = RenderMode::Direct;
+            (std::borrow::Cow::Owned(el), reflected, std::f64::consts::PI)
         }
     };
+    let direct = s.render.mode == RenderMode::Direct;
+    let image = render_values(
+        &s,
+        &solved.surfaces,
+        &elements,
+        &solved.form_factors.exposed,
+        &values,
+        if direct { indirect.as_deref() } else { None },
+        progress,
+    )?;
     let values = image
         .rgb
         .chunks_exact(3)
