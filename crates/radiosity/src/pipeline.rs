@@ -11,6 +11,7 @@ use crate::budget::{show_bytes, show_count, Budget};
 use crate::error::Result;
 use crate::finite;
 use crate::formfactor::{self, FormFactors};
+use crate::grids;
 use crate::mesh::{self, Elements};
 use crate::modeling::{self, Surfaces};
 use crate::photometry::luminaire::{first_shot, Patch};
@@ -513,6 +514,47 @@ pub fn solve_scene(scene: &Scene, progress: &dyn Progress) -> Result<Solved> {
     run(scene, progress, &mut NoHooks)
 }
 
+/// The emission per surface and band: what the direct light of the image and the grids takes
+/// from the emitting polygons.
+pub fn surface_emission(scene: &Scene, surfaces: &Surfaces) -> Vec<Vec<f64>> {
+    surfaces
+        .surfaces
+        .iter()
+        .map(|s| scene.materials[s.material].emission.clone())
+        .collect()
+}
+
+/// Lays out the scene's grids over its surfaces without solving: a grid that does not fit the
+/// scene (outside it, too many points) is refused before a front end spends a solve on it.
+pub fn check_grids(scene: &Scene) -> Result<()> {
+    if scene.photometric.grids.is_empty() {
+        return Ok(());
+    }
+    let surfaces = surfaces(scene)?;
+    let lights: Vec<glam::DVec3> = scene.photometric.luminaires.iter().map(|l| l.position).collect();
+    for g in &scene.photometric.grids {
+        grids::layout(g, &surfaces, &lights, scene.photometric.metres_per_unit())?;
+    }
+    Ok(())
+}
+
+/// The scene's calculation grids (`[[grids]]`) over a solved scene: each point's horizontal and
+/// vertical illuminance, direct and indirect ([`grids::evaluate`]); a grid that does not fit the
+/// scene is refused at its place in the scene file.
+pub fn illuminance(scene: &Scene, solved: &Solved, progress: &dyn Progress) -> Result<Vec<grids::GridValues>> {
+    let display = solved.solution.display_radiosity(&solved.elements);
+    let emission = surface_emission(scene, &solved.surfaces);
+    let input = grids::GridInput {
+        surfaces: &solved.surfaces,
+        elements: &solved.elements,
+        display: &display,
+        surface_emission: &emission,
+        luminaires: &scene.photometric.luminaires,
+        metres_per_unit: scene.photometric.metres_per_unit(),
+    };
+    grids::evaluate(&input, &scene.photometric.grids, progress)
+}
+
 /// Renders `display` values (per element and band) of a scene with its camera and settings.
 pub fn render_values(
     scene: &Scene,
@@ -523,11 +565,7 @@ pub fn render_values(
     indirect: Option<&[f64]>,
     progress: &dyn Progress,
 ) -> Result<Image> {
-    let surface_emission = surfaces
-        .surfaces
-        .iter()
-        .map(|s| scene.materials[s.material].emission.clone())
-        .collect();
+    let surface_emission = surface_emission(scene, surfaces);
     let input = RenderInput {
         camera: &scene.camera,
         settings: &scene.render,
@@ -567,6 +605,73 @@ pub fn render_solved(scene: &Scene, solved: &mut Solved, progress: &dyn Progress
     )?;
     solved.timings.render = t.elapsed().as_secs_f64();
     Ok(image)
+}
+
+/// What a photometric image shows at each pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PixelQuantity {
+    /// The luminance of the surface seen, cd/m² (Y of the image's radiance).
+    Luminance,
+    /// The illuminance on the surface seen, lx (direct light per pixel plus the solution's
+    /// indirect irradiance, as the `direct` image mode computes them before the reflectance).
+    Illuminance,
+}
+
+/// The photometric value Y of every pixel (row by row from the top), in cd/m² or lx when the
+/// scene states its unit and its light in lighting units, with the image's width and height.
+/// Illuminance is rendered in the `direct` mode with every reflectance taken as 1 and no
+/// emission, over the reflected radiosity, so each pixel is the irradiance there.
+pub fn pixel_values(
+    scene: &Scene,
+    solved: &Solved,
+    quantity: PixelQuantity,
+    progress: &dyn Progress,
+) -> Result<(u32, u32, Vec<f64>)> {
+    let display = solved.solution.display_radiosity(&solved.elements);
+    let indirect = solved
+        .solution
+        .indirect_irradiance(&solved.elements, &solved.form_factors);
+    let mut s = std::borrow::Cow::Borrowed(scene);
+    let (elements, values, scale) = match quantity {
+        PixelQuantity::Luminance => (std::borrow::Cow::Borrowed(&solved.elements), display, 1.0),
+        PixelQuantity::Illuminance => {
+            let max = render::direct::MAX_LUMINAIRES;
+            let emitting = surface_emission(scene, &solved.surfaces)
+                .iter()
+                .filter(|e| e.iter().any(|&v| v > 0.0))
+                .count();
+            if emitting > max {
+                return Err(crate::error::Error::Invalid {
+                    message: format!(
+                        "an illuminance image takes at most {max} emitting polygons (the direct mode's), and this scene has {emitting}"
+                    ),
+                    hint: "report the illuminance at [[grids]] instead (`radiosity illuminance`), or use fewer emitting polygons".into(),
+                });
+            }
+            let mut el = solved.elements.clone();
+            let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
+            el.reflectance.fill(1.0);
+            el.emission.fill(0.0);
+            s.to_mut().render.mode = RenderMode::Direct;
+            (std::borrow::Cow::Owned(el), reflected, std::f64::consts::PI)
+        }
+    };
+    let direct = s.render.mode == RenderMode::Direct;
+    let image = render_values(
+        &s,
+        &solved.surfaces,
+        &elements,
+        &solved.form_factors.exposed,
+        &values,
+        if direct { indirect.as_deref() } else { None },
+        progress,
+    )?;
+    let values = image
+        .rgb
+        .chunks_exact(3)
+        .map(|p| scale * crate::photometry::luminance_y(&[p[0] as f64, p[1] as f64, p[2] as f64]))
+        .collect();
+    Ok((image.width, image.height, values))
 }
 
 /// The thermal problem of a scene (`radiosity thermal`, Python's `thermal`): every object's
