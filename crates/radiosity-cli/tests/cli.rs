@@ -784,6 +784,9 @@ fn the_help_states_the_memory_budgets_default_and_why() {
         "{help}"
     );
     assert!(help.contains("not the whole machine"), "{help}");
+}
+
+#[test]
 fn illuminance_writes_a_report_and_refuses_bad_grids() {
     let d = tmpdir();
     let scene = d.path().join("scene.toml");

@@ -17,10 +17,12 @@
 //!    partition's side, which only one half of the floor faces), where the point-to-polygon
 //!    factor has a kink that Gauss–Legendre over the whole receiver resolves only to about 1e-3;
 //! 3. each piece fanned into triangles, integrated by the seven-point rule with global adaptive
-//!    subdivision: each triangle's error is the difference between its own estimate and the sum
-//!    of its four midpoint children's, and the triangle of largest error is split until the
-//!    errors sum to at most 1e-3 / q³ of the unoccluded coupling (q the `quadrature` accuracy),
-//!    or [`MAX_POINTS`] points have been evaluated;
+//!    subdivision: each triangle's error is the difference between its seven-point estimate and
+//!    the one-point rule at its centre (one of the seven: no extra evaluation, and a pessimistic
+//!    estimate), and the triangle of largest error is split into its four midpoint children
+//!    until the errors sum to at most 1e-3 / q³ of the unoccluded coupling (q the `quadrature`
+//!    accuracy; of [`ABSOLUTE_FLOOR`] times the receiver's area where the pair's factor is
+//!    smaller), or [`MAX_POINTS`] points have been evaluated;
 //! 4. at each point the occluders that the pyramid over the source does not leave outside, and
 //!    the factor of what they leave of the source.
 //!
@@ -39,12 +41,15 @@ use glam::DVec3;
 use std::collections::BinaryHeap;
 
 /// The most occluders a pair is clipped by when they come from the BVH (no candidate lists):
-/// beyond, the pair's visibility is sampled by rays.
-pub const MAX_OCCLUDERS: usize = 4096;
+/// beyond, the pair's visibility is sampled by rays (a furnished room's floor under a table:
+/// each point clips by every triangle, so the cost of a pair grows with them).
+pub const MAX_OCCLUDERS: usize = 64;
 /// The most pieces a receiver is split into along the lines where occluders touch it.
 pub const MAX_PIECES: usize = 64;
 /// The most points one pair's integration evaluates (it stops refining there).
 pub const MAX_POINTS: usize = 4096;
+/// The factor below which a pair's integration tolerance is absolute (see `clipped_coupling`).
+pub const ABSOLUTE_FLOOR: f64 = 0.01;
 
 /// Dunavant's degree-5 rule: barycentric coordinates and weights (summing to 1).
 const RULE: [([f64; 3], f64); 7] = {
@@ -100,51 +105,46 @@ impl Integrand<'_> {
         src.clipped_factor(x, n, sx, whole, tol, &self.local, &mut self.scratch)
     }
 
-    /// The integral over triangle t of (signed) area `area` by the seven-point rule.
-    fn rule(&mut self, t: &[DVec3; 3], area: f64) -> f64 {
+    /// Triangle t of (signed) area `area` as a region of the adaptive integration: its
+    /// integral by the seven-point rule, and as its error the difference from the one-point
+    /// rule at its centre (the rule's first point: no extra evaluation).
+    fn region(&mut self, t: [DVec3; 3], area: f64) -> Region {
         self.points += RULE.len();
-        let mut sum = 0.0;
-        for (b, w) in RULE {
-            sum += w * self.at(t[0] * b[0] + t[1] * b[1] + t[2] * b[2]);
+        let (mut sum, mut centre) = (0.0, 0.0);
+        for (k, (b, w)) in RULE.into_iter().enumerate() {
+            let v = self.at(t[0] * b[0] + t[1] * b[1] + t[2] * b[2]);
+            if k == 0 {
+                centre = v;
+            }
+            sum += w * v;
         }
-        sum * area
-    }
-
-    /// Triangle t (of signed area `area`, with `coarse` its own estimate) as a region of the
-    /// adaptive integration: its four midpoint children's estimates, their sum, and the
-    /// difference from `coarse` as its error.
-    fn region(&mut self, t: [DVec3; 3], area: f64, coarse: f64) -> Region {
-        let (m01, m12, m20) = ((t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5);
-        let kids = [[t[0], m01, m20], [m01, t[1], m12], [m20, m12, t[2]], [m01, m12, m20]];
-        let quarter = 0.25 * area;
-        let q = kids.map(|k| self.rule(&k, quarter));
-        let fine: f64 = q.iter().sum();
+        let fine = sum * area;
         Region {
-            err: (fine - coarse).abs(),
+            err: (fine - centre * area).abs(),
             fine,
-            kids,
-            q,
-            area: quarter,
+            t,
+            area,
         }
     }
 
     /// The integral over the triangles (each with its signed area) by global adaptive
-    /// subdivision: the region of largest error is split until the errors sum to at most `tol`,
-    /// or [`MAX_POINTS`] points have been evaluated.
+    /// subdivision: the region of largest error is split at its edges' midpoints into four
+    /// until the errors sum to at most `tol`, or [`MAX_POINTS`] points have been evaluated.
     fn integrate(&mut self, tris: &[([DVec3; 3], f64)], tol: f64) -> f64 {
         let mut heap = BinaryHeap::new();
         let mut err = 0.0;
         for &(t, area) in tris {
-            let coarse = self.rule(&t, area);
-            let r = self.region(t, area, coarse);
+            let r = self.region(t, area);
             err += r.err;
             heap.push(r);
         }
         while err > tol && self.points < MAX_POINTS {
             let Some(worst) = heap.pop() else { break };
             err -= worst.err;
-            for k in 0..4 {
-                let r = self.region(worst.kids[k], worst.area, worst.q[k]);
+            let t = worst.t;
+            let (m01, m12, m20) = ((t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5);
+            for kid in [[t[0], m01, m20], [m01, t[1], m12], [m20, m12, t[2]], [m01, m12, m20]] {
+                let r = self.region(kid, 0.25 * worst.area);
                 err += r.err;
                 heap.push(r);
             }
@@ -156,10 +156,10 @@ impl Integrand<'_> {
 /// A triangle of the adaptive integration, ordered by its error.
 struct Region {
     err: f64,
+    /// Its integral by the seven-point rule.
     fine: f64,
-    kids: [[DVec3; 3]; 4],
-    q: [f64; 4],
-    /// The children's signed area.
+    t: [DVec3; 3],
+    /// Its signed area.
     area: f64,
 }
 
@@ -263,8 +263,11 @@ impl Context<'_> {
         if total.abs() <= 0.0 {
             return Some(0.0);
         }
-        // Step: each triangle integrated adaptively, the tolerance shared by area
-        let tol = 1e-3 / (self.quadrature * self.quadrature * self.quadrature) * unoccluded;
+        // Step: each triangle integrated adaptively, to 1e-3 / q³ of the unoccluded coupling, or
+        // of a hundredth of the receiver's area where the pair's factor is smaller (an error of
+        // 3.7e-7 in the factor at q = 3: small pairs need no relative accuracy to sum to 1e-4)
+        let q3 = self.quadrature * self.quadrature * self.quadrature;
+        let tol = 1e-3 / q3 * unoccluded.max(ABSOLUTE_FLOOR * el.area[r]);
         let mut f = Integrand {
             src,
             normal: nr,
