@@ -47,7 +47,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
             eprintln!("warning: {w}");
         }
         if a.matrix.enforce.is_empty() {
-            options.corrections = v.corrections();
+            options.corrections = radiosity::viewfactor::Correction::of_vs3(v);
         }
         (Facets::from_vs3(v), Default::default())
     } else if is_scene {

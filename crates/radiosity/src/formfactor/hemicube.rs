@@ -661,67 +661,7 @@ impl Hemicube {
         scratch.pieces.clear();
 
         // Step 2: polygons in the receiver's frame, with their planes; concave quads split.
-        for (index, (_, corners)) in polygons.iter().enumerate() {
-            let mut loc = [[0.0f64; 3]; 4];
-            let mut k = 0usize;
-            for (c, corner) in corners.iter().enumerate() {
-                if c > 0 && *corner == corners[c - 1] {
-                    continue;
-                }
-                let d = *corner - eye;
-                loc[k] = [d.dot(u), d.dot(v), d.dot(w)];
-                k += 1;
-            }
-            if k > 1 && corners[3] == corners[0] {
-                k -= 1;
-            }
-            if k < 3 || loc[..k].iter().all(|p| p[2] <= 0.0) {
-                continue; // degenerate, or not above the receiver's tangent plane
-            }
-            let m = if k == 3 {
-                cross3(sub3(loc[1], loc[0]), sub3(loc[2], loc[0]))
-            } else {
-                cross3(sub3(loc[2], loc[0]), sub3(loc[3], loc[1]))
-            };
-            let mut centre = [0.0; 3];
-            let mut scale = 0.0f64;
-            for p in &loc[..k] {
-                for a in 0..3 {
-                    centre[a] += p[a] / k as f64;
-                    scale = scale.max(p[a].abs());
-                }
-            }
-            let c = dot3(m, centre);
-            let mlen = dot3(m, m).sqrt();
-            if !(c.is_finite() && mlen > 0.0) || c.abs() <= 1e-13 * mlen * scale {
-                continue; // degenerate, or edge-on (its plane holds the eye)
-            }
-            scratch.front[index] = c < 0.0;
-            let piece = |v: [[f64; 3]; 4], cnt: u8| Piece {
-                v,
-                n: cnt,
-                poly: index as u32,
-                m,
-                inv_c: 1.0 / c,
-            };
-            let reflex = if k == 4 {
-                (0..4).find(|&i| {
-                    let (a, b, cc) = (loc[i], loc[(i + 1) % 4], loc[(i + 2) % 4]);
-                    dot3(cross3(sub3(b, a), sub3(cc, b)), m) < 0.0
-                })
-            } else {
-                None
-            };
-            match reflex {
-                None => scratch.pieces.push(piece(loc, k as u8)),
-                Some(i) => {
-                    let r = (i + 1) % 4;
-                    let q = |o: usize| loc[(r + o) % 4];
-                    scratch.pieces.push(piece([q(0), q(1), q(2), q(2)], 3));
-                    scratch.pieces.push(piece([q(0), q(2), q(3), q(3)], 3));
-                }
-            }
-        }
+        frame_pieces(eye, (u, v, w), polygons, &mut scratch.pieces, &mut scratch.front);
 
         // Step 3: each face: cull, clip, draw, then sum the delta factors per polygon.
         let HemicubeScratch {
@@ -756,77 +696,7 @@ impl Hemicube {
                 Plane::Linear([0.0, 1.0, guard_low]),
             ];
             for piece in pieces.iter() {
-                let cnt = piece.n as usize;
-                let mut fv = [[0.0f64; 3]; MAX_CLIPPED];
-                // Step 3a: outcodes against the viewport pyramid (cull) and the guard band (clip).
-                let mut all_out = 0x1fu8;
-                let mut any_guard = 0u8;
-                for (dst, src) in fv.iter_mut().zip(&piece.v[..cnt]) {
-                    let p = face.map(*src);
-                    *dst = p;
-                    let [r, up, f] = p;
-                    let code = (f < self.near) as u8
-                        | ((r > f) as u8) << 1
-                        | ((r < -f) as u8) << 2
-                        | ((up > f) as u8) << 3
-                        | ((up < t_low * f) as u8) << 4;
-                    all_out &= code;
-                    any_guard |= (f < self.near) as u8
-                        | ((r > GUARD * f) as u8) << 1
-                        | ((r < -GUARD * f) as u8) << 2
-                        | ((up > GUARD * f) as u8) << 3
-                        | ((up < -guard_low * f) as u8) << 4;
-                }
-                if all_out != 0 {
-                    continue;
-                }
-                // Step 3b: clip to the near plane and the guard band.
-                let mut m = cnt;
-                if any_guard != 0 {
-                    let mut tmp = [[0.0f64; 3]; MAX_CLIPPED];
-                    for (b, plane) in planes.iter().enumerate() {
-                        if any_guard & (1 << b) != 0 && m >= 3 {
-                            m = clip_polygon(&fv[..m], *plane, &mut tmp);
-                            fv[..m].copy_from_slice(&tmp[..m]);
-                        }
-                    }
-                    if m < 3 {
-                        continue;
-                    }
-                }
-                // Step 3c: project and snap; orient counter-clockwise.
-                let mut pts = [[0i64; 2]; MAX_CLIPPED];
-                for (dst, p) in pts.iter_mut().zip(&fv[..m]) {
-                    let inv = 1.0 / p[2];
-                    *dst = [
-                        (p[0] * inv * view.k + view.k).round() as i64,
-                        (p[1] * inv * view.k + view.y0).round() as i64,
-                    ];
-                }
-                let mut area = 0i64;
-                for i in 0..m {
-                    let (a, b) = (pts[i], pts[if i + 1 == m { 0 } else { i + 1 }]);
-                    area += a[0] * b[1] - a[1] * b[0];
-                }
-                if area == 0 {
-                    continue;
-                }
-                if area < 0 {
-                    pts[..m].reverse();
-                }
-                // Step 3d: depth plane 1/w = A·i + B + mu·t at the centre of pixel (i, ·).
-                let [mr, mu, mf] = face.map(piece.m);
-                let a_coef = piece.inv_c * mr * view.ds;
-                let b_row = piece.inv_c * (mr * (0.5 * view.ds - 1.0) + mf);
-                let depth_coefs = (a_coef, b_row, piece.inv_c * mu);
-                // Step 3e: the fan of positive triangles.
-                for i in 1..m - 1 {
-                    let (a, b, c) = (pts[0], pts[i], pts[i + 1]);
-                    let ar = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-                    if ar > 0 {
-                        view.triangle([a, b, c], depth_coefs, piece.poly);
-                    }
-                }
+                self.draw_piece(face, &mut view, &planes, t_low, guard_low, piece);
             }
             // Step 3f: sum the delta factors per polygon and reset what was drawn.
             let rect = view.rect;
@@ -860,6 +730,168 @@ impl Hemicube {
             match out.last_mut() {
                 Some(last) if last.0 == id => last.1 += f,
                 _ => out.push((id, f)),
+            }
+        }
+    }
+}
+
+/// Step 2 of [`Hemicube::render_rotated`]: each polygon in the receiver's frame (u, v, w at
+/// `eye`) with its plane, as pieces (a concave quad split in two at its reflex corner); `front`
+/// marks the polygons that face the eye. Degenerate polygons, those wholly below the tangent
+/// plane and those edge-on give no piece.
+fn frame_pieces(
+    eye: DVec3,
+    (u, v, w): (DVec3, DVec3, DVec3),
+    polygons: &[(u32, [DVec3; 4])],
+    pieces: &mut Vec<Piece>,
+    front: &mut [bool],
+) {
+    for (index, (_, corners)) in polygons.iter().enumerate() {
+        let mut loc = [[0.0f64; 3]; 4];
+        let mut k = 0usize;
+        for (c, corner) in corners.iter().enumerate() {
+            if c > 0 && *corner == corners[c - 1] {
+                continue;
+            }
+            let d = *corner - eye;
+            loc[k] = [d.dot(u), d.dot(v), d.dot(w)];
+            k += 1;
+        }
+        if k > 1 && corners[3] == corners[0] {
+            k -= 1;
+        }
+        if k < 3 || loc[..k].iter().all(|p| p[2] <= 0.0) {
+            continue; // degenerate, or not above the receiver's tangent plane
+        }
+        let m = if k == 3 {
+            cross3(sub3(loc[1], loc[0]), sub3(loc[2], loc[0]))
+        } else {
+            cross3(sub3(loc[2], loc[0]), sub3(loc[3], loc[1]))
+        };
+        let mut centre = [0.0; 3];
+        let mut scale = 0.0f64;
+        for p in &loc[..k] {
+            for a in 0..3 {
+                centre[a] += p[a] / k as f64;
+                scale = scale.max(p[a].abs());
+            }
+        }
+        let c = dot3(m, centre);
+        let mlen = dot3(m, m).sqrt();
+        if !(c.is_finite() && mlen > 0.0) || c.abs() <= 1e-13 * mlen * scale {
+            continue; // degenerate, or edge-on (its plane holds the eye)
+        }
+        front[index] = c < 0.0;
+        let piece = |v: [[f64; 3]; 4], cnt: u8| Piece {
+            v,
+            n: cnt,
+            poly: index as u32,
+            m,
+            inv_c: 1.0 / c,
+        };
+        let reflex = if k == 4 {
+            (0..4).find(|&i| {
+                let (a, b, cc) = (loc[i], loc[(i + 1) % 4], loc[(i + 2) % 4]);
+                dot3(cross3(sub3(b, a), sub3(cc, b)), m) < 0.0
+            })
+        } else {
+            None
+        };
+        match reflex {
+            None => pieces.push(piece(loc, k as u8)),
+            Some(i) => {
+                let r = (i + 1) % 4;
+                let q = |o: usize| loc[(r + o) % 4];
+                pieces.push(piece([q(0), q(1), q(2), q(2)], 3));
+                pieces.push(piece([q(0), q(2), q(3), q(3)], 3));
+            }
+        }
+    }
+}
+
+impl Hemicube {
+    /// Step 3a–e of [`Hemicube::render_rotated`] for one piece on one face: cull by outcodes,
+    /// clip to the near plane and the guard band, project and snap, and draw the fan of its
+    /// positive triangles with their depth plane into `view`.
+    #[inline]
+    fn draw_piece(
+        &self,
+        face: Face,
+        view: &mut FaceView,
+        planes: &[Plane; 5],
+        t_low: f64,
+        guard_low: f64,
+        piece: &Piece,
+    ) {
+        let cnt = piece.n as usize;
+        let mut fv = [[0.0f64; 3]; MAX_CLIPPED];
+        // Step 3a: outcodes against the viewport pyramid (cull) and the guard band (clip).
+        let mut all_out = 0x1fu8;
+        let mut any_guard = 0u8;
+        for (dst, src) in fv.iter_mut().zip(&piece.v[..cnt]) {
+            let p = face.map(*src);
+            *dst = p;
+            let [r, up, f] = p;
+            let code = (f < self.near) as u8
+                | ((r > f) as u8) << 1
+                | ((r < -f) as u8) << 2
+                | ((up > f) as u8) << 3
+                | ((up < t_low * f) as u8) << 4;
+            all_out &= code;
+            any_guard |= (f < self.near) as u8
+                | ((r > GUARD * f) as u8) << 1
+                | ((r < -GUARD * f) as u8) << 2
+                | ((up > GUARD * f) as u8) << 3
+                | ((up < -guard_low * f) as u8) << 4;
+        }
+        if all_out != 0 {
+            return;
+        }
+        // Step 3b: clip to the near plane and the guard band.
+        let mut m = cnt;
+        if any_guard != 0 {
+            let mut tmp = [[0.0f64; 3]; MAX_CLIPPED];
+            for (b, plane) in planes.iter().enumerate() {
+                if any_guard & (1 << b) != 0 && m >= 3 {
+                    m = clip_polygon(&fv[..m], *plane, &mut tmp);
+                    fv[..m].copy_from_slice(&tmp[..m]);
+                }
+            }
+            if m < 3 {
+                return;
+            }
+        }
+        // Step 3c: project and snap; orient counter-clockwise.
+        let mut pts = [[0i64; 2]; MAX_CLIPPED];
+        for (dst, p) in pts.iter_mut().zip(&fv[..m]) {
+            let inv = 1.0 / p[2];
+            *dst = [
+                (p[0] * inv * view.k + view.k).round() as i64,
+                (p[1] * inv * view.k + view.y0).round() as i64,
+            ];
+        }
+        let mut area = 0i64;
+        for i in 0..m {
+            let (a, b) = (pts[i], pts[if i + 1 == m { 0 } else { i + 1 }]);
+            area += a[0] * b[1] - a[1] * b[0];
+        }
+        if area == 0 {
+            return;
+        }
+        if area < 0 {
+            pts[..m].reverse();
+        }
+        // Step 3d: depth plane 1/w = A·i + B + mu·t at the centre of pixel (i, ·).
+        let [mr, mu, mf] = face.map(piece.m);
+        let a_coef = piece.inv_c * mr * view.ds;
+        let b_row = piece.inv_c * (mr * (0.5 * view.ds - 1.0) + mf);
+        let depth_coefs = (a_coef, b_row, piece.inv_c * mu);
+        // Step 3e: the fan of positive triangles.
+        for i in 1..m - 1 {
+            let (a, b, c) = (pts[0], pts[i], pts[i + 1]);
+            let ar = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            if ar > 0 {
+                view.triangle([a, b, c], depth_coefs, piece.poly);
             }
         }
     }

@@ -91,26 +91,7 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
     let first = lines.first().map(|l| l.trim()).unwrap_or("");
     let version_line = first.starts_with("IESNA") || first.starts_with("IES:");
     let old_factor = !version_line || first.contains("1995") || first.contains("1991") || first.contains("IESNA91");
-    let Some(tilt) = lines.iter().position(|l| l.trim_start().starts_with("TILT")) else {
-        return Err(PhotometryError::at(
-            lines.len(),
-            "no `TILT=` line: this is not an IES LM-63 file, or its header is cut",
-            "an IES file has a `TILT=NONE` line after its keyword lines ([MANUFAC] …), before the numbers",
-        ));
-    };
-    let value = lines[tilt]
-        .trim()
-        .trim_start_matches("TILT")
-        .trim_start()
-        .trim_start_matches('=')
-        .trim();
-    if !value.eq_ignore_ascii_case("NONE") {
-        return Err(PhotometryError::at(
-            tilt + 1,
-            format!("`TILT={value}`: tilt tables (TILT=INCLUDE or a tilt file) are not supported"),
-            "export the luminaire with TILT=NONE (lamp output independent of the tilt)",
-        ));
-    }
+    let tilt = tilt_line(&lines)?;
     let mut n = Numbers::new(&lines, tilt + 1);
     let (lamps, _) = n.number("the number of lamps")?;
     let (lumens, _) = n.number("the lumens per lamp")?;
@@ -229,6 +210,47 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
         table.push(run);
     }
     let stated = (lumens > 0.0 && lamps > 0.0).then_some(lamps * lumens);
+    arrange(system, (vertical, vline), (horizontal, hline), table, stated, opening)
+}
+
+/// The index of the `TILT=` line, which must say NONE.
+fn tilt_line(lines: &[&str]) -> Result<usize, PhotometryError> {
+    let Some(tilt) = lines.iter().position(|l| l.trim_start().starts_with("TILT")) else {
+        return Err(PhotometryError::at(
+            lines.len(),
+            "no `TILT=` line: this is not an IES LM-63 file, or its header is cut",
+            "an IES file has a `TILT=NONE` line after its keyword lines ([MANUFAC] …), before the numbers",
+        ));
+    };
+    let value = lines[tilt]
+        .trim()
+        .trim_start_matches("TILT")
+        .trim_start()
+        .trim_start_matches('=')
+        .trim();
+    if !value.eq_ignore_ascii_case("NONE") {
+        return Err(PhotometryError::at(
+            tilt + 1,
+            format!("`TILT={value}`: tilt tables (TILT=INCLUDE or a tilt file) are not supported"),
+            "export the luminaire with TILT=NONE (lamp output independent of the tilt)",
+        ));
+    }
+    Ok(tilt)
+}
+
+/// The photometry of the angles and the candela table (one run of vertical angles per
+/// horizontal angle) as the file's photometric type lays them out: type C planes completed by
+/// their symmetry, type B mirrored about H = 0 where only one half is given; angles outside the
+/// type's range are refused at their line.
+fn arrange(
+    system: System,
+    (vertical, vline): (Vec<f64>, usize),
+    (horizontal, hline): (Vec<f64>, usize),
+    table: Vec<Vec<f64>>,
+    stated: Option<f64>,
+    opening: [f64; 3],
+) -> Result<Photometry, PhotometryError> {
+    let (nv, nh) = (vertical.len(), horizontal.len());
     let range_error = |line: usize, what: &str| {
         Err(PhotometryError::at(line, format!("the {what} are outside the range of their photometric type"), "type C: vertical angles within 0°–180°, horizontal angles starting at 0° (or 90° for 90°–270°) and ending at 0°, 90°, 180°, 270° or 360°; type B: both within −90°–90°, horizontal angles starting at −90° or 0°"))
     };

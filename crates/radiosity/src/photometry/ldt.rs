@@ -96,25 +96,7 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
     for (i, l) in lines.iter().enumerate().skip(first - 1) {
         tokens.extend(l.split_whitespace().map(|t| (t, i + 1)));
     }
-    let (mc1, count) = match isym {
-        0 => (0, mc),
-        1 => (0, 1),
-        2 => (0, mc / 2 + 1),
-        3 => (3 * mc / 4, mc / 2 + 1),
-        _ => (0, mc / 4 + 1),
-    };
-    let divides = match isym {
-        2 | 3 => mc % 2 == 0,
-        4 => mc % 4 == 0,
-        _ => true,
-    };
-    if !divides {
-        return Err(PhotometryError::at(
-            4,
-            format!("Mc = {mc} C planes cannot be split as symmetry Isym = {isym} asks"),
-            "Isym 2 and 3 need an even Mc, Isym 4 a multiple of 4",
-        ));
-    }
+    let (mc1, count) = given_planes(isym, mc)?;
     let needed = 10 + mc + ng + count * ng;
     if tokens.len() != needed {
         let line = tokens.get(needed.min(tokens.len())).map_or(lines.len(), |t| t.1);
@@ -180,14 +162,54 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
         }
         given.push((c, run));
     }
+    let (planes, runs) = all_planes(isym, given, &c_angles, first, gline)?;
+    let stated = Some(lorl / 100.0 * lamp_flux);
+    Photometry::new(System::C, planes, gammas, runs.concat(), stated, opening)
+        .map_err(|e| PhotometryError { line: gline, ..e })
+}
+
+/// Which of the Mc C planes a file of symmetry `isym` gives: the first one's index and how many.
+fn given_planes(isym: usize, mc: usize) -> Result<(usize, usize), PhotometryError> {
+    let (mc1, count) = match isym {
+        0 => (0, mc),
+        1 => (0, 1),
+        2 => (0, mc / 2 + 1),
+        3 => (3 * mc / 4, mc / 2 + 1),
+        _ => (0, mc / 4 + 1),
+    };
+    let divides = match isym {
+        2 | 3 => mc.is_multiple_of(2),
+        4 => mc.is_multiple_of(4),
+        _ => true,
+    };
+    if !divides {
+        return Err(PhotometryError::at(
+            4,
+            format!("Mc = {mc} C planes cannot be split as symmetry Isym = {isym} asks"),
+            "Isym 2 and 3 need an even Mc, Isym 4 a multiple of 4",
+        ));
+    }
+    Ok((mc1, count))
+}
+
+/// The C planes of the whole luminaire from those given (C angle and intensities), completed by
+/// the symmetry `isym` (1: one plane for all); the C angles must ascend within 0°–360°
+/// (`first`: the line they start after).
+fn all_planes(
+    isym: usize,
+    mut given: Vec<(f64, Vec<f64>)>,
+    c_angles: &[f64],
+    first: usize,
+    gline: usize,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), PhotometryError> {
     let mirrors = match isym {
         2 => Mirrors::C0C180,
         3 => Mirrors::C90C270,
         4 => Mirrors::Both,
         _ => Mirrors::None,
     };
-    let (planes, runs) = if isym == 1 {
-        (vec![0.0], vec![given.remove(0).1])
+    if isym == 1 {
+        Ok((vec![0.0], vec![given.remove(0).1]))
     } else {
         if c_angles.iter().any(|c| !(0.0..360.0).contains(c)) || c_angles.windows(2).any(|w| w[1] <= w[0]) {
             return Err(PhotometryError::at(
@@ -196,11 +218,8 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
                 "check the C angles after the direct ratios",
             ));
         }
-        expand_planes(given, mirrors, gline)?
-    };
-    let stated = Some(lorl / 100.0 * lamp_flux);
-    Photometry::new(System::C, planes, gammas, runs.concat(), stated, opening)
-        .map_err(|e| PhotometryError { line: gline, ..e })
+        expand_planes(given, mirrors, gline)
+    }
 }
 
 /// A number, with a decimal comma read as a point.

@@ -326,26 +326,7 @@ pub struct RenderInput<'a> {
 /// Renders the image (linear radiance).
 pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let el = input.elements;
-    if el.bands != 1 && el.bands != 3 {
-        return Err(Error::Invalid {
-            message: format!("cannot make an image of {} colour bands", el.bands),
-            hint: "give reflectance and emission as one value or three (RGB)".into(),
-        });
-    }
-    if let Some(message) = Camera::size_problem(input.camera.width as u64, input.camera.height as u64) {
-        return Err(Error::Invalid {
-            message,
-            hint: format!("give a width and height from 1 to {} pixels", Camera::MAX_SIDE),
-        });
-    }
-    for (name, value, max) in input.settings.counts() {
-        if let Some(message) = crate::scene::count_problem(&format!("render.{name}"), value as u64, max as u64) {
-            return Err(Error::Invalid {
-                message,
-                hint: format!("give render.{name} from 1 to {max}"),
-            });
-        }
-    }
+    check_input(input)?;
     let cam = CameraRays::new(input.camera)?;
     let mut lookup = Lookup::new(el, input.surfaces, input.radiosity, input.exposed);
     // the gather mode shades flat: no smoothing to build there
@@ -480,6 +461,32 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         height: h,
         rgb,
     })
+}
+
+/// The checks of [`render`]'s input: one or three bands, the image size, the sample counts.
+fn check_input(input: &RenderInput) -> Result<()> {
+    let el = input.elements;
+    if el.bands != 1 && el.bands != 3 {
+        return Err(Error::Invalid {
+            message: format!("cannot make an image of {} colour bands", el.bands),
+            hint: "give reflectance and emission as one value or three (RGB)".into(),
+        });
+    }
+    if let Some(message) = Camera::size_problem(input.camera.width as u64, input.camera.height as u64) {
+        return Err(Error::Invalid {
+            message,
+            hint: format!("give a width and height from 1 to {} pixels", Camera::MAX_SIDE),
+        });
+    }
+    for (name, value, max) in input.settings.counts() {
+        if let Some(message) = crate::scene::count_problem(&format!("render.{name}"), value as u64, max as u64) {
+            return Err(Error::Invalid {
+                message,
+                hint: format!("give render.{name} from 1 to {max}"),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Radiosity (not yet divided by π) seen along one camera ray, by final gather.

@@ -360,6 +360,18 @@ pub enum Correction {
     Closure,
 }
 
+impl Correction {
+    /// The corrections a View3D file asks for: an enclosure (`encl = 1`) is made reciprocal and
+    /// closed, as View3D normalizes it.
+    pub fn of_vs3(vs3: &crate::io::view3d::Vs3) -> Vec<Correction> {
+        if vs3.control.enclosure() {
+            vec![Correction::Reciprocity, Correction::Closure]
+        } else {
+            Vec::new()
+        }
+    }
+}
+
 named!(Correction {
     Reciprocity => "reciprocity",
     Closure => "closure",

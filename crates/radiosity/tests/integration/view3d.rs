@@ -19,7 +19,7 @@ fn data(name: &str) -> PathBuf {
 fn factors(vs3: &Vs3) -> ViewFactors {
     let facets = Facets::from_vs3(vs3);
     let options = ViewFactorOptions {
-        corrections: vs3.corrections(),
+        corrections: radiosity::viewfactor::Correction::of_vs3(vs3),
         ..Default::default()
     };
     let (vf, _) = options.compute(&facets, Default::default(), &Silent).unwrap();

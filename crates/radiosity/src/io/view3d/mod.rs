@@ -16,8 +16,6 @@ mod write;
 pub use read::{parse_vs3, read_vs3};
 pub use write::vs3_text;
 
-use crate::viewfactor::Correction;
-
 /// A View3D input file (`F 3`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Vs3 {
@@ -170,16 +168,6 @@ impl Vs3 {
     /// Whether any surface is combined with another.
     pub fn combines(&self) -> bool {
         self.surfaces.iter().any(|s| s.combine != 0)
-    }
-
-    /// The corrections the file asks for: an enclosure (`encl = 1`) is made reciprocal and
-    /// closed, as View3D normalizes it.
-    pub fn corrections(&self) -> Vec<Correction> {
-        if self.control.enclosure() {
-            vec![Correction::Reciprocity, Correction::Closure]
-        } else {
-            Vec::new()
-        }
     }
 
     /// Emissivity of each radiating surface.

@@ -198,15 +198,7 @@ pub fn solve_observed(
     check_settings(hs)?;
 
     // Step: roots — the surfaces cut at the root size
-    let mut root_surfaces = surfaces.clone();
-    for s in &mut root_surfaces.surfaces {
-        let own = s.element_size;
-        s.element_size = hs.root_size.unwrap_or(8.0 * own).max(own);
-    }
-    // the roots are held whole from the start: within the solver's budget
-    let budget = crate::budget::Budget::new(input.solver.memory_budget_mib);
-    mesh::check_count(&root_surfaces, bands, &budget)?;
-    let roots_el = mesh::discretize(&root_surfaces, input.materials, bands)?;
+    let roots_el = roots(input)?;
     let nroots = roots_el.len();
     let (tris, tags) = surfaces.triangles();
     let bvh = Bvh::build(&tris, &tags);
@@ -279,17 +271,7 @@ pub fn solve_observed(
         let rounds = refine_pass(&cx, &mut st, pass, progress)?;
         progress.finish();
         stats.refine_seconds += t_refine.elapsed().as_secs_f64();
-        progress.message(&format!(
-            "hierarchical pass {}: {} nodes, {} links ({} rounds; so far {} pairs examined, {} shafts, {} rays; {:.1} s)",
-            pass + 1,
-            st.tree.nodes.len(),
-            st.links.len(),
-            rounds,
-            st.pairs,
-            st.shafts,
-            st.rays,
-            t_refine.elapsed().as_secs_f64()
-        ));
+        progress.message(&pass_message(pass, &st, rounds, t_refine.elapsed().as_secs_f64()));
 
         st.tree.pull_exposure();
         // Step: solve by Jacobi gathering with push-pull
@@ -340,6 +322,36 @@ pub fn solve_observed(
         exposed,
         stats,
     })
+}
+
+/// The root patches: the surfaces cut at the root size (8 element sizes unless
+/// `hierarchical.root_size` says), counted against the solver's memory budget first, since the
+/// roots are held whole from the start.
+fn roots(input: &HierarchicalInput<'_>) -> Result<Elements> {
+    let (hs, bands) = (input.settings, input.bands);
+    let mut root_surfaces = input.surfaces.clone();
+    for s in &mut root_surfaces.surfaces {
+        let own = s.element_size;
+        s.element_size = hs.root_size.unwrap_or(8.0 * own).max(own);
+    }
+    let budget = crate::budget::Budget::new(input.solver.memory_budget_mib);
+    mesh::check_count(&root_surfaces, bands, &budget)?;
+    mesh::discretize(&root_surfaces, input.materials, bands)
+}
+
+/// The line that reports a refinement pass (0-based `pass`) after `rounds` rounds.
+fn pass_message(pass: u32, st: &State, rounds: u32, seconds: f64) -> String {
+    format!(
+        "hierarchical pass {}: {} nodes, {} links ({} rounds; so far {} pairs examined, {} shafts, {} rays; {:.1} s)",
+        pass + 1,
+        st.tree.nodes.len(),
+        st.links.len(),
+        rounds,
+        st.pairs,
+        st.shafts,
+        st.rays,
+        seconds
+    )
 }
 
 /// Rejects settings the solve cannot use.
