@@ -136,7 +136,11 @@ pub fn summary(scene: &Scene, s: &Solved, args: &super::RenderArgs, total: f64) 
     );
     eprintln!(
         "  render         {:>9.3}s   {}x{}, {} spp, {:?}",
-        t.render, scene.camera.width, scene.camera.height, scene.render.samples_per_pixel, scene.render.mode
+        t.render,
+        scene.camera.width,
+        scene.camera.height,
+        scene.render.samples_per_pixel,
+        radiosity::pipeline::render_mode(scene, &s.surfaces)
     );
     let wrote: Vec<String> = args
         .output

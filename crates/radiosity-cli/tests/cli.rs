@@ -878,3 +878,36 @@ fn false_colour_images_in_lux_and_candela_with_a_legend() {
     assert!(stderr(&o).contains("needs a PNG output"), "{}", stderr(&o));
     assert!(!d.path().join("map.exr").exists());
 }
+
+/// Above 32 emitting polygons the direct mode interpolates the solution instead, says so, and
+/// the summary names the mode the image was made in, not the one asked for.
+#[test]
+fn the_summary_names_the_render_mode_used() {
+    let d = tmpdir();
+    let mut text = GOOD.replace("emission = 10", "emission = 1");
+    for k in 0..33 {
+        let x = 0.05 + 0.025 * k as f64;
+        text += &format!(
+            "\n[[objects]]\nname = \"spot{k}\"\ntype = \"polygon\"\nmaterial = \"lamp\"\nvertices = [[{x}, 0.98, 0.3], [{}, 0.98, 0.3], [{}, 0.98, 0.32], [{x}, 0.98, 0.32]]\n",
+            x + 0.01,
+            x + 0.01
+        );
+    }
+    let scene = d.path().join("scene.toml");
+    std::fs::write(&scene, &text).unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(d.path().join("out.png"))
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("interpolating the solution instead"), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.trim_start().starts_with("render "))
+        .unwrap_or_default();
+    assert!(line.ends_with("Interpolate"), "{line}");
+}

@@ -524,6 +524,15 @@ pub fn surface_emission(scene: &Scene, surfaces: &Surfaces) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The mode the image of `scene` (with these surfaces) is made in ([`render::mode_used`]).
+pub fn render_mode(scene: &Scene, surfaces: &Surfaces) -> RenderMode {
+    let emitting = surface_emission(scene, surfaces)
+        .iter()
+        .filter(|e| e.iter().any(|&v| v > 0.0))
+        .count();
+    render::mode_used(scene.render.mode, emitting)
+}
+
 /// Lays out the scene's grids over its surfaces without solving: a grid that does not fit the
 /// scene (outside it, too many points) is refused before a front end spends a solve on it.
 pub fn check_grids(scene: &Scene) -> Result<()> {

@@ -343,7 +343,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let mut direct = None;
     if let (RenderMode::Direct, Some(smooth)) = (input.settings.mode, &smooth) {
         let light = DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires);
-        if light.len() > MAX_LUMINAIRES {
+        if mode_used(RenderMode::Direct, light.len()) != RenderMode::Direct {
             progress.message(&format!(
                 "render: {} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead",
                 light.len()
@@ -461,6 +461,16 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         height: h,
         rgb,
     })
+}
+
+/// The mode an image is made in: `mode`, except that the direct mode interpolates the solution
+/// instead above [`MAX_LUMINAIRES`] emitting polygons.
+pub fn mode_used(mode: RenderMode, emitting_polygons: usize) -> RenderMode {
+    if mode == RenderMode::Direct && emitting_polygons > MAX_LUMINAIRES {
+        RenderMode::Interpolate
+    } else {
+        mode
+    }
 }
 
 /// The checks of [`render`]'s input: one or three bands, the image size, the sample counts.
