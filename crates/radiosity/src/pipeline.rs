@@ -526,11 +526,16 @@ pub fn surface_emission(scene: &Scene, surfaces: &Surfaces) -> Vec<Vec<f64>> {
 
 /// The mode the image of `scene` (with these surfaces) is made in ([`render::mode_used`]).
 pub fn render_mode(scene: &Scene, surfaces: &Surfaces) -> RenderMode {
-    let emitting = surface_emission(scene, surfaces)
+    render::mode_used(scene.render.mode, emitting_polygons(scene, surfaces))
+}
+
+/// How many of the surfaces emit in some band.
+fn emitting_polygons(scene: &Scene, surfaces: &Surfaces) -> usize {
+    surfaces
+        .surfaces
         .iter()
-        .filter(|e| e.iter().any(|&v| v > 0.0))
-        .count();
-    render::mode_used(scene.render.mode, emitting)
+        .filter(|s| scene.materials[s.material].emission.iter().any(|&v| v > 0.0))
+        .count()
 }
 
 /// Lays out the scene's grids over its surfaces without solving: a grid that does not fit the
@@ -645,11 +650,8 @@ pub fn pixel_values(
         PixelQuantity::Luminance => (std::borrow::Cow::Borrowed(&solved.elements), display, 1.0),
         PixelQuantity::Illuminance => {
             let max = render::direct::MAX_LUMINAIRES;
-            let emitting = surface_emission(scene, &solved.surfaces)
-                .iter()
-                .filter(|e| e.iter().any(|&v| v > 0.0))
-                .count();
-            if emitting > max {
+            let emitting = emitting_polygons(scene, &solved.surfaces);
+            if render::mode_used(RenderMode::Direct, emitting) != RenderMode::Direct {
                 return Err(crate::error::Error::Invalid {
                     message: format!(
                         "an illuminance image takes at most {max} emitting polygons (the direct mode's), and this scene has {emitting}"
