@@ -456,6 +456,67 @@ fn clustered_and_unclustered_solutions_agree_within_the_tolerance() {
     assert!((pw / po - 1.0).abs() < 0.01, "{pw} {po}");
 }
 
+/// The faces in the folds of a layered part (a stack of six thin slabs 4 mm apart, each face
+/// cut into many roots, so the stack is linked as clusters) see mostly their neighbours. A
+/// cluster link's light is shared among its roots by their openness (cluster_openness.rs), so
+/// those faces gather about what the root pairs give them: per surface within 20%. (Shared by
+/// projected area alone, the gap faces came out 43% and 32% too bright here.)
+#[test]
+fn the_folds_of_a_clustered_part_gather_what_the_root_pairs_give_them() {
+    let mut text = String::from(
+        r#"
+[camera]
+eye = [0.5, 1.2, 2.8]
+look_at = [0.5, 0.5, 0.5]
+fov = 50
+resolution = [8, 8]
+[meshing]
+element_size = 0.1
+[materials]
+wall = { reflectance = 0.8 }
+light = { reflectance = 0, emission = 10 }
+part = { reflectance = 0.7 }
+[hierarchical]
+root_size = 0.05
+[[objects]]
+name = "room"
+type = "box"
+material = "wall"
+min = [0, 0, 0]
+max = [1, 1, 1]
+inward = true
+[[objects]]
+name = "light"
+type = "polygon"
+material = "light"
+vertices = [[0.4, 0.99, 0.4], [0.6, 0.99, 0.4], [0.6, 0.99, 0.6], [0.4, 0.99, 0.6]]
+"#,
+    );
+    for i in 0..6 {
+        let y = 0.3 + 0.012 * i as f64;
+        text += &format!(
+            "[[objects]]\nname = \"slab{i}\"\ntype = \"box\"\nmaterial = \"part\"\nmin = [0.3, {y:.3}, 0.3]\nmax = [0.7, {:.3}, 0.7]\n",
+            y + 0.008
+        );
+    }
+    let solve = |clusters: bool| {
+        let mut scene = scene::parse_str(&text, "stack.toml", None).unwrap();
+        scene.hierarchical.clusters = Some(clusters);
+        solve(scene, SolverMethod::Hierarchical)
+    };
+    let (with, without) = (solve(true), solve(false));
+    let pairs = |s: &Solved| s.hierarchy.as_ref().unwrap().pairs;
+    assert_ne!(pairs(&with), pairs(&without), "the stack was not clustered");
+    let (mw, mo) = (surface_means(&with), surface_means(&without));
+    let mut worst: f64 = 0.0;
+    for (k, (w, o)) in mw.iter().zip(&mo).enumerate() {
+        let r = w[0] / o[0];
+        eprintln!("surface {k}: clustered {:.5}, root pairs {:.5} ({r:.3})", w[0], o[0]);
+        worst = worst.max((r - 1.0).abs());
+    }
+    assert!(worst < 0.2, "a surface differs by {worst}");
+}
+
 /// With clusters, the work grows about linearly with the input polygons: as the ball's facets
 /// grow 4× twice, the pairs examined and the links grow by at most 1.3 × 4 (without clusters
 /// the pairs of roots alone would grow 16×).

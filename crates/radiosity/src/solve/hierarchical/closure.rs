@@ -30,9 +30,9 @@
 //! ρ·sum > 1 the light grows at every bounce, and the uncapped solve of the FlightHelmet ran to
 //! infinity. Its leaves once summed to 30 and more without clusters (a leaf 95% buried in the
 //! shell divided couplings measured between two buried points by its 5% of exposed area: fixed
-//! in part in visibility.rs: 14 at most on the helmet's two largest parts); with clusters, the light a cluster sends and
-//! receives takes each of its roots as unoccluded by the others, and layered parts still sum to
-//! 10–30 (docs/performance.md).
+//! in part in visibility.rs: 14 at most on the helmet's two largest parts). With clusters, the
+//! light a cluster receives is shared by its roots' openness in it (cluster_openness.rs), which
+//! brought FlightHelmet part 4's largest sum from 2.40 to 1.92 (docs/performance.md).
 
 use super::push_pull::MAX_BANDS;
 use super::sweep::Sweep;

@@ -177,6 +177,12 @@ pub(super) struct Clusters {
     pub(super) area_sum: Vec<f64>,
     /// The cluster (node index) right above each root, [`NONE`] for a lone root.
     pub(super) root_parent: Vec<u32>,
+    /// Each cluster's depth below the top one (0 at the top); with the two below, filled by
+    /// `Tree::cluster_openness` (cluster_openness.rs), empty until then.
+    pub(super) depth: Vec<u16>,
+    /// Root r's openness in the clusters above it, nearest first: `open[open_at[r]..open_at[r + 1]]`.
+    pub(super) open_at: Vec<u32>,
+    pub(super) open: Vec<f32>,
 }
 
 impl Clusters {
@@ -328,6 +334,7 @@ impl Tree {
             roots: order,
             area_sum,
             root_parent,
+            ..Clusters::default()
         };
     }
 

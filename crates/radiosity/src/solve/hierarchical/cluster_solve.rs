@@ -5,6 +5,7 @@
 //! normal.
 
 use super::cluster::{clamped_cosine, directed_radiosity, projected_area, Sh};
+use super::cluster_openness::MIN_MEAN_OPENNESS;
 use super::push_pull::MAX_BANDS;
 use super::rows::SolveOrder;
 use super::tree::{Tree, NONE};
@@ -24,6 +25,10 @@ struct Entry {
     w: DVec3,
     /// Whether the source is a cluster (its radiosity is then direction-weighted).
     from_cluster: bool,
+    /// For a cluster receiver, 1 / ō(w), the inverse of its roots' mean openness toward the
+    /// source (cluster_openness.rs): each root takes its openness times this as its share; 0
+    /// where they share by projected area alone.
+    inv_open: f64,
 }
 
 /// The entries of the cluster links of one solve, and what every sweep needs of the clusters.
@@ -189,18 +194,22 @@ impl ClusterLight {
                 let normal = tree.nodes[r as usize].normal;
                 let mut acc = [0.0; MAX_BANDS];
                 let mut c = cl.root_parent[r as usize];
+                let mut level = 0;
                 while c != NONE {
                     let k = (c - cl.first_node) as usize;
+                    let open = cl.openness(r, level);
                     let range = self.to_cluster_at[k] as usize..self.to_cluster_at[k + 1] as usize;
                     for (e, v) in self.to_cluster[range.clone()].iter().zip(&values[range]) {
                         let cos = (-normal.dot(e.w)).max(0.0);
                         if cos > 0.0 {
+                            let share = if e.inv_open > 0.0 { cos * open * e.inv_open } else { cos };
                             for b in 0..bands {
-                                acc[b] += v[b] * cos;
+                                acc[b] += v[b] * share;
                             }
                         }
                     }
                     c = cl.list[k].parent;
+                    level += 1;
                 }
                 (order.new_of[r as usize], acc)
             })
@@ -257,6 +266,11 @@ fn entry(tree: &Tree, receiver: u32, source: u32, vis: f64) -> Option<(u32, Entr
         (-r.normal.dot(w)).max(0.0)
     };
     let k = vis * sent * received / d2;
+    let inv_open = if cl.is_cluster(receiver) {
+        inverse_mean_openness(tree, receiver, w)
+    } else {
+        0.0
+    };
     (k > 0.0).then_some((
         receiver,
         Entry {
@@ -264,6 +278,32 @@ fn entry(tree: &Tree, receiver: u32, source: u32, vis: f64) -> Option<(u32, Entr
             k,
             w,
             from_cluster,
+            inv_open,
         },
     ))
+}
+
+/// 1 / ō(w) for cluster node `c` receiving along `w` (see cluster_openness.rs), summed over
+/// its roots; 0 where the openness is unknown or ō is below [`MIN_MEAN_OPENNESS`].
+fn inverse_mean_openness(tree: &Tree, c: u32, w: DVec3) -> f64 {
+    let cl = &tree.clusters;
+    if !cl.has_openness() {
+        return 0.0;
+    }
+    let k = (c - cl.first_node) as usize;
+    let cluster = cl.of(c);
+    let (mut open, mut all) = (0.0, 0.0);
+    for &r in &cl.roots[cluster.first as usize..(cluster.first + cluster.count) as usize] {
+        let n = &tree.nodes[r as usize];
+        let a = n.area * tree.exposed[r as usize] * (-n.normal.dot(w)).max(0.0);
+        if a > 0.0 {
+            all += a;
+            open += a * cl.openness(r, cl.level_of(r, k));
+        }
+    }
+    if all > 0.0 && open >= MIN_MEAN_OPENNESS * all {
+        all / open
+    } else {
+        0.0
+    }
 }

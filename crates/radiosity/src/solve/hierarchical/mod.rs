@@ -76,6 +76,7 @@ mod aggregation;
 mod closure;
 mod cluster;
 mod cluster_links;
+mod cluster_openness;
 mod cluster_solve;
 mod leaves;
 mod links;
@@ -225,6 +226,7 @@ pub fn solve_observed(
     // that face each other in groups that may see each other
     let frontier = if hs.clusters_for(nroots) && nroots >= 2 {
         tree.build_clusters(&rho_max);
+        rays += tree.cluster_openness(&bvh, &surfaces.two_sided, eps, input.seed);
         progress.message(&clusters_message(hs, tree.clusters.list.len(), nroots));
         let top = tree.clusters.first_node;
         vec![(top, top, false, tree::NONE)]
