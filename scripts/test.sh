@@ -31,12 +31,15 @@ fi
 # the same one-line install a user runs (maturin from the venv: no second download per run;
 # its build hook calls `maturin` by name, so the venv's bin goes first on PATH)
 export PATH="$PWD/$VENV/bin:$PATH"
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation ./crates/radiosity-py
+# with the extra [distributed] (dask, distributed, scipy from PyPI), so radiosity.distributed's
+# tests run on a real LocalCluster
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "./crates/radiosity-py[distributed]"
 
 echo "== pytest tests/python"
 # no __pycache__ beside the tests (pytest.ini turns off .pytest_cache): the tests write only
-# into their temporary folders
-PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -q tests/python
+# into their temporary folders; RADIOSITY_NO_SKIPS (tests/python/conftest.py): a skipped test
+# fails the run, every optional dependency is installed above
+RADIOSITY_NO_SKIPS=1 PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -q tests/python
 
 echo "== viewer end to end in headless Chromium (web/tests/e2e.mjs)"
 if ! command -v node >/dev/null 2>&1; then

@@ -1,3 +1,4 @@
+import os
 import pathlib
 
 import pytest
@@ -5,6 +6,31 @@ import pytest
 import radiosity
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+# RADIOSITY_NO_SKIPS=1 (scripts/test.sh, so CI): a skipped test fails the run. The optional
+# dependencies (scipy, tqdm, mypy, dask) are skipped over only where they are not installed.
+_SKIPPED = []
+
+
+def pytest_runtest_logreport(report):
+    if report.skipped and not hasattr(report, "wasxfail"):
+        _SKIPPED.append(f"{report.nodeid}: {report.longrepr[2] if isinstance(report.longrepr, tuple) else report.longrepr}")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if os.environ.get("RADIOSITY_NO_SKIPS") and _SKIPPED and exitstatus == 0:
+        session.exitstatus = 1
+
+
+def pytest_terminal_summary(terminalreporter):
+    if os.environ.get("RADIOSITY_NO_SKIPS") and _SKIPPED:
+        terminalreporter.write_line(
+            f"RADIOSITY_NO_SKIPS: {len(_SKIPPED)} test(s) skipped, which fails the run "
+            "(install what they need, as scripts/test.sh does):",
+            red=True,
+        )
+        for line in _SKIPPED:
+            terminalreporter.write_line(f"  {line}")
 
 
 @pytest.fixture

@@ -1,15 +1,15 @@
 """radiosity.distributed on a real LocalCluster of 2 worker processes: sharded view factors are
 the single-process matrix bit for bit, also when a worker is killed mid-run; merges of
 mismatched, overlapping or gappy shards are refused; a sweep of 4 variants equals 4 separate
-solves. Skipped where Dask is not installed (the extra `[distributed]`); the message without it
-is tested always."""
+solves; progress is Dask's progress bar. scripts/test.sh installs the extra `[distributed]` and
+fails on a skipped test (RADIOSITY_NO_SKIPS), so CI runs them all; elsewhere they are skipped
+where Dask is not installed. The message without Dask is tested always."""
 
+import collections
 import os
 import signal
 import subprocess
 import sys
-import threading
-import time
 
 import numpy as np
 import pytest
@@ -114,27 +114,48 @@ def test_sharded_equals_single_bit_for_bit(client, method):
     same_csr(grouped, radiosity.view_factors(mesh, method=method, rays=rays, groups=True, enforce=["closure"]).to_sparse())
 
 
+class KillFirstHolder:
+    """A scheduler plugin (LocalCluster's scheduler runs in this process) that, when the first
+    shard's result reaches a worker's memory, kills that worker's process outright (SIGKILL),
+    there and then, in the scheduler's own thread: before any other transition, so the result
+    is lost with the worker whatever the machine's load (no timing, no sleeps). It counts how
+    many times each shard went to memory."""
+
+    def __init__(self, scheduler, pids):
+        self.scheduler, self.pids = scheduler, pids
+        self.victim = None
+        self.computed = collections.Counter()
+
+    def transition(self, key, start, finish, *args, **kwargs):
+        if finish != "memory" or not str(key).startswith("radiosity-shard-"):
+            return
+        self.computed[str(key)] += 1
+        if self.victim is None:
+            holders = self.scheduler.tasks[key].who_has or ()
+            self.victim = next(iter(holders)).address
+            os.kill(self.pids[self.victim], signal.SIGKILL)
+
+
 def test_a_worker_killed_mid_run_still_gives_the_whole_matrix(client):
     import radiosity.distributed as rd
 
-    mesh = grid_room(5)  # 156 facets, about 40 tasks
+    mesh = grid_room(3)  # 60 facets, 15 tasks
     single = radiosity.view_factors(mesh, rays=16).to_sparse()
-    before = set(client.scheduler_info()["workers"])
-    out = {}
-    run = threading.Thread(
-        target=lambda: out.setdefault("F", rd.viewfactors(mesh, client, rows_per_task=4, rays=16, progress=False))
-    )
-    run.start()
-    # wait until tasks run, then kill one worker process outright (its nanny starts a new one)
-    deadline = time.time() + 60
-    while time.time() < deadline and not any(client.processing().values()):
-        time.sleep(0.01)
-    victim = sorted(before)[0]
-    os.kill(client.run(os.getpid, workers=[victim])[victim], signal.SIGKILL)
-    run.join(timeout=300)
-    assert "F" in out, "the run did not finish"
-    same_csr(out["F"], single)
-    assert victim not in client.scheduler_info()["workers"]
+    client.wait_for_workers(2, timeout=120)
+    scheduler = client.cluster.scheduler
+    watch = KillFirstHolder(scheduler, client.run(os.getpid))
+    scheduler.add_plugin(watch, name="kill-first-holder")
+    try:
+        F = rd.viewfactors(mesh, client, rows_per_task=4, rays=16, progress=False)
+    finally:
+        scheduler.remove_plugin(name="kill-first-holder")
+    same_csr(F, single)
+    tasks = len(radiosity._radiosity.shard_rows(len(radiosity.Facets(mesh)), 4, None))
+    assert watch.victim is not None and watch.victim not in client.scheduler_info()["workers"]
+    # every shard was computed, and the one lost with the worker was computed again
+    assert len(watch.computed) == tasks
+    assert sorted(watch.computed.values())[-1] == 2, watch.computed
+    client.wait_for_workers(2, timeout=120)  # the nanny's new worker, for the tests after
 
 
 def test_a_sweep_of_four_variants_equals_four_separate_solves(client):
@@ -167,3 +188,17 @@ def test_a_sweep_of_four_variants_equals_four_separate_solves(client):
     assert manual.solve().render(width=24).tobytes() == results[1]["image"].tobytes()
     with pytest.raises(ValueError, match="variation 0: unknown key"):
         rd.sweep(scene, [{"colour": 1}], client, progress=False)
+
+
+def test_progress_is_dask_s_progress_bar(client, capsys):
+    import radiosity.distributed as rd
+
+    mesh = grid_room(1)
+    F = rd.viewfactors(mesh, client, rows_per_task=3, rays=4)
+    same_csr(F, radiosity.view_factors(mesh, rays=4).to_sparse())
+    shown = capsys.readouterr().out
+    assert "100% Completed" in shown, shown
+    scene = radiosity.Scene.cornell_box()
+    scene.set_meshing(element_size=200)
+    rd.sweep(scene, [{"image": None}], client)
+    assert "100% Completed" in capsys.readouterr().out
