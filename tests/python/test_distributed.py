@@ -202,3 +202,40 @@ def test_progress_is_dask_s_progress_bar(client, capsys):
     scene.set_meshing(element_size=200)
     rd.sweep(scene, [{"image": None}], client)
     assert "100% Completed" in capsys.readouterr().out
+
+
+class Recording:
+    """A client that records the keys of the tasks submitted through it."""
+
+    def __init__(self, client):
+        self.client, self.keys = client, []
+
+    def submit(self, *args, **kwargs):
+        self.keys.append(kwargs["key"])
+        return self.client.submit(*args, **kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self.client, name)
+
+
+def test_tasks_of_other_scenes_or_other_names_have_other_keys(client):
+    """Pure tasks with equal keys share results in Dask: a key must name everything its result
+    depends on (the facets' names and settings, not only the geometry's hash; the scene)."""
+    import radiosity.distributed as rd
+
+    mesh = grid_room(1)
+    runs = []
+    for names in (None, [f"f{k}" for k in range(len(mesh))]):
+        facets = radiosity.Facets(mesh, names=names)
+        runs.append(Recording(client))
+        rd.viewfactors(facets, runs[-1], rows_per_task=4, rays=4, progress=False)
+    assert radiosity.Facets(mesh).mesh_hash == radiosity.Facets(mesh, names=[f"f{k}" for k in range(len(mesh))]).mesh_hash
+    assert set(runs[0].keys).isdisjoint(runs[1].keys)
+    scenes = [radiosity.Scene.cornell_box() for _ in range(2)]
+    scenes[1].add_material("white", **{**scenes[1].materials["white"], "reflectance": 0.3})
+    sweeps = []
+    for scene in scenes:
+        scene.set_meshing(element_size=200)
+        sweeps.append(Recording(client))
+        rd.sweep(scene, [{"image": None}], sweeps[-1], progress=False)
+    assert set(sweeps[0].keys).isdisjoint(sweeps[1].keys)

@@ -74,8 +74,12 @@ def shards(
     facets = mesh if isinstance(mesh, Facets) else Facets(mesh, names=names, allow_outside_files=allow_outside_files)
     ranges = _radiosity.shard_rows(len(facets), rows_per_task, options.get("method"))
     # the facets go to the cluster once, as the bytes of a task whose result every worker fetches
-    # once; unlike client.scatter's data, the scheduler can make it again if workers are lost
-    loaded = client.submit(Facets.from_bytes, facets.to_bytes(), key=f"radiosity-facets-{facets.mesh_hash}", pure=True)
+    # once; unlike client.scatter's data, the scheduler can make it again if workers are lost.
+    # The keys hold a token of those bytes (geometry, names, groups and the scene's settings, not
+    # only the mesh hash of the geometry): equal keys must mean equal results
+    data = facets.to_bytes()
+    token = dask.base.tokenize(data)
+    loaded = client.submit(Facets.from_bytes, data, key=f"radiosity-facets-{token}", pure=True)
     futures = [
         client.submit(
             _shard,
@@ -83,7 +87,7 @@ def shards(
             start,
             end,
             dict(options),
-            key=f"radiosity-shard-{facets.mesh_hash}-{start}-{end}-{_token(options)}",
+            key=f"radiosity-shard-{token}-{start}-{end}-{_token(options)}",
             pure=True,
         )
         for start, end in ranges
@@ -193,9 +197,10 @@ def sweep(
         except (ValueError, TypeError, _radiosity_errors.RadiosityError) as e:
             raise ValueError(f"variation {k}: {e}") from e
     # the scene goes to the cluster once, as a task (its pickle is its text), made again if lost
-    loaded = client.submit(_copy, scene, key=f"radiosity-scene-{dask.base.tokenize(scene.to_toml())}", pure=True)
+    token = dask.base.tokenize(scene.to_toml())
+    loaded = client.submit(_copy, scene, key=f"radiosity-scene-{token}", pure=True)
     futures = [
-        client.submit(solve_variant, loaded, variant, key=f"radiosity-variant-{k}-{dask.base.tokenize(variant)}", pure=True)
+        client.submit(solve_variant, loaded, variant, key=f"radiosity-variant-{token}-{k}-{dask.base.tokenize(variant)}", pure=True)
         for k, variant in enumerate(variations)
     ]
     _show(futures, progress)
