@@ -17,7 +17,7 @@ def downlight(path, i0=1000.0):
     )
 
 
-def floor_scene(tmp_path, reflectance):
+def floor_scene(tmp_path, reflectance, opening=None):
     downlight(tmp_path / "iso.ies")
     s = radiosity.Scene.from_toml('[camera]\neye = [0, 8, 8]\nlook_at = [0, 0, 0]\nfov = 50\nresolution = [8, 8]\n',
                                   base_dir=str(tmp_path))
@@ -25,7 +25,7 @@ def floor_scene(tmp_path, reflectance):
     s.add_material("floor", reflectance=reflectance)
     s.add_polygon([[-5, 0, 5], [5, 0, 5], [5, 0, -5], [-5, 0, -5]], "floor", name="floor")
     s.add_box([-5, 3.9, -5], [5, 4.0, 5], "floor", name="ceiling")
-    s.add_luminaire("iso.ies", [0, 3.8, 0], flux_scale=1.0, name="lamp")
+    s.add_luminaire("iso.ies", [0, 3.8, 0], flux_scale=1.0, name="lamp", opening=opening)
     s.add_grid(name="desk", height=0.8, extent=[[-4, -4], [4, 4]], spacing=1.0)
     s.add_grid(name="floor points", surface="floor", spacing=2.5)
     s.set_meshing(element_size=1.0)
@@ -72,3 +72,15 @@ def test_bad_grids_are_refused_with_their_place(tmp_path):
     with pytest.raises(radiosity.SceneError) as e:
         s.solve().illuminance()
     assert "outside the scene" in str(e.value)
+
+
+def test_an_area_luminaire_from_python_and_its_bad_opening(tmp_path):
+    s = floor_scene(tmp_path, 0.0)
+    point = s.solve().illuminance()["desk"]["eh_direct"]
+    # a 10 cm disk 3 m above the desk (30 times its size): the point's light within 0.1%
+    area = floor_scene(tmp_path, 0.0, opening={"shape": "disk", "diameter": 0.1}).solve().illuminance()["desk"]
+    np.testing.assert_allclose(area["eh_direct"], point, rtol=1e-3)
+    assert not np.array_equal(area["eh_direct"], point)
+    with pytest.raises(radiosity.SceneError) as e:
+        s.add_luminaire("iso.ies", [0, 3.8, 0], opening={"shape": "disk", "diameter": 0.2, "width": 0.1})
+    assert "has no `width`" in str(e.value)

@@ -1,11 +1,11 @@
 //! `radiosity illuminance`: a scene's calculation grids solved and reported: per grid a CSV of
-//! every point and an iso-lux plot (PNG, work planes), all grids in one JSON, and the summary
-//! table (printed and written).
+//! every point and an iso-lux plot (PNG; a surface grid's, one panel per flat face), all grids
+//! in one JSON, and the summary table (printed and written).
 
 use crate::plot::{band_colour, legend_bands, levels};
 use crate::report::Bars;
 use plotters::prelude::*;
-use radiosity::grids::GridValues;
+use radiosity::grids::{GridValues, Panel};
 use radiosity::Error;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -15,8 +15,8 @@ use std::sync::Arc;
 pub(crate) struct IlluminanceArgs {
     /// Scene file (TOML) with `[[grids]]` (docs/scene-format.md).
     pub(crate) scene: PathBuf,
-    /// The report's folder (made if missing): <grid>.csv and <grid>.png per grid, grids.json,
-    /// summary.txt.
+    /// The report's folder (made if missing): <grid>.csv and <grid>.png (iso-lux plot; one
+    /// panel per flat face of a surface grid) per grid, grids.json, summary.txt.
     #[arg(short, long)]
     pub(crate) output: PathBuf,
     /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.
@@ -66,7 +66,7 @@ pub(crate) fn run(a: &IlluminanceArgs) -> Result<(), Error> {
     let stems = radiosity::io::grids::file_stems(&grids);
     let plots = grids
         .iter()
-        .map(|g| g.layout.shape.map(|shape| iso_lux(g, shape)).transpose())
+        .map(|g| (!g.layout.panels.is_empty()).then(|| iso_lux(g)).transpose())
         .collect::<Result<Vec<_>, Error>>()?;
 
     // Step: the files (each written atomically)
@@ -108,9 +108,14 @@ pub(crate) fn run(a: &IlluminanceArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// Iso-lux plot of a work plane's horizontal illuminance: each cell filled by its band, the
-/// iso-lux lines (marching squares between the points), and a legend of the bands in lx.
-fn iso_lux(g: &GridValues, [nx, nz]: [usize; 2]) -> Result<Vec<u8>, Error> {
+/// The most faces one surface grid's plot shows (the faces with the most points).
+const MAX_PANELS: usize = 12;
+
+/// Iso-lux plot of a grid's illuminance on its plane (horizontal on a work plane, on the
+/// surface for a surface grid): one panel per flat face, in that face's own 2-D coordinates,
+/// each cell filled by its band, the iso-lux lines (marching squares between the points), and
+/// one legend of the bands in lx.
+fn iso_lux(g: &GridValues) -> Result<Vec<u8>, Error> {
     let fail = |e: String| Error::Invalid {
         message: format!("cannot draw the iso-lux plot of grid `{}`: {e}", g.name),
         hint: "this is a defect: please report it with the scene file".into(),
@@ -120,64 +125,128 @@ fn iso_lux(g: &GridValues, [nx, nz]: [usize; 2]) -> Result<Vec<u8>, Error> {
     let lo = e.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let lv = levels(lo, hi);
-    let bands = lv.len() - 1;
-    let band = |v: f64| lv.partition_point(|&l| l <= v).saturating_sub(1).min(bands - 1);
-    let [px, pz] = g.layout.spacing;
-    let (x0, z0) = (g.layout.uv[0][0] - px / 2.0, g.layout.uv[0][1] - pz / 2.0);
-    let (x1, z1) = (x0 + nx as f64 * px, z0 + nz as f64 * pz);
-    let (w, h) = (1000u32, 760u32);
+    let mut panels: Vec<&Panel> = g.layout.panels.iter().collect();
+    panels.sort_by_key(|p| std::cmp::Reverse(p.points.iter().flatten().count()));
+    panels.truncate(MAX_PANELS);
+    let (w, h, cols) = panel_sizes(panels.len());
     let mut buf = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
-        let (plot, legend) = root.split_horizontally(w - 170);
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(format!("{}: horizontal illuminance (lx)", g.name), ("sans-serif", 22))
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(x0..x1, z0..z1)
-            .map_err(|e| fail(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x")
-            .y_desc("z")
-            .draw()
-            .map_err(|e| fail(e.to_string()))?;
-        let cells = (0..nx * nz).map(|k| {
-            let (ix, iz) = (k % nx, k / nx);
-            let (cx, cz) = (x0 + ix as f64 * px, z0 + iz as f64 * pz);
-            Rectangle::new([(cx, cz), (cx + px, cz + pz)], band_colour(band(e[k]), bands).filled())
-        });
-        chart.draw_series(cells).map_err(|e| fail(e.to_string()))?;
-        // iso-lux lines between the point values
-        let at = |ix: usize, iz: usize| e[iz * nx + ix];
-        let point = |ix: usize, iz: usize| (g.layout.uv[iz * nx + ix][0], g.layout.uv[iz * nx + ix][1]);
-        for &level in &lv[1..lv.len() - 1] {
-            let mut segments = Vec::new();
-            for iz in 0..nz.saturating_sub(1) {
-                for ix in 0..nx.saturating_sub(1) {
-                    let corners = [(ix, iz), (ix + 1, iz), (ix + 1, iz + 1), (ix, iz + 1)];
-                    let mut cuts = Vec::new();
-                    for k in 0..4 {
-                        let (a, b) = (corners[k], corners[(k + 1) % 4]);
-                        let (va, vb) = (at(a.0, a.1), at(b.0, b.1));
-                        if (va < level) != (vb < level) {
-                            let t = (level - va) / (vb - va);
-                            let (pa, pb) = (point(a.0, a.1), point(b.0, b.1));
-                            cuts.push((pa.0 + t * (pb.0 - pa.0), pa.1 + t * (pb.1 - pa.1)));
-                        }
-                    }
-                    for pair in cuts.chunks_exact(2) {
-                        segments.push(PathElement::new(vec![pair[0], pair[1]], BLACK.stroke_width(1)));
-                    }
-                }
-            }
-            chart.draw_series(segments).map_err(|e| fail(e.to_string()))?;
+        let (plots, legend) = root.split_horizontally(w - 170);
+        let faces = g.layout.panels.len();
+        let shown = if faces > panels.len() {
+            format!(" ({} of {faces} faces)", panels.len())
+        } else {
+            String::new()
+        };
+        let (plots, single) = if g.layout.shape.is_some() {
+            (plots, Some(format!("{}: horizontal illuminance (lx)", g.name)))
+        } else if panels.len() == 1 {
+            (plots, Some(format!("{}: illuminance on the surface (lx)", g.name)))
+        } else {
+            let title = format!("{}: illuminance on the surface (lx){shown}", g.name);
+            let titled = plots
+                .titled(&title, ("sans-serif", 22))
+                .map_err(|e| fail(e.to_string()))?;
+            (titled, None)
+        };
+        let rows = panels.len().div_ceil(cols);
+        let areas = plots.split_evenly((rows, cols));
+        for (panel, area) in panels.iter().zip(&areas) {
+            let caption = single.clone().unwrap_or_else(|| {
+                let n = panel.normal;
+                format!("facing ({:.2}, {:.2}, {:.2})", n.x, n.y, n.z)
+            });
+            draw_panel(area, g, panel, &e, &lv, &caption).map_err(fail)?;
         }
         legend_bands(&legend, "lx", &lv, false).map_err(fail)?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     crate::plot::png(&buf, w, h).map_err(fail)
+}
+
+/// The image's width and height, and the panels per row, for `n` panels: one panel fills
+/// 1000 × 760 (its legend 170 wide); more are 600 × 460 each, as close to square as they go.
+fn panel_sizes(n: usize) -> (u32, u32, usize) {
+    if n <= 1 {
+        return (1000, 760, 1);
+    }
+    let cols = (n as f64).sqrt().ceil() as usize;
+    let rows = n.div_ceil(cols);
+    (170 + 600 * cols as u32, 40 + 460 * rows as u32, cols)
+}
+
+/// One panel: its cells by band and its iso-lux lines, on axes of its own coordinates.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    g: &GridValues,
+    panel: &Panel,
+    e: &[f64],
+    lv: &[f64],
+    caption: &str,
+) -> Result<(), String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let bands = lv.len() - 1;
+    let band = |v: f64| lv.partition_point(|&l| l <= v).saturating_sub(1).min(bands - 1);
+    let [nu, nv] = panel.shape;
+    let [pu, pv] = panel.cell;
+    let [u0, v0] = panel.origin;
+    let (u1, v1) = (u0 + nu as f64 * pu, v0 + nv as f64 * pv);
+    let (ux, vx) = if g.layout.shape.is_some() {
+        ("x", "z")
+    } else {
+        ("u", "v")
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(u0..u1, v0..v1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(ux)
+        .y_desc(vx)
+        .draw()
+        .map_err(err)?;
+    let cells = panel.points.iter().enumerate().filter_map(|(k, p)| {
+        let p = (*p)?;
+        let (cu, cv) = (u0 + (k % nu) as f64 * pu, v0 + (k / nu) as f64 * pv);
+        Some(Rectangle::new(
+            [(cu, cv), (cu + pu, cv + pv)],
+            band_colour(band(e[p]), bands).filled(),
+        ))
+    });
+    chart.draw_series(cells).map_err(err)?;
+    // iso-lux lines between the point values, over the squares whose four corners have points
+    let at = |iu: usize, iv: usize| panel.points[iv * nu + iu];
+    for &level in &lv[1..lv.len() - 1] {
+        let mut segments = Vec::new();
+        for iv in 0..nv.saturating_sub(1) {
+            for iu in 0..nu.saturating_sub(1) {
+                let corners = [(iu, iv), (iu + 1, iv), (iu + 1, iv + 1), (iu, iv + 1)].map(|(a, b)| at(a, b));
+                let Some(corners) = corners.iter().copied().collect::<Option<Vec<usize>>>() else {
+                    continue;
+                };
+                let mut cuts = Vec::new();
+                for k in 0..4 {
+                    let (a, b) = (corners[k], corners[(k + 1) % 4]);
+                    let (va, vb) = (e[a], e[b]);
+                    if (va < level) != (vb < level) {
+                        let t = (level - va) / (vb - va);
+                        let (pa, pb) = (g.layout.uv[a], g.layout.uv[b]);
+                        cuts.push((pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])));
+                    }
+                }
+                for pair in cuts.chunks_exact(2) {
+                    segments.push(PathElement::new(vec![pair[0], pair[1]], BLACK.stroke_width(1)));
+                }
+            }
+        }
+        chart.draw_series(segments).map_err(err)?;
+    }
+    Ok(())
 }

@@ -59,7 +59,8 @@ enum Command {
     Thermal(ThermalArgs),
     /// Illuminance at a scene's calculation grids (`[[grids]]`): horizontal and vertical, direct
     /// and indirect, per point (CSV, JSON), EN 12464-1's statistics (summary table) and an iso-lux
-    /// plot (PNG) per work plane, into a folder: `radiosity illuminance office.toml -o report/`.
+    /// plot (PNG) per grid (a surface grid: one panel per flat face), into a folder:
+    /// `radiosity illuminance office.toml -o report/`.
     Illuminance(illuminance::IlluminanceArgs),
     /// Run every solver on a scene and plot residual against time and iterations (PNG + CSV).
     Converge(ConvergeArgs),

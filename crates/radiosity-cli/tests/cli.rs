@@ -819,7 +819,36 @@ fn illuminance_writes_a_report_and_refuses_bad_grids() {
         .starts_with(b"\x89PNG"));
     let json = std::fs::read_to_string(report.join("grids.json")).unwrap();
     assert!(json.contains("\"eh_indirect\"") && json.contains("\"u0\""));
+    let png = |name: &str| image::open(report.join(name)).unwrap().to_rgb8();
+    assert_eq!(png("desk_top.png").dimensions(), (1000, 760));
     std::fs::remove_dir_all(&report).unwrap();
+    // surface grids are plotted too: the box room's six faces as 3 × 2 panels, a lone polygon
+    // as one, each with its legend (a swatch of the ramp beside the first band's label)
+    for (grid, file, size) in [
+        (
+            "name = \"room walls\"\nsurface = \"room\"\nspacing = 0.25\n",
+            "room_walls.png",
+            (170 + 3 * 600, 40 + 2 * 460),
+        ),
+        (
+            "name = \"lamp\"\nsurface = \"lamp\"\nspacing = 0.05\n",
+            "lamp.png",
+            (1000, 760),
+        ),
+    ] {
+        let o = run(grid);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let img = png(file);
+        assert_eq!(img.dimensions(), size, "{file}");
+        let swatch = img.get_pixel(size.0 - 170 + 32, 70 + 11).0;
+        assert!(swatch != [255, 255, 255], "{file}: no legend swatch");
+        let coloured = img
+            .pixels()
+            .filter(|p| p.0 != [255, 255, 255] && p.0[0] != p.0[1])
+            .count();
+        assert!(coloured > 10_000, "{file}: {coloured} coloured pixels");
+        std::fs::remove_dir_all(&report).unwrap();
+    }
     for (grid, needles) in [
         (
             "height = 5\nextent = [[0, 0], [1, 1]]\n",

@@ -428,7 +428,9 @@ impl Scene {
 
     /// A luminaire from a photometric file (`[[luminaires]]`): `file` (.ies or .ldt; a relative
     /// path from the scene's folder), `position`, and as keywords `aim`, `rotation` (degrees),
-    /// `flux_scale` and `name`.
+    /// `flux_scale`, `name` and `opening`, the luminous opening in scene units (the file's if
+    /// omitted): a dict `{"shape": "point"}`, `{"shape": "rectangle", "length": L, "width": W}`
+    /// or `{"shape": "disk", "diameter": D}`, checked as the scene file's.
     #[pyo3(signature = (file, position, **kw))]
     fn add_luminaire(
         &mut self,

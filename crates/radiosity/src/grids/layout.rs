@@ -1,6 +1,7 @@
-//! Where a grid's points lie: a work plane's cell centres, or cell centres over each front
-//! surface of the named objects; the EN 12464-1 default spacing; the check that a work plane
-//! lies in the scene.
+//! Where a grid's points lie: a work plane's cell centres, or cell centres over each flat face
+//! of the named objects (their coplanar front surfaces together); the EN 12464-1 default
+//! spacing; the check that a work plane lies in the scene. Each flat face is a [`Panel`]: its
+//! lattice of cells in its own plane's 2-D coordinates, which a plot draws.
 //!
 //! EN 12464-1 (4.4 in the 2011 edition, 5.3.3 in 2021): p = 0.2 · 5^log10(d) with d the longer
 //! side of the area in metres (p at most 10 m); the number of points along a side is that side
@@ -30,13 +31,32 @@ pub struct Layout {
     pub normals: Vec<DVec3>,
     /// The geometry id each point lies on (`u32::MAX` in free space) and its surface.
     pub on: Vec<(u32, u32)>,
-    /// Coordinates in the grid's plane: (x, z) on a work plane; on a surface, along its longest
-    /// edge and across it from its first corner.
+    /// Coordinates in the grid's plane: (x, z) on a work plane; on a surface, in its flat
+    /// face's [`Panel`]: along the face's longest edge and across it from its first corner.
     pub uv: Vec<[f64; 2]>,
     /// A work plane's points per side (x, z), x running fastest; `None` for a surface grid.
     pub shape: Option<[usize; 2]>,
     /// The distance between points along each side (a surface grid: the spacing asked for).
     pub spacing: [f64; 2],
+    /// The flat faces the points lie on, each a lattice of cells: one for a work plane.
+    pub panels: Vec<Panel>,
+}
+
+/// One flat face of a grid: a lattice of `shape` cells of size `cell` from `origin`, in the
+/// face's own 2-D coordinates (those of [`Layout::uv`]), each cell with the point at its centre
+/// or none (a cell outside the face's polygons).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// The face's unit normal (a work plane: +y).
+    pub normal: DVec3,
+    /// Cells along u and v.
+    pub shape: [usize; 2],
+    /// The lattice's lower corner in (u, v).
+    pub origin: [f64; 2],
+    /// A cell's size along u and v.
+    pub cell: [f64; 2],
+    /// Per cell, u fastest: the index of its point in the layout, if the cell has one.
+    pub points: Vec<Option<usize>>,
 }
 
 /// Points along a side of `length` at about `spacing`: the count and the actual spacing.
@@ -121,6 +141,13 @@ fn work_plane(
         uv: Vec::with_capacity(nx * nz),
         shape: Some([nx, nz]),
         spacing: [px, pz],
+        panels: vec![Panel {
+            normal: DVec3::Y,
+            shape: [nx, nz],
+            origin: min,
+            cell: [px, pz],
+            points: (0..nx * nz).map(Some).collect(),
+        }],
     };
     for iz in 0..nz {
         for ix in 0..nx {
@@ -144,7 +171,6 @@ fn bounds(surfaces: &Surfaces, lights: &[DVec3]) -> (DVec3, DVec3) {
 }
 
 fn on_surfaces(grid: &Grid, objects: &[usize], surfaces: &Surfaces, metres_per_unit: f64) -> Result<Layout> {
-    let lift = 1e-7 * surfaces.diagonal.max(1e-300);
     let mut out = Layout {
         points: Vec::new(),
         normals: Vec::new(),
@@ -152,55 +178,100 @@ fn on_surfaces(grid: &Grid, objects: &[usize], surfaces: &Surfaces, metres_per_u
         uv: Vec::new(),
         shape: None,
         spacing: [0.0; 2],
+        panels: Vec::new(),
     };
-    let chosen = surfaces
-        .surfaces
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| !s.back && objects.contains(&s.object));
-    for (si, s) in chosen {
-        // Step: the surface's frame: u along its longest edge, v across
-        let m = s.polygon.len();
-        let (a, b) = (0..m)
-            .map(|k| (s.polygon[k], s.polygon[(k + 1) % m]))
-            .max_by(|x, y| x.0.distance(x.1).total_cmp(&y.0.distance(y.1)))
-            .expect("a surface has corners");
-        let u = (b - a).normalize();
-        let v = s.normal.cross(u);
-        let o = s.polygon[0];
-        let flat: Vec<DVec2> = s
-            .polygon
-            .iter()
-            .map(|q| DVec2::new((*q - o).dot(u), (*q - o).dot(v)))
-            .collect();
-        let (lo, hi) = flat.iter().fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(l, h), q| {
-            (l.min(*q), h.max(*q))
-        });
-        let size = hi - lo;
-        let p = spacing_of(grid, size.x.max(size.y), metres_per_unit);
-        let count = (size.x / p).ceil() * (size.y / p).ceil();
-        if count + out.points.len() as f64 > MAX_POINTS as f64 {
-            return Err(too_many(grid, count + out.points.len() as f64, p));
+    // Step: the chosen front surfaces, gathered into flat faces (coplanar, facing the same way)
+    let tol = 1e-9 * surfaces.diagonal.max(1e-300);
+    let mut faces: Vec<Vec<usize>> = Vec::new();
+    for (si, s) in surfaces.surfaces.iter().enumerate() {
+        if s.back || !objects.contains(&s.object) {
+            continue;
         }
-        out.spacing = [p, p];
-        let ((nu, pu), (nv, pv)) = (divide(size.x, p), divide(size.y, p));
-        let mut cells: Vec<DVec2> = (0..nv)
-            .flat_map(|iv| (0..nu).map(move |iu| (iu, iv)))
-            .map(|(iu, iv)| lo + DVec2::new((iu as f64 + 0.5) * pu, (iv as f64 + 0.5) * pv))
-            .filter(|q| inside(&flat, *q))
-            .collect();
-        // a surface smaller than a cell still gets a point: its centroid
-        if cells.is_empty() {
-            cells.push(flat.iter().copied().sum::<DVec2>() / m as f64);
-        }
-        for q in cells {
-            out.points.push(o + u * q.x + v * q.y + s.normal * lift);
-            out.normals.push(s.normal);
-            out.on.push((s.geometry, si as u32));
-            out.uv.push([q.x, q.y]);
+        let same = |f: &&mut Vec<usize>| {
+            let t = &surfaces.surfaces[f[0]];
+            t.normal.dot(s.normal) > 1.0 - 1e-9 && (s.polygon[0] - t.polygon[0]).dot(t.normal).abs() <= tol
+        };
+        match faces.iter_mut().find(same) {
+            Some(f) => f.push(si),
+            None => faces.push(vec![si]),
         }
     }
+    for face in faces {
+        on_face(grid, &face, surfaces, metres_per_unit, &mut out)?;
+    }
     Ok(out)
+}
+
+/// The points of one flat face (surfaces `face`, coplanar): cells along the longest edge of its
+/// polygons and across it, kept where a polygon holds their centre; a face smaller than one
+/// cell gets one point, at its first polygon's centroid.
+fn on_face(grid: &Grid, face: &[usize], surfaces: &Surfaces, metres_per_unit: f64, out: &mut Layout) -> Result<()> {
+    let lift = 1e-7 * surfaces.diagonal.max(1e-300);
+    let polygons: Vec<&[DVec3]> = face
+        .iter()
+        .map(|&si| surfaces.surfaces[si].polygon.as_slice())
+        .collect();
+    let normal = surfaces.surfaces[face[0]].normal;
+    // Step: the face's frame: u along its longest edge, v across
+    let (a, b) = polygons
+        .iter()
+        .flat_map(|p| (0..p.len()).map(move |k| (p[k], p[(k + 1) % p.len()])))
+        .max_by(|x, y| x.0.distance(x.1).total_cmp(&y.0.distance(y.1)))
+        .expect("a surface has corners");
+    let u = (b - a).normalize();
+    let v = normal.cross(u);
+    let o = polygons[0][0];
+    let flat: Vec<Vec<DVec2>> = polygons
+        .iter()
+        .map(|p| p.iter().map(|q| DVec2::new((*q - o).dot(u), (*q - o).dot(v))).collect())
+        .collect();
+    let (lo, hi) = flat
+        .iter()
+        .flatten()
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(l, h), q| {
+            (l.min(*q), h.max(*q))
+        });
+    let size = hi - lo;
+    let p = spacing_of(grid, size.x.max(size.y), metres_per_unit);
+    let count = (size.x / p).ceil() * (size.y / p).ceil();
+    if count + out.points.len() as f64 > MAX_POINTS as f64 {
+        return Err(too_many(grid, count + out.points.len() as f64, p));
+    }
+    out.spacing = [p, p];
+    // Step: the cells whose centres a polygon holds
+    let ((nu, pu), (nv, pv)) = (divide(size.x, p), divide(size.y, p));
+    let mut cells: Vec<(usize, DVec2, usize)> = (0..nv)
+        .flat_map(|iv| (0..nu).map(move |iu| (iu, iv)))
+        .filter_map(|(iu, iv)| {
+            let q = lo + DVec2::new((iu as f64 + 0.5) * pu, (iv as f64 + 0.5) * pv);
+            let k = flat.iter().position(|f| inside(f, q))?;
+            Some((iv * nu + iu, q, k))
+        })
+        .collect();
+    let mut panel = Panel {
+        normal,
+        shape: [nu, nv],
+        origin: [lo.x, lo.y],
+        cell: [pu, pv],
+        points: vec![None; nu * nv],
+    };
+    if cells.is_empty() {
+        let f = &flat[0];
+        cells.push((0, f.iter().copied().sum::<DVec2>() / f.len() as f64, 0));
+        panel.shape = [1, 1];
+        panel.cell = [size.x, size.y];
+        panel.points = vec![None];
+    }
+    for (cell, q, k) in cells {
+        let s = &surfaces.surfaces[face[k]];
+        panel.points[cell] = Some(out.points.len());
+        out.points.push(o + u * q.x + v * q.y + s.normal * lift);
+        out.normals.push(s.normal);
+        out.on.push((s.geometry, face[k] as u32));
+        out.uv.push([q.x, q.y]);
+    }
+    out.panels.push(panel);
+    Ok(())
 }
 
 /// Whether q lies inside the polygon `poly` (even–odd rule).

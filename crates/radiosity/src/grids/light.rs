@@ -2,7 +2,8 @@
 //!
 //! Direct: [`DirectLight::irradiance`], the one owner of direct irradiance, which the image's
 //! direct mode takes too: every emitting polygon in closed form over the part the point sees,
-//! and every photometric luminaire's I cos θ / d² with a shadow ray.
+//! and every photometric luminaire's I cos θ / d² with a shadow ray (from each point of an area
+//! luminaire's opening rule).
 //!
 //! Indirect: gathered from the solved elements, Σ_j (B_j − E_j) · F(x → j) · V(x, j), with
 //! B_j − E_j the light element j reflects (B as displayed: shooting's ambient included),

@@ -16,7 +16,7 @@ mod layout;
 mod light;
 mod stats;
 
-pub use layout::{en12464_spacing, layout, Layout, MAX_POINTS};
+pub use layout::{en12464_spacing, layout, Layout, Panel, MAX_POINTS};
 pub use light::GridLight;
 pub use stats::Statistics;
 

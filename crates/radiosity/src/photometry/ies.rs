@@ -136,9 +136,7 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
             ))
         }
     };
-    for o in &mut opening {
-        *o *= metres;
-    }
+    let opening = super::opening::Opening::from_ies(opening[0] * metres, opening[1] * metres, opening[2] * metres);
     if multiplier <= 0.0 || ballast <= 0.0 {
         let line = if multiplier <= 0.0 { mline } else { bline };
         return Err(PhotometryError::at(
@@ -248,7 +246,7 @@ fn arrange(
     (horizontal, hline): (Vec<f64>, usize),
     table: Vec<Vec<f64>>,
     stated: Option<f64>,
-    opening: [f64; 3],
+    opening: super::opening::Opening,
 ) -> Result<Photometry, PhotometryError> {
     let (nv, nh) = (vertical.len(), horizontal.len());
     let range_error = |line: usize, what: &str| {

@@ -63,10 +63,10 @@ pub fn parse(text: &str) -> Result<Photometry, PhotometryError> {
     let isym = whole(3, "the symmetry indicator Isym", 0.0, 4.0)?;
     let mc = whole(4, "the number of C planes Mc", 1.0, 1e6)?;
     let ng = whole(6, "the number of γ angles Ng", 2.0, 1e6)?;
-    let mut opening = [0.0; 3];
-    opening[0] = number(17, "the width of the luminous area")? / 1000.0;
-    opening[1] = number(16, "the length or diameter of the luminous area")? / 1000.0;
-    opening[2] = number(18, "the height of the luminous area")? / 1000.0;
+    let width = number(17, "the width of the luminous area")? / 1000.0;
+    let length = number(16, "the length or diameter of the luminous area")? / 1000.0;
+    number(18, "the height of the luminous area")?;
+    let opening = super::opening::Opening::from_ldt(length, width);
     let lorl = number(23, "the light output ratio LORL")?;
     let conversion = number(24, "the conversion factor of the intensities")?;
     let sets = whole(26, "the number of lamp sets", 1.0, 1e4)?;

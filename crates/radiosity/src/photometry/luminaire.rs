@@ -3,7 +3,9 @@
 //! The luminaire's frame (see [`super`]): its −z axis is the aim; its +x axis (the C0 plane) is
 //! the scene's +x axis made perpendicular to the aim (the scene's +z axis when the aim is
 //! within 8° of ±x), turned by `rotation` degrees about the aim (right-handed about the aim
-//! direction); +y = z × x. A point opening: the light leaves the luminaire's position.
+//! direction); +y = z × x. A point opening: the light leaves the luminaire's position; an area
+//! opening (a rectangle or a disk, [`super::opening`]) centred there in the frame's x–y plane:
+//! each of its points sends I(direction) · dA / A, integrated by the opening's rule.
 //!
 //! The first shot ([`first_shot`]) is the one place where a luminaire lights the mesh: the
 //! irradiance E = I(direction) · cos θ / d² at Gauss–Legendre points over each element (more
@@ -13,6 +15,7 @@
 //! (`Elements::source` in `mesh`); the per-pixel direct light of the image takes the same
 //! [`Luminaire::irradiance`].
 
+use super::opening::Opening;
 use super::Photometry;
 use crate::geometry::Bvh;
 use glam::{DQuat, DVec3};
@@ -33,6 +36,8 @@ pub struct Luminaire {
     pub flux_scale: f64,
     /// Metres per scene unit: distances in 1/d² are in metres, so irradiance is in lux.
     pub metres_per_unit: f64,
+    /// Its luminous opening, in scene units, centred on `position` in the frame's x–y plane.
+    pub opening: Opening,
 }
 
 impl Luminaire {
@@ -60,7 +65,14 @@ impl Luminaire {
             frame: [x, y, z],
             flux_scale,
             metres_per_unit,
+            opening: Opening::Point,
         })
+    }
+
+    /// The same luminaire with the luminous opening `opening` (scene units).
+    pub fn with_opening(mut self, opening: Opening) -> Luminaire {
+        self.opening = opening;
+        self
     }
 
     /// The intensity in candela towards the scene direction `d` (scaled by `flux_scale`).
@@ -77,10 +89,25 @@ impl Luminaire {
         self.flux_scale * self.photometry.flux()
     }
 
-    /// The irradiance in lux at the point p (unit normal n, on geometry `own`): I cos θ / d²,
-    /// zero behind p's surface or where `bvh` blocks the segment to the luminaire.
+    /// The irradiance in lux at the point p (unit normal n, on geometry `own`): I cos θ / d²
+    /// from each point of the opening (one for a point opening) by its weight, zero behind p's
+    /// surface or where `bvh` blocks the segment to that point.
     pub fn irradiance(&self, p: DVec3, n: DVec3, own: u32, bvh: Option<&Bvh>) -> f64 {
-        let v = self.position - p;
+        if self.opening == Opening::Point {
+            return self.irradiance_from(self.position, p, n, own, bvh);
+        }
+        let [x, y, _] = self.frame;
+        let mut sum = 0.0;
+        let distance = self.position.distance(p);
+        self.opening.scene_points(self.position, x, y, distance, |q, w| {
+            sum += w * self.irradiance_from(q, p, n, own, bvh);
+        });
+        sum
+    }
+
+    /// The irradiance at p of a point source at q with this luminaire's intensities.
+    fn irradiance_from(&self, q: DVec3, p: DVec3, n: DVec3, own: u32, bvh: Option<&Bvh>) -> f64 {
+        let v = q - p;
         let d2 = v.length_squared();
         if d2 <= 0.0 {
             return 0.0;
@@ -89,12 +116,16 @@ impl Luminaire {
         if cos <= 0.0 {
             return 0.0;
         }
+        let intensity = self.intensity_towards(-v);
+        if intensity <= 0.0 {
+            return 0.0;
+        }
         if let Some(b) = bvh {
             if b.occluded(p, v, 1e-9, 1.0 - 1e-9, &[own]) {
                 return 0.0;
             }
         }
-        self.intensity_towards(-v) * cos / (d2 * self.metres_per_unit * self.metres_per_unit)
+        intensity * cos / (d2 * self.metres_per_unit * self.metres_per_unit)
     }
 }
 

@@ -13,7 +13,7 @@
 //!   d = cos H (cos V (−z) + sin V x) + sin H y, so H = asin(d_y), V = atan2(d_x, −d_z).
 //!
 //! Symmetric files are expanded at read time to every plane they imply, so the model knows no
-//! symmetry. Between the tabulated angles the intensity is bilinear in (plane, angle); outside
+//! symmetry. The file's luminous opening is kept ([`opening`]). Between the tabulated angles the intensity is bilinear in (plane, angle); outside
 //! the tabulated range of angles (γ above a file's last vertical angle, a type B plane beyond
 //! the file's), it is zero.
 //!
@@ -24,6 +24,7 @@
 pub mod ies;
 pub mod ldt;
 pub mod luminaire;
+pub mod opening;
 
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -114,8 +115,9 @@ pub struct Photometry {
     /// output ratio times the lamps' flux; IES's lamps × lumens per lamp (relative photometry),
     /// which is the bare lamps' flux, so a luminaire that absorbs light integrates to less.
     pub stated_flux: Option<f64>,
-    /// The luminous opening's width, length and height in metres, as the file gives them.
-    pub opening: [f64; 3],
+    /// The luminous opening the file states, in metres ([`opening::Opening::from_ies`],
+    /// [`opening::Opening::from_ldt`]).
+    pub opening: opening::Opening,
 }
 
 impl Photometry {
@@ -127,7 +129,7 @@ impl Photometry {
         angles: Vec<f64>,
         candela: Vec<f64>,
         stated_flux: Option<f64>,
-        opening: [f64; 3],
+        opening: opening::Opening,
     ) -> Result<Photometry, PhotometryError> {
         let (plane_range, angle_range) = match system {
             System::C => ((0.0, 360.0), (0.0, 180.0)),

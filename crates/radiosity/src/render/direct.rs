@@ -140,7 +140,8 @@ pub struct Scratch {
 pub struct DirectLight {
     luminaires: Vec<Luminaire>,
     bvh: Bvh,
-    /// Photometric luminaires (point sources from IES or EULUMDAT files), shadowed by one ray.
+    /// Photometric luminaires (IES or EULUMDAT files), shadowed by one ray per point of their
+    /// opening (one for a point source).
     photometric: Vec<crate::photometry::luminaire::Luminaire>,
 }
 
@@ -204,7 +205,8 @@ impl DirectLight {
 
     /// Irradiance per RGB band at x (unit normal n) on geometry `own` of surface `surface`:
     /// Σ over luminaires of emission × visible factor (a luminaire does not light itself), plus
-    /// the photometric luminaires' I cos θ / d² where a shadow ray reaches them.
+    /// the photometric luminaires' I cos θ / d² where a shadow ray reaches them (per point of an
+    /// area luminaire's opening).
     pub fn irradiance(&self, x: DVec3, n: DVec3, own: u32, surface: u32, scratch: &mut Scratch) -> [f64; 3] {
         let e: f64 = self
             .photometric

@@ -22,6 +22,7 @@ mod modeling_implicit;
 mod modeling_scene;
 mod obstructed;
 mod photometry;
+mod photometry_area;
 mod robustness;
 mod scene_format;
 mod thermal;

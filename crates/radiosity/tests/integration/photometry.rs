@@ -496,7 +496,7 @@ fn intensity_is_bilinear_and_periodic_in_c() {
         vec![0.0, 90.0],
         vec![0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0],
         None,
-        [0.0; 3],
+        radiosity::photometry::opening::Opening::Point,
     )
     .unwrap();
     assert_eq!(p.intensity(45.0, 45.0), 0.5 * (5.0 + 25.0));

@@ -70,7 +70,8 @@ pub struct SceneFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "LengthUnit")]
     pub unit: Option<LengthUnit>,
-    /// Luminaires from photometric files (IES LM-63, EULUMDAT), each a point source.
+    /// Luminaires from photometric files (IES LM-63, EULUMDAT): point sources, or area sources
+    /// with a rectangular or round luminous opening.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub luminaires: Vec<LuminaireFile>,
     /// Calculation grids: work planes or named surfaces where `radiosity illuminance` reports
@@ -145,6 +146,40 @@ pub struct LuminaireFile {
     /// file's); 1 if omitted.
     #[serde(default = "default_flux_scale")]
     pub flux_scale: f64,
+    /// The luminous opening, in scene units, centred on `position` across the aim; the one
+    /// the photometric file states if omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opening: Option<OpeningFile>,
+}
+
+/// A luminaire's luminous opening: the light leaves it with the file's distribution spread
+/// uniformly over its area.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OpeningFile {
+    /// `"point"`, `"rectangle"` (with `length` and `width`) or `"disk"` (with `diameter`).
+    pub shape: OpeningShape,
+    /// A rectangle's side along the C0–C180 axis, in scene units, above 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    /// A rectangle's side along the C90–C270 axis, in scene units, above 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    /// A disk's diameter, in scene units, above 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diameter: Option<f64>,
+}
+
+/// The shape of a luminous opening.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum OpeningShape {
+    /// The light leaves the photometric centre.
+    Point,
+    /// A rectangle, `length` × `width`.
+    Rectangle,
+    /// A disk of `diameter`.
+    Disk,
 }
 
 pub(crate) fn default_aim() -> [f64; 3] {
