@@ -37,6 +37,7 @@ BENCHMARKS=(
   "bvh-embree|BVH against Embree 4 (embreex), same rays, same threads (3 rounds)|scripts/bench/bvh_vs_embree.py --rounds 3"
   "viewfactors|view-factor matrix of an icosphere against pyviewfactor 1.1.0|scripts/bench/viewfactors_vs_pyviewfactor.py 3 --reps 5"
   "viewfactors-city|view factors of a generated city in 1 process and on Dask with 1 and 2 workers|scripts/bench/viewfactors_city.py 2000 --reps 3"
+  "viewfactors-city-sample|the 10k, 20k and 40k cities at default accuracy: a sample of shards on 1 and 2 Dask workers, projected and extrapolated to 100k|scripts/bench/viewfactors_city_sample.py 10000 20000 40000 --sample 8 --reps 2"
   "view3d|obstructed view factors of a furnished room against View3D 4.0 built from source (alternating, medians)|scripts/bench/view3d_side_by_side.py --facets 5000 --repeats 3"
   "modeling|marching cubes against scikit-image, CSG against manifold3d|scripts/bench/modeling_vs_peers.py 5"
   "office-lighting|the illuminance report of examples/office-lighting.toml on 2 threads (median of 5), Em/Emin/U0 against 0.25 m elements|scripts/bench/office_lighting.py --runs 5 --threads 2"
@@ -107,6 +108,14 @@ python_package() {
   fi
 }
 
+# the package with its extra [distributed] (dask, distributed, scipy), as a user installs it
+distributed_package() {
+  python_package
+  target/python-venv/bin/python -c "import dask.distributed, scipy" 2>/dev/null ||
+    PATH="$PWD/target/python-venv/bin:$PATH" target/python-venv/bin/python -m pip install -q \
+      --disable-pip-version-check --no-build-isolation "./crates/radiosity-py[distributed]"
+}
+
 BENCH_VENV=scripts/bench/.venv
 PEERS="numpy embreex pyviewfactor==1.1.0 matplotlib"
 PEERS_IMPORT="import numpy, embreex, pyviewfactor, matplotlib"
@@ -153,11 +162,13 @@ with open("'"$OUT"'/points2m.csv", "w") as f:
     [ $# -gt 0 ] || set -- 3 --reps 5
     "$BENCH_VENV/bin/python" scripts/bench/viewfactors_vs_pyviewfactor.py "$@" ;;
   viewfactors-city)
-    cli && python_package
-    target/python-venv/bin/python -c "import dask.distributed, scipy" 2>/dev/null ||
-      target/python-venv/bin/python -m pip install -q --disable-pip-version-check dask distributed scipy
+    cli && distributed_package
     [ $# -gt 0 ] || set -- 2000 --reps 3
     target/python-venv/bin/python scripts/bench/viewfactors_city.py "$@" ;;
+  viewfactors-city-sample)
+    cli && distributed_package
+    [ $# -gt 0 ] || set -- 10000 20000 40000 --sample 8 --reps 2
+    target/python-venv/bin/python scripts/bench/viewfactors_city_sample.py "$@" ;;
   view3d)
     cli
     [ $# -gt 0 ] || set -- --facets 5000 --repeats 3

@@ -178,3 +178,72 @@ def test_sizes_and_counts_past_their_bounds(room):
         room.set_form_factors(visibility_rays=4294967295)
     with pytest.raises(radiosity.InvalidArgument, match="more than 65536"):
         radiosity.view_factors(room, rays=4294967295)
+
+
+CUBE_OBJ = (
+    "o cube\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n"
+    "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n"
+)
+
+
+def mesh_scene(file):
+    return (
+        "[camera]\neye = [0.5, 0.5, 3]\nlook_at = [0.5, 0.5, 0.5]\nfov = 40\nresolution = [8, 8]\n"
+        "[materials]\ng = { reflectance = 0.5, emission = 1 }\n[meshing]\nelement_size = 1\n"
+        f'[[objects]]\ntype = "mesh"\nmaterial = "g"\nfile = "{file}"\n'
+    )
+
+
+def test_writers_refuse_to_replace_an_input_and_write_nothing(tmp_path):
+    model = tmp_path / "m.obj"
+    model.write_text("mtllib m.mtl\n" + CUBE_OBJ)
+    (tmp_path / "m.mtl").write_text("newmtl a\nKd 0.5 0.5 0.5\n")
+    scene_file = tmp_path / "s.toml"
+    scene_file.write_text(mesh_scene("m.obj"))
+    scene = radiosity.load(scene_file)
+    solution = scene.solve()
+    factors = radiosity.view_factors(model)
+    scene_factors = radiosity.view_factors(scene_file)
+    hard = tmp_path / "hard.obj"
+    os.link(model, hard)
+    for write, path, input_ in [
+        (solution.save_image, scene_file, scene_file),
+        (solution.save_image, model, model),
+        (solution.save_image, tmp_path / "m.mtl", tmp_path / "m.mtl"),
+        (factors.save, model, model),
+        (factors.save, hard, model),
+        (factors.save, tmp_path / "m.mtl", tmp_path / "m.mtl"),
+        (scene_factors.save, tmp_path / "." / "m.obj", model),
+        (radiosity.view_factors(scene).save, scene_file, scene_file),
+        (scene.save, model, model),
+    ]:
+        with pytest.raises(ValueError, match="would replace the input") as info:
+            write(path)
+        assert isinstance(info.value, radiosity.InvalidArgument)
+        assert str(path) in str(info.value), info.value
+        if path != input_:
+            assert str(input_) in str(info.value), info.value
+    assert model.read_text() == "mtllib m.mtl\n" + CUBE_OBJ
+    assert (tmp_path / "m.mtl").read_text().startswith("newmtl a")
+    assert scene_file.read_text() == mesh_scene("m.obj")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["hard.obj", "m.mtl", "m.obj", "s.toml"]
+    # the scene may be saved back to its own file; other outputs are written
+    scene.save(scene_file)
+    factors.save(tmp_path / "f.csv")
+    solution.save_image(tmp_path / "x.png")
+    assert (tmp_path / "f.csv").exists() and (tmp_path / "x.png").exists()
+
+
+def test_a_mesh_part_of_zero_area_is_skipped_with_a_warning(tmp_path):
+    sliver = "o sliver\nv 0 0 3\nv 1 0 3\nv 2 0 3\nf 9 10 11\n"
+    (tmp_path / "m.obj").write_text(CUBE_OBJ + sliver)
+    (tmp_path / "s.toml").write_text(mesh_scene("m.obj"))
+    scene = radiosity.load(tmp_path / "s.toml")
+    with pytest.warns(radiosity.RadiosityWarning, match=r"/sliver` \(from `.*m\.obj`\).*the part is skipped"):
+        scene.solve()
+    factors = radiosity.view_factors(scene)
+    assert any("sliver" in w and "skipped" in w for w in factors.warnings), factors.warnings
+    # the sliver alone: nothing to solve
+    (tmp_path / "m.obj").write_text("o sliver\nv 0 0 3\nv 1 0 3\nv 2 0 3\nf 1 2 3\n")
+    with pytest.raises(radiosity.ObjectError, match="gives no surface"):
+        radiosity.load(tmp_path / "s.toml").solve()

@@ -60,7 +60,7 @@ pub fn run(a: &ConvergeArgs) -> Result<(), Error> {
         None => radiosity::scene::cornell_box(),
     };
     let csv = a.csv.clone().unwrap_or_else(|| a.output.with_extension("csv"));
-    crate::formats::check_outputs(&[&a.output, &csv], a.scene.as_deref(), &scene)?;
+    radiosity::io::inputs::check_scene_outputs(&[&a.output, &csv], a.scene.as_deref(), &scene)?;
     if let Some(s) = a.element_size {
         if !(s > 0.0 && s.is_finite()) {
             return Err(invalid(

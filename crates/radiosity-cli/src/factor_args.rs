@@ -123,6 +123,13 @@ pub(crate) struct ThermalArgs {
     /// One row per facet (`<object>/<k>`) instead of per object, in the results and script-F.
     #[arg(long)]
     pub(crate) facets: bool,
+    /// Also write a false-colour image (.png) of each facet's --quantity, seen from the scene's
+    /// camera at its resolution, with a legend (scenes only: a .vs3 file has no camera).
+    #[arg(long, value_name = "PNG")]
+    pub(crate) image: Option<PathBuf>,
+    /// What --image shows: `temperature` (K, the default) or `heat-flux` (net, leaving, W/m²).
+    #[arg(long, value_enum)]
+    pub(crate) quantity: Option<crate::thermal::ThermalQuantity>,
     #[command(flatten)]
     pub(crate) factors: FactorArgs,
     /// Worker threads, 1 to 1024 (default: all cores). Results do not depend on it.

@@ -25,13 +25,6 @@ impl FilesArg {
     }
 }
 
-/// Refuses outputs that are the input file or a mesh file of its scene (before any work).
-pub fn check_outputs(outputs: &[&Path], input: Option<&Path>, scene: &Scene) -> Result<(), Error> {
-    let mut inputs: Vec<&Path> = input.into_iter().collect();
-    inputs.extend(scene.mesh_files());
-    radiosity::io::inputs::check_outputs(outputs, &inputs)
-}
-
 /// A scene file (.toml), a model file (.obj, .gltf, .glb, .ply, .stl: framed with a camera and
 /// lit if it has neither, which is said on standard error), or the built-in Cornell box.
 pub fn load_input(path: Option<&Path>, quiet: bool, files: FilesArg) -> Result<Scene, Error> {
@@ -45,6 +38,16 @@ pub fn load_input(path: Option<&Path>, quiet: bool, files: FilesArg) -> Result<S
         }
     }
     Ok(scene)
+}
+
+/// The scene's surfaces, with what building them skipped (a mesh part of zero area) on
+/// standard error.
+fn surfaces_warned(scene: &Scene) -> Result<radiosity::modeling::Surfaces, Error> {
+    let surfaces = radiosity::pipeline::surfaces(scene)?;
+    for w in &surfaces.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(surfaces)
 }
 
 /// Checks an export path's extension before any work is done.
@@ -113,9 +116,8 @@ pub fn run_mesh(a: &MeshArgs) -> Result<(), Error> {
         }
         path => {
             let scene = load_input(path, a.quiet, a.files)?;
-            check_outputs(&[&a.output], path, &scene)?;
-            let surfaces = radiosity::pipeline::surfaces(&scene)?;
-            radiosity::bake::geometry(&surfaces)
+            radiosity::io::inputs::check_scene_outputs(&[&a.output], path, &scene)?;
+            radiosity::bake::geometry(&surfaces_warned(&scene)?)
         }
     };
     radiosity::io::export::write_mesh(&a.output, &mesh)?;
@@ -151,9 +153,8 @@ pub struct MitsubaArgs {
 /// `radiosity export-mitsuba`.
 pub fn run_mitsuba(a: &MitsubaArgs) -> Result<(), Error> {
     let mut scene = load_input(a.scene.as_deref(), a.quiet, a.files)?;
-    check_outputs(&[&a.output.join("scene.xml")], a.scene.as_deref(), &scene)?;
-    let mut inputs: Vec<&Path> = a.scene.as_deref().into_iter().collect();
-    inputs.extend(scene.mesh_files());
+    radiosity::io::inputs::check_scene_outputs(&[&a.output.join("scene.xml")], a.scene.as_deref(), &scene)?;
+    let inputs = radiosity::io::inputs::scene_inputs(a.scene.as_deref(), &scene);
     if let Some(input) = radiosity::io::inputs::input_in_folder(&a.output.join("meshes"), &inputs) {
         return Err(Error::Invalid {
             message: format!(
@@ -167,7 +168,7 @@ pub fn run_mitsuba(a: &MitsubaArgs) -> Result<(), Error> {
         scene.camera.width = w;
         scene.camera.height = h;
     }
-    let surfaces = radiosity::pipeline::surfaces(&scene)?;
+    let surfaces = surfaces_warned(&scene)?;
     let r = radiosity::io::mitsuba::write_mitsuba(&a.output, &scene.camera, &scene.materials, scene.bands, &surfaces)?;
     for n in &r.notes {
         eprintln!("radiosity: note: {n}");

@@ -79,7 +79,7 @@ pub(crate) fn run(a: &IlluminanceArgs) -> Result<(), Error> {
         }
     }
     let refs: Vec<&Path> = outputs.iter().map(PathBuf::as_path).collect();
-    crate::formats::check_outputs(&refs, Some(&a.scene), &scene)?;
+    radiosity::io::inputs::check_scene_outputs(&refs, Some(&a.scene), &scene)?;
     drop(stop);
     std::fs::create_dir_all(dir).map_err(|e| Error::Io {
         path: dir.clone(),

@@ -592,7 +592,7 @@ fn run_render(args: &RenderArgs) -> Result<(), Error> {
         .chain(&args.export)
         .map(PathBuf::as_path)
         .collect();
-    formats::check_outputs(&outputs, args.scene.as_deref(), &scene)?;
+    radiosity::io::inputs::check_scene_outputs(&outputs, args.scene.as_deref(), &scene)?;
     apply_overrides(&mut scene, args);
     let bars = Arc::new(Bars::new(args.quiet));
     let mut stop = Some({

@@ -31,7 +31,9 @@ pub(crate) fn levels(lo: f64, hi: f64) -> Vec<f64> {
             break;
         }
     }
-    let first = (lo / step).floor() * step;
+    // a value on a level, up to rounding (a fixed flux of -5000 computed as -5000.0000001),
+    // starts that level's band
+    let first = (lo / step + 1e-6).floor() * step;
     let mut out = vec![first];
     while *out.last().unwrap() < hi {
         out.push(first + out.len() as f64 * step);

@@ -19,15 +19,13 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
     if let Some(t) = a.threads {
         let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
     }
+    check_image_args(a)?;
     let outputs: Vec<&std::path::Path> = std::iter::once(a.output.as_path())
         .chain(a.script_f.as_deref())
+        .chain(a.image.as_deref())
         .collect();
     radiosity::io::inputs::check_outputs(&outputs, &[a.scene.as_path()])?;
-    let is_vs3 = a
-        .scene
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("vs3"));
+    let is_vs3 = has_extension(&a.scene, "vs3");
     let boundaries = boundaries(a, is_vs3)?;
     let (vs3, scene) = if is_vs3 {
         let v = radiosity::io::view3d::read_vs3(&a.scene)?;
@@ -37,7 +35,7 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
         (Some(v), None)
     } else {
         let scene = radiosity::scene::load_with(&a.scene, a.files.files())?;
-        crate::formats::check_outputs(&outputs, None, &scene)?;
+        radiosity::io::inputs::check_scene_outputs(&outputs, None, &scene)?;
         (None, Some(scene))
     };
 
@@ -68,6 +66,16 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
         solution.groups(&problem)
     };
 
+    // the image's pixels before any output is written, so a failure leaves none
+    let image = match (&a.image, &scene) {
+        (Some(_), Some(scene)) => Some(image_pixels(
+            scene,
+            &solution.surfaces(&problem),
+            a.quantity.unwrap_or_default(),
+        )?),
+        _ => None,
+    };
+
     // Step: the outputs (each written atomically; a signal now removes an unfinished file)
     drop(stop);
     if let (Some(path), Some(f)) = (&a.script_f, &exchange) {
@@ -77,6 +85,10 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
         })?;
     }
     radiosity::io::thermal::write_results(&a.output, &rows)?;
+    if let (Some(path), Some((pixels, unit)), Some(scene)) = (&a.image, &image, &scene) {
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        crate::false_colour::write_values(path, w, h, pixels, unit, None)?;
+    }
     if !a.quiet {
         let c = &problem.conditioning;
         eprintln!(
@@ -101,11 +113,73 @@ pub fn run(a: &ThermalArgs) -> Result<(), Error> {
             eprintln!("  the ambient at {t} K gains {:.6e} W", solution.ambient_heat);
         }
         eprintln!("  energy balance: {:.1e} of the heat exchanged", solution.balance);
-        for w in [&a.script_f, &Some(a.output.clone())].into_iter().flatten() {
+        for w in [&a.script_f, &Some(a.output.clone()), &a.image].into_iter().flatten() {
             eprintln!("  wrote {}", w.display());
         }
     }
     Ok(())
+}
+
+/// What `thermal --image` shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum ThermalQuantity {
+    /// Each facet's temperature, K.
+    #[default]
+    Temperature,
+    /// Each facet's net radiative heat flux (leaving: positive where it gives off heat), W/m².
+    HeatFlux,
+}
+
+/// `--image` and `--quantity`, checked before any work.
+fn check_image_args(a: &ThermalArgs) -> Result<(), Error> {
+    let Some(path) = &a.image else {
+        if a.quantity.is_some() {
+            return Err(Error::Invalid {
+                message: "--quantity says what --image shows, and no --image is given".into(),
+                hint: "add --image out.png, or leave --quantity out".into(),
+            });
+        }
+        return Ok(());
+    };
+    if has_extension(&a.scene, "vs3") {
+        return Err(Error::Invalid {
+            message: format!(
+                "--image needs a scene's camera, and `{}` is a View3D file",
+                a.scene.display()
+            ),
+            hint: "give a scene (.toml) with a [camera], or leave --image out".into(),
+        });
+    }
+    if !has_extension(path, "png") {
+        return Err(Error::Invalid {
+            message: format!("--image `{}` is not a .png file", path.display()),
+            hint: "name the image .png (a false-colour map with a legend)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Whether `path` ends in `.ext` (any case).
+fn has_extension(path: &std::path::Path, ext: &str) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
+/// The pixels of the false-colour image of each facet's `quantity` (`facets`: one row per
+/// facet, in the order of the scene's surfaces) from the scene's camera, and the legend's unit.
+fn image_pixels(
+    scene: &radiosity::scene::Scene,
+    facets: &[radiosity::thermal::GroupResult],
+    quantity: ThermalQuantity,
+) -> Result<(Vec<f64>, &'static str), Error> {
+    let surfaces = radiosity::pipeline::surfaces(scene)?;
+    let (values, unit): (Vec<f64>, _) = match quantity {
+        ThermalQuantity::Temperature => (facets.iter().map(|r| r.temperature).collect(), "T [K]"),
+        ThermalQuantity::HeatFlux => (facets.iter().map(|r| r.flux).collect(), "q [W/m²]"),
+    };
+    let pixels = radiosity::render::seen::surface_pixels(&scene.camera, &surfaces, &values)?;
+    Ok((pixels, unit))
 }
 
 /// The boundary conditions given by flags (a .vs3 file's), by surface name.

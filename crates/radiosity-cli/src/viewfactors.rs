@@ -52,7 +52,7 @@ pub fn run(a: &ViewFactorArgs) -> Result<(), Error> {
         (Facets::from_vs3(v), Default::default())
     } else if is_scene {
         let scene = radiosity::scene::load_with(&a.input, a.files.files())?;
-        crate::formats::check_outputs(&[&a.output], None, &scene)?;
+        radiosity::io::inputs::check_scene_outputs(&[&a.output], None, &scene)?;
         (
             Facets::from_surfaces(&radiosity::pipeline::surfaces(&scene)?),
             scene.form_factors.clone(),

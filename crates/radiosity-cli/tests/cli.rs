@@ -706,6 +706,45 @@ fn thermal_writes_each_objects_exchange_and_script_f() {
     assert!(std::fs::read_to_string(&out).unwrap().lines().count() > 7);
 }
 
+#[test]
+fn thermal_draws_a_false_colour_image_of_temperature_or_heat_flux() {
+    let d = tmpdir();
+    let png_size = |p: &Path| {
+        let b = std::fs::read(p).unwrap();
+        assert_eq!(&b[1..4], b"PNG", "{} is not a PNG", p.display());
+        let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+        (be(16), be(20))
+    };
+    for (quantity, name) in [
+        (None, "t.png"),
+        (Some("temperature"), "t2.png"),
+        (Some("heat-flux"), "q.png"),
+    ] {
+        let image = d.path().join(name);
+        let mut extra = vec!["--image", image.to_str().unwrap()];
+        extra.extend(quantity.iter().flat_map(|q| ["--quantity", q]));
+        let (o, out) = run_thermal(d.path(), THERMAL, &extra);
+        let err = stderr(&o);
+        assert!(o.status.success(), "{quantity:?}: {err}");
+        assert!(
+            out.exists() && err.contains(&format!("wrote {}", image.display())),
+            "{err}"
+        );
+        // the camera's 8 × 8 pixels beside the legend
+        let (w, h) = png_size(&image);
+        assert!(w == 8 + 200 && h >= 90, "{w} × {h}");
+    }
+    assert_eq!(
+        std::fs::read(d.path().join("t.png")).unwrap(),
+        std::fs::read(d.path().join("t2.png")).unwrap(),
+        "temperature is the default"
+    );
+    assert_ne!(
+        std::fs::read(d.path().join("t.png")).unwrap(),
+        std::fs::read(d.path().join("q.png")).unwrap()
+    );
+}
+
 /// A bad thermal scene: exit 1, every needle in the message, no results file.
 fn bad_thermal(text: &str, extra: &[&str], needles: &[&str]) {
     let d = tmpdir();
@@ -758,6 +797,28 @@ fn thermal_refuses_bad_models_with_the_place_and_a_hint() {
         &["`block` (objects[2]) has no thermal boundary condition"],
     );
     bad_thermal(THERMAL, &["--script-f", "F.txt"], &["cannot tell the matrix format"]);
+    bad_thermal(
+        THERMAL,
+        &["--quantity", "heat-flux"],
+        &["--quantity says what --image shows", "add --image out.png"],
+    );
+    bad_thermal(THERMAL, &["--image", "t.jpg"], &["--image `t.jpg` is not a .png file"]);
+    let d = tmpdir();
+    let (o, out) = run_thermal(d.path(), THERMAL, &["--image", "t.png", "--quantity", "flux"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("possible values: temperature, heat-flux"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let o = bin()
+        .args(["thermal", "room.vs3", "-o", "r.csv", "--image", "t.png"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--image needs a scene's camera"), "{}", stderr(&o));
     let d = tmpdir();
     let scene = d.path().join("thermal.toml");
     std::fs::write(&scene, THERMAL).unwrap();

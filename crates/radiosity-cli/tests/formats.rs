@@ -350,3 +350,34 @@ fn an_output_that_is_a_file_the_model_names_is_refused() {
     let o = run(&["mesh", "m.gltf", "-o", "out.glb"], d.path());
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_model_part_of_zero_area_is_skipped_with_a_warning_on_stderr() {
+    let d = tempfile::tempdir().unwrap();
+    // the cube and a part whose triangles have their corners on a line
+    let model = format!("{CUBE_OBJ}o sliver\nv 0 0 3\nv 1 0 3\nv 2 0 3\nf 9 10 11\n");
+    std::fs::write(d.path().join("m.obj"), model).unwrap();
+    std::fs::write(d.path().join("s.toml"), mesh_scene("m.obj")).unwrap();
+    for args in [
+        vec!["render", "s.toml", "-o", "x.png", "--resolution", "16x12"],
+        vec!["mesh", "s.toml", "-o", "geometry.obj"],
+    ] {
+        let o = run(&args, d.path());
+        let err = stderr(&o);
+        assert!(o.status.success(), "{args:?}: {err}");
+        assert!(
+            err.contains("warning: object `")
+                && err.contains("/sliver` (from `")
+                && err.contains("the part is skipped"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(d.path().join("x.png").exists() && d.path().join("geometry.obj").exists());
+    // the sliver alone: nothing to solve, an error naming the object and the file
+    std::fs::write(d.path().join("m.obj"), "o sliver\nv 0 0 3\nv 1 0 3\nv 2 0 3\nf 1 2 3\n").unwrap();
+    let o = run(&["render", "s.toml", "-o", "y.png"], d.path());
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("gives no surface") && err.contains("m.obj"), "{err}");
+    assert!(!d.path().join("y.png").exists());
+}

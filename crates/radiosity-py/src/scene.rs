@@ -34,6 +34,9 @@ pub struct Scene {
     text: String,
     label: String,
     base_dir: Option<PathBuf>,
+    /// The scene file it was read from (`radiosity.load`): an input that no output of its
+    /// solutions may replace.
+    source: Option<PathBuf>,
     /// Where the files that its mesh files name may be (`allow_outside_files`).
     files: ReferencedFiles,
     /// The validated scene; `None` while there is no camera yet.
@@ -72,6 +75,7 @@ impl Scene {
             text,
             label: label.to_string(),
             base_dir,
+            source: None,
             files,
             core: Some(core),
         })
@@ -91,8 +95,15 @@ impl Scene {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        Scene::from_text(text, &path.display().to_string(), Some(base), files, core)
-            .map_err(|e| errors::scene_error(py, &e))
+        let mut scene = Scene::from_text(text, &path.display().to_string(), Some(base), files, core)
+            .map_err(|e| errors::scene_error(py, &e))?;
+        scene.source = Some(path.to_path_buf());
+        Ok(scene)
+    }
+
+    /// The scene file it was read from, if any.
+    pub fn source(&self) -> Option<&Path> {
+        self.source.as_deref()
     }
 
     /// Validates `doc`: the scene when it has a camera, `None` when it is valid but for the
@@ -203,6 +214,7 @@ impl Scene {
             text: String::new(),
             label: BUILT.into(),
             base_dir: None,
+            source: None,
             files: ReferencedFiles::default(),
             core: None,
         }
@@ -269,8 +281,13 @@ impl Scene {
         }
     }
 
-    /// Writes the scene as a TOML file (atomically: a temporary file, then renamed).
+    /// Writes the scene as a TOML file (atomically: a temporary file, then renamed). The file
+    /// it was read from may be written back; a mesh file of its objects, or a file one names,
+    /// may not.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        if let Some(core) = &self.core {
+            radiosity::io::inputs::check_scene_outputs(&[&path], None, core).map_err(|e| errors::to_py(py, e))?;
+        }
         let text = self.to_toml();
         radiosity::io::write_atomic(&path, |w| w.write_all(text.as_bytes())).map_err(|e| errors::to_py(py, e))
     }
@@ -557,8 +574,9 @@ impl Scene {
                 ("form_factors", "seed", opt("seed", seed)?),
             ],
         )?;
+        let source = slf.borrow().source.clone();
         let solved = progress::run(py, progress, |p| radiosity::pipeline::solve_scene(&scene, p))?;
-        Ok(Solution::new(scene, solved))
+        Ok(Solution::new(scene, solved, source))
     }
 
     /// Builds, meshes and computes form factors once, to solve with several solvers. The scene
@@ -605,7 +623,7 @@ impl Scene {
         scene.camera.height = size(h);
         scene.render.samples_per_pixel = 1;
         let solved = progress::run(py, None, |p| radiosity::pipeline::solve_scene(&scene, p))?;
-        let sol = Solution::new(scene, solved);
+        let sol = Solution::new(scene, solved, None);
         sol.png(py, None, None, None, None).map(Some)
     }
 
@@ -724,7 +742,7 @@ impl Prepared {
         let solved = progress::run(py, progress, |p| {
             radiosity::pipeline::solve_prepared(&scene, prepared, p, &mut radiosity::solve::NoObserver)
         })?;
-        Ok(Solution::new(scene, solved))
+        Ok(Solution::new(scene, solved, self.source.source.clone()))
     }
 
     /// Number of elements.

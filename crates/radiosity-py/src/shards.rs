@@ -31,7 +31,7 @@ impl Facets {
         allow_outside_files: bool,
     ) -> PyResult<Facets> {
         let files = radiosity::io::model::ReferencedFiles::allowing_outside(allow_outside_files);
-        let (facets, settings) = source_facets(py, source, names, files)?;
+        let (facets, settings, _) = source_facets(py, source, names, files)?;
         Ok(Facets { facets, settings })
     }
 
@@ -173,5 +173,6 @@ pub fn merge_view_factor_shards(
         warnings: Vec::new(),
         change: done.change,
         method,
+        inputs: Vec::new(),
     })
 }

@@ -22,6 +22,8 @@ const REPR_SIZE: u32 = 512;
 #[pyclass(module = "radiosity", frozen)]
 pub struct Solution {
     scene: CoreScene,
+    /// The scene file the scene was read from: no output may replace it or its mesh files.
+    source: Option<PathBuf>,
     solved: Solved,
     /// B (+ ρ·ambient for shooting) per element and band: what is displayed.
     display: Vec<f64>,
@@ -33,7 +35,7 @@ pub struct Solution {
 }
 
 impl Solution {
-    pub fn new(scene: CoreScene, solved: Solved) -> Solution {
+    pub fn new(scene: CoreScene, solved: Solved, source: Option<PathBuf>) -> Solution {
         let el = &solved.elements;
         let display = solved.solution.display_radiosity(el);
         let vertex_values = radiosity::mesh::vertex_values(el, &display, &solved.form_factors.exposed);
@@ -54,6 +56,7 @@ impl Solution {
             .collect();
         Solution {
             scene,
+            source,
             solved,
             display,
             vertex_values,
@@ -492,7 +495,8 @@ impl Solution {
     }
 
     /// Renders and writes the image: .png (sRGB after `exposure` and `tone_mapping`, by default
-    /// the scene's), .exr or .pfm (linear radiance). Written atomically.
+    /// the scene's), .exr or .pfm (linear radiance). Written atomically; refused (before any
+    /// work) when `path` is the scene file or one of its mesh files.
     #[pyo3(signature = (path, width = None, height = None, *, samples_per_pixel = None, mode = None,
         exposure = None, tone_mapping = None, progress = None))]
     fn save_image(
@@ -507,6 +511,8 @@ impl Solution {
         tone_mapping: Option<&str>,
         progress: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
+        radiosity::io::inputs::check_scene_outputs(&[&path], self.source.as_deref(), &self.scene)
+            .map_err(|e| errors::to_py(py, e))?;
         radiosity::io::ImageFormat::from_path(&path).map_err(|e| errors::to_py(py, e))?;
         let (e, t) = self.tone(py, exposure, tone_mapping)?;
         let image = self.render_image(py, width, height, samples_per_pixel, mode, progress)?;

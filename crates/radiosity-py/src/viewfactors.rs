@@ -24,6 +24,9 @@ pub struct ViewFactors {
     pub warnings: Vec<String>,
     pub change: Option<f64>,
     pub method: FormFactorMethod,
+    /// The files the facets were read from (a scene file, its mesh files and the files those
+    /// name, or a mesh file and the files it names): `save` may not replace them.
+    pub inputs: Vec<PathBuf>,
 }
 
 fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
@@ -98,9 +101,12 @@ impl ViewFactors {
     }
 
     /// Writes the matrix as .csv (with names), .npy (dense) or .npz (sparse COO, for
-    /// scipy.sparse.load_npz; entries above `threshold`); atomically.
+    /// scipy.sparse.load_npz; entries above `threshold`); atomically. Refused when `path` is
+    /// one of the files the facets were read from.
     #[pyo3(signature = (path, threshold = 0.0))]
     fn save(&self, py: Python<'_>, path: PathBuf, threshold: f64) -> PyResult<()> {
+        let inputs: Vec<&std::path::Path> = self.inputs.iter().map(PathBuf::as_path).collect();
+        radiosity::io::inputs::check_outputs(&[&path], &inputs).map_err(|e| errors::to_py(py, e))?;
         let vf = &self.vf;
         radiosity::io::matrix::write_matrix(&path, &vf.names, threshold, &|i, buf| vf.sparse_row(i, buf))
             .map_err(|e| errors::to_py(py, e))
@@ -166,8 +172,18 @@ pub fn scene_of(
     source: &Bound<'_, PyAny>,
     files: radiosity::io::model::ReferencedFiles,
 ) -> PyResult<Option<radiosity::scene::Scene>> {
+    Ok(scene_and_file(py, source, files)?.map(|(scene, _)| scene))
+}
+
+/// [`scene_of`] with the scene file it was read from, if any.
+fn scene_and_file(
+    py: Python<'_>,
+    source: &Bound<'_, PyAny>,
+    files: radiosity::io::model::ReferencedFiles,
+) -> PyResult<Option<(radiosity::scene::Scene, Option<PathBuf>)>> {
     if let Ok(scene) = source.cast::<Scene>() {
-        return scene.borrow().core(py).map(Some);
+        let scene = scene.borrow();
+        return Ok(Some((scene.core(py)?, scene.source().map(PathBuf::from))));
     }
     if !(source.is_instance_of::<PyString>() || source.hasattr("__fspath__")?) {
         return Ok(None);
@@ -181,7 +197,7 @@ pub fn scene_of(
         return Ok(None);
     }
     radiosity::scene::load_with(&path, files)
-        .map(Some)
+        .map(|scene| Some((scene, Some(path))))
         .map_err(|e| errors::scene_error(py, &e))
 }
 
@@ -250,28 +266,38 @@ pub fn parse_corrections(py: Python<'_>, enforce: &[String]) -> PyResult<Vec<Cor
         .collect()
 }
 
-/// Facets and the base settings from a scene, a file, polygons or [`crate::shards::Facets`];
-/// `names` replace the facets' names.
+/// Facets and the base settings from a scene, a file, polygons or [`crate::shards::Facets`],
+/// with the files they were read from; `names` replace the facets' names.
 pub fn source_facets(
     py: Python<'_>,
     source: &Bound<'_, PyAny>,
     names: Option<Vec<String>>,
     files: radiosity::io::model::ReferencedFiles,
-) -> PyResult<(Facets, FormFactorSettings)> {
-    let (mut facets, settings) = if let Ok(f) = source.cast::<crate::shards::Facets>() {
+) -> PyResult<(Facets, FormFactorSettings, Vec<PathBuf>)> {
+    let (mut facets, settings, inputs) = if let Ok(f) = source.cast::<crate::shards::Facets>() {
         let f = f.get();
-        (f.facets.clone(), f.settings.clone())
-    } else if let Some(core) = scene_of(py, source, files)? {
+        (f.facets.clone(), f.settings.clone(), Vec::new())
+    } else if let Some((core, file)) = scene_and_file(py, source, files)? {
+        let inputs = radiosity::io::inputs::scene_inputs(file.as_deref(), &core)
+            .into_iter()
+            .map(PathBuf::from)
+            .collect();
         (
             Facets::from_surfaces(&radiosity::pipeline::surfaces(&core).map_err(|e| errors::to_py(py, e))?),
             core.form_factors.clone(),
+            inputs,
         )
     } else if source.is_instance_of::<PyString>() || source.hasattr("__fspath__")? {
         let path: PathBuf = source.extract()?;
         let mesh = radiosity::io::mesh::read_mesh_with(&path, files).map_err(|e| errors::to_py(py, e))?;
-        (Facets::from_mesh(&mesh), FormFactorSettings::default())
+        let inputs = std::iter::once(path).chain(mesh.files.iter().cloned()).collect();
+        (Facets::from_mesh(&mesh), FormFactorSettings::default(), inputs)
     } else {
-        (facets_of_polygons(py, source)?, FormFactorSettings::default())
+        (
+            facets_of_polygons(py, source)?,
+            FormFactorSettings::default(),
+            Vec::new(),
+        )
     };
     if let Some(n) = names {
         if n.len() != facets.len() {
@@ -283,7 +309,7 @@ pub fn source_facets(
         }
         facets.names = n;
     }
-    Ok((facets, settings))
+    Ok((facets, settings, inputs))
 }
 
 /// Facets from polygons given as (k, 3) arrays, one facet each.
@@ -356,7 +382,7 @@ pub fn view_factors(
         visibility,
     };
     let options = args.options(py, &enforce)?;
-    let (facets, settings) = source_facets(py, source, names, files)?;
+    let (facets, settings, inputs) = source_facets(py, source, names, files)?;
     // Step: the matrix, groups and corrections
     let (vf, stats) = progress::run(py, progress, |p| options.compute(&facets, settings, p))?;
     let grouping = groups.then_some((&facets.group[..], &facets.groups[..]));
@@ -367,5 +393,6 @@ pub fn view_factors(
         warnings: facets.warnings.clone(),
         change: done.change,
         method: options.method,
+        inputs,
     })
 }

@@ -155,4 +155,15 @@ mod tests {
         }
         assert!(n > 0, "no corpus for the fuzz target web_edit");
     }
+    /// The seeded mutation smoke run of the target, as the core's targets get
+    /// (`radiosity::testing::mutate`; key 13, after the core's 13 targets).
+    #[test]
+    fn a_seeded_mutation_smoke_run_of_the_target_never_panics() {
+        let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/web_edit");
+        let n = radiosity::testing::mutate::SMOKE_INPUTS;
+        assert_eq!(
+            radiosity::testing::mutate::smoke_run("web_edit", 13, &corpus, n, &fuzz_edit),
+            Ok(n)
+        );
+    }
 }

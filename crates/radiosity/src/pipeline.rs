@@ -146,6 +146,7 @@ pub struct Prepared {
 pub fn prepare(scene: &Scene, progress: &dyn Progress) -> Result<Prepared> {
     let t = Instant::now();
     let surfaces = surfaces(scene)?;
+    note_warnings(&surfaces, progress);
     let modeling = t.elapsed().as_secs_f64();
     prepare_surfaces(scene, surfaces, modeling, progress)
 }
@@ -417,6 +418,7 @@ pub enum Staged {
 pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> Result<Staged> {
     let t = Instant::now();
     let surfaces = surfaces(scene)?;
+    note_warnings(&surfaces, progress);
     let modeling = t.elapsed().as_secs_f64();
     // more elements at the element size than any mesh can index: refused whichever the solver
     mesh::check_count(&surfaces, scene.bands, &Budget::unlimited())?;
@@ -432,6 +434,14 @@ pub fn stage(scene: &Scene, progress: &dyn Progress, hooks: &mut dyn Hooks) -> R
     let p = prepare_surfaces(scene, surfaces, modeling, progress)?;
     hooks.prepared(&p)?;
     Ok(Staged::Prepared(Box::new(p)))
+}
+
+/// Tells `progress` what building the surfaces skipped ([`Surfaces::warnings`]), each as a
+/// `warning: ` message (the CLI prints it, Python raises a `RadiosityWarning`).
+pub fn note_warnings(surfaces: &Surfaces, progress: &dyn Progress) {
+    for w in &surfaces.warnings {
+        progress.message(&format!("warning: {w}"));
+    }
 }
 
 /// Leaves at the element size above which a hierarchical solve is said to be long.
@@ -726,6 +736,7 @@ pub fn thermal_problem(
         });
     }
     let surfaces = surfaces(scene)?;
+    note_warnings(&surfaces, progress);
     let mut emissivity = Vec::with_capacity(surfaces.surfaces.len());
     for s in &surfaces.surfaces {
         let Some(e) = t.emissivity.get(s.material).copied().flatten() else {

@@ -1,11 +1,27 @@
 //! An output must not be one of the inputs: `radiosity mesh m.obj -o m.obj` would replace the
 //! model with its own triangulation. Two paths are the same file when they name the same file
 //! on the disk (the same device and inode on Unix, so a symbolic or hard link to an input is
-//! caught too; the same canonical path elsewhere). The front ends call [`check_outputs`] before
-//! any work is done.
+//! caught too; the same canonical path elsewhere). This module owns the rule: the CLI and the
+//! Python package call [`check_scene_outputs`] (a run on a scene) or [`check_outputs`] (other
+//! inputs) before any work is done, so nothing is written when an output is refused.
 
 use crate::error::{Error, Result};
+use crate::scene::Scene;
 use std::path::Path;
+
+/// The inputs of a run on `scene`: `input` (the scene or model file it was read from, when
+/// there is one), then the mesh files of its objects and the files those name (an OBJ's MTL, a
+/// glTF's buffers and images: [`Scene::mesh_files`]).
+pub fn scene_inputs<'a>(input: Option<&'a Path>, scene: &'a Scene) -> Vec<&'a Path> {
+    let mut inputs: Vec<&Path> = input.into_iter().collect();
+    inputs.extend(scene.mesh_files());
+    inputs
+}
+
+/// An error when an output is one of the inputs of a run on `scene` ([`scene_inputs`]).
+pub fn check_scene_outputs(outputs: &[&Path], input: Option<&Path>, scene: &Scene) -> Result<()> {
+    check_outputs(outputs, &scene_inputs(input, scene))
+}
 
 /// An error when an output is one of the inputs (an output that does not exist yet is none).
 pub fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<()> {

@@ -59,6 +59,9 @@ pub struct Surfaces {
     pub two_sided: Vec<bool>,
     /// The name of each object (indexed by [`Surface::object`]), for messages and outputs.
     pub objects: Vec<String>,
+    /// What was skipped, for the front ends to show (the core never prints): mesh parts whose
+    /// every triangle has zero area.
+    pub warnings: Vec<String>,
 }
 
 impl Surfaces {
@@ -218,9 +221,20 @@ pub fn build(objects: &[Object], materials: &[Material], element_size: Option<f6
             });
         }
     }
-    // an imported part made only of zero-area triangles is one too: it could not be lit or seen
-    if let Some(oi) = produced.iter().position(|p| !p) {
-        return Err(no_surface(&objects[oi]));
+    // An object that gave no surface could not be lit or seen. A part of an imported model made
+    // only of zero-area triangles (a helper or a degenerate part, common in assets) is skipped
+    // with a warning, as long as something else remains; any other such object is an error.
+    let nothing = !produced.iter().any(|p| *p);
+    for obj in objects.iter().zip(&produced).filter(|(_, p)| !**p).map(|(o, _)| o) {
+        match &obj.shape {
+            Shape::Mesh { source, .. } if !nothing => out.warnings.push(format!(
+                "object `{}` (from `{}`): every triangle of its mesh has zero area; the part is skipped \
+                 (nothing of it would be lit or seen)",
+                obj.name,
+                source.display()
+            )),
+            _ => return Err(no_surface(obj)),
+        }
     }
     Ok(out)
 }
@@ -236,8 +250,8 @@ fn no_surface(obj: &Object) -> Error {
     };
     let message = match &obj.shape {
         Shape::Mesh { source, .. } => format!(
-            "the object gives no surface: every triangle of its mesh (from `{}`) has zero area, so nothing of it \
-             would be lit or seen",
+            "the object gives no surface: every triangle of its mesh (from `{}`) has zero area, and no other \
+             object gives one, so nothing would be lit or seen",
             source.display()
         ),
         _ => "the object gives no surface: nothing of it would be lit or seen".into(),

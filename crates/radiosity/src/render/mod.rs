@@ -21,6 +21,7 @@
 
 pub mod direct;
 pub mod local;
+pub mod seen;
 pub mod smooth;
 
 use crate::error::{Error, Result};

@@ -4,6 +4,7 @@
 //! lives in the library so that tests and examples use one copy.
 
 pub mod fuzz;
+pub mod mutate;
 pub mod photometry;
 pub mod room;
 pub mod shapes;

@@ -100,6 +100,7 @@ impl Facets {
     pub fn from_surfaces(surfaces: &Surfaces) -> Facets {
         let mut out = Facets {
             groups: surfaces.objects.clone(),
+            warnings: surfaces.warnings.clone(),
             ..Default::default()
         };
         let mut count = vec![0usize; surfaces.objects.len()];

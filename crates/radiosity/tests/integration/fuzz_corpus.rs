@@ -1,8 +1,13 @@
 //! Every file of the fuzz corpus (`fuzz/corpus/<target>/`) and every input that once crashed a
 //! target (`fuzz/regressions/<target>/`) run through the libFuzzer targets' own bodies
-//! (`radiosity::testing::fuzz`): an error is a fine answer, a panic fails the test.
+//! (`radiosity::testing::fuzz`): an error is a fine answer, a panic fails the test. A smoke run
+//! of every target follows: [`SMOKE_INPUTS`] mutations of its corpus per target, made by a fixed,
+//! seeded sequence of libFuzzer's kinds of mutation (`radiosity::testing::mutate`), so the same
+//! inputs run on every machine and a failure names the input that reproduces it. It stands in
+//! for a libFuzzer run in CI, which needs an instrumented build of its own (docs/validation.md).
 
 use radiosity::testing::fuzz::{run, TARGETS};
+use radiosity::testing::mutate::{smoke_run, SMOKE_INPUTS};
 use std::path::{Path, PathBuf};
 
 fn fuzz_dir() -> PathBuf {
@@ -44,4 +49,19 @@ fn every_target_has_a_corpus_and_none_panics_on_it() {
 #[test]
 fn inputs_that_once_crashed_a_target_stay_fixed() {
     replay("regressions");
+}
+
+#[test]
+fn a_seeded_mutation_smoke_run_of_every_target_never_panics() {
+    let started = std::time::Instant::now();
+    let mut total = 0;
+    for (t, target) in TARGETS.iter().enumerate() {
+        let corpus = fuzz_dir().join("corpus").join(target);
+        total += smoke_run(target, t as u64, &corpus, SMOKE_INPUTS, &|d| {
+            run(target, d);
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    }
+    assert_eq!(total, TARGETS.len() * SMOKE_INPUTS);
+    eprintln!("smoke run: {total} inputs in {:.2} s", started.elapsed().as_secs_f64());
 }

@@ -347,7 +347,7 @@ fn objects_that_give_no_surface_are_named() {
 }
 
 #[test]
-fn a_mesh_part_of_zero_area_triangles_alone_is_named() {
+fn a_mesh_part_of_zero_area_triangles_is_skipped_with_a_warning_unless_it_is_all() {
     let d = tempfile::tempdir().unwrap();
     // `lit` is a real triangle; `sliver` has only triangles whose corners are on a line
     let obj = "o lit\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no sliver\nv 0 0 1\nv 1 0 1\nv 2 0 1\nf 4 5 6\nf 6 5 4\n";
@@ -355,16 +355,38 @@ fn a_mesh_part_of_zero_area_triangles_alone_is_named() {
     let text =
         format!("{HEAD}[[objects]]\nname = \"model\"\ntype = \"mesh\"\nmaterial = \"white\"\nfile = \"m.obj\"\n");
     let s = parse_str(&text, "test.toml", Some(d.path())).unwrap();
+    let surfaces = radiosity::pipeline::surfaces(&s).unwrap();
+    assert_eq!(surfaces.surfaces.len(), 1, "only `lit` gives a surface");
+    assert_eq!(surfaces.warnings.len(), 1, "{:?}", surfaces.warnings);
+    let w = &surfaces.warnings[0];
+    assert!(
+        w.contains("`model/sliver`") && w.contains("m.obj") && w.contains("zero area") && w.contains("skipped"),
+        "{w}"
+    );
+    // the facets of view factors carry it too
+    let facets = radiosity::viewfactor::Facets::from_surfaces(&surfaces);
+    assert!(
+        facets.warnings.iter().any(|f| f.contains("`model/sliver`")),
+        "{:?}",
+        facets.warnings
+    );
+    // without the sliver part: no warning
+    std::fs::write(d.path().join("m.obj"), &obj[..obj.find("o sliver").unwrap()]).unwrap();
+    let s = parse_str(&text, "test.toml", Some(d.path())).unwrap();
+    assert!(radiosity::pipeline::surfaces(&s).unwrap().warnings.is_empty());
+    // only the sliver: nothing to solve, an error naming the object, the file and the fix
+    std::fs::write(
+        d.path().join("m.obj"),
+        obj[obj.find("o sliver").unwrap()..].replace("f 4 5 6\nf 6 5 4", "f 1 2 3\nf 3 2 1"),
+    )
+    .unwrap();
+    let s = parse_str(&text, "test.toml", Some(d.path())).unwrap();
     let e = radiosity::pipeline::surfaces(&s).unwrap_err().to_string();
     assert!(
-        e.contains("'model/sliver'") && e.contains("gives no surface") && e.contains("zero area"),
+        e.contains("'model'") && e.contains("gives no surface") && e.contains("zero area"),
         "{e}"
     );
     assert!(e.contains("m.obj") && e.contains("remove the part"), "{e}");
-    // without the sliver part: surfaces
-    std::fs::write(d.path().join("m.obj"), &obj[..obj.find("o sliver").unwrap()]).unwrap();
-    let s = parse_str(&text, "test.toml", Some(d.path())).unwrap();
-    assert!(radiosity::pipeline::surfaces(&s).is_ok());
 }
 
 #[test]
