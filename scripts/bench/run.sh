@@ -22,8 +22,8 @@ OUT=target/bench
 # name | what it measures | what it runs (with its default arguments)
 BENCHMARKS=(
   "cornell|Cornell box end to end, whole command and each stage (median of 7)|scripts/bench/cornell.py --runs 7"
-  "criterion-cornell|Cornell box scene to image and each stage, library only (criterion)|cargo bench -p radiosity --bench cornell"
-  "criterion-bvh|BVH build and any-hit / closest-hit throughput (criterion)|cargo bench -p radiosity --bench bvh"
+  "criterion-cornell|Cornell box scene to image and each stage, library only (criterion)|cargo bench -p radiosity-bench --bench cornell"
+  "criterion-bvh|BVH build and any-hit / closest-hit throughput (criterion)|cargo bench -p radiosity-bench --bench bvh"
   "converge|every solver on the Cornell box: residual against time and sweeps|radiosity converge -o docs/images/convergence-cornell.png"
   "relaxation|over-relaxed Gauss-Seidel and shooting on the Cornell box|radiosity converge -o $OUT/sor.png --relaxation 1.1,1.2,1.3,1.5"
   "hierarchical|hierarchical radiosity on a generated office: 1m (default), 100k, 49 or cornell|radiosity render office.toml --solver hierarchical, under /usr/bin/time"
@@ -127,8 +127,8 @@ case $name in
   cornell)
     [ $# -gt 0 ] || set -- --runs 7
     cli && python3 scripts/bench/cornell.py "$@" ;;
-  criterion-cornell) cargo bench -p radiosity --bench cornell "$@" ;;
-  criterion-bvh) cargo bench -p radiosity --bench bvh "$@" ;;
+  criterion-cornell) cargo bench -p radiosity-bench --bench cornell "$@" ;;
+  criterion-bvh) cargo bench -p radiosity-bench --bench bvh "$@" ;;
   converge)
     [ $# -gt 0 ] || set -- -o docs/images/convergence-cornell.png
     cli && "$BIN" converge "$@" ;;

@@ -68,13 +68,15 @@ impl Opening {
     /// (metres): both zero, a point; width zero, a disk of diameter `length`; otherwise the
     /// rectangle.
     pub fn from_ldt(length: f64, width: f64) -> Opening {
-        match (length, width) {
-            (l, w) if l == 0.0 && w == 0.0 => Opening::Point,
-            (l, w) if w == 0.0 => Opening::Disk { diameter: l.abs() },
-            (l, w) => Opening::Rectangle {
-                length: l.abs(),
-                width: w.abs(),
-            },
+        if length == 0.0 && width == 0.0 {
+            Opening::Point
+        } else if width == 0.0 {
+            Opening::Disk { diameter: length.abs() }
+        } else {
+            Opening::Rectangle {
+                length: length.abs(),
+                width: width.abs(),
+            }
         }
     }
 
