@@ -52,6 +52,40 @@ def test_an_adiabatic_ball_passes_on_what_it_gets():
     np.testing.assert_allclose(r["temperature"][ball], 300.0, rtol=1e-3)
 
 
+def test_band_emissivities_reach_the_solve_and_a_grey_list_is_the_grey_exchange():
+    # one value in each of two bands is the grey exchange
+    grey = radiosity.thermal(room())
+    s = room()
+    s.set_thermal(bands=[4.0])
+    s.add_material("wall", reflectance=0.5, emissivity=[0.5, 0.5])
+    banded = radiosity.thermal(s)
+    np.testing.assert_allclose(banded["heat_flux"], grey["heat_flux"], rtol=1e-9)
+    # a wall black in the long-wave band and nearly white below 4 µm: the two-surface
+    # enclosure summed over the bands, each band's share of σT⁴ from Planck's law
+    s.add_material("wall", reflectance=0.5, emissivity=[0.05, 1.0])
+    r = radiosity.thermal(s)
+    from scipy.integrate import quad
+
+    def below(lt):  # the black body's fraction below λT (µm K)
+        z = 14387.768775039337 / lt
+        return 15 / np.pi**4 * quad(lambda x: x**3 * np.exp(-x) / -np.expm1(-x), z, np.inf)[0]
+
+    a_room, a_ball = r["area"]
+    expected = 0.0
+    for eps_wall, lo, hi in [(0.05, 0.0, 4.0), (1.0, 4.0, np.inf)]:
+        def share(t):
+            return (below(hi * t) if np.isfinite(hi) else 1.0) - (below(lo * t) if lo > 0 else 0.0)
+        e_ball, e_room = share(600.0) * SIGMA * 600.0**4, share(300.0) * SIGMA * 300.0**4
+        expected += (e_ball - e_room) / (1 / 0.8 + a_ball / a_room * (1 / eps_wall - 1))
+    assert r["heat_flux"][1] == pytest.approx(expected, rel=5e-3)
+    assert r["heat"].sum() == pytest.approx(0, abs=1e-9 * abs(r["heat"][1]))
+    # the room's total emissivity at its 300 K: 99.8% of its emission is beyond 4 µm
+    assert r["emissivity"][0] == pytest.approx(0.05 * below(1200.0) + 1.0 * (1 - below(1200.0)), rel=1e-9)
+    # script-F is for grey surfaces
+    with pytest.raises(radiosity.InvalidArgument, match="script-F"):
+        radiosity.thermal(s, script_f=True)
+
+
 def test_bad_thermal_models_name_the_place():
     with pytest.raises(radiosity.SceneError, match="emissivity 1.5 of material `hot` is outside"):
         s = room()

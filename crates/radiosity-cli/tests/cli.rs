@@ -803,6 +803,15 @@ fn thermal_refuses_bad_models_with_the_place_and_a_hint() {
         &["--quantity says what --image shows", "add --image out.png"],
     );
     bad_thermal(THERMAL, &["--image", "t.jpg"], &["--image `t.jpg` is not a .png file"]);
+    // spectral bands: the exchange runs, but script-F is for grey surfaces and writes nothing
+    let banded = THERMAL
+        .replacen("[materials]", "[thermal]\nbands = [4.0]\n\n[materials]", 1)
+        .replacen("emissivity = 0.6", "emissivity = [0.2, 0.9]", 1);
+    bad_thermal(&banded, &["--script-f", "F.csv"], &["script-F", "2 spectral bands"]);
+    let d = tmpdir();
+    let (o, out) = run_thermal(d.path(), &banded, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&out).unwrap().contains("room"));
     let d = tmpdir();
     let (o, out) = run_thermal(d.path(), THERMAL, &["--image", "t.png", "--quantity", "flux"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

@@ -325,7 +325,8 @@ impl Scene {
 
     /// A Lambertian material: `reflectance` ρ per band (a number or one per band), and at most
     /// one of `emission` (exitance E) and `radiance` (E = π L); `emissivity` ε in (0, 1] for
-    /// `thermal`. Replaces a material of that name.
+    /// `thermal` (a number, or one per band of `set_thermal(bands=...)`). Replaces a material of
+    /// that name.
     #[pyo3(signature = (name, reflectance, emission = None, radiance = None, two_sided = None, emissivity = None))]
     fn add_material(
         &mut self,
@@ -505,7 +506,7 @@ impl Scene {
         self.section_update(py, "render", kw)
     }
 
-    /// Keys of `[thermal]` (`ambient_temperature`, `ambient_temperature_c`).
+    /// Keys of `[thermal]` (`ambient_temperature`, `ambient_temperature_c`, `bands`).
     #[pyo3(signature = (**kw))]
     fn set_thermal(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
         self.section_update(py, "thermal", kw)

@@ -739,7 +739,7 @@ pub fn thermal_problem(
     note_warnings(&surfaces, progress);
     let mut emissivity = Vec::with_capacity(surfaces.surfaces.len());
     for s in &surfaces.surfaces {
-        let Some(e) = t.emissivity.get(s.material).copied().flatten() else {
+        let Some(e) = t.emissivity.get(s.material).cloned().flatten() else {
             let m = &scene.materials[s.material].name;
             return Err(Error::Invalid {
                 message: format!(
@@ -765,8 +765,25 @@ pub fn thermal_problem(
         .iter()
         .map(|s| boundary(s.object).unwrap_or(crate::scene::Boundary::Adiabatic))
         .collect();
-    let problem = ThermalProblem::from_view_factors(&vf, &emissivity, &boundaries, t.ambient)?
-        .grouped(&facets.group, &facets.groups)?;
+    // grey: each surface's one value; with bands, a grey material's value in every band
+    let grey: Vec<f64> = emissivity.iter().map(|e| e[0]).collect();
+    let problem = ThermalProblem::from_view_factors(&vf, &grey, &boundaries, t.ambient)?;
+    let problem = if t.bands.is_empty() {
+        problem
+    } else {
+        let per_band = emissivity
+            .iter()
+            .map(|e| {
+                if e.len() == 1 {
+                    vec![e[0]; t.bands.len() + 1]
+                } else {
+                    e.clone()
+                }
+            })
+            .collect();
+        problem.with_bands(&t.bands, per_band)?
+    };
+    let problem = problem.grouped(&facets.group, &facets.groups)?;
     Ok((problem, stats))
 }
 

@@ -104,7 +104,7 @@ class Scene:
         emission: Optional[Union[float, _ArrayLike]] = None,
         radiance: Optional[Union[float, _ArrayLike]] = None,
         two_sided: Optional[bool] = None,
-        emissivity: Optional[float] = None,
+        emissivity: Optional[Union[float, _ArrayLike]] = None,
     ) -> None: ...
     def add_object(
         self,

@@ -14,8 +14,9 @@ pub use load::{
     check_material, json_schema, load, load_with, parse_str, parse_str_with, MaterialError, MaterialProperty,
 };
 pub use settings::{
-    count_problem, emissivity_problem, AdaptiveSettings, Boundary, FormFactorSettings, HierarchicalSettings,
-    RenderSettings, SolverSettings, ThermalSettings, CELSIUS_OFFSET, CLUSTER_ROOTS, MAX_THREADS,
+    band_edges_problem, count_problem, emissivity_problem, AdaptiveSettings, Boundary, FormFactorSettings,
+    HierarchicalSettings, RenderSettings, SolverSettings, ThermalSettings, CELSIUS_OFFSET, CLUSTER_ROOTS,
+    MAX_BAND_EDGES, MAX_THREADS,
 };
 
 use glam::{DAffine3, DVec3};

@@ -313,6 +313,32 @@ pub fn emissivity_problem(e: f64, what: &str) -> Option<(String, String)> {
     })
 }
 
+/// The most spectral band edges a thermal model may have (`thermal.bands`).
+pub const MAX_BAND_EDGES: usize = 32;
+
+/// What is wrong with a list of band edges, if anything: (message, hint).
+pub fn band_edges_problem(edges: &[f64]) -> Option<(String, String)> {
+    if edges.len() > MAX_BAND_EDGES {
+        return Some((
+            format!("{} band edges are more than {MAX_BAND_EDGES}", edges.len()),
+            "a band model needs a few bands (e.g. solar below 4 µm and long-wave above: `bands = [4.0]`)".into(),
+        ));
+    }
+    if let Some(e) = edges.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
+        return Some((
+            format!("band edge {e} µm is not a wavelength above 0"),
+            "band edges are wavelengths in µm, above 0, e.g. `bands = [4.0]`".into(),
+        ));
+    }
+    if let Some(w) = edges.windows(2).find(|w| w[1] <= w[0]) {
+        return Some((
+            format!("band edges {} and {} µm are not increasing", w[0], w[1]),
+            "list the band edges from the shortest wavelength to the longest, each once".into(),
+        ));
+    }
+    None
+}
+
 /// The thermal model of a scene (`radiosity thermal`): what the loader read, each value checked.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ThermalSettings {
@@ -320,8 +346,10 @@ pub struct ThermalSettings {
     /// the objects form a closed enclosure.
     pub ambient: Option<f64>,
     /// Emissivity of each material (by index into `Scene::materials`), if it gives one
-    /// (materials read from model files do not).
-    pub emissivity: Vec<Option<f64>>,
+    /// (materials read from model files do not): one value (grey), or one per band of `bands`.
+    pub emissivity: Vec<Option<Vec<f64>>>,
+    /// Edges of the spectral bands, µm, increasing; empty: grey surfaces.
+    pub bands: Vec<f64>,
     /// Boundary condition of each object (by index into `Scene::objects`), if it gives one.
     pub boundary: Vec<Option<Boundary>>,
 }

@@ -12,9 +12,10 @@
 //! F_i,amb σT_amb⁴ for every unknown. Grey surfaces make the problem linear in the radiosities J
 //! whatever the boundaries: a fixed temperature gives J_i − (1 − ε_i) G_i = ε_i σT_i⁴, a fixed
 //! net flux gives J_i − G_i = q_i (adiabatic: q_i = 0); one dense LU (faer) gives every J, and
-//! each unknown temperature follows from q = ε (σT⁴ − G). (Per-band emissivities would couple
-//! the bands through each unknown temperature and need Newton's method on T⁴; they are not
-//! offered.) [`script_f`] gives Hottel's total exchange factors.
+//! each unknown temperature follows from q = ε (σT⁴ − G). Non-grey surfaces, one emissivity per
+//! spectral band ([`bands`]: `ThermalProblem::with_bands`), couple the bands through each
+//! unknown temperature and are solved by Newton's method. [`script_f`] gives Hottel's total
+//! exchange factors of grey surfaces.
 //!
 //! The factors are conditioned in f64 before the solve ([`Conditioning`]): made reciprocal
 //! (A_i F_ij = A_j F_ji, by averaging) and, in a closed enclosure, closed (every row sums to 1,
@@ -22,6 +23,7 @@
 //! = 0 holds to rounding; in an open one, rows are only kept at most 1 and the rest goes to the
 //! ambient, whose net gain then balances Σ_i Q_i.
 
+pub mod bands;
 mod model;
 mod script_f;
 mod solve;

@@ -47,6 +47,8 @@ pub struct ThermalProblem {
     pub(super) group: Vec<usize>,
     pub(super) groups: Vec<String>,
     pub conditioning: Conditioning,
+    /// Emissivities per spectral band, for non-grey surfaces ([`ThermalProblem::with_bands`]).
+    pub(super) bands: Option<super::bands::Bands>,
 }
 
 fn invalid(message: String, hint: &str) -> Error {
@@ -103,6 +105,7 @@ impl ThermalProblem {
             coupling,
             ambient,
             conditioning,
+            bands: None,
         })
     }
 

@@ -21,9 +21,20 @@ pub struct ScriptF {
     pub ambient: Option<Vec<f64>>,
 }
 
-/// The total exchange factors of `problem`'s surfaces (its boundaries play no part).
+/// The total exchange factors of `problem`'s surfaces (its boundaries play no part). Grey
+/// surfaces only: with bands the exchange factors differ per band and depend on the
+/// temperatures, and a problem with bands is refused.
 pub fn script_f(problem: &ThermalProblem) -> Result<ScriptF> {
     use faer::linalg::solvers::Solve;
+    if let Some(b) = problem.bands() {
+        return Err(crate::error::Error::Invalid {
+            message: format!(
+                "total exchange factors (script-F) are for grey surfaces; this problem has {} spectral bands",
+                b.edges.len() + 1
+            ),
+            hint: "script-F (View3D's emit = 1) needs one emissivity per surface: give grey emissivities, or use the banded solve's fluxes".into(),
+        });
+    }
     let n = problem.len();
     let rho: Vec<f64> = problem.surfaces.iter().map(|s| 1.0 - s.emissivity).collect();
     // Step: (I − F diag(ρ)) X = [F | F_amb]

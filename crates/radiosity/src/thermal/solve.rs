@@ -57,8 +57,16 @@ impl ThermalProblem {
     /// Solves the exchange. Errors: surfaces whose temperatures no fixed temperature or ambient
     /// determines; a fixed heat flux that would need a temperature below absolute zero.
     pub fn solve(&self) -> Result<ThermalSolution> {
-        use faer::linalg::solvers::Solve;
         self.check_determined()?;
+        match &self.bands {
+            Some(bands) => self.solve_bands(bands),
+            None => self.solve_grey(),
+        }
+    }
+
+    /// The grey exchange (module docs of [`super`]), each surface at its `emissivity`.
+    pub(super) fn solve_grey(&self) -> Result<ThermalSolution> {
+        use faer::linalg::solvers::Solve;
         let n = self.len();
         let eb_amb = self.ambient.map_or(0.0, |t| STEFAN_BOLTZMANN * t.powi(4));
         // Step: one row per surface: J_i − ρ_i Σ F_ij J_j = ε_i σT_i⁴ + ρ_i F_ia E_a, or
@@ -251,7 +259,7 @@ impl ThermalSolution {
             let w = if s.area > 0.0 { s.area } else { 1e-300 };
             let o = &mut out[k];
             o.area += s.area;
-            o.emissivity += w * s.emissivity;
+            o.emissivity += w * problem.emissivity_at(i, self.temperature[i]);
             o.heat += self.heat[i];
             o.radiosity += w * self.radiosity[i];
             o.irradiation += w * self.irradiation[i];
@@ -276,12 +284,9 @@ impl ThermalSolution {
                 .map(|(s, _)| if s.area > 0.0 { s.area } else { 1e-300 })
                 .sum::<f64>();
             // one emissivity for the whole group is kept exactly
-            let mut eps = problem
-                .surfaces
-                .iter()
-                .zip(group)
-                .filter(|(_, &g)| g == k)
-                .map(|(s, _)| s.emissivity);
+            let mut eps = (0..problem.len())
+                .filter(|&i| group[i] == k)
+                .map(|i| problem.emissivity_at(i, self.temperature[i]));
             let first = eps.next().unwrap_or(0.0);
             o.emissivity = if eps.all(|e| e == first) {
                 first
@@ -310,7 +315,7 @@ impl ThermalSolution {
             .map(|(i, s)| GroupResult {
                 name: s.name.clone(),
                 area: s.area,
-                emissivity: s.emissivity,
+                emissivity: problem.emissivity_at(i, self.temperature[i]),
                 temperature: self.temperature[i],
                 flux: self.flux[i],
                 heat: self.heat[i],

@@ -26,6 +26,7 @@ mod photometry_area;
 mod robustness;
 mod scene_format;
 mod thermal;
+mod thermal_bands;
 mod view3d;
 mod viewfactor_enclosures;
 mod viewfactor_shards;

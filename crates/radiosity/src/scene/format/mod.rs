@@ -289,11 +289,12 @@ pub struct MaterialFile {
     /// from which the vertices run counter-clockwise.
     #[serde(default)]
     pub two_sided: bool,
-    /// Hemispherical total emissivity ε in (0, 1] of a grey, opaque surface, for
-    /// `radiosity thermal` (its thermal reflectance is 1 − ε; `reflectance` stays the light's).
+    /// Hemispherical emissivity ε in (0, 1] of an opaque surface, for `radiosity thermal` (its
+    /// thermal reflectance is 1 − ε; `reflectance` stays the light's): one number for a grey
+    /// surface, or one per spectral band of `thermal.bands` (one more than its edges).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "f64", extend("exclusiveMinimum" = 0, "maximum" = 1))]
-    pub emissivity: Option<f64>,
+    #[schemars(with = "Bands")]
+    pub emissivity: Option<Bands>,
 }
 
 /// Scale, then rotate, then translate.

@@ -325,4 +325,10 @@ pub struct ThermalFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(with = "f64", extend("minimum" = -273.15))]
     pub ambient_temperature_c: Option<f64>,
+    /// Edges of spectral bands, in µm, increasing (at most 32): a material's `emissivity` may
+    /// then give one value per band, the first band from 0 to the first edge and the last from
+    /// the last edge on (`[4.0]`: solar and long-wave). Without, every surface is grey.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Vec<f64>", extend("maxItems" = 32))]
+    pub bands: Option<Vec<f64>>,
 }

@@ -1,11 +1,12 @@
-//! Validation of the thermal model (`radiosity thermal`): each material's `emissivity`, each
+//! Validation of the thermal model (`radiosity thermal`): the spectral bands and each
+//! material's `emissivity` (one value, or one per band), each
 //! object's one boundary condition (`temperature` in K, `temperature_c` in °C, `heat_flux`,
 //! `adiabatic`), and the `[thermal]` table's ambient.
 
 use super::{Cx, Seg};
 use crate::error::SceneError;
-use crate::scene::format::{ObjectFile, SceneFile};
-use crate::scene::{emissivity_problem, Boundary, Object, ThermalSettings, CELSIUS_OFFSET};
+use crate::scene::format::{Bands, ObjectFile, SceneFile};
+use crate::scene::{band_edges_problem, emissivity_problem, Boundary, Object, ThermalSettings, CELSIUS_OFFSET};
 
 const ONE_BOUNDARY: &str = "an object has one boundary condition: a fixed temperature (`temperature` in K or \
                             `temperature_c` in °C), a net `heat_flux` in W/m², or `adiabatic = true`";
@@ -14,15 +15,52 @@ impl Cx<'_> {
     /// The thermal model. `objects` are the validated objects after model files were split into
     /// their parts (`<name>/<part>`), which take the boundary of their object.
     pub(super) fn thermal(&self, f: &SceneFile, objects: &[Object]) -> Result<ThermalSettings, SceneError> {
-        // Step: emissivities, in the materials' order (the names sorted)
+        // Step: the bands, then the emissivities in the materials' order (the names sorted)
+        let bands = f.thermal.bands.clone().unwrap_or_default();
+        if let Some((message, hint)) = band_edges_problem(&bands) {
+            return Err(self.at(&path!["thermal", "bands"], message, hint));
+        }
         let mut emissivity = Vec::with_capacity(f.materials.len());
         for (name, m) in &f.materials {
-            if let Some(e) = m.emissivity {
-                if let Some((message, hint)) = emissivity_problem(e, &format!("material `{name}`")) {
-                    return Err(self.at(&path!["materials", name, "emissivity"], message, hint));
+            let at = path!["materials", name, "emissivity"];
+            let what = format!("material `{name}`");
+            let values = match &m.emissivity {
+                None => {
+                    emissivity.push(None);
+                    continue;
+                }
+                Some(Bands::Uniform(e)) => vec![*e],
+                Some(Bands::PerBand(v)) if bands.is_empty() => {
+                    return Err(self.at(
+                        &at,
+                        format!("{what} gives {} emissivities but the scene has no spectral bands", v.len()),
+                        "give one number for a grey surface, or set `thermal.bands` (edges in µm, e.g. `bands = [4.0]`) and one emissivity per band",
+                    ))
+                }
+                Some(Bands::PerBand(v)) if v.len() != bands.len() + 1 => {
+                    return Err(self.at(
+                        &at,
+                        format!(
+                            "{what} gives {} emissivities for the {} bands of `thermal.bands`",
+                            v.len(),
+                            bands.len() + 1
+                        ),
+                        "give one emissivity per band: one more than the band edges (or one number for a grey surface)",
+                    ))
+                }
+                Some(Bands::PerBand(v)) => v.clone(),
+            };
+            for (k, e) in values.iter().enumerate() {
+                if let Some((message, hint)) = emissivity_problem(*e, &what) {
+                    let at = if values.len() > 1 {
+                        [&at[..], &path![k]].concat()
+                    } else {
+                        at.to_vec()
+                    };
+                    return Err(self.at(&at, message, hint));
                 }
             }
-            emissivity.push(m.emissivity);
+            emissivity.push(Some(values));
         }
         // Step: each file object's boundary, then each validated object's by name
         let mut given: Vec<(String, bool, Option<Boundary>)> = Vec::with_capacity(f.objects.len());
@@ -66,6 +104,7 @@ impl Cx<'_> {
         Ok(ThermalSettings {
             ambient,
             emissivity,
+            bands,
             boundary,
         })
     }
