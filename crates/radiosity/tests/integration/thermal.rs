@@ -475,7 +475,7 @@ fn an_open_set_of_surfaces_without_an_ambient_is_refused() {
 }
 
 /// A scene with a thermal model: a ball at 600 K (ε 0.8) in a box room at 26.85 °C (ε 0.5).
-const ROOM: &str = r#"
+pub(crate) const ROOM: &str = r#"
 [camera]
 eye = [0, 0, 0.9]
 look_at = [0, 0, 0]

@@ -206,44 +206,24 @@ fn a_re_radiating_surface_in_bands_has_no_net_flux_and_the_energy_balances() {
     );
 }
 
-const ROOM: &str = r#"
-[camera]
-eye = [0, 0, 0.9]
-look_at = [0, 0, 0]
-fov = 60
-resolution = [8, 8]
-
-[thermal]
-bands = [4.0]
-
-[materials]
-wall = { reflectance = 0.5, emissivity = [0.3, 0.9] }
-hot = { reflectance = 0.2, emissivity = 0.8 }
-
-[[objects]]
-name = "room"
-type = "box"
-material = "wall"
-min = [-1, -1, -1]
-max = [1, 1, 1]
-inward = true
-temperature = 300
-
-[[objects]]
-name = "ball"
-type = "sphere"
-material = "hot"
-radius = 0.3
-icosphere = true
-segments = 1
-temperature = 1500
-"#;
+/// The grey room of the `thermal` tests (a ball in a box room) with bands cut at 4 µm, the
+/// walls (0.3, 0.9) about them, the room at 300 K and the ball at 1500 K.
+fn room() -> String {
+    crate::thermal::ROOM
+        .replacen(
+            "[materials]\nwall = { reflectance = 0.5, emissivity = 0.5 }",
+            "[thermal]\nbands = [4.0]\n\n[materials]\nwall = { reflectance = 0.5, emissivity = [0.3, 0.9] }",
+            1,
+        )
+        .replacen("temperature_c = 26.85", "temperature = 300", 1)
+        .replacen("temperature = 600", "temperature = 1500", 1)
+}
 
 /// A scene's `thermal.bands` and band emissivities reach the problem (a grey material in every
 /// band), and the ball in the room balances.
 #[test]
 fn a_scenes_bands_and_emissivity_lists_reach_the_problem() {
-    let scene = radiosity::scene::parse_str(ROOM, "room.toml", None).unwrap();
+    let scene = radiosity::scene::parse_str(&room(), "room.toml", None).unwrap();
     let (p, _) = radiosity::pipeline::thermal_problem(&scene, &ViewFactorOptions::default(), &Silent).unwrap();
     let b = p.bands().expect("bands");
     assert_eq!(b.edges, [4.0]);
@@ -263,22 +243,22 @@ fn bad_bands_and_emissivity_lists_are_refused_at_their_keys() {
     let err = |text: String| radiosity::scene::parse_str(&text, "room.toml", None).unwrap_err();
     let cases = [
         (
-            ROOM.replacen("bands = [4.0]", "bands = [4.0, 2.0]", 1),
+            room().replacen("bands = [4.0]", "bands = [4.0, 2.0]", 1),
             9,
             "not increasing",
         ),
         (
-            ROOM.replacen("bands = [4.0]", "bands = [0.0]", 1),
+            room().replacen("bands = [4.0]", "bands = [0.0]", 1),
             9,
             "not a wavelength above 0",
         ),
         (
-            ROOM.replacen("[0.3, 0.9]", "[0.3, 0.9, 0.5]", 1),
+            room().replacen("[0.3, 0.9]", "[0.3, 0.9, 0.5]", 1),
             12,
             "3 emissivities for the 2 bands",
         ),
-        (ROOM.replacen("[0.3, 0.9]", "[0.3, 1.5]", 1), 12, "outside (0, 1]"),
-        (ROOM.replacen("bands = [4.0]\n", "", 1), 11, "no spectral bands"),
+        (room().replacen("[0.3, 0.9]", "[0.3, 1.5]", 1), 12, "outside (0, 1]"),
+        (room().replacen("bands = [4.0]\n", "", 1), 11, "no spectral bands"),
     ];
     for (text, line, words) in cases {
         let e = err(text);
