@@ -939,6 +939,57 @@ fn illuminance_writes_a_report_and_refuses_bad_grids() {
     }
 }
 
+/// `radiosity illuminance` of a scene with a luminaire solved by hierarchical radiosity: the
+/// report is written, its direct light is the dense solve's (the same luminaire at the same
+/// points), and its Em within 3% of the dense solve's (measured 2.1%; the dense faces are 2 × 2
+/// elements here: the same room without the luminaire differs by 1.7%).
+#[test]
+fn illuminance_of_luminaires_by_hierarchical_radiosity() {
+    let d = tmpdir();
+    let ies = "IESNA:LM-63-2002\n[TEST] t\nTILT=NONE\n1 -1 1 3 1 1 2 0 0 0\n1 1 1\n0 45 90\n0\n50 40 0\n";
+    std::fs::write(d.path().join("down.ies"), ies).unwrap();
+    let report = |method: &str| {
+        let scene = d.path().join(format!("{method}.toml"));
+        let out = d.path().join(format!("report-{method}"));
+        std::fs::write(
+            &scene,
+            format!(
+                "unit = \"m\"\n{GOOD}\n[solver]\nmethod = \"{method}\"\n[[luminaires]]\nfile = \"down.ies\"\n\
+                 position = [0.5, 0.9, 0.5]\naim = [0, -1, 0]\n[[grids]]\nname = \"floor\"\nheight = 0.1\n\
+                 extent = [[0.1, 0.1], [0.9, 0.9]]\nspacing = 0.2\n"
+            ),
+        )
+        .unwrap();
+        let o = bin()
+            .arg("illuminance")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{method}: {}", stderr(&o));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("grids.json")).unwrap()).unwrap();
+        let g = &json["grids"][0];
+        let direct: Vec<f64> = g["points"]["eh_direct"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        (g["statistics"]["horizontal"]["mean"].as_f64().unwrap(), direct)
+    };
+    let (em_dense, direct_dense) = report("gauss-seidel");
+    let (em, direct) = report("hierarchical");
+    assert_eq!(direct, direct_dense);
+    assert!(direct.iter().all(|&e| e > 0.0), "{direct:?}");
+    assert!(
+        (em - em_dense).abs() <= 0.03 * em_dense,
+        "Em {em} lx vs {em_dense} lx dense"
+    );
+}
+
 #[test]
 fn false_colour_images_in_lux_and_candela_with_a_legend() {
     let d = tmpdir();

@@ -130,6 +130,7 @@ pub fn hierarchical_input<'a>(scene: &'a Scene, surfaces: &'a Surfaces) -> Hiera
         settings: &scene.hierarchical,
         solver: &scene.solver,
         seed: scene.form_factors.seed,
+        luminaires: &scene.photometric.luminaires,
     }
 }
 
@@ -325,18 +326,6 @@ pub fn solve_hierarchical_observed(
     progress: &dyn Progress,
     observer: &mut dyn crate::solve::Observer,
 ) -> Result<Solved> {
-    if !scene.photometric.luminaires.is_empty() {
-        return Err(crate::Error::Solver {
-            message: format!(
-                "the scene's {} photometric luminaire(s) light the dense solvers' elements only; hierarchical \
-                 radiosity does not take them yet",
-                scene.photometric.luminaires.len()
-            ),
-            hint: "set solver.method to \"gauss-seidel\", \"jacobi\", \"shooting\" or \"direct\" (with `auto` this \
-                   scene has too many elements for a dense matrix: raise meshing.element_size)"
-                .into(),
-        });
-    }
     let h = hierarchical::solve_observed(&hierarchical_input(scene, &surfaces), progress, observer)?;
     finite::check_solution("solve (hierarchical)", &h.solution.radiosity, &h.elements, &surfaces)?;
     let area: Vec<f64> = h.elements.area.iter().zip(&h.exposed).map(|(a, x)| a * x).collect();

@@ -139,6 +139,13 @@ pub struct Patch {
     pub geometry: u32,
 }
 
+/// The most Gauss–Legendre points along each side of a patch.
+const MAX_PATCH_ORDER: usize = 12;
+
+/// The fewest Gauss–Legendre points along each side of an element in the dense first shot
+/// ([`first_shot`]): 3 × 3 on an element small against its distance.
+pub const ELEMENT_ORDER: usize = 3;
+
 /// The irradiance in lux from every luminaire on each patch, averaged over the patch (the light
 /// is white: the same in every band); empty when there is no luminaire.
 pub fn first_shot(luminaires: &[Luminaire], patches: &[Patch], bvh: &Bvh) -> Vec<f64> {
@@ -147,20 +154,30 @@ pub fn first_shot(luminaires: &[Luminaire], patches: &[Patch], bvh: &Bvh) -> Vec
     }
     patches
         .par_iter()
-        .map(|patch| luminaires.iter().map(|l| mean_irradiance(l, patch, bvh)).sum())
+        .map(|patch| patch_irradiance(luminaires, patch, Some(bvh), ELEMENT_ORDER))
         .collect()
 }
 
+/// The irradiance in lux from every luminaire averaged over one patch, with at least
+/// `fewest` × `fewest` points ([`mean_irradiance`]): the one rule by which a luminaire's light
+/// lands on a part of a surface, for the dense elements ([`first_shot`]) and for the nodes of
+/// hierarchical radiosity alike. Shadowed by `bvh`; unshadowed without one.
+pub fn patch_irradiance(luminaires: &[Luminaire], patch: &Patch, bvh: Option<&Bvh>, fewest: usize) -> f64 {
+    luminaires.iter().map(|l| mean_irradiance(l, patch, bvh, fewest)).sum()
+}
+
 /// One luminaire's irradiance averaged over a patch: m × m Gauss–Legendre points of its
-/// bilinear map, m from 3 to 12 by the patch's diameter over its distance.
-fn mean_irradiance(lum: &Luminaire, patch: &Patch, bvh: &Bvh) -> f64 {
+/// bilinear map, m = ⌈4 D / r⌉ + `fewest` − 1 from `fewest` to 12 (D the patch's diameter, r its
+/// distance to the luminaire).
+fn mean_irradiance(lum: &Luminaire, patch: &Patch, bvh: Option<&Bvh>, fewest: usize) -> f64 {
     let c = patch.corners;
     let diameter = (0..4)
         .flat_map(|a| (a + 1..4).map(move |b| (a, b)))
         .map(|(a, b)| c[a].distance(c[b]))
         .fold(0.0, f64::max);
     let r = lum.position.distance(patch.centroid).max(1e-300);
-    let m = ((4.0 * diameter / r).ceil() as usize + 2).clamp(3, 12);
+    let fewest = fewest.clamp(1, MAX_PATCH_ORDER);
+    let m = ((4.0 * diameter / r).ceil() as usize + fewest - 1).clamp(fewest, MAX_PATCH_ORDER);
     let rule = crate::geometry::sampling::gauss_legendre_unit(m);
     let (mut sum, mut area) = (0.0, 0.0);
     for &(s, ws) in rule {
@@ -169,7 +186,7 @@ fn mean_irradiance(lum: &Luminaire, patch: &Patch, bvh: &Bvh) -> f64 {
             let ds = (c[1] - c[0]) * (1.0 - t) + (c[2] - c[3]) * t;
             let dt = (c[3] - c[0]) * (1.0 - s) + (c[2] - c[1]) * s;
             let w = ws * wt * ds.cross(dt).length();
-            sum += w * lum.irradiance(p, patch.normal, patch.geometry, Some(bvh));
+            sum += w * lum.irradiance(p, patch.normal, patch.geometry, bvh);
             area += w;
         }
     }

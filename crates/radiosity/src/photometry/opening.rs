@@ -70,7 +70,7 @@ impl Opening {
     pub fn from_ldt(length: f64, width: f64) -> Opening {
         match (length, width) {
             (l, w) if l == 0.0 && w == 0.0 => Opening::Point,
-            (l, w) if w == 0.0 => Opening::Disk { diameter: l.abs() },
+            (l, 0.0) => Opening::Disk { diameter: l.abs() },
             (l, w) => Opening::Rectangle {
                 length: l.abs(),
                 width: w.abs(),

@@ -23,6 +23,7 @@ mod modeling_scene;
 mod obstructed;
 mod photometry;
 mod photometry_area;
+mod photometry_hierarchical;
 mod robustness;
 mod scene_format;
 mod thermal;

@@ -20,7 +20,7 @@ const DISTRIBUTIONS: [Distribution; 5] = [
     Distribution::CosPower(20),
 ];
 
-fn close(a: f64, b: f64, rel: f64) -> bool {
+pub(crate) fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * b.abs().max(1e-300)
 }
 
@@ -171,7 +171,7 @@ fn type_b_files_integrate_and_face_their_aim() {
 }
 
 /// A floor 10 m × 10 m, a luminaire `h` above its centre aimed down, and an optional block.
-fn plane_scene(dir: &std::path::Path, file: &str, h: f64, extra: &str) -> scene::Scene {
+pub(crate) fn plane_scene(dir: &std::path::Path, file: &str, h: f64, extra: &str) -> scene::Scene {
     let text = format!(
         r#"
 unit = "m"
@@ -473,20 +473,6 @@ fn scene_luminaire_errors_name_the_scene_line_and_the_files_line() {
     assert!(e.message.contains("neither .ies nor .ldt"), "{}", e.message);
 }
 
-#[test]
-fn hierarchical_radiosity_refuses_luminaires_it_cannot_take() {
-    let dir = tempfile::tempdir().unwrap();
-    write(
-        dir.path(),
-        "iso.ies",
-        &ies_text("", 1, -1.0, 1.0, &[0.0, 180.0], &[0.0], |_, _| 1.0),
-    );
-    let mut s = plane_scene(dir.path(), "iso.ies", 2.0, "");
-    s.solver.method = scene::SolverMethod::Hierarchical;
-    let e = pipeline::solve_scene(&s, &Silent).unwrap_err().to_string();
-    assert!(e.contains("photometric luminaire") && e.contains("gauss-seidel"), "{e}");
-}
-
 /// The table model itself: bilinear between angles, periodic in C.
 #[test]
 fn intensity_is_bilinear_and_periodic_in_c() {
@@ -507,7 +493,7 @@ fn intensity_is_bilinear_and_periodic_in_c() {
 
 /// The head of a scene in `unit` with a 6 × 6 inward room (scaled by `k` units per metre) and
 /// the materials `lamp` (the given keys) and `wall`; objects follow.
-fn emitter_scene(unit: &str, k: f64, lamp: &str, two_sided: bool) -> String {
+pub(crate) fn emitter_scene(unit: &str, k: f64, lamp: &str, two_sided: bool) -> String {
     format!(
         r#"
 unit = "{unit}"
@@ -646,7 +632,8 @@ fn photometric_emitter_errors_are_located() {
 /// CIE 171:2006's interreflection case in its exact form: in a closed room of one reflectance
 /// ρ, the light reflected again and again sums to ρΦ/(1 − ρ), so the area-weighted mean of the
 /// indirect illuminance F B is ρΦ / (A (1 − ρ)) whatever the room's shape (for the integrating
-/// sphere it is the same at every point). Within 1%.
+/// sphere it is the same at every point). Within 1%, by Gauss–Seidel over the dense matrix and
+/// by hierarchical radiosity (its leaves' first shot and radiosity).
 #[test]
 fn interreflections_in_a_closed_room_of_one_reflectance() {
     let dir = tempfile::tempdir().unwrap();
@@ -658,20 +645,24 @@ fn interreflections_in_a_closed_room_of_one_reflectance() {
         + "[[luminaires]]\nfile = \"iso.ies\"\nposition = [0.3, 1.5, -0.2]\n";
     let mut s = scene::parse_str(&scene_text, "room.toml", Some(dir.path())).unwrap();
     s.solver.tolerance = 1e-10;
-    let solved = pipeline::solve_scene(&s, &Silent).unwrap();
-    let (el, b) = (&solved.elements, &solved.solution.radiosity);
-    let rho = 0.5;
-    // F B = B / ρ − E_direct for every element (nothing emits by itself)
-    let area: f64 = el.area.iter().sum();
-    let indirect: f64 = (0..el.len())
-        .map(|i| el.area[i] * (b[i] / rho - el.first_shot[i]))
-        .sum::<f64>()
-        / area;
-    let direct: f64 = (0..el.len()).map(|i| el.area[i] * el.first_shot[i]).sum();
-    let phi = d.flux(100.0);
-    assert!(close(direct, phi, 1e-3), "{direct} lm of {phi}");
-    let want = rho * phi / (area * (1.0 - rho));
-    assert!(close(indirect, want, 1e-2), "{indirect} lx vs {want}");
+    for method in [scene::SolverMethod::GaussSeidel, scene::SolverMethod::Hierarchical] {
+        s.solver.method = method;
+        let solved = pipeline::solve_scene(&s, &Silent).unwrap();
+        let (el, b) = (&solved.elements, &solved.solution.radiosity);
+        assert_eq!(el.first_shot.len(), el.len(), "{method:?}");
+        let rho = 0.5;
+        // F B = B / ρ − E_direct for every element (nothing emits by itself)
+        let area: f64 = el.area.iter().sum();
+        let indirect: f64 = (0..el.len())
+            .map(|i| el.area[i] * (b[i] / rho - el.first_shot[i]))
+            .sum::<f64>()
+            / area;
+        let direct: f64 = (0..el.len()).map(|i| el.area[i] * el.first_shot[i]).sum();
+        let phi = d.flux(100.0);
+        assert!(close(direct, phi, 1e-3), "{method:?}: {direct} lm of {phi}");
+        let want = rho * phi / (area * (1.0 - rho));
+        assert!(close(indirect, want, 1e-2), "{method:?}: {indirect} lx vs {want}");
+    }
 }
 
 /// The image's direct light takes the luminaire's distribution: rendered `direct` (per pixel)

@@ -120,7 +120,7 @@ impl Cx<'_> {
     /// The opening a photometric file states (metres), in scene units; one larger than
     /// [`MAX_OPENING_METRES`] is refused at the file.
     fn file_opening(&self, at: &[Seg], name: &str, o: Opening, metres: f64) -> Result<Opening, SceneError> {
-        if !(o.size() <= MAX_OPENING_METRES) {
+        if o.size().is_nan() || o.size() > MAX_OPENING_METRES {
             return Err(self.at(
                 at,
                 format!(

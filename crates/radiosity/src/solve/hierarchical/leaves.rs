@@ -1,4 +1,5 @@
-//! The leaves of the hierarchy as elements, with their exposed fractions and radiosity.
+//! The leaves of the hierarchy as elements (with the luminaires' first shot of each, as the dense
+//! path's `Elements::first_shot`), with their exposed fractions and radiosity.
 
 use super::tree::{collect_leaves, Tree};
 use crate::error::Result;
@@ -6,7 +7,7 @@ use crate::mesh::{self, Cell, Elements};
 use crate::modeling::Surfaces;
 use crate::scene::Material;
 
-/// The leaves as elements, their exposed fractions and their radiosity (element × band).
+/// The leaves as elements (their first shot included), their exposed fractions and their radiosity (element × band).
 pub(super) fn leaf_solution(
     tree: &Tree,
     roots_el: &Elements,
@@ -30,7 +31,13 @@ pub(super) fn leaf_solution(
             }
         })
         .collect();
-    let elements = mesh::from_cells(surfaces, materials, bands, &cells)?;
+    let mut elements = mesh::from_cells(surfaces, materials, bands, &cells)?;
+    if tree.lit.is_lit() {
+        elements.first_shot = leaves
+            .iter()
+            .flat_map(|&l| std::iter::repeat_n(tree.lit.at(l as usize), bands))
+            .collect();
+    }
     let exposed: Vec<f64> = leaves.iter().map(|&l| tree.exposed[l as usize]).collect();
     let mut radiosity = Vec::with_capacity(leaves.len() * bands);
     for &l in &leaves {

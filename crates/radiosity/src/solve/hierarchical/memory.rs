@@ -25,6 +25,8 @@ pub(super) struct Budget {
     /// The machine's physical memory, in MiB, where it is known and lower than the setting.
     machine_mib: Option<u64>,
     bands: usize,
+    /// Whether the nodes hold the luminaires' first shot (first_shot.rs).
+    lit: bool,
 }
 
 impl Budget {
@@ -41,13 +43,22 @@ impl Budget {
             setting_mib,
             machine_mib,
             bands,
+            lit: false,
         }
     }
 
-    /// Bytes per node: the node, its exposure (two), closure byte and radiosity, and the
-    /// solve's arrays per node and band (current, gathered, source, pushed, slopes and order).
+    /// The same budget for nodes that hold the luminaires' first shot when `lit`.
+    pub(super) fn lit(mut self, lit: bool) -> Budget {
+        self.lit = lit;
+        self
+    }
+
+    /// Bytes per node: the node, its exposure (two), closure byte and radiosity, the first shot
+    /// and its spread where the scene has luminaires, and the solve's arrays per node and band
+    /// (current, gathered, source, pushed, slopes and order).
     pub(super) fn node_bytes(&self) -> u64 {
-        (size_of::<Node>() + 2 * 8 + 1 + 8 + 4 + self.bands * 8 * 8) as u64
+        let lit = if self.lit { 8 + 4 } else { 0 };
+        (size_of::<Node>() + 2 * 8 + 1 + 8 + 4 + lit + self.bands * 8 * 8) as u64
     }
 
     /// Bytes per link: its ends and coupling, visibility, clear flag and oracle factors, and

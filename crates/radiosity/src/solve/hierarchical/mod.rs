@@ -64,6 +64,10 @@
 //! * **Closure** (closure.rs). The links' factors are estimates, and a leaf whose factors sum
 //!   to 1 + δ at albedo ρ gains about δ·ρ/(1 − ρ) of its light. In a closed scene every leaf's
 //!   factors are scaled to sum to one; in any scene no leaf's sum may exceed 1.1.
+//! * **Photometric luminaires** (first_shot.rs): not nodes but a first shot, each node's
+//!   irradiance from them over its own quadrants when it is made, which its leaves add, times ρ,
+//!   to their emission as the dense solvers do; a leaf is split while that light falls unevenly
+//!   over it, so shadow edges refine as an emitter's light would.
 //! * **A memory budget** (memory.rs), checked before each refinement round allocates.
 //! * **Finite values** only: a solve that produces a NaN or an infinity reports its node's
 //!   object instead of "converging" (`f64::max` ignores NaN, so the residual alone would not).
@@ -78,6 +82,7 @@ mod cluster;
 mod cluster_links;
 mod cluster_openness;
 mod cluster_solve;
+mod first_shot;
 mod leaves;
 mod links;
 mod memory;
@@ -96,9 +101,11 @@ use crate::error::{Error, Result};
 use crate::geometry::bvh::Bvh;
 use crate::mesh::{self, Elements};
 use crate::modeling::Surfaces;
+use crate::photometry::luminaire::Luminaire;
 use crate::progress::Progress;
 use crate::scene::{HierarchicalSettings, Material, SolverMethod, SolverSettings};
 use crate::solve::{IterationRecord, Observer, Solution};
+use first_shot::Lit;
 use leaves::{leaf_solution, leaf_values};
 use links::Links;
 use oracle::{first_estimate, reference_radiosity};
@@ -159,6 +166,8 @@ pub struct HierarchicalInput<'a> {
     pub solver: &'a SolverSettings,
     /// Seed of every random stream (visibility rays, the root visibility set).
     pub seed: u64,
+    /// The scene's photometric luminaires: their first shot lights every node (first_shot.rs).
+    pub luminaires: &'a [Luminaire],
 }
 
 /// Solves by hierarchical radiosity over the given surfaces.
@@ -213,8 +222,11 @@ pub fn solve_observed(
     let mut tree = Tree::of_roots(&roots_el, surfaces, input.materials, bands);
     // Step: which roots are partly buried inside objects
     let mut rays = tree.bury_roots(&bvh, &surfaces.two_sided, eps, progress);
+    // Step: the luminaires' first shot on the roots
+    tree.lit = Lit::new(input.luminaires);
+    tree.light_new_nodes(&bvh);
 
-    // Step: the oracle's reference radiosity: mean emission / (1 − mean reflectance)
+    // Step: the oracle's reference radiosity: mean E + ρH / (1 − mean reflectance)
     let b_ref = reference_radiosity(&tree)?;
     let rho_max: Vec<f64> = tree
         .roots
@@ -226,6 +238,7 @@ pub fn solve_observed(
     // that face each other in groups that may see each other
     let frontier = if hs.clusters_for(nroots) && nroots >= 2 {
         tree.build_clusters(&rho_max);
+        tree.light_new_nodes(&bvh);
         rays += tree.cluster_openness(&bvh, &surfaces.two_sided, eps, input.seed);
         progress.message(&clusters_message(hs, tree.clusters.list.len(), nroots));
         let top = tree.clusters.first_node;
@@ -248,7 +261,7 @@ pub fn solve_observed(
         rays: crate::geometry::sampling::grid_side(hs.visibility_rays) as usize,
         seed: input.seed,
         eps,
-        budget: memory::Budget::new(input.solver.memory_budget_mib, bands),
+        budget: memory::Budget::new(input.solver.memory_budget_mib, bands).lit(!input.luminaires.is_empty()),
     };
     let mut st = State {
         tree,
@@ -303,7 +316,8 @@ pub fn solve_observed(
     stats.rays = st.rays;
     stats.overfull_leaves = run.overfull.leaves;
     stats.largest_factor_sum = run.overfull.largest;
-    stats.bytes = (st.tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands)) as u64
+    let lit_bytes = if st.tree.lit.is_lit() { 12 } else { 0 };
+    stats.bytes = (st.tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands + lit_bytes)) as u64
         + (st.links.len() * (std::mem::size_of::<(u32, u32, f32)>() + 16)) as u64;
     let solution = Solution {
         bands,

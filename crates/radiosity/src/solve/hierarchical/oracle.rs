@@ -322,30 +322,42 @@ pub(super) fn linear_residual_spread(f: &[f64; 5]) -> f64 {
     hi - lo
 }
 
-/// The oracle's reference radiosity: mean emission / (1 − mean reflectance) over the roots
-/// (area-weighted; the mean reflectance capped at 0.99); an error when nothing emits.
+/// The oracle's reference radiosity: mean E + ρH (emission and the luminaires' first shot
+/// reflected) / (1 − mean reflectance) over the roots (area-weighted; the mean reflectance capped
+/// at 0.99); an error when nothing emits and no luminaire lights anything.
 pub(super) fn reference_radiosity(tree: &Tree) -> Result<f64> {
     let bands = tree.bands;
     let (mut ea, mut ra, mut at) = (0.0, 0.0, 0.0);
     for i in 0..tree.roots.len() {
         let a = tree.nodes[i].area;
         let r = &tree.roots[i];
-        ea += a * r.emission.iter().cloned().fold(0.0, f64::max);
+        let h = tree.lit.at(i);
+        let own = (0..bands)
+            .map(|k| r.emission[k] + r.reflectance[k] * h)
+            .fold(0.0, f64::max);
+        ea += a * own;
         ra += a * r.reflectance.iter().sum::<f64>() / bands as f64;
         at += a;
     }
     if at <= 0.0 || ea <= 0.0 {
+        let message = if tree.lit.is_lit() {
+            "the scene emits no light, and its luminaires light no surface that reflects".into()
+        } else {
+            "the scene emits no light".into()
+        };
         return Err(Error::Invalid {
-            message: "the scene emits no light".into(),
-            hint: "give at least one material an emission above zero".into(),
+            message,
+            hint: "give at least one material an emission above zero, or aim a luminaire at a surface of \
+                   reflectance above zero"
+                .into(),
         });
     }
     Ok((ea / at) / (1.0 - (ra / at).min(0.99)))
 }
 
-/// Node radiosity for the first pass's oracle: emission plus the light a surface would reflect
-/// in a uniformly lit scene (irradiance `b_ref`), so that reflectors are refined from the first
-/// pass on and the later passes only correct the estimate.
+/// Node radiosity for the first pass's oracle: emission and the reflected first shot, plus the
+/// light a surface would reflect in a uniformly lit scene (irradiance `b_ref`), so that
+/// reflectors are refined from the first pass on and the later passes only correct the estimate.
 pub(super) fn first_estimate(tree: &Tree, b_ref: f64) -> Vec<f64> {
     let bands = tree.bands;
     let mut b = vec![0.0; tree.nodes.len() * bands];
@@ -354,8 +366,9 @@ pub(super) fn first_estimate(tree: &Tree, b_ref: f64) -> Vec<f64> {
             continue;
         }
         let r = &tree.roots[n.root as usize];
+        let h = tree.lit.at(i);
         for k in 0..bands {
-            b[i * bands + k] = r.emission[k] + r.reflectance[k] * b_ref;
+            b[i * bands + k] = r.emission[k] + r.reflectance[k] * (h + b_ref);
         }
     }
     tree.pull_clusters(&mut b);

@@ -4,6 +4,7 @@
 //! then the aggregate oracle, until nothing changes.
 
 use super::aggregation::aggregate_pushes;
+use super::first_shot::uneven_leaves;
 use super::links::{children_pairs, self_pairs, split_pair, Candidate, EndFactors, Links};
 use super::memory::Budget;
 use super::oracle::Decision;
@@ -91,6 +92,8 @@ pub(super) fn refine_pass(cx: &Context<'_>, st: &mut State, pass: u32, progress:
     let mut rounds = 0;
     // the occluder lists the frontier's pairs inherit (see `Few`)
     let mut inherited: Vec<Few> = Vec::new();
+    rounds += split_unevenly_lit(cx, st, pass)?;
+    changed.resize(st.tree.nodes.len(), false);
     if pass > 0 {
         rounds += 1;
         reexamine_links(cx, st, &mut changed, progress);
@@ -112,6 +115,28 @@ pub(super) fn refine_pass(cx: &Context<'_>, st: &mut State, pass: u32, progress:
     }
     st.links.retain_live();
     Ok(rounds)
+}
+
+/// Splits the leaves on which the luminaires' first shot falls unevenly (first_shot.rs), round
+/// by round until none is left, and integrates those that cannot be split adaptively; returns
+/// the rounds.
+fn split_unevenly_lit(cx: &Context<'_>, st: &mut State, pass: u32) -> Result<u32> {
+    let mut rounds = 0;
+    loop {
+        let (split, fine) = {
+            let r = cx.refiner(&st.tree, &st.b);
+            uneven_leaves(&st.tree, &st.b, cx.rho_max, cx.threshold, cx.b_ref, |n| r.can_split(n))
+        };
+        st.tree.light_finely(&fine, cx.bvh);
+        if split.is_empty() {
+            return Ok(rounds);
+        }
+        rounds += 1;
+        let when = format!("refinement pass {}, first-shot round {rounds}", pass + 1);
+        cx.budget
+            .check(st.tree.nodes.len() + 4 * split.len(), st.links.len(), 0, &when)?;
+        cx.split(st, split);
+    }
 }
 
 /// A later pass re-examines every link with the solved radiosity (the same factors and

@@ -196,8 +196,10 @@ pub(super) fn gather_solve(
         let root = &tree.roots[tree.nodes[old].root as usize];
         let (r, s) = (recv[k as usize], send[k as usize]);
         let (mut up, mut src) = ([0.0; MAX_BANDS], [0.0; MAX_BANDS]);
+        // the luminaires' first shot is the leaf's own (not scaled by closure: no factor carries it)
+        let lit = tree.lit.at(old);
         for c in 0..bands {
-            up[c] = root.emission[c] + root.reflectance[c] * (r * acc[c]);
+            up[c] = root.emission[c] + root.reflectance[c] * (r * acc[c] + lit);
             src[c] = s * up[c];
         }
         (up, src)

@@ -163,6 +163,7 @@ fn linear_push_keeps_a_trapezoids_light() {
         }],
         bands: 1,
         clusters: Default::default(),
+        lit: Default::default(),
     };
     tree.ensure_children(0);
     tree.exposed = vec![1.0; 5];

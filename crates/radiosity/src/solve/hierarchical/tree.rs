@@ -2,6 +2,7 @@
 //! per-root data, splitting in a fixed order, and the exposed fraction of each node.
 
 use super::cluster::Clusters;
+use super::first_shot::Lit;
 use crate::formfactor::analytic::point_to_polygon_5;
 use crate::geometry::burial::{burial_directions, burial_mask, buried_at};
 use crate::geometry::bvh::Bvh;
@@ -206,6 +207,8 @@ pub(super) struct Tree {
     pub(super) bands: usize,
     /// The clusters above the roots (none when the hierarchy starts from root pairs).
     pub(super) clusters: Clusters,
+    /// The photometric luminaires and each node's first shot from them (first_shot.rs).
+    pub(super) lit: Lit,
 }
 
 impl Tree {
@@ -274,7 +277,8 @@ pub(super) fn split_nodes(
     grow_node_data(tree, b, before, &nodes, bvh, two_sided, eps, rays_total);
 }
 
-/// Exposure and oracle radiosity of the nodes made since `before` (children of `split`).
+/// Exposure, first shot and oracle radiosity of the nodes made since `before` (children of
+/// `split`).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn grow_node_data(
     tree: &mut Tree,
@@ -302,14 +306,19 @@ pub(super) fn grow_node_data(
     *rays_total += new_exposed.iter().map(|e| e.1).sum::<u64>();
     tree.exposed.extend(new_exposed.iter().map(|e| e.0));
     tree.exposed_points.extend(new_exposed.iter().map(|e| e.0));
-    // new nodes inherit their parent's radiosity for the oracle
+    tree.light_new_nodes(bvh);
+    // new nodes inherit their parent's radiosity for the oracle, plus the light their own first
+    // shot reflects beyond their parent's
     b.resize(tree.nodes.len() * bands, 0.0);
     for &n in split {
         let first = tree.nodes[n as usize].first_child as usize;
         if first >= before {
+            let rho = &tree.roots[tree.nodes[n as usize].root as usize].reflectance;
+            let parent = tree.lit.at(n as usize);
             for ci in first..first + 4 {
+                let more = tree.lit.at(ci) - parent;
                 for k in 0..bands {
-                    b[ci * bands + k] = b[n as usize * bands + k];
+                    b[ci * bands + k] = (b[n as usize * bands + k] + rho[k] * more).max(0.0);
                 }
             }
         }
@@ -367,6 +376,7 @@ impl Tree {
             roots: Vec::with_capacity(nroots),
             bands,
             clusters: Clusters::default(),
+            lit: Lit::default(),
         };
         for i in 0..nroots {
             let surf = &surfaces.surfaces[roots.surface[i] as usize];
