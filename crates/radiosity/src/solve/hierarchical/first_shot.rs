@@ -255,3 +255,23 @@ pub(super) fn uneven_leaves(
     let fine = uneven.iter().filter(|u| !u.1).map(|u| u.0).collect();
     (split, fine)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::unevenness;
+
+    /// Light linear in (s, t) is even (the leaf's mean and the display's interpolation hold it);
+    /// a shadow's edge along the node's axis is not, though its four quadrants are linear; a node
+    /// wholly in shadow is even.
+    #[test]
+    fn linear_light_is_even_and_a_shadow_along_an_axis_is_not() {
+        // f = 10 + 4 s + 2 t at the quadrants' centres (±¼, ±¼), in `Node::children`'s order
+        let linear = [8.5, 9.5, 10.5, 9.5];
+        assert_eq!(unevenness(&linear, &linear, 9.5), 0.0);
+        let open = [10.0; 4];
+        assert_eq!(unevenness(&[10.0, 10.0, 0.0, 0.0], &open, 5.0), 5.0);
+        assert_eq!(unevenness(&[0.0; 4], &open, 0.0), 0.0);
+        // a corner quadrant lit alone: the twist
+        assert_eq!(unevenness(&[4.0, 0.0, 0.0, 0.0], &[4.0, 0.0, 0.0, 0.0], 1.0), 1.0);
+    }
+}
