@@ -30,6 +30,12 @@
 //! floor's first shot under the table's shadow errs by −0.9% without it and by −0.001% with it
 //! (the dense 0.5 m elements: +1.3%; `photometry_hierarchical.rs`).
 //!
+//! **Cost.** Every node costs each luminaire that faces it at least 16 points with a shadow ray
+//! (and, far from it, as many without), so the first shot grows as nodes × luminaires: on the
+//! office example (12 downlights, 6,748 nodes) it took 3.0 s of wall time on the shared 2-core
+//! machine under load, most of the solve. Reusing the parent's quadrant means, or one point per
+//! quadrant far from a luminaire, would cut it; neither is done yet.
+//!
 //! The oracle's radiosity takes the first shot too: the reference radiosity (mean E + ρH of the
 //! roots over 1 − mean ρ), the first pass's estimate (E + ρH + ρ B_ref), and new nodes start from
 //! their parent's radiosity plus ρ times the difference of their first shots, so the spread of a
