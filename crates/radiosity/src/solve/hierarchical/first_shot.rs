@@ -32,8 +32,8 @@
 //!
 //! **Cost.** Every node costs each luminaire that faces it at least 16 points with a shadow ray
 //! (and, far from it, as many without), so the first shot grows as nodes × luminaires: on the
-//! office example (12 downlights, 6,748 nodes) it took 3.0 s of wall time on the shared 2-core
-//! machine under load, most of the solve. Reusing the parent's quadrant means, or one point per
+//! office example (12 downlights, 6,748 nodes) it took 3.0 s of the 8.1 s the whole
+//! `radiosity illuminance` took, on the shared 2-core machine under load. Reusing the parent's quadrant means, or one point per
 //! quadrant far from a luminaire, would cut it; neither is done yet.
 //!
 //! The oracle's radiosity takes the first shot too: the reference radiosity (mean E + ρH of the
