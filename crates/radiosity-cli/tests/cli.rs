@@ -969,8 +969,8 @@ fn false_colour_images_in_lux_and_candela_with_a_legend() {
     assert!(!d.path().join("map.exr").exists());
 }
 
-/// Above 32 emitting polygons the direct mode interpolates the solution instead, says so, and
-/// the summary names the mode the image was made in, not the one asked for.
+/// 33 small emitting polygons (more than the 32 the direct mode once took) are rendered in the
+/// direct mode, with no fallback, and the summary names the mode the image was made in.
 #[test]
 fn the_summary_names_the_render_mode_used() {
     let d = tmpdir();
@@ -994,10 +994,10 @@ fn the_summary_names_the_render_mode_used() {
         .unwrap();
     let err = stderr(&o);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("interpolating the solution instead"), "{err}");
+    assert!(!err.contains("interpolating the solution instead"), "{err}");
     let line = err
         .lines()
         .find(|l| l.trim_start().starts_with("render "))
         .unwrap_or_default();
-    assert!(line.ends_with("Interpolate"), "{line}");
+    assert!(line.ends_with("Direct"), "{line}");
 }

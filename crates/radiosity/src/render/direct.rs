@@ -1,13 +1,26 @@
 //! Direct light at a point: the irradiance from every emitting polygon, in closed form over the
-//! part of the polygon that the point sees.
+//! part of the polygon that the point sees, with emitters of many polygons (a sphere lamp, an
+//! emissive mesh) integrated hierarchically from far away.
 //!
 //! Sources: the point-to-polygon factor of Baum, Rushmeier & Winget (1989)
-//! ([`point_to_polygon`]); the visible part of an area source found by clipping the source with
-//! its occluders projected from the point onto the source's plane (Nishita & Nakamae 1985,
-//! "Continuous tone representation of three-dimensional objects taking account of shadows and
-//! interreflection").
+//! ([`point_to_polygon`](crate::formfactor::analytic::point_to_polygon)); the visible part of an
+//! area source found by clipping the source with its occluders projected from the point onto the
+//! source's plane (Nishita & Nakamae 1985, "Continuous tone representation of three-dimensional
+//! objects taking account of shadows and interreflection"); a tree over the emitters cut per
+//! point (Walter et al. 2005, "Lightcuts"; tree.rs, cut.rs).
 //!
-//! Per luminaire (one emitting polygon) and shading point x:
+//! Per shading point x the emitter tree (tree.rs: polygons grouped by luminaire, the scene
+//! object, then split in space) is walked from its root (cut.rs):
+//! - a node wholly below x's horizon, or whose polygons all face away, gives nothing;
+//! - a node of one luminaire with at least [`MIN_CLUSTER`] polygons whose bounding sphere's
+//!   radius is at most [`CLUSTER_RATIO`] of its distance is taken as one source: its unoccluded
+//!   irradiance from a cut of its subtree (the far field of nodes within [`FAR_FIELD`], the
+//!   closed form of the polygons elsewhere), times its visible fraction: 1 when nothing but
+//!   the luminaire itself (if convex) lies in the shaft from x to its box, else the
+//!   kernel-weighted fraction of [`SHADOW_RAYS`] rays to points stratified over it by power;
+//! - any other node is opened, down to single polygons, each taken as below.
+//!
+//! Per polygon (a near one) and shading point x:
 //! 1. the factor of the whole polygon; zero when x is behind it or it is wholly below x's
 //!    horizon;
 //! 2. the occluders: the scene's triangles whose boxes meet the box of x and the polygon, and
@@ -23,10 +36,17 @@
 //! Steps 3 and 4 are [`PlanarSource::clipped_factor`], which the pair methods' exact
 //! visibility shares.
 //!
-//! Invariants: with no occluder in the pyramid the result is the closed form bit for bit; a
-//! point whose view of the polygon is wholly blocked gets zero; the visible factor never
-//! exceeds the unoccluded one (it is clamped to it). Results do not depend on thread count or
-//! order (the walk of the BVH is deterministic, and no randomness is used).
+//! Invariants: a point none of whose nodes is taken as one source gets the exhaustive sum of
+//! the polygons' visible factors ([`DirectLight::irradiance_exhaustive`]); with no occluder in
+//! the pyramid a polygon's result is the closed form bit for bit; a point whose view of every
+//! emitter is wholly blocked gets zero; the visible factor never exceeds the unoccluded one.
+//! Results do not depend on thread count or order: the tree depends only on the polygons, the
+//! walks are in a fixed order, and the shadow rays' stream is keyed by the point and the node.
+//!
+//! Error: a source node's far field is exact to first order; what is left is of order
+//! (r/ρ)² of the node's bound (tree.rs), within 1e-3 of the exhaustive sum at [`FAR_FIELD`] =
+//! 0.05 on the tests' sphere lamp and panels; its visible fraction is exact where the shaft is
+//! clear and carries the noise of [`SHADOW_RAYS`] stratified rays in its penumbra.
 //!
 //! Where the clipping does not apply: when more than [`MAX_OCCLUDERS`] triangles lie in the
 //! pyramid (a detailed model between the point and the light), the unoccluded factor is
@@ -35,21 +55,35 @@
 //!
 //! Departures: occluders that lie in the polygon's own plane, or in x's tangent plane, do not
 //! block (rays start on those planes); the boolean snaps coordinates to an integer grid, so a
-//! shadow edge moves by about 1e-15 of the polygon's size. A luminaire made of many
-//! triangles (a sphere lamp, an emissive mesh) is as many luminaires here: its cost grows with
-//! its triangle count.
+//! shadow edge moves by about 1e-15 of the polygon's size. A source node's visible fraction is
+//! one for all its bands.
 
 use crate::formfactor::visible::{ClipScratch, PlanarSource};
 use crate::geometry::sampling::Rng;
 use crate::geometry::Bvh;
 use crate::modeling::Surfaces;
 use glam::DVec3;
+use tree::Tree;
 
-/// The most emitting polygons the direct mode takes: each costs a closed form, an occluder query
-/// and maybe a 2D boolean at every shading point, so a scene with more (a sphere lamp of
-/// hundreds of triangles, an emissive mesh) is rendered by interpolating the solution instead,
-/// until such luminaires are integrated hierarchically by power.
-pub const MAX_LUMINAIRES: usize = 32;
+mod cut;
+mod merge;
+pub mod tree;
+
+/// The most emitting polygons the direct mode takes: the emitter tree keeps about 0.7 kB per
+/// polygon (two nodes with their moments), 0.7 GB at this bound; a scene with more is rendered
+/// by interpolating the solution instead ([`crate::render::mode_used`]).
+pub const MAX_LUMINAIRES: usize = 1 << 20;
+
+/// The largest ratio of a node's radius to its distance at which it is taken as one source
+/// (its visibility one shaft or one set of rays).
+pub const CLUSTER_RATIO: f64 = 0.25;
+
+/// The fewest polygons a node taken as one source has: fewer are each clipped exactly.
+pub const MIN_CLUSTER: u32 = 4;
+
+/// The largest ratio of a node's radius to its distance at which its far field stands for its
+/// polygons' closed forms in a source's unoccluded irradiance.
+pub const FAR_FIELD: f64 = 0.03;
 
 /// The most occluders one point's view of one luminaire is clipped by: beyond it (a detailed
 /// model between the point and the light, thousands of triangles in the pyramid) the visible
@@ -69,6 +103,9 @@ pub struct Luminaire {
     pub geometry: u32,
     /// Surface index.
     pub surface: u32,
+    /// The luminaire it is part of (the scene object): the emitter tree keeps one's polygons
+    /// together.
+    pub group: u32,
     /// Emitted radiosity per RGB band.
     pub emission: [f64; 3],
     /// A fan of triangles over the polygon and their cumulative area shares (shadow rays).
@@ -113,10 +150,17 @@ impl Luminaire {
             source,
             geometry,
             surface,
+            group: surface,
             emission,
             fan,
             cdf,
         })
+    }
+
+    /// The same, part of luminaire `group`.
+    pub fn in_group(mut self, group: u32) -> Luminaire {
+        self.group = group;
+        self
     }
 
     /// The point of the polygon at (u0, u1, u2) ∈ [0, 1)³, uniform by area.
@@ -131,6 +175,9 @@ impl Luminaire {
 /// Reusable buffers of [`DirectLight::irradiance`] (one per thread).
 #[derive(Debug, Default)]
 pub struct Scratch {
+    stack: Vec<u32>,
+    inner: Vec<u32>,
+    cut: Vec<(u32, f64)>,
     tris: Vec<[DVec3; 3]>,
     sides: Vec<(DVec3, f64)>,
     clip: ClipScratch,
@@ -139,6 +186,9 @@ pub struct Scratch {
 /// The luminaires of a scene and the triangles that shadow them.
 pub struct DirectLight {
     luminaires: Vec<Luminaire>,
+    tree: Tree,
+    /// The luminaire (group) of each geometry id that emits, [`tree::MIXED`] for the others.
+    geometry_group: Vec<u32>,
     bvh: Bvh,
     /// Photometric luminaires (IES or EULUMDAT files), shadowed by one ray per point of their
     /// opening (one for a point source).
@@ -158,14 +208,11 @@ impl DirectLight {
                 let e = &surface_emission[si];
                 let em = if e.len() == 1 { [e[0]; 3] } else { [e[0], e[1], e[2]] };
                 Luminaire::new(s.polygon.clone(), s.normal, s.geometry, si as u32, em)
+                    .map(|l| l.in_group(s.object as u32))
             })
             .collect();
         let (tris, tags) = surfaces.triangles();
-        DirectLight {
-            luminaires,
-            bvh: Bvh::build(&tris, &tags),
-            photometric: Vec::new(),
-        }
+        DirectLight::from_parts(luminaires, Bvh::build(&tris, &tags))
     }
 
     /// The same, with the scene's photometric luminaires too.
@@ -174,10 +221,21 @@ impl DirectLight {
         self
     }
 
-    /// Luminaires given directly, shadowed by `bvh` (triangles tagged by geometry id).
+    /// Luminaires given directly, shadowed by `bvh` (triangles tagged by geometry id); coplanar
+    /// pieces of one luminaire that make one simple polygon are joined into it (merge.rs).
     pub fn from_parts(luminaires: Vec<Luminaire>, bvh: Bvh) -> DirectLight {
+        // every piece's geometry, joined or not, is its luminaire's
+        let top = luminaires.iter().map(|l| l.geometry as usize + 1).max().unwrap_or(0);
+        let mut geometry_group = vec![tree::MIXED; top];
+        for l in &luminaires {
+            geometry_group[l.geometry as usize] = l.group;
+        }
+        let luminaires = merge::join_coplanar(luminaires);
+        let tree = Tree::build(&luminaires);
         DirectLight {
             luminaires,
+            tree,
+            geometry_group,
             bvh,
             photometric: Vec::new(),
         }
@@ -188,7 +246,7 @@ impl DirectLight {
         self.luminaires.is_empty() && self.photometric.is_empty()
     }
 
-    /// The number of luminaires (emitting polygons).
+    /// The number of luminaires (emitting polygons, coplanar pieces joined).
     pub fn len(&self) -> usize {
         self.luminaires.len()
     }
@@ -203,17 +261,20 @@ impl DirectLight {
         &self.bvh
     }
 
-    /// Irradiance per RGB band at x (unit normal n) on geometry `own` of surface `surface`:
-    /// Σ over luminaires of emission × visible factor (a luminaire does not light itself), plus
-    /// the photometric luminaires' I cos θ / d² where a shadow ray reaches them (per point of an
-    /// area luminaire's opening).
-    pub fn irradiance(&self, x: DVec3, n: DVec3, own: u32, surface: u32, scratch: &mut Scratch) -> [f64; 3] {
-        let e: f64 = self
-            .photometric
+    /// The photometric luminaires' irradiance at x (normal n, on geometry `own`): I cos θ / d²
+    /// where a shadow ray reaches them (per point of an area luminaire's opening).
+    fn photometric_irradiance(&self, x: DVec3, n: DVec3, own: u32) -> f64 {
+        self.photometric
             .iter()
             .map(|l| l.irradiance(x, n, own, Some(&self.bvh)))
-            .sum();
-        let mut h = [e; 3];
+            .sum()
+    }
+
+    /// [`DirectLight::irradiance`] without the tree: Σ over every emitting polygon of emission ×
+    /// visible factor (the reference the hierarchical walk is measured against; its cost grows
+    /// with the polygons).
+    pub fn irradiance_exhaustive(&self, x: DVec3, n: DVec3, own: u32, surface: u32, scratch: &mut Scratch) -> [f64; 3] {
+        let mut h = [self.photometric_irradiance(x, n, own); 3];
         for lum in &self.luminaires {
             if lum.surface == surface {
                 continue;
@@ -240,7 +301,7 @@ impl DirectLight {
         let size = (hi - lo).length();
         let tol = 1e-12 * size;
         let ignore = [own, lum.geometry];
-        let Scratch { tris, sides, clip } = scratch;
+        let Scratch { tris, sides, clip, .. } = scratch;
         src.side_planes(x, sides);
         let sides = &sides[..];
         let few = self.bvh.region_vertices(

@@ -343,13 +343,17 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         .then(|| DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires));
     let mut direct = None;
     if let (RenderMode::Direct, Some(smooth)) = (input.settings.mode, &smooth) {
-        let light = DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires);
-        if mode_used(RenderMode::Direct, light.len()) != RenderMode::Direct {
+        let emitting = input
+            .surface_emission
+            .iter()
+            .filter(|e| e.iter().any(|&v| v > 0.0))
+            .count();
+        if mode_used(RenderMode::Direct, emitting) != RenderMode::Direct {
             progress.message(&format!(
-                "render: {} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead",
-                light.len()
+                "render: {emitting} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead"
             ));
         } else {
+            let light = DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires);
             let indirect = match input.indirect {
                 Some(h) => h.to_vec(),
                 None => estimated_indirect(el, &light, input.radiosity),
@@ -465,7 +469,8 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
 }
 
 /// The mode an image is made in: `mode`, except that the direct mode interpolates the solution
-/// instead above [`MAX_LUMINAIRES`] emitting polygons.
+/// instead above [`MAX_LUMINAIRES`] emitting polygons (the emitter tree's memory; the walk's
+/// cost grows with the luminaires and the polygons near a point, not with all of them).
 pub fn mode_used(mode: RenderMode, emitting_polygons: usize) -> RenderMode {
     if mode == RenderMode::Direct && emitting_polygons > MAX_LUMINAIRES {
         RenderMode::Interpolate

@@ -178,10 +178,14 @@ mod tests {
         std::fs::write(d.path().join("a"), b"0123456789").unwrap();
         assert_eq!(smoke_run("t", 7, d.path(), 300, &|_| {}), Ok(300));
         // a body that panics on a byte no corpus file has: some mutation inserts it
-        let e = smoke_run("t", 7, d.path(), 300, &|x| assert!(!x.contains(&b'(')))
-            .unwrap_err();
-        assert!(e.starts_with("target t panicked on mutation ") && e.contains("key [0x5eed, 7, "), "{e}");
+        let e = smoke_run("t", 7, d.path(), 300, &|x| assert!(!x.contains(&b'('))).unwrap_err();
+        assert!(
+            e.starts_with("target t panicked on mutation ") && e.contains("key [0x5eed, 7, "),
+            "{e}"
+        );
         let empty = tempfile::tempdir().unwrap();
-        assert!(smoke_run("t", 7, empty.path(), 1, &|_| {}).unwrap_err().contains("no readable corpus"));
+        assert!(smoke_run("t", 7, empty.path(), 1, &|_| {})
+            .unwrap_err()
+            .contains("no readable corpus"));
     }
 }

@@ -6,6 +6,7 @@
 mod adaptive;
 mod bvh;
 mod direct_light;
+mod direct_many;
 mod exact_formfactor;
 mod formats;
 mod fuzz_corpus;

@@ -19,7 +19,18 @@ impl Bvh {
         may_box: impl Fn(DVec3, DVec3) -> bool,
         may_tri: impl Fn(&[DVec3; 3]) -> bool,
     ) -> bool {
-        self.walk_region(ignore, may_box, |_, v| may_tri(v))
+        self.walk_region(|t| ignore.contains(&t), may_box, |_, v| may_tri(v))
+    }
+
+    /// [`Bvh::any_in_region`] with the triangles to skip given by their tag: `skip(tag)` true
+    /// leaves the triangle out (a luminaire's own triangles, say, of which there are many).
+    pub fn any_in_region_skipping(
+        &self,
+        skip: impl Fn(u32) -> bool,
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        may_tri: impl Fn(&[DVec3; 3]) -> bool,
+    ) -> bool {
+        self.walk_region(skip, may_box, |_, v| may_tri(v))
     }
 
     /// The triangles of [`Bvh::any_in_region`], as handles for [`Bvh::occluded_among`], into
@@ -34,12 +45,16 @@ impl Bvh {
         out: &mut Vec<u32>,
     ) -> bool {
         out.clear();
-        !self.walk_region(ignore, may_box, |lane, v| {
-            if may_tri(v) {
-                out.push(lane);
-            }
-            out.len() > max
-        })
+        !self.walk_region(
+            |t| ignore.contains(&t),
+            may_box,
+            |lane, v| {
+                if may_tri(v) {
+                    out.push(lane);
+                }
+                out.len() > max
+            },
+        )
     }
 
     /// The vertices of the triangles of [`Bvh::any_in_region`] into `out` (cleared first), in
@@ -54,21 +69,29 @@ impl Bvh {
         out: &mut Vec<[DVec3; 3]>,
     ) -> bool {
         out.clear();
-        !self.walk_region(ignore, may_box, |_, v| {
-            if may_tri(v) {
-                out.push(*v);
-            }
-            out.len() > max
-        })
+        !self.walk_region(
+            |t| ignore.contains(&t),
+            may_box,
+            |_, v| {
+                if may_tri(v) {
+                    out.push(*v);
+                }
+                out.len() > max
+            },
+        )
     }
 
     /// The input indices of every triangle of [`Bvh::any_in_region`] into `out` (cleared first).
     pub fn region_prims(&self, ignore: &[u32], may_box: impl Fn(DVec3, DVec3) -> bool, out: &mut Vec<u32>) {
         out.clear();
-        self.walk_region(ignore, may_box, |lane, _| {
-            out.push(self.lane_prim[lane as usize]);
-            false
-        });
+        self.walk_region(
+            |t| ignore.contains(&t),
+            may_box,
+            |lane, _| {
+                out.push(self.lane_prim[lane as usize]);
+                false
+            },
+        );
     }
 
     /// The triangles of `among` (handles from [`Bvh::region_triangles`]) that `may_tri` accepts,
@@ -98,10 +121,11 @@ impl Bvh {
     }
 
     /// Walks the subtrees whose boxes `may_box` accepts and calls `visit(handle, vertices)` for
-    /// each of their triangles not tagged in `ignore`, until it returns true (then true).
+    /// each of their triangles whose tag `skip` does not leave out, until it returns true (then
+    /// true).
     fn walk_region(
         &self,
-        ignore: &[u32],
+        skip: impl Fn(u32) -> bool,
         may_box: impl Fn(DVec3, DVec3) -> bool,
         mut visit: impl FnMut(u32, &[DVec3; 3]) -> bool,
     ) -> bool {
@@ -127,7 +151,7 @@ impl Bvh {
                     let (first, k) = (n.child[s] as usize, n.count[s] as usize);
                     let verts = &self.verts[9 * first..9 * (first + k)];
                     for l in 0..k {
-                        if ignore.contains(&self.lane_tag[first + l]) {
+                        if skip(self.lane_tag[first + l]) {
                             continue;
                         }
                         let v: [DVec3; 3] = std::array::from_fn(|vi| {
