@@ -69,9 +69,11 @@ mod cut;
 mod merge;
 pub mod tree;
 
-/// The most emitting polygons the direct mode takes: the emitter tree keeps about 0.7 kB per
-/// polygon (two nodes with their moments), 0.7 GB at this bound; a scene with more is rendered
-/// by interpolating the solution instead ([`crate::render::mode_used`]).
+/// The most emitting polygons the direct mode takes: the emitter tree and its polygons keep
+/// about 1.5 kB per emitting polygon (two nodes of under 480 bytes with their moments, and the
+/// polygon's own frame and fan), 1.5 GB at this bound; a scene with more is rendered by
+/// interpolating the solution instead ([`crate::render::mode_used`]). The walk's cost does not
+/// set it: it grows with the luminaires and the polygons near a point.
 pub const MAX_LUMINAIRES: usize = 1 << 20;
 
 /// The largest ratio of a node's radius to its distance at which it is taken as one source

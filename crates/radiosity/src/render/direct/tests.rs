@@ -149,3 +149,28 @@ fn many_occluders_fall_back_to_shadow_rays_near_the_exact_answer() {
     // the same point gives the same answer (the rays are keyed by the point)
     assert_eq!(f, dl.visible_factor(&lum, DVec3::ZERO, DVec3::Y, 0, &mut s));
 }
+
+/// The node size that [`MAX_LUMINAIRES`]'s memory figure counts on.
+#[test]
+fn a_tree_node_is_under_480_bytes() {
+    assert!(
+        std::mem::size_of::<tree::Node>() <= 480,
+        "{}",
+        std::mem::size_of::<tree::Node>()
+    );
+}
+
+/// The mode used: direct for any number of emitting polygons up to the bound, interpolated
+/// above it; the other modes as asked.
+#[test]
+fn the_direct_mode_takes_emitters_up_to_the_bound() {
+    use crate::render::mode_used;
+    use crate::scene::RenderMode;
+    assert_eq!(mode_used(RenderMode::Direct, 33), RenderMode::Direct);
+    assert_eq!(mode_used(RenderMode::Direct, MAX_LUMINAIRES), RenderMode::Direct);
+    assert_eq!(
+        mode_used(RenderMode::Direct, MAX_LUMINAIRES + 1),
+        RenderMode::Interpolate
+    );
+    assert_eq!(mode_used(RenderMode::Gather, MAX_LUMINAIRES + 1), RenderMode::Gather);
+}

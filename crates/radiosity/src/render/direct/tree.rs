@@ -233,26 +233,25 @@ impl Tree {
 /// longest axis), returns where the second starts.
 fn split_groups(range: &mut [u32], items: &[Item]) -> usize {
     let mut groups: Vec<(u32, DVec3, f64)> = Vec::new();
+    let mut index: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
     for &i in range.iter() {
         let it = &items[i as usize];
-        match groups.iter_mut().find(|g| g.0 == it.group) {
-            Some(g) => {
-                g.1 += it.centroid * it.area;
-                g.2 += it.area;
-            }
-            None => groups.push((it.group, it.centroid * it.area, it.area)),
-        }
+        let k = *index.entry(it.group).or_insert_with(|| {
+            groups.push((it.group, DVec3::ZERO, 0.0));
+            groups.len() - 1
+        });
+        groups[k].1 += it.centroid * it.area;
+        groups[k].2 += it.area;
     }
     let centre = |g: &(u32, DVec3, f64)| g.1 / g.2.max(1e-300);
     let axis = longest_axis(groups.iter().map(centre));
     groups.sort_by(|a, b| centre(a)[axis].total_cmp(&centre(b)[axis]).then(a.0.cmp(&b.0)));
-    let rank = |g: u32| groups.iter().position(|x| x.0 == g).unwrap_or(0);
     let half = groups.len() / 2;
-    range.sort_by_key(|&i| (rank(items[i as usize].group) >= half, i));
-    range
-        .iter()
-        .position(|&i| rank(items[i as usize].group) >= half)
-        .unwrap_or(range.len() / 2)
+    let second: std::collections::HashMap<u32, bool> =
+        groups.iter().enumerate().map(|(k, g)| (g.0, k >= half)).collect();
+    let upper = |i: u32| second.get(&items[i as usize].group).copied().unwrap_or(false);
+    range.sort_by_key(|&i| (upper(i), i));
+    range.iter().position(|&i| upper(i)).unwrap_or(range.len() / 2)
 }
 
 /// The sums and bounds of the polygons of `range` (first, children and group left to the caller).
