@@ -16,8 +16,9 @@
 //!   radius is at most [`CLUSTER_RATIO`] of its distance is taken as one source: its unoccluded
 //!   irradiance from a cut of its subtree (the far field of nodes within [`FAR_FIELD`], the
 //!   closed form of the polygons elsewhere), times its visible fraction: 1 when nothing but
-//!   the luminaire itself (if convex) lies in the shaft from x to its box, else the
-//!   kernel-weighted fraction of [`SHADOW_RAYS`] rays to points stratified over it by power;
+//!   the luminaire itself (if convex) lies in the shaft from x to its box, or when all of
+//!   [`SHADOW_RAYS`] rays to points stratified over that cut reach it; where some do not (a
+//!   penumbra or an umbra) the node is opened;
 //! - any other node is opened, down to single polygons, each taken as below.
 //!
 //! Per polygon (a near one) and shading point x:
@@ -45,8 +46,9 @@
 //!
 //! Error: a source node's far field is exact to first order; what is left is of order
 //! (r/ρ)² of the node's bound (tree.rs), within 1e-3 of the exhaustive sum at [`FAR_FIELD`] =
-//! 0.05 on the tests' sphere lamp and panels; its visible fraction is exact where the shaft is
-//! clear and carries the noise of [`SHADOW_RAYS`] stratified rays in its penumbra.
+//! 0.03 on the tests' sphere lamp and panels; its visible fraction is exact where the shaft is
+//! clear; where it is not and all rays reach the node, a sliver hidden from every ray is
+//! missed (1.3e-2 at the 99th percentile of a room with three sphere lamps, docs/performance.md).
 //!
 //! Where the clipping does not apply: when more than [`MAX_OCCLUDERS`] triangles lie in the
 //! pyramid (a detailed model between the point and the light), the unoccluded factor is

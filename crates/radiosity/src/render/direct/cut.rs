@@ -120,8 +120,8 @@ impl DirectLight {
     /// The visible fraction of node `i` from x (normal n, on geometry `own`): 1 when nothing
     /// that may block lies in the shaft from x to the node's box (the luminaire's own triangles
     /// do not count when it is convex, nor do triangles wholly below x's tangent plane); else 1
-    /// or 0 when [`SHADOW_RAYS`] rays to points stratified over the `cut` of its unoccluded light
-    /// all agree, and `None` (a penumbra: open the node) when they do not.
+    /// when [`SHADOW_RAYS`] rays to points stratified over the `cut` of its unoccluded light all
+    /// reach it, and `None` (open the node) when some do not.
     fn cluster_visible(&self, i: u32, x: DVec3, n: DVec3, own: u32, cut: &[(u32, f64)]) -> Option<f64> {
         let node = &self.tree.nodes[i as usize];
         // Step: the shaft
@@ -151,8 +151,8 @@ impl DirectLight {
         self.cluster_rays(i, x, n, own, cut)
     }
 
-    /// Whether [`SHADOW_RAYS`] rays from x over `cut` all reach node `i` (Some(1)) or none does
-    /// (Some(0)); `None` when they disagree. A ray goes to a point y of cut node j drawn with
+    /// Whether [`SHADOW_RAYS`] rays from x over `cut` all reach node `i` (Some(1)); `None` when
+    /// some do not. A ray goes to a point y of cut node j drawn with
     /// probability share_j / Σ share × (its power density over j's power); rays to points
     /// below x's horizon or on polygons facing away do not count.
     fn cluster_rays(&self, i: u32, x: DVec3, n: DVec3, own: u32, cut: &[(u32, f64)]) -> Option<f64> {
@@ -196,6 +196,7 @@ impl DirectLight {
                 return None;
             }
         }
-        Some(if hidden { 0.0 } else { 1.0 })
+        // all hidden is no proof of an umbra (a sliver past an edge that no ray met): open it
+        (!hidden).then_some(1.0)
     }
 }
