@@ -6,15 +6,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-echo "== the core's module import graph has no loops (scripts/check_imports.py)"
+echo "== the core's module import graph has no loops (scripts/check_imports.py) (at ${SECONDS} s)"
 "${PYTHON:-python3}" scripts/check_imports.py
 
 if [ -z "${RADIOSITY_SKIP_RUST:-}" ]; then
-  echo "== cargo test --release --workspace"
+  echo "== cargo test --release --workspace (at ${SECONDS} s)"
   cargo test --release --workspace
 fi
 
-echo "== Python package (crates/radiosity-py) into target/python-venv"
+echo "== Python package (crates/radiosity-py) into target/python-venv (at ${SECONDS} s)"
 PYTHON="${PYTHON:-python3}"
 if ! command -v "$PYTHON" >/dev/null 2>&1; then
   echo "python3 is missing: the Python tests need Python 3.9 or newer" >&2
@@ -24,7 +24,7 @@ VENV=target/python-venv
 if [ ! -x "$VENV/bin/python" ]; then
   "$PYTHON" -m venv "$VENV"
 fi
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.9,<2" numpy pytest scipy tqdm mypy
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check "maturin>=1.9,<2" numpy pytest pytest-xdist scipy tqdm mypy
 # the wheel is built by maturin from crates/radiosity-py alone: with the workspace's features in
 # every shared dependency it reuses the core compiled above instead of compiling it again
 "$VENV/bin/python" scripts/check_features.py
@@ -35,13 +35,14 @@ export PATH="$PWD/$VENV/bin:$PATH"
 # tests run on a real LocalCluster
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation "./crates/radiosity-py[distributed]"
 
-echo "== pytest tests/python"
+echo "== pytest tests/python (at ${SECONDS} s)"
 # no __pycache__ beside the tests (pytest.ini turns off .pytest_cache): the tests write only
 # into their temporary folders; RADIOSITY_NO_SKIPS (tests/python/conftest.py): a skipped test
-# fails the run, every optional dependency is installed above
-RADIOSITY_NO_SKIPS=1 PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -q tests/python
+# fails the run, every optional dependency is installed above; two processes (pytest-xdist):
+# much of a test is start-up (LocalClusters, subprocesses), 45 s serially against 25 s
+RADIOSITY_NO_SKIPS=1 PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -q -n 2 tests/python
 
-echo "== viewer end to end in headless Chromium (web/tests/e2e.mjs)"
+echo "== viewer end to end in headless Chromium (web/tests/e2e.mjs) (at ${SECONDS} s)"
 if ! command -v node >/dev/null 2>&1; then
   echo "node is missing: the viewer needs Node.js 20 or newer (https://nodejs.org)" >&2
   exit 1
@@ -63,4 +64,15 @@ export CHROMIUM
 # build -p radiosity-cli` would unify other features and rebuild half the dependencies)
 cargo test --release --workspace --no-run
 (cd web && { [ -d node_modules ] || npm ci --no-audit --no-fund --loglevel=error; })
+# the criterion benches (crates/radiosity-bench, which `cargo test` does not build) must still
+# compile: built beside the browser test, which leaves a core mostly idle
+BENCH_LOG="$(mktemp)"
+cargo test --release --workspace --bench cornell --bench bvh --no-run >"$BENCH_LOG" 2>&1 &
+BENCH_PID=$!
+trap 'kill "$BENCH_PID" 2>/dev/null || true; rm -f "$BENCH_LOG"' EXIT
 node web/tests/e2e.mjs
+echo "== the criterion benches compile (at ${SECONDS} s)"
+if ! wait "$BENCH_PID"; then
+  cat "$BENCH_LOG" >&2
+  exit 1
+fi
