@@ -63,65 +63,11 @@ fn shadows(lums: &[Luminaire], extra: &[[DVec3; 3]]) -> Bvh {
 /// An icosphere of radius `r` about `c`: the icosahedron subdivided `levels` times (20 · 4^levels
 /// faces), faces facing out, each its own geometry id from 1, luminaire 0, emission `e`.
 fn icosphere(c: DVec3, r: f64, levels: u32, e: f64) -> Vec<Luminaire> {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut f: Vec<[usize; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid = std::collections::HashMap::new();
-        let mut half = |a: usize, b: usize, v: &mut Vec<DVec3>| {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                v.push(((v[a] + v[b]) / 2.0).normalize());
-                v.len() - 1
-            })
-        };
-        let mut next = Vec::new();
-        for [a, b, cc] in f {
-            let (ab, bc, ca) = (half(a, b, &mut v), half(b, cc, &mut v), half(cc, a, &mut v));
-            next.extend([[a, ab, ca], [b, bc, ab], [cc, ca, bc], [ab, bc, ca]]);
-        }
-        f = next;
-    }
+    let (v, f) = radiosity::modeling::primitives::icosphere(levels);
     f.iter()
         .enumerate()
         .map(|(i, t)| {
-            let p: Vec<DVec3> = t.iter().map(|&k| c + v[k] * r).collect();
+            let p: Vec<DVec3> = t.iter().map(|&k| c + v[k as usize] * r).collect();
             let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
             Luminaire::new(p, n, i as u32 + 1, i as u32 + 1, [e; 3])
                 .unwrap()

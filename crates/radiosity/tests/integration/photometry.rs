@@ -262,20 +262,7 @@ fn cie_171_test_case_1_point_source_over_a_plane() {
         let el = pipeline::elements(&s, &surfaces).unwrap();
         assert_eq!(el.first_shot.len(), el.len());
         for i in 0..el.len() {
-            let q = el.corners[i].map(|c| el.vertices[c as usize]);
-            let (lo, hi) = (
-                q.iter().fold(glam::DVec3::INFINITY, |a, b| a.min(*b)),
-                q.iter().fold(glam::DVec3::NEG_INFINITY, |a, b| a.max(*b)),
-            );
-            let m = 40;
-            let mut mean = 0.0;
-            for a in 0..m {
-                for b in 0..m {
-                    let x = lo.x + (hi.x - lo.x) * (a as f64 + 0.5) / m as f64;
-                    let z = lo.z + (hi.z - lo.z) * (b as f64 + 0.5) / m as f64;
-                    mean += exact(x, z) / (m * m) as f64;
-                }
-            }
+            let (_, _, mean) = crate::photometry::mean_over_floor_element(&el, i, &exact);
             assert!(
                 close(el.first_shot[i], mean, 1e-3),
                 "{d:?} element {i}: {} vs {mean}",
@@ -330,14 +317,7 @@ fn a_closed_room_receives_the_luminaires_whole_flux_in_any_unit() {
     let d = Distribution::CosPower(1);
     let i0 = 800.0;
     // cd per 1000 lm of a 4000 lm lamp: I = 4 × the value
-    let text = ldt_text(
-        1,
-        1,
-        &angles(0.0, 180.0, 1.0),
-        4000.0,
-        100.0 * d.flux(i0) / 4000.0,
-        |_, g| d.at(g, i0 / 4.0),
-    );
+    let text = crate::photometry::cosine_lamp_ldt(i0);
     write(dir.path(), "lamp.ldt", &text);
     for (unit, k) in [("m", 1.0), ("mm", 1000.0), ("ft", 1.0 / 0.3048)] {
         // the emitter scene's 6 m room, its panel dark, with the luminaire below the panel
@@ -768,4 +748,42 @@ fn cie_171_lambertian_rectangle_to_parallel_and_perpendicular_planes() {
             );
         }
     }
+}
+
+/// The mean of `exact(x, z)` over element `i` of a horizontal floor (its x–z bounding box, 40 × 40
+/// midpoints), with that box.
+pub(crate) fn mean_over_floor_element(
+    el: &radiosity::mesh::Elements,
+    i: usize,
+    exact: &dyn Fn(f64, f64) -> f64,
+) -> (glam::DVec3, glam::DVec3, f64) {
+    let q = el.corners[i].map(|c| el.vertices[c as usize]);
+    let (lo, hi) = (
+        q.iter().fold(glam::DVec3::INFINITY, |a, b| a.min(*b)),
+        q.iter().fold(glam::DVec3::NEG_INFINITY, |a, b| a.max(*b)),
+    );
+    let m = 40;
+    let mut mean = 0.0;
+    for a in 0..m {
+        for b in 0..m {
+            let x = lo.x + (hi.x - lo.x) * (a as f64 + 0.5) / m as f64;
+            let z = lo.z + (hi.z - lo.z) * (b as f64 + 0.5) / m as f64;
+            mean += exact(x, z) / (m * m) as f64;
+        }
+    }
+    (lo, hi, mean)
+}
+
+/// A EULUMDAT file of a cos γ distribution of peak `i0` cd (its one lamp of 4,000 lm, the table
+/// per 1,000 lm: I₀/4), rotationally symmetric, every degree.
+pub(crate) fn cosine_lamp_ldt(i0: f64) -> String {
+    let d = Distribution::CosPower(1);
+    ldt_text(
+        1,
+        1,
+        &angles(0.0, 180.0, 1.0),
+        4000.0,
+        100.0 * d.flux(i0) / 4000.0,
+        |_, g| d.at(g, i0 / 4.0),
+    )
 }

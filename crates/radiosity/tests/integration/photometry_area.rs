@@ -12,7 +12,7 @@ use radiosity::photometry::luminaire::{first_shot, Patch};
 use radiosity::photometry::opening::Opening;
 use radiosity::pipeline;
 use radiosity::scene;
-use radiosity::testing::photometry::{angles, ldt_text, Distribution};
+use radiosity::testing::photometry::Distribution;
 use std::f64::consts::PI;
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
@@ -143,14 +143,7 @@ fn a_closed_room_receives_an_area_luminaires_whole_flux_in_any_shape() {
     let dir = tempfile::tempdir().unwrap();
     let d = Distribution::CosPower(1);
     let i0 = 800.0;
-    let text = ldt_text(
-        1,
-        1,
-        &angles(0.0, 180.0, 1.0),
-        4000.0,
-        100.0 * d.flux(i0) / 4000.0,
-        |_, g| d.at(g, i0 / 4.0),
-    );
+    let text = crate::photometry::cosine_lamp_ldt(i0);
     write(dir.path(), "lamp.ldt", &text);
     for opening in [
         "",

@@ -36,20 +36,7 @@ fn hierarchical_leaves_take_the_point_sources_light_over_their_own_area() {
         let el = &solved.elements;
         assert_eq!(el.first_shot.len(), el.len());
         for i in 0..el.len() {
-            let q = el.corners[i].map(|c| el.vertices[c as usize]);
-            let (lo, hi) = (
-                q.iter().fold(glam::DVec3::INFINITY, |a, b| a.min(*b)),
-                q.iter().fold(glam::DVec3::NEG_INFINITY, |a, b| a.max(*b)),
-            );
-            let m = 40;
-            let mut mean = 0.0;
-            for a in 0..m {
-                for b in 0..m {
-                    let x = lo.x + (hi.x - lo.x) * (a as f64 + 0.5) / m as f64;
-                    let z = lo.z + (hi.z - lo.z) * (b as f64 + 0.5) / m as f64;
-                    mean += exact(x, z) / (m * m) as f64;
-                }
-            }
+            let (lo, hi, mean) = crate::photometry::mean_over_floor_element(el, i, &exact);
             assert!(
                 close(el.first_shot[i], mean, 1e-3),
                 "{d:?} leaf {i} ({lo} to {hi}): {} vs {mean}",
