@@ -67,13 +67,19 @@ pub struct Surfaces {
 impl Surfaces {
     /// Triangles of every geometric polygon (front sides), tagged with the polygon's geometry id.
     pub fn triangles(&self) -> (Vec<[DVec3; 3]>, Vec<u32>) {
+        self.front_triangles(|_, s| s.geometry)
+    }
+
+    /// The front sides' triangles as [`Surfaces::triangles`], each tagged by `tag(index, surface)`
+    /// (the index into `surfaces`).
+    pub fn front_triangles(&self, tag: impl Fn(usize, &Surface) -> u32) -> (Vec<[DVec3; 3]>, Vec<u32>) {
         let mut tris = Vec::new();
         let mut tags = Vec::new();
-        for s in self.surfaces.iter().filter(|s| !s.back) {
+        for (i, s) in self.surfaces.iter().enumerate().filter(|(_, s)| !s.back) {
             if let Some(t) = crate::geometry::polygon::triangulate(&s.polygon) {
                 for t in t {
                     tris.push([s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]);
-                    tags.push(s.geometry);
+                    tags.push(tag(i, s));
                 }
             }
         }

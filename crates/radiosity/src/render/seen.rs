@@ -15,14 +15,7 @@ use rayon::prelude::*;
 pub fn surfaces_seen(camera: &Camera, surfaces: &Surfaces) -> Result<Vec<Option<usize>>> {
     let cam = CameraRays::new(camera)?;
     // the front sides; a two-sided polygon's back surface follows its front one in the list
-    let mut tris = Vec::new();
-    let mut tags = Vec::new();
-    for (i, s) in surfaces.surfaces.iter().enumerate().filter(|(_, s)| !s.back) {
-        for t in crate::geometry::polygon::triangulate(&s.polygon).unwrap_or_default() {
-            tris.push([s.polygon[t[0]], s.polygon[t[1]], s.polygon[t[2]]]);
-            tags.push(i as u32);
-        }
-    }
+    let (tris, tags) = surfaces.front_triangles(|i, _| i as u32);
     let bvh = Bvh::build(&tris, &tags);
     let eps = 1e-9 * surfaces.diagonal.max(1e-300);
     let (w, h) = (camera.width as usize, camera.height as usize);
