@@ -455,6 +455,7 @@ fn apply_overrides(scene: &mut Scene, a: &RenderArgs) {
     }
     if let Some(m) = a.mode {
         scene.render.mode = m;
+        scene.render.direct_any_objects = m == radiosity::scene::RenderMode::Direct;
     }
     if let Some(s) = a.spp {
         scene.render.samples_per_pixel = s;

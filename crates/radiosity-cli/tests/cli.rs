@@ -1029,8 +1029,9 @@ fn false_colour_images_in_lux_and_candela_with_a_legend() {
     assert!(!d.path().join("map.exr").exists());
 }
 
-/// 33 small emitting polygons (more than the 32 the direct mode once took) are rendered in the
-/// direct mode, with no fallback, and the summary names the mode the image was made in.
+/// 33 small emitting polygons, each its own object (more than the 16 luminaires the direct mode
+/// takes by default): the default image interpolates and says why, `--mode direct` keeps the
+/// direct mode, and the summary names the mode each image was made in.
 #[test]
 fn the_summary_names_the_render_mode_used() {
     let d = tmpdir();
@@ -1045,19 +1046,23 @@ fn the_summary_names_the_render_mode_used() {
     }
     let scene = d.path().join("scene.toml");
     std::fs::write(&scene, &text).unwrap();
-    let o = bin()
-        .arg("render")
-        .arg(&scene)
-        .arg("-o")
-        .arg(d.path().join("out.png"))
-        .output()
-        .unwrap();
-    let err = stderr(&o);
-    assert!(o.status.success(), "{err}");
-    assert!(!err.contains("interpolating the solution instead"), "{err}");
-    let line = err
-        .lines()
-        .find(|l| l.trim_start().starts_with("render "))
-        .unwrap_or_default();
-    assert!(line.ends_with("Direct"), "{line}");
+    for (args, mode) in [(&[][..], "Interpolate"), (&["--mode", "direct"][..], "Direct")] {
+        let o = bin()
+            .arg("render")
+            .arg(&scene)
+            .args(args)
+            .arg("-o")
+            .arg(d.path().join("out.png"))
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert!(o.status.success(), "{err}");
+        let fallback = "34 emitting objects are more than the direct mode takes by default (16); interpolating the solution instead";
+        assert_eq!(err.contains(fallback), mode == "Interpolate", "{err}");
+        let line = err
+            .lines()
+            .find(|l| l.trim_start().starts_with("render "))
+            .unwrap_or_default();
+        assert!(line.ends_with(mode), "{line}");
+    }
 }

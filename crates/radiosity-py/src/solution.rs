@@ -115,6 +115,7 @@ impl Solution {
         }
         if let Some(m) = mode {
             scene.render.mode = parse_enum::<RenderMode>(py, "mode", m)?;
+            scene.render.direct_any_objects = scene.render.mode == RenderMode::Direct;
         }
         let s = &self.solved;
         let indirect = (scene.render.mode == RenderMode::Direct)

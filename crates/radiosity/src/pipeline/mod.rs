@@ -528,7 +528,12 @@ pub fn surface_emission(scene: &Scene, surfaces: &Surfaces) -> Vec<Vec<f64>> {
 
 /// The mode the image of `scene` (with these surfaces) is made in ([`render::mode_used`]).
 pub fn render_mode(scene: &Scene, surfaces: &Surfaces) -> RenderMode {
-    render::mode_used(scene.render.mode, emitting_polygons(scene, surfaces))
+    let objects = if scene.render.direct_any_objects {
+        0
+    } else {
+        render::emitting_objects(surfaces, &surface_emission(scene, surfaces))
+    };
+    render::mode_used(scene.render.mode, emitting_polygons(scene, surfaces), objects)
 }
 
 /// How many of the surfaces emit in some band.
@@ -653,7 +658,7 @@ pub fn pixel_values(
         PixelQuantity::Illuminance => {
             let max = render::direct::MAX_LUMINAIRES;
             let emitting = emitting_polygons(scene, &solved.surfaces);
-            if render::mode_used(RenderMode::Direct, emitting) != RenderMode::Direct {
+            if render::mode_used(RenderMode::Direct, emitting, 0) != RenderMode::Direct {
                 return Err(crate::error::Error::Invalid {
                     message: format!(
                         "an illuminance image takes at most {max} emitting polygons (the direct mode's), and this scene has {emitting}"
@@ -666,6 +671,7 @@ pub fn pixel_values(
             el.reflectance.fill(1.0);
             el.emission.fill(0.0);
             s.to_mut().render.mode = RenderMode::Direct;
+            s.to_mut().render.direct_any_objects = true;
             (std::borrow::Cow::Owned(el), reflected, std::f64::consts::PI)
         }
     };

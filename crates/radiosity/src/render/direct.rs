@@ -13,13 +13,18 @@
 //! object, then split in space) is walked from its root (cut.rs):
 //! - a node wholly below x's horizon, or whose polygons all face away, gives nothing;
 //! - a node of one luminaire with at least [`MIN_CLUSTER`] polygons whose bounding sphere's
-//!   radius is at most [`CLUSTER_RATIO`] of its distance is taken as one source: its unoccluded
-//!   irradiance from a cut of its subtree (the far field of nodes within [`FAR_FIELD`], the
-//!   closed form of the polygons elsewhere), times its visible fraction: 1 when nothing but
-//!   the luminaire itself (if convex) lies in the shaft from x to its box, or when all of
-//!   [`SHADOW_RAYS`] rays to points stratified over that cut reach it; where some do not (a
-//!   penumbra or an umbra) the node is opened;
-//! - any other node is opened, down to single polygons, each taken as below.
+//!   radius is at most [`CLUSTER_RATIO`] of its distance is asked how it is seen past the
+//!   triangles in the shaft from x to its box (ball.rs, no ray cast): wholly hidden by one
+//!   triangle (its bounding ball or box in that triangle's shadow), it gives nothing; clear
+//!   (no triangle can meet a segment from x to its ball; the luminaire's own triangles do not
+//!   count when it is convex), it is taken as one source: its unoccluded irradiance from a cut
+//!   of its subtree (the far field of nodes within [`FAR_FIELD`], the closed form of the
+//!   polygons elsewhere); partly hidden (a penumbra, or an umbra no single triangle casts), it
+//!   is opened;
+//! - any other node of at least [`MIN_CLUSTER`] polygons within [`HIDDEN_RATIO`] (several
+//!   luminaires, say the lamps of other rooms) gives nothing where one triangle hides it all,
+//!   and is opened otherwise;
+//! - a node of fewer polygons is opened, down to single polygons, each taken as below.
 //!
 //! Per polygon (a near one) and shading point x:
 //! 1. the factor of the whole polygon; zero when x is behind it or it is wholly below x's
@@ -42,23 +47,24 @@
 //! the pyramid a polygon's result is the closed form bit for bit; a point whose view of every
 //! emitter is wholly blocked gets zero; the visible factor never exceeds the unoccluded one.
 //! Results do not depend on thread count or order: the tree depends only on the polygons, the
-//! walks are in a fixed order, and the shadow rays' stream is keyed by the point and the node.
+//! walks are in a fixed order, and the shadow rays' stream is keyed by the point and the
+//! polygon.
 //!
-//! Error: a source node's far field is exact to first order; what is left is of order
-//! (r/ρ)² of the node's bound (tree.rs), within 1e-3 of the exhaustive sum at [`FAR_FIELD`] =
-//! 0.03 on the tests' sphere lamp and panels; its visible fraction is exact where the shaft is
-//! clear; where it is not and all rays reach the node, a sliver hidden from every ray is
-//! missed (1.3e-2 at the 99th percentile of a room with three sphere lamps, docs/performance.md).
+//! Error: a node is taken as one source only where its visibility is proven, so the walk's
+//! only error against the exhaustive sum is the far field's: exact to first order, what is left
+//! is of order (r/ρ)² of the node's bound (tree.rs); at [`FAR_FIELD`] = 0.03 a room with three
+//! sphere lamps is within 3.7e-5 of the exhaustive sum on average, 1.2e-4 at the 99th
+//! percentile and 2.7e-4 at worst (docs/performance.md).
 //!
 //! Where the clipping does not apply: when more than [`MAX_OCCLUDERS`] triangles lie in the
-//! pyramid (a detailed model between the point and the light), the unoccluded factor is
-//! multiplied by the kernel-weighted visible fraction of [`SHADOW_RAYS`] stratified shadow
-//! rays instead: penumbrae there carry that sampling's noise.
+//! pyramid of a single polygon (a detailed model between the point and the light, another sphere
+//! lamp), the polygon gives nothing where one of them hides it all, and otherwise its unoccluded
+//! factor times the kernel-weighted visible fraction of [`SHADOW_RAYS`] stratified shadow rays:
+//! penumbrae there carry that sampling's noise.
 //!
 //! Departures: occluders that lie in the polygon's own plane, or in x's tangent plane, do not
 //! block (rays start on those planes); the boolean snaps coordinates to an integer grid, so a
-//! shadow edge moves by about 1e-15 of the polygon's size. A source node's visible fraction is
-//! one for all its bands.
+//! shadow edge moves by about 1e-15 of the polygon's size.
 
 use crate::formfactor::visible::{ClipScratch, PlanarSource};
 use crate::geometry::sampling::Rng;
@@ -67,6 +73,7 @@ use crate::modeling::Surfaces;
 use glam::DVec3;
 use tree::Tree;
 
+mod ball;
 mod cut;
 mod merge;
 pub mod tree;
@@ -79,8 +86,17 @@ pub mod tree;
 pub const MAX_LUMINAIRES: usize = 1 << 20;
 
 /// The largest ratio of a node's radius to its distance at which it is taken as one source
-/// (its visibility one shaft or one set of rays).
+/// where its visibility is proven (one walk of its shaft).
 pub const CLUSTER_RATIO: f64 = 0.25;
+
+/// The largest ratio of a node's radius to its distance at which a node not taken as one source
+/// (several luminaires, say the lamps of other rooms) is tested for one triangle that hides it
+/// all.
+pub const HIDDEN_RATIO: f64 = 0.8;
+
+/// The most triangles that may hide part of a node the test for one that hides all of it goes
+/// through before it gives up (then the node is treated as partly seen).
+pub const MAX_PARTIAL: usize = 256;
 
 /// The fewest polygons a node taken as one source has: fewer are each clipped exactly.
 pub const MIN_CLUSTER: u32 = 4;
@@ -181,7 +197,6 @@ impl Luminaire {
 pub struct Scratch {
     stack: Vec<u32>,
     inner: Vec<u32>,
-    cut: Vec<(u32, f64)>,
     tris: Vec<[DVec3; 3]>,
     sides: Vec<(DVec3, f64)>,
     clip: ClipScratch,
@@ -311,7 +326,7 @@ impl DirectLight {
         let few = self.bvh.region_vertices(
             &ignore,
             |bl, bh| src.box_may_shadow(bl, bh, lo, hi, x, n, sides, tol),
-            |t| src.triangle_may_shadow(t, x, n, sides, tol),
+            |t| meets_box(t, lo, hi) && src.triangle_may_shadow(t, x, n, sides, tol),
             MAX_OCCLUDERS,
             tris,
         );
@@ -319,6 +334,19 @@ impl DirectLight {
             return whole;
         }
         if !few {
+            // one triangle that hides the whole polygon makes the rays needless (and exact)
+            let hidden = self.bvh.any_in_region(
+                &ignore,
+                |bl, bh| src.box_may_shadow(bl, bh, lo, hi, x, n, sides, tol),
+                |t| {
+                    meets_box(t, lo, hi)
+                        && src.triangle_may_shadow(t, x, n, sides, tol)
+                        && ball::hides_points(x, t, &src.polygon, tol)
+                },
+            );
+            if hidden {
+                return 0.0;
+            }
             return whole * self.shadow_rays(lum, x, n, &ignore);
         }
         // Step: the polygon minus the occluders' shadows, in closed form
@@ -359,6 +387,13 @@ impl DirectLight {
             0.0
         }
     }
+}
+
+/// Whether triangle t's bounding box meets the box [lo, hi] (a leaf of the BVH holds several
+/// triangles under one box: a wall's may pass the box test where the triangle does not).
+#[inline]
+fn meets_box(t: &[DVec3; 3], lo: DVec3, hi: DVec3) -> bool {
+    (0..3).all(|a| t.iter().any(|p| p[a] >= lo[a]) && t.iter().any(|p| p[a] <= hi[a]))
 }
 
 #[cfg(test)]

@@ -348,10 +348,17 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
             .iter()
             .filter(|e| e.iter().any(|&v| v > 0.0))
             .count();
-        if mode_used(RenderMode::Direct, emitting) != RenderMode::Direct {
-            progress.message(&format!(
-                "render: {emitting} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead"
-            ));
+        let objects = if input.settings.direct_any_objects {
+            0
+        } else {
+            emitting_objects(input.surfaces, &input.surface_emission)
+        };
+        if mode_used(RenderMode::Direct, emitting, objects) != RenderMode::Direct {
+            progress.message(&if emitting > MAX_LUMINAIRES {
+                format!("render: {emitting} emitting polygons are more than the direct mode takes ({MAX_LUMINAIRES}); interpolating the solution instead")
+            } else {
+                format!("render: {objects} emitting objects are more than the direct mode takes by default ({MAX_DIRECT_OBJECTS}); interpolating the solution instead")
+            });
         } else {
             let light = DirectLight::new(input.surfaces, &input.surface_emission).with_photometric(input.luminaires);
             let indirect = match input.indirect {
@@ -469,14 +476,37 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
 }
 
 /// The mode an image is made in: `mode`, except that the direct mode interpolates the solution
-/// instead above [`MAX_LUMINAIRES`] emitting polygons (the emitter tree's memory; the walk's
-/// cost grows with the luminaires and the polygons near a point, not with all of them).
-pub fn mode_used(mode: RenderMode, emitting_polygons: usize) -> RenderMode {
-    if mode == RenderMode::Direct && emitting_polygons > MAX_LUMINAIRES {
+/// instead above [`MAX_LUMINAIRES`] emitting polygons (the emitter tree's memory) or above
+/// [`MAX_DIRECT_OBJECTS`] emitting objects (the walk's cost, which grows with the luminaires).
+pub fn mode_used(mode: RenderMode, emitting_polygons: usize, emitting_objects: usize) -> RenderMode {
+    if mode == RenderMode::Direct && (emitting_polygons > MAX_LUMINAIRES || emitting_objects > MAX_DIRECT_OBJECTS) {
         RenderMode::Interpolate
     } else {
         mode
     }
+}
+
+/// The most emitting objects (luminaires: a lamp of any number of polygons is one) an image is
+/// made of in the direct mode by default. The walk of the emitter tree proves most far
+/// luminaires wholly seen or wholly hidden cheaply, but a luminaire in another room that no
+/// single triangle hides still costs each point a region query and a clip: a generated office of
+/// 25 rooms (50 ceiling lamps) took 91 s to render at 640×480 in the direct mode against
+/// 2.2 s interpolated, both on two loaded cores (docs/performance.md, "Images: many emitting
+/// polygons").
+pub const MAX_DIRECT_OBJECTS: usize = 16;
+
+/// The number of distinct objects among the surfaces that emit in some band.
+pub fn emitting_objects(surfaces: &Surfaces, surface_emission: &[Vec<f64>]) -> usize {
+    let mut objects: Vec<usize> = surfaces
+        .surfaces
+        .iter()
+        .zip(surface_emission)
+        .filter(|(_, e)| e.iter().any(|&v| v > 0.0))
+        .map(|(s, _)| s.object)
+        .collect();
+    objects.sort_unstable();
+    objects.dedup();
+    objects.len()
 }
 
 /// The checks of [`render`]'s input: one or three bands, the image size, the sample counts.

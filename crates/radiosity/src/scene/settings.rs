@@ -137,6 +137,9 @@ pub struct RenderSettings {
     /// Facets of one object meeting at less than this angle (degrees) are shaded as one smooth
     /// surface (direct and interpolate modes); 0: every facet flat.
     pub crease_angle: f64,
+    /// Keep the direct mode whatever the number of emitting objects (not a scene key: the
+    /// illuminance image needs the per-point direct light; [`crate::render::mode_used`]).
+    pub direct_any_objects: bool,
 }
 
 impl RenderSettings {
@@ -174,6 +177,7 @@ impl Default for RenderSettings {
             // default; the gallery's coarse 45° stays under it); a box's or a cylinder's rims,
             // 90°, stay sharp
             crease_angle: 60.0,
+            direct_any_objects: false,
         }
     }
 }

@@ -160,17 +160,24 @@ fn a_tree_node_is_under_480_bytes() {
     );
 }
 
-/// The mode used: direct for any number of emitting polygons up to the bound, interpolated
-/// above it; the other modes as asked.
+/// The mode used: direct for any number of emitting polygons up to the bound and up to
+/// [`MAX_DIRECT_OBJECTS`] emitting objects, interpolated above either; the other modes as asked.
 #[test]
 fn the_direct_mode_takes_emitters_up_to_the_bound() {
-    use crate::render::mode_used;
+    use crate::render::{mode_used, MAX_DIRECT_OBJECTS};
     use crate::scene::RenderMode;
-    assert_eq!(mode_used(RenderMode::Direct, 33), RenderMode::Direct);
-    assert_eq!(mode_used(RenderMode::Direct, MAX_LUMINAIRES), RenderMode::Direct);
+    assert_eq!(mode_used(RenderMode::Direct, 33, 1), RenderMode::Direct);
     assert_eq!(
-        mode_used(RenderMode::Direct, MAX_LUMINAIRES + 1),
+        mode_used(RenderMode::Direct, MAX_LUMINAIRES, MAX_DIRECT_OBJECTS),
+        RenderMode::Direct
+    );
+    assert_eq!(
+        mode_used(RenderMode::Direct, MAX_LUMINAIRES + 1, 1),
         RenderMode::Interpolate
     );
-    assert_eq!(mode_used(RenderMode::Gather, MAX_LUMINAIRES + 1), RenderMode::Gather);
+    assert_eq!(
+        mode_used(RenderMode::Direct, 33, MAX_DIRECT_OBJECTS + 1),
+        RenderMode::Interpolate
+    );
+    assert_eq!(mode_used(RenderMode::Gather, MAX_LUMINAIRES + 1, 1), RenderMode::Gather);
 }

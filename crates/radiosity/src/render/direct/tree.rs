@@ -137,9 +137,6 @@ pub struct Tree {
     pub nodes: Vec<Node>,
     /// Polygon (index into the luminaires) at each position.
     pub order: Vec<u32>,
-    /// Cumulative sampling weight (mean power over the bands) before each position, and the
-    /// total last: `order.len() + 1` values.
-    pub cum: Vec<f64>,
 }
 
 /// A polygon's share of the tree's sums.
@@ -174,13 +171,6 @@ impl Tree {
         let convex = convex_groups(lums);
         let mut order: Vec<u32> = (0..lums.len() as u32).collect();
         tree.split(&mut order, 0, lums, &items, &convex);
-        let mut acc = 0.0;
-        tree.cum.push(0.0);
-        for &i in &order {
-            let p = items[i as usize].power;
-            acc += (p[0] + p[1] + p[2]) / 3.0;
-            tree.cum.push(acc);
-        }
         tree.order = order;
         tree
     }

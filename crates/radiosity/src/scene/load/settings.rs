@@ -251,6 +251,8 @@ impl Cx<'_> {
                 }
                 a => a.unwrap_or(defaults.crease_angle),
             },
+            // `mode = "direct"` asked for keeps it for any number of luminaires
+            direct_any_objects: r.mode == Some(crate::scene::RenderMode::Direct),
         })
     }
 
