@@ -360,16 +360,16 @@ fn walk_against_sum(w: u32, h: u32) -> (f64, f64, f64, f64, f64) {
     (mean, p99, *errs.last().unwrap(), t_walk, t_sum)
 }
 
-/// Over the points of a room with three sphere lamps the walk keeps to the exhaustive sum:
-/// mean relative error under 1e-3 and 99% of points under 2e-2 (the rest: penumbrae, where the
-/// 16 rays to a far lamp all reached it but a sliver of it was hidden), at a fraction of its
-/// cost.
+/// Over the points of a room with three sphere lamps the walk keeps to the exhaustive sum: a
+/// node stands for its polygons only where its visibility is proven, so only the far field's
+/// error is left (mean relative error under 1e-4, every point under 1e-3; with 16 agreeing
+/// shadow rays taking a node as seen the largest was 0.15), at a fraction of its cost.
 #[test]
 fn the_walk_matches_the_exhaustive_sum_in_a_room_with_three_sphere_lamps() {
     let (mean, p99, max, t_walk, t_sum) = walk_against_sum(32, 24);
     println!("mean {mean:.2e} p99 {p99:.2e} max {max:.2e}; {t_walk:.1} µs against {t_sum:.1} µs per point");
     assert!(
-        mean < 1e-3 && p99 < 2e-2,
+        mean < 1e-4 && max < 1e-3,
         "mean {mean:.2e}, 99th percentile {p99:.2e}, largest {max:.2e}"
     );
     assert!(t_walk < t_sum, "{t_walk} µs against {t_sum} µs per point");
@@ -385,5 +385,5 @@ fn figures() {
     println!(
         "| walk | {t_walk:.1} µs | exhaustive | {t_sum:.1} µs | mean {mean:.2e} | p99 {p99:.2e} | max {max:.2e} |"
     );
-    assert!(mean < 1e-3 && p99 < 2e-2);
+    assert!(mean < 1e-4 && max < 1e-3);
 }
