@@ -97,7 +97,7 @@ def furnished_room(facets: int) -> Vs3:
     """A 6 × 4 × 3 m room, four tables and two cabinets, about `facets` quads."""
     room = ((0, 0, 0), (6, 4, 3))
     tables = [((0.6 + 2.6 * i, 0.5 + 2.0 * j, 0.72), (2.2 + 2.6 * i, 1.3 + 2.0 * j, 0.76)) for i in range(2) for j in range(2)]
-    cabinets = [((5.3, 0.2, 0.01), (5.8, 1.2, 1.8)), ((0.2, 3.3, 0.01), (1.4, 3.8, 1.8))]
+    cabinets = [((5.3, 0.2, 0.01), (5.8, 1.2, 1.8)), ((0.2, 3.4, 0.01), (1.4, 3.9, 1.8))]
     boxes = tables + cabinets
     area = lambda lo, hi: 2 * sum((hi[a] - lo[a]) * (hi[(a + 1) % 3] - lo[(a + 1) % 3]) for a in range(3))
     total = area(*room) + sum(area(*b) for b in boxes)

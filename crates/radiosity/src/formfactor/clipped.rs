@@ -9,7 +9,9 @@
 //!
 //! Per element pair that something may block:
 //! 1. the occluders: the pair's candidate list (small scenes), else the triangles of the BVH that
-//!    may meet the convex hull of the pair (at most [`MAX_OCCLUDERS`]; beyond, rays);
+//!    may meet the convex hull of the pair; the triangles of one convex body (a box, however
+//!    finely cut: [`super::bodies`]) count as one occluder, and beyond [`MAX_OCCLUDERS`] the
+//!    pair uses rays;
 //! 2. the receiver split along the lines where occluders meet its plane inside it (a partition
 //!    standing on the floor, the foot of a box): across such a line the source is seen through
 //!    different gaps, a jump that no quadrature resolves, while within each piece the integrand
@@ -17,14 +19,21 @@
 //!    partition's side, which only one half of the floor faces), where the point-to-polygon
 //!    factor has a kink that Gauss–Legendre over the whole receiver resolves only to about 1e-3;
 //! 3. each piece fanned into triangles, integrated by the seven-point rule with global adaptive
-//!    subdivision: each triangle's error is the difference between its seven-point estimate and
-//!    the one-point rule at its centre (one of the seven: no extra evaluation, and a pessimistic
-//!    estimate), and the triangle of largest error is split into its four midpoint children
-//!    until the errors sum to at most 1e-3 / q³ of the unoccluded coupling (q the `quadrature`
+//!    subdivision: the triangle of largest error is split into its four midpoint children until
+//!    the errors sum to at most 1e-3 / q³ of the unoccluded coupling (q the `quadrature`
 //!    accuracy; of [`ABSOLUTE_FLOOR`] times the receiver's area where the pair's factor is
-//!    smaller), or [`MAX_POINTS`] points have been evaluated;
-//! 4. at each point the occluders that the pyramid over the source does not leave outside, and
-//!    the factor of what they leave of the source.
+//!    smaller), or [`MAX_POINTS`] points have been evaluated. A first triangle's error is the
+//!    difference between its seven-point estimate and the one-point rule at its centre (one of
+//!    the seven: no extra evaluation, and pessimistic: O(h²) where the rule's error is O(h⁶));
+//!    four children share the difference between their sum and their parent's estimate, the
+//!    error of the coarser level, which bounds theirs, in proportion to their own centre-rule
+//!    differences (so the share stays where the integrand bends). On the furnished 442-facet
+//!    room this took the mean points per pair from 1,380 to 450, and the pairs that stop at
+//!    [`MAX_POINTS`] from 18% to 2.5%;
+//! 4. at each point the occluders that the pyramid over the source does not leave outside (a
+//!    body by its bounding box), and the factor of what they leave of the source: a body that
+//!    the point is outside of by its convex shadow, any other by its triangles among the pair's
+//!    occluders.
 //!
 //! Invariants: deterministic (no randomness, the same for any thread count); between zero and
 //! the smaller area; zero when every point's view is blocked; where nothing blocks the pair, the
@@ -34,6 +43,7 @@
 //! (their buried mask lives on the element's parameter square); a receiver is split into at most
 //! [`MAX_PIECES`] pieces.
 
+use super::bodies::{Body, NO_BODY};
 use super::occluders::may_block;
 use super::visible::{clip3, ClipScratch, PlanarSource};
 use super::Context;
@@ -75,8 +85,14 @@ const RULE: [([f64; 3], f64); 7] = {
 struct Integrand<'a> {
     src: PlanarSource,
     normal: DVec3,
-    occluders: &'a [[DVec3; 3]],
+    /// The pair's occluders: triangles of no convex body, and convex bodies with their
+    /// triangles among the pair's occluders.
+    loose: &'a [[DVec3; 3]],
+    bodies: &'a [(u32, Vec<[DVec3; 3]>)],
+    /// The scene's convex bodies.
+    all_bodies: &'a [Body],
     local: Vec<[DVec3; 3]>,
+    local_bodies: Vec<u32>,
     sides: Vec<(DVec3, f64)>,
     scratch: ClipScratch,
     /// Points evaluated so far.
@@ -90,19 +106,36 @@ impl Integrand<'_> {
         let Some((sx, whole)) = src.seen_from(x, n) else {
             return 0.0;
         };
-        let tol = 1e-12 * (src.hi.max(x) - src.lo.min(x)).length();
+        let (lo, hi) = (src.lo.min(x), src.hi.max(x));
+        let tol = 1e-12 * (hi - lo).length();
         src.side_planes(x, &mut self.sides);
         self.local.clear();
+        self.local_bodies.clear();
         let sides = &self.sides;
         let keep = self
-            .occluders
+            .loose
             .iter()
             .filter(|t| src.triangle_may_shadow(t, x, n, sides, tol));
         self.local.extend(keep);
-        if self.local.is_empty() {
+        // a body that x is outside casts one convex shadow, else its triangles do
+        for (b, tris) in self.bodies {
+            let body = &self.all_bodies[*b as usize];
+            if !src.box_may_shadow(body.lo, body.hi, lo, hi, x, n, sides, tol) {
+                continue;
+            }
+            if body.outside(x) {
+                self.local_bodies.push(*b);
+            } else {
+                let keep = tris.iter().filter(|t| src.triangle_may_shadow(t, x, n, sides, tol));
+                self.local.extend(keep);
+            }
+        }
+        if self.local.is_empty() && self.local_bodies.is_empty() {
             return whole;
         }
-        src.clipped_factor(x, n, sx, whole, tol, &self.local, &mut self.scratch)
+        let all = self.all_bodies;
+        let bodies = self.local_bodies.iter().map(|&b| all[b as usize].shape());
+        src.clipped_factor_with(x, n, sx, whole, tol, &self.local, bodies, &mut self.scratch)
     }
 
     /// Triangle t of (signed) area `area` as a region of the adaptive integration: its
@@ -130,6 +163,9 @@ impl Integrand<'_> {
     /// The integral over the triangles (each with its signed area) by global adaptive
     /// subdivision: the region of largest error is split at its edges' midpoints into four
     /// until the errors sum to at most `tol`, or [`MAX_POINTS`] points have been evaluated.
+    /// A split's four children share as their error the difference between their sum and
+    /// their parent's integral (the error of the coarser level, which bounds theirs), in
+    /// proportion to their own centre-rule differences.
     fn integrate(&mut self, tris: &[([DVec3; 3], f64)], tol: f64) -> f64 {
         let mut heap = BinaryHeap::new();
         let mut err = 0.0;
@@ -143,8 +179,16 @@ impl Integrand<'_> {
             err -= worst.err;
             let t = worst.t;
             let (m01, m12, m20) = ((t[0] + t[1]) * 0.5, (t[1] + t[2]) * 0.5, (t[2] + t[0]) * 0.5);
-            for kid in [[t[0], m01, m20], [m01, t[1], m12], [m20, m12, t[2]], [m01, m12, m20]] {
-                let r = self.region(kid, 0.25 * worst.area);
+            let kids = [[t[0], m01, m20], [m01, t[1], m12], [m20, m12, t[2]], [m01, m12, m20]]
+                .map(|kid| self.region(kid, 0.25 * worst.area));
+            let family = (worst.fine - kids.iter().map(|r| r.fine).sum::<f64>()).abs();
+            let shares: f64 = kids.iter().map(|r| r.err).sum();
+            for mut r in kids {
+                r.err = if shares > 0.0 {
+                    family * (r.err / shares)
+                } else {
+                    0.25 * family
+                };
                 err += r.err;
                 heap.push(r);
             }
@@ -201,30 +245,42 @@ impl Context<'_> {
             return None;
         }
         let el = self.el;
-        // Step: the occluders
+        // Step: the occluders: triangles, and the convex bodies among them (each counted once)
+        let mut occluders: Vec<[DVec3; 3]> = Vec::new();
+        let mut loose: Vec<[DVec3; 3]> = Vec::new();
+        let mut bodies: Vec<(u32, Vec<[DVec3; 3]>)> = Vec::new();
+        let of_body = &self.bodies.of_triangle;
+        let mut add = |t: u32| {
+            occluders.push(self.tris[t as usize]);
+            match of_body.get(t as usize).copied().unwrap_or(NO_BODY) {
+                NO_BODY => loose.push(self.tris[t as usize]),
+                b => match bodies.iter().position(|&(c, _)| c == b) {
+                    Some(k) => bodies[k].1.push(self.tris[t as usize]),
+                    None => bodies.push((b, vec![self.tris[t as usize]])),
+                },
+            }
+            loose.len() + bodies.len() > MAX_OCCLUDERS
+        };
         let mut cands = Vec::new();
-        let owned: Vec<[DVec3; 3]>;
-        let occluders: &[[DVec3; 3]] = if self.pair_candidates(i, j, &mut cands) {
-            owned = cands.iter().map(|&t| self.tris[t as usize]).collect();
-            &owned
+        if self.pair_candidates(i, j, &mut cands) {
+            for &t in &cands {
+                add(t);
+            }
         } else {
             let (pr, ps) = (&self.polys[r][..], &self.polys[s][..]);
             let (nr, ns) = (el.normal[r], el.normal[s]);
             let (lo, hi) = (self.lo[r].min(self.lo[s]), self.hi[r].max(self.hi[s]));
-            let mut out = Vec::new();
-            let few = self.bvh.region_vertices(
+            let few = self.bvh.region_prims_until(
                 &[el.geometry[r], el.geometry[s]],
                 |bl, bh| bl.cmple(hi).all() && bh.cmpge(lo).all(),
                 |t| may_block(t, pr, nr, ps, ns, self.eps),
-                MAX_OCCLUDERS,
-                &mut out,
+                &mut add,
             );
             if !few {
                 return None;
             }
-            owned = out;
-            &owned
-        };
+        }
+        let occluders = &occluders[..];
         if exact_unoccluded && occluders.is_empty() {
             return Some(unoccluded);
         }
@@ -271,8 +327,11 @@ impl Context<'_> {
         let mut f = Integrand {
             src,
             normal: nr,
-            occluders,
+            loose: &loose,
+            bodies: &bodies,
+            all_bodies: &self.bodies.bodies,
             local: Vec::new(),
+            local_bodies: Vec::new(),
             sides: Vec::new(),
             scratch: ClipScratch::default(),
             points: 0,

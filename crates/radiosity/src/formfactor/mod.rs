@@ -20,6 +20,7 @@
 //! with one visibility ray, for comparison.
 
 pub mod analytic;
+mod bodies;
 mod clipped;
 pub mod closed_form;
 pub mod exact;
@@ -119,6 +120,8 @@ struct Context<'a> {
     masks: Vec<Option<Box<[bool; MASK * MASK]>>>,
     /// Candidate occluder triangles per geometry pair (a < b), when the scene is small enough.
     candidates: Option<Vec<Vec<u32>>>,
+    /// The convex bodies among `tris` (exact visibility only; else none).
+    bodies: bodies::Bodies,
     geometry_count: usize,
     eps: f64,
     rays: u32,
@@ -301,6 +304,11 @@ impl<'a> Context<'a> {
             exposed,
             masks,
             candidates,
+            bodies: if obstruction && settings.visibility == Visibility::Clip {
+                bodies::Bodies::find(tris)
+            } else {
+                bodies::Bodies::default()
+            },
             geometry_count: gcount,
             eps,
             rays: grid_count(settings.visibility_rays),

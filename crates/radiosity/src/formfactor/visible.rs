@@ -10,24 +10,35 @@
 //! (the render by a walk of the BVH, the pairs by their occluder lists) and filters them with
 //! [`PlanarSource::box_may_shadow`] and [`PlanarSource::triangle_may_shadow`]; this module clips.
 //!
-//! Per point x (normal n) and candidate triangle:
-//! 1. the triangle is clipped to the slab between x and the polygon's plane and to x's front half
-//!    space, projected from x onto the plane (central projection), and clipped to the polygon's
-//!    bounding rectangle there;
-//! 2. the polygon minus the union of those shadows (i_overlay's boolean difference, non-zero
-//!    fill, on a 64-bit integer grid over their bounds), and the factor of what is left: the
-//!    factor of each outer contour minus the factors of its holes (Lambert's contour integral
-//!    is additive over regions).
+//! Per point x (normal n), candidate triangles and convex bodies ([`ConvexShape`]):
+//! 1. each triangle is clipped to the slab between x and the polygon's plane and to x's front
+//!    half space and projected from x onto the plane (central projection); each convex body x is
+//!    outside of casts one shadow, the convex hull of its facets' vertices so clipped and
+//!    projected (of its corners alone when they all lie in the slab); each shadow is cut to the
+//!    polygon where it is convex, else to its bounding rectangle;
+//! 2. the polygon minus the union of the shadows, and the factor of what is left. Where the
+//!    polygon is convex and the cut shadows' interiors are pairwise disjoint (separating axes,
+//!    within 1e-12 of the polygon's size), the factor is the unoccluded one minus the shadows'
+//!    factors; where they overlap, the polygon is split by the shadows' half planes into convex
+//!    pieces (at most [`MAX_CONVEX_PIECES`]); otherwise i_overlay's boolean difference (non-zero
+//!    fill, on an integer grid over their bounds), and the factor of each outer contour minus
+//!    the factors of its holes (Lambert's contour integral is additive over regions).
 //!
 //! Invariants: with no shadow on the polygon the result is the closed form bit for bit; a point
 //! whose view of the polygon is wholly blocked gets zero; the visible factor never exceeds the
-//! unoccluded one (it is clamped to it). No randomness, no dependence on thread count.
+//! unoccluded one (it is clamped to it). No randomness, no dependence on thread count. The
+//! three routes agree: on random boxes over convex and concave quadrilaterals the bodies' hulls
+//! and the triangles one by one give the half-plane splits' factor within 1e-12 (measured
+//! 3e-16) where the occluders stay below x, and the boolean's within 1e-8 of the factor.
 //!
 //! Departures: occluders that lie in the polygon's own plane, or in x's tangent plane, do not
-//! block (rays start on those planes); the boolean snaps coordinates to an integer grid, so a
-//! shadow edge moves by about 1e-15 of the polygon's size.
+//! block (rays start on those planes); the slab stops 1e-9 of x's height below x, so occluders
+//! that reach x's height project far off the polygon and cost digits (1e-8 of the factor at
+//! worst, measured); the boolean snaps coordinates to an integer grid (about 1e-9 of the
+//! factor).
 
 use super::analytic::point_to_polygon;
+use super::bodies::hull_of_sorted;
 use glam::DVec3;
 use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay_rule::OverlayRule;
@@ -54,15 +65,40 @@ pub struct PlanarSource {
     convex: bool,
 }
 
+/// A convex occluder of [`PlanarSource::clipped_factor_with`]: convex facets that bound a convex
+/// solid (or one flat convex polygon), and their distinct vertices.
+#[derive(Debug, Clone, Copy)]
+pub struct ConvexShape<'b> {
+    pub facets: &'b [Vec<DVec3>],
+    pub corners: &'b [DVec3],
+}
+
 /// Reusable buffers of [`PlanarSource::clipped_factor`] (one per thread).
 #[derive(Debug, Default)]
 pub struct ClipScratch {
+    /// The shadows (the first `used` of them; the rest are spare buffers), cut to the polygon
+    /// where it is convex, else to its bounding rectangle.
     shadows: Vec<Vec<[f64; 2]>>,
+    used: usize,
     a: Vec<DVec3>,
     b: Vec<DVec3>,
+    flat: Vec<[f64; 2]>,
+    flat_b: Vec<[f64; 2]>,
+    order: Vec<usize>,
+    hull: Vec<usize>,
     pieces: Vec<Vec<[f64; 2]>>,
     next: Vec<Vec<[f64; 2]>>,
     lifted: Vec<DVec3>,
+}
+
+/// A spare buffer of the pool `pool` (its first `used` are taken), cleared and taken.
+fn take(pool: &mut Vec<Vec<[f64; 2]>>, used: &mut usize) -> usize {
+    if *used == pool.len() {
+        pool.push(Vec::new());
+    }
+    pool[*used].clear();
+    *used += 1;
+    *used - 1
 }
 
 /// The most convex pieces [`PlanarSource::convex_difference`] keeps before it leaves the
@@ -229,59 +265,120 @@ impl PlanarSource {
         tris: &[[DVec3; 3]],
         scratch: &mut ClipScratch,
     ) -> f64 {
+        self.clipped_factor_with(x, n, sx, whole, tol, tris, std::iter::empty(), scratch)
+    }
+
+    /// [`PlanarSource::clipped_factor`] past the triangles `tris` and the convex bodies
+    /// `bodies` (each given by its facets, convex polygons that bound a convex solid or are one
+    /// flat convex polygon, with x outside it): a body's shadow is the convex hull of its
+    /// facets' clipped and projected vertices.
+    #[allow(clippy::too_many_arguments)]
+    pub fn clipped_factor_with<'b>(
+        &self,
+        x: DVec3,
+        n: DVec3,
+        sx: f64,
+        whole: f64,
+        tol: f64,
+        tris: &[[DVec3; 3]],
+        bodies: impl Iterator<Item = ConvexShape<'b>>,
+        scratch: &mut ClipScratch,
+    ) -> f64 {
         // Step: each occluder clipped to the slab and x's front, projected onto the plane
-        let ClipScratch { shadows, a, b, .. } = scratch;
-        shadows.clear();
+        scratch.used = 0;
         let margin = 1e-6 * ((self.hi2[0] - self.lo2[0]) + (self.hi2[1] - self.lo2[1]));
-        let (blo, bhi) = (
+        let rect = (
             [self.lo2[0] - margin, self.lo2[1] - margin],
             [self.hi2[0] + margin, self.hi2[1] + margin],
         );
         let top = sx * (1.0 - 1e-9);
         for t in tris.iter() {
+            let ClipScratch { a, b, flat, .. } = scratch;
             a.clear();
             a.extend_from_slice(t);
-            clip3(a, b, |y| self.height(y) - tol);
-            clip3(a, b, |y| top - self.height(y));
-            clip3(a, b, |y| (y - x).dot(n) - tol);
+            self.clip_to_slab(x, n, top, tol, a, b);
             if a.len() < 3 {
                 continue;
             }
-            let mut poly: Vec<[f64; 2]> = a
-                .iter()
-                .map(|&y| {
-                    let s = self.height(y);
-                    let p = x + (y - x) * (sx / (sx - s));
-                    [(p - self.origin).dot(self.u), (p - self.origin).dot(self.v)]
-                })
-                .collect();
-            clip_rect(&mut poly, blo, bhi);
-            if poly.len() < 3 {
-                continue;
-            }
-            let area = signed_area(&poly);
-            if area.abs() <= 1e-18 * (bhi[0] - blo[0]) * (bhi[1] - blo[1]) {
-                continue;
-            }
-            if area < 0.0 {
-                poly.reverse();
-            }
-            shadows.push(poly);
+            flat.clear();
+            flat.extend(a.iter().map(|&y| self.project(x, sx, y)));
+            self.keep_shadow(rect, scratch);
         }
-        if shadows.is_empty() {
+        for body in bodies {
+            let ClipScratch {
+                a,
+                b,
+                flat,
+                flat_b,
+                order,
+                hull,
+                ..
+            } = scratch;
+            flat.clear();
+            let inside = |y: &DVec3| {
+                let h = self.height(*y);
+                h >= tol && h <= top && (*y - x).dot(n) >= tol
+            };
+            if body.corners.iter().all(inside) {
+                // wholly in the slab: the hull of the projected corners
+                flat.extend(body.corners.iter().map(|&y| self.project(x, sx, y)));
+            } else {
+                for facet in body.facets {
+                    a.clear();
+                    a.extend_from_slice(facet);
+                    self.clip_to_slab(x, n, top, tol, a, b);
+                    flat.extend(a.iter().map(|&y| self.project(x, sx, y)));
+                }
+            }
+            if flat.len() < 3 {
+                continue;
+            }
+            if flat.len() <= 16 {
+                hull_small(flat, hull);
+            } else {
+                order.clear();
+                order.extend(0..flat.len());
+                order.sort_unstable_by(|&i, &j| {
+                    flat[i][0]
+                        .total_cmp(&flat[j][0])
+                        .then(flat[i][1].total_cmp(&flat[j][1]))
+                        .then(i.cmp(&j))
+                });
+                hull_of_sorted(flat, order, hull);
+            }
+            flat_b.clear();
+            flat_b.extend(hull.iter().map(|&i| flat[i]));
+            std::mem::swap(flat, flat_b);
+            self.keep_shadow(rect, scratch);
+        }
+        if scratch.used == 0 {
             return whole;
         }
-        // Step: the polygon minus the shadows, and the factor of what is left: by half-plane
-        // splits where the polygon is convex (every shadow is), else by the 2D boolean
+        // Step: the polygon minus the shadows, and the factor of what is left: where the
+        // polygon is convex (every shadow is), each shadow cut to it; the cut shadows' factors
+        // subtracted where their interiors are disjoint, else half-plane splits; else, or beyond
+        // their limit, the 2D boolean
         if self.convex {
+            if self.disjoint(&scratch.shadows[..scratch.used]) {
+                let ClipScratch {
+                    shadows, used, lifted, ..
+                } = scratch;
+                let mut blocked = 0.0;
+                for c in &shadows[..*used] {
+                    lifted.clear();
+                    lifted.extend(c.iter().map(|&p| self.lift(p)));
+                    blocked += point_to_polygon(x, n, lifted, self.normal);
+                }
+                return (whole - blocked).clamp(0.0, whole);
+            }
             if let Some(f) = self.convex_difference(x, n, scratch) {
                 return f.clamp(0.0, whole);
             }
         }
-        let ClipScratch { shadows, .. } = scratch;
+        scratch.shadows.truncate(scratch.used);
         let left = self
             .outline
-            .overlay(&*shadows, OverlayRule::Difference, FillRule::NonZero);
+            .overlay(&scratch.shadows, OverlayRule::Difference, FillRule::NonZero);
         let mut f = 0.0;
         for shape in &left {
             for (k, contour) in shape.iter().enumerate() {
@@ -296,17 +393,141 @@ impl PlanarSource {
         }
         f.clamp(0.0, whole)
     }
+
+    /// Polygon `a` clipped to the slab between the plane and x (below `top`, within `tol` of
+    /// the plane) and to x's front half space (`b` is scratch).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn clip_to_slab(&self, x: DVec3, n: DVec3, top: f64, tol: f64, a: &mut Vec<DVec3>, b: &mut Vec<DVec3>) {
+        clip3(a, b, |y| self.height(y) - tol);
+        clip3(a, b, |y| top - self.height(y));
+        clip3(a, b, |y| (y - x).dot(n) - tol);
+    }
+
+    /// The central projection from x (at height sx) of y onto the plane, in (u, v).
+    #[inline]
+    fn project(&self, x: DVec3, sx: f64, y: DVec3) -> [f64; 2] {
+        let s = self.height(y);
+        let p = x + (y - x) * (sx / (sx - s));
+        [(p - self.origin).dot(self.u), (p - self.origin).dot(self.v)]
+    }
+
+    /// The projected polygon in `scratch.flat` clipped to the rectangle and kept as a shadow
+    /// (counter-clockwise) unless it is empty.
+    fn keep_shadow(&self, rect: ([f64; 2], [f64; 2]), scratch: &mut ClipScratch) {
+        let ClipScratch {
+            shadows,
+            used,
+            flat,
+            flat_b,
+            ..
+        } = scratch;
+        let (blo, bhi) = rect;
+        let tiny = 1e-18 * (bhi[0] - blo[0]) * (bhi[1] - blo[1]);
+        if self.convex {
+            // cut to the polygon at once (its edges bound more tightly than the rectangle)
+            if signed_area(flat) < 0.0 {
+                flat.reverse();
+            }
+            let m = self.outline.len();
+            for k in 0..m {
+                let (a, b) = (self.outline[k], self.outline[(k + 1) % m]);
+                clip2_into(flat, flat_b, |p| {
+                    (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+                });
+                if flat.len() < 3 {
+                    return;
+                }
+            }
+        } else {
+            clip_rect(flat, flat_b, blo, bhi);
+            if flat.len() < 3 {
+                return;
+            }
+        }
+        let area = signed_area(flat);
+        if area.abs() <= tiny {
+            return;
+        }
+        if area < 0.0 {
+            flat.reverse();
+        }
+        let k = take(shadows, used);
+        shadows[k].extend_from_slice(flat);
+    }
+
+    /// Whether the convex, counter-clockwise polygons `polys` have pairwise disjoint interiors
+    /// (up to 1e-12 of the polygon's size, the width of a shared edge's rounding).
+    fn disjoint(&self, polys: &[Vec<[f64; 2]>]) -> bool {
+        let w = 1e-12 * ((self.hi2[0] - self.lo2[0]) + (self.hi2[1] - self.lo2[1]));
+        for (i, p) in polys.iter().enumerate() {
+            let (plo, phi) = bounds2(p);
+            for q in &polys[..i] {
+                let (qlo, qhi) = bounds2(q);
+                if plo[0] >= qhi[0] - w || plo[1] >= qhi[1] - w || qlo[0] >= phi[0] - w || qlo[1] >= phi[1] - w {
+                    continue;
+                }
+                if !separated(p, q, w) && !separated(q, p, w) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Gift wrapping for a few points: the indices of the convex hull of `pts` into `out` (cleared
+/// first), counter-clockwise from the lowest (x, y), without collinear points.
+fn hull_small(pts: &[[f64; 2]], out: &mut Vec<usize>) {
+    out.clear();
+    let m = pts.len();
+    if m == 0 {
+        return;
+    }
+    let below = |a: [f64; 2], b: [f64; 2]| a[0] < b[0] || (a[0] == b[0] && a[1] < b[1]);
+    let start = (1..m).fold(0, |s, k| if below(pts[k], pts[s]) { k } else { s });
+    let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+    let mut p = start;
+    loop {
+        out.push(p);
+        let o = pts[p];
+        let mut q = if p == 0 { 1 % m } else { 0 };
+        for r in 0..m {
+            let (a, b) = (pts[q], pts[r]);
+            let c = (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+            if c < 0.0 || (c == 0.0 && d2(o, b) > d2(o, a)) {
+                q = r;
+            }
+        }
+        p = q;
+        if pts[p] == pts[start] || out.len() > m {
+            break;
+        }
+    }
+}
+
+/// Whether an edge of the convex, counter-clockwise polygon p has all of q on its outer side
+/// (within `w`).
+fn separated(p: &[[f64; 2]], q: &[[f64; 2]], w: f64) -> bool {
+    let m = p.len();
+    (0..m).any(|k| {
+        let (a, b) = (p[k], p[(k + 1) % m]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = (ex * ex + ey * ey).sqrt();
+        len > 0.0 && q.iter().all(|c| ex * (c[1] - a[1]) - ey * (c[0] - a[0]) <= w * len)
+    })
 }
 
 impl PlanarSource {
-    /// The factor from x of the convex polygon minus the (convex, counter-clockwise) shadows in
-    /// `scratch`: each shadow is cut out of each piece by its edges' half planes, which leaves
-    /// convex pieces (the part outside the first edge, then the part inside it and outside the
-    /// next, and so on), and the factor is the sum of the pieces' factors. `None` when the
-    /// pieces would pass [`MAX_CONVEX_PIECES`].
+    /// The factor from x of the convex polygon minus the (convex, counter-clockwise) shadows
+    /// cut to it in `scratch`: each shadow is cut out of each piece by its edges' half
+    /// planes, which leaves convex pieces (the part outside the first edge, then the part inside
+    /// it and outside the next, and so on), and the factor is the sum of the pieces' factors.
+    /// `None` when the pieces would pass [`MAX_CONVEX_PIECES`].
     fn convex_difference(&self, x: DVec3, n: DVec3, scratch: &mut ClipScratch) -> Option<f64> {
         let ClipScratch {
             shadows,
+            used,
             pieces,
             next,
             lifted,
@@ -316,7 +537,7 @@ impl PlanarSource {
         let edge_tol = 1e-12 * ((self.hi2[0] - self.lo2[0]) + (self.hi2[1] - self.lo2[1]));
         pieces.clear();
         pieces.push(self.outline.clone());
-        for shadow in shadows.iter() {
+        for shadow in shadows[..*used].iter() {
             let (slo, shi) = bounds2(shadow);
             next.clear();
             for piece in pieces.drain(..) {
@@ -406,8 +627,26 @@ pub(crate) fn clip3(a: &mut Vec<DVec3>, b: &mut Vec<DVec3>, side: impl Fn(DVec3)
     std::mem::swap(a, b);
 }
 
-/// Clips a 2D polygon to the rectangle [lo, hi].
-fn clip_rect(poly: &mut Vec<[f64; 2]>, lo: [f64; 2], hi: [f64; 2]) {
+/// [`clip2`] in place: `a` becomes its part where `side(p) >= 0` (`b` is scratch).
+fn clip2_into(a: &mut Vec<[f64; 2]>, b: &mut Vec<[f64; 2]>, side: impl Fn(&[f64; 2]) -> f64) {
+    b.clear();
+    let m = a.len();
+    for k in 0..m {
+        let (p, q) = (a[k], a[(k + 1) % m]);
+        let (sp, sq) = (side(&p), side(&q));
+        if sp >= 0.0 {
+            b.push(p);
+        }
+        if (sp >= 0.0) != (sq >= 0.0) {
+            let t = sp / (sp - sq);
+            b.push([p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t]);
+        }
+    }
+    std::mem::swap(a, b);
+}
+
+/// Clips a 2D polygon to the rectangle [lo, hi] (`out` is scratch).
+fn clip_rect(poly: &mut Vec<[f64; 2]>, out: &mut Vec<[f64; 2]>, lo: [f64; 2], hi: [f64; 2]) {
     for axis in 0..2 {
         for (bound, keep_above) in [(lo[axis], true), (hi[axis], false)] {
             if poly.is_empty() {
@@ -415,7 +654,7 @@ fn clip_rect(poly: &mut Vec<[f64; 2]>, lo: [f64; 2], hi: [f64; 2]) {
             }
             let side = |p: &[f64; 2]| if keep_above { p[axis] - bound } else { bound - p[axis] };
             let m = poly.len();
-            let mut out = Vec::with_capacity(m + 2);
+            out.clear();
             for k in 0..m {
                 let (p, q) = (poly[k], poly[(k + 1) % m]);
                 let (sp, sq) = (side(&p), side(&q));
@@ -429,7 +668,7 @@ fn clip_rect(poly: &mut Vec<[f64; 2]>, lo: [f64; 2], hi: [f64; 2]) {
                     out.push(r);
                 }
             }
-            *poly = out;
+            std::mem::swap(poly, out);
         }
     }
 }
@@ -445,3 +684,6 @@ fn signed_area(p: &[[f64; 2]]) -> f64 {
         .sum::<f64>()
         * 0.5
 }
+
+#[cfg(test)]
+mod tests;

@@ -81,6 +81,23 @@ impl Bvh {
         )
     }
 
+    /// The input indices of the triangles of [`Bvh::any_in_region`] that `may_tri` accepts,
+    /// each handed to `visit` in the order the walk meets them (the same for the same tree and
+    /// region) until it returns true: false when `visit` stopped the walk.
+    pub fn region_prims_until(
+        &self,
+        ignore: &[u32],
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        may_tri: impl Fn(&[DVec3; 3]) -> bool,
+        mut visit: impl FnMut(u32) -> bool,
+    ) -> bool {
+        !self.walk_region(
+            |t| ignore.contains(&t),
+            may_box,
+            |lane, v| may_tri(v) && visit(self.lane_prim[lane as usize]),
+        )
+    }
+
     /// The input indices of every triangle of [`Bvh::any_in_region`] into `out` (cleared first).
     pub fn region_prims(&self, ignore: &[u32], may_box: impl Fn(DVec3, DVec3) -> bool, out: &mut Vec<u32>) {
         out.clear();

@@ -1,0 +1,414 @@
+//! Convex occluders: the scene's triangles grouped into bodies whose shadow from a point is one
+//! convex polygon, so that exact visibility ([`super::clipped`]) cuts one shadow per body out of
+//! the source instead of one per triangle.
+//!
+//! A body is a connected set of triangles (connected through vertices at bit-equal positions)
+//! that is either
+//! - a closed convex shell: every edge is used by exactly two of its triangles and every
+//!   triangle's plane leaves all the body's vertices on one side (a box cut into cells, however
+//!   fine), or
+//! - a flat convex polygon: all its vertices in one plane and the triangles' areas summing to
+//!   that of their convex hull (an obstruction quad of a .vs3 file, or a single rectangle).
+//!
+//! Its facets are the convex polygons of its coplanar triangles (a box has six, whatever its
+//! cells). From a point x outside the body, a segment from x to a point of the source is blocked
+//! exactly when it meets the convex solid the shell bounds, so the shadow is the convex hull of
+//! the projected vertices of the facets clipped to the slab between x and the source (every
+//! vertex of the clipped solid lies on a facet). Any subset of the body's triangles that holds
+//! every triangle a segment of the pair can meet (the pair's occluder list) casts the same
+//! shadow, which is why a body found through one of its triangles stands for all of them.
+//!
+//! Invariants: a body is found the same way whatever the thread count (one pass in triangle
+//! order); the convexity test allows 1e-9 of the body's diagonal; a point x within that distance
+//! of the body (on its surface, inside a closed shell, in a flat body's plane) is not outside
+//! ([`Body::outside`]), and then the caller uses the body's triangles one by one (the room's own
+//! shell, which passes as a convex body, is seen from inside: its triangles are always used so).
+//!
+//! Departures: vertices are joined only at bit-equal positions (a mesh whose neighbours differ
+//! in the last bit is not one body: its triangles are then used one by one, exact but slower);
+//! a body that is neither (an L-shaped partition, the room's own shell seen from inside) keeps
+//! its triangles.
+
+use super::visible::ConvexShape;
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// No body: the triangle is used on its own.
+pub(super) const NO_BODY: u32 = u32::MAX;
+
+/// One convex occluder.
+#[derive(Debug, Clone)]
+pub(crate) struct Body {
+    /// Its facets: convex polygons in space (the boundary of a closed shell, or the one polygon
+    /// of a flat body).
+    pub facets: Vec<Vec<DVec3>>,
+    /// The facets' distinct vertices (the body's corners).
+    pub corners: Vec<DVec3>,
+    /// Outward facet planes (unit normal, offset) of a closed shell; of a flat body, its plane
+    /// (either orientation).
+    planes: Vec<(DVec3, f64)>,
+    closed: bool,
+    /// The distance below which a point counts as on the body.
+    tol: f64,
+    /// Bounding box.
+    pub lo: DVec3,
+    pub hi: DVec3,
+    /// Its triangles (indices into the scene's triangles).
+    pub tris: Vec<u32>,
+}
+
+impl Body {
+    /// The body as [`ConvexShape`] for the clip.
+    pub fn shape(&self) -> ConvexShape<'_> {
+        ConvexShape {
+            facets: &self.facets,
+            corners: &self.corners,
+        }
+    }
+
+    /// Whether x is farther than the tolerance outside the body (then its shadow is the hull).
+    #[inline]
+    pub fn outside(&self, x: DVec3) -> bool {
+        if self.closed {
+            self.planes.iter().any(|&(n, d)| n.dot(x) - d > self.tol)
+        } else {
+            let (n, d) = self.planes[0];
+            (n.dot(x) - d).abs() > self.tol
+        }
+    }
+}
+
+/// The scene's convex bodies, and each triangle's body ([`NO_BODY`] where it has none).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Bodies {
+    pub bodies: Vec<Body>,
+    pub of_triangle: Vec<u32>,
+}
+
+impl Bodies {
+    /// Groups `tris` into connected sets and keeps those that are convex bodies.
+    pub fn find(tris: &[[DVec3; 3]]) -> Bodies {
+        // Step: vertices by bit-equal position, triangles joined through them
+        let key = |p: DVec3| p.to_array().map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+        let mut ids: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut points: Vec<DVec3> = Vec::new();
+        let corners: Vec<[u32; 3]> = tris
+            .iter()
+            .map(|t| {
+                t.map(|p| {
+                    *ids.entry(key(p)).or_insert_with(|| {
+                        points.push(p);
+                        points.len() as u32 - 1
+                    })
+                })
+            })
+            .collect();
+        let mut parent: Vec<u32> = (0..points.len() as u32).collect();
+        fn root(parent: &mut [u32], mut a: u32) -> u32 {
+            while parent[a as usize] != a {
+                let up = parent[parent[a as usize] as usize];
+                parent[a as usize] = up;
+                a = up;
+            }
+            a
+        }
+        for c in &corners {
+            for k in 1..3 {
+                let (a, b) = (root(&mut parent, c[0]), root(&mut parent, c[k]));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+        // Step: the sets in the order of their first triangle
+        let mut set_of_root: HashMap<u32, usize> = HashMap::new();
+        let mut sets: Vec<Vec<u32>> = Vec::new();
+        for (t, c) in corners.iter().enumerate() {
+            let r = root(&mut parent, c[0]);
+            let s = *set_of_root.entry(r).or_insert_with(|| {
+                sets.push(Vec::new());
+                sets.len() - 1
+            });
+            sets[s].push(t as u32);
+        }
+        // Step: the convex ones
+        let mut out = Bodies {
+            bodies: Vec::new(),
+            of_triangle: vec![NO_BODY; tris.len()],
+        };
+        for set in sets {
+            if let Some(body) = convex_body(tris, &corners, &points, set) {
+                for &t in &body.tris {
+                    out.of_triangle[t as usize] = out.bodies.len() as u32;
+                }
+                out.bodies.push(body);
+            }
+        }
+        out
+    }
+}
+
+/// The body of the connected triangles `set`, if it is a closed convex shell or a flat convex
+/// polygon.
+fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set: Vec<u32>) -> Option<Body> {
+    let mut verts: Vec<u32> = set.iter().flat_map(|&t| corners[t as usize]).collect();
+    verts.sort_unstable();
+    verts.dedup();
+    let (lo, hi) = verts.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &v| {
+        (l.min(points[v as usize]), h.max(points[v as usize]))
+    });
+    let tol = 1e-9 * (hi - lo).length();
+    if tol <= 0.0 || !tol.is_finite() {
+        return None;
+    }
+    // Step: each triangle's plane, oriented with every vertex behind it (else not convex)
+    let mut planes: Vec<(DVec3, f64)> = Vec::new();
+    let mut facet_of: Vec<usize> = Vec::with_capacity(set.len());
+    let mut flat = true;
+    for &t in &set {
+        let tri = &tris[t as usize];
+        let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
+        if n == DVec3::ZERO {
+            return None;
+        }
+        let d = n.dot(tri[0]);
+        let (mut below, mut above) = (0.0f64, 0.0f64);
+        for &v in &verts {
+            let h = n.dot(points[v as usize]) - d;
+            below = below.min(h);
+            above = above.max(h);
+        }
+        let (n, d) = match (below >= -tol, above <= tol) {
+            (true, true) if planes.first().is_some_and(|p| p.0.dot(n) < 0.0) => (-n, -d),
+            (true, true) => (n, d),
+            (false, true) => (n, d),
+            (true, false) => (-n, -d),
+            (false, false) => return None,
+        };
+        flat &= below >= -tol && above <= tol;
+        let k = planes
+            .iter()
+            .position(|&(m, e)| m.dot(n) > 1.0 - 1e-12 && (e - d).abs() <= tol)
+            .unwrap_or_else(|| {
+                planes.push((n, d));
+                planes.len() - 1
+            });
+        facet_of.push(k);
+    }
+    // Step: closed (every edge twice), or flat with the area of its hull
+    let area: f64 = set
+        .iter()
+        .map(|&t| {
+            let tri = &tris[t as usize];
+            0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).length()
+        })
+        .sum();
+    let facets: Vec<Vec<DVec3>> = (0..planes.len())
+        .map(|k| {
+            let pts = set
+                .iter()
+                .zip(&facet_of)
+                .filter(|(_, &f)| f == k)
+                .flat_map(|(&t, _)| tris[t as usize]);
+            planar_hull(pts, planes[k].0)
+        })
+        .collect();
+    let closed = if flat {
+        if planes.len() != 1 || (polygon_area(&facets[0], planes[0].0) - area).abs() > 1e-9 * area {
+            return None;
+        }
+        false
+    } else {
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for &t in &set {
+            let c = corners[t as usize];
+            for k in 0..3 {
+                let (a, b) = (c[k], c[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        if edges.values().any(|&m| m != 2) {
+            return None;
+        }
+        // the facets tile the surface: their areas sum to the triangles'
+        let facet_area: f64 = facets.iter().zip(&planes).map(|(f, p)| polygon_area(f, p.0)).sum();
+        if (facet_area - area).abs() > 1e-9 * area {
+            return None;
+        }
+        true
+    };
+    if facets.iter().any(|f| f.len() < 3) {
+        return None;
+    }
+    let mut corners: Vec<DVec3> = facets.iter().flatten().copied().collect();
+    corners.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
+    corners.dedup();
+    Some(Body {
+        facets,
+        corners,
+        planes,
+        closed,
+        tol,
+        lo,
+        hi,
+        tris: set,
+    })
+}
+
+/// The convex hull of points of the plane with normal n, counter-clockwise about n.
+fn planar_hull(pts: impl Iterator<Item = DVec3>, n: DVec3) -> Vec<DVec3> {
+    let (u, v) = crate::geometry::polygon::plane_basis(n);
+    let pts: Vec<DVec3> = pts.collect();
+    let flat: Vec<[f64; 2]> = pts.iter().map(|p| [p.dot(u), p.dot(v)]).collect();
+    let mut order = Vec::new();
+    convex_hull_2d(&flat, &mut order);
+    order.into_iter().map(|k| pts[k]).collect()
+}
+
+/// The area of a planar polygon with normal n.
+fn polygon_area(p: &[DVec3], n: DVec3) -> f64 {
+    let m = p.len();
+    let mut s = DVec3::ZERO;
+    for k in 0..m {
+        s += p[k].cross(p[(k + 1) % m]);
+    }
+    0.5 * s.dot(n).abs()
+}
+
+/// Andrew's monotone chain: the indices of the convex hull of `pts` into `out` (cleared first),
+/// counter-clockwise, without collinear points; fewer than three where the points are collinear.
+pub(crate) fn convex_hull_2d(pts: &[[f64; 2]], out: &mut Vec<usize>) {
+    out.clear();
+    let mut order: Vec<usize> = (0..pts.len()).collect();
+    order.sort_unstable_by(|&a, &b| {
+        pts[a][0]
+            .total_cmp(&pts[b][0])
+            .then(pts[a][1].total_cmp(&pts[b][1]))
+            .then(a.cmp(&b))
+    });
+    hull_of_sorted(pts, &order, out);
+}
+
+/// The monotone chain over indices sorted by (x, y).
+pub(crate) fn hull_of_sorted(pts: &[[f64; 2]], order: &[usize], out: &mut Vec<usize>) {
+    out.clear();
+    if order.len() < 3 {
+        out.extend_from_slice(order);
+        return;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let start = out.len();
+    for &k in order {
+        while out.len() >= start + 2 && cross(pts[out[out.len() - 2]], pts[out[out.len() - 1]], pts[k]) <= 0.0 {
+            out.pop();
+        }
+        out.push(k);
+    }
+    out.pop();
+    let start = out.len();
+    for &k in order.iter().rev() {
+        while out.len() >= start + 2 && cross(pts[out[out.len() - 2]], pts[out[out.len() - 1]], pts[k]) <= 0.0 {
+            out.pop();
+        }
+        out.push(k);
+    }
+    out.pop();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The twelve triangles of the box [lo, hi], or of each face cut into `cells` × `cells`.
+    fn boxed(lo: DVec3, hi: DVec3, cells: usize) -> Vec<[DVec3; 3]> {
+        let mut out = Vec::new();
+        for a in 0..3 {
+            let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+            for side in [0.0, 1.0] {
+                let at = |i: usize, j: usize| {
+                    let mut p = [0.0; 3];
+                    p[a] = lo[a] + side * (hi[a] - lo[a]);
+                    p[b] = lo[b] + (hi[b] - lo[b]) * i as f64 / cells as f64;
+                    p[c] = lo[c] + (hi[c] - lo[c]) * j as f64 / cells as f64;
+                    DVec3::from(p)
+                };
+                for i in 0..cells {
+                    for j in 0..cells {
+                        let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+                        out.push([q[0], q[1], q[2]]);
+                        out.push([q[0], q[2], q[3]]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_box_cut_into_cells_is_one_closed_body_of_six_facets() {
+        let tris = boxed(DVec3::ZERO, DVec3::new(2.0, 1.0, 0.5), 3);
+        let b = Bodies::find(&tris);
+        assert_eq!(b.bodies.len(), 1);
+        let body = &b.bodies[0];
+        assert!(body.closed);
+        assert_eq!(body.facets.len(), 6);
+        assert!(body.facets.iter().all(|f| f.len() == 4), "{:?}", body.facets);
+        assert_eq!(body.tris.len(), tris.len());
+        assert!(b.of_triangle.iter().all(|&k| k == 0));
+        assert!(body.outside(DVec3::new(1.0, 0.5, 0.6)));
+        assert!(!body.outside(DVec3::new(1.0, 0.5, 0.25)));
+        assert!(!body.outside(DVec3::new(1.0, 0.5, 0.5)));
+    }
+
+    #[test]
+    fn open_or_concave_sets_are_no_bodies() {
+        // a box without its top: open
+        let mut tris = boxed(DVec3::ZERO, DVec3::ONE, 1);
+        tris.retain(|t| t.iter().any(|p| p.z < 1.0));
+        // an L of two squares at right angles: open and not flat
+        let l = [
+            [
+                DVec3::new(3.0, 0.0, 0.0),
+                DVec3::new(4.0, 0.0, 0.0),
+                DVec3::new(4.0, 1.0, 0.0),
+            ],
+            [
+                DVec3::new(3.0, 0.0, 0.0),
+                DVec3::new(4.0, 1.0, 0.0),
+                DVec3::new(3.0, 1.0, 0.0),
+            ],
+            [
+                DVec3::new(3.0, 0.0, 0.0),
+                DVec3::new(3.0, 1.0, 0.0),
+                DVec3::new(3.0, 1.0, 1.0),
+            ],
+        ];
+        tris.extend(l);
+        // a flat L (three unit squares' worth of triangles whose hull is larger)
+        let f = |x: f64, y: f64| DVec3::new(x, y, 5.0);
+        tris.extend([
+            [f(0.0, 0.0), f(2.0, 0.0), f(2.0, 1.0)],
+            [f(0.0, 0.0), f(2.0, 1.0), f(0.0, 1.0)],
+            [f(0.0, 1.0), f(1.0, 1.0), f(1.0, 2.0)],
+            [f(0.0, 1.0), f(1.0, 2.0), f(0.0, 2.0)],
+        ]);
+        let b = Bodies::find(&tris);
+        assert!(b.bodies.is_empty(), "{:?}", b.bodies.len());
+        assert!(b.of_triangle.iter().all(|&k| k == NO_BODY));
+    }
+
+    #[test]
+    fn a_quad_is_a_flat_body_and_two_boxes_are_two() {
+        let q = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+        let mut tris = vec![[q[0], q[1], q[2]], [q[0], q[2], q[3]]];
+        tris.extend(boxed(DVec3::splat(2.0), DVec3::splat(3.0), 1));
+        tris.extend(boxed(DVec3::splat(4.0), DVec3::splat(5.0), 2));
+        let b = Bodies::find(&tris);
+        assert_eq!(b.bodies.len(), 3);
+        assert!(!b.bodies[0].closed && b.bodies[0].facets.len() == 1 && b.bodies[0].facets[0].len() == 4);
+        assert!(b.bodies[0].outside(DVec3::new(0.5, 0.5, 0.1)));
+        assert!(!b.bodies[0].outside(DVec3::new(5.0, 0.5, 0.0)));
+        assert!(b.bodies[1].closed && b.bodies[2].closed);
+        assert_eq!(b.bodies[2].tris.len(), 48);
+    }
+}
