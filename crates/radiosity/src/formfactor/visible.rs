@@ -14,15 +14,16 @@
 //! 1. each triangle is clipped to the slab between x and the polygon's plane and to x's front
 //!    half space and projected from x onto the plane (central projection); each convex body x is
 //!    outside of casts one shadow, the convex hull of its facets' vertices so clipped and
-//!    projected (of its corners alone when they all lie in the slab); each shadow is cut to the
-//!    polygon where it is convex, else to its bounding rectangle;
+//!    projected (of its corners alone when they all lie in the slab); each shadow is clipped to
+//!    the polygon's bounding rectangle, and cut to the polygon where it is convex;
 //! 2. the polygon minus the union of the shadows, and the factor of what is left. Where the
 //!    polygon is convex and the cut shadows' interiors are pairwise disjoint (separating axes,
 //!    within 1e-12 of the polygon's size), the factor is the unoccluded one minus the shadows'
-//!    factors; where they overlap, the polygon is split by the shadows' half planes into convex
-//!    pieces (at most [`MAX_CONVEX_PIECES`]); otherwise i_overlay's boolean difference (non-zero
-//!    fill, on an integer grid over their bounds), and the factor of each outer contour minus
-//!    the factors of its holes (Lambert's contour integral is additive over regions).
+//!    factors (zero where their areas sum to the polygon's); where they overlap, the polygon is
+//!    split by the shadows' half planes into convex pieces (at most [`MAX_CONVEX_PIECES`]);
+//!    otherwise i_overlay's boolean difference (non-zero fill, on an integer grid over their
+//!    bounds), and the factor of each outer contour minus the factors of its holes (Lambert's
+//!    contour integral is additive over regions).
 //!
 //! Invariants: with no shadow on the polygon the result is the closed form bit for bit; a point
 //! whose view of the polygon is wholly blocked gets zero; the visible factor never exceeds the
@@ -76,8 +77,8 @@ pub struct ConvexShape<'b> {
 /// Reusable buffers of [`PlanarSource::clipped_factor`] (one per thread).
 #[derive(Debug, Default)]
 pub struct ClipScratch {
-    /// The shadows (the first `used` of them; the rest are spare buffers), cut to the polygon
-    /// where it is convex, else to its bounding rectangle.
+    /// The shadows (the first `used` of them; the rest are spare buffers), clipped to the
+    /// polygon's bounding rectangle and cut to the polygon where it is convex.
     shadows: Vec<Vec<[f64; 2]>>,
     used: usize,
     a: Vec<DVec3>,
@@ -333,19 +334,15 @@ impl PlanarSource {
             if flat.len() < 3 {
                 continue;
             }
-            if flat.len() <= 16 {
-                hull_small(flat, hull);
-            } else {
-                order.clear();
-                order.extend(0..flat.len());
-                order.sort_unstable_by(|&i, &j| {
-                    flat[i][0]
-                        .total_cmp(&flat[j][0])
-                        .then(flat[i][1].total_cmp(&flat[j][1]))
-                        .then(i.cmp(&j))
-                });
-                hull_of_sorted(flat, order, hull);
-            }
+            order.clear();
+            order.extend(0..flat.len());
+            order.sort_unstable_by(|&i, &j| {
+                flat[i][0]
+                    .total_cmp(&flat[j][0])
+                    .then(flat[i][1].total_cmp(&flat[j][1]))
+                    .then(i.cmp(&j))
+            });
+            hull_of_sorted(flat, order, hull);
             flat_b.clear();
             flat_b.extend(hull.iter().map(|&i| flat[i]));
             std::mem::swap(flat, flat_b);
@@ -363,6 +360,11 @@ impl PlanarSource {
                 let ClipScratch {
                     shadows, used, lifted, ..
                 } = scratch;
+                // disjoint pieces of the polygon that sum to its area cover it: nothing is seen
+                let covered: f64 = shadows[..*used].iter().map(|c| signed_area(c)).sum();
+                if covered >= signed_area(&self.outline) * (1.0 - 1e-12) {
+                    return 0.0;
+                }
                 let mut blocked = 0.0;
                 for c in &shadows[..*used] {
                     lifted.clear();
@@ -424,8 +426,11 @@ impl PlanarSource {
         } = scratch;
         let (blo, bhi) = rect;
         let tiny = 1e-18 * (bhi[0] - blo[0]) * (bhi[1] - blo[1]);
+        clip_rect(flat, flat_b, blo, bhi);
+        if flat.len() < 3 {
+            return;
+        }
         if self.convex {
-            // cut to the polygon at once (its edges bound more tightly than the rectangle)
             if signed_area(flat) < 0.0 {
                 flat.reverse();
             }
@@ -438,11 +443,6 @@ impl PlanarSource {
                 if flat.len() < 3 {
                     return;
                 }
-            }
-        } else {
-            clip_rect(flat, flat_b, blo, bhi);
-            if flat.len() < 3 {
-                return;
             }
         }
         let area = signed_area(flat);
@@ -473,36 +473,6 @@ impl PlanarSource {
             }
         }
         true
-    }
-}
-
-/// Gift wrapping for a few points: the indices of the convex hull of `pts` into `out` (cleared
-/// first), counter-clockwise from the lowest (x, y), without collinear points.
-fn hull_small(pts: &[[f64; 2]], out: &mut Vec<usize>) {
-    out.clear();
-    let m = pts.len();
-    if m == 0 {
-        return;
-    }
-    let below = |a: [f64; 2], b: [f64; 2]| a[0] < b[0] || (a[0] == b[0] && a[1] < b[1]);
-    let start = (1..m).fold(0, |s, k| if below(pts[k], pts[s]) { k } else { s });
-    let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
-    let mut p = start;
-    loop {
-        out.push(p);
-        let o = pts[p];
-        let mut q = if p == 0 { 1 % m } else { 0 };
-        for r in 0..m {
-            let (a, b) = (pts[q], pts[r]);
-            let c = (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-            if c < 0.0 || (c == 0.0 && d2(o, b) > d2(o, a)) {
-                q = r;
-            }
-        }
-        p = q;
-        if pts[p] == pts[start] || out.len() > m {
-            break;
-        }
     }
 }
 
