@@ -15,7 +15,8 @@
 //! - a node of one luminaire with at least [`MIN_CLUSTER`] polygons whose bounding sphere's
 //!   radius is at most [`CLUSTER_RATIO`] of its distance is asked how it is seen past the
 //!   triangles in the shaft from x to its box (ball.rs, no ray cast): wholly hidden by one
-//!   triangle (its bounding ball or box in that triangle's shadow), it gives nothing; clear
+//!   triangle (its bounding ball or box in that triangle's shadow), or by another closed convex
+//!   luminaire (its ball in the shadow of that one's inscribed ball), it gives nothing; clear
 //!   (no triangle can meet a segment from x to its ball; the luminaire's own triangles do not
 //!   count when it is convex), it is taken as one source: its unoccluded irradiance from a cut
 //!   of its subtree (the far field of nodes within [`FAR_FIELD`], the closed form of the
@@ -208,6 +209,9 @@ pub struct DirectLight {
     tree: Tree,
     /// The luminaire (group) of each geometry id that emits, [`tree::MIXED`] for the others.
     geometry_group: Vec<u32>,
+    /// The ball inscribed in each convex, closed luminaire (by group): a ball whose shadow
+    /// another node lies in wholly is hidden by the luminaire's surface.
+    inner_balls: std::collections::HashMap<u32, (DVec3, f64)>,
     bvh: Bvh,
     /// Photometric luminaires (IES or EULUMDAT files), shadowed by one ray per point of their
     /// opening (one for a point source).
@@ -251,10 +255,12 @@ impl DirectLight {
         }
         let luminaires = merge::join_coplanar(luminaires);
         let tree = Tree::build(&luminaires);
+        let inner_balls = inner_balls(&tree, &luminaires);
         DirectLight {
             luminaires,
             tree,
             geometry_group,
+            inner_balls,
             bvh,
             photometric: Vec::new(),
         }
@@ -387,6 +393,56 @@ impl DirectLight {
             0.0
         }
     }
+}
+
+/// The inscribed ball of each convex, closed luminaire of the tree: centred on its area centroid,
+/// of the least distance from there to its polygons' planes; none where that is not positive (a
+/// flat panel) or where the polygons do not close (every edge, by its vertices' bits, must be
+/// met once each way: an open bowl lets rays in).
+fn inner_balls(tree: &Tree, lums: &[Luminaire]) -> std::collections::HashMap<u32, (DVec3, f64)> {
+    let key = |p: DVec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+    let mut out = std::collections::HashMap::new();
+    let mut seen = std::collections::HashSet::new();
+    for node in &tree.nodes {
+        if node.group == tree::MIXED || !node.convex || !seen.insert(node.group) {
+            continue;
+        }
+        // the first node of a group met in the tree's order is its root
+        let polys: Vec<&[DVec3]> = tree.order[node.first as usize..(node.first + node.count) as usize]
+            .iter()
+            .map(|&i| &lums[i as usize].source.polygon[..])
+            .collect();
+        let mut edges = std::collections::HashSet::new();
+        for p in &polys {
+            for k in 0..p.len() {
+                edges.insert((key(p[k]), key(p[(k + 1) % p.len()])));
+            }
+        }
+        if !edges.iter().all(|(a, b)| edges.contains(&(*b, *a))) {
+            continue;
+        }
+        let r = tree.order[node.first as usize..(node.first + node.count) as usize]
+            .iter()
+            .map(|&i| -lums[i as usize].source.height(node.centre))
+            .fold(f64::INFINITY, f64::min);
+        if r > 0.0 && r.is_finite() {
+            out.insert(node.group, (node.centre, r));
+        }
+    }
+    out
+}
+
+/// Whether the ball (c, r) lies wholly in the shadow of the ball (o, q) from x: within its cone
+/// of sight from x, and no nearer to x than its centre (every segment from x to the first ball
+/// then enters the second).
+fn ball_in_shadow_of_ball(x: DVec3, c: DVec3, r: f64, o: DVec3, q: f64) -> bool {
+    let (dc, dq) = (c - x, o - x);
+    let (rho, d) = (dc.length(), dq.length());
+    if !(d > q && rho > r && rho - r >= d) {
+        return false;
+    }
+    let gamma = (dc.dot(dq) / (rho * d)).clamp(-1.0, 1.0).acos();
+    gamma + (r / rho).asin() <= (q / d).asin() * (1.0 - 1e-12)
 }
 
 /// Whether triangle t's bounding box meets the box [lo, hi] (a leaf of the BVH holds several

@@ -33,6 +33,16 @@ impl Bvh {
         self.walk_region(skip, may_box, |_, v| may_tri(v))
     }
 
+    /// [`Bvh::any_in_region_skipping`] with each triangle's tag given to `may_tri` too.
+    pub fn any_in_region_tagged(
+        &self,
+        skip: impl Fn(u32) -> bool,
+        may_box: impl Fn(DVec3, DVec3) -> bool,
+        may_tri: impl Fn(u32, &[DVec3; 3]) -> bool,
+    ) -> bool {
+        self.walk_region(skip, may_box, |lane, v| may_tri(self.lane_tag[lane as usize], v))
+    }
+
     /// The triangles of [`Bvh::any_in_region`], as handles for [`Bvh::occluded_among`], into
     /// `out` (cleared first): true when there are at most `max`; false, with `out` holding
     /// `max + 1` of them, when there are more.

@@ -157,14 +157,25 @@ impl DirectLight {
             below(top)
         };
         let (hidden, partial) = (Cell::new(false), Cell::new(0usize));
-        self.bvh.any_in_region_skipping(
+        // a convex luminaire hides the node wholly where its inscribed ball does
+        let luminaire_hides = |tag: u32| {
+            let g = self
+                .geometry_group
+                .get(tag as usize)
+                .copied()
+                .unwrap_or(super::tree::MIXED);
+            self.inner_balls
+                .get(&g)
+                .is_some_and(|&(o, q)| super::ball_in_shadow_of_ball(x, node.centre, node.radius, o, q))
+        };
+        self.bvh.any_in_region_tagged(
             skip,
             |bl, bh| shaft.may_meet_box(bl, bh) && !box_below(bl, bh) && !cone.misses_box(bl, bh),
-            |t| {
+            |tag, t| {
                 if !shaft.may_meet_triangle(t) || t.iter().all(|&p| below(p)) || cone.misses(t) {
                     return false;
                 }
-                if cone.hidden_by(t) || hides_points(x, t, &corners, tol) {
+                if cone.hidden_by(t) || hides_points(x, t, &corners, tol) || luminaire_hides(tag) {
                     hidden.set(true);
                     return true;
                 }

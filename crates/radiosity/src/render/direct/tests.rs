@@ -181,3 +181,71 @@ fn the_direct_mode_takes_emitters_up_to_the_bound() {
     );
     assert_eq!(mode_used(RenderMode::Gather, MAX_LUMINAIRES + 1, 1), RenderMode::Gather);
 }
+
+/// The 6 outward faces of the cube [−h, h]³ about `c` as luminaires of group 5 (the first `faces`
+/// of them).
+fn cube_lamp(c: DVec3, h: f64, faces: usize) -> Vec<Luminaire> {
+    let v = |x: f64, y: f64, z: f64| c + h * DVec3::new(x, y, z);
+    let quads = [
+        (
+            [v(-1., -1., 1.), v(1., -1., 1.), v(1., 1., 1.), v(-1., 1., 1.)],
+            DVec3::Z,
+        ),
+        (
+            [v(1., -1., -1.), v(-1., -1., -1.), v(-1., 1., -1.), v(1., 1., -1.)],
+            DVec3::NEG_Z,
+        ),
+        (
+            [v(1., -1., 1.), v(1., -1., -1.), v(1., 1., -1.), v(1., 1., 1.)],
+            DVec3::X,
+        ),
+        (
+            [v(-1., -1., -1.), v(-1., -1., 1.), v(-1., 1., 1.), v(-1., 1., -1.)],
+            DVec3::NEG_X,
+        ),
+        (
+            [v(-1., 1., 1.), v(1., 1., 1.), v(1., 1., -1.), v(-1., 1., -1.)],
+            DVec3::Y,
+        ),
+        (
+            [v(-1., -1., -1.), v(1., -1., -1.), v(1., -1., 1.), v(-1., -1., 1.)],
+            DVec3::NEG_Y,
+        ),
+    ];
+    quads[..faces]
+        .iter()
+        .enumerate()
+        .map(|(k, (q, n))| {
+            Luminaire::new(q.to_vec(), *n, 10 + k as u32, 10 + k as u32, [1.0; 3])
+                .unwrap()
+                .in_group(5)
+        })
+        .collect()
+}
+
+/// A closed convex lamp gets its inscribed ball (the cube's: its centre, half its side); an open
+/// one (a cube without its bottom) gets none.
+#[test]
+fn a_closed_convex_luminaire_has_an_inscribed_ball_and_an_open_one_none() {
+    let c = DVec3::new(0.5, 2.0, -0.25);
+    let closed = DirectLight::from_parts(cube_lamp(c, 0.1, 6), slab(5.0, 6.0, 5.0, 6.0, 0.5));
+    let (o, r) = closed.inner_balls[&5];
+    assert!((o - c).length() < 1e-12 && (r - 0.1).abs() < 1e-12, "{o} {r}");
+    let open = DirectLight::from_parts(cube_lamp(c, 0.1, 5), slab(5.0, 6.0, 5.0, 6.0, 0.5));
+    assert!(open.inner_balls.is_empty());
+}
+
+/// A ball behind another from x: hidden when its cone lies within the other's and it is no
+/// nearer than the other's centre (half angles 30° and asin 0.1 here).
+#[test]
+fn a_ball_in_the_shadow_of_a_ball() {
+    let (x, o, q) = (DVec3::ZERO, DVec3::new(0.0, 1.0, 0.0), 0.5);
+    assert!(ball_in_shadow_of_ball(x, DVec3::new(0.0, 3.0, 0.0), 0.3, o, q));
+    // 20° off the axis: 20° + 5.7° < 30°; 26° off: beyond it
+    let at = |deg: f64| 3.0 * DVec3::new(deg.to_radians().sin(), deg.to_radians().cos(), 0.0);
+    assert!(ball_in_shadow_of_ball(x, at(20.0), 0.3, o, q));
+    assert!(!ball_in_shadow_of_ball(x, at(26.0), 0.3, o, q));
+    // nearer than the occluder's centre, or x inside the occluder: not shown
+    assert!(!ball_in_shadow_of_ball(x, DVec3::new(0.0, 0.9, 0.0), 0.01, o, q));
+    assert!(!ball_in_shadow_of_ball(o, DVec3::new(0.0, 3.0, 0.0), 0.3, o, q));
+}
