@@ -316,11 +316,12 @@ pub(crate) fn hull_of_sorted(pts: &[[f64; 2]], order: &[usize], out: &mut Vec<us
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    /// The twelve triangles of the box [lo, hi], or of each face cut into `cells` × `cells`.
-    fn boxed(lo: DVec3, hi: DVec3, cells: usize) -> Vec<[DVec3; 3]> {
+    /// The twelve triangles of the box [lo, hi], or of each face cut into `cells` × `cells`
+    /// (shared with the clip's tests).
+    pub(crate) fn boxed(lo: DVec3, hi: DVec3, cells: usize) -> Vec<[DVec3; 3]> {
         let mut out = Vec::new();
         for a in 0..3 {
             let (b, c) = ((a + 1) % 3, (a + 2) % 3);

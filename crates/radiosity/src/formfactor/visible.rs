@@ -561,19 +561,8 @@ fn bounds2(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
 
 /// Sutherland–Hodgman in 2D: the part of polygon `a` where `side(p) >= 0`.
 fn clip2(a: &[[f64; 2]], side: impl Fn(&[f64; 2]) -> f64) -> Vec<[f64; 2]> {
-    let m = a.len();
-    let mut out = Vec::with_capacity(m + 1);
-    for k in 0..m {
-        let (p, q) = (a[k], a[(k + 1) % m]);
-        let (sp, sq) = (side(&p), side(&q));
-        if sp >= 0.0 {
-            out.push(p);
-        }
-        if (sp >= 0.0) != (sq >= 0.0) {
-            let t = sp / (sp - sq);
-            out.push([p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t]);
-        }
-    }
+    let (mut out, mut scratch) = (a.to_vec(), Vec::with_capacity(a.len() + 1));
+    clip2_into(&mut out, &mut scratch, side);
     out
 }
 

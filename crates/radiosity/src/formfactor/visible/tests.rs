@@ -3,33 +3,9 @@
 //! those against the 2D boolean.
 
 use super::*;
+use crate::formfactor::bodies::tests::boxed;
 use crate::formfactor::bodies::Bodies;
 use crate::geometry::sampling::Rng;
-
-/// The twelve triangles of the box [lo, hi] (faces cut into `cells` × `cells`).
-fn boxed(lo: DVec3, hi: DVec3, cells: usize) -> Vec<[DVec3; 3]> {
-    let mut out = Vec::new();
-    for a in 0..3 {
-        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
-        for side in [0.0, 1.0] {
-            let at = |i: usize, j: usize| {
-                let mut p = [0.0; 3];
-                p[a] = lo[a] + side * (hi[a] - lo[a]);
-                p[b] = lo[b] + (hi[b] - lo[b]) * i as f64 / cells as f64;
-                p[c] = lo[c] + (hi[c] - lo[c]) * j as f64 / cells as f64;
-                DVec3::from(p)
-            };
-            for i in 0..cells {
-                for j in 0..cells {
-                    let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
-                    out.push([q[0], q[1], q[2]]);
-                    out.push([q[0], q[2], q[3]]);
-                }
-            }
-        }
-    }
-    out
-}
 
 /// The factor by the 2D boolean of every triangle's shadow (no fast path).
 fn boolean_factor(src: &PlanarSource, x: DVec3, n: DVec3, tris: &[[DVec3; 3]]) -> f64 {
