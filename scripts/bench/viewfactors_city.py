@@ -8,6 +8,9 @@ Needs the Python package with the [distributed] extra in target/python-venv
 (scripts/bench/run.sh viewfactors-city installs it). Run:
     target/python-venv/bin/python scripts/bench/viewfactors_city.py 2000 [FACETS...] [--reps 3]
         [--rows-per-task 64] [--rays R]     # R: rays per pair; default: the default accuracy
+        [--no-single]                       # skip the one-process run (the 20k city: about 50 min
+                                            # of one core each run); the 1- and 2-worker matrices
+                                            # are then checked against each other
 Prints a Markdown table. At default accuracy 20,000 facets take hours on 2 cores: measure
 small cities and extrapolate (the work grows with facets²; the per-shard costs are printed).
 """
@@ -43,6 +46,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--rows-per-task", type=int, default=64)
     ap.add_argument("--rays", type=int, default=None)
+    ap.add_argument("--no-single", action="store_true")
     a = ap.parse_args()
     options = {} if a.rays is None else {"rays": a.rays}
     print("| facets | tasks | 1 process (s) | 1 worker (s) | 2 workers (s) | speed-up 2/1 | peak per worker (MiB) | non-zeros | identical |")
@@ -69,15 +73,19 @@ def main():
             identical = True
             for _ in range(a.reps):
                 # alternating: one process, then 1 worker, then 2 workers, every repetition
-                t = time.perf_counter()
-                single = radiosity.view_factors(facets, **options).to_sparse()
-                times["single"].append(time.perf_counter() - t)
-                reference = single
+                if not a.no_single:
+                    t = time.perf_counter()
+                    reference = radiosity.view_factors(facets, **options).to_sparse()
+                    times["single"].append(time.perf_counter() - t)
                 for workers in (1, 2):
                     client = clusters[workers][1]
                     t = time.perf_counter()
                     F = rd.viewfactors(facets, client, rows_per_task=a.rows_per_task, progress=False, **options)
                     times[workers].append(time.perf_counter() - t)
+                    print(f"  {len(facets)} facets, {workers} worker(s): {times[workers][-1]:.1f} s", flush=True)
+                    if reference is None:
+                        reference = F
+                        continue
                     identical &= (
                         np.array_equal(F.indptr, reference.indptr)
                         and np.array_equal(F.indices, reference.indices)
@@ -87,9 +95,9 @@ def main():
             for cluster, client in clusters.values():
                 client.close()
                 cluster.close()
-            m = {k: statistics.median(v) for k, v in times.items()}
+            m = {k: statistics.median(v) if v else float("nan") for k, v in times.items()}
             print(
-                f"| {len(facets)} | {tasks} | {m['single']:.2f} | {m[1]:.2f} | {m[2]:.2f} | {m[1] / m[2]:.2f} "
+                f"| {len(facets)} | {tasks} | {'not run' if a.no_single else format(m['single'], '.2f')} | {m[1]:.2f} | {m[2]:.2f} | {m[1] / m[2]:.2f} "
                 f"| {peak:.0f} | {reference.nnz} | {'yes' if identical else 'NO'} |"
             )
     print(f"\n{a.reps} repetitions, medians; options {options or 'default'}; load average {os.getloadavg()[0]:.2f}")

@@ -24,12 +24,18 @@
 //! ([`Body::outside`]), and then the caller uses the body's triangles one by one (the room's own
 //! shell, which passes as a convex body, is seen from inside: its triangles are always used so).
 //!
+//! A connected set that is neither (an L-shaped partition, a building whose walls and roof meet
+//! the street's panels at shared vertices) is cut into flat convex pieces: its coplanar
+//! triangles that share edges, merged while the union stays convex ([`flat_pieces`]); each
+//! piece of two or more triangles is a flat body. A facade cut into panels is then one occluder,
+//! not hundreds, so a city's pairs stay under the clip's occluder limit.
+//!
 //! Departures: vertices are joined only at bit-equal positions (a mesh whose neighbours differ
 //! in the last bit is not one body: its triangles are then used one by one, exact but slower);
-//! a body that is neither (an L-shaped partition, the room's own shell seen from inside) keeps
-//! its triangles.
+//! the flat pieces are greedy (not the fewest), and triangles that meet at a T-junction or only
+//! at a vertex stay in separate pieces.
 
-use super::visible::ConvexShape;
+use super::visible::{signed_area, ConvexShape};
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -136,16 +142,148 @@ impl Bodies {
             bodies: Vec::new(),
             of_triangle: vec![NO_BODY; tris.len()],
         };
+        let mut keep = |body: Body| {
+            for &t in &body.tris {
+                out.of_triangle[t as usize] = out.bodies.len() as u32;
+            }
+            out.bodies.push(body);
+        };
         for set in sets {
-            if let Some(body) = convex_body(tris, &corners, &points, set) {
-                for &t in &body.tris {
-                    out.of_triangle[t as usize] = out.bodies.len() as u32;
+            if let Some(body) = convex_body(tris, &corners, &points, set.clone()) {
+                keep(body);
+                continue;
+            }
+            // Step: a set that is no convex body: its flat convex pieces
+            for piece in flat_pieces(tris, &corners, &points, &set) {
+                if let Some(body) = convex_body(tris, &corners, &points, piece) {
+                    keep(body);
                 }
-                out.bodies.push(body);
             }
         }
         out
     }
+}
+
+/// The most passes of [`flat_pieces`] over a plane's shared edges.
+const MERGE_PASSES: usize = 16;
+
+/// The triangles of `set` in flat convex pieces of two or more triangles: the coplanar triangles
+/// (their planes equal within 1e-9 of the set's diagonal) that share edges are merged two pieces
+/// at a time wherever the two together are convex (the convex hull of their hulls has the area
+/// of the two), in passes over the edges in triangle order until a pass merges nothing (a
+/// facade cut into panels becomes one rectangle, a street grid a few). Greedy: not the fewest
+/// pieces, and pieces that only touch at a vertex or meet at a T-junction stay apart.
+fn flat_pieces(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set: &[u32]) -> Vec<Vec<u32>> {
+    let (lo, hi) = set.iter().flat_map(|&t| tris[t as usize]).fold(
+        (DVec3::INFINITY, DVec3::NEG_INFINITY),
+        |(l, h), p| (l.min(p), h.max(p)),
+    );
+    let tol = 1e-9 * (hi - lo).length();
+    if tol <= 0.0 || !tol.is_finite() {
+        return Vec::new();
+    }
+    // Step: planes (normal with its first non-zero component positive, and offset), each
+    // triangle to the first plane it lies in
+    let mut planes: Vec<(DVec3, f64)> = Vec::new();
+    let mut by_plane: Vec<Vec<u32>> = Vec::new();
+    // planes by their rounded normal and offset (a plane split by the rounding only merges less)
+    let mut index: HashMap<[i64; 4], usize> = HashMap::new();
+    for &t in set {
+        let tri = &tris[t as usize];
+        let mut n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
+        if n == DVec3::ZERO {
+            continue;
+        }
+        let first = if n.x != 0.0 { n.x } else if n.y != 0.0 { n.y } else { n.z };
+        if first < 0.0 {
+            n = -n;
+        }
+        let d = n.dot(tri[0]);
+        let key = [
+            (n.x * 1e9).round() as i64,
+            (n.y * 1e9).round() as i64,
+            (n.z * 1e9).round() as i64,
+            (d / (1e3 * tol)).round() as i64,
+        ];
+        let k = match index.get(&key) {
+            Some(&k) if planes[k].0.dot(n) > 1.0 - 1e-12 && (planes[k].1 - d).abs() <= tol => k,
+            _ => {
+                planes.push((n, d));
+                by_plane.push(Vec::new());
+                index.insert(key, planes.len() - 1);
+                planes.len() - 1
+            }
+        };
+        by_plane[k].push(t);
+    }
+    let mut out = Vec::new();
+    for (group, &(n, _)) in by_plane.iter().zip(&planes) {
+        if group.len() < 2 {
+            continue;
+        }
+        // Step: each triangle a piece: its 2D hull and area; the edges shared in the plane
+        let (u, v) = crate::geometry::polygon::plane_basis(n);
+        let flat = |p: u32| [points[p as usize].dot(u), points[p as usize].dot(v)];
+        let mut hull: Vec<Vec<[f64; 2]>> = group.iter().map(|&t| corners[t as usize].map(flat).to_vec()).collect();
+        let mut area: Vec<f64> = hull.iter().map(|h| signed_area(h).abs()).collect();
+        let mut parent: Vec<usize> = (0..group.len()).collect();
+        let mut edges: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+        for (k, &t) in group.iter().enumerate() {
+            let c = corners[t as usize];
+            for e in 0..3 {
+                let (a, b) = (c[e], c[(e + 1) % 3]);
+                edges.entry((a.min(b), a.max(b))).or_default().push(k);
+            }
+        }
+        let mut shared: Vec<(usize, usize)> = edges.into_values().filter(|ks| ks.len() == 2).map(|ks| (ks[0], ks[1])).collect();
+        shared.sort_unstable();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        // Step: merge across shared edges where the union stays convex
+        let mut order = Vec::new();
+        for _ in 0..MERGE_PASSES {
+            let mut merged = false;
+            for &(a, b) in &shared {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                if ra == rb {
+                    continue;
+                }
+                let pts: Vec<[f64; 2]> = hull[ra].iter().chain(&hull[rb]).copied().collect();
+                convex_hull_2d(&pts, &mut order);
+                let joined: Vec<[f64; 2]> = order.iter().map(|&k| pts[k]).collect();
+                let sum = area[ra] + area[rb];
+                if (signed_area(&joined).abs() - sum).abs() <= 1e-9 * sum {
+                    let (keep, gone) = (ra.min(rb), ra.max(rb));
+                    parent[gone] = keep;
+                    hull[keep] = joined;
+                    area[keep] = sum;
+                    hull[gone] = Vec::new();
+                    merged = true;
+                }
+            }
+            if !merged {
+                break;
+            }
+        }
+        // Step: the pieces of two or more triangles, in the order of their first triangle
+        let mut piece_of: HashMap<usize, usize> = HashMap::new();
+        let mut pieces: Vec<Vec<u32>> = Vec::new();
+        for (k, &t) in group.iter().enumerate() {
+            let r = root(&mut parent, k);
+            let p = *piece_of.entry(r).or_insert_with(|| {
+                pieces.push(Vec::new());
+                pieces.len() - 1
+            });
+            pieces[p].push(t);
+        }
+        out.extend(pieces.into_iter().filter(|p| p.len() >= 2));
+    }
+    out
 }
 
 /// The body of the connected triangles `set`, if it is a closed convex shell or a flat convex
@@ -362,7 +500,7 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn open_or_concave_sets_are_no_bodies() {
+    fn open_or_concave_sets_are_cut_into_flat_convex_pieces() {
         // a box without its top: open
         let mut tris = boxed(DVec3::ZERO, DVec3::ONE, 1);
         tris.retain(|t| t.iter().any(|p| p.z < 1.0));
@@ -394,8 +532,48 @@ pub(crate) mod tests {
             [f(0.0, 1.0), f(1.0, 2.0), f(0.0, 2.0)],
         ]);
         let b = Bodies::find(&tris);
-        assert!(b.bodies.is_empty(), "{:?}", b.bodies.len());
-        assert!(b.of_triangle.iter().all(|&k| k == NO_BODY));
+        // no closed body; the open box's five faces, the L's floor square (its wall is one
+        // triangle) and the flat L's two rectangles (2 × 1 and 1 × 1) are flat bodies
+        assert!(b.bodies.iter().all(|b| !b.closed && b.facets.len() == 1));
+        let mut sizes: Vec<usize> = b.bodies.iter().map(|b| b.tris.len()).collect();
+        sizes.sort_unstable();
+        assert_eq!(sizes, vec![2; 8], "{sizes:?}");
+        let area = |t: &[DVec3; 3]| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+        for body in &b.bodies {
+            let n = (body.facets[0][1] - body.facets[0][0]).cross(body.facets[0][2] - body.facets[0][0]).normalize();
+            let tri_area: f64 = body.tris.iter().map(|&t| area(&tris[t as usize])).sum();
+            assert!((polygon_area(&body.facets[0], n) - tri_area).abs() < 1e-12, "{:?}", body.facets[0]);
+        }
+        // the L's wall triangle and nothing else is left on its own
+        let alone: Vec<usize> = (0..tris.len()).filter(|&t| b.of_triangle[t] == NO_BODY).collect();
+        assert_eq!(alone, vec![12]);
+    }
+
+    /// A facade of 6 × 4 panels beside a second facade in its plane of another height (they
+    /// share vertices along their common side: together an L) and a street they stand on: the
+    /// L in two rectangles (which two depends on the merge order: here the lower rows of the
+    /// first facade join the second), the street one.
+    #[test]
+    fn panels_of_one_plane_merge_into_rectangles() {
+        let mut tris = Vec::new();
+        let mut grid = |o: DVec3, u: DVec3, v: DVec3, nu: usize, nv: usize| {
+            let at = |i: usize, j: usize| o + u * (i as f64 / nu as f64) + v * (j as f64 / nv as f64);
+            for i in 0..nu {
+                for j in 0..nv {
+                    tris.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    tris.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+        };
+        grid(DVec3::ZERO, DVec3::X * 6.0, DVec3::Z * 4.0, 6, 4);
+        grid(DVec3::X * 6.0, DVec3::X * 3.0, DVec3::Z * 2.0, 3, 2);
+        grid(DVec3::new(0.0, -5.0, 0.0), DVec3::X * 9.0, DVec3::Y * 5.0, 9, 5);
+        let b = Bodies::find(&tris);
+        let mut sizes: Vec<usize> = b.bodies.iter().map(|b| b.tris.len()).collect();
+        sizes.sort_unstable();
+        assert_eq!(sizes, vec![24, 36, 90]);
+        assert!(b.bodies.iter().all(|b| b.facets[0].len() == 4), "{:?}", b.bodies.iter().map(|b| b.facets[0].len()).collect::<Vec<_>>());
+        assert!(b.of_triangle.iter().all(|&k| k != NO_BODY));
     }
 
     #[test]

@@ -9,7 +9,8 @@
 //!
 //! Per element pair that something may block:
 //! 1. the occluders: the pair's candidate list (small scenes), else the triangles of the BVH that
-//!    may meet the convex hull of the pair; the triangles of one convex body (a box, however
+//!    may meet the convex hull of the pair (the tree walked inside the shaft between the two
+//!    boxes, Haines & Wallace 1991, then each triangle tested); the triangles of one convex body (a box, however
 //!    finely cut: [`super::bodies`]) count as one occluder, and beyond [`MAX_OCCLUDERS`] the
 //!    pair uses rays;
 //! 2. the receiver split along the lines where occluders meet its plane inside it (a partition
@@ -47,6 +48,7 @@ use super::bodies::{Body, NO_BODY};
 use super::occluders::may_block;
 use super::visible::{clip3, ClipScratch, PlanarSource};
 use super::Context;
+use crate::geometry::shaft::Shaft;
 use glam::DVec3;
 use std::collections::BinaryHeap;
 
@@ -269,11 +271,13 @@ impl Context<'_> {
         } else {
             let (pr, ps) = (&self.polys[r][..], &self.polys[s][..]);
             let (nr, ns) = (el.normal[r], el.normal[s]);
-            let (lo, hi) = (self.lo[r].min(self.lo[s]), self.hi[r].max(self.hi[s]));
+            // the shaft between the two boxes prunes the tree's nodes (Haines & Wallace), the
+            // finer test each triangle
+            let shaft = Shaft::between((self.lo[r], self.hi[r]), (self.lo[s], self.hi[s]), self.eps);
             let few = self.bvh.region_prims_until(
                 &[el.geometry[r], el.geometry[s]],
-                |bl, bh| bl.cmple(hi).all() && bh.cmpge(lo).all(),
-                |t| may_block(t, pr, nr, ps, ns, self.eps),
+                |bl, bh| shaft.may_meet_box(bl, bh),
+                |t| shaft.may_meet_triangle(t) && may_block(t, pr, nr, ps, ns, self.eps),
                 &mut add,
             );
             if !few {

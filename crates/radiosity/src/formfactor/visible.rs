@@ -89,6 +89,8 @@ pub struct ClipScratch {
     hull: Vec<usize>,
     pieces: Vec<Vec<[f64; 2]>>,
     next: Vec<Vec<[f64; 2]>>,
+    /// Buffers for `pieces` and `next`, kept between calls.
+    spare: Vec<Vec<[f64; 2]>>,
     lifted: Vec<DVec3>,
 }
 
@@ -500,16 +502,26 @@ impl PlanarSource {
             used,
             pieces,
             next,
+            spare,
+            flat_b: cut,
             lifted,
             ..
         } = scratch;
         let tiny = 1e-18 * (self.hi2[0] - self.lo2[0]) * (self.hi2[1] - self.lo2[1]);
         let edge_tol = 1e-12 * ((self.hi2[0] - self.lo2[0]) + (self.hi2[1] - self.lo2[1]));
-        pieces.clear();
-        pieces.push(self.outline.clone());
+        // the pieces' buffers come from and go back to `spare` (no allocation once warm)
+        spare.append(pieces);
+        spare.append(next);
+        let fresh = |spare: &mut Vec<Vec<[f64; 2]>>, from: &[[f64; 2]]| {
+            let mut v = spare.pop().unwrap_or_default();
+            v.clear();
+            v.extend_from_slice(from);
+            v
+        };
+        let first = fresh(spare, &self.outline);
+        pieces.push(first);
         for shadow in shadows[..*used].iter() {
             let (slo, shi) = bounds2(shadow);
-            next.clear();
             for piece in pieces.drain(..) {
                 let (plo, phi) = bounds2(&piece);
                 if plo[0] >= shi[0] || plo[1] >= shi[1] || phi[0] <= slo[0] || phi[1] <= slo[1] {
@@ -526,18 +538,22 @@ impl PlanarSource {
                     }
                     // positive left of the edge, inside the shadow
                     let side = |p: &[f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-                    let outside = clip2(&rest, |p| -side(p));
+                    let mut outside = fresh(spare, &rest);
+                    clip2_into(&mut outside, cut, |p| -side(p));
                     if outside.len() >= 3 && signed_area(&outside) > tiny {
                         next.push(outside);
+                    } else {
+                        spare.push(outside);
                     }
-                    rest = clip2(&rest, side);
+                    clip2_into(&mut rest, cut, side);
                     if rest.len() < 3 || signed_area(&rest) <= tiny {
                         break;
                     }
                 }
-                if next.len() > MAX_CONVEX_PIECES {
-                    return None;
-                }
+                spare.push(rest);
+            }
+            if next.len() > MAX_CONVEX_PIECES {
+                return None;
             }
             std::mem::swap(pieces, next);
         }
@@ -559,12 +575,6 @@ fn bounds2(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
         })
 }
 
-/// Sutherland–Hodgman in 2D: the part of polygon `a` where `side(p) >= 0`.
-fn clip2(a: &[[f64; 2]], side: impl Fn(&[f64; 2]) -> f64) -> Vec<[f64; 2]> {
-    let (mut out, mut scratch) = (a.to_vec(), Vec::with_capacity(a.len() + 1));
-    clip2_into(&mut out, &mut scratch, side);
-    out
-}
 
 /// Sutherland–Hodgman: keeps the part of polygon `a` where `side(y) >= 0` (`b` is scratch).
 pub(crate) fn clip3(a: &mut Vec<DVec3>, b: &mut Vec<DVec3>, side: impl Fn(DVec3) -> f64) {
@@ -586,7 +596,7 @@ pub(crate) fn clip3(a: &mut Vec<DVec3>, b: &mut Vec<DVec3>, side: impl Fn(DVec3)
     std::mem::swap(a, b);
 }
 
-/// [`clip2`] in place: `a` becomes its part where `side(p) >= 0` (`b` is scratch).
+/// Sutherland–Hodgman in 2D, in place: `a` becomes its part where `side(p) >= 0` (`b` is scratch).
 fn clip2_into(a: &mut Vec<[f64; 2]>, b: &mut Vec<[f64; 2]>, side: impl Fn(&[f64; 2]) -> f64) {
     b.clear();
     let m = a.len();
@@ -633,7 +643,7 @@ fn clip_rect(poly: &mut Vec<[f64; 2]>, out: &mut Vec<[f64; 2]>, lo: [f64; 2], hi
 }
 
 /// The signed area of a 2D polygon (positive counter-clockwise).
-fn signed_area(p: &[[f64; 2]]) -> f64 {
+pub(super) fn signed_area(p: &[[f64; 2]]) -> f64 {
     let m = p.len();
     (0..m)
         .map(|k| {

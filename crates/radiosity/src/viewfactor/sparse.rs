@@ -212,32 +212,53 @@ impl ViewFactors {
     /// over pairs whose factor exceeds 1e-6.
     pub fn summary(&self) -> Summary {
         let n = self.len();
-        let rows: Vec<f64> = (0..n)
-            .filter(|&a| self.area[a] > 0.0)
-            .map(|a| self.coupling.row(a).map(|(_, g)| g as f64).sum::<f64>() / self.area[a])
-            .collect();
+        let (row_sum_min, row_sum_max, row_sum_mean) = self.row_sums();
+        // G_ba beside each stored G_ab: row a of the transpose, walked in step with row a (one
+        // pass over the non-zeros, not a search per entry)
+        let t = self.coupling.transpose();
         let mut recip: f64 = 0.0;
         for a in 0..n {
+            let mut column = t.row(a).peekable();
             for (b, g) in self.coupling.row(a) {
+                while column.peek().is_some_and(|&(c, _)| c < b) {
+                    column.next();
+                }
+                let upper = match column.peek() {
+                    Some(&(c, v)) if c == b => v,
+                    _ => 0.0,
+                };
                 // each pair once: from its upper entry, or from the lower one when the upper is absent
-                let upper = self.coupling.get(b, a);
                 if b == a || (b < a && upper != 0.0) {
                     continue;
                 }
                 let (x, y) = (g as f64, upper as f64);
                 let m = x.max(y);
-                if m > 0.0 && (self.f(a, b) > 1e-6 || self.f(b, a) > 1e-6) {
+                let f = |v: f64, row: usize| if self.area[row] > 0.0 { v / self.area[row] } else { 0.0 };
+                if m > 0.0 && (f(x, a) > 1e-6 || f(y, b) > 1e-6) {
                     recip = recip.max((x - y).abs() / m);
                 }
             }
         }
         Summary {
             rows: n,
-            row_sum_min: rows.iter().copied().fold(f64::INFINITY, f64::min),
-            row_sum_max: rows.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            row_sum_mean: rows.iter().sum::<f64>() / rows.len().max(1) as f64,
+            row_sum_min,
+            row_sum_max,
+            row_sum_mean,
             reciprocity_error: recip,
         }
+    }
+
+    /// The least, largest and mean row sum of F over the rows of positive area.
+    fn row_sums(&self) -> (f64, f64, f64) {
+        let rows: Vec<f64> = (0..self.len())
+            .filter(|&a| self.area[a] > 0.0)
+            .map(|a| self.coupling.row(a).map(|(_, g)| g as f64).sum::<f64>() / self.area[a])
+            .collect();
+        (
+            rows.iter().copied().fold(f64::INFINITY, f64::min),
+            rows.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            rows.iter().sum::<f64>() / rows.len().max(1) as f64,
+        )
     }
 
     /// Aggregates rows and columns into groups: G_AB = Σ_{a∈A, b∈B} G_ab (summed in f64, rows
@@ -318,8 +339,8 @@ impl ViewFactors {
         for _ in 0..200 {
             self.enforce_closure();
             self.enforce_reciprocity();
-            let s = self.summary();
-            if (s.row_sum_max - 1.0).abs() < 1e-6 && (s.row_sum_min - 1.0).abs() < 1e-6 {
+            let (min, max, _) = self.row_sums();
+            if (max - 1.0).abs() < 1e-6 && (min - 1.0).abs() < 1e-6 {
                 break;
             }
         }
@@ -379,5 +400,43 @@ mod tests {
         let g = vf.grouped(&[0, 0, 1], &["ab".into(), "c".into()]);
         assert_eq!(g.area, vec![3.0, 1.0]);
         assert!((g.coupling.get(0, 1) - vf.coupling.get(0, 2)).abs() < 1e-7);
+    }
+    /// The reciprocity error from one pass over the non-zeros equals the search of each entry's
+    /// mirror, on a sparse random matrix with absent, one-sided and zero-valued entries.
+    #[test]
+    fn the_summary_matches_the_entry_by_entry_search() {
+        let n = 40;
+        let mut rng = crate::geometry::sampling::Rng::keyed(&[7]);
+        let rows: Vec<Vec<(u32, f32)>> = (0..n)
+            .map(|_| {
+                let mut row = Vec::new();
+                for b in 0..n as u32 {
+                    if rng.next_f64() < 0.3 {
+                        row.push((b, if rng.next_f64() < 0.1 { 0.0 } else { rng.next_f64() as f32 }));
+                    }
+                }
+                row
+            })
+            .collect();
+        let vf = ViewFactors {
+            names: (0..n).map(|k| k.to_string()).collect(),
+            area: (0..n).map(|k| if k == 3 { 0.0 } else { 1.0 + k as f64 }).collect(),
+            coupling: Csr::from_rows(n, rows),
+        };
+        let mut want: f64 = 0.0;
+        for a in 0..n {
+            for (b, g) in vf.coupling.row(a) {
+                let upper = vf.coupling.get(b, a);
+                if b == a || (b < a && upper != 0.0) {
+                    continue;
+                }
+                let (x, y) = (g as f64, upper as f64);
+                if x.max(y) > 0.0 && (vf.f(a, b) > 1e-6 || vf.f(b, a) > 1e-6) {
+                    want = want.max((x - y).abs() / x.max(y));
+                }
+            }
+        }
+        assert!(want > 0.0);
+        assert_eq!(vf.summary().reciprocity_error, want);
     }
 }
