@@ -10,9 +10,9 @@
 //! - `interpolate`: the hit's radiosity, interpolated bilinearly (quads) or barycentrically
 //!   (triangles) from the element's vertex values; displayed radiance is B/π.
 //! - `gather`: a final gather per camera sample (e.g. Lischinski, Tampieri & Greenberg 1993's
-//!   "one-pass" reconstruction): direct light from every emitting surface by the analytic
-//!   point-to-polygon factor times the visible fraction of shadow rays (exact shadows that do not
-//!   depend on the mesh), plus one cosine-weighted bounce that looks up the solved reflected
+//!   "one-pass" reconstruction): the direct light as the direct mode computes it (direct.rs:
+//!   exact shadows that do not depend on the mesh, the emitter tree's walk, photometric
+//!   luminaires included), plus one cosine-weighted bounce that looks up the solved reflected
 //!   radiosity B − E where the rays land.
 //!
 //! In the direct and interpolate modes, facets of one object that meet at less than
@@ -25,7 +25,6 @@ pub mod seen;
 pub mod smooth;
 
 use crate::error::{Error, Result};
-use crate::formfactor::analytic::point_to_polygon;
 use crate::geometry::polygon::plane_basis;
 use crate::geometry::sampling::{sample_cosine_hemisphere, Rng};
 use crate::geometry::Bvh;
@@ -383,7 +382,7 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
     let shade = |x: usize, y: usize, jx: f64, jy: f64, rng: &mut Rng, scratch: &mut Scratch| {
         let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
         if let Some(light) = &gather {
-            gather_sample(&lookup, light, input, o, d, rng)
+            gather_sample(&lookup, light, input, (o, d), rng, scratch)
         } else if let Some((light, vertex_indirect, smooth)) = &direct {
             direct_sample(&lookup, light, vertex_indirect, (smooth, input.surfaces), o, d, scratch)
         } else {
@@ -540,9 +539,9 @@ fn gather_sample(
     lookup: &Lookup,
     light: &DirectLight,
     input: &RenderInput,
-    o: DVec3,
-    d: DVec3,
+    (o, d): (DVec3, DVec3),
     rng: &mut Rng,
+    scratch: &mut Scratch,
 ) -> [f64; 3] {
     let el = input.elements;
     let Some((e, p, _)) = lookup.hit(o, d, &[]) else {
@@ -556,37 +555,9 @@ fn gather_sample(
     let geom = el.geometry[e];
     let eps = 1e-7 * lookup.diag.max(1e-300);
     let x = p + n * eps;
-    let mut irradiance = [0.0f64; 3];
-    // Step: direct light, analytic factor times the visible fraction of shadow rays
-    const SHADOW: usize = 4;
-    for em in light.luminaires() {
-        if em.surface == surf {
-            continue;
-        }
-        let f = point_to_polygon(x, n, &em.source.polygon, em.source.normal);
-        if f <= 0.0 {
-            continue;
-        }
-        let (mut wv, mut wt) = (0.0, 0.0);
-        for k in 0..SHADOW {
-            let u0 = (k as f64 + rng.next_f64()) / SHADOW as f64;
-            let y = em.sample(u0, rng.next_f64(), rng.next_f64());
-            let dy = y - x;
-            let r2 = dy.length_squared();
-            let w = (n.dot(dy)).max(0.0) * (-em.source.normal.dot(dy)).max(0.0) / (r2 * r2).max(1e-300);
-            if w <= 0.0 {
-                continue;
-            }
-            wt += w;
-            if !light.bvh().occluded(x, dy, 1e-9, 1.0 - 1e-9, &[geom, em.geometry]) {
-                wv += w;
-            }
-        }
-        let v = if wt > 0.0 { wv / wt } else { 0.0 };
-        for c in 0..3 {
-            irradiance[c] += em.emission[c] * f * v;
-        }
-    }
+    // Step: direct light as in the direct mode: each luminaire's closed form over the part of it
+    // the point sees (direct.rs), the photometric luminaires' too
+    let irradiance = light.irradiance(x, n, geom, surf, scratch);
     // Step: one gathered bounce of the solved reflected radiosity
     let rays = input.settings.gather_rays.max(1);
     let (tu, tv) = plane_basis(n);

@@ -645,9 +645,9 @@ fn interreflections_in_a_closed_room_of_one_reflectance() {
     }
 }
 
-/// The image's direct light takes the luminaire's distribution: rendered `direct` (per pixel)
-/// the lone floor's mean pixel is ρE/π averaged over the view (within 0.2%); `interpolate`
-/// (from the elements' radiosity) within 5%.
+/// The image's direct light takes the luminaire's distribution: rendered `direct` or `gather`
+/// (per pixel) the lone floor's mean pixel is ρE/π averaged over the view (within 0.2%);
+/// `interpolate` (from the elements' radiosity) within 5%.
 #[test]
 fn the_direct_mode_lights_pixels_by_the_luminaires_distribution() {
     let dir = tempfile::tempdir().unwrap();
@@ -664,7 +664,7 @@ fn the_direct_mode_lights_pixels_by_the_luminaires_distribution() {
         height: 24,
     };
     let mut means = Vec::new();
-    for mode in [scene::RenderMode::Direct, scene::RenderMode::Interpolate] {
+    for mode in [scene::RenderMode::Direct, scene::RenderMode::Interpolate, scene::RenderMode::Gather] {
         s.render.mode = mode;
         let mut solved = pipeline::solve_scene(&s, &Silent).unwrap();
         let image = pipeline::render_solved(&s, &mut solved, &Silent).unwrap();
@@ -684,6 +684,8 @@ fn the_direct_mode_lights_pixels_by_the_luminaires_distribution() {
         }
     }
     assert!(close(means[0], want, 2e-3), "direct {} vs {want}", means[0]);
+    // the final gather takes the same direct light (a lone floor gathers nothing else)
+    assert!(close(means[2], want, 2e-3), "gather {} vs {want}", means[2]);
     // the interpolated element values (0.5 m elements under a narrow spot) are coarser
     assert!(close(means[1], want, 0.05), "interpolate {} vs {want}", means[1]);
 }
