@@ -174,10 +174,10 @@ const MERGE_PASSES: usize = 16;
 /// facade cut into panels becomes one rectangle, a street grid a few). Greedy: not the fewest
 /// pieces, and pieces that only touch at a vertex or meet at a T-junction stay apart.
 fn flat_pieces(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set: &[u32]) -> Vec<Vec<u32>> {
-    let (lo, hi) = set.iter().flat_map(|&t| tris[t as usize]).fold(
-        (DVec3::INFINITY, DVec3::NEG_INFINITY),
-        |(l, h), p| (l.min(p), h.max(p)),
-    );
+    let (lo, hi) = set
+        .iter()
+        .flat_map(|&t| tris[t as usize])
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), p| (l.min(p), h.max(p)));
     let tol = 1e-9 * (hi - lo).length();
     if tol <= 0.0 || !tol.is_finite() {
         return Vec::new();
@@ -194,7 +194,13 @@ fn flat_pieces(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
         if n == DVec3::ZERO {
             continue;
         }
-        let first = if n.x != 0.0 { n.x } else if n.y != 0.0 { n.y } else { n.z };
+        let first = if n.x != 0.0 {
+            n.x
+        } else if n.y != 0.0 {
+            n.y
+        } else {
+            n.z
+        };
         if first < 0.0 {
             n = -n;
         }
@@ -235,7 +241,11 @@ fn flat_pieces(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
                 edges.entry((a.min(b), a.max(b))).or_default().push(k);
             }
         }
-        let mut shared: Vec<(usize, usize)> = edges.into_values().filter(|ks| ks.len() == 2).map(|ks| (ks[0], ks[1])).collect();
+        let mut shared: Vec<(usize, usize)> = edges
+            .into_values()
+            .filter(|ks| ks.len() == 2)
+            .map(|ks| (ks[0], ks[1]))
+            .collect();
         shared.sort_unstable();
         fn root(parent: &mut [usize], mut a: usize) -> usize {
             while parent[a] != a {
@@ -540,9 +550,15 @@ pub(crate) mod tests {
         assert_eq!(sizes, vec![2; 8], "{sizes:?}");
         let area = |t: &[DVec3; 3]| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
         for body in &b.bodies {
-            let n = (body.facets[0][1] - body.facets[0][0]).cross(body.facets[0][2] - body.facets[0][0]).normalize();
+            let n = (body.facets[0][1] - body.facets[0][0])
+                .cross(body.facets[0][2] - body.facets[0][0])
+                .normalize();
             let tri_area: f64 = body.tris.iter().map(|&t| area(&tris[t as usize])).sum();
-            assert!((polygon_area(&body.facets[0], n) - tri_area).abs() < 1e-12, "{:?}", body.facets[0]);
+            assert!(
+                (polygon_area(&body.facets[0], n) - tri_area).abs() < 1e-12,
+                "{:?}",
+                body.facets[0]
+            );
         }
         // the L's wall triangle and nothing else is left on its own
         let alone: Vec<usize> = (0..tris.len()).filter(|&t| b.of_triangle[t] == NO_BODY).collect();
@@ -572,7 +588,11 @@ pub(crate) mod tests {
         let mut sizes: Vec<usize> = b.bodies.iter().map(|b| b.tris.len()).collect();
         sizes.sort_unstable();
         assert_eq!(sizes, vec![24, 36, 90]);
-        assert!(b.bodies.iter().all(|b| b.facets[0].len() == 4), "{:?}", b.bodies.iter().map(|b| b.facets[0].len()).collect::<Vec<_>>());
+        assert!(
+            b.bodies.iter().all(|b| b.facets[0].len() == 4),
+            "{:?}",
+            b.bodies.iter().map(|b| b.facets[0].len()).collect::<Vec<_>>()
+        );
         assert!(b.of_triangle.iter().all(|&k| k != NO_BODY));
     }
 

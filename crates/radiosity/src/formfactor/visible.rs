@@ -575,7 +575,6 @@ fn bounds2(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
         })
 }
 
-
 /// Sutherland–Hodgman: keeps the part of polygon `a` where `side(y) >= 0` (`b` is scratch).
 pub(crate) fn clip3(a: &mut Vec<DVec3>, b: &mut Vec<DVec3>, side: impl Fn(DVec3) -> f64) {
     if a.is_empty() {

@@ -412,7 +412,14 @@ mod tests {
                 let mut row = Vec::new();
                 for b in 0..n as u32 {
                     if rng.next_f64() < 0.3 {
-                        row.push((b, if rng.next_f64() < 0.1 { 0.0 } else { rng.next_f64() as f32 }));
+                        row.push((
+                            b,
+                            if rng.next_f64() < 0.1 {
+                                0.0
+                            } else {
+                                rng.next_f64() as f32
+                            },
+                        ));
                     }
                 }
                 row

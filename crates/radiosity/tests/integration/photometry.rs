@@ -664,7 +664,11 @@ fn the_direct_mode_lights_pixels_by_the_luminaires_distribution() {
         height: 24,
     };
     let mut means = Vec::new();
-    for mode in [scene::RenderMode::Direct, scene::RenderMode::Interpolate, scene::RenderMode::Gather] {
+    for mode in [
+        scene::RenderMode::Direct,
+        scene::RenderMode::Interpolate,
+        scene::RenderMode::Gather,
+    ] {
         s.render.mode = mode;
         let mut solved = pipeline::solve_scene(&s, &Silent).unwrap();
         let image = pipeline::render_solved(&s, &mut solved, &Silent).unwrap();
