@@ -309,10 +309,61 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
     if tol <= 0.0 || !tol.is_finite() {
         return None;
     }
+    // Step: a flat set (every vertex within tol of its first triangle's plane, every triangle
+    // along it): one facet, the hull, if the triangles' areas sum to the hull's
+    let first = &tris[set[0] as usize];
+    let n0 = (first[1] - first[0]).cross(first[2] - first[0]).normalize_or_zero();
+    if n0 == DVec3::ZERO {
+        return None;
+    }
+    let d0 = n0.dot(first[0]);
+    let area = |t: u32| {
+        let tri = &tris[t as usize];
+        0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).length()
+    };
+    if verts.iter().all(|&v| (n0.dot(points[v as usize]) - d0).abs() <= tol) {
+        for &t in &set {
+            let tri = &tris[t as usize];
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
+            if n.dot(n0).abs() <= 1.0 - 1e-12 {
+                return None;
+            }
+        }
+        let total: f64 = set.iter().map(|&t| area(t)).sum();
+        let hull = planar_hull(set.iter().flat_map(|&t| tris[t as usize]), n0);
+        if hull.len() < 3 || (polygon_area(&hull, n0) - total).abs() > 1e-9 * total {
+            return None;
+        }
+        let mut corners = hull.clone();
+        corners.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
+        corners.dedup();
+        return Some(Body {
+            facets: vec![hull],
+            corners,
+            planes: vec![(n0, d0)],
+            closed: false,
+            tol,
+            lo,
+            hi,
+            tris: set,
+        });
+    }
+    // Step: else closed (every edge used by exactly two of its triangles), checked before the
+    // scan below, which costs triangles × vertices (a city's whole connected mesh is refused here)
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    for &t in &set {
+        let c = corners[t as usize];
+        for k in 0..3 {
+            let (a, b) = (c[k], c[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    if edges.values().any(|&m| m != 2) {
+        return None;
+    }
     // Step: each triangle's plane, oriented with every vertex behind it (else not convex)
     let mut planes: Vec<(DVec3, f64)> = Vec::new();
     let mut facet_of: Vec<usize> = Vec::with_capacity(set.len());
-    let mut flat = true;
     for &t in &set {
         let tri = &tris[t as usize];
         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
@@ -333,7 +384,6 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
             (true, false) => (-n, -d),
             (false, false) => return None,
         };
-        flat &= below >= -tol && above <= tol;
         let k = planes
             .iter()
             .position(|&(m, e)| m.dot(n) > 1.0 - 1e-12 && (e - d).abs() <= tol)
@@ -343,14 +393,8 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
             });
         facet_of.push(k);
     }
-    // Step: closed (every edge twice), or flat with the area of its hull
-    let area: f64 = set
-        .iter()
-        .map(|&t| {
-            let tri = &tris[t as usize];
-            0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).length()
-        })
-        .sum();
+    // Step: the facets tile the surface: their areas sum to the triangles'
+    let total: f64 = set.iter().map(|&t| area(t)).sum();
     let facets: Vec<Vec<DVec3>> = (0..planes.len())
         .map(|k| {
             let pts = set
@@ -361,30 +405,10 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
             planar_hull(pts, planes[k].0)
         })
         .collect();
-    let closed = if flat {
-        if planes.len() != 1 || (polygon_area(&facets[0], planes[0].0) - area).abs() > 1e-9 * area {
-            return None;
-        }
-        false
-    } else {
-        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
-        for &t in &set {
-            let c = corners[t as usize];
-            for k in 0..3 {
-                let (a, b) = (c[k], c[(k + 1) % 3]);
-                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-            }
-        }
-        if edges.values().any(|&m| m != 2) {
-            return None;
-        }
-        // the facets tile the surface: their areas sum to the triangles'
-        let facet_area: f64 = facets.iter().zip(&planes).map(|(f, p)| polygon_area(f, p.0)).sum();
-        if (facet_area - area).abs() > 1e-9 * area {
-            return None;
-        }
-        true
-    };
+    let facet_area: f64 = facets.iter().zip(&planes).map(|(f, p)| polygon_area(f, p.0)).sum();
+    if (facet_area - total).abs() > 1e-9 * total {
+        return None;
+    }
     if facets.iter().any(|f| f.len() < 3) {
         return None;
     }
@@ -395,7 +419,7 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
         facets,
         corners,
         planes,
-        closed,
+        closed: true,
         tol,
         lo,
         hi,
