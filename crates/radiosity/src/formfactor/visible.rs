@@ -305,7 +305,9 @@ impl PlanarSource {
             }
             flat.clear();
             flat.extend(a.iter().map(|&y| self.project(x, sx, y)));
-            self.keep_shadow(rect, scratch);
+            if self.keep_shadow(rect, scratch) {
+                return 0.0;
+            }
         }
         for body in bodies {
             let ClipScratch {
@@ -348,7 +350,9 @@ impl PlanarSource {
             flat_b.clear();
             flat_b.extend(hull.iter().map(|&i| flat[i]));
             std::mem::swap(flat, flat_b);
-            self.keep_shadow(rect, scratch);
+            if self.keep_shadow(rect, scratch) {
+                return 0.0;
+            }
         }
         if scratch.used == 0 {
             return whole;
@@ -417,8 +421,9 @@ impl PlanarSource {
     }
 
     /// The projected polygon in `scratch.flat` clipped to the rectangle and kept as a shadow
-    /// (counter-clockwise) unless it is empty.
-    fn keep_shadow(&self, rect: ([f64; 2], [f64; 2]), scratch: &mut ClipScratch) {
+    /// (counter-clockwise) unless it is empty; true where the polygon is convex and the shadow
+    /// covers all of it (the point then sees none of it, whatever the other occluders).
+    fn keep_shadow(&self, rect: ([f64; 2], [f64; 2]), scratch: &mut ClipScratch) -> bool {
         let ClipScratch {
             shadows,
             used,
@@ -430,7 +435,7 @@ impl PlanarSource {
         let tiny = 1e-18 * (bhi[0] - blo[0]) * (bhi[1] - blo[1]);
         clip_rect(flat, flat_b, blo, bhi);
         if flat.len() < 3 {
-            return;
+            return false;
         }
         if self.convex {
             if signed_area(flat) < 0.0 {
@@ -443,19 +448,21 @@ impl PlanarSource {
                     (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
                 });
                 if flat.len() < 3 {
-                    return;
+                    return false;
                 }
             }
         }
         let area = signed_area(flat);
         if area.abs() <= tiny {
-            return;
+            return false;
         }
         if area < 0.0 {
             flat.reverse();
         }
         let k = take(shadows, used);
         shadows[k].extend_from_slice(flat);
+        // cut to a convex polygon, a shadow of the polygon's whole area covers it
+        self.convex && area.abs() >= signed_area(&self.outline) * (1.0 - 1e-12)
     }
 
     /// Whether the convex, counter-clockwise polygons `polys` have pairwise disjoint interiors
