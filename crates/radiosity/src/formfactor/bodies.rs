@@ -149,13 +149,13 @@ impl Bodies {
             out.bodies.push(body);
         };
         for set in sets {
-            if let Some(body) = convex_body(tris, &corners, &points, set.clone()) {
+            if let Some(body) = convex_body(tris, &corners, &points, &set) {
                 keep(body);
                 continue;
             }
             // Step: a set that is no convex body: its flat convex pieces
             for piece in flat_pieces(tris, &corners, &points, &set) {
-                if let Some(body) = convex_body(tris, &corners, &points, piece) {
+                if let Some(body) = convex_body(tris, &corners, &points, &piece) {
                     keep(body);
                 }
             }
@@ -298,7 +298,7 @@ fn flat_pieces(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
 
 /// The body of the connected triangles `set`, if it is a closed convex shell or a flat convex
 /// polygon.
-fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set: Vec<u32>) -> Option<Body> {
+fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set: &[u32]) -> Option<Body> {
     let mut verts: Vec<u32> = set.iter().flat_map(|&t| corners[t as usize]).collect();
     verts.sort_unstable();
     verts.dedup();
@@ -322,7 +322,7 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
         0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).length()
     };
     if verts.iter().all(|&v| (n0.dot(points[v as usize]) - d0).abs() <= tol) {
-        for &t in &set {
+        for &t in set {
             let tri = &tris[t as usize];
             let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
             if n.dot(n0).abs() <= 1.0 - 1e-12 {
@@ -334,24 +334,21 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
         if hull.len() < 3 || (polygon_area(&hull, n0) - total).abs() > 1e-9 * total {
             return None;
         }
-        let mut corners = hull.clone();
-        corners.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
-        corners.dedup();
         return Some(Body {
+            corners: distinct(hull.clone()),
             facets: vec![hull],
-            corners,
             planes: vec![(n0, d0)],
             closed: false,
             tol,
             lo,
             hi,
-            tris: set,
+            tris: set.to_vec(),
         });
     }
     // Step: else closed (every edge used by exactly two of its triangles), checked before the
     // scan below, which costs triangles × vertices (a city's whole connected mesh is refused here)
     let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
-    for &t in &set {
+    for &t in set {
         let c = corners[t as usize];
         for k in 0..3 {
             let (a, b) = (c[k], c[(k + 1) % 3]);
@@ -364,7 +361,7 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
     // Step: each triangle's plane, oriented with every vertex behind it (else not convex)
     let mut planes: Vec<(DVec3, f64)> = Vec::new();
     let mut facet_of: Vec<usize> = Vec::with_capacity(set.len());
-    for &t in &set {
+    for &t in set {
         let tri = &tris[t as usize];
         let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize_or_zero();
         if n == DVec3::ZERO {
@@ -412,19 +409,23 @@ fn convex_body(tris: &[[DVec3; 3]], corners: &[[u32; 3]], points: &[DVec3], set:
     if facets.iter().any(|f| f.len() < 3) {
         return None;
     }
-    let mut corners: Vec<DVec3> = facets.iter().flatten().copied().collect();
-    corners.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
-    corners.dedup();
     Some(Body {
+        corners: distinct(facets.iter().flatten().copied().collect()),
         facets,
-        corners,
         planes,
         closed: true,
         tol,
         lo,
         hi,
-        tris: set,
+        tris: set.to_vec(),
     })
+}
+
+/// The points sorted (by x, y, z) without repeats: a body's corners.
+fn distinct(mut points: Vec<DVec3>) -> Vec<DVec3> {
+    points.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
+    points.dedup();
+    points
 }
 
 /// The convex hull of points of the plane with normal n, counter-clockwise about n.
