@@ -39,14 +39,31 @@ def defaults_scene(path: Path) -> None:
     path.write_text(text)
 
 
-def mitsuba_render(xml: Path, spp: int, out: Path, lamps: Path | None = None) -> float:
+def mitsuba_render(xml: Path, spp: int, out: Path, lamps: Path | None = None, seed: int | None = None) -> float:
     cmd = [sys.executable, str(ROOT / "scripts" / "bench" / "real_scenes" / "mitsuba_ref.py"), str(xml),
-           "--spp", str(spp), "-o", str(out), "--seed", str(spp)]
+           "--spp", str(spp), "-o", str(out), "--seed", str(spp if seed is None else seed)]
     if lamps:
         cmd += ["--lamps", str(lamps)]
     r = subprocess.run(cmd, capture_output=True, text=True, check=True)
     m = re.search(r"render ([0-9.]+) s", r.stderr + r.stdout)
     return float(m.group(1))
+
+
+def reference(xml: Path, spp: int, out: Path, lamps: Path, chunk: int = 2048) -> None:
+    """The reference in chunks of `chunk` spp, each with its own seed and kept on disk, so an
+    interrupted run resumes where it stopped; their mean is the reference."""
+    import numpy as np
+    from metrics import load, save
+
+    parts = []
+    for i in range(max(1, -(-spp // chunk))):
+        n = min(chunk, spp - i * chunk)
+        part = out.with_name(f"{out.stem}-part{i}-{n}.exr")
+        if not part.exists():
+            print(f"reference: chunk {i} ({n} spp) ...", flush=True)
+            mitsuba_render(xml, n, part, lamps if i == 0 else None, seed=10_000 + i)
+        parts.append((n, load(str(part))))
+    save(str(out), sum(n * img for n, img in parts) / sum(n for n, _ in parts))
 
 
 def ours(scene: Path, mode: str, out: Path) -> float:
@@ -73,8 +90,7 @@ def main() -> None:
     xml = OUT / "mitsuba" / "scene.xml"
     ref_path, lamps_path = OUT / f"ref{args.ref_spp}.exr", OUT / "lamps.exr"
     if not ref_path.exists():
-        print(f"reference: {args.ref_spp} spp ...", flush=True)
-        mitsuba_render(xml, args.ref_spp, ref_path, lamps_path)
+        reference(xml, args.ref_spp, ref_path, lamps_path)
     ref, lamps = load(str(ref_path)), load(str(lamps_path)).sum(axis=2) > 0
     grown = lamps.copy()
     grown[1:] |= lamps[:-1]

@@ -44,7 +44,7 @@ BENCHMARKS=(
   "python|the Python package against the CLI on the Cornell box|scripts/bench/python_overhead.py 5"
   "viewer|live viewer: edit to converged frame|scripts/bench/viewer_latency.py examples/cornell-box.toml 8"
   "mitsuba|Cornell box against the Mitsuba 3 path tracer at equal error|scripts/validation/mitsuba_cornell.py --ref-spp 4096 --spp 16,64,256,1024 --ours 56,28,14 --gather-spp 0 --no-rr-spp 0 --repeats 2"
-  "cornell-defaults|the Cornell box at the project's defaults, every render mode side by side with Mitsuba 3|scripts/bench/cornell_defaults.py --ref-spp 4096 --spp 64,256,1024 --repeats 2"
+  "cornell-defaults|the Cornell box at the project's defaults, every render mode side by side with Mitsuba 3|scripts/bench/cornell_defaults.py --ref-spp 16384 --spp 1024,4096 --modes interpolate,direct --repeats 2"
   "validation-report|known-answer tables of docs/validation.md|example validation_report"
   "formfactor-convergence|every form-factor method against closed forms, CSV and figure|example formfactor_convergence $OUT/formfactor-convergence.csv 4, then the plot"
   "obstructed-tolerances|range of each obstructed-room check over seeds 0-7, per method|example obstructed_tolerances"

@@ -31,6 +31,14 @@ def load(path):
     return a[:, :, :3]
 
 
+def save(path, img):
+    """Writes a linear RGB image (float32; EXR by the file's extension)."""
+    import mitsuba as mi
+    if mi.variant() is None:
+        mi.set_variant("scalar_rgb")
+    mi.Bitmap(np.ascontiguousarray(img, dtype=np.float32)).write(path)
+
+
 def write_pfm(path, mask):
     h, w = mask.shape
     data = np.repeat(mask.astype(np.float32)[::-1, :, None], 3, axis=2)

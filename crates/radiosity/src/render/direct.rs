@@ -201,6 +201,8 @@ pub struct Scratch {
     tris: Vec<[DVec3; 3]>,
     sides: Vec<(DVec3, f64)>,
     clip: ClipScratch,
+    /// The local pass's merged near elements of a shading point ([`super::local::LocalPass`]).
+    pub(crate) near: super::local::LocalScratch,
 }
 
 /// The luminaires of a scene and the triangles that shadow them.

@@ -34,7 +34,7 @@ use crate::progress::Progress;
 use crate::scene::{Camera, RenderMode, RenderSettings, ToneMapping};
 use direct::{DirectLight, Scratch, MAX_LUMINAIRES};
 use glam::{DVec2, DVec3};
-use local::local_vertex_values;
+use local::LocalPass;
 use rayon::prelude::*;
 use smooth::Smoothing;
 
@@ -365,15 +365,17 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
                 None => estimated_indirect(el, &light, input.radiosity),
             };
             let reflected: Vec<f64> = input.radiosity.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
-            let values = local_vertex_values(
+            let pass = LocalPass::new(
                 el,
                 &indirect,
                 &reflected,
                 input.exposed,
-                &lookup.bvh,
-                &lookup.prim_element,
+                (&lookup.bvh, &lookup.prim_element, &lookup.two_sided_surface),
+                &light,
+                lookup.diag,
             );
-            direct = Some((light, smooth.values(el, &values), smooth));
+            let far = smooth.values(el, &pass.far);
+            direct = Some((light, pass, far, smooth));
         }
     }
 
@@ -383,8 +385,8 @@ pub fn render(input: &RenderInput, progress: &dyn Progress) -> Result<Image> {
         let (o, d) = cam.ray(x as f64 + jx, y as f64 + jy);
         if let Some(light) = &gather {
             gather_sample(&lookup, light, input, (o, d), rng, scratch)
-        } else if let Some((light, vertex_indirect, smooth)) = &direct {
-            direct_sample(&lookup, light, vertex_indirect, (smooth, input.surfaces), o, d, scratch)
+        } else if let Some((light, pass, far, smooth)) = &direct {
+            direct_sample(&lookup, light, (pass, far), (smooth, input.surfaces), o, d, scratch)
         } else {
             match lookup.hit(o, d, &[]) {
                 Some((e, _, wts)) => {
@@ -587,7 +589,7 @@ fn gather_sample(
 fn direct_sample(
     lookup: &Lookup,
     light: &DirectLight,
-    vertex_indirect: &[f64],
+    (pass, far): (&LocalPass, &[f64]),
     (smooth, surfaces): (&Smoothing, &Surfaces),
     o: DVec3,
     d: DVec3,
@@ -601,8 +603,7 @@ fn direct_sample(
     let x = p + el.normal[e] * (1e-7 * lookup.diag.max(1e-300));
     let n = smooth.shading_normal(el, surfaces, e, p);
     let h = light.irradiance(x, n, el.geometry[e], el.surface[e], scratch);
-    let mut hi = [0.0; 3];
-    Lookup::interpolate(vertex_indirect, el, e, &wts, &mut hi);
+    let hi = pass.irradiance(el, far, (e, x, n), &wts, &mut scratch.near);
     let mut out = [0.0; 3];
     for c in 0..3 {
         let k = e * bands + c.min(bands - 1);
