@@ -1,39 +1,52 @@
 //! The local pass of the direct mode: the indirect irradiance at each shading point, the light
-//! of the nearby elements taken in closed form at the point itself and the rest of the light
-//! interpolated from the vertices, reduced there by the share of the view the nearby elements
-//! cover.
+//! of the nearby elements taken in closed form at the point itself and the rest, the far
+//! light, interpolated from the vertices as a radiance times the share of the point's view that
+//! the nearby elements leave open.
 //!
 //! An element's indirect irradiance H_e = Σ_j R_j F̄_ej (R_j = B_j − E_j, F̄_ej the factor
 //! averaged over e) is right on average, but the display needs point values, and the mean of
 //! the elements around a vertex is not the value at it where nearby surfaces fill much of its
 //! view: in a corner a wall covers half the view of the floor beside it, and hides the far
-//! surfaces that the floor's elements see on average. So at every vertex v, with N(v) the
-//! elements within [`REACH`] diameters of v's own that may face them, the far light is
+//! surfaces that the floor's elements see on average. So every vertex v has its near elements
+//! N(v): those within [`REACH`] diameters of v's own that may face them, each with the share
+//! σ_j of it that v sees (four rays) and a factor of at least [`MIN_FACTOR`]. At a point x of
+//! an element with corner weights w_k (bilinear or barycentric),
 //!
-//!   H_far(v) = (H̄ − Σ_{j ∈ N(v)} R_j F̄_j) · (1 − S(v)) / (1 − S̄),
+//!   H(x) = Σ_k w_k [ L_far(v_k) (1 − S_k(x)) + Σ_{j ∈ N(v_k)} σ_j R_j F(x → j) ],
+//!   S_k(x) = Σ_{j ∈ N(v_k)} σ_j F(x → j),
 //!
-//! where the bars are the means over the elements around v (weighted by exposed area) of the
-//! element values and averaged factors, F̄ a 3 × 3 Gauss rule over the element, S(v) =
-//! Σ_{j ∈ N(v)} F(v → j) the share of the view that N(v) covers, and F(v → j) the point factor
-//! in closed form (taken a ten-thousandth of the way from v into each of its elements: on a
-//! wall's line the adjacent wall is seen edge-on, a factor of zero that is not the limit). At a
-//! point x of an element with corner weights w_k (bilinear or barycentric),
+//! F in closed form, so the near light follows the point (the darkening into a corner, the
+//! floor at a block's foot) instead of a line between two vertex values. The weights sum to
+//! one and along an edge only its two vertices count, so H is continuous across elements. The
+//! far radiance L_far(v) is the classic local pass's gather at the vertex ([`gather_far`](gather::gather_far)):
+//! Σ R_j F(v → j) V(v, j) over every other element, visibility by rays, divided by
+//! 1 − S(v). Where vertices × elements pass [`GATHER_PAIRS`] it is estimated instead from the
+//! element means around v (bars: weighted by exposed area; F̄ a 3 × 3 Gauss rule over the
+//! element):
 //!
-//!   H(x) = Σ_k w_k [ H_far(v_k) + Σ_{j ∈ N(v_k)} R_j F(x → j) ],
+//!   L_far(v) (1 − S(v)) = (H̄ − Σ_{j ∈ N(v)} R_j F̄_j) · (1 − S(v)) / (1 − S̄),
 //!
-//! so the near light follows the point (the darkening into a corner, the floor at a block's
-//! foot) instead of a line between two vertex values, and at a vertex H is the vertex value
-//! H_far + Σ R_j F(v → j). The weights sum to one and along an edge only its two vertices
-//! count, so H is continuous across elements.
+//! that is, the far light taken as even over the open part of the view, which cannot tell a
+//! bright wall that a block hides from a dark opening it leaves open. Point factors at a vertex
+//! are taken a ten-thousandth of the way from v into its elements (on a wall's line the
+//! adjacent wall is seen edge-on, a factor of zero that is not the limit). A near element with
+//! a shadow's edge on it (its reflected direct light varies by more than [`VARIES`] of R over
+//! its [`CELLS`]² cells) shares its factor among its cells by their differential factors, each
+//! share carrying the cell's value: R with the cell's own direct light in place of the mean.
 //!
 //! Departures from the classic local pass (a gather with visibility at every shading point):
-//! the elements of N are taken as unoccluded from the point, and the far light as even over
-//! the open part of the view and interpolated between the vertices. Guards: the far light is
-//! scaled up at most [`MAX_OPEN`] times, no vertex value changes by more than [`MAX_CHANGE`]
-//! either way, and a vertex with more than [`MAX_NEAR`] nearby elements, or whose near
-//! elements overlap as seen from it (they cover more than the whole view), keeps the mean and
-//! takes no near light. A vertex inside a closed object ([`crate::geometry::burial`]: under a
-//! block's foot) sees nothing, so its far light is the mean of its exposed neighbours'.
+//! the gather is at the vertices, and at the points only the near elements are taken, with the
+//! visibility their vertices see. Guards: the estimate scales the far light up at most
+//! [`MAX_OPEN`] times and changes no vertex value by more than [`MAX_CHANGE`] either way; a
+//! vertex with more than [`MAX_NEAR`] nearby elements, or whose near elements overlap as seen
+//! from it (they cover more than the whole view), takes no near light. A vertex inside a closed
+//! object ([`crate::geometry::burial`]: under a block's foot) sees nothing, so its far light is
+//! the mean of its exposed neighbours'.
+
+mod gather;
+
+pub use gather::GATHER_PAIRS;
+use gather::{cell_light, gather_far, visible_share};
 
 use crate::formfactor::analytic::point_to_polygon;
 use crate::geometry::burial::{burial_directions, buried_at};
@@ -75,7 +88,7 @@ pub const MIN_FACTOR: f64 = 2e-3;
 
 /// The least open share of a vertex's view its far light is divided by (a vertex almost
 /// closed in by near elements).
-const MIN_OPEN: f64 = 1e-3;
+const MIN_OPEN: f64 = 0.25;
 
 /// Gauss–Legendre nodes and weights on [0, 1], three points.
 const GAUSS: [(f64, f64); 3] = [
@@ -134,7 +147,8 @@ fn may_face(el: &Elements, es: &[u32], j: usize) -> bool {
 /// is to be replaced by its neighbours' far light (it lies inside a closed object).
 struct VertexPass {
     far: [f64; 8],
-    near: Vec<u32>,
+    /// Each near element with the share of it the vertex sees.
+    near: Vec<(u32, f64)>,
     buried: bool,
 }
 
@@ -156,9 +170,10 @@ pub struct LocalPass {
     /// The far light per vertex and band, per unit of open view: the vertex's far light is
     /// this times the share of its view that its near elements leave open.
     pub far: Vec<f64>,
-    /// `start[v]..start[v + 1]` index `near`: the near elements of vertex v.
+    /// `start[v]..start[v + 1]` index `near`: the near elements of vertex v, each with the
+    /// share of it that v sees.
     start: Vec<u32>,
-    near: Vec<u32>,
+    near: Vec<(u32, f64)>,
     /// The ends of the edge each hanging vertex lies on (`u32::MAX` for the others); empty
     /// when the mesh has none.
     ends: Vec<[u32; 2]>,
@@ -254,6 +269,20 @@ impl LocalPass {
                 near.sort_unstable();
                 near.dedup();
                 near.retain(|&j| may_face(el, es, j as usize));
+                // the share of each near element seen from v (four rays): a near element behind
+                // another, or partly under a block, lights v by that share only
+                let centre = es.iter().map(|&e| el.centroid[e as usize]).sum::<DVec3>() / es.len() as f64;
+                let from = x + (centre - x) * 1e-4 + el.normal[e0] * eps;
+                let mut near: Vec<(u32, f64)> = near
+                    .into_iter()
+                    .map(|j| {
+                        (
+                            j,
+                            visible_share(bvh, (from, el.normal[e0]), el, j as usize, surface, eps),
+                        )
+                    })
+                    .filter(|&(_, seen)| seen > 0.0)
+                    .collect();
                 if near.is_empty() || near.len() > MAX_NEAR {
                     // nothing near, or a large element beside a detailed model: the mean
                     return VertexPass {
@@ -267,7 +296,7 @@ impl LocalPass {
                 let (mut s_point, mut s_mean) = (0.0, 0.0);
                 let mut light_point = [0.0; 8];
                 let mut light_mean = [0.0; 8];
-                near.retain(|&j| {
+                near.retain(|&(j, seen)| {
                     let j = j as usize;
                     let qj = el.quad(j);
                     let pj = &qj[..corners_of(el, j)];
@@ -278,7 +307,7 @@ impl LocalPass {
                         point += w * point_to_polygon(inside, el.normal[e], pj, el.normal[j]);
                         mean += w * mean_factor(e, j, pj);
                     }
-                    let (point, mean) = (point / wsum, mean / wsum);
+                    let (point, mean) = (seen * point / wsum, seen * mean / wsum);
                     if point.max(mean) < MIN_FACTOR {
                         return false;
                     }
@@ -310,10 +339,14 @@ impl LocalPass {
                 VertexPass { far, near, buried }
             })
             .collect();
+        // Step: where the scene is small enough, the far light of each vertex gathered from every
+        // element it sees, instead of the estimate above
+        let mut per_vertex = per_vertex;
+        gather_far(el, reflected, &mut per_vertex, (&at, &around), (bvh, &hanging), eps);
         // Step: the near elements whose direct light varies across them, cell by cell
         let mut is_near = vec![false; el.len()];
         for p in &per_vertex {
-            for &j in &p.near {
+            for &(j, _) in &p.near {
                 is_near[j as usize] = true;
             }
         }
@@ -487,7 +520,7 @@ impl LocalPass {
                 out[b] += *p;
             }
             let list = &self.near[self.start[v] as usize..self.start[v + 1] as usize];
-            factors.extend(list.iter().map(|&j| (j, wv, phi)));
+            factors.extend(list.iter().map(|&(j, seen)| (j, wv * seen, phi.map(|p| p * seen))));
         }
         if factors.len() > 1 {
             factors.sort_unstable_by_key(|&(j, _, _)| j);
@@ -532,201 +565,5 @@ pub struct LocalScratch {
     factors: Vec<(u32, f64, [f64; 3])>,
 }
 
-/// The values of element j's cells (CELLS² × bands, cell (a, b) at (a·CELLS + b)·bands): its
-/// reflected light `r` with the reflected direct light at each cell's centre in place of the
-/// element's mean, the mean kept (area-weighted, every value at least 0); `None` where the
-/// cells' reflected direct light differs by less than [`VARIES`] of r (or j reflects nothing).
-fn cell_light(
-    el: &Elements,
-    j: usize,
-    r: &[f64],
-    light: &DirectLight,
-    eps: f64,
-    scratch: &mut Scratch,
-) -> Option<Vec<f64>> {
-    let bands = el.bands;
-    let rmax = r.iter().fold(0.0f64, |a, &b| a.max(b));
-    if rmax <= 0.0 {
-        return None;
-    }
-    let q = el.quad(j);
-    let n = el.normal[j];
-    let k = CELLS as f64;
-    let mut direct = vec![0.0; CELLS * CELLS * bands];
-    let mut area = [0.0; CELLS * CELLS];
-    for a in 0..CELLS {
-        for b in 0..CELLS {
-            let (x, jac) = bilinear(&q, (a as f64 + 0.5) / k, (b as f64 + 0.5) / k);
-            area[a * CELLS + b] = jac;
-            let h = light.irradiance(x + n * eps, n, el.geometry[j], el.surface[j], scratch);
-            for c in 0..bands {
-                direct[(a * CELLS + b) * bands + c] = el.reflectance[j * bands + c] * h[c.min(2)];
-            }
-        }
-    }
-    let total: f64 = area.iter().sum();
-    if total <= 0.0 {
-        return None;
-    }
-    let mut out = vec![0.0; CELLS * CELLS * bands];
-    let mut varies = false;
-    for c in 0..bands {
-        let mean = (0..CELLS * CELLS).map(|i| area[i] * direct[i * bands + c]).sum::<f64>() / total;
-        for i in 0..CELLS * CELLS {
-            let d = direct[i * bands + c] - mean;
-            varies |= d.abs() > VARIES * rmax;
-            out[i * bands + c] = (r[c] + d).max(0.0);
-        }
-    }
-    varies.then_some(out)
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::pipeline::{self, surface_emission, Solved};
-    use crate::progress::Silent;
-    use crate::render::{corner_weights, Lookup};
-    use crate::scene;
-
-    /// A floor meeting a wall, lit through a shelf that shadows the floor.
-    const SCENE: &str = r#"
-[camera]
-eye = [0.5, 2, -1]
-look_at = [0.5, 0, 0.5]
-fov = 50
-resolution = [8, 8]
-[materials]
-white = { reflectance = 0.7 }
-light = { reflectance = 0, emission = 5 }
-[[objects]]
-type = "polygon"
-material = "white"
-vertices = [[0, 0, 0], [0, 0, 1], [1, 0, 1], [1, 0, 0]]
-[[objects]]
-type = "polygon"
-material = "white"
-vertices = [[0, 0, 0], [0, 1, 0], [0, 1, 1], [0, 0, 1]]
-[[objects]]
-type = "polygon"
-material = "white"
-vertices = [[0.4, 0.4, 0.4], [0.4, 0.4, 0.6], [0.6, 0.4, 0.6], [0.6, 0.4, 0.4]]
-[[objects]]
-type = "polygon"
-material = "light"
-vertices = [[0.3, 1, 0.3], [0.7, 1, 0.3], [0.7, 1, 0.7], [0.3, 1, 0.7]]
-[meshing]
-element_size = 0.1
-[render]
-mode = "direct"
-"#;
-
-    fn solved() -> (scene::Scene, Solved) {
-        let s = scene::parse_str(SCENE, "local.toml", None).unwrap();
-        let solved = pipeline::solve_scene(&s, &Silent).unwrap();
-        (s, solved)
-    }
-
-    /// The pass of a solved scene, with its lookup and the direct light.
-    fn pass(s: &scene::Scene, solved: &Solved) -> (LocalPass, DirectLight) {
-        let el = &solved.elements;
-        let display = solved.solution.display_radiosity(el);
-        let h = solved.solution.indirect_irradiance(el, &solved.form_factors).unwrap();
-        let reflected: Vec<f64> = display.iter().zip(&el.emission).map(|(b, e)| b - e).collect();
-        let lookup = Lookup::new(el, &solved.surfaces, &display, &solved.form_factors.exposed);
-        let light = DirectLight::new(&solved.surfaces, &surface_emission(s, &solved.surfaces));
-        let pass = LocalPass::new(
-            el,
-            &h,
-            &reflected,
-            &solved.form_factors.exposed,
-            (&lookup.bvh, &lookup.prim_element, &lookup.two_sided_surface),
-            &light,
-            solved.surfaces.diagonal,
-        );
-        (pass, light)
-    }
-
-    /// Along an edge two elements share, the value is the same from both (only the edge's two
-    /// vertices count, each with its near elements): no seams, near light taken per point.
-    #[test]
-    fn the_pass_is_continuous_across_the_edges_of_elements() {
-        let (s, solved) = solved();
-        let el = &solved.elements;
-        let (pass, _) = pass(&s, &solved);
-        assert!(!pass.near.is_empty(), "the wall and the floor are near each other");
-        let mut edges: std::collections::HashMap<(u32, u32), Vec<usize>> = Default::default();
-        for e in 0..el.len() {
-            let c = el.corners[e];
-            let n = if el.is_triangle(e) { 3 } else { 4 };
-            for k in 0..n {
-                let (a, b) = (c[k], c[(k + 1) % n]);
-                edges.entry((a.min(b), a.max(b))).or_default().push(e);
-            }
-        }
-        let mut scratch = LocalScratch::default();
-        let (mut checked, mut with_near) = (0, 0);
-        for (&(a, b), es) in edges.iter().filter(|(_, es)| es.len() == 2) {
-            let m = 0.5 * (el.vertices[a as usize] + el.vertices[b as usize]);
-            let mut value = |e: usize| {
-                let n = el.normal[e];
-                let x = m + n * 1e-9;
-                pass.irradiance(el, &pass.far, (e, x, n), &corner_weights(el, e, m), &mut scratch)
-            };
-            let (u, v) = (value(es[0]), value(es[1]));
-            for c in 0..3 {
-                assert!(
-                    (u[c] - v[c]).abs() <= 1e-9 * u[c].abs().max(1e-12),
-                    "edge {a}-{b}: {u:?} against {v:?}"
-                );
-            }
-            checked += 1;
-            let near = |v: u32| pass.start[v as usize + 1] > pass.start[v as usize];
-            with_near += usize::from(near(a) || near(b));
-        }
-        assert!(
-            checked > 100 && with_near > 20,
-            "{checked} edges, {with_near} with near elements"
-        );
-    }
-
-    /// A near element with a shadow's edge on it is taken cell by cell, and its cells keep the
-    /// element's mean reflected light (area-weighted), their differences being those of the
-    /// reflected direct light.
-    #[test]
-    fn the_cells_of_a_shadowed_element_keep_its_mean() {
-        let (s, solved) = solved();
-        let el = &solved.elements;
-        let (pass, _) = pass(&s, &solved);
-        let cut: Vec<usize> = (0..el.len()).filter(|&j| pass.cell_at[j] != u32::MAX).collect();
-        assert!(
-            !cut.is_empty(),
-            "the shelf's shadow falls on floor elements near the wall"
-        );
-        let k = CELLS as f64;
-        for &j in &cut {
-            let q = el.quad(j);
-            let values = &pass.cell_values[pass.cell_at[j] as usize..][..CELLS * CELLS];
-            let (mut sum, mut area) = (0.0, 0.0);
-            for a in 0..CELLS {
-                for b in 0..CELLS {
-                    let (_, jac) = bilinear(&q, (a as f64 + 0.5) / k, (b as f64 + 0.5) / k);
-                    sum += jac * values[a * CELLS + b];
-                    area += jac;
-                }
-            }
-            let r = pass.reflected[j];
-            if values.iter().all(|&v| v > 0.0) {
-                assert!(
-                    (sum / area - r).abs() <= 1e-9 * r,
-                    "element {j}: mean {} against {r}",
-                    sum / area
-                );
-            }
-            let (lo, hi) = values
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-            assert!(hi - lo > VARIES * r, "element {j} is cut although its light is even");
-        }
-    }
-}
+mod tests;
