@@ -29,10 +29,14 @@
 //! that is, the far light taken as even over the open part of the view, which cannot tell a
 //! bright wall that a block hides from a dark opening it leaves open. Point factors at a vertex
 //! are taken a ten-thousandth of the way from v into its elements (on a wall's line the
-//! adjacent wall is seen edge-on, a factor of zero that is not the limit). A near element with
-//! a shadow's edge on it (its reflected direct light varies by more than [`VARIES`] of R over
-//! its [`CELLS`]² cells) shares its factor among its cells by their differential factors, each
-//! share carrying the cell's value: R with the cell's own direct light in place of the mean.
+//! adjacent wall is seen edge-on, a factor of zero that is not the limit). A near element whose
+//! reflected light varies by more than [`VARIES`] of R over its [`CELLS`]² cells shares its
+//! factor among its cells by their differential factors, each share carrying the cell's value:
+//! R with the cell's own reflected light in place of the mean, that is ρ times the direct light
+//! at the cell's centre plus the indirect light the pass itself gives there (a second pass over
+//! the near elements, the first having cut them by their direct light only). So a shadow's edge
+//! on a near element, and the darkening of a floor into the foot of a wall, are seen from the
+//! points beside them.
 //!
 //! Departures from the classic local pass (a gather with visibility at every shading point):
 //! the gather is at the vertices, and at the points only the near elements are taken, with the
@@ -354,7 +358,14 @@ impl LocalPass {
         let cells: Vec<Option<Vec<f64>>> = near_elements
             .par_iter()
             .map_init(Scratch::default, |scratch, &j| {
-                cell_light(el, j, &reflected[j * bands..(j + 1) * bands], light, eps, scratch)
+                cell_light(
+                    el,
+                    j,
+                    &reflected[j * bands..(j + 1) * bands],
+                    (light, None),
+                    eps,
+                    scratch,
+                )
             })
             .collect();
         let mut cell_at = vec![u32::MAX; el.len()];
@@ -411,7 +422,7 @@ impl LocalPass {
                 ends[hv as usize] = [a, b];
             }
         }
-        LocalPass {
+        let mut pass = LocalPass {
             bands,
             far,
             start,
@@ -420,7 +431,32 @@ impl LocalPass {
             reflected: reflected.to_vec(),
             cell_at,
             cell_values,
+        };
+        // Step: the near elements' cells again, each with its reflected indirect light as the
+        // pass now gives it at the cell (the floor darkening into the foot of a wall lights
+        // the wall's bottom less than the floor element's mean does)
+        let cells: Vec<Option<Vec<f64>>> = near_elements
+            .par_iter()
+            .map_init(Scratch::default, |scratch, &j| {
+                cell_light(
+                    el,
+                    j,
+                    &reflected[j * bands..(j + 1) * bands],
+                    (light, Some(&pass)),
+                    eps,
+                    scratch,
+                )
+            })
+            .collect();
+        pass.cell_at.iter_mut().for_each(|c| *c = u32::MAX);
+        pass.cell_values.clear();
+        for (&j, c) in near_elements.iter().zip(cells) {
+            if let Some(c) = c {
+                pass.cell_at[j] = pass.cell_values.len() as u32;
+                pass.cell_values.extend(c);
+            }
         }
+        pass
     }
 
     /// The light of near element j at x (normal n), per band, and its factor from x, in closed

@@ -3,11 +3,12 @@
 //! shadow's edge crosses (their reflected direct light). The formulas are in the parent
 //! module's doc.
 
-use super::{corners_of, VertexPass, CELLS, MIN_OPEN, VARIES};
+use super::{corners_of, LocalPass, LocalScratch, VertexPass, CELLS, MIN_OPEN, VARIES};
 use crate::formfactor::analytic::point_to_polygon;
 use crate::geometry::polygon::bilinear;
 use crate::geometry::Bvh;
 use crate::mesh::Elements;
+use crate::render::corner_weights;
 use crate::render::direct::{DirectLight, Scratch};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -133,14 +134,15 @@ pub(super) fn gather_far(
 }
 
 /// The values of element j's cells (CELLS² × bands, cell (a, b) at (a·CELLS + b)·bands): its
-/// reflected light `r` with the reflected direct light at each cell's centre in place of the
-/// element's mean, the mean kept (area-weighted, every value at least 0); `None` where the
-/// cells' reflected direct light differs by less than [`VARIES`] of r (or j reflects nothing).
+/// reflected light `r` with the reflected light at each cell's centre in place of the element's
+/// mean, the mean kept (area-weighted, every value at least 0): ρ times the direct light there,
+/// plus, given `pass`, the indirect light the pass gives there; `None` where the cells' values
+/// differ by less than [`VARIES`] of r (or j reflects nothing).
 pub(super) fn cell_light(
     el: &Elements,
     j: usize,
     r: &[f64],
-    light: &DirectLight,
+    (light, pass): (&DirectLight, Option<&LocalPass>),
     eps: f64,
     scratch: &mut Scratch,
 ) -> Option<Vec<f64>> {
@@ -154,11 +156,24 @@ pub(super) fn cell_light(
     let k = CELLS as f64;
     let mut direct = vec![0.0; CELLS * CELLS * bands];
     let mut area = [0.0; CELLS * CELLS];
+    let mut local = LocalScratch::default();
     for a in 0..CELLS {
         for b in 0..CELLS {
             let (x, jac) = bilinear(&q, (a as f64 + 0.5) / k, (b as f64 + 0.5) / k);
             area[a * CELLS + b] = jac;
-            let h = light.irradiance(x + n * eps, n, el.geometry[j], el.surface[j], scratch);
+            let mut h = light.irradiance(x + n * eps, n, el.geometry[j], el.surface[j], scratch);
+            if let Some(pass) = pass {
+                let hi = pass.irradiance(
+                    el,
+                    &pass.far,
+                    (j, x + n * eps, n),
+                    &corner_weights(el, j, x),
+                    &mut local,
+                );
+                for c in 0..3 {
+                    h[c] += hi[c];
+                }
+            }
             for c in 0..bands {
                 direct[(a * CELLS + b) * bands + c] = el.reflectance[j * bands + c] * h[c.min(2)];
             }
