@@ -50,7 +50,7 @@
 mod gather;
 
 pub use gather::GATHER_PAIRS;
-use gather::{cell_light, gather_far, visible_share};
+use gather::{cell_direct, cut_cells, gather_far, visible_share};
 
 use crate::formfactor::analytic::point_to_polygon;
 use crate::geometry::burial::{burial_directions, buried_at};
@@ -154,6 +154,10 @@ struct VertexPass {
     /// Each near element with the share of it the vertex sees.
     near: Vec<(u32, f64)>,
     buried: bool,
+    /// Where the vertex's light is taken (a ten-thousandth of the way into its elements, off
+    /// the surface) and its first element; `None` for a vertex whose elements are all buried,
+    /// a hanging vertex, or one on no element.
+    probe: Option<(DVec3, usize)>,
 }
 
 /// The indirect irradiance of the direct mode, taken at each shading point as the far light
@@ -184,8 +188,8 @@ pub struct LocalPass {
     /// R = B − E per element and band.
     reflected: Vec<f64>,
     /// For each element, `u32::MAX`, or where its cells' values start in `cell_values`
-    /// (CELLS² × bands: R of the element with the direct light of each cell's centre in
-    /// place of the element's mean direct light).
+    /// (CELLS² × bands: R of the element with the reflected light of each cell's centre in
+    /// place of the element's mean, [`gather::cut_cells`]).
     cell_at: Vec<u32>,
     cell_values: Vec<f64>,
 }
@@ -237,6 +241,7 @@ impl LocalPass {
                     far,
                     near: Vec::new(),
                     buried: false,
+                    probe: None,
                 };
                 if hanging.contains(&(v as u32)) {
                     return keep(far);
@@ -293,6 +298,7 @@ impl LocalPass {
                         far,
                         near: Vec::new(),
                         buried,
+                        probe: Some((from, e0)),
                     };
                 }
                 // Step: the near elements' light and share of the view, at v and on average;
@@ -332,6 +338,7 @@ impl LocalPass {
                         far,
                         near: Vec::new(),
                         buried,
+                        probe: Some((from, e0)),
                     };
                 }
                 let open = ((1.0 - s_point) / (1.0 - s_mean).max(1e-3)).min(MAX_OPEN);
@@ -340,13 +347,18 @@ impl LocalPass {
                     let total = (light_point[b] + rest * open).clamp(value[b] / MAX_CHANGE, value[b] * MAX_CHANGE);
                     far[b] = (total - light_point[b]).max(0.0) / (1.0 - s_point).max(MIN_OPEN);
                 }
-                VertexPass { far, near, buried }
+                VertexPass {
+                    far,
+                    near,
+                    buried,
+                    probe: Some((from, e0)),
+                }
             })
             .collect();
         // Step: where the scene is small enough, the far light of each vertex gathered from every
         // element it sees, instead of the estimate above
         let mut per_vertex = per_vertex;
-        gather_far(el, reflected, &mut per_vertex, (&at, &around), (bvh, &hanging), eps);
+        gather_far(el, reflected, &mut per_vertex, bvh, eps);
         // Step: the near elements whose direct light varies across them, cell by cell
         let mut is_near = vec![false; el.len()];
         for p in &per_vertex {
@@ -355,27 +367,11 @@ impl LocalPass {
             }
         }
         let near_elements: Vec<usize> = (0..el.len()).filter(|&j| is_near[j]).collect();
-        let cells: Vec<Option<Vec<f64>>> = near_elements
+        let direct: Vec<_> = near_elements
             .par_iter()
-            .map_init(Scratch::default, |scratch, &j| {
-                cell_light(
-                    el,
-                    j,
-                    &reflected[j * bands..(j + 1) * bands],
-                    (light, None),
-                    eps,
-                    scratch,
-                )
-            })
+            .map_init(Scratch::default, |scratch, &j| cell_direct(el, j, light, eps, scratch))
             .collect();
-        let mut cell_at = vec![u32::MAX; el.len()];
-        let mut cell_values = Vec::new();
-        for (&j, c) in near_elements.iter().zip(cells) {
-            if let Some(c) = c {
-                cell_at[j] = cell_values.len() as u32;
-                cell_values.extend(c);
-            }
-        }
+        let (cell_at, cell_values) = cut_cells(el, &near_elements, &direct, reflected, None, eps);
         // Step: buried vertices take the mean far light of the exposed vertices of their elements
         let mut far = vec![0.0; el.vertices.len() * bands];
         for (v, p) in per_vertex.iter().enumerate() {
@@ -435,27 +431,7 @@ impl LocalPass {
         // Step: the near elements' cells again, each with its reflected indirect light as the
         // pass now gives it at the cell (the floor darkening into the foot of a wall lights
         // the wall's bottom less than the floor element's mean does)
-        let cells: Vec<Option<Vec<f64>>> = near_elements
-            .par_iter()
-            .map_init(Scratch::default, |scratch, &j| {
-                cell_light(
-                    el,
-                    j,
-                    &reflected[j * bands..(j + 1) * bands],
-                    (light, Some(&pass)),
-                    eps,
-                    scratch,
-                )
-            })
-            .collect();
-        pass.cell_at.iter_mut().for_each(|c| *c = u32::MAX);
-        pass.cell_values.clear();
-        for (&j, c) in near_elements.iter().zip(cells) {
-            if let Some(c) = c {
-                pass.cell_at[j] = pass.cell_values.len() as u32;
-                pass.cell_values.extend(c);
-            }
-        }
+        (pass.cell_at, pass.cell_values) = cut_cells(el, &near_elements, &direct, reflected, Some(&pass), eps);
         pass
     }
 

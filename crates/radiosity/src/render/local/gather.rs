@@ -59,14 +59,7 @@ pub const GATHER_PAIRS: u64 = 8_000_000;
 /// miss the falloff towards it. Vertices inside closed objects and hanging vertices keep
 /// theirs. Done for every vertex when vertices × elements is at most [`GATHER_PAIRS`], else for
 /// the vertices with near elements when that fits, else for none.
-pub(super) fn gather_far(
-    el: &Elements,
-    reflected: &[f64],
-    per_vertex: &mut [VertexPass],
-    (at, around): (&[u32], &[u32]),
-    (bvh, hanging): (&Bvh, &std::collections::HashSet<u32>),
-    eps: f64,
-) {
+pub(super) fn gather_far(el: &Elements, reflected: &[f64], per_vertex: &mut [VertexPass], bvh: &Bvh, eps: f64) {
     let bands = el.bands;
     let m = el.len() as u64;
     let all = per_vertex.len() as u64 * m <= GATHER_PAIRS;
@@ -77,15 +70,14 @@ pub(super) fn gather_far(
     let reflects: Vec<bool> = (0..el.len())
         .map(|j| reflected[j * bands..(j + 1) * bands].iter().any(|&r| r > 0.0))
         .collect();
-    per_vertex.par_iter_mut().enumerate().for_each(|(v, p)| {
-        let es = &around[at[v] as usize..at[v + 1] as usize];
-        if p.buried || hanging.contains(&(v as u32)) || es.is_empty() || (!all && p.near.is_empty()) {
+    per_vertex.par_iter_mut().for_each(|p| {
+        let Some((x, e0)) = p.probe else {
+            return;
+        };
+        if p.buried || (!all && p.near.is_empty()) {
             return;
         }
-        let e0 = es[0] as usize;
         let (n, surface) = (el.normal[e0], el.surface[e0]);
-        let centre = es.iter().map(|&e| el.centroid[e as usize]).sum::<DVec3>() / es.len() as f64;
-        let x = el.vertices[v] + (centre - el.vertices[v]) * 1e-4 + n * eps;
         let (mut far, mut share) = ([0.0; 8], 0.0);
         for j in 0..el.len() {
             if el.surface[j] == surface {
@@ -133,18 +125,77 @@ pub(super) fn gather_far(
     });
 }
 
-/// The values of element j's cells (CELLS² × bands, cell (a, b) at (a·CELLS + b)·bands): its
-/// reflected light `r` with the reflected light at each cell's centre in place of the element's
-/// mean, the mean kept (area-weighted, every value at least 0): ρ times the direct light there,
-/// plus, given `pass`, the indirect light the pass gives there; `None` where the cells' values
-/// differ by less than [`VARIES`] of r (or j reflects nothing).
-pub(super) fn cell_light(
+/// The direct irradiance (three bands) at the centre of each of element j's CELLS² cells, cell
+/// (a, b) at a·CELLS + b: what [`cut_cells`] takes, once for both of its passes.
+pub(super) fn cell_direct(
     el: &Elements,
     j: usize,
-    r: &[f64],
-    (light, pass): (&DirectLight, Option<&LocalPass>),
+    light: &DirectLight,
     eps: f64,
     scratch: &mut Scratch,
+) -> [[f64; 3]; CELLS * CELLS] {
+    let (q, n) = (el.quad(j), el.normal[j]);
+    let k = CELLS as f64;
+    let mut out = [[0.0; 3]; CELLS * CELLS];
+    for a in 0..CELLS {
+        for b in 0..CELLS {
+            let (x, _) = bilinear(&q, (a as f64 + 0.5) / k, (b as f64 + 0.5) / k);
+            out[a * CELLS + b] = light.irradiance(x + n * eps, n, el.geometry[j], el.surface[j], scratch);
+        }
+    }
+    out
+}
+
+/// The cells of the near elements `near` (their direct light per cell in `direct`, in the same
+/// order) as the pass keeps them: for each element `u32::MAX` or where its values start in the
+/// second vector (CELLS² × bands, cell (a, b) at (a·CELLS + b)·bands). A cell's value is the
+/// element's reflected light R with the reflected light at the cell's centre in place of the
+/// element's mean, the mean kept (area-weighted, every value at least 0): ρ times the direct
+/// light there, plus, given `pass`, the indirect light the pass gives there. An element whose
+/// cells differ by less than [`VARIES`] of R (or that reflects nothing) is not cut.
+pub(super) fn cut_cells(
+    el: &Elements,
+    near: &[usize],
+    direct: &[[[f64; 3]; CELLS * CELLS]],
+    reflected: &[f64],
+    pass: Option<&LocalPass>,
+    eps: f64,
+) -> (Vec<u32>, Vec<f64>) {
+    let cells: Vec<Option<Vec<f64>>> = near
+        .par_iter()
+        .zip(direct)
+        .map_init(LocalScratch::default, |local, (&j, direct)| {
+            one_element_cells(
+                el,
+                j,
+                direct,
+                &reflected[j * el.bands..(j + 1) * el.bands],
+                pass,
+                eps,
+                local,
+            )
+        })
+        .collect();
+    let mut cell_at = vec![u32::MAX; el.len()];
+    let mut values = Vec::new();
+    for (&j, c) in near.iter().zip(cells) {
+        if let Some(c) = c {
+            cell_at[j] = values.len() as u32;
+            values.extend(c);
+        }
+    }
+    (cell_at, values)
+}
+
+/// The cells of one element for [`cut_cells`]; `r` is its R per band.
+fn one_element_cells(
+    el: &Elements,
+    j: usize,
+    direct: &[[f64; 3]; CELLS * CELLS],
+    r: &[f64],
+    pass: Option<&LocalPass>,
+    eps: f64,
+    local: &mut LocalScratch,
 ) -> Option<Vec<f64>> {
     let bands = el.bands;
     let rmax = r.iter().fold(0.0f64, |a, &b| a.max(b));
@@ -154,28 +205,21 @@ pub(super) fn cell_light(
     let q = el.quad(j);
     let n = el.normal[j];
     let k = CELLS as f64;
-    let mut direct = vec![0.0; CELLS * CELLS * bands];
+    let mut value = vec![0.0; CELLS * CELLS * bands];
     let mut area = [0.0; CELLS * CELLS];
-    let mut local = LocalScratch::default();
     for a in 0..CELLS {
         for b in 0..CELLS {
             let (x, jac) = bilinear(&q, (a as f64 + 0.5) / k, (b as f64 + 0.5) / k);
             area[a * CELLS + b] = jac;
-            let mut h = light.irradiance(x + n * eps, n, el.geometry[j], el.surface[j], scratch);
+            let mut h = direct[a * CELLS + b];
             if let Some(pass) = pass {
-                let hi = pass.irradiance(
-                    el,
-                    &pass.far,
-                    (j, x + n * eps, n),
-                    &corner_weights(el, j, x),
-                    &mut local,
-                );
+                let hi = pass.irradiance(el, &pass.far, (j, x + n * eps, n), &corner_weights(el, j, x), local);
                 for c in 0..3 {
                     h[c] += hi[c];
                 }
             }
             for c in 0..bands {
-                direct[(a * CELLS + b) * bands + c] = el.reflectance[j * bands + c] * h[c.min(2)];
+                value[(a * CELLS + b) * bands + c] = el.reflectance[j * bands + c] * h[c.min(2)];
             }
         }
     }
@@ -186,9 +230,9 @@ pub(super) fn cell_light(
     let mut out = vec![0.0; CELLS * CELLS * bands];
     let mut varies = false;
     for c in 0..bands {
-        let mean = (0..CELLS * CELLS).map(|i| area[i] * direct[i * bands + c]).sum::<f64>() / total;
+        let mean = (0..CELLS * CELLS).map(|i| area[i] * value[i * bands + c]).sum::<f64>() / total;
         for i in 0..CELLS * CELLS {
-            let d = direct[i * bands + c] - mean;
+            let d = value[i * bands + c] - mean;
             varies |= d.abs() > VARIES * rmax;
             out[i * bands + c] = (r[c] + d).max(0.0);
         }
