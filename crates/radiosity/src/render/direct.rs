@@ -59,7 +59,7 @@
 //!
 //! Where the clipping does not apply: when more than [`MAX_OCCLUDERS`] triangles lie in the
 //! pyramid of a single polygon (a detailed model between the point and the light, another sphere
-//! lamp), the polygon gives nothing where one of them hides it all, and otherwise its unoccluded
+//! lamp), the polygon gives nothing where one of the first [`HIDER_SEARCH`] of them hides it all, and otherwise its unoccluded
 //! factor times the kernel-weighted visible fraction of [`SHADOW_RAYS`] stratified shadow rays:
 //! penumbrae there carry that sampling's noise.
 //!
@@ -72,6 +72,7 @@ use crate::geometry::sampling::Rng;
 use crate::geometry::Bvh;
 use crate::modeling::Surfaces;
 use glam::DVec3;
+use std::cell::Cell;
 use tree::Tree;
 
 mod ball;
@@ -114,6 +115,10 @@ pub const MAX_OCCLUDERS: usize = 8;
 
 /// Shadow rays per point and luminaire where the occluders are too many to clip by.
 pub const SHADOW_RAYS: usize = 16;
+
+/// The most occluders searched for one that hides a whole polygon before its shadow rays are
+/// cast instead (they find it hidden too; the search only saves them where it is short).
+const HIDER_SEARCH: usize = 32;
 
 /// One emitting polygon.
 #[derive(Debug, Clone)]
@@ -342,17 +347,27 @@ impl DirectLight {
             return whole;
         }
         if !few {
-            // one triangle that hides the whole polygon makes the rays needless (and exact)
-            let hidden = self.bvh.any_in_region(
+            // one triangle that hides the whole polygon makes the rays needless (their answer
+            // would be 0 too); it is looked for among the first HIDER_SEARCH occluders only, as
+            // behind a detailed model (thousands of triangles in the pyramid) the search would
+            // cost far more than the rays
+            let (hidden, looked) = (Cell::new(false), Cell::new(0usize));
+            self.bvh.any_in_region(
                 &ignore,
                 |bl, bh| src.box_may_shadow(bl, bh, lo, hi, x, n, sides, tol),
                 |t| {
-                    meets_box(t, lo, hi)
-                        && src.triangle_may_shadow(t, x, n, sides, tol)
-                        && ball::hides_points(x, t, &src.polygon, tol)
+                    if !(meets_box(t, lo, hi) && src.triangle_may_shadow(t, x, n, sides, tol)) {
+                        return false;
+                    }
+                    if ball::hides_points(x, t, &src.polygon, tol) {
+                        hidden.set(true);
+                        return true;
+                    }
+                    looked.set(looked.get() + 1);
+                    looked.get() >= HIDER_SEARCH
                 },
             );
-            if hidden {
+            if hidden.get() {
                 return 0.0;
             }
             return whole * self.shadow_rays(lum, x, n, &ignore);

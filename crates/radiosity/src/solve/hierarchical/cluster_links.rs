@@ -17,7 +17,17 @@
 //! the second look: a pair of visible fraction v escapes N rays with probability (1 − v)^N,
 //! so the light lost on average, v (1 − v)^N times its bound, is at most 1 / (e N) of the bound,
 //! under the threshold. A pair that may carry more is split instead, so two rooms that share a
-//! wall are examined part by part and two rooms far apart are dropped whole.
+//! wall are examined part by part and two rooms far apart are dropped whole. The test comes
+//! before the split too: a pair the oracle splits whose light is within that bound is looked
+//! at first, and dropped with all the pairs of its parts when hidden (its rays stop at the
+//! first unblocked one, so a visible pair costs a ray or a few).
+//!
+//! Rays per pair (r per side for patch pairs, `visibility_rays` = r²): a link the oracle
+//! would split if it were partly hidden gets (2r)², stopped as soon as one ray is blocked and
+//! one is not (the pair is then split, as all its rays would have decided); the others need the
+//! fraction only for the light they carry, and get r² (as between patches, oracle.rs). On the
+//! FlightHelmet in a room (94,747 roots) these took the first pass from 476 M rays and 52 M
+//! pairs examined to 244 M and 29 M (docs/performance.md).
 
 use super::cluster::{cone_faces_away, Cluster};
 use super::links::EndFactors;
@@ -35,6 +45,17 @@ const HIDDEN_SHARE: f64 = 1.0;
 
 /// Rays per side of a cluster pair's first look, as a multiple of a patch pair's.
 const CLUSTER_RAYS: usize = 2;
+
+/// When a pair's visibility rays may stop before all are cast. The rays after the stop only add
+/// to both of the fraction's sums, so the fraction so far settles the question asked: `Seen`,
+/// whether the pair is seen at all (the fraction is then above 0, as all the rays' would be);
+/// `Partial`, whether it is partly hidden (strictly between 0 and 1, likewise).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stop {
+    Never,
+    Seen,
+    Partial,
+}
 
 impl Refiner<'_> {
     /// Whether node `n` is a cluster.
@@ -143,26 +164,43 @@ impl Refiner<'_> {
             None => f64::INFINITY,
         };
         let split = self.larger_end(pi, qi);
+        let g = CLUSTER_RAYS * self.rays;
+        let again = (2 * g).max(RELOOK);
+        // what a wholly hidden pair may carry, were it visible, to be dropped (see the module doc)
+        let bounded = error <= HIDDEN_SHARE * (again * again) as f64 * self.threshold;
         if error > self.threshold {
             if let Some(n) = split {
+                // a pair to split whose light is bounded is first looked at: wholly hidden, it
+                // is dropped with all the pairs of its parts (rays stop at the first unblocked one)
+                if !clear
+                    && bounded
+                    && self.cluster_visibility(pi, qi, g, Stop::Seen) <= 0.0
+                    && self.cluster_visibility(pi, qi, again, Stop::Seen) <= 0.0
+                {
+                    return none(Decision::Drop);
+                }
                 return none(Decision::Split(n, clear));
             }
         }
-        // Step: its visible fraction, with a second look before it is given up
-        let g = CLUSTER_RAYS * self.rays;
-        let again = (2 * g).max(RELOOK);
+        // Step: its visible fraction, with a second look before it is given up. A pair that is
+        // split if partly visible needs only to be told partly visible: its rays stop at the
+        // first blocked and the first unblocked one (the same decision as all its rays give).
+        // The others need the fraction only for the light they carry: half the rays per side
+        // keep its noise under an eighth of the threshold, as between patches (oracle.rs)
+        let settle = error * PARTIAL_BOOST > self.threshold && split.is_some();
+        let first = if settle { g } else { g.div_ceil(2) };
         let vis = if clear {
             1.0
         } else {
-            let v = self.cluster_visibility(pi, qi, g);
+            let stop = if settle { Stop::Partial } else { Stop::Never };
+            let v = self.cluster_visibility(pi, qi, first, stop);
             if v > 0.0 {
                 v
             } else {
-                self.cluster_visibility(pi, qi, again)
+                self.cluster_visibility(pi, qi, again, stop)
             }
         };
         if vis <= 0.0 {
-            let bounded = error <= HIDDEN_SHARE * (again * again) as f64 * self.threshold;
             return match split {
                 Some(n) if !bounded => none(Decision::Split(n, false)),
                 _ => none(Decision::Drop),
@@ -217,7 +255,10 @@ impl Refiner<'_> {
     /// The kernel-weighted visible fraction of a pair with a cluster end, by `g`² stratified
     /// point pairs (rays against the whole BVH); an unblocked ray with a buried end on a partly
     /// buried patch counts as blocked, as between patches (see `sample_visibility`).
-    fn cluster_visibility(&self, pi: u32, qi: u32, g: usize) -> f64 {
+    ///
+    /// `stop` may end the rays early, where the fraction so far already settles what the caller
+    /// decides (see [`Stop`]).
+    fn cluster_visibility(&self, pi: u32, qi: u32, g: usize, stop: Stop) -> f64 {
         let tree = self.tree;
         let points = |n: u32| (!self.is_cluster(n)).then(|| Points::of(&tree.nodes[n as usize]));
         let (pp, pq) = (points(pi), points(qi));
@@ -244,6 +285,14 @@ impl Refiner<'_> {
                 && self.exposed_end(xq, nq, gq, self.exposure(sq), &mut cast)
             {
                 wv += w;
+            }
+            let done = match stop {
+                Stop::Never => false,
+                Stop::Seen => wv > 0.0,
+                Stop::Partial => wv > 0.0 && wv < wt,
+            };
+            if done {
+                break;
             }
         }
         self.rays_cast.fetch_add(cast, Ordering::Relaxed);
