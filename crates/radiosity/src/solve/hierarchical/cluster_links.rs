@@ -25,7 +25,9 @@
 //! Rays per pair (r per side for patch pairs, `visibility_rays` = r²): a link the oracle
 //! would split if it were partly hidden gets (2r)², stopped as soon as one ray is blocked and
 //! one is not (the pair is then split, as all its rays would have decided); the others need the
-//! fraction only for the light they carry, and get r² (as between patches, oracle.rs). On the
+//! fraction only for the light they carry, and get r², and (2r)² on the second look (as
+//! between patches, oracle.rs: their light is at most a quarter of the threshold, so what a
+//! hidden verdict loses on average is under 1/(4e·N) of the threshold after N rays). On the
 //! FlightHelmet in a room (94,747 roots) these took the first pass from 476 M rays and 52 M
 //! pairs examined to 244 M and 29 M (docs/performance.md).
 
@@ -186,9 +188,10 @@ impl Refiner<'_> {
         // split if partly visible needs only to be told partly visible: its rays stop at the
         // first blocked and the first unblocked one (the same decision as all its rays give).
         // The others need the fraction only for the light they carry: half the rays per side
-        // keep its noise under an eighth of the threshold, as between patches (oracle.rs)
+        // keep its noise under an eighth of the threshold, as between patches (oracle.rs), and
+        // their second look needs no more rays than the first look of the others
         let settle = error * PARTIAL_BOOST > self.threshold && split.is_some();
-        let first = if settle { g } else { g.div_ceil(2) };
+        let (first, again) = if settle { (g, again) } else { (g.div_ceil(2), g) };
         let vis = if clear {
             1.0
         } else {
