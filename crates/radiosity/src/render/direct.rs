@@ -59,9 +59,9 @@
 //!
 //! Where the clipping does not apply: when more than [`MAX_OCCLUDERS`] triangles lie in the
 //! pyramid of a single polygon (a detailed model between the point and the light, another sphere
-//! lamp), the polygon gives nothing where one of the first [`HIDER_SEARCH`] of them hides it all, and otherwise its unoccluded
-//! factor times the kernel-weighted visible fraction of [`SHADOW_RAYS`] stratified shadow rays:
-//! penumbrae there carry that sampling's noise.
+//! lamp), the polygon gives nothing where one of the first [`HIDER_SEARCH`] of them hides it
+//! all, and otherwise its unoccluded factor times the kernel-weighted visible fraction of
+//! [`SHADOW_RAYS`] stratified shadow rays: penumbrae there carry that sampling's noise.
 //!
 //! Departures: occluders that lie in the polygon's own plane, or in x's tangent plane, do not
 //! block (rays start on those planes); the boolean snaps coordinates to an integer grid, so a
