@@ -565,3 +565,97 @@ fn a_long_hierarchical_solve_is_announced_with_its_expected_time() {
     let w = pipeline::long_hierarchical_warning(1e9, 10, 0.05, 1).unwrap();
     assert!(w.contains("expected about 92.6 hours on 1 thread "), "{w}");
 }
+
+/// An open courtyard lit from above (a Sponza in miniature): a 10 × 10 × 6 m room whose roof
+/// has a 4 × 4 m opening with a sky panel over it (10 units, facing down), a gallery ceiling at
+/// 3 m around a 6 × 6 m court, eight columns, all ρ = 0.65, element size 0.5 (2,480 elements).
+/// The sky panel is 0.5 m above the opening, so light leaves between them: the scene is open
+/// and closure scales nothing. Most of what the floor, the galleries and the columns receive
+/// comes through the opening past the roof's and the galleries' edges: pairs a probe could drop
+/// as hidden when few of their rays pass. The hierarchical solution (with and without clusters)
+/// must keep the dense one's light: measured +2.0% in total, each object from +0.7% (the
+/// gallery tops) to +4.3% (the galleries' undersides, lit only by bounces), the same with
+/// clusters; the light losses reported on real models were 6–23%.
+#[test]
+fn an_open_courtyard_lit_through_its_roof_keeps_the_dense_solutions_light() {
+    let (l, h, g0, g1, a, b) = (10.0, 6.0, 2.0, 8.0, 3.0, 7.0);
+    let mut text = String::from(
+        "[camera]\neye = [1, 1.6, 1]\nlook_at = [6, 2.5, 6]\nfov = 70\nresolution = [32, 24]\n\
+         [materials]\nstone = { reflectance = 0.65 }\nsky = { reflectance = 0, emission = 10 }\n\
+         [meshing]\nelement_size = 0.5\n",
+    );
+    // names end in a serial number (unique, and object_means groups them without it)
+    let mut serial = 0;
+    let mut poly = |name: &str, material: &str, v: [[f64; 3]; 4]| {
+        serial += 1;
+        text += &format!(
+            "[[objects]]\nname = \"{name}{serial}\"\ntype = \"polygon\"\nmaterial = \"{material}\"\nvertices = {v:?}\n"
+        );
+    };
+    // a horizontal rectangle facing up (counter-clockwise seen from above) or down
+    let flat = |x0: f64, x1: f64, z0: f64, z1: f64, y: f64, up: bool| {
+        let v = [[x0, y, z1], [x1, y, z1], [x1, y, z0], [x0, y, z0]];
+        if up {
+            v
+        } else {
+            [v[3], v[2], v[1], v[0]]
+        }
+    };
+    poly("floor", "stone", flat(0.0, l, 0.0, l, 0.0, true));
+    poly(
+        "wall-x0",
+        "stone",
+        [[0.0, h, 0.0], [0.0, h, l], [0.0, 0.0, l], [0.0, 0.0, 0.0]],
+    );
+    poly("wall-x", "stone", [[l, h, l], [l, h, 0.0], [l, 0.0, 0.0], [l, 0.0, l]]);
+    poly(
+        "wall-z0",
+        "stone",
+        [[l, h, 0.0], [0.0, h, 0.0], [0.0, 0.0, 0.0], [l, 0.0, 0.0]],
+    );
+    poly("wall-z", "stone", [[0.0, h, l], [l, h, l], [l, 0.0, l], [0.0, 0.0, l]]);
+    for (x0, x1, z0, z1) in [(0.0, l, 0.0, a), (0.0, l, b, l), (0.0, a, a, b), (b, l, a, b)] {
+        poly("roof", "stone", flat(x0, x1, z0, z1, h, false));
+    }
+    for (x0, x1, z0, z1) in [(0.0, l, 0.0, g0), (0.0, l, g1, l), (0.0, g0, g0, g1), (g1, l, g0, g1)] {
+        poly("gallery-under", "stone", flat(x0, x1, z0, z1, 3.0, false));
+        poly("gallery-top", "stone", flat(x0, x1, z0, z1, 3.01, true));
+    }
+    poly("sky", "sky", flat(a, b, a, b, h + 0.5, false));
+    for (k, x) in [2.0, 4.0, 6.0, 8.0].into_iter().enumerate() {
+        for (j, z) in [2.0, 8.0].into_iter().enumerate() {
+            text += &format!(
+                "[[objects]]\nname = \"column{}\"\ntype = \"box\"\nmaterial = \"stone\"\nmin = [{}, 0, {}]\nmax = [{}, 3, {}]\n",
+                2 * k + j,
+                x - 0.2,
+                z - 0.2,
+                x + 0.2,
+                z + 0.2
+            );
+        }
+    }
+    let scene = scene::parse_str(&text, "courtyard.toml", None).unwrap();
+    let dense = solve(scene.clone(), SolverMethod::GaussSeidel);
+    let (md, pd) = object_means(&dense);
+    for clusters in [false, true] {
+        let mut s = scene.clone();
+        s.hierarchical.clusters = Some(clusters);
+        let hier = solve(s, SolverMethod::Hierarchical);
+        let (mh, ph) = object_means(&hier);
+        // the power the surfaces reflect: the sky's own (B = E = 10 over 16 m²) left out
+        let (ph, pd) = (ph - 160.0, pd - 160.0);
+        eprintln!(
+            "clusters {clusters}: power hierarchical {ph:.4}, dense {pd:.4} ({:.4})",
+            ph / pd
+        );
+        assert!(
+            (ph / pd - 1.0).abs() < 0.04,
+            "clusters {clusters}: power {ph} against {pd}"
+        );
+        for (name, b) in md.iter().filter(|(n, _)| !n.starts_with("sky")) {
+            let r = mh[name] / b;
+            eprintln!("  {name}: hierarchical {:.5}, dense {b:.5} ({r:.4})", mh[name]);
+            assert!((r - 1.0).abs() < 0.08, "clusters {clusters}, {name}: {r}");
+        }
+    }
+}
