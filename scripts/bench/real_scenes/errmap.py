@@ -16,15 +16,10 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from PIL import Image
 
+from metrics import load
+
 BLUR = 5
 FULL = 0.10
-
-
-def load(path):
-    import mitsuba as mi
-    if mi.variant() is None:
-        mi.set_variant("scalar_rgb")
-    return np.array(mi.Bitmap(path), dtype=np.float64)[:, :, :3]
 
 
 def blur(x):

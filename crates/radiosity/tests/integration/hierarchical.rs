@@ -603,13 +603,13 @@ fn an_open_courtyard_lit_through_its_roof_keeps_the_dense_solutions_light() {
     };
     poly("floor", "stone", flat(0.0, l, 0.0, l, 0.0, true));
     poly(
-        "wall-x0",
+        "wall-x",
         "stone",
         [[0.0, h, 0.0], [0.0, h, l], [0.0, 0.0, l], [0.0, 0.0, 0.0]],
     );
     poly("wall-x", "stone", [[l, h, l], [l, h, 0.0], [l, 0.0, 0.0], [l, 0.0, l]]);
     poly(
-        "wall-z0",
+        "wall-z",
         "stone",
         [[l, h, 0.0], [0.0, h, 0.0], [0.0, 0.0, 0.0], [l, 0.0, 0.0]],
     );
