@@ -1,8 +1,8 @@
 //! Burial: whether points of a surface lie inside a closed object (under a block's foot, behind
 //! the lowered light), so that the buried part of an element neither receives nor sends light.
-//! A point is buried when most of three rays along and around the normal first meet the back
-//! of a one-sided polygon (the third is cast only when the first two disagree), and four grazing
-//! rays, 80° from the normal on both sides of both tangents, do too. This stands in for
+//! A point is buried when each of three rays along and around the normal first meets the back
+//! of a one-sided polygon, and four grazing rays, 80° from the normal on both sides of both
+//! tangents, do too; the rays are cast in that order and stop at the first that does not. This stands in for
 //! discontinuity meshing along contact lines; it needs closed objects to be one-sided
 //! (two-sided materials opt out).
 //!
@@ -12,7 +12,14 @@
 //! exposed area shrank, and its view factors came out non-reciprocal (0.110 from the lower of
 //! two unit plates against 0.092 back, under a one-sided half screen). A closed shell in contact
 //! with a surface (the blocks on the floor, whose bottom is the floor itself) meets every grazing
-//! ray from the inside. The grazing rays are cast only where the first votes say buried.
+//! ray from the inside.
+//!
+//! Every ray must agree, since one ray that meets the front of a surface or escapes shows that
+//! the point is not inside a closed shell. A majority of the three would bury a floor inside
+//! four walls that face outwards, under a sky panel: along the normal it sees the sky, but the
+//! rays at 60° and 80° meet the walls' backs, and the floor would get no light at all.
+//! A crack that one ray slips through now leaves a buried point exposed (it then gathers what
+//! that crack lets in); exposed points cost one ray instead of two.
 
 use super::bvh::Bvh;
 use super::polygon::{bilinear, plane_basis};
@@ -47,10 +54,10 @@ pub fn burial_directions(n: DVec3) -> BurialRays {
     }
 }
 
-/// Whether the point x is buried inside a closed object: the majority of the three votes of
+/// Whether the point x is buried inside a closed object: all three votes of
 /// [`burial_directions`] and all four grazing rays first meet the back of a one-sided polygon
-/// (`own` ignored). The third vote is cast only when the first two disagree, the grazing rays
-/// only when the votes say buried. Returns the verdict and the rays cast.
+/// (`own` ignored), cast in that order until one does not. Returns the verdict and the rays
+/// cast.
 pub fn buried_at(bvh: &Bvh, two_sided: &[bool], x: DVec3, rays: &BurialRays, own: u32, eps: f64) -> (bool, u64) {
     let back_of_one_sided = |d: DVec3| {
         bvh.closest_hit(x, d, eps, f64::INFINITY, &[own]).is_some_and(|h| {
@@ -58,16 +65,8 @@ pub fn buried_at(bvh: &Bvh, two_sided: &[bool], x: DVec3, rays: &BurialRays, own
             !h.front && !two_sided.get(tag).copied().unwrap_or(false)
         })
     };
-    let (a, b) = (back_of_one_sided(rays.vote[0]), back_of_one_sided(rays.vote[1]));
-    let (voted, mut cast) = if a == b {
-        (a, 2)
-    } else {
-        (back_of_one_sided(rays.vote[2]), 3)
-    };
-    if !voted {
-        return (false, cast);
-    }
-    for &d in &rays.confirm {
+    let mut cast = 0;
+    for &d in rays.vote.iter().chain(&rays.confirm) {
         cast += 1;
         if !back_of_one_sided(d) {
             return (false, cast);

@@ -282,3 +282,73 @@ vertices = [[-0.3, 0.8, -0.3], [0.3, 0.8, -0.3], [0.3, 0.8, 0.3], [-0.3, 0.8, 0.
         }
     }
 }
+
+/// A floor inside four walls that face outwards (the backs of a building's walls, the top
+/// open), under a sky panel over the middle, sees the sky whole: no segment from it to the
+/// panel crosses a wall. Along the floor's normal a point sees the sky (or out of the top), so
+/// it is not inside a closed shell, though its rays at 60° and 80° meet the walls' backs; when
+/// two of three such votes buried a point, the whole floor was buried and got no light.
+#[test]
+fn a_floor_inside_walls_that_face_outwards_is_not_buried() {
+    use radiosity::viewfactor::{Facets, ViewFactorOptions};
+    let text = r#"
+[camera]
+eye = [1, 1.6, 1]
+look_at = [6, 2.5, 6]
+fov = 70
+resolution = [8, 8]
+[materials]
+stone = { reflectance = 0.65 }
+sky = { reflectance = 0, emission = 10 }
+[[objects]]
+name = "floor"
+type = "polygon"
+material = "stone"
+vertices = [[0, 0, 10], [10, 0, 10], [10, 0, 0], [0, 0, 0]]
+[[objects]]
+name = "wall-x0"
+type = "polygon"
+material = "stone"
+vertices = [[0, 0, 0], [0, 0, 10], [0, 6, 10], [0, 6, 0]]
+[[objects]]
+name = "wall-x1"
+type = "polygon"
+material = "stone"
+vertices = [[10, 0, 10], [10, 0, 0], [10, 6, 0], [10, 6, 10]]
+[[objects]]
+name = "wall-z0"
+type = "polygon"
+material = "stone"
+vertices = [[10, 0, 0], [0, 0, 0], [0, 6, 0], [10, 6, 0]]
+[[objects]]
+name = "wall-z1"
+type = "polygon"
+material = "stone"
+vertices = [[0, 0, 10], [10, 0, 10], [10, 6, 10], [0, 6, 10]]
+[[objects]]
+name = "sky"
+type = "polygon"
+material = "sky"
+vertices = [[3, 6.5, 3], [7, 6.5, 3], [7, 6.5, 7], [3, 6.5, 7]]
+"#;
+    let scene = radiosity::scene::parse_str(text, "courtyard.toml", None).unwrap();
+    let facets = Facets::from_surfaces(&radiosity::pipeline::surfaces(&scene).unwrap());
+    let index = |name: &str| facets.names.iter().position(|n| n == name).unwrap();
+    let (floor, sky) = (index("floor"), index("sky"));
+    let open = ViewFactorOptions {
+        obstruction: false,
+        ..ViewFactorOptions::DEFAULT
+    };
+    let (whole, _) = open
+        .compute(&facets, FormFactorSettings::default(), &radiosity::progress::Silent)
+        .unwrap();
+    let want = whole.f(floor, sky);
+    assert!(want > 0.06, "the unobstructed factor {want}");
+    for element_size in [None, Some(2.5)] {
+        let got = default_factors(&facets, element_size).f(floor, sky);
+        assert!(
+            ((got - want) / want).abs() < 1e-4,
+            "element size {element_size:?}: F(floor → sky) = {got}, unobstructed {want}"
+        );
+    }
+}
