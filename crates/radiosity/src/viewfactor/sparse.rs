@@ -2,6 +2,14 @@
 //! only, so a large matrix takes memory in proportion to its non-zeros, never n²), with its
 //! summary, aggregation into groups and the reciprocity and closure corrections.
 
+use rayon::prelude::*;
+
+/// The most symmetric scaling steps of [`ViewFactors::enforce_both`].
+pub const MAX_SCALING_STEPS: usize = 200;
+/// How far from one the rows of [`ViewFactors::enforce_both`] may sum (before the entries are
+/// rounded to f32, which adds at most about 1e-7).
+pub const CLOSURE_TOLERANCE: f64 = 1e-7;
+
 /// A square sparse matrix in CSR: row a's entries are `indptr[a]..indptr[a + 1]` of `indices`
 /// (increasing) and `data`.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -289,25 +297,29 @@ impl ViewFactors {
     pub fn enforce_reciprocity(&mut self) -> f64 {
         let n = self.len();
         let t = self.coupling.transpose();
-        let mut change: f64 = 0.0;
-        let rows: Vec<Vec<(u32, f32)>> = (0..n)
+        let (coupling, area) = (&self.coupling, &self.area);
+        let rows: Vec<(Vec<(u32, f32)>, f64)> = (0..n)
+            .into_par_iter()
             .map(|a| {
-                union(self.coupling.row(a), t.row(a))
+                let mut change: f64 = 0.0;
+                let row = union(coupling.row(a), t.row(a))
                     .map(|(b, x, y)| {
                         if b == a {
                             return (b as u32, x);
                         }
                         let mean = 0.5 * (x + y);
-                        if self.area[a] > 0.0 {
-                            change = change.max(((mean - x) as f64 / self.area[a]).abs());
+                        if area[a] > 0.0 {
+                            change = change.max(((mean - x) as f64 / area[a]).abs());
                         }
                         (b as u32, mean)
                     })
                     .filter(|e| e.1 != 0.0)
-                    .collect()
+                    .collect();
+                (row, change)
             })
             .collect();
-        self.coupling = Csr::from_rows(n, rows);
+        let change = rows.iter().map(|r| r.1).fold(0.0, f64::max);
+        self.coupling = Csr::from_rows(n, rows.into_iter().map(|r| r.0));
         change
     }
 
@@ -332,25 +344,71 @@ impl ViewFactors {
         change
     }
 
-    /// Both: alternate closure and reciprocity (iterative proportional fitting) until the rows
-    /// sum to 1 within 1e-6 and the matrix is reciprocal; returns the largest total change.
+    /// Both: the reciprocal mean of each pair's couplings, then symmetric scales, so that the
+    /// coupling G_ab becomes s_a G_ab s_b and each row with a positive sum sums to its area
+    /// within [`CLOSURE_TOLERANCE`] (Sinkhorn & Knopp 1967 made symmetric: s_a ← s_a ·
+    /// √(A_a / Σ_b s_a G_ab s_b), at most [`MAX_SCALING_STEPS`] times); returns the largest total
+    /// change of a factor. The matrix stays reciprocal bit for bit (each entry is scaled by the
+    /// product s_a s_b, the same both ways), and only the scales are iterated, each step one
+    /// parallel pass over the non-zeros (alternating closure and reciprocity instead would
+    /// rebuild the whole matrix at every step).
     pub fn enforce_both(&mut self) -> f64 {
         let before = self.coupling.clone();
-        for _ in 0..200 {
-            self.enforce_closure();
-            self.enforce_reciprocity();
-            let (min, max, _) = self.row_sums();
-            if (max - 1.0).abs() < 1e-6 && (min - 1.0).abs() < 1e-6 {
+        self.enforce_reciprocity();
+        let n = self.len();
+        let (c, area) = (&self.coupling, &self.area);
+        let scaled_sums = |s: &[f64]| -> Vec<f64> {
+            (0..n)
+                .into_par_iter()
+                .map(|a| s[a] * c.row(a).map(|(b, g)| g as f64 * s[b]).sum::<f64>())
+                .collect()
+        };
+        let ones = vec![1.0f64; n];
+        let live: Vec<bool> = scaled_sums(&ones)
+            .iter()
+            .zip(area)
+            .map(|(&sum, &a)| sum > 0.0 && a > 0.0)
+            .collect();
+        let mut s = ones;
+        for _ in 0..MAX_SCALING_STEPS {
+            let sums = scaled_sums(&s);
+            let worst = (0..n)
+                .filter(|&a| live[a])
+                .map(|a| (sums[a] / area[a] - 1.0).abs())
+                .fold(0.0, f64::max);
+            if worst <= CLOSURE_TOLERANCE {
                 break;
             }
+            for a in (0..n).filter(|&a| live[a]) {
+                s[a] *= (area[a] / sums[a]).sqrt();
+            }
         }
-        (0..self.len())
-            .flat_map(|a| {
-                let area = self.area[a].max(1e-300);
-                union(self.coupling.row(a), before.row(a)).map(move |(_, new, old)| ((new - old) as f64 / area).abs())
+        let Csr {
+            indptr, indices, data, ..
+        } = &mut self.coupling;
+        let old = std::mem::take(data);
+        let s = &s;
+        *data = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|a| {
+                let r = indptr[a] as usize..indptr[a + 1] as usize;
+                indices[r.clone()]
+                    .iter()
+                    .zip(&old[r])
+                    .map(move |(&b, &g)| (g as f64 * (s[a] * s[b as usize])) as f32)
             })
-            .filter(|x| x.is_finite())
-            .fold(0.0, f64::max)
+            .collect();
+        let (after, area) = (&self.coupling, &self.area);
+        (0..n)
+            .into_par_iter()
+            .map(|a| {
+                let area = area[a].max(1e-300);
+                union(after.row(a), before.row(a))
+                    .map(|(_, new, old)| ((new - old) as f64 / area).abs())
+                    .filter(|x| x.is_finite())
+                    .fold(0.0, f64::max)
+            })
+            .reduce(|| 0.0, f64::max)
     }
 }
 
@@ -401,6 +459,51 @@ mod tests {
         assert_eq!(g.area, vec![3.0, 1.0]);
         assert!((g.coupling.get(0, 1) - vf.coupling.get(0, 2)).abs() < 1e-7);
     }
+    /// Both corrections together: every row with a positive sum sums to one, the matrix is
+    /// reciprocal bit for bit, absent entries stay absent, and a row of zero area or no
+    /// entries is left alone; on a sparse random matrix whose rows sum to about 2 to 12.
+    #[test]
+    fn both_corrections_close_every_row_and_keep_the_matrix_reciprocal() {
+        let n = 60;
+        let mut rng = crate::geometry::sampling::Rng::keyed(&[11]);
+        let rows: Vec<Vec<(u32, f32)>> = (0..n)
+            .map(|a| {
+                let mut row = Vec::new();
+                for b in 0..n as u32 {
+                    let (keep, g) = (rng.next_f64() < 0.4, 0.01 + rng.next_f64());
+                    if keep && b as usize != a && a != 5 && b != 5 {
+                        row.push((b, g as f32));
+                    }
+                }
+                row
+            })
+            .collect();
+        let mut vf = ViewFactors {
+            names: (0..n).map(|k| k.to_string()).collect(),
+            area: (0..n).map(|k| 1.0 + (k % 7) as f64).collect(),
+            coupling: Csr::from_rows(n, rows),
+        };
+        let before = vf.coupling.clone();
+        let change = vf.enforce_both();
+        assert!(change > 0.0 && change.is_finite());
+        assert_eq!(vf.coupling.transpose(), vf.coupling);
+        for a in 0..n {
+            let sum: f64 = vf.coupling.row(a).map(|(_, g)| g as f64).sum::<f64>() / vf.area[a];
+            if a == 5 {
+                assert_eq!(sum, 0.0);
+            } else {
+                assert!((sum - 1.0).abs() < 1e-6, "row {a} sums to {sum}");
+            }
+            for (b, g) in vf.coupling.row(a) {
+                assert!(g > 0.0);
+                assert!(
+                    before.get(a, b) > 0.0 || before.get(b, a) > 0.0,
+                    "({a}, {b}) was absent both ways"
+                );
+            }
+        }
+    }
+
     /// The reciprocity error from one pass over the non-zeros equals the search of each entry's
     /// mirror, on a sparse random matrix with absent, one-sided and zero-valued entries.
     #[test]
