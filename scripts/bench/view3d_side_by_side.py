@@ -10,7 +10,7 @@ compares both matrices, read from the same View3D output format, with a fine ref
 at --reference-quadrature). Prints the median times, their ratio, and each program's largest and
 RMS difference from the reference.
 
-    python3 scripts/bench/view3d_side_by_side.py --facets 5000 --repeats 3
+    python3 scripts/bench/view3d_side_by_side.py --facets 5000 --repeats 3 --quadrature 1.2 --reference-quadrature 3
 
 Only the Python standard library; the radiosity binary is target/release/radiosity (built with
 `cargo build --release -p radiosity-cli` if missing).
@@ -124,6 +124,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--facets", type=int, default=5000)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--quadrature", type=float, default=3.0, help="ours: radiosity viewfactors --quadrature (3, the default: within 1e-4)")
     p.add_argument("--reference-quadrature", type=float, default=8.0)
     p.add_argument("--view3d-src", type=Path)
     a = p.parse_args()
@@ -136,7 +137,7 @@ def main():
     print(f"{room}: {len(vs3.surfaces)} facets", file=sys.stderr)
     runs = {
         "View3D 4.0": [str(view3d), str(room), str(out / "view3d.out")],
-        "radiosity": [str(ours), "viewfactors", str(room), "-o", str(out / "ours.out"), "--format", "view3d", "-q"],
+        "radiosity": [str(ours), "viewfactors", str(room), "-o", str(out / "ours.out"), "--format", "view3d", "-q", "--quadrature", str(a.quadrature)],
     }
     times = {k: [] for k in runs}
     for r in range(a.repeats):
@@ -146,7 +147,9 @@ def main():
             times[name].append(time.perf_counter() - t)
             print(f"  {name}: {times[name][-1]:.2f} s", file=sys.stderr)
     ref_cmd = runs["radiosity"][:4] + [str(out / "reference.out"), "--format", "view3d", "-q", "--quadrature", str(a.reference_quadrature)]
+    t = time.perf_counter()
     subprocess.run(ref_cmd, cwd=out, check=True)
+    print(f"  reference (--quadrature {a.reference_quadrature}): {time.perf_counter() - t:.1f} s", file=sys.stderr)
     ref = read_view3d_output(out / "reference.out")
     print(f"| program | median time (s), {a.repeats} runs | largest |F − F_ref| | RMS |F − F_ref| |")
     print("|---|---|---|---|")
