@@ -63,7 +63,7 @@ pub struct PlanarSource {
     pub(crate) lo: DVec3,
     pub(crate) hi: DVec3,
     /// Whether the polygon is convex (then the pyramid's side planes bound what can shadow it).
-    convex: bool,
+    pub(crate) convex: bool,
 }
 
 /// A convex occluder of [`PlanarSource::clipped_factor_with`]: convex facets that bound a convex

@@ -61,7 +61,8 @@
 //! pyramid of a single polygon (a detailed model between the point and the light, another sphere
 //! lamp), the polygon gives nothing where one of the first [`HIDER_SEARCH`] of them hides it
 //! all, and otherwise its unoccluded factor times the kernel-weighted visible fraction of
-//! [`SHADOW_RAYS`] stratified shadow rays: penumbrae there carry that sampling's noise.
+//! [`SHADOW_RAYS`] shadow rays, stratified by area over the part of the polygon above x's
+//! horizon: penumbrae there carry that sampling's noise.
 //!
 //! Departures: occluders that lie in the polygon's own plane, or in x's tangent plane, do not
 //! block (rays start on those planes); the boolean snaps coordinates to an integer grid, so a
@@ -191,11 +192,50 @@ impl Luminaire {
 
     /// The point of the polygon at (u0, u1, u2) ∈ [0, 1)³, uniform by area.
     pub fn sample(&self, u0: f64, u1: f64, u2: f64) -> DVec3 {
-        let k = self.cdf.partition_point(|&c| c < u0).min(self.fan.len() - 1);
-        let t = &self.fan[k];
-        let su = u1.sqrt();
-        t[0] * (1.0 - su) + t[1] * (su * (1.0 - u2)) + t[2] * (su * u2)
+        sample_fan(&self.fan, &self.cdf, u0, u1, u2)
     }
+
+    /// The part of a convex polygon on the front side of the plane through x with normal n,
+    /// as a fan of triangles with their cumulative area shares; `None` where the polygon is
+    /// not convex, lies wholly in front (the polygon's own fan serves), or leaves nothing.
+    fn above_horizon(&self, x: DVec3, n: DVec3) -> Option<(Vec<[DVec3; 3]>, Vec<f64>)> {
+        let poly = &self.source.polygon;
+        if !self.source.convex || poly.iter().all(|p| n.dot(*p - x) >= 0.0) {
+            return None;
+        }
+        let (mut a, mut b) = (poly.clone(), Vec::with_capacity(poly.len() + 2));
+        crate::formfactor::visible::clip3(&mut a, &mut b, |p| n.dot(p - x));
+        if a.len() < 3 {
+            return None;
+        }
+        let fan: Vec<[DVec3; 3]> = (1..a.len() - 1).map(|k| [a[0], a[k], a[k + 1]]).collect();
+        let areas: Vec<f64> = fan
+            .iter()
+            .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
+            .collect();
+        let total: f64 = areas.iter().sum();
+        if total.is_nan() || total <= 0.0 {
+            return None;
+        }
+        let mut acc = 0.0;
+        let cdf = areas
+            .iter()
+            .map(|s| {
+                acc += s / total;
+                acc
+            })
+            .collect();
+        Some((fan, cdf))
+    }
+}
+
+/// The point of a fan of triangles at (u0, u1, u2) ∈ [0, 1)³, uniform by area (`cdf`: the
+/// triangles' cumulative area shares).
+fn sample_fan(fan: &[[DVec3; 3]], cdf: &[f64], u0: f64, u1: f64, u2: f64) -> DVec3 {
+    let k = cdf.partition_point(|&c| c < u0).min(fan.len() - 1);
+    let t = &fan[k];
+    let su = u1.sqrt();
+    t[0] * (1.0 - su) + t[1] * (su * (1.0 - u2)) + t[2] * (su * u2)
 }
 
 /// Reusable buffers of [`DirectLight::irradiance`] (one per thread).
@@ -379,8 +419,11 @@ impl DirectLight {
 
 impl DirectLight {
     /// The kernel-weighted visible fraction of `lum` from x (normal n) by [`SHADOW_RAYS`] rays
-    /// to points stratified over it by area, jittered by a stream keyed by x and the luminaire
-    /// (so the same for any thread count).
+    /// to points stratified by area over the part of it above x's tangent plane (the whole
+    /// polygon where it is not convex), jittered by a stream keyed by x and the luminaire (so
+    /// the same for any thread count). Sampling the whole polygon wasted the rays that fell
+    /// below the horizon: a point on a roof tilted 10° under a sky panel sees only a sixth of
+    /// it, so all 16 rays missed that sixth one time in sixteen and the point went black.
     fn shadow_rays(&self, lum: &Luminaire, x: DVec3, n: DVec3, ignore: &[u32; 2]) -> f64 {
         let mut rng = Rng::keyed(&[
             0x5348_4144,
@@ -389,10 +432,15 @@ impl DirectLight {
             x.z.to_bits(),
             lum.surface as u64,
         ]);
+        let above = lum.above_horizon(x, n);
         let (mut seen, mut total) = (0.0, 0.0);
         for k in 0..SHADOW_RAYS {
             let u0 = (k as f64 + rng.next_f64()) / SHADOW_RAYS as f64;
-            let y = lum.sample(u0, rng.next_f64(), rng.next_f64());
+            let (u1, u2) = (rng.next_f64(), rng.next_f64());
+            let y = match &above {
+                Some((fan, cdf)) => sample_fan(fan, cdf, u0, u1, u2),
+                None => lum.sample(u0, u1, u2),
+            };
             let d = y - x;
             let r2 = d.length_squared();
             let w = n.dot(d).max(0.0) * (-lum.source.normal.dot(d)).max(0.0) / (r2 * r2).max(1e-300);

@@ -249,3 +249,41 @@ fn a_ball_in_the_shadow_of_a_ball() {
     assert!(!ball_in_shadow_of_ball(x, DVec3::new(0.0, 0.9, 0.0), 0.01, o, q));
     assert!(!ball_in_shadow_of_ball(o, DVec3::new(0.0, 3.0, 0.0), 0.3, o, q));
 }
+
+/// Shadow rays go to the part of the light above the point's horizon. Points on a roof tilted
+/// 10° (facing +x) 0.75 under a wide light see only its sixth of largest x; ten tiny triangles
+/// (a millimetre across, just under the light) in that sixth force the rays and hide almost
+/// nothing. Every point must get its unoccluded light: when the rays sampled the whole light,
+/// all 16 fell below the horizon about one point in eighteen, and it went black.
+#[test]
+fn shadow_rays_sample_the_part_of_the_light_above_the_horizon() {
+    let poly = vec![
+        DVec3::new(-15.0, 0.75, -9.0),
+        DVec3::new(15.0, 0.75, -9.0),
+        DVec3::new(15.0, 0.75, 9.0),
+        DVec3::new(-15.0, 0.75, 9.0),
+    ];
+    let lum = Luminaire::new(poly, DVec3::NEG_Y, 1, 1, [1.0; 3]).unwrap();
+    let tris: Vec<[DVec3; 3]> = (0..10)
+        .map(|k| {
+            let z = -8.0 + 1.6 * k as f64;
+            [
+                DVec3::new(14.9, 0.7, z),
+                DVec3::new(14.901, 0.7, z),
+                DVec3::new(14.9, 0.7, z + 0.001),
+            ]
+        })
+        .collect();
+    let tags = vec![2u32; tris.len()];
+    let dl = DirectLight::from_parts(vec![lum.clone()], Bvh::build(&tris, &tags));
+    let mut s = Scratch::default();
+    let n = DVec3::new(10f64.to_radians().sin(), 10f64.to_radians().cos(), 0.0);
+    let mut worst: f64 = 1.0;
+    for k in 0..200 {
+        let x = DVec3::new(14.0 + 0.004 * k as f64, 0.0, -2.0 + 0.02 * k as f64);
+        let (_, whole) = lum.source.seen_from(x, n).unwrap();
+        let f = dl.visible_factor(&lum, x, n, 0, &mut s);
+        worst = worst.min(f / whole);
+    }
+    assert!(worst > 0.99, "a point got {worst} of its unoccluded light");
+}
