@@ -421,9 +421,9 @@ impl DirectLight {
     /// The kernel-weighted visible fraction of `lum` from x (normal n) by [`SHADOW_RAYS`] rays
     /// to points stratified by area over the part of it above x's tangent plane (the whole
     /// polygon where it is not convex), jittered by a stream keyed by x and the luminaire (so
-    /// the same for any thread count). Sampling the whole polygon wasted the rays that fell
-    /// below the horizon: a point on a roof tilted 10° under a sky panel sees only a sixth of
-    /// it, so all 16 rays missed that sixth one time in sixteen and the point went black.
+    /// the same for any thread count). Rays to the whole polygon would be wasted below the
+    /// horizon: a point on a roof tilted 10° under a wide sky panel sees a sixth of it, so all
+    /// 16 would miss that sixth about one time in eighteen, and the point would go black.
     fn shadow_rays(&self, lum: &Luminaire, x: DVec3, n: DVec3, ignore: &[u32; 2]) -> f64 {
         let mut rng = Rng::keyed(&[
             0x5348_4144,
