@@ -160,19 +160,7 @@ impl Luminaire {
                 .collect(),
             None => (1..m - 1).map(|k| [polygon[0], polygon[k], polygon[k + 1]]).collect(),
         };
-        let areas: Vec<f64> = fan
-            .iter()
-            .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
-            .collect();
-        let total: f64 = areas.iter().sum();
-        let mut acc = 0.0;
-        let cdf = areas
-            .iter()
-            .map(|a| {
-                acc += a / total.max(1e-300);
-                acc
-            })
-            .collect();
+        let (cdf, _) = area_shares(&fan);
         Some(Luminaire {
             source,
             geometry,
@@ -209,24 +197,27 @@ impl Luminaire {
             return None;
         }
         let fan: Vec<[DVec3; 3]> = (1..a.len() - 1).map(|k| [a[0], a[k], a[k + 1]]).collect();
-        let areas: Vec<f64> = fan
-            .iter()
-            .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
-            .collect();
-        let total: f64 = areas.iter().sum();
-        if total.is_nan() || total <= 0.0 {
-            return None;
-        }
-        let mut acc = 0.0;
-        let cdf = areas
-            .iter()
-            .map(|s| {
-                acc += s / total;
-                acc
-            })
-            .collect();
-        Some((fan, cdf))
+        let (cdf, total) = area_shares(&fan);
+        (total > 0.0).then_some((fan, cdf))
     }
+}
+
+/// The cumulative area shares of a fan of triangles, and its total area.
+fn area_shares(fan: &[[DVec3; 3]]) -> (Vec<f64>, f64) {
+    let areas: Vec<f64> = fan
+        .iter()
+        .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
+        .collect();
+    let total: f64 = areas.iter().sum();
+    let mut acc = 0.0;
+    let cdf = areas
+        .iter()
+        .map(|a| {
+            acc += a / total.max(1e-300);
+            acc
+        })
+        .collect();
+    (cdf, total)
 }
 
 /// The point of a fan of triangles at (u0, u1, u2) ∈ [0, 1)³, uniform by area (`cdf`: the

@@ -459,6 +459,7 @@ mod tests {
         assert_eq!(g.area, vec![3.0, 1.0]);
         assert!((g.coupling.get(0, 1) - vf.coupling.get(0, 2)).abs() < 1e-7);
     }
+
     /// Both corrections together: every row with a positive sum sums to one, the matrix is
     /// reciprocal bit for bit, absent entries stay absent, and a row of zero area or no
     /// entries is left alone; on a sparse random matrix whose rows sum to about 2 to 12.
