@@ -32,7 +32,7 @@ mod rows;
 pub mod visible;
 
 use crate::error::{Error, Result};
-use crate::geometry::burial::{burial_mask, MASK};
+use crate::geometry::burial::{burial_mask, pure_emitter, MASK};
 use crate::geometry::sampling::grid_count;
 use crate::geometry::Bvh;
 use crate::mesh::Elements;
@@ -253,7 +253,9 @@ impl<'a> Context<'a> {
         let burial: Vec<(f64, Option<Box<[bool; MASK * MASK]>>)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                if !obstruction {
+                // a pure emitter is never buried (see `geometry::burial`)
+                let bands = i * el.bands..(i + 1) * el.bands;
+                if !obstruction || pure_emitter(&el.emission[bands.clone()], &el.reflectance[bands]) {
                     return (1.0, None);
                 }
                 let (frac, mask, rays) =

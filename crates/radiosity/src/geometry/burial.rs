@@ -20,10 +20,27 @@
 //! rays at 60° and 80° meet the walls' backs, and the floor would get no light at all.
 //! A crack that one ray slips through now leaves a buried point exposed (it then gathers what
 //! that crack lets in); exposed points cost one ray instead of two.
+//!
+//! A pure emitter (it emits and reflects nothing, as a sky panel) is never buried: the callers
+//! skip it ([`pure_emitter`]; `formfactor` for elements, the hierarchical tree for roots). A
+//! sky panel laid just above a roof whose top is the back of one-sided vaults (Sponza's) meets
+//! backs along every burial ray, since the grazing rays reach the roof long before its edges;
+//! yet it lights the courtyard through the opening at a slant. Counted buried, its slanting
+//! light was dropped (a floor under a wide sky seen through a slot lost 18.5% of its light).
+//! Such a surface only sends light, so its exposed area weighs nothing it receives, and the light
+//! it sends from a part truly inside a closed object meets that object's inside anyway. A
+//! surface that also reflects keeps its burial: an emitting floor under a block (a furnace)
+//! must not gather over the part the block covers.
 
 use super::bvh::Bvh;
 use super::polygon::{bilinear, plane_basis};
 use glam::DVec3;
+
+/// Whether a surface with this emission and reflectance (one value per band) emits and
+/// reflects nothing: it is never buried (see the module doc).
+pub fn pure_emitter(emission: &[f64], reflectance: &[f64]) -> bool {
+    emission.iter().any(|&e| e > 0.0) && reflectance.iter().all(|&r| r <= 0.0)
+}
 
 /// Resolution of the burial mask of an element, per parameter direction.
 pub const MASK: usize = 6;

@@ -659,3 +659,87 @@ fn an_open_courtyard_lit_through_its_roof_keeps_the_dense_solutions_light() {
         }
     }
 }
+
+/// A floor under a wide sky seen through a slot in a black roof (Sponza's courtyard in one
+/// line): a 8 × 8 m floor (ρ = 0.5), a roof at 6 m (ρ = 0, facing down) with a 2 × 8 m slot
+/// over the floor's middle, and a 68 × 68 m sky panel (10 units, facing down) 1 m above the
+/// roof, that holds every floor point's view through the slot. The floor sees nothing else that
+/// shines, so its mean radiosity is ρ E F(floor → slot), the exact polygon-to-polygon factor.
+/// Two defects lost its light, and the dense solution's too:
+/// - the sky over the roof faces the roof's back along every burial ray, so it was counted
+///   buried, and the light it sends down through the slot at a slant was dropped (the dense
+///   solution 18.5% dark, the hierarchical 24.6%; a small sky, whose grazing burial rays pass
+///   the roof's edges, was right);
+/// - most large pieces of sky see the floor only through a sliver of the slot, and a pair the
+///   oracle splits that looked hidden to 64 rays was dropped with all its parts: 4.4% dark.
+///
+/// What is left is the bias of the visible fraction taken as the ratio of kernel-weighted rays
+/// that pass: links that no shadow would split take 2 × 2 rays, and here they run 2.3% bright
+/// (the hidden part of a sky piece is the near part, where the kernel is large); with 3 × 3
+/// rays for them (`visibility_rays = 25`) the floor is 0.6% bright. So the defaults are held
+/// to 3% and 25 rays to 1%.
+#[test]
+fn a_floor_lit_through_a_slot_under_a_wide_sky_gets_the_light_the_slot_lets_through() {
+    let (rho, e) = (0.5, 10.0);
+    let mut text = format!(
+        "[camera]\neye = [4, 1.6, -6]\nlook_at = [4, 1, 4]\nfov = 60\nresolution = [16, 12]\n\
+         [materials]\nfloor = {{ reflectance = {rho} }}\nblack = {{ reflectance = 0 }}\n\
+         sky = {{ reflectance = 0, emission = {e} }}\n[meshing]\nelement_size = 1.0\n"
+    );
+    let mut poly = |name: &str, material: &str, v: [[f64; 3]; 4]| {
+        text += &format!(
+            "[[objects]]\nname = \"{name}\"\ntype = \"polygon\"\nmaterial = \"{material}\"\nvertices = {v:?}\n"
+        );
+    };
+    // horizontal rectangles: facing up (counter-clockwise seen from above) or down
+    let up = |x0: f64, x1: f64, z0: f64, z1: f64, y: f64| [[x0, y, z1], [x1, y, z1], [x1, y, z0], [x0, y, z0]];
+    let down = |x0: f64, x1: f64, z0: f64, z1: f64, y: f64| [[x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1]];
+    poly("floor", "floor", up(0.0, 8.0, 0.0, 8.0, 0.0));
+    let (r0, r1) = (-30.0, 38.0);
+    for (k, (x0, x1, z0, z1)) in [
+        (r0, 3.0, r0, r1),
+        (5.0, r1, r0, r1),
+        (3.0, 5.0, r0, 0.0),
+        (3.0, 5.0, 8.0, r1),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        poly(&format!("roof{k}"), "black", down(x0, x1, z0, z1, 6.0));
+    }
+    poly("sky", "sky", down(r0, r1, r0, r1, 7.0));
+    let scene = scene::parse_str(&text, "slot.toml", None).unwrap();
+    let floor = [
+        DVec3::new(0.0, 0.0, 8.0),
+        DVec3::new(8.0, 0.0, 8.0),
+        DVec3::new(8.0, 0.0, 0.0),
+        DVec3::new(0.0, 0.0, 0.0),
+    ];
+    let slot = [
+        DVec3::new(3.0, 6.0, 0.0),
+        DVec3::new(5.0, 6.0, 0.0),
+        DVec3::new(5.0, 6.0, 8.0),
+        DVec3::new(3.0, 6.0, 8.0),
+    ];
+    let exact = rho * e * radiosity::formfactor::exact::polygon_to_polygon(&floor, &slot);
+    let dense = solve(scene.clone(), SolverMethod::GaussSeidel);
+    let r = object_means(&dense).0["floor"] / exact;
+    eprintln!("dense: {r:.4} of the exact light");
+    assert!((r - 1.0).abs() < 0.01, "dense: floor {r} of the exact light");
+    for (rays, within) in [(None, 0.03), (Some(25), 0.01)] {
+        for clusters in [false, true] {
+            let mut s = scene.clone();
+            s.hierarchical.clusters = Some(clusters);
+            if let Some(rays) = rays {
+                s.hierarchical.visibility_rays = rays;
+            }
+            let hier = solve(s, SolverMethod::Hierarchical);
+            let r = object_means(&hier).0["floor"] / exact;
+            eprintln!("rays {rays:?}, clusters {clusters}: {r:.4} of the exact light");
+            assert!(
+                (r - 1.0).abs() < within,
+                "rays {rays:?}, clusters {clusters}: floor {r} of the exact light"
+            );
+        }
+    }
+}

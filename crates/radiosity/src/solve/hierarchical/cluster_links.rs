@@ -33,17 +33,13 @@
 
 use super::cluster::{cone_faces_away, Cluster};
 use super::links::EndFactors;
-use super::oracle::{Decision, PARTIAL_BOOST, RELOOK};
+use super::oracle::{Decision, HIDDEN_SHARE, PARTIAL_BOOST, RELOOK};
 use super::refiner::Refiner;
 use super::tree::{Node, Points};
 use super::visibility::Few;
 use crate::geometry::sampling::Rng;
 use glam::DVec3;
 use std::sync::atomic::Ordering;
-
-/// How far over the threshold the light of a wholly hidden pair may be, per ray of its second
-/// look, for the pair to be dropped rather than split (see the module doc).
-const HIDDEN_SHARE: f64 = 1.0;
 
 /// Rays per side of a cluster pair's first look, as a multiple of a patch pair's.
 const CLUSTER_RAYS: usize = 2;

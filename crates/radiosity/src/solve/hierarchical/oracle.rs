@@ -22,6 +22,30 @@ pub(super) const PROBE: usize = 2;
 /// is one the oracle splits or one that a shadow could make it refine.
 pub(super) const RELOOK: usize = 8;
 
+/// How far over the threshold the light of a wholly hidden pair may be, per ray of its second
+/// look, for the pair to be dropped rather than split: a pair of visible fraction v escapes N
+/// rays with probability (1 − v)^N, so the light a hidden verdict loses on average, v (1 − v)^N
+/// times what the pair carries were it wholly visible, is at most 1 / (e N) of it, under the
+/// threshold when that is at most N times the threshold. A pair that may carry more is split
+/// instead, and its parts are looked at one by one. Without the bound on patch pairs, a floor
+/// under a wide sky seen through a slot lost 4.4% of its light (test
+/// `a_floor_lit_through_a_slot_under_a_wide_sky_gets_the_light_the_slot_lets_through`): each
+/// large piece of sky whose sliver seen through the slot the 64 rays missed was dropped.
+pub(super) const HIDDEN_SHARE: f64 = 1.0 / 64.0;
+
+/// Most rays per side of the second look at a pair to split (see [`hidden_look`]).
+pub(super) const MAX_LOOK: usize = 32;
+
+/// Rays per side of the second look that a pair to split gets before it may be dropped as
+/// wholly hidden, given `over`, the light it would carry were it wholly visible over the
+/// threshold: at least [`RELOOK`], and enough that [`HIDDEN_SHARE`] bounds what a hidden
+/// verdict loses on average; `None` (split it without a look) where that would take more than
+/// [`MAX_LOOK`].
+pub(super) fn hidden_look(over: f64) -> Option<usize> {
+    let rays = over / HIDDEN_SHARE;
+    (rays <= (MAX_LOOK * MAX_LOOK) as f64).then(|| (rays.sqrt().ceil() as usize).max(RELOOK))
+}
+
 /// Darkest radiosity, relative to the scene mean, that errors are measured against.
 pub(super) const DARK_FLOOR: f64 = 0.1;
 
@@ -231,7 +255,10 @@ impl Refiner<'_> {
             }
         };
         if let Some(n) = split {
-            return if clear || self.seen_at_all(pi, qi, PROBE, g.max(RELOOK), among) {
+            // a pair that may carry more than its second look can bound, were it visible, is
+            // split without a look (as cluster pairs: see `HIDDEN_SHARE`)
+            let again = hidden_look(error / self.threshold).map(|side| side.max(g));
+            return if clear || again.is_none_or(|again| self.seen_at_all(pi, qi, PROBE, again, among)) {
                 Decision::Split(n, clear)
             } else {
                 Decision::Drop

@@ -4,7 +4,7 @@
 use super::cluster::Clusters;
 use super::first_shot::Lit;
 use crate::formfactor::analytic::point_to_polygon_5;
-use crate::geometry::burial::{burial_directions, burial_mask, buried_at};
+use crate::geometry::burial::{burial_directions, burial_mask, buried_at, pure_emitter};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::polygon::{area_centroid, bilinear, polygon_area, unit_normal};
 use crate::geometry::sampling::gauss_legendre_unit;
@@ -404,8 +404,13 @@ impl Tree {
             .into_par_iter()
             .map(|i| {
                 let n = &self.nodes[i];
-                let (frac, mask, rays) = burial_mask(bvh, two_sided, &n.quad, n.normal, self.roots[i].geometry, eps);
                 progress.advance(1);
+                // a pure emitter is never buried (see `geometry::burial`)
+                let r = &self.roots[i];
+                if pure_emitter(&r.emission, &r.reflectance) {
+                    return (false, 1.0, 0);
+                }
+                let (frac, mask, rays) = burial_mask(bvh, two_sided, &n.quad, n.normal, self.roots[i].geometry, eps);
                 (mask.is_some() || frac < 1.0, frac, rays)
             })
             .collect();
