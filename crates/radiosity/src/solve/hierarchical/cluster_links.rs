@@ -16,7 +16,7 @@
 //! it wholly visible is at most [`HIDDEN_SHARE`] × N times the threshold, N being the rays of
 //! the second look: a pair of visible fraction v escapes N rays with probability (1 − v)^N,
 //! so the light lost on average, v (1 − v)^N times its bound, is at most 1 / (e N) of the bound,
-//! under the threshold. A pair that may carry more is split instead, so two rooms that share a
+//! under a 64th of the threshold (oracle.rs, shared with patch pairs). A pair that may carry more is split instead, so two rooms that share a
 //! wall are examined part by part and two rooms far apart are dropped whole. The test comes
 //! before the split too: a pair the oracle splits whose light is within that bound is looked
 //! at first, and dropped with all the pairs of its parts when hidden (its rays stop at the

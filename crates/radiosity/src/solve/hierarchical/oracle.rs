@@ -25,12 +25,15 @@ pub(super) const RELOOK: usize = 8;
 /// How far over the threshold the light of a wholly hidden pair may be, per ray of its second
 /// look, for the pair to be dropped rather than split: a pair of visible fraction v escapes N
 /// rays with probability (1 − v)^N, so the light a hidden verdict loses on average, v (1 − v)^N
-/// times what the pair carries were it wholly visible, is at most 1 / (e N) of it, under the
-/// threshold when that is at most N times the threshold. A pair that may carry more is split
-/// instead, and its parts are looked at one by one. Without the bound on patch pairs, a floor
-/// under a wide sky seen through a slot lost 4.4% of its light (test
-/// `a_floor_lit_through_a_slot_under_a_wide_sky_gets_the_light_the_slot_lets_through`): each
-/// large piece of sky whose sliver seen through the slot the 64 rays missed was dropped.
+/// times what the pair carries were it wholly visible, is at most 1 / (e N) of it: under a 64th
+/// of the threshold when that is at most N / 64 times the threshold. A pair that may carry more
+/// is split instead, and its parts are looked at one by one. The loss is a bias, the same sign
+/// at every pair, so it is held far under the threshold that random errors get: with a whole
+/// threshold per ray (the bound cluster pairs had) and 64 rays for every patch pair to split, a
+/// floor under a wide sky seen through a slot lost 4.4% of its light (test
+/// `a_floor_lit_through_a_slot_under_a_wide_sky_gets_the_light_the_slot_lets_through`; with
+/// 3 × 3 rays on every link, a 16th lost 0.8% and a 64th 0.1%): each large piece of sky whose
+/// sliver seen through the slot the rays missed was dropped.
 pub(super) const HIDDEN_SHARE: f64 = 1.0 / 64.0;
 
 /// Most rays per side of the second look at a pair to split (see [`hidden_look`]).
