@@ -673,11 +673,11 @@ fn an_open_courtyard_lit_through_its_roof_keeps_the_dense_solutions_light() {
 /// - most large pieces of sky see the floor only through a sliver of the slot, and a pair the
 ///   oracle splits that looked hidden to 64 rays was dropped with all its parts: 4.4% dark.
 ///
-/// What is left is the bias of the visible fraction taken as the ratio of kernel-weighted rays
-/// that pass: links that no shadow would split take 2 × 2 rays, and here they run 2.3% bright
-/// (the hidden part of a sky piece is the near part, where the kernel is large); with 3 × 3
-/// rays for them (`visibility_rays = 25`) the floor is 0.6% bright. So the defaults are held
-/// to 3% and 25 rays to 1%.
+/// What is left, 2.3% bright, comes from the links that no shadow would split: they take 2 × 2
+/// rays and the ratio of the kernel-weighted rays that pass, which is biased for so few rays,
+/// and they look again when all rays miss, which gives only the pairs that look hidden a second
+/// chance and so biases their light upwards. With 3 × 3 rays for them (`visibility_rays = 25`)
+/// the floor is 0.6% bright. So the defaults are held to 3% and 25 rays to 1%.
 #[test]
 fn a_floor_lit_through_a_slot_under_a_wide_sky_gets_the_light_the_slot_lets_through() {
     let (rho, e) = (0.5, 10.0);
