@@ -150,6 +150,20 @@ max = [3.5, 0.8, 2.5]
     let scene = scene::parse_str(text, "room.toml", None).unwrap();
     let dense = solve(scene.clone(), SolverMethod::GaussSeidel);
     let hier = solve(scene, SolverMethod::Hierarchical);
+    // the closure rays of the closed room meet a surface (but for the gap over the lamp), and
+    // the links' factors (before closure scales them to one) cover the leaves' views to within
+    // the oracle's errors
+    let stats = hier.hierarchy.unwrap();
+    eprintln!(
+        "factor sums {:.4}, closure rays {:.4}",
+        stats.mean_factor_sum, stats.mean_closure_hits
+    );
+    assert!(stats.mean_closure_hits > 0.99, "{}", stats.mean_closure_hits);
+    assert!(
+        (stats.mean_factor_sum - stats.mean_closure_hits).abs() < 0.02,
+        "{}",
+        stats.mean_factor_sum
+    );
     let per_object = |s: &Solved| {
         let mut sum = vec![(0.0, 0.0); s.surfaces.objects.len()];
         for i in 0..s.elements.len() {

@@ -68,6 +68,12 @@ pub(super) const MAX_SUM: f64 = 1.1;
 pub(super) struct Overfull {
     pub(super) leaves: u64,
     pub(super) largest: f64,
+    /// Over the leaves whose closure was tested, weighted by area: the mean of their factor
+    /// sums (each capped at [`MAX_SUM`], as the solve caps it) and the share of their closure
+    /// rays that met a surface's front, an estimate of the sum without the links' errors (0, 0
+    /// when no leaf was tested).
+    pub(super) mean_sum: f64,
+    pub(super) mean_hits: f64,
 }
 
 /// Symmetric scaling steps before the last (receiver-only) one.
@@ -156,10 +162,12 @@ fn leaked_rays(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, seed: u64, ind
 /// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried
 /// leaves): symmetric Sinkhorn steps, then a receiver-only step that makes the factors of each
 /// leaf of a closed scene (`closure` given) sum to one, and those of every other leaf sum to at
-/// most [`MAX_SUM`] (see closure.rs). Says how many leaves' factors summed above that.
+/// most [`MAX_SUM`] (see closure.rs). Says how many leaves' factors summed above that, and the
+/// tested leaves' mean factor sum against their closure rays' share of hits.
 pub(super) fn closure_scales(
     sweep: &Sweep<'_>,
-    closure: Option<&[u8]>,
+    closure: &[u8],
+    closed: bool,
     gathered: &mut [f64],
     gathered_slopes: &mut [[f64; 2]],
     progress: &dyn Progress,
@@ -173,7 +181,7 @@ pub(super) fn closure_scales(
             if order.first_child[k] != NONE || tree.exposed[old] <= 0.0 {
                 return 0;
             }
-            let tight = closure.is_some_and(|c| c.get(old).is_none_or(|&v| v <= TIGHT));
+            let tight = closed && closure.get(old).is_none_or(|&v| v <= TIGHT);
             if tight {
                 2
             } else {
@@ -194,6 +202,20 @@ pub(super) fn closure_scales(
     // Step: the sums as they are, to report the leaves over MAX_SUM
     let sums = |_k: u32, _old: usize, acc: &[f64; MAX_BANDS]| ([acc[0]; MAX_BANDS], [1.0; MAX_BANDS]);
     sweep.run(&src, &src, gathered, gathered_slopes, &mut out, &mut out_src, &sums);
+    let (mut sum_area, mut hit_area, mut area) = (0.0, 0.0, 0.0);
+    for k in (0..n).filter(|&k| kind[k] > 0) {
+        let old = order.old_of[k] as usize;
+        if let Some(&c) = closure.get(old).filter(|&&c| c != UNTESTED) {
+            let a = tree.nodes[old].area;
+            sum_area += a * out[k * bands].min(MAX_SUM);
+            hit_area += a * (1.0 - (c - TIGHT) as f64 / CLOSURE_RAYS as f64);
+            area += a;
+        }
+    }
+    if area > 0.0 {
+        overfull.mean_sum = sum_area / area;
+        overfull.mean_hits = hit_area / area;
+    }
     for k in (0..n).filter(|&k| kind[k] > 0) {
         let sum = out[k * bands];
         if sum > MAX_SUM {
@@ -236,6 +258,12 @@ pub(super) fn closure_scales(
             }
             std::mem::swap(&mut src, &mut out_src);
         }
+    }
+    if area > 0.0 {
+        progress.message(&format!(
+            "closure: the factors of the exposed leaves sum to {:.4} on average (by area), where their closure rays meet a surface {:.4} of the time",
+            overfull.mean_sum, overfull.mean_hits
+        ));
     }
     if overfull.leaves > 0 {
         progress.message(&format!(

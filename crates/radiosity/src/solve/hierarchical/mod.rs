@@ -141,6 +141,12 @@ pub struct HierarchyStats {
     /// closure.rs), and the largest such sum (0 when none).
     pub overfull_leaves: u64,
     pub largest_factor_sum: f64,
+    /// Over the wholly exposed leaves, weighted by area, in the last solve: the mean sum of
+    /// their link factors, and the share of their closure rays that met a surface (see
+    /// closure.rs), which estimates the same sum by rays alone. Links that miss part of what a
+    /// leaf sees show as a sum below the rays' share (Sponza: 0.705 against 0.723).
+    pub mean_factor_sum: f64,
+    pub mean_closure_hits: f64,
 }
 
 /// The result of [`solve`]: leaves as elements, a solution over them and the exposed fraction
@@ -316,6 +322,8 @@ pub fn solve_observed(
     stats.rays = st.rays;
     stats.overfull_leaves = run.overfull.leaves;
     stats.largest_factor_sum = run.overfull.largest;
+    stats.mean_factor_sum = run.overfull.mean_sum;
+    stats.mean_closure_hits = run.overfull.mean_hits;
     let lit_bytes = if st.tree.lit.is_lit() { 12 } else { 0 };
     stats.bytes = (st.tree.nodes.len() * (std::mem::size_of::<Node>() + 8 + 16 * bands + lit_bytes)) as u64
         + (st.links.len() * (std::mem::size_of::<(u32, u32, f32)>() + 16)) as u64;
@@ -452,7 +460,8 @@ fn solve_pass(
         &st.links.ends,
         &st.links.vis,
         if last { &st.links.factors } else { &[] },
-        closed.then_some(&st.closure[..]),
+        &st.closure,
+        closed,
         &mut st.b,
         &settings,
         progress,

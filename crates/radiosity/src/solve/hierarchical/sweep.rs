@@ -139,7 +139,7 @@ pub(super) struct Gathered {
 }
 
 /// Jacobi gathering over the links with push-pull, warm-started from `b`; in a closed scene
-/// (`closure`: what is known of each leaf's closure) the factors of every exposed leaf that
+/// (`closed`; `closure`: what is known of each leaf's closure) the factors of every exposed leaf that
 /// did not leak are scaled to sum to one (see closure.rs). Returns what it did ([`Gathered`]),
 /// or the first node whose radiosity is not a finite number and that value.
 #[allow(clippy::too_many_arguments)]
@@ -148,7 +148,8 @@ pub(super) fn gather_solve(
     links: &[(u32, u32, f32)],
     vis: &[f32],
     factors: &[EndFactors],
-    closure: Option<&[u8]>,
+    closure: &[u8],
+    closed: bool,
     b: &mut [f64],
     settings: &crate::scene::SolverSettings,
     progress: &dyn Progress,
@@ -178,7 +179,7 @@ pub(super) fn gather_solve(
     let mut gathered = vec![0.0; n * bands];
     let mut gathered_slopes = vec![[0.0; 2]; slopes.rows.len() * bands];
     // Step: the closure scales of the leaves (receiver and source)
-    let (recv, send, overfull) = closure_scales(&sweep, closure, &mut gathered, &mut gathered_slopes, progress);
+    let (recv, send, overfull) = closure_scales(&sweep, closure, closed, &mut gathered, &mut gathered_slopes, progress);
     let cap = settings.max_iterations.unwrap_or(10_000);
     let tol = settings.tolerance;
     progress.start("solve (hierarchical)", 0);
