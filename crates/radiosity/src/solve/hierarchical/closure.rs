@@ -63,7 +63,8 @@ pub(super) const MIN_SCALED_SUM: f64 = 0.5;
 /// sum is capped here (ρ · 1.1 < 1 for every ρ below 0.9; a closed scene's sums are one).
 pub(super) const MAX_SUM: f64 = 1.1;
 
-/// The leaves whose factors summed above [`MAX_SUM`], in any scene, and the largest such sum.
+/// The leaves whose factors summed above [`MAX_SUM`], in any scene, and the largest such sum;
+/// and how well the links cover what the tested leaves see.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Overfull {
     pub(super) leaves: u64,
@@ -161,7 +162,7 @@ fn leaked_rays(bvh: &Bvh, two_sided: &[bool], n: &Node, own: u32, seed: u64, ind
 
 /// The receiver and source scales of every leaf (new numbering; 1 for inner nodes and buried
 /// leaves): symmetric Sinkhorn steps, then a receiver-only step that makes the factors of each
-/// leaf of a closed scene (`closure` given) sum to one, and those of every other leaf sum to at
+/// leaf of a closed scene (`closed`) sum to one, and those of every other leaf sum to at
 /// most [`MAX_SUM`] (see closure.rs). Says how many leaves' factors summed above that, and the
 /// tested leaves' mean factor sum against their closure rays' share of hits.
 pub(super) fn closure_scales(
@@ -199,15 +200,20 @@ pub(super) fn closure_scales(
     let mut src = vec![1.0; n * bands];
     let mut out = vec![0.0; n * bands];
     let mut out_src = vec![0.0; n * bands];
-    // Step: the sums as they are, to report the leaves over MAX_SUM
+    // Step: the sums as they are, to report the leaves over MAX_SUM and the links' coverage
     let sums = |_k: u32, _old: usize, acc: &[f64; MAX_BANDS]| ([acc[0]; MAX_BANDS], [1.0; MAX_BANDS]);
     sweep.run(&src, &src, gathered, gathered_slopes, &mut out, &mut out_src, &sums);
     let (mut sum_area, mut hit_area, mut area) = (0.0, 0.0, 0.0);
     for k in (0..n).filter(|&k| kind[k] > 0) {
+        let sum = out[k * bands];
+        if sum > MAX_SUM {
+            overfull.leaves += 1;
+            overfull.largest = overfull.largest.max(sum);
+        }
         let old = order.old_of[k] as usize;
         if let Some(&c) = closure.get(old).filter(|&&c| c != UNTESTED) {
             let a = tree.nodes[old].area;
-            sum_area += a * out[k * bands].min(MAX_SUM);
+            sum_area += a * sum.min(MAX_SUM);
             hit_area += a * (1.0 - (c - TIGHT) as f64 / CLOSURE_RAYS as f64);
             area += a;
         }
@@ -215,13 +221,6 @@ pub(super) fn closure_scales(
     if area > 0.0 {
         overfull.mean_sum = sum_area / area;
         overfull.mean_hits = hit_area / area;
-    }
-    for k in (0..n).filter(|&k| kind[k] > 0) {
-        let sum = out[k * bands];
-        if sum > MAX_SUM {
-            overfull.leaves += 1;
-            overfull.largest = overfull.largest.max(sum);
-        }
     }
     for step in 0..=SYMMETRIC_STEPS {
         let last = step == SYMMETRIC_STEPS;
